@@ -1,0 +1,56 @@
+#pragma once
+/// Scalar conventions shared by every header: math through ADL (so ceres::Jet resolves),
+/// tolerances in one place, and the precondition macro of the math layer.
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+
+/// Precondition check of the math headers: aborts with file and line (no exceptions, so it
+/// also works in firmware built with -fno-exceptions). Define PARAKIN_NO_ASSERT to compile out.
+#ifdef PARAKIN_NO_ASSERT
+#define PARAKIN_ASSERT(cond, msg) ((void)0)
+#else
+#define PARAKIN_ASSERT(cond, msg)                                                       \
+  ((cond) ? (void)0                                                                     \
+          : (std::fprintf(stderr, "parakin: %s:%d: %s (%s)\n", __FILE__, __LINE__, msg, \
+                          #cond),                                                       \
+             std::abort()))
+#endif
+
+namespace parakin {
+
+/// Tolerances for a scalar type. `epsilon` is the relative round-off scale; `tiny` a
+/// relative threshold below which a quantity is treated as zero in a geometric test.
+template <class Scalar>
+struct Constants {
+  static Scalar epsilon() { return Scalar(std::numeric_limits<double>::epsilon()); }
+  static Scalar tiny() { return Scalar(1e-9); }
+  static Scalar pi() { return Scalar(3.14159265358979323846); }
+  static Scalar infinity() { return Scalar(std::numeric_limits<double>::infinity()); }
+};
+
+template <>
+struct Constants<float> {
+  static float epsilon() { return std::numeric_limits<float>::epsilon(); }
+  static float tiny() { return 1e-4f; }
+  static float pi() { return 3.14159265358979f; }
+  static float infinity() { return std::numeric_limits<float>::infinity(); }
+};
+
+/// The plain value of a scalar (the `.a` part of a ceres::Jet); used only for decisions
+/// (branching, tolerances), never in the arithmetic that carries derivatives.
+inline double value_of(double x) { return x; }
+inline float value_of(float x) { return x; }
+template <class Jet>
+auto value_of(const Jet& x) -> decltype(value_of(x.a)) {
+  return value_of(x.a);
+}
+
+template <class Scalar>
+Scalar square(const Scalar& x) {
+  return x * x;
+}
+
+}  // namespace parakin

@@ -1,0 +1,98 @@
+#pragma once
+/// Forward kinematics of a branch (its spherical centre from its joint values) and the
+/// platform pose from the three branch-end points (thesis eqs. 2.1-2.7, 5.13-5.29).
+/// Real-time safe: no allocation, no exceptions.
+
+#include "parakin/model/model.hpp"
+
+namespace parakin {
+
+/// Platform pose: T_0P (rotation R_0P and the origin of F_P in F0).
+template <class Scalar>
+using Pose = Transform<Scalar>;
+
+/// T_{j-1,j} of joint j of branch i at joint value q.
+template <class Scalar>
+Transform<Scalar> joint_transform(const Model<Scalar>& model, const Data<Scalar>& data, int i,
+                                  int j, const Scalar& q) {
+  const Joint<Scalar>& jt = model.branches[i].joints[j];
+  const auto& jd = data.joints[i][j];
+  Transform<Scalar> T;
+  if (jt.type == JointType::revolute) {
+    T.R = rot_z(jt.theta + q);
+  } else {
+    T.R = jd.pre;
+    T.p = jd.pre.col(2) * (jt.d + q);
+  }
+  return T * jd.post;
+}
+
+/// Frames of branch i in F0: frames[0] = T_0B, frames[j] = T_0B T_01 ... T_{j-1,j}.
+/// The axis of joint j (0-based) is the z axis of frames[j].
+template <class Scalar>
+void branch_frames(const Model<Scalar>& model, const Data<Scalar>& data, int i,
+                   const Vector3<Scalar>& q, std::array<Transform<Scalar>, 4>& frames) {
+  frames[0] = data.T_0B[i];
+  for (int j = 0; j < 3; ++j) frames[j + 1] = frames[j] * joint_transform(model, data, i, j, q[j]);
+}
+
+/// Spherical centre p_i of branch i in F0 for joint values q.
+template <class Scalar>
+Vector3<Scalar> branch_end(const Model<Scalar>& model, const Data<Scalar>& data, int i,
+                           const Vector3<Scalar>& q) {
+  std::array<Transform<Scalar>, 4> frames;
+  branch_frames(model, data, i, q, frames);
+  return frames[3] * model.branches[i].centre_3;
+}
+
+/// Canonical frame of three points (eqs. 2.1-2.4): origin at the centroid, x along p1->p2,
+/// z = x cross (p0 - p1) normalised, y = z cross x (toward p0).
+template <class Scalar>
+Transform<Scalar> canonical_frame(const Vector3<Scalar>& p0, const Vector3<Scalar>& p1,
+                                  const Vector3<Scalar>& p2) {
+  Transform<Scalar> T;
+  const Vector3<Scalar> x = (p2 - p1).normalized();
+  const Vector3<Scalar> z = x.cross(p0 - p1).normalized();
+  T.R.col(0) = x;
+  T.R.col(1) = z.cross(x);
+  T.R.col(2) = z;
+  T.p = (p0 + p1 + p2) / Scalar(3);
+  return T;
+}
+
+/// The platform pose that carries the attachment points onto the branch-end points p (in
+/// F0, branch order). Exact for consistent points; for points whose distances disagree
+/// with the platform (noise) it is the thesis's construction, eqs. 2.1-2.4.
+template <class Scalar>
+Pose<Scalar> platform_from_points(const Data<Scalar>& data, const std::array<Vector3<Scalar>, 3>& p) {
+  return canonical_frame(p[0], p[1], p[2]) * data.T_P_canonical.inverse();
+}
+
+template <class Scalar>
+Data<Scalar>::Data(const Model<Scalar>& model) {
+  for (int i = 0; i < 3; ++i) {
+    const Branch<Scalar>& b = model.branches[i];
+    T_0B[i] = b.base.transform();
+    for (int j = 0; j < 3; ++j) {
+      const Joint<Scalar>& jt = b.joints[j];
+      JointData& jd = joints[i][j];
+      Transform<Scalar> Tx;
+      Tx.p = Vector3<Scalar>(jt.a, Scalar(0), Scalar(0));
+      Tx.R = rot_x(jt.alpha) * rot_y(jt.beta);
+      if (jt.type == JointType::revolute) {
+        Transform<Scalar> Tz;
+        Tz.p = Vector3<Scalar>(Scalar(0), Scalar(0), jt.d);
+        jd.post = Tz * Tx;
+      } else {
+        jd.pre = rot_z(jt.theta);
+        jd.post = Tx;
+      }
+    }
+  }
+  const auto& a = model.branches;
+  edge = {(a[1].attachment_P - a[2].attachment_P).norm(), (a[0].attachment_P - a[2].attachment_P).norm(),
+          (a[0].attachment_P - a[1].attachment_P).norm()};
+  T_P_canonical = canonical_frame(a[0].attachment_P, a[1].attachment_P, a[2].attachment_P);
+}
+
+}  // namespace parakin

@@ -1,0 +1,155 @@
+#pragma once
+/// The manipulator model (constant parameters) and its per-sample Data (precomputed
+/// transforms and scratch), following the Model/Data split: algorithms take
+/// `(const Model&, Data&, inputs)` and never change the model.
+///
+/// A branch (thesis 1.5): a base frame F_B (eq. 5.21/5.22), three main-arm joints, each
+/// revolute or prismatic, and the centre of the passive spherical joint that attaches it to
+/// the platform. Joint j is modelled as
+///   T_{j-1,j} = Rz(theta + q) Tz(d) Tx(a) Rx(alpha) Ry(beta)        (revolute)
+///   T_{j-1,j} = Rz(theta) Tz(d + q) Tx(a) Rx(alpha) Ry(beta)        (prismatic)
+/// i.e. Denavit-Hartenberg (eq. 5.27) when beta = 0 and Hayati's parameters for near-parallel
+/// axes (eq. 5.28/5.29) when d = 0; the joint axis is z of frame j-1.
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "parakin/geometry/transform.hpp"
+
+namespace parakin {
+
+enum class JointType : std::uint8_t { revolute, prismatic };
+
+/// Length unit of a model; every length in the model (and every result) is in this unit.
+enum class LengthUnit : std::uint8_t { inch, millimetre, metre };
+
+inline double metres_per(LengthUnit u) {
+  switch (u) {
+    case LengthUnit::inch: return 0.0254;
+    case LengthUnit::millimetre: return 0.001;
+    case LengthUnit::metre: return 1.0;
+  }
+  return 1.0;
+}
+
+template <class Scalar>
+struct Joint {
+  JointType type = JointType::revolute;
+  Scalar theta{0}, d{0}, a{0}, alpha{0}, beta{0};  ///< rad, length, length, rad, rad
+  Scalar lower = -Constants<Scalar>::infinity();   ///< joint limit on q (rad or length)
+  Scalar upper = Constants<Scalar>::infinity();
+
+  bool within_limits(const Scalar& q, const Scalar& tol) const {
+    return !(q < lower - tol) && !(q > upper + tol);
+  }
+  template <class S>
+  Joint<S> cast() const {
+    return {type, S(theta), S(d), S(a), S(alpha), S(beta), S(lower), S(upper)};
+  }
+};
+
+/// Base frame of a branch, eq. 5.22: T_0B = Rot(Z0, phi) Trans(Z0, z_b) Trans(x, -r_b) Rot(x, alpha_b).
+/// With z_b = 0 and alpha_b = pi/2 this is eq. 2.6.
+template <class Scalar>
+struct BaseFrame {
+  Scalar phi{0}, r_b{0}, z_b{0}, alpha_b{Constants<Scalar>::pi() / Scalar(2)};
+
+  Transform<Scalar> transform() const {
+    Transform<Scalar> T;
+    T.R = rot_z(phi) * rot_x(alpha_b);
+    T.p = rot_z(phi) * Vector3<Scalar>(-r_b, Scalar(0), z_b);
+    return T;
+  }
+  template <class S>
+  BaseFrame<S> cast() const {
+    return {S(phi), S(r_b), S(z_b), S(alpha_b)};
+  }
+};
+
+/// A potentiometer: joint value q = gain * counts + offset (eq. D.1).
+template <class Scalar>
+struct Sensor {
+  int channel = -1;  ///< A/D channel number, -1 if none
+  Scalar gain{0}, offset{0};
+  template <class S>
+  Sensor<S> cast() const {
+    return {channel, S(gain), S(offset)};
+  }
+};
+
+template <class Scalar>
+struct Branch {
+  std::string name;                       ///< e.g. "A"
+  BaseFrame<Scalar> base;
+  std::array<Joint<Scalar>, 3> joints;
+  Vector3<Scalar> centre_3 = Vector3<Scalar>::Zero();      ///< spherical centre in frame 3
+  Vector3<Scalar> attachment_P = Vector3<Scalar>::Zero();  ///< the same point in F_P
+  std::array<Sensor<Scalar>, 3> sensors;
+
+  template <class S>
+  Branch<S> cast() const {
+    Branch<S> b;
+    b.name = name;
+    b.base = base.template cast<S>();
+    for (int j = 0; j < 3; ++j) {
+      b.joints[j] = joints[j].template cast<S>();
+      b.sensors[j] = sensors[j].template cast<S>();
+    }
+    b.centre_3 = centre_3.template cast<S>();
+    b.attachment_P = attachment_P.template cast<S>();
+    return b;
+  }
+};
+
+/// Joint values, branch-major: q[i][j] is joint j of branch i (in the model's branch order).
+template <class Scalar>
+using Joints = std::array<Vector3<Scalar>, 3>;
+
+/// Which joints are sensed, branch-major like Joints.
+using Sensed = std::array<std::array<bool, 3>, 3>;
+
+inline int sensed_count(const Sensed& s, int branch) {
+  return int(s[branch][0]) + int(s[branch][1]) + int(s[branch][2]);
+}
+inline Sensed all_sensed() { return {{{true, true, true}, {true, true, true}, {true, true, true}}}; }
+
+template <class Scalar>
+struct Model {
+  std::string name;
+  LengthUnit unit = LengthUnit::inch;
+  std::array<Branch<Scalar>, 3> branches;
+  Transform<Scalar> T_PE;  ///< end-effector frame in the platform frame F_P
+
+  template <class S>
+  Model<S> cast() const {
+    Model<S> m;
+    m.name = name;
+    m.unit = unit;
+    for (int i = 0; i < 3; ++i) m.branches[i] = branches[i].template cast<S>();
+    m.T_PE = T_PE.template cast<S>();
+    return m;
+  }
+};
+
+/// What a model implies and every sample reuses: base transforms, the constant part of
+/// each joint transform, and the platform geometry. Build once per model (not real-time).
+template <class Scalar>
+struct Data {
+  struct JointData {
+    Matrix3<Scalar> pre = Matrix3<Scalar>::Identity();  ///< Rz(theta) for a prismatic joint
+    Transform<Scalar> post;  ///< Tz(d) Tx(a) Rx(alpha) Ry(beta) (revolute) / Tx Rx Ry (prismatic)
+  };
+  std::array<Transform<Scalar>, 3> T_0B;
+  std::array<std::array<JointData, 3>, 3> joints;
+  /// Platform edge lengths |a_i - a_j| indexed by the branch opposite the edge:
+  /// edge[0] = |a1 a2|, edge[1] = |a0 a2|, edge[2] = |a0 a1|.
+  Vector3<Scalar> edge;
+  /// The canonical frame of the attachment points in F_P (see platform_from_points).
+  Transform<Scalar> T_P_canonical;
+
+  Data() = default;
+  explicit Data(const Model<Scalar>& model);
+};
+
+}  // namespace parakin

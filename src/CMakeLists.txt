@@ -1,0 +1,1 @@
+# Compiled targets (parakin::io: model files).
