@@ -3,6 +3,8 @@
 /// platform pose from the three branch-end points (thesis eqs. 2.1-2.7, 5.13-5.29).
 /// Real-time safe: no allocation, no exceptions.
 
+#include <algorithm>
+
 #include "parakin/model/model.hpp"
 
 namespace parakin {
@@ -93,6 +95,14 @@ Data<Scalar>::Data(const Model<Scalar>& model) {
   edge = {(a[1].attachment_P - a[2].attachment_P).norm(), (a[0].attachment_P - a[2].attachment_P).norm(),
           (a[0].attachment_P - a[1].attachment_P).norm()};
   T_P_canonical = canonical_frame(a[0].attachment_P, a[1].attachment_P, a[2].attachment_P);
+  length_scale = 0.0;
+  for (const Branch<Scalar>& b : a) {
+    double reach = std::abs(value_of(b.base.r_b)) + std::abs(value_of(b.base.z_b)) + value_of(b.centre_3.norm()) +
+                   value_of(b.attachment_P.norm());
+    for (const Joint<Scalar>& jt : b.joints) reach += std::abs(value_of(jt.a)) + std::abs(value_of(jt.d));
+    length_scale = std::max(length_scale, reach);
+  }
+  if (!(length_scale > 0.0)) length_scale = 1.0;
 }
 
 }  // namespace parakin

@@ -147,6 +147,9 @@ struct Data {
   Vector3<Scalar> edge;
   /// The canonical frame of the attachment points in F_P (see platform_from_points).
   Transform<Scalar> T_P_canonical;
+  /// A characteristic length of the device (model unit): the longest branch reach plus the
+  /// platform size. Tolerances that must be scale-free are relative to it.
+  double length_scale = 1.0;
 
   Data() = default;
   explicit Data(const Model<Scalar>& model);

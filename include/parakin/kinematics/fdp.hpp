@@ -1,0 +1,190 @@
+#pragma once
+/// Closed-form forward displacement (thesis chapter 2, section 2.3) for every sensing case
+/// with a fully sensed branch: 3-3-3, 3-3-2, 3-3-1, 3-2-2, 3-2-1, any permutation of
+/// branches and joints, revolute or prismatic unsensed joints. Every real assembly mode is
+/// returned (at most 1, 2, 4, 4 and 8).
+///
+/// With branch i fully sensed, its end p_i is known. A second branch j is fully sensed too
+/// (3-3-x) or traces a circle or line, which meets the sphere about p_i of radius |p_i p_j|
+/// in at most two points (3-2-x). For each p_j, branch k's end lies on the circle C_ij
+/// about the edge p_i p_j, and on its own locus (locus.hpp): their intersection is one
+/// polynomial of degree <= 4. Real readings are noisy and exact intersections then vanish
+/// (6.3.2): a tangency pushed apart by less than the miss tolerance is still returned, at
+/// the closest point (least-squares over the unsensed joints), marked approximate, with its
+/// residual. Two modes closer than the miss tolerance are one mode (noise cannot separate
+/// them). Real-time safe: no allocation, no exceptions, bounded time.
+
+#include "parakin/kinematics/inverse.hpp"
+#include "parakin/kinematics/newton.hpp"
+#include "parakin/kinematics/solution.hpp"
+
+namespace parakin {
+
+template <class Scalar>
+struct FdpOptions {
+  /// Largest RMS platform edge-length error (model unit) of an assembly that is accepted:
+  /// set it from the sensor noise (see miss_tolerance_for_noise).
+  Scalar miss_tolerance = Scalar(1e3 * value_of(Constants<Scalar>::tiny()));
+  /// Drop modes whose solved joints are outside the joint limits.
+  bool apply_joint_limits = true;
+};
+
+/// A miss tolerance for joint readings with standard deviation `joint_sigma` (rad for
+/// revolute, model unit for prismatic): `k` sigmas of branch-end error, for a lever arm of
+/// the model's length scale.
+template <class Scalar>
+Scalar miss_tolerance_for_noise(const Data<Scalar>& data, const Scalar& joint_sigma, const Scalar& k = Scalar(4)) {
+  using std::sqrt;
+  return k * joint_sigma * Scalar(data.length_scale) * sqrt(Scalar(3));
+}
+
+namespace detail {
+
+template <class Scalar>
+struct FdpContext {
+  const Model<Scalar>& model;
+  const Data<Scalar>& data;
+  const Sensed& sensed;
+  const FdpOptions<Scalar>& options;
+  FdpResult<Scalar>& result;
+  Tolerance tol;
+  double exact;  ///< residual below which an assembly counts as exact
+};
+
+template <class Scalar>
+void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss) {
+  const auto& branches = c.model.branches;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      if (c.sensed[i][j]) continue;
+      const Joint<Scalar>& jt = branches[i].joints[j];
+      if (jt.type == JointType::revolute) q[i][j] = wrap_angle(q[i][j], jt);
+    }
+  }
+  std::array<Vector3<Scalar>, 3> p;
+  for (int i = 0; i < 3; ++i) p[i] = branch_end(c.model, c.data, i, q[i]);
+  const auto rms_edge = [&]() {
+    using std::sqrt;
+    const Scalar e0 = (p[1] - p[2]).norm() - c.data.edge[0], e1 = (p[0] - p[2]).norm() - c.data.edge[1],
+                 e2 = (p[0] - p[1]).norm() - c.data.edge[2];
+    return sqrt((e0 * e0 + e1 * e1 + e2 * e2) / Scalar(3));
+  };
+  Scalar residual = rms_edge();
+  if (near_miss || value_of(residual) > c.exact) {
+    residual = refine_unsensed(c.model, c.data, c.sensed, q, 8, 1e-13);
+    for (int i = 0; i < 3; ++i) p[i] = branch_end(c.model, c.data, i, q[i]);
+    residual = rms_edge();
+  }
+  if (!(value_of(residual) <= value_of(c.options.miss_tolerance))) return;
+  if (c.options.apply_joint_limits) {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (!c.sensed[i][j] && !branches[i].joints[j].within_limits(q[i][j], Scalar(1e-9))) return;
+  }
+  const double merge = value_of(c.options.miss_tolerance) + c.exact;
+  for (const auto& s : c.result.solutions) {
+    double d = 0;
+    for (int i = 0; i < 3; ++i) d = std::max(d, value_of((s.points[i] - p[i]).norm()));
+    if (d <= merge) return;
+  }
+  FdpSolution<Scalar> s;
+  s.points = p;
+  s.joints = q;
+  s.pose = platform_from_points(c.data, p);
+  s.approximate = value_of(residual) > c.exact;
+  s.residual = s.approximate ? residual : Scalar(0);
+  c.result.solutions.push_back(s);
+}
+
+/// Branch ends i and j known: branch k's end on the circle C_ij about the edge.
+template <class Scalar>
+void solve_third(FdpContext<Scalar>& c, int i, int j, int k, const Joints<Scalar>& q,
+                 const Vector3<Scalar>& p_i, const Vector3<Scalar>& p_j, bool near_miss) {
+  const auto& br = c.model.branches;
+  const int nk = sensed_count(c.sensed, k);
+  if (nk == 3) {
+    add_candidate(c, q, near_miss);
+    return;
+  }
+  // C_ij in platform coordinates: the foot of a_k on edge a_i a_j, and the distance to it.
+  const Vector3<Scalar> a_ij = br[j].attachment_P - br[i].attachment_P, a_ik = br[k].attachment_P - br[i].attachment_P;
+  const Scalar lambda = a_ik.dot(a_ij) / a_ij.squaredNorm();
+  Circle<Scalar> C;
+  C.centre = p_i + lambda * (p_j - p_i);
+  const Vector3<Scalar> n = (p_j - p_i).normalized();
+  C.radius = (a_ik - lambda * a_ij).norm();
+  C.u = Circle<Scalar>::any_orthogonal(n);
+  C.v = n.cross(C.u);
+  Locus<Scalar> L;
+  branch_locus(c.model, c.data, k, q[k], c.sensed[k], L, c.tol.zero);
+  Intersection<Scalar> hits;
+  intersect(Curve<Scalar>(C), L, hits, c.tol);
+  c.result.degenerate = c.result.degenerate || hits.degenerate;
+  for (const Hit<Scalar>& h : hits.hits) {
+    Joints<Scalar> qq = q;
+    qq[k] = L.joints(h, false);
+    add_candidate(c, qq, near_miss || h.near_miss);
+  }
+}
+
+}  // namespace detail
+
+/// Every assembly mode for joint values q (branch-major; unsensed entries ignored) with
+/// the joints marked in `sensed`. 2-2-2 sensing returns status not_closed_form (use
+/// newton_fdp). Real-time safe.
+template <class Scalar>
+void fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q, const Sensed& sensed,
+         FdpResult<Scalar>& result, const FdpOptions<Scalar>& options = {}) {
+  result.solutions.clear();
+  result.degenerate = false;
+  result.sensing_case = sensing_case(sensed);
+  result.status = FdpStatus::no_solution;
+  if (result.sensing_case == SensingCase::invalid) {
+    result.status = FdpStatus::invalid_sensing;
+    return;
+  }
+  if (result.sensing_case == SensingCase::s222) {
+    result.status = FdpStatus::not_closed_form;
+    return;
+  }
+  Joints<Scalar> q0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      if (sensed[i][j] && !std::isfinite(value_of(q[i][j]))) {
+        result.status = FdpStatus::invalid_input;
+        return;
+      }
+      q0[i][j] = sensed[i][j] ? q[i][j] : Scalar(0);
+    }
+  }
+  // i: the first fully sensed branch; j before k by sensed count (then by index).
+  int order[3] = {0, 1, 2};
+  for (int a = 0; a < 3; ++a)
+    for (int b = a + 1; b < 3; ++b)
+      if (sensed_count(sensed, order[b]) > sensed_count(sensed, order[a])) std::swap(order[a], order[b]);
+  const int i = order[0], j = order[1], k = order[2];
+  detail::FdpContext<Scalar> c{model, data, sensed, options, result, Tolerance{}, 0.0};
+  c.tol.zero = 1e-1 * value_of(Constants<Scalar>::tiny()) * data.length_scale;
+  c.tol.miss = value_of(options.miss_tolerance);
+  c.exact = value_of(Constants<Scalar>::tiny()) * data.length_scale;
+
+  const Vector3<Scalar> p_i = branch_end(model, data, i, q0[i]);
+  if (sensed_count(sensed, j) == 3) {
+    detail::solve_third(c, i, j, k, q0, p_i, branch_end(model, data, j, q0[j]), false);
+  } else {
+    Locus<Scalar> Lj;
+    branch_locus(model, data, j, q0[j], sensed[j], Lj, c.tol.zero);
+    const Scalar r_ij = (model.branches[j].attachment_P - model.branches[i].attachment_P).norm();
+    Intersection<Scalar> hits;
+    intersect(Lj.curve(), Sphere<Scalar>{p_i, r_ij}, hits, c.tol);
+    result.degenerate = result.degenerate || hits.degenerate;
+    for (const Hit<Scalar>& h : hits.hits) {
+      Joints<Scalar> qq = q0;
+      qq[j] = Lj.joints(h, true);
+      detail::solve_third(c, i, j, k, qq, p_i, h.point, h.near_miss);
+    }
+  }
+  if (!result.solutions.empty()) result.status = FdpStatus::ok;
+}
+
+}  // namespace parakin
