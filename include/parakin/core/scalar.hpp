@@ -27,6 +27,8 @@ template <class Scalar>
 struct Constants {
   static Scalar epsilon() { return Scalar(std::numeric_limits<double>::epsilon()); }
   static Scalar tiny() { return Scalar(1e-9); }
+  /// Relative disagreement of lengths below which measured data count as exactly consistent.
+  static double agreement() { return 1e-7; }
   static Scalar pi() { return Scalar(3.14159265358979323846); }
   static Scalar infinity() { return Scalar(std::numeric_limits<double>::infinity()); }
 };
@@ -35,6 +37,7 @@ template <>
 struct Constants<float> {
   static float epsilon() { return std::numeric_limits<float>::epsilon(); }
   static float tiny() { return 1e-4f; }
+  static double agreement() { return 1e-4; }
   static float pi() { return 3.14159265358979f; }
   static float infinity() { return std::numeric_limits<float>::infinity(); }
 };

@@ -1,11 +1,7 @@
 #pragma once
-/// Real roots of polynomials of degree at most four, by monotone bracketing: the critical
-/// points (roots of the derivative, found the same way one degree down) split the line into
-/// intervals on which the polynomial is monotone, so each holds at most one root, found by
-/// safeguarded Newton iteration. Real arithmetic only (works for ceres::Jet: decisions use
-/// the value part, the last Newton step carries the derivatives), bounded iterations, no
-/// allocation. The critical points double as the "near misses" of a tangency that noise
-/// has pushed apart: a local minimum of |f| close to zero.
+/// Real roots of polynomials of degree at most four: closed form (Ferrari, Cardano) in
+/// double, Newton-polished on the polynomial, the last step in the caller's Scalar so that
+/// ceres::Jet derivatives follow (implicit function theorem). Bounded time, no allocation.
 
 #include <algorithm>
 
@@ -85,28 +81,6 @@ using PolyRoots = StaticVector<PolyRoot<Scalar>, 8>;
 
 namespace detail {
 
-/// Root of a polynomial that is monotone on [lo, hi] with a sign change there.
-template <class Scalar>
-Scalar monotone_root(const Poly4<Scalar>& f, const Poly4<Scalar>& df, double lo, double hi, double flo) {
-  double x = 0.5 * (lo + hi);
-  for (int it = 0; it < 100; ++it) {
-    const double fx = value_of(f(Scalar(x)));
-    if (fx == 0.0) break;
-    if ((fx < 0) == (flo < 0)) lo = x; else hi = x;
-    const double d = value_of(df(Scalar(x)));
-    double xn = d != 0.0 ? x - fx / d : 0.5 * (lo + hi);
-    if (!(xn > lo && xn < hi)) xn = 0.5 * (lo + hi);
-    const bool done = std::abs(xn - x) <= 1e-15 * (1.0 + std::abs(x)) || hi - lo <= 1e-15 * (1.0 + std::abs(x));
-    x = xn;
-    if (done) break;
-  }
-  // One Newton step in full Scalar arithmetic carries derivatives (implicit function theorem).
-  Scalar u(x);
-  const Scalar d = df(u);
-  if (value_of(d) != 0.0) u = u - f(u) / d;
-  return u;
-}
-
 /// Effective degree after dropping leading coefficients negligible against the others.
 template <class Scalar, int N>
 int effective_degree(const Poly<Scalar, N>& f) {
@@ -116,16 +90,117 @@ int effective_degree(const Poly<Scalar, N>& f) {
   return n;
 }
 
-template <class Scalar, int N>
-Poly<Scalar, N> truncated(const Poly<Scalar, N>& f, int degree) {
-  Poly<Scalar, N> r = f;
-  for (int k = degree + 1; k <= N; ++k) r.c[k] = Scalar(0);
-  return r;
+/// A root in double precision: real, or one of a complex-conjugate pair (im > 0).
+struct RawRoot {
+  double re = 0, im = 0;
+};
+using RawRoots = StaticVector<RawRoot, 4>;
+
+/// Roots of x^2 + b x + c.
+inline void monic_quadratic(double b, double c, RawRoots& out) {
+  const double disc = 0.25 * b * b - c;
+  if (disc >= 0) {
+    const double r = std::sqrt(disc);
+    const double q = b >= 0 ? -0.5 * b - r : -0.5 * b + r;  // no cancellation
+    out.push_back({q, 0});
+    out.push_back({q != 0 ? c / q : 0.0, 0});
+  } else {
+    out.push_back({-0.5 * b, std::sqrt(-disc)});
+  }
 }
 
-}  // namespace detail
+/// Largest real root of x^3 + a x^2 + b x + c (Cardano, trigonometric form for three real
+/// roots), and all roots.
+inline double monic_cubic(double a, double b, double c, RawRoots* all) {
+  const double a3 = a / 3.0;
+  const double p = b - a * a3, q = 2.0 * a3 * a3 * a3 - a3 * b + c;  // t^3 + p t + q, x = t - a/3
+  const double disc = 0.25 * q * q + p * p * p / 27.0;
+  double largest;
+  if (disc <= 0 && p < 0) {
+    const double m = 2.0 * std::sqrt(-p / 3.0);
+    const double arg = std::max(-1.0, std::min(1.0, 3.0 * q / (p * m)));
+    const double th = std::acos(arg) / 3.0;
+    const double t0 = m * std::cos(th), t1 = m * std::cos(th - 2.0943951023931957), t2 = m * std::cos(th - 4.1887902047863905);
+    largest = std::max(t0, std::max(t1, t2)) - a3;
+    if (all) {
+      all->push_back({t0 - a3, 0});
+      all->push_back({t1 - a3, 0});
+      all->push_back({t2 - a3, 0});
+    }
+  } else {
+    const double sq = std::sqrt(std::max(0.0, disc));
+    const double u = std::cbrt(-0.5 * q + sq), v = std::cbrt(-0.5 * q - sq);
+    largest = u + v - a3;
+    if (all) {
+      all->push_back({largest, 0});
+      all->push_back({-0.5 * (u + v) - a3, 0.8660254037844386 * std::abs(u - v)});
+    }
+  }
+  return largest;
+}
 
-namespace detail {
+/// Roots of x^4 + a x^3 + b x^2 + c x + d (Ferrari: the depressed quartic split into two
+/// quadratics by a positive root of its resolvent cubic).
+inline void monic_quartic(double a, double b, double c, double d, RawRoots& out) {
+  const double a4 = 0.25 * a;
+  const double p = b - 6.0 * a4 * a4, q = c - 2.0 * b * a4 + 8.0 * a4 * a4 * a4,
+               r = d - c * a4 + b * a4 * a4 - 3.0 * a4 * a4 * a4 * a4;
+  RawRoots y;
+  if (std::abs(q) <= 1e-14 * (std::abs(p) * std::sqrt(std::abs(p)) + std::sqrt(std::abs(r)) * std::sqrt(std::sqrt(std::abs(r))) + 1e-300)) {
+    RawRoots z;  // biquadratic: y^2 = z
+    monic_quadratic(p, r, z);
+    for (const RawRoot& zr : z) {
+      if (zr.im == 0) {
+        if (zr.re >= 0) {
+          y.push_back({std::sqrt(zr.re), 0});
+          y.push_back({-std::sqrt(zr.re), 0});
+        } else {
+          y.push_back({0, std::sqrt(-zr.re)});
+        }
+      } else {  // complex z: both square roots, one of each conjugate pair
+        const double mod = std::hypot(zr.re, zr.im);
+        const double re = std::sqrt(0.5 * (mod + zr.re)), im = std::sqrt(0.5 * (mod - zr.re));
+        y.push_back({re, im});
+        y.push_back({-re, im});
+      }
+    }
+  } else {
+    // Resolvent m^3 + p m^2 + (p^2/4 - r) m - q^2/8 = 0 has a positive root.
+    double m = monic_cubic(p, 0.25 * p * p - r, -0.125 * q * q, nullptr);
+    for (int it = 0; it < 3; ++it) {  // polish
+      const double f = ((m + p) * m + 0.25 * p * p - r) * m - 0.125 * q * q;
+      const double df = (3.0 * m + 2.0 * p) * m + 0.25 * p * p - r;
+      if (df == 0) break;
+      m -= f / df;
+    }
+    m = std::max(m, 1e-300);
+    const double s = std::sqrt(2.0 * m), t = q / (2.0 * s);
+    monic_quadratic(s, 0.5 * p + m - t, y);
+    monic_quadratic(-s, 0.5 * p + m + t, y);
+  }
+  for (const RawRoot& v : y) out.push_back({v.re - a4, v.im});
+}
+
+/// Newton polish of a real root in double, then one step in Scalar arithmetic, which
+/// carries derivatives (implicit function theorem).
+template <class Scalar>
+Scalar polish(const Poly4<Scalar>& f, const Poly4<Scalar>& df, double x) {
+  double c[5], d[4];
+  for (int k = 0; k < 5; ++k) c[k] = value_of(f.c[k]);
+  for (int k = 0; k < 4; ++k) d[k] = value_of(df.c[k]);
+  for (int it = 0; it < 3; ++it) {
+    const double fx = (((c[4] * x + c[3]) * x + c[2]) * x + c[1]) * x + c[0];
+    const double dx = ((d[3] * x + d[2]) * x + d[1]) * x + d[0];
+    if (dx == 0 || fx == 0) break;
+    const double step = fx / dx;
+    x -= step;
+    if (std::abs(step) <= 1e-15 * (1 + std::abs(x))) break;
+  }
+  Scalar u(x);
+  const Scalar du = df(u);
+  if (value_of(du) != 0.0) u = u - f(u) / du;
+  return u;
+}
 
 /// Derivative kept at formal degree four.
 template <class Scalar>
@@ -135,81 +210,40 @@ Poly4<Scalar> derivative4(const Poly4<Scalar>& f) {
   return d;
 }
 
-template <class Scalar>
-void roots_of_degree(const Poly4<Scalar>& f, int n, PolyRoots<Scalar>& roots, double band) {
-  roots.clear();
-  if (n == 0) return;  // constant: no roots (identically zero is the caller's degenerate case)
-  const Poly4<Scalar> df = derivative4(f);
-  if (n == 1) {
-    roots.push_back({-f.c[0] / f.c[1], false});
-    return;
-  }
-  if (n == 2) {
-    // Stable quadratic formula; a non-crossing vertex within the band is a near miss.
-    using std::sqrt;
-    const Scalar a = f.c[2], b = f.c[1], c = f.c[0];
-    const Scalar disc = b * b - Scalar(4) * a * c;
-    if (value_of(disc) >= 0) {
-      const Scalar sq = sqrt(disc);
-      const Scalar q = value_of(b) >= 0 ? -(b + sq) / Scalar(2) : -(b - sq) / Scalar(2);
-      Scalar r1 = q / a;
-      Scalar r2 = value_of(q) != 0.0 ? c / q : r1;
-      if (value_of(r1) > value_of(r2)) std::swap(r1, r2);
-      roots.push_back({r1, false});
-      roots.push_back({r2, false});
-    } else {
-      const Scalar v = -b / (Scalar(2) * a);
-      if (std::abs(value_of(f(v))) <= std::abs(value_of(a)) * band * band) roots.push_back({v, true});
-    }
-    return;
-  }
-  // Degree 3 or 4: critical points from the derivative, then one root per monotone interval.
-  PolyRoots<Scalar> crit;
-  roots_of_degree(df, n - 1, crit, 0.0);
-  StaticVector<double, 8> breaks;
-  for (const auto& r : crit) breaks.push_back(value_of(r.u));
-  std::sort(breaks.begin(), breaks.end());
-  double bound = 0;  // Cauchy bound on the roots
-  for (int k = 0; k < n; ++k) bound = std::max(bound, std::abs(value_of(f.c[k]) / value_of(f.c[n])));
-  bound += 1.0;
-  StaticVector<double, 8> pts;
-  pts.push_back(-bound);
-  for (double b : breaks)
-    if (b > -bound && b < bound) pts.push_back(b);
-  pts.push_back(bound);
-  for (std::size_t k = 0; k + 1 < pts.size(); ++k) {
-    const double lo = pts[k], hi = pts[k + 1];
-    const double flo = value_of(f(Scalar(lo))), fhi = value_of(f(Scalar(hi)));
-    if (flo == 0.0) {
-      if (k == 0) roots.push_back({Scalar(lo), false});
-      continue;
-    }
-    if (fhi == 0.0) {
-      roots.push_back({Scalar(hi), false});
-      continue;
-    }
-    if ((flo < 0) != (fhi < 0)) roots.push_back({monotone_root(f, df, lo, hi, flo), false});
-  }
-  if (band > 0) {
-    const Poly4<Scalar> d2 = derivative4(df);
-    for (double b : breaks) {
-      const double fb = value_of(f(Scalar(b))), f2 = value_of(d2(Scalar(b)));
-      if (fb * f2 > 0 && std::abs(fb) <= 0.5 * std::abs(f2) * band * band) roots.push_back({Scalar(b), true});
-    }
-  }
-}
-
 }  // namespace detail
 
-/// Real roots of f (formal degree N <= 4) in ascending order, then the near misses: each
-/// critical point c where |f| has a local minimum that does not reach zero and
-/// |f(c)| <= 0.5 |f''(c)| band^2 (band in units of u; 0 disables them).
+/// Real roots of f (formal degree N <= 4, effective degree after dropping negligible
+/// leading coefficients), ascending, then its near misses: complex-conjugate pairs whose
+/// imaginary part is within sqrt(band) give their real part: a tangency that noise pushed
+/// apart by a distance d splits into a pair with imaginary part of order sqrt(d), so `band`
+/// is that distance in units of u (0 disables them; callers verify each candidate). Closed form (Ferrari, Cardano) in double, each
+/// root polished by Newton on f.
 template <class Scalar, int N>
-void real_roots(const Poly<Scalar, N>& f, PolyRoots<Scalar>& roots, double band = 0.0) {
+void real_roots(const Poly<Scalar, N>& f_in, PolyRoots<Scalar>& roots, double band = 0.0) {
   static_assert(N >= 1 && N <= 4, "degree 1..4");
-  const Poly4<Scalar> f4 = widen<4>(f);
-  const int n = detail::effective_degree(f4);
-  detail::roots_of_degree(detail::truncated(f4, n), n, roots, band);
+  roots.clear();
+  const Poly4<Scalar> f = widen<4>(f_in);
+  const int n = detail::effective_degree(f);
+  if (n == 0) return;  // constant: no roots (identically zero is the caller's degenerate case)
+  const double lead = value_of(f.c[n]);
+  double k[4] = {0, 0, 0, 0};
+  for (int i = 0; i < n; ++i) k[i] = value_of(f.c[i]) / lead;
+  detail::RawRoots raw;
+  switch (n) {
+    case 1: raw.push_back({-k[0], 0}); break;
+    case 2: detail::monic_quadratic(k[1], k[0], raw); break;
+    case 3: detail::monic_cubic(k[2], k[1], k[0], &raw); break;
+    default: detail::monic_quartic(k[3], k[2], k[1], k[0], raw); break;
+  }
+  const Poly4<Scalar> df = detail::derivative4(f);
+  StaticVector<double, 4> reals;
+  for (const auto& r : raw)
+    if (r.im == 0) reals.push_back(r.re);
+  std::sort(reals.begin(), reals.end());
+  for (double x : reals) roots.push_back({detail::polish(f, df, x), false});
+  if (band > 0)
+    for (const auto& r : raw)
+      if (r.im > 0 && r.im <= std::sqrt(band)) roots.push_back({Scalar(r.re), true});
 }
 
 }  // namespace parakin

@@ -23,8 +23,9 @@ namespace parakin {
 template <class Scalar>
 struct FdpOptions {
   /// Largest RMS platform edge-length error (model unit) of an assembly that is accepted:
-  /// set it from the sensor noise (see miss_tolerance_for_noise).
-  Scalar miss_tolerance = Scalar(1e3 * value_of(Constants<Scalar>::tiny()));
+  /// set it from the sensor noise (see miss_tolerance_for_noise). Negative: automatic, ten
+  /// times the exact-agreement level (Constants::agreement() times Data::length_scale).
+  Scalar miss_tolerance{-1};
   /// Drop modes whose solved joints are outside the joint limits.
   bool apply_joint_limits = true;
 };
@@ -49,6 +50,7 @@ struct FdpContext {
   FdpResult<Scalar>& result;
   Tolerance tol;
   double exact;  ///< residual below which an assembly counts as exact
+  std::array<Vector3<Scalar>, 3> sensed_end;  ///< branch ends of the fully sensed branches
 };
 
 template <class Scalar>
@@ -62,7 +64,8 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss) {
     }
   }
   std::array<Vector3<Scalar>, 3> p;
-  for (int i = 0; i < 3; ++i) p[i] = branch_end(c.model, c.data, i, q[i]);
+  for (int i = 0; i < 3; ++i)
+    p[i] = sensed_count(c.sensed, i) == 3 ? c.sensed_end[i] : branch_end(c.model, c.data, i, q[i]);
   const auto rms_edge = [&]() {
     using std::sqrt;
     const Scalar e0 = (p[1] - p[2]).norm() - c.data.edge[0], e1 = (p[0] - p[2]).norm() - c.data.edge[1],
@@ -75,13 +78,13 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss) {
     for (int i = 0; i < 3; ++i) p[i] = branch_end(c.model, c.data, i, q[i]);
     residual = rms_edge();
   }
-  if (!(value_of(residual) <= value_of(c.options.miss_tolerance))) return;
+  if (!(value_of(residual) <= c.tol.miss)) return;
   if (c.options.apply_joint_limits) {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
         if (!c.sensed[i][j] && !branches[i].joints[j].within_limits(q[i][j], Scalar(1e-9))) return;
   }
-  const double merge = value_of(c.options.miss_tolerance) + c.exact;
+  const double merge = c.tol.miss + c.exact;
   for (const auto& s : c.result.solutions) {
     double d = 0;
     for (int i = 0; i < 3; ++i) d = std::max(d, value_of((s.points[i] - p[i]).norm()));
@@ -163,14 +166,16 @@ void fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scal
     for (int b = a + 1; b < 3; ++b)
       if (sensed_count(sensed, order[b]) > sensed_count(sensed, order[a])) std::swap(order[a], order[b]);
   const int i = order[0], j = order[1], k = order[2];
-  detail::FdpContext<Scalar> c{model, data, sensed, options, result, Tolerance{}, 0.0};
+  detail::FdpContext<Scalar> c{model, data, sensed, options, result, Tolerance{}, 0.0, {}};
+  for (int b = 0; b < 3; ++b)
+    if (sensed_count(sensed, b) == 3) c.sensed_end[b] = branch_end(model, data, b, q0[b]);
   c.tol.zero = 1e-1 * value_of(Constants<Scalar>::tiny()) * data.length_scale;
-  c.tol.miss = value_of(options.miss_tolerance);
-  c.exact = value_of(Constants<Scalar>::tiny()) * data.length_scale;
+  c.exact = Constants<Scalar>::agreement() * data.length_scale;
+  c.tol.miss = value_of(options.miss_tolerance) < 0 ? 10 * c.exact : value_of(options.miss_tolerance);
 
-  const Vector3<Scalar> p_i = branch_end(model, data, i, q0[i]);
+  const Vector3<Scalar>& p_i = c.sensed_end[i];
   if (sensed_count(sensed, j) == 3) {
-    detail::solve_third(c, i, j, k, q0, p_i, branch_end(model, data, j, q0[j]), false);
+    detail::solve_third(c, i, j, k, q0, p_i, c.sensed_end[j], false);
   } else {
     Locus<Scalar> Lj;
     branch_locus(model, data, j, q0[j], sensed[j], Lj, c.tol.zero);

@@ -38,13 +38,26 @@ void branch_frames(const Model<Scalar>& model, const Data<Scalar>& data, int i,
   for (int j = 0; j < 3; ++j) frames[j + 1] = frames[j] * joint_transform(model, data, i, j, q[j]);
 }
 
-/// Spherical centre p_i of branch i in F0 for joint values q.
+/// Spherical centre p_i of branch i in F0 for joint values q (the joint transforms applied
+/// to the point from the distal end, which needs no frame products).
 template <class Scalar>
 Vector3<Scalar> branch_end(const Model<Scalar>& model, const Data<Scalar>& data, int i,
                            const Vector3<Scalar>& q) {
-  std::array<Transform<Scalar>, 4> frames;
-  branch_frames(model, data, i, q, frames);
-  return frames[3] * model.branches[i].centre_3;
+  using std::cos;
+  using std::sin;
+  Vector3<Scalar> x = model.branches[i].centre_3;
+  for (int j = 2; j >= 0; --j) {
+    const Joint<Scalar>& jt = model.branches[i].joints[j];
+    const auto& jd = data.joints[i][j];
+    const Vector3<Scalar> y = jd.post * x;
+    if (jt.type == JointType::revolute) {
+      const Scalar c = cos(jt.theta + q[j]), s = sin(jt.theta + q[j]);
+      x = Vector3<Scalar>(c * y.x() - s * y.y(), s * y.x() + c * y.y(), y.z());
+    } else {
+      x = jd.pre * y + jd.pre.col(2) * (jt.d + q[j]);
+    }
+  }
+  return data.T_0B[i] * x;
 }
 
 /// Canonical frame of three points (eqs. 2.1-2.4): origin at the centroid, x along p1->p2,

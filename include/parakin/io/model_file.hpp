@@ -1,0 +1,56 @@
+#pragma once
+/// Model files: a `Model<double>` as YAML (format: docs/model-file.md, `version: 1`).
+///
+/// Setup-time code (allocates, throws): never call it from the loop. Every failure is a
+/// `ModelFileError` whose message is one line, `FILE:LINE: KEY: REASON`, e.g.
+///   models/rsi.yaml:14: branches[1].joints[2].alpha: not a number ("1.5x")
+/// Reading is strict: a missing required key, an unknown key (a typo), a value of the wrong
+/// type, a non-finite number, a sequence of the wrong length, a duplicate key or branch
+/// name, an unknown joint type and an unsupported unit or angle unit are all errors.
+/// `format_model` writes every field with the shortest decimal that reads back to the same
+/// double, so format -> parse is the identity on every model it accepts.
+///
+/// Built-in models (`builtin_model`, parakin/model/builtin.hpp) are separate: a file is
+/// loaded only by path, a built-in only by name.
+
+#include <stdexcept>
+#include <string>
+
+#include "parakin/model/model.hpp"
+
+namespace parakin {
+
+/// A model file could not be read, parsed, validated or written.
+class ModelFileError : public std::runtime_error {
+ public:
+  /// `line` is 1-based, 0 when no line applies (e.g. the file cannot be opened); `key` is
+  /// the key path (`branches[1].joints[2].alpha`), empty for the whole document.
+  ModelFileError(std::string source, int line, std::string key, std::string reason);
+
+  const std::string& source() const { return source_; }
+  int line() const { return line_; }
+  const std::string& key() const { return key_; }
+  const std::string& reason() const { return reason_; }
+
+ private:
+  std::string source_, key_, reason_;
+  int line_;
+};
+
+/// Reads and validates the model file at `path`.
+Model<double> load_model_file(const std::string& path);
+
+/// Parses model-file text; `source_name` (usually the path) is the file named in errors.
+Model<double> parse_model(const std::string& yaml_text, const std::string& source_name);
+
+/// The model-file text of `model`. Infinite joint limits are written as `.inf` / `-.inf`;
+/// T_PE as `rpy` when that reproduces its rotation matrix exactly, else as `rotation`.
+std::string format_model(const Model<double>& model);
+
+/// Writes `format_model(model)` to `path` atomically: the text is first checked to read back
+/// (a model with non-finite parameters is refused), written to a temporary file in the same
+/// directory, flushed with fsync and renamed over `path`, so `path` is either the old file
+/// or the complete new one. An existing file's permissions are kept.
+void save_model_file(const Model<double>& model, const std::string& path);
+
+}  // namespace parakin

@@ -1,0 +1,20 @@
+#pragma once
+/// Umbrella header of parakin::core: every public header of the Eigen-only layers
+/// (core, geometry, model, kinematics). Model files (parakin/io/) need parakin::io and
+/// yaml-cpp and are not included here. The ctest `umbrella_header_complete` fails when a
+/// header under those directories is missing from this list.
+
+#include "parakin/core/scalar.hpp"
+#include "parakin/core/static_vector.hpp"
+
+#include "parakin/geometry/curve.hpp"
+#include "parakin/geometry/intersect.hpp"
+#include "parakin/geometry/polynomial.hpp"
+#include "parakin/geometry/transform.hpp"
+
+#include "parakin/model/builtin.hpp"
+#include "parakin/model/model.hpp"
+
+#include "parakin/kinematics/forward.hpp"
+#include "parakin/kinematics/newton.hpp"
+#include "parakin/kinematics/solution.hpp"
