@@ -1,1 +1,10 @@
 # Command-line tools.
+
+# parakin: fdp / ik / model on JSON lines (docs/cli.md).
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_executable(parakin parakin/main.cpp)
+target_link_libraries(parakin PRIVATE
+  parakin::io parakin::core CLI11::CLI11 nlohmann_json::nlohmann_json parakin_warnings)
+target_compile_definitions(parakin PRIVATE PARAKIN_VERSION="${PROJECT_VERSION}")

@@ -1,1 +1,19 @@
 # Compiled targets (parakin::io: model files).
+
+# parakin::io — model files (YAML, docs/model-file.md). yaml-cpp stays private: the public
+# header include/parakin/io/model_file.hpp does not include it.
+find_package(yaml-cpp REQUIRED)
+if(TARGET yaml-cpp::yaml-cpp)
+  set(PARAKIN_YAML_CPP_TARGET yaml-cpp::yaml-cpp)
+else()
+  set(PARAKIN_YAML_CPP_TARGET yaml-cpp)  # yaml-cpp < 0.8
+endif()
+
+add_library(parakin_io io/model_file.cpp)
+add_library(parakin::io ALIAS parakin_io)
+target_link_libraries(parakin_io
+  PUBLIC parakin::core
+  PRIVATE ${PARAKIN_YAML_CPP_TARGET} parakin_warnings)
+set_target_properties(parakin_io PROPERTIES
+  EXPORT_NAME io
+  POSITION_INDEPENDENT_CODE ON)

@@ -1,3 +1,20 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 add_subdirectory(unit)
+
+# Benchmarks: only when the directory exists and Google Benchmark is installed.
+if(PARAKIN_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  else()
+    message(STATUS "parakin: Google Benchmark not found, test/bench skipped")
+  endif()
+endif()
+
+add_subdirectory(compile)    # core_headers_strict, umbrella_header_complete
+add_subdirectory(firmware)   # firmware_arm_size
+if(PARAKIN_INSTALL)
+  add_subdirectory(packaging)  # packaging
+endif()
+add_subdirectory(cli)          # cli_* (the parakin tool; needs PARAKIN_BUILD_APPS)

@@ -15,6 +15,9 @@
 #include "parakin/model/builtin.hpp"
 #include "parakin/model/model.hpp"
 
+#include "parakin/kinematics/fdp.hpp"
 #include "parakin/kinematics/forward.hpp"
+#include "parakin/kinematics/inverse.hpp"
+#include "parakin/kinematics/locus.hpp"
 #include "parakin/kinematics/newton.hpp"
 #include "parakin/kinematics/solution.hpp"

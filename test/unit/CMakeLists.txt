@@ -8,3 +8,19 @@ function(parakin_add_test name)
 endfunction()
 
 parakin_add_test(test_forward)
+parakin_add_test(test_newton)
+
+if(TARGET parakin::io)
+  parakin_add_test(test_model_file LIBS parakin::io)
+  target_compile_definitions(test_model_file PRIVATE PARAKIN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+endif()
+
+# Closed-form FDP property suite and its no-allocation proof (test/support: generators,
+# dense-scan reference solver). The ceres::Jet instantiation only where Ceres is installed.
+parakin_add_test(test_fdp_properties)
+find_package(Ceres QUIET)
+if(Ceres_FOUND)
+  target_compile_definitions(test_fdp_properties PRIVATE PARAKIN_TEST_HAVE_CERES)
+  target_link_libraries(test_fdp_properties PRIVATE Ceres::ceres)
+endif()
+parakin_add_test(test_fdp_noalloc)

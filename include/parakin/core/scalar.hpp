@@ -28,7 +28,7 @@ struct Constants {
   static Scalar epsilon() { return Scalar(std::numeric_limits<double>::epsilon()); }
   static Scalar tiny() { return Scalar(1e-9); }
   /// Relative disagreement of lengths below which measured data count as exactly consistent.
-  static double agreement() { return 1e-7; }
+  static double agreement() { return 1e-9; }
   static Scalar pi() { return Scalar(3.14159265358979323846); }
   static Scalar infinity() { return Scalar(std::numeric_limits<double>::infinity()); }
 };
@@ -45,7 +45,7 @@ struct Constants<float> {
 /// The plain value of a scalar (the `.a` part of a ceres::Jet); used only for decisions
 /// (branching, tolerances), never in the arithmetic that carries derivatives.
 inline double value_of(double x) { return x; }
-inline float value_of(float x) { return x; }
+inline double value_of(float x) { return x; }
 template <class Jet>
 auto value_of(const Jet& x) -> decltype(value_of(x.a)) {
   return value_of(x.a);

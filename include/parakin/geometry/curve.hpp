@@ -5,6 +5,8 @@
 /// w = 1 + u^2; a line by its own parameter, w = 1. On either, (a.x + b) w and |x - o|^2 w
 /// are polynomials of degree two in u, so products of two of them are quartics.
 
+#include <tuple>
+
 #include "parakin/geometry/polynomial.hpp"
 #include "parakin/geometry/transform.hpp"
 
@@ -89,7 +91,7 @@ class Curve {
   bool lies_in_plane(const Vector3<Scalar>& p, const Vector3<Scalar>& n, double zero) const {
     if (std::abs(value_of(n.dot(c_ - p))) > zero) return false;
     if (circle_) return value_of(n.cross(as_circle_.normal()).norm() * as_circle_.radius) <= zero;
-    return std::abs(value_of(n.dot(e1_))) <= 1e-9;
+    return std::abs(value_of(n.dot(e1_))) <= parallel_tolerance<Scalar>();
   }
   /// The same circle with its half-angle origin moved by `delta`.
   Curve rotated(const Scalar& delta) const {
@@ -152,14 +154,15 @@ class Curve {
 template <class Scalar, class Equation>
 Curve<Scalar> roots_on_curve(const Curve<Scalar>& curve, Equation&& equation, PolyRoots<Scalar>& roots,
                              double band) {
-  auto poly = widen<4>(equation(curve));
+  auto poly = equation(curve);
+  constexpr int N = int(std::tuple_size<decltype(poly.c)>::value) - 1;  // the formal degree
   Curve<Scalar> used = curve;
   if (curve.is_circle()) {
-    const double lead = std::abs(value_of(poly.c[detail::effective_degree(poly) == 0 ? 0 : 4]));
+    const double lead = std::abs(value_of(poly.c[N]));
     if (lead < 1e-3 * poly.scale()) {
       const Curve<Scalar> turned = curve.rotated(Scalar(Constants<double>::pi() / 2));
-      auto poly2 = widen<4>(equation(turned));
-      if (std::abs(value_of(poly2.c[4])) * poly.scale() > lead * poly2.scale()) {
+      const auto poly2 = equation(turned);
+      if (std::abs(value_of(poly2.c[N])) * poly.scale() > lead * poly2.scale()) {
         poly = poly2;
         used = turned;
       }

@@ -76,7 +76,7 @@ struct Torus {
   Vector3<Scalar> axis_foot() const {
     const Vector3<Scalar> n = generator.normal(), w0 = axis_point - generator.centre;
     const Scalar b = axis.dot(n), denom = Scalar(1) - b * b;
-    if (value_of(denom) <= 1e-18) return axis_point + axis * axis.dot(generator.centre - axis_point);
+    if (value_of(denom) <= square(parallel_tolerance<Scalar>())) return axis_point + axis * axis.dot(generator.centre - axis_point);
     const Scalar lambda = (b * n.dot(w0) - axis.dot(w0)) / denom;
     return axis_point + lambda * axis;
   }
@@ -84,7 +84,7 @@ struct Torus {
     const Vector3<Scalar> n = generator.normal();
     const Vector3<Scalar> qo = generator.centre - axis_foot();
     const double offaxis = value_of((qo - n * n.dot(qo)).norm());
-    if (value_of(axis.cross(n).norm()) <= 1e-9) {
+    if (value_of(axis.cross(n).norm()) <= parallel_tolerance<Scalar>()) {
       return value_of((qo - axis * axis.dot(qo)).norm()) <= zero ? TorusKind::circle : TorusKind::ring;
     }
     if (value_of(generator.radius) <= zero) return TorusKind::circle;
@@ -106,8 +106,8 @@ struct Cylinder {
   CylinderKind kind(double zero) const {
     if (value_of(generator.radius) <= zero) return CylinderKind::line;
     const Vector3<Scalar> n = generator.normal();
-    if (std::abs(value_of(n.dot(direction))) <= 1e-9) return CylinderKind::planar;
-    return value_of(n.cross(direction).norm()) <= 1e-9 ? CylinderKind::right : CylinderKind::oblique;
+    if (std::abs(value_of(n.dot(direction))) <= parallel_tolerance<Scalar>()) return CylinderKind::planar;
+    return value_of(n.cross(direction).norm()) <= parallel_tolerance<Scalar>() ? CylinderKind::right : CylinderKind::oblique;
   }
 };
 
@@ -124,9 +124,9 @@ struct ConeFrustum {
 
   ConeKind kind(double zero) const {
     const Vector3<Scalar> qo = generator.point - axis_point;
-    const bool parallel = value_of(axis.cross(generator.direction).norm()) <= 1e-9;
+    const bool parallel = value_of(axis.cross(generator.direction).norm()) <= parallel_tolerance<Scalar>();
     if (parallel) return value_of((qo - axis * axis.dot(qo)).norm()) <= zero ? ConeKind::line : ConeKind::cylinder;
-    return std::abs(value_of(axis.dot(generator.direction))) <= 1e-9 ? ConeKind::ring : ConeKind::frustum;
+    return std::abs(value_of(axis.dot(generator.direction))) <= parallel_tolerance<Scalar>() ? ConeKind::ring : ConeKind::frustum;
   }
 };
 
@@ -154,6 +154,10 @@ struct Intersection {
 struct Tolerance {
   double miss = 0.0;
   double zero = 1e-12;
+  /// Candidates of a circle-circle or circle-line near miss are taken up to this multiple
+  /// of `miss`: the point found in the other's plane is not the closest approach, which the
+  /// caller's least-squares polish then finds.
+  double gate = 10.0;
 };
 
 namespace detail {
@@ -255,37 +259,71 @@ void intersect(const Curve<Scalar>& curve, const Sphere<Scalar>& sphere, Interse
   for (const auto& r : roots) detail::add_hit(curve, out, used.point(r.u), Scalar(0), Scalar(0), r.near_miss);
 }
 
-/// Curve and circle (B.2): through the line common to the two planes, or in the common
-/// plane when they coincide (two equal circles are degenerate). s1 = angle on the circle.
+namespace detail {
+
+/// Distance from x to a circle.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Intersection<Scalar>& out, const Tolerance& tol) {
+double distance_to_circle(const Vector3<Scalar>& x, const Circle<Scalar>& c) {
+  const Vector3<Scalar> d = x - c.centre, n = c.normal();
+  const double h = value_of(n.dot(d)), rho = value_of((d - n * n.dot(d)).norm());
+  return std::hypot(h, rho - value_of(c.radius));
+}
+
+/// Points of `curve` on a circle given as plane and sphere: the curve's roots on each,
+/// kept where they are within the gate of the circle. Both are taken because near a
+/// noise-separated meeting one or the other is ill-conditioned (planes nearly parallel, or
+/// nearly tangent spheres); a coplanar curve only meets the sphere, a curve on the sphere
+/// only the plane.
+template <class Scalar>
+void on_circle(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Intersection<Scalar>& cand,
+               const Tolerance& tol) {
   const Vector3<Scalar> n = circle.normal();
-  Intersection<Scalar> cand;
-  const bool coplanar = curve.lies_in_plane(circle.centre, n, tol.zero);
-  if (coplanar) {
-    intersect(curve, Sphere<Scalar>{circle.centre, circle.radius}, cand, tol);
-  } else {
-    intersect(curve, Plane<Scalar>{circle.centre, n}, cand, tol);
+  Intersection<Scalar> a, b;
+  intersect(curve, Plane<Scalar>{circle.centre, n}, a, tol);
+  intersect(curve, Sphere<Scalar>{circle.centre, circle.radius}, b, tol);
+  cand.clear();
+  if (a.degenerate && b.degenerate) {
+    cand.degenerate = true;
+    return;
   }
-  out.clear();
-  out.degenerate = cand.degenerate;
-  for (const auto& h : cand.hits) {
-    const Vector3<Scalar> d = h.point - circle.centre;
-    const double miss = coplanar ? 0.0 : std::abs(value_of(d.norm() - circle.radius));
-    if (miss > tol.miss + tol.zero) continue;
-    detail::add_hit(curve, out, h.point, circle.angle_of(h.point), Scalar(0), h.near_miss || miss > tol.zero);
+  const double gate = tol.gate * tol.miss + tol.zero, same = tol.miss + 1e3 * tol.zero;
+  for (const Intersection<Scalar>* set : {&a, &b}) {
+    if (set->degenerate) continue;
+    for (const Hit<Scalar>& h : set->hits) {
+      const double miss = distance_to_circle(h.point, circle);
+      if (miss > gate) continue;
+      bool duplicate = false;
+      for (const Hit<Scalar>& o : cand.hits) duplicate = duplicate || value_of((o.point - h.point).norm()) <= same;
+      if (duplicate) continue;
+      Hit<Scalar> k = h;
+      k.near_miss = h.near_miss || miss > tol.zero;
+      cand.hits.push_back(k);
+    }
   }
 }
 
-/// Circle and line (Table 2.1's C n L): the line meets the circle's plane once, or lies in
-/// it and meets the circle's sphere twice. s1 = line parameter. The query must be a circle.
+}  // namespace detail
+
+/// Curve and circle (B.2): the curve's points on the circle's plane and sphere, each kept
+/// within the gate (see on_circle); two equal circles are degenerate. s1 = angle on the circle.
+template <class Scalar>
+void intersect(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Intersection<Scalar>& out, const Tolerance& tol) {
+  Intersection<Scalar> cand;
+  detail::on_circle(curve, circle, cand, tol);
+  out.clear();
+  out.degenerate = cand.degenerate;
+  for (const auto& h : cand.hits) detail::add_hit(curve, out, h.point, circle.angle_of(h.point), Scalar(0), h.near_miss);
+}
+
+/// Circle and line (Table 2.1's C n L): the line's points on the circle's plane and sphere
+/// (see on_circle). s1 = line parameter. A line query meets a line at its closest point.
 template <class Scalar>
 void intersect(const Curve<Scalar>& curve, const Line<Scalar>& line, Intersection<Scalar>& out, const Tolerance& tol) {
   out.clear();
   if (!curve.is_circle()) {  // line and line: the closest point, if within the miss distance
     const Line<Scalar>& a = curve.line();
     const Scalar b = a.direction.dot(line.direction), denom = Scalar(1) - b * b;
-    if (value_of(denom) <= 1e-18) return;
+    if (value_of(denom) <= square(parallel_tolerance<Scalar>())) return;
     const Vector3<Scalar> w0 = a.point - line.point;
     const Scalar sa = (b * line.direction.dot(w0) - a.direction.dot(w0)) / denom;
     const Scalar sl = (line.direction.dot(w0) - b * a.direction.dot(w0)) / denom;
@@ -294,19 +332,11 @@ void intersect(const Curve<Scalar>& curve, const Line<Scalar>& line, Intersectio
       detail::add_hit(curve, out, a.at(sa), sl, Scalar(0), miss > tol.zero);
     return;
   }
-  const Circle<Scalar>& c = curve.circle();
-  const Curve<Scalar> as_curve(line);
   Intersection<Scalar> cand;
-  const bool in_plane = as_curve.lies_in_plane(c.centre, c.normal(), tol.zero);
-  if (in_plane) {
-    intersect(as_curve, Sphere<Scalar>{c.centre, c.radius}, cand, tol);
-  } else {
-    intersect(as_curve, Plane<Scalar>{c.centre, c.normal()}, cand, tol);
-  }
+  detail::on_circle(Curve<Scalar>(line), curve.circle(), cand, tol);
   for (const auto& h : cand.hits) {
-    const double miss = in_plane ? 0.0 : std::abs(value_of((h.point - c.centre).norm() - c.radius));
-    if (miss > tol.miss + tol.zero || !detail::within(h.t, line.lower, line.upper, tol.miss + tol.zero)) continue;
-    detail::add_hit(curve, out, h.point, h.t, Scalar(0), h.near_miss || miss > tol.zero);
+    if (!detail::within(h.t, line.lower, line.upper, tol.miss + tol.zero)) continue;
+    detail::add_hit(curve, out, h.point, h.t, Scalar(0), h.near_miss);
   }
 }
 
@@ -330,7 +360,7 @@ template <class Scalar>
 void intersect(const Curve<Scalar>& curve, const Parallelogram<Scalar>& pg, Intersection<Scalar>& out, const Tolerance& tol) {
   const Vector3<Scalar> nc = pg.d1.cross(pg.d2);
   out.clear();
-  if (value_of(nc.norm()) <= 1e-9) {  // parallel sides: not a region (thesis 2.2.3, P-pairs (ii))
+  if (value_of(nc.norm()) <= parallel_tolerance<Scalar>()) {  // parallel sides: not a region (thesis 2.2.3, P-pairs (ii))
     out.degenerate = true;
     return;
   }

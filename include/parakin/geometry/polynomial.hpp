@@ -9,6 +9,13 @@
 
 namespace parakin {
 
+/// Sine of the angle below which two directions count as parallel (or perpendicular, for
+/// a cosine): what the scalar's round-off can still resolve.
+template <class Scalar>
+double parallel_tolerance() {
+  return value_of(Constants<Scalar>::tiny());
+}
+
 /// Coefficients c[0] + c[1] u + ... + c[N] u^N.
 template <class Scalar, int N>
 struct Poly {

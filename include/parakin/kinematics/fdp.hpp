@@ -49,7 +49,8 @@ struct FdpContext {
   const FdpOptions<Scalar>& options;
   FdpResult<Scalar>& result;
   Tolerance tol;
-  double exact;  ///< residual below which an assembly counts as exact
+  double exact;   ///< residual below which an assembly counts as exact (not approximate)
+  double polish;  ///< residual above which a candidate is refined by least squares
   std::array<Vector3<Scalar>, 3> sensed_end;  ///< branch ends of the fully sensed branches
 };
 
@@ -73,8 +74,8 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss) {
     return sqrt((e0 * e0 + e1 * e1 + e2 * e2) / Scalar(3));
   };
   Scalar residual = rms_edge();
-  if (near_miss || value_of(residual) > c.exact) {
-    residual = refine_unsensed(c.model, c.data, c.sensed, q, 8, 1e-13);
+  if (near_miss || value_of(residual) > c.polish) {
+    residual = refine_unsensed(c.model, c.data, c.sensed, q, 12, Scalar(1e-13));
     for (int i = 0; i < 3; ++i) p[i] = branch_end(c.model, c.data, i, q[i]);
     residual = rms_edge();
   }
@@ -95,7 +96,7 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss) {
   s.joints = q;
   s.pose = platform_from_points(c.data, p);
   s.approximate = value_of(residual) > c.exact;
-  s.residual = s.approximate ? residual : Scalar(0);
+  s.residual = residual;
   c.result.solutions.push_back(s);
 }
 
@@ -166,11 +167,12 @@ void fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scal
     for (int b = a + 1; b < 3; ++b)
       if (sensed_count(sensed, order[b]) > sensed_count(sensed, order[a])) std::swap(order[a], order[b]);
   const int i = order[0], j = order[1], k = order[2];
-  detail::FdpContext<Scalar> c{model, data, sensed, options, result, Tolerance{}, 0.0, {}};
+  detail::FdpContext<Scalar> c{model, data, sensed, options, result, Tolerance{}, 0.0, 0.0, {}};
   for (int b = 0; b < 3; ++b)
     if (sensed_count(sensed, b) == 3) c.sensed_end[b] = branch_end(model, data, b, q0[b]);
   c.tol.zero = 1e-1 * value_of(Constants<Scalar>::tiny()) * data.length_scale;
   c.exact = Constants<Scalar>::agreement() * data.length_scale;
+  c.polish = 1e3 * value_of(Constants<Scalar>::epsilon()) * data.length_scale;
   c.tol.miss = value_of(options.miss_tolerance) < 0 ? 10 * c.exact : value_of(options.miss_tolerance);
 
   const Vector3<Scalar>& p_i = c.sensed_end[i];

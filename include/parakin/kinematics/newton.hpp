@@ -59,6 +59,7 @@ struct Unknowns {
   int n = 0;
   std::array<int, 9> branch{}, joint{};
   std::array<int, 3> per_branch{};
+  std::array<int, 3> first{{3, 3, 3}};  ///< first unsensed joint of each branch (3: none)
 };
 
 inline Unknowns unknowns_of(const Sensed& sensed) {
@@ -68,6 +69,7 @@ inline Unknowns unknowns_of(const Sensed& sensed) {
       if (sensed[i][j]) continue;
       u.branch[u.n] = i;
       u.joint[u.n] = j;
+      if (u.first[i] == 3) u.first[i] = j;
       ++u.n;
       ++u.per_branch[i];
     }
@@ -93,6 +95,15 @@ void eval_branch(const Model<Scalar>& model, const Data<Scalar>& data, int i, co
                  EdgeEval<Scalar>& ev) {
   branch_frames(model, data, i, q, ev.frames[i]);
   ev.p[i] = ev.frames[i][3] * model.branches[i].centre_3;
+}
+
+/// Re-evaluates branch i from joint `first` on: the frames before it hold only sensed joints.
+template <class Scalar>
+void eval_branch_from(const Model<Scalar>& model, const Data<Scalar>& data, int i, int first,
+                      const Vector3<Scalar>& q, EdgeEval<Scalar>& ev) {
+  auto& F = ev.frames[i];
+  for (int j = first; j < 3; ++j) F[j + 1] = F[j] * joint_transform(model, data, i, j, q[j]);
+  ev.p[i] = F[3] * model.branches[i].centre_3;
 }
 
 template <class Scalar>
@@ -156,17 +167,25 @@ Scalar rms_of(const Scalar& cost) {
   return value_of(cost) > 0 ? Scalar(sqrt(cost / Scalar(3))) : cost;
 }
 
-template <class Scalar>
-double round_off_floor() {
-  return 64.0 * double(value_of(Constants<Scalar>::epsilon()));
-}
-
 /// Largest platform edge (at least 1): the length scale of the round-off floor.
 template <class Scalar>
 double edge_scale(const Data<Scalar>& data) {
   return std::max({1.0, double(value_of(data.edge[0])), double(value_of(data.edge[1])),
                    double(value_of(data.edge[2]))});
 }
+
+/// Round-off floors: an edge error (model unit) and a step (rad or length) below which a
+/// scalar type cannot resolve more (about 9e-15 in and 4e-15 rad for double, 5e-6 in and
+/// 2e-6 rad for float, at the example's scale).
+template <class Scalar>
+double residual_floor(const Data<Scalar>& data) {
+  return 16 * double(value_of(Constants<Scalar>::epsilon())) * edge_scale(data);
+}
+template <class Scalar>
+double step_floor(double joint_magnitude) {
+  return 4 * double(value_of(Constants<Scalar>::epsilon())) * (1 + joint_magnitude);
+}
+
 
 /// Initial 1 / (relative damping): the first step is nearly Gauss-Newton, which converges
 /// fastest from a warm start and near tangencies; the gain ratio adds damping when needed.
@@ -200,11 +219,11 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
   // Levenberg-Marquardt with Marquardt's diagonal scaling and Nielsen's damping update
   // (as Ceres' TinySolver): near the solution it is Gauss-Newton; far from it, or where J
   // is nearly rank-deficient, the gain ratio rejects steps the linear model mispredicts
-  // (so the edge error never grows) and max|dq| is bounded (no jump across the workspace).
-  constexpr double kMaxStep = 0.5;  // rad (or length): bound on max|dq| of one step
+  // and adds damping, so the edge error never grows and the iterate stays local (fdp.hpp
+  // relies on that when it polishes a near-miss candidate).
   double radius = kInitialRadius;   // 1 / (relative damping)
   // An edge error at round-off: the iterate is an assembly to working precision.
-  const double floor_cost = square(round_off_floor<Scalar>() * edge_scale(data));
+  const double floor_cost = square(residual_floor(data));
   double nu = 2;
   Matrix3<Scalar> J = Matrix3<Scalar>::Zero(), JtJ = Matrix3<Scalar>::Zero();
   Vector3<Scalar> g = Vector3<Scalar>::Zero();  // J^T e: half the gradient of the cost e.e
@@ -235,23 +254,22 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
       nu *= 2;
       continue;
     }
-    double step = 0, scale = 1;
+    double step = 0, magnitude = 0;
     for (int m = 0; m < u.n; ++m) {
       step = std::max(step, double(abs(value_of(dq[m]))));
-      scale = std::max(scale, 1 + double(abs(value_of(q[u.branch[m]][u.joint[m]]))));
+      magnitude = std::max(magnitude, double(abs(value_of(q[u.branch[m]][u.joint[m]]))));
     }
     s.step = step;
-    if (step <= std::max(step_tolerance, round_off_floor<Scalar>() * scale)) {
+    if (step <= std::max(step_tolerance, step_floor<Scalar>(magnitude))) {
       s.step_converged = true;
       break;
     }
-    if (step > kMaxStep) dq *= Scalar(kMaxStep / step);
 
     EdgeEval<Scalar>& t = ev[1 - cur];
     Joints<Scalar> q_try = q;
     for (int m = 0; m < u.n; ++m) q_try[u.branch[m]][u.joint[m]] += dq[m];
     for (int i = 0; i < 3; ++i) {
-      if (u.per_branch[i] > 0) eval_branch(model, data, i, q_try[i], t);
+      if (u.per_branch[i] > 0) eval_branch_from(model, data, i, u.first[i], q_try[i], t);
     }
     eval_edges(data, t);
     // Gain ratio: actual over predicted decrease of e.e (linear model |e + J dq|^2).
@@ -371,7 +389,7 @@ bool newton_fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Join
   const NewtonSummary<Scalar> s = detail::refine(model, data, sensed, q, std::max(options.max_iterations, 0),
                                                  options.step_tolerance, &p);
   if (summary != nullptr) *summary = s;
-  const double floor = detail::round_off_floor<Scalar>() * detail::edge_scale(data);
+  const double floor = detail::residual_floor(data);
   const double residual = double(value_of(s.residual));
   if (!s.step_converged || !(residual <= std::max(options.residual_tolerance, floor))) return false;
   if (options.apply_limits && !detail::fit_limits(model, sensed, q)) return false;

@@ -46,7 +46,7 @@ struct FdpSolution {
   std::array<Vector3<Scalar>, 3> points;  ///< branch-end (spherical centre) points in F0
   Joints<Scalar> joints;                  ///< all joint values; unsensed ones solved
   /// Root-mean-square platform edge-length error of this assembly (model length unit):
-  /// 0 for an exact assembly, the closest-point miss for an approximate one.
+  /// round-off for an exact assembly, the closest-point miss for an approximate one.
   Scalar residual{0};
   bool approximate = false;  ///< the loci missed each other (noise); closest point returned
 };

@@ -1,0 +1,66 @@
+# Install rules and the exported CMake package `parakin` (namespace parakin::).
+#
+#   find_package(parakin 0.1 CONFIG REQUIRED)
+#   target_link_libraries(app PRIVATE parakin::core)   # Eigen only
+#   target_link_libraries(app PRIVATE parakin::io)     # model files (yaml-cpp), if built
+#
+# parakin::io and the `parakin` tool are installed only when their targets exist.
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+set(PARAKIN_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/parakin")
+
+# parakin::warnings is in the set only because compiled targets may link it privately;
+# it carries no options outside the build tree.
+set(_parakin_export_targets parakin_core parakin_warnings)
+set(PARAKIN_HAS_IO OFF)
+if(TARGET parakin_io)
+  set(PARAKIN_HAS_IO ON)
+  list(APPEND _parakin_export_targets parakin_io)
+  get_target_property(_parakin_io_export_name parakin_io EXPORT_NAME)
+  if(NOT _parakin_io_export_name)
+    set_target_properties(parakin_io PROPERTIES EXPORT_NAME io)
+  endif()
+endif()
+
+install(TARGETS ${_parakin_export_targets}
+  EXPORT parakinTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# Public headers. io/ goes only with the library that implements it.
+if(PARAKIN_HAS_IO)
+  install(DIRECTORY include/parakin DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+          FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
+else()
+  install(DIRECTORY include/parakin DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+          FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h" PATTERN "io" EXCLUDE)
+endif()
+
+if(TARGET parakin)
+  get_target_property(_parakin_app_type parakin TYPE)
+  if(_parakin_app_type STREQUAL "EXECUTABLE")
+    install(TARGETS parakin RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+endif()
+
+install(EXPORT parakinTargets
+  NAMESPACE parakin::
+  FILE parakinTargets.cmake
+  DESTINATION ${PARAKIN_CMAKE_DIR})
+
+configure_package_config_file(
+  ${CMAKE_CURRENT_LIST_DIR}/parakinConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/parakinConfig.cmake
+  INSTALL_DESTINATION ${PARAKIN_CMAKE_DIR})
+# 0.x: a minor release may break the API.
+write_basic_package_version_file(
+  ${CMAKE_CURRENT_BINARY_DIR}/parakinConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES
+  ${CMAKE_CURRENT_BINARY_DIR}/parakinConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/parakinConfigVersion.cmake
+  DESTINATION ${PARAKIN_CMAKE_DIR})

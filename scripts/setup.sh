@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Set up a Debian 12 machine for parakin and build it: installs the Debian packages that
+# are missing (apt-get, as root or through sudo), then configures and builds with the
+# `default` CMake preset (Release, Ninja, build/).
+#   scripts/setup.sh            # packages + configure + build
+#   PARAKIN_PRESET=debug scripts/setup.sh
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+preset=${PARAKIN_PRESET:-default}
+packages=(
+  cmake ninja-build g++ python3
+  libeigen3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
+  libceres-dev
+  gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if [[ "$(dpkg-query -W -f='${db:Status-Status}' "$p" 2>/dev/null)" != installed ]]; then
+    missing+=("$p")
+  fi
+done
+
+if (( ${#missing[@]} )); then
+  echo "setup: installing ${missing[*]}"
+  if (( EUID == 0 )); then
+    sudo=()
+  elif command -v sudo >/dev/null 2>&1; then
+    sudo=(sudo)
+  else
+    echo "setup: missing packages (${missing[*]}) and not root, no sudo" >&2
+    exit 1
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo[@]}" apt-get update
+  "${sudo[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
+else
+  echo "setup: all Debian packages present"
+fi
+
+cmake --preset "$preset"
+cmake --build --preset "$preset"

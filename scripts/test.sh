@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Set up, build and run every test (ctest, `default` preset unless PARAKIN_PRESET is set).
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+bash scripts/setup.sh
+ctest --preset "${PARAKIN_PRESET:-default}"

@@ -1,0 +1,570 @@
+// Model files (YAML): reader, writer and atomic save. Format: docs/model-file.md.
+
+#include "parakin/io/model_file.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+namespace parakin {
+
+namespace {
+
+std::string make_message(const std::string& source, int line, const std::string& key,
+                         const std::string& reason) {
+  std::string m = source.empty() ? std::string("<model>") : source;
+  if (line > 0) m += ":" + std::to_string(line);
+  m += ": ";
+  if (!key.empty()) m += key + ": ";
+  m += reason;
+  // One line, whatever the reason quotes.
+  std::replace(m.begin(), m.end(), '\n', ' ');
+  return m;
+}
+
+// ---------------------------------------------------------------------------------------
+// Numbers. Plain YAML 1.2 core-schema decimals and .inf/.nan; nothing locale-dependent.
+
+bool is_decimal(const std::string& s) {
+  std::size_t i = 0;
+  const std::size_t n = s.size();
+  if (i < n && (s[i] == '+' || s[i] == '-')) ++i;
+  std::size_t int_digits = 0, frac_digits = 0;
+  while (i < n && std::isdigit(static_cast<unsigned char>(s[i]))) ++i, ++int_digits;
+  if (i < n && s[i] == '.') {
+    ++i;
+    while (i < n && std::isdigit(static_cast<unsigned char>(s[i]))) ++i, ++frac_digits;
+  }
+  if (int_digits + frac_digits == 0) return false;
+  if (i < n && (s[i] == 'e' || s[i] == 'E')) {
+    ++i;
+    if (i < n && (s[i] == '+' || s[i] == '-')) ++i;
+    std::size_t exp_digits = 0;
+    while (i < n && std::isdigit(static_cast<unsigned char>(s[i]))) ++i, ++exp_digits;
+    if (exp_digits == 0) return false;
+  }
+  return i == n;
+}
+
+bool is_integer_text(const std::string& s) {
+  std::size_t i = (!s.empty() && (s[0] == '-' || s[0] == '+')) ? 1 : 0;
+  if (i == s.size()) return false;
+  for (; i < s.size(); ++i)
+    if (!std::isdigit(static_cast<unsigned char>(s[i]))) return false;
+  return true;
+}
+
+enum class NumberParse { ok, not_a_number, out_of_range };
+
+NumberParse parse_number(const std::string& s, double& out) {
+  static const char* const pos_inf[] = {".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF"};
+  static const char* const neg_inf[] = {"-.inf", "-.Inf", "-.INF"};
+  static const char* const nan[] = {".nan", ".NaN", ".NAN"};
+  for (const char* t : pos_inf)
+    if (s == t) return out = std::numeric_limits<double>::infinity(), NumberParse::ok;
+  for (const char* t : neg_inf)
+    if (s == t) return out = -std::numeric_limits<double>::infinity(), NumberParse::ok;
+  for (const char* t : nan)
+    if (s == t) return out = std::numeric_limits<double>::quiet_NaN(), NumberParse::ok;
+  if (!is_decimal(s)) return NumberParse::not_a_number;
+  const char* first = s.data();
+  const char* last = s.data() + s.size();
+  if (*first == '+') ++first;
+  const auto r = std::from_chars(first, last, out, std::chars_format::general);
+  if (r.ec == std::errc::result_out_of_range) return NumberParse::out_of_range;
+  if (r.ec != std::errc() || r.ptr != last) return NumberParse::not_a_number;
+  return NumberParse::ok;
+}
+
+/// Shortest decimal that reads back to exactly `x`; .inf / -.inf / .nan otherwise.
+std::string format_number(double x) {
+  if (std::isnan(x)) return ".nan";
+  if (std::isinf(x)) return x > 0 ? ".inf" : "-.inf";
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
+
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const unsigned char c = static_cast<unsigned char>(ch);
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      case '\r': out += "\\r"; break;
+      default:
+        if (c < 0x20 || c == 0x7f) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\x%02x", c);
+          out += buf;
+        } else {
+          out += ch;  // UTF-8 passes through
+        }
+    }
+  }
+  return out + "\"";
+}
+
+/// A scalar's text as it may appear in a message: quoted, at most 40 characters.
+std::string shown(const std::string& s) {
+  return s.size() <= 40 ? quoted(s) : quoted(s.substr(0, 37) + "...");
+}
+
+const char* kind_of(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Null: return "an empty value";
+    case YAML::NodeType::Sequence: return "a sequence";
+    case YAML::NodeType::Map: return "a mapping";
+    case YAML::NodeType::Scalar: return "a scalar";
+    case YAML::NodeType::Undefined: return "nothing";
+  }
+  return "nothing";
+}
+
+const char* unit_name(LengthUnit u) {
+  switch (u) {
+    case LengthUnit::inch: return "inch";
+    case LengthUnit::millimetre: return "millimetre";
+    case LengthUnit::metre: return "metre";
+  }
+  return "inch";
+}
+
+std::string at(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+std::string at(const std::string& path, std::size_t index) {
+  return path + "[" + std::to_string(index) + "]";
+}
+
+// ---------------------------------------------------------------------------------------
+// Reader: every check names the key path and the line of the offending node.
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void fail(const YAML::Node& node, int fallback_line, const std::string& key,
+                         const std::string& reason) const {
+    throw ModelFileError(source_, line_of(node, fallback_line), key, reason);
+  }
+
+  static int line_of(const YAML::Node& node, int fallback_line) {
+    if (!node.IsDefined()) return fallback_line;
+    const YAML::Mark m = node.Mark();
+    return m.is_null() ? fallback_line : m.line + 1;
+  }
+
+  /// `node` must be a mapping whose keys are distinct scalars among `allowed`.
+  void check_map(const YAML::Node& node, int fallback_line, const std::string& path,
+                 std::initializer_list<const char*> allowed) const {
+    if (!node.IsMap()) fail(node, fallback_line, path, std::string("expected a mapping, got ") + kind_of(node));
+    std::vector<std::string> seen;
+    for (const auto& kv : node) {
+      const int line = line_of(kv.first, line_of(node, fallback_line));
+      if (!kv.first.IsScalar()) fail(kv.first, line, path, "a key must be a plain name");
+      const std::string& k = kv.first.Scalar();
+      if (std::find(seen.begin(), seen.end(), k) != seen.end())
+        fail(kv.first, line, at(path, k), "duplicate key");
+      seen.push_back(k);
+      bool known = false;
+      for (const char* a : allowed) known = known || k == a;
+      if (!known) {
+        std::string expected;
+        for (const char* a : allowed) expected += (expected.empty() ? "" : ", ") + std::string(a);
+        fail(kv.first, line, at(path, k), "unknown key (expected one of: " + expected + ")");
+      }
+    }
+  }
+
+  /// map[key], which must be present and not empty.
+  YAML::Node require(const YAML::Node& map, int fallback_line, const std::string& path,
+                     const char* key) const {
+    const YAML::Node n = map[key];
+    if (!n.IsDefined()) fail(map, fallback_line, at(path, key), "missing key");
+    return n;
+  }
+
+  double number(const YAML::Node& n, int fallback_line, const std::string& path) const {
+    if (!n.IsScalar()) fail(n, fallback_line, path, std::string("not a number (got ") + kind_of(n) + ")");
+    if (n.Tag() == "!") fail(n, fallback_line, path, "not a number (quoted " + shown(n.Scalar()) + ")");
+    if (n.Tag() != "?" && n.Tag() != "tag:yaml.org,2002:float" && n.Tag() != "tag:yaml.org,2002:int")
+      fail(n, fallback_line, path, "not a number (tagged " + n.Tag() + ")");
+    double x = 0;
+    switch (parse_number(n.Scalar(), x)) {
+      case NumberParse::ok: return x;
+      case NumberParse::out_of_range: fail(n, fallback_line, path, "number out of range (" + n.Scalar() + ")");
+      case NumberParse::not_a_number: break;
+    }
+    fail(n, fallback_line, path, "not a number (" + shown(n.Scalar()) + ")");
+  }
+
+  double finite(const YAML::Node& n, int fallback_line, const std::string& path) const {
+    const double x = number(n, fallback_line, path);
+    if (!std::isfinite(x)) fail(n, fallback_line, path, "non-finite number (" + n.Scalar() + ")");
+    return x;
+  }
+
+  double finite_key(const YAML::Node& map, int line, const std::string& path, const char* key) const {
+    return finite(require(map, line, path, key), line, at(path, key));
+  }
+
+  std::string string(const YAML::Node& n, int fallback_line, const std::string& path) const {
+    if (!n.IsScalar()) fail(n, fallback_line, path, std::string("expected a string, got ") + kind_of(n));
+    return n.Scalar();
+  }
+
+  /// A sequence of exactly `count` elements.
+  void check_sequence(const YAML::Node& n, int fallback_line, const std::string& path,
+                      std::size_t count, const char* what) const {
+    if (!n.IsSequence())
+      fail(n, fallback_line, path, std::string("expected a sequence of ") + std::to_string(count) + " " +
+                                       what + ", got " + kind_of(n));
+    if (n.size() != count)
+      fail(n, fallback_line, path,
+           "wrong sequence length: expected " + std::to_string(count) + " " + what + ", got " +
+               std::to_string(n.size()));
+  }
+
+  Vector3<double> vector3(const YAML::Node& n, int fallback_line, const std::string& path) const {
+    check_sequence(n, fallback_line, path, 3, "numbers");
+    const int line = line_of(n, fallback_line);
+    Vector3<double> v;
+    for (std::size_t k = 0; k < 3; ++k) v[Eigen::Index(k)] = finite(n[k], line, at(path, k));
+    return v;
+  }
+
+  Model<double> model(const YAML::Node& root) const {
+    if (!root.IsDefined() || root.IsNull()) fail(root, 1, "", "empty document (expected a model mapping)");
+    if (!root.IsMap()) fail(root, 1, "", std::string("expected a model mapping, got ") + kind_of(root));
+    const int line = line_of(root, 1);
+
+    // The version first: a newer file may have keys this reader does not know.
+    const YAML::Node v = require(root, line, "", "version");
+    if (!v.IsScalar() || !is_integer_text(v.Scalar()))
+      fail(v, line, "version", "not an integer (" + (v.IsScalar() ? shown(v.Scalar()) : std::string(kind_of(v))) + ")");
+    if (v.Scalar() != "1") fail(v, line, "version", "unsupported version " + v.Scalar() + " (this build reads version 1)");
+
+    check_map(root, line, "", {"version", "name", "unit", "angle_unit", "branches", "T_PE"});
+    Model<double> m;
+    m.name = string(require(root, line, "", "name"), line, "name");
+
+    const YAML::Node u = require(root, line, "", "unit");
+    const std::string unit = string(u, line, "unit");
+    if (unit == "inch") {
+      m.unit = LengthUnit::inch;
+    } else if (unit == "millimetre") {
+      m.unit = LengthUnit::millimetre;
+    } else if (unit == "metre") {
+      m.unit = LengthUnit::metre;
+    } else {
+      fail(u, line, "unit", "unsupported unit " + shown(unit) + " (expected inch, millimetre or metre)");
+    }
+    const YAML::Node au = require(root, line, "", "angle_unit");
+    const std::string angle_unit = string(au, line, "angle_unit");
+    if (angle_unit != "radian")
+      fail(au, line, "angle_unit", "unsupported angle unit " + shown(angle_unit) + " (only radian)");
+
+    const YAML::Node bs = require(root, line, "", "branches");
+    check_sequence(bs, line, "branches", 3, "branches");
+    for (std::size_t i = 0; i < 3; ++i) {
+      m.branches[i] = branch(bs[i], line_of(bs, line), at("branches", i));
+      for (std::size_t k = 0; k < i; ++k)
+        if (m.branches[k].name == m.branches[i].name)
+          fail(bs[i]["name"], line_of(bs[i], line), at(at("branches", i), "name"),
+               "duplicate branch " + shown(m.branches[i].name) + " (also branches[" + std::to_string(k) + "])");
+    }
+    const auto& b = m.branches;
+    const double span = (b[1].attachment_P - b[0].attachment_P).cross(b[2].attachment_P - b[0].attachment_P).norm();
+    const double size = std::max({b[0].attachment_P.norm(), b[1].attachment_P.norm(), b[2].attachment_P.norm(), 1.0});
+    if (!(span > 1e-9 * size * size))
+      fail(bs[2]["attachment_P"], line, "branches[2].attachment_P",
+           "the three attachment_P points are collinear (the platform frame is undefined)");
+
+    const YAML::Node t = root["T_PE"];
+    if (t.IsDefined()) m.T_PE = transform(t, line, "T_PE");
+    return m;
+  }
+
+  Branch<double> branch(const YAML::Node& n, int fallback_line, const std::string& path) const {
+    check_map(n, fallback_line, path, {"name", "base", "joints", "centre_3", "attachment_P", "sensors"});
+    const int line = line_of(n, fallback_line);
+    Branch<double> b;
+    const YAML::Node name = require(n, line, path, "name");
+    b.name = string(name, line, at(path, "name"));
+    if (b.name.empty()) fail(name, line, at(path, "name"), "empty branch name");
+
+    const std::string bp = at(path, "base");
+    const YAML::Node base = require(n, line, path, "base");
+    check_map(base, line, bp, {"phi", "r_b", "z_b", "alpha_b"});
+    const int bl = line_of(base, line);
+    b.base.phi = finite_key(base, bl, bp, "phi");
+    b.base.r_b = finite_key(base, bl, bp, "r_b");
+    b.base.z_b = finite_key(base, bl, bp, "z_b");
+    b.base.alpha_b = finite_key(base, bl, bp, "alpha_b");
+
+    const std::string jp = at(path, "joints");
+    const YAML::Node joints = require(n, line, path, "joints");
+    check_sequence(joints, line, jp, 3, "joints");
+    for (std::size_t j = 0; j < 3; ++j) b.joints[j] = joint(joints[j], line_of(joints, line), at(jp, j));
+
+    b.centre_3 = vector3(require(n, line, path, "centre_3"), line, at(path, "centre_3"));
+    b.attachment_P = vector3(require(n, line, path, "attachment_P"), line, at(path, "attachment_P"));
+
+    const YAML::Node sensors = n["sensors"];
+    if (sensors.IsDefined()) {
+      const std::string sp = at(path, "sensors");
+      check_sequence(sensors, line, sp, 3, "sensors");
+      for (std::size_t j = 0; j < 3; ++j) b.sensors[j] = sensor(sensors[j], line_of(sensors, line), at(sp, j));
+    }
+    return b;
+  }
+
+  Joint<double> joint(const YAML::Node& n, int fallback_line, const std::string& path) const {
+    check_map(n, fallback_line, path, {"type", "theta", "d", "a", "alpha", "beta", "lower", "upper"});
+    const int line = line_of(n, fallback_line);
+    Joint<double> jt;
+    const YAML::Node type = require(n, line, path, "type");
+    const std::string t = string(type, line, at(path, "type"));
+    if (t == "revolute") {
+      jt.type = JointType::revolute;
+    } else if (t == "prismatic") {
+      jt.type = JointType::prismatic;
+    } else {
+      fail(type, line, at(path, "type"), "unknown joint type " + shown(t) + " (expected revolute or prismatic)");
+    }
+    jt.theta = finite_key(n, line, path, "theta");
+    jt.d = finite_key(n, line, path, "d");
+    jt.a = finite_key(n, line, path, "a");
+    jt.alpha = finite_key(n, line, path, "alpha");
+    if (n["beta"].IsDefined()) jt.beta = finite(n["beta"], line, at(path, "beta"));
+    if (n["lower"].IsDefined()) {
+      jt.lower = number(n["lower"], line, at(path, "lower"));
+      if (std::isnan(jt.lower) || jt.lower == std::numeric_limits<double>::infinity())
+        fail(n["lower"], line, at(path, "lower"), "non-finite number (" + n["lower"].Scalar() + "; a lower limit is finite or -.inf)");
+    }
+    if (n["upper"].IsDefined()) {
+      jt.upper = number(n["upper"], line, at(path, "upper"));
+      if (std::isnan(jt.upper) || jt.upper == -std::numeric_limits<double>::infinity())
+        fail(n["upper"], line, at(path, "upper"), "non-finite number (" + n["upper"].Scalar() + "; an upper limit is finite or .inf)");
+    }
+    if (jt.lower > jt.upper)
+      fail(n, line, path, "lower limit " + format_number(jt.lower) + " is above upper limit " + format_number(jt.upper));
+    return jt;
+  }
+
+  Sensor<double> sensor(const YAML::Node& n, int fallback_line, const std::string& path) const {
+    check_map(n, fallback_line, path, {"channel", "gain", "offset"});
+    const int line = line_of(n, fallback_line);
+    Sensor<double> s;
+    const YAML::Node ch = require(n, line, path, "channel");
+    const std::string cp = at(path, "channel");
+    if (!ch.IsScalar() || ch.Tag() == "!" || !is_integer_text(ch.Scalar()))
+      fail(ch, line, cp, "not an integer (" + (ch.IsScalar() ? shown(ch.Scalar()) : std::string(kind_of(ch))) + ")");
+    long c = 0;
+    const std::string& text = ch.Scalar();
+    const char* first = text.data() + (text[0] == '+' ? 1 : 0);
+    const auto r = std::from_chars(first, text.data() + text.size(), c);
+    if (r.ec != std::errc() || c < -1 || c > std::numeric_limits<int>::max())
+      fail(ch, line, cp, "channel " + text + " out of range (-1 for none, else >= 0)");
+    s.channel = int(c);
+    s.gain = finite_key(n, line, path, "gain");
+    s.offset = finite_key(n, line, path, "offset");
+    return s;
+  }
+
+  Transform<double> transform(const YAML::Node& n, int fallback_line, const std::string& path) const {
+    check_map(n, fallback_line, path, {"position", "rpy", "rotation"});
+    const int line = line_of(n, fallback_line);
+    Transform<double> T;
+    T.p = vector3(require(n, line, path, "position"), line, at(path, "position"));
+    const YAML::Node rpy = n["rpy"], rot = n["rotation"];
+    if (rpy.IsDefined() == rot.IsDefined())
+      fail(n, line, path, rpy.IsDefined() ? "both rpy and rotation given (give one)" : "missing key rpy or rotation");
+    if (rpy.IsDefined()) {
+      T.R = rotation_from_rpy(vector3(rpy, line, at(path, "rpy")));
+      return T;
+    }
+    const std::string rp = at(path, "rotation");
+    check_sequence(rot, line, rp, 3, "rows");
+    for (std::size_t r = 0; r < 3; ++r) {
+      const Vector3<double> row = vector3(rot[r], line_of(rot, line), at(rp, r));
+      T.R.row(Eigen::Index(r)) = row.transpose();
+    }
+    const double err = (T.R.transpose() * T.R - Matrix3<double>::Identity()).norm();
+    if (!(err < 1e-6) || T.R.determinant() < 0)
+      fail(rot, line, rp, "not a rotation matrix (|R^T R - I| = " + format_number(err) +
+                              ", det R = " + format_number(T.R.determinant()) + ")");
+    return T;
+  }
+
+ private:
+  std::string source_;
+};
+
+}  // namespace
+
+ModelFileError::ModelFileError(std::string source, int line, std::string key, std::string reason)
+    : std::runtime_error(make_message(source, line, key, reason)),
+      source_(std::move(source)),
+      key_(std::move(key)),
+      reason_(std::move(reason)),
+      line_(line) {}
+
+Model<double> parse_model(const std::string& yaml_text, const std::string& source_name) {
+  YAML::Node root;
+  try {
+    const std::vector<YAML::Node> docs = YAML::LoadAll(yaml_text);
+    if (docs.size() > 1)
+      throw ModelFileError(source_name, Reader::line_of(docs[1], 0), "", "more than one YAML document (one model per file)");
+    if (!docs.empty()) root = docs[0];
+  } catch (const YAML::ParserException& e) {
+    throw ModelFileError(source_name, e.mark.is_null() ? 0 : e.mark.line + 1, "",
+                         "YAML syntax error: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw ModelFileError(source_name, e.mark.is_null() ? 0 : e.mark.line + 1, "", "YAML error: " + e.msg);
+  }
+  try {
+    return Reader(source_name).model(root);
+  } catch (const YAML::Exception& e) {  // not expected: every access above is checked
+    throw ModelFileError(source_name, e.mark.is_null() ? 0 : e.mark.line + 1, "", "YAML error: " + e.msg);
+  }
+}
+
+Model<double> load_model_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ModelFileError(path, 0, "", std::string("cannot open: ") + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ModelFileError(path, 0, "", std::string("cannot read: ") + std::strerror(errno));
+  return parse_model(text.str(), path);
+}
+
+std::string format_model(const Model<double>& model) {
+  const auto num = [](double x) { return format_number(x); };
+  const auto vec = [&](const Vector3<double>& v) {
+    return "[" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + "]";
+  };
+  std::ostringstream o;
+  o << "# parakin model file (docs/model-file.md). Lengths in `unit`, angles in radians.\n"
+    << "# T_0B = Rz(phi) Tz(z_b) Tx(-r_b) Rx(alpha_b); joint j: T = Rz(theta [+ q]) Tz(d [+ q]) Tx(a) Rx(alpha) Ry(beta).\n"
+    << "version: 1\n"
+    << "name: " << quoted(model.name) << "\n"
+    << "unit: " << unit_name(model.unit) << "\n"
+    << "angle_unit: radian\n"
+    << "branches:\n";
+  for (const Branch<double>& b : model.branches) {
+    o << "  - name: " << quoted(b.name) << "\n"
+      << "    base: {phi: " << num(b.base.phi) << ", r_b: " << num(b.base.r_b) << ", z_b: " << num(b.base.z_b)
+      << ", alpha_b: " << num(b.base.alpha_b) << "}\n"
+      << "    joints:\n";
+    for (const Joint<double>& j : b.joints) {
+      o << "      - {type: " << (j.type == JointType::revolute ? "revolute" : "prismatic")
+        << ", theta: " << num(j.theta) << ", d: " << num(j.d) << ", a: " << num(j.a) << ", alpha: " << num(j.alpha)
+        << ", beta: " << num(j.beta) << ", lower: " << num(j.lower) << ", upper: " << num(j.upper) << "}\n";
+    }
+    o << "    centre_3: " << vec(b.centre_3) << "\n"
+      << "    attachment_P: " << vec(b.attachment_P) << "\n"
+      << "    sensors:\n";
+    for (const Sensor<double>& s : b.sensors)
+      o << "      - {channel: " << s.channel << ", gain: " << num(s.gain) << ", offset: " << num(s.offset) << "}\n";
+  }
+  o << "T_PE:\n"
+    << "  position: " << vec(model.T_PE.p) << "\n";
+  const Vector3<double> rpy = rpy_from_rotation(model.T_PE.R) + Vector3<double>::Zero();  // -0 -> 0
+  if (rotation_from_rpy(rpy) == model.T_PE.R) {
+    o << "  rpy: " << vec(rpy) << "\n";
+  } else {
+    o << "  rotation:\n";
+    for (int r = 0; r < 3; ++r) o << "    - " << vec(model.T_PE.R.row(r).transpose()) << "\n";
+  }
+  return o.str();
+}
+
+namespace {
+
+[[noreturn]] void write_error(const std::string& path, const std::string& what, int err) {
+  throw ModelFileError(path, 0, "", what + ": " + std::strerror(err));
+}
+
+}  // namespace
+
+void save_model_file(const Model<double>& model, const std::string& path) {
+  const std::string text = format_model(model);
+  try {
+    parse_model(text, path);  // never write a file that would not read back
+  } catch (const ModelFileError& e) {
+    throw ModelFileError(path, 0, e.key(), e.reason() + " (model not saved)");
+  }
+
+  const std::size_t slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  const std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
+  if (base.empty()) throw ModelFileError(path, 0, "", "cannot write: not a file name");
+
+  // A fresh name in the same directory (rename is atomic only within a file system);
+  // O_EXCL so a concurrent writer never shares it. Mode 0666 & ~umask, as for any new file.
+  static std::atomic<unsigned> counter{0};
+  std::string tmp;
+  int fd = -1;
+  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
+    tmp = (dir == "/" ? "" : dir) + "/." + base + ".tmp." + std::to_string(::getpid()) + "." +
+          std::to_string(counter++);
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && errno != EEXIST) write_error(path, "cannot create a temporary file in " + dir, errno);
+  }
+  if (fd < 0) write_error(path, "cannot create a temporary file in " + dir, EEXIST);
+
+  const auto abandon = [&](const std::string& what) {
+    const int err = errno;
+    if (fd >= 0) ::close(fd);
+    ::unlink(tmp.c_str());
+    write_error(path, what, err);
+  };
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) && ::fchmod(fd, st.st_mode & 07777) != 0)
+    abandon("cannot set permissions");
+  const char* p = text.data();
+  std::size_t left = text.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      abandon("cannot write");
+    }
+    p += n;
+    left -= std::size_t(n);
+  }
+  if (::fsync(fd) != 0) abandon("cannot sync");
+  const int closed = ::close(fd);
+  fd = -1;
+  if (closed != 0) abandon("cannot write");
+  if (::rename(tmp.c_str(), path.c_str()) != 0) abandon("cannot replace");
+  // Make the rename itself durable; a file system that cannot sync a directory is not an error.
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+}  // namespace parakin

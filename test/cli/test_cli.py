@@ -1,0 +1,297 @@
+#!/usr/bin/env python3
+"""CLI tests of the `parakin` tool (python3 standard library only).
+
+usage: test_cli.py PARAKIN MODELS_DIR [TEST ...]   (no TEST: run all; --list: names)
+"""
+
+import json
+import math
+import os
+import select
+import subprocess
+import sys
+import tempfile
+
+# hand-controller.md section 1: the test vector of thesis Tables 2.6/2.7 (exact joint angles).
+Q = [[1.473550925, -2.203317106, 1.813900369],
+     [1.365411446, -2.159415481, 1.601548489],
+     [1.512361271, -2.431260684, 1.638358332]]
+POSE = [-0.3, 0.1, 0.2, 0.5, -0.1, 0.3]  # rpy (phi_z, theta_y, psi_x), position
+# Table 2.7, 3-3-1 with joints 1 and 3 of branch 1 unsensed (1&3-0-0): four modes.
+MODES_1AND3 = [[-0.300, 0.100, 0.200, 0.500, -0.100, 0.300],
+               [-0.300, 0.100, -0.314, 0.457, -0.109, -0.079],
+               [-0.300, 0.100, 1.874, 0.271, -1.033, 0.864],
+               [-0.300, 0.100, -2.008, 0.110, -1.081, -0.524]]
+
+PARAKIN = MODELS = None
+
+
+def run(args, stdin=""):
+    p = subprocess.run([PARAKIN] + args, input=stdin, capture_output=True, text=True, timeout=60)
+    return p.returncode, p.stdout, p.stderr
+
+
+def lines_in(requests):
+    return "".join((r if isinstance(r, str) else json.dumps(r)) + "\n" for r in requests)
+
+
+def fdp(requests, args=("--model", "example")):
+    rc, out, err = run(["fdp"] + list(args), lines_in(requests))
+    return rc, [json.loads(l) for l in out.splitlines()], err
+
+
+def pose_of(sol):
+    return sol["rpy"] + sol["position"]
+
+
+def close(a, b, tol):
+    return max(abs(x - y) for x, y in zip(a, b)) <= tol
+
+
+def check(cond, msg):
+    if not cond:
+        raise AssertionError(msg)
+
+
+def has_pose(result, pose, tol):
+    return any(close(pose_of(s), pose, tol) for s in result["solutions"])
+
+
+def check_solution(sol):
+    """Every field present and consistent: quaternion = rpy, joints finite, unit quaternion."""
+    for key in ("rpy", "position", "quaternion", "points", "joints", "residual", "approximate"):
+        check(key in sol, f"solution lacks {key}: {sol}")
+    phi, theta, psi = sol["rpy"]
+    cz, sz, cy, sy, cx, sx = (math.cos(phi / 2), math.sin(phi / 2), math.cos(theta / 2),
+                              math.sin(theta / 2), math.cos(psi / 2), math.sin(psi / 2))
+    q = [cz * cy * cx + sz * sy * sx, cz * cy * sx - sz * sy * cx,
+         cz * sy * cx + sz * cy * sx, sz * cy * cx - cz * sy * sx]  # Rz Ry Rx
+    if q[0] < 0:
+        q = [-x for x in q]
+    check(close(q, sol["quaternion"], 1e-9), f"quaternion {sol['quaternion']} is not rpy {sol['rpy']}")
+    check(len(sol["points"]) == 3 and all(len(p) == 3 for p in sol["points"]), "points shape")
+    check(len(sol["joints"]) == 3 and all(len(j) == 3 for j in sol["joints"]), "joints shape")
+
+
+# --- tests ------------------------------------------------------------------------------
+
+def test_fdp_333():
+    """3-3-3 through the example model: the true pose (Table 2.7)."""
+    rc, out, err = fdp([{"joints": Q}])
+    check(rc == 0, f"exit {rc}: {err}")
+    check(len(out) == 1 and out[0]["case"] == "3-3-3", out)
+    check(out[0]["degenerate"] is False, out)
+    check(has_pose(out[0], POSE, 1e-6), f"true pose not among {[pose_of(s) for s in out[0]['solutions']]}")
+    for s in out[0]["solutions"]:
+        check_solution(s)
+        check(close(sum(s["joints"], []), sum(Q, []), 1e-12), "sensed joints not echoed")
+
+
+def test_fdp_331():
+    """sensed [[1,1,1],[1,1,1],[0,0,1]]: 3-3-1, true pose among the modes; unsensed values ignored."""
+    sensed = [[1, 1, 1], [1, 1, 1], [0, 0, 1]]
+    q = [Q[0], Q[1], [None, None, Q[2][2]]]
+    rc, out, err = fdp([{"joints": q, "sensed": sensed},
+                        {"joints": [Q[0], Q[1], [123.0, -4.0, Q[2][2]]], "sensed": sensed}])
+    check(rc == 0, f"exit {rc}: {err}")
+    check(out[0]["case"] == "3-3-1", out[0])
+    check(has_pose(out[0], POSE, 1e-6), f"true pose not among {[pose_of(s) for s in out[0]['solutions']]}")
+    for s in out[0]["solutions"]:
+        check_solution(s)
+    check(out[0] == out[1], "values of unsensed joints changed the answer")
+    # Joints 1 and 2 are parallel: two (q1, q2) reach the same point, so compare the point.
+    true = [s for s in out[0]["solutions"] if close(pose_of(s), POSE, 1e-6)][0]
+    check(close(true["points"][2], [1.503385480, -1.179798196, 0.022054979], 1e-6), true["points"])
+
+
+def test_fdp_331_table27():
+    """Table 2.7, 1&3-0-0 (circle-torus): exactly the four listed modes, to three decimals."""
+    rc, out, err = fdp([{"joints": [[None, Q[0][1], None], Q[1], Q[2]],
+                         "sensed": [[False, True, False], [True] * 3, [True] * 3]}])
+    check(rc == 0, f"exit {rc}: {err}")
+    got = sorted(pose_of(s) for s in out[0]["solutions"])
+    check(len(got) == 4, f"{len(got)} modes: {got}")
+    for mode in MODES_1AND3:
+        check(any(close(g, mode, 6e-4) for g in got), f"mode {mode} not among {got}")
+
+
+def test_fdp_model_file_equals_builtin():
+    """--model-file models/example.yaml answers exactly like --model example."""
+    reqs = [{"joints": Q}, {"joints": [Q[0], Q[1], [None, None, Q[2][2]]],
+                            "sensed": [[1, 1, 1], [1, 1, 1], [0, 0, 1]]}]
+    a = run(["fdp", "--model", "example"], lines_in(reqs))
+    b = run(["fdp", "--model-file", os.path.join(MODELS, "example.yaml")], lines_in(reqs))
+    check(a == b and a[0] == 0, f"{a} != {b}")
+
+
+def test_fdp_bad_lines():
+    """Bad lines get {"error": "line N: ..."}; good lines still answered; exit 2."""
+    requests = [
+        {"joints": Q},                                                   # 1 good
+        "this is not json",                                              # 2
+        {"joints": [Q[0], Q[1]]},                                        # 3 wrong shape
+        {"joints": [Q[0], [1, "x", 2], Q[2]]},                           # 4 not a number
+        "",                                                              # 5 blank: skipped
+        {"joints": [Q[0], Q[1], [None, 1, 2]]},                          # 6 sensed but null
+        {"joints": Q, "sensed": [[1, 1, 1], [1, 0, 0], [0, 0, 1]]},      # 7 five sensors
+        {"joints": Q, "sensed": [[1, 1, 1], [1, 1, 1], [0, 0, 0]]},      # 8 branch with none
+        '{"joints": [[NaN, 1, 2], [1, 2, 3], [1, 2, 3]]}',               # 9 NaN is not JSON
+        {"joints": Q, "sensed": [[1, 1, 2], [1, 1, 1], [1, 1, 1]]},      # 10 bad sensed value
+        {"joints": Q, "snesed": 1},                                      # 11 unknown key
+        {"joints": Q, "id": "last"},                                     # 12 good, id echoed
+    ]
+    rc, out, err = fdp(requests)
+    check(rc == 2, f"exit {rc}, expected 2")
+    check(err == "", f"stderr: {err!r}")
+    check(len(out) == 11, f"{len(out)} output lines for 11 non-blank input lines")
+    check("solutions" in out[0] and has_pose(out[0], POSE, 1e-6), out[0])
+    expected = {2: "not JSON", 3: "joints: expected 3 elements", 4: "joints[1][1]: not a number",
+                6: "joints[2][0]: null, but the joint is sensed", 7: "only 5 joints sensed",
+                8: "has no sensed joint", 9: "not JSON", 10: "sensed[0][2]", 11: 'unknown key "snesed"'}
+    numbers = [1, 2, 3, 4, 6, 7, 8, 9, 10, 11, 12]
+    for line, result in zip(numbers, out):
+        if line in expected:
+            check(list(result) == ["error"], f"line {line}: {result}")
+            check(result["error"].startswith(f"line {line}: "), result)
+            check(expected[line] in result["error"], f"line {line}: {result['error']!r} lacks {expected[line]!r}")
+    check(out[-1]["id"] == "last" and has_pose(out[-1], POSE, 1e-6), out[-1])
+
+
+def test_fdp_222():
+    """2-2-2: an error line naming the case (the iterative solver is not in the tool); exit 1."""
+    rc, out, err = fdp([{"joints": Q, "sensed": [[1, 1, 0], [0, 1, 1], [1, 0, 1]]}, {"joints": Q}])
+    check(rc == 1, f"exit {rc}, expected 1")
+    check(out[0]["case"] == "2-2-2" and "iterative solver" in out[0]["error"], out[0])
+    check(out[0]["error"].startswith("line 1: "), out[0])
+    check(has_pose(out[1], POSE, 1e-6), out[1])
+
+
+def test_fdp_flushes_each_line():
+    """An answer arrives before stdin is closed."""
+    p = subprocess.Popen([PARAKIN, "fdp", "--model", "example"], stdin=subprocess.PIPE,
+                         stdout=subprocess.PIPE, text=True)
+    try:
+        for _ in range(2):
+            p.stdin.write(json.dumps({"joints": Q}) + "\n")
+            p.stdin.flush()
+            ready, _, _ = select.select([p.stdout], [], [], 30)
+            check(ready, "no answer within 30 s while stdin is open")
+            check(has_pose(json.loads(p.stdout.readline()), POSE, 1e-6), "wrong answer")
+    finally:
+        p.stdin.close()
+        p.wait(timeout=30)
+    check(p.returncode == 0, f"exit {p.returncode}")
+
+
+def test_ik():
+    """ik of the test pose lists the test vector among each branch's solutions; fdp of them."""
+    rc, out, err = run(["ik", "--model", "example"],
+                       lines_in([{"rpy": POSE[:3], "position": POSE[3:]}, {"rpy": [0, 0], "position": [0, 0, 0]},
+                                 {"rpy": [0, 0, 0], "position": [0, 0, 100]}]))
+    out = [json.loads(l) for l in out.splitlines()]
+    check(rc == 2 and len(out) == 3, f"exit {rc}, {len(out)} lines: {err}")
+    branches = out[0]["branches"]
+    check([b["name"] for b in branches] == ["1", "2", "3"], branches)
+    expected_points = [[0.962866200, 1.295648095, 0.596515217], [-0.966251680, -0.415849899, 0.281429804],
+                       [1.503385480, -1.179798196, 0.022054979]]
+    for b, q, p in zip(branches, Q, expected_points):
+        check(close(b["point"], p, 1e-8), f"branch {b['name']} point {b['point']}")
+        check(any(close(s, q, 1e-7) for s in b["solutions"]), f"branch {b['name']}: {q} not in {b['solutions']}")
+        check(len(b["solutions"]) == 4, f"branch {b['name']}: {len(b['solutions'])} solutions (example: 4)")
+    check(out[1]["error"].startswith("line 2: rpy"), out[1])
+    check(all(b["solutions"] == [] for b in out[2]["branches"]), "unreachable pose has solutions")
+    # Round trip: every combination of first solutions assembles back to the pose.
+    rc, res, err = fdp([{"joints": [b["solutions"][k] for b in branches]} for k in range(4)])
+    check(rc == 0, err)
+    for r in res:
+        check(has_pose(r, POSE, 1e-9), f"ik -> fdp lost the pose: {r}")
+
+
+def test_ik_rsi_rest_pose():
+    """rsi-nominal: the rest pose (0, 0, -2.666) has one solution per branch within the limits."""
+    rc, out, err = run(["ik", "--model", "rsi-nominal"], lines_in([{"rpy": [0, 0, 0], "position": [0, 0, -2.666]}]))
+    check(rc == 0, err)
+    branches = json.loads(out)["branches"]
+    check([b["name"] for b in branches] == ["A", "B", "C"], branches)
+    for b in branches:
+        check(len(b["solutions"]) == 1, f"branch {b['name']}: {b['solutions']}")
+        check(close(b["solutions"][0], [0.420, -1.971, 1.571], 1e-3), b)
+
+
+def test_model_command():
+    """`parakin model` writes the shipped files; --out writes atomically; files load back."""
+    for name in ("example", "rsi-nominal"):
+        rc, out, err = run(["model", "--model", name])
+        with open(os.path.join(MODELS, name + ".yaml")) as f:
+            check(rc == 0 and out == f.read(), f"{name}: output differs from models/{name}.yaml ({err})")
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "m.yaml")
+        rc, out, err = run(["model", "--model", "rsi-nominal", "--out", path])
+        check(rc == 0 and out == "" and err == "", (rc, out, err))
+        check(os.listdir(d) == ["m.yaml"], os.listdir(d))
+        rc, out, err = run(["model", "--model-file", path])
+        with open(path) as f:
+            check(rc == 0 and out == f.read(), "re-formatting a model file changed it")
+
+
+def one_line_error(args, stdin="", expect=None):
+    rc, out, err = run(args, stdin)
+    check(rc == 2, f"{args}: exit {rc}, expected 2")
+    check(out == "", f"{args}: stdout {out!r}")
+    check(err.count("\n") == 1 and err.startswith("parakin: "), f"{args}: stderr not one line: {err!r}")
+    if expect:
+        check(expect in err, f"{args}: {err!r} lacks {expect!r}")
+
+
+def test_bad_arguments():
+    """Wrong flag, unknown model, unreadable or bad model file: one line on stderr, exit 2."""
+    one_line_error(["fdp", "--model", "example", "--bogus"], expect="--bogus")
+    one_line_error(["fdp", "--model", "example", "--miss-tolerance", "-1"], expect="--miss-tolerance")
+    one_line_error([], expect="subcommand")
+    one_line_error(["frobnicate"])
+    one_line_error(["fdp"], expect="--model")
+    one_line_error(["fdp", "--model", "example", "--model-file", "x.yaml"], expect="excludes")
+    one_line_error(["fdp", "--model", "no-such-model"], stdin=lines_in([{"joints": Q}]), expect="no-such-model")
+    one_line_error(["ik", "--model-file", "/nonexistent/model.yaml"], expect="/nonexistent/model.yaml: cannot open")
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "bad.yaml")
+        with open(os.path.join(MODELS, "example.yaml")) as f:
+            text = f.read()
+        lines = text.splitlines(keepends=True)
+        k = [i for i, l in enumerate(lines) if 'name: "2"' in l][0] + 5  # branches[1].joints[2]
+        lines[k] = lines[k].replace("alpha:", "alhpa:")
+        with open(path, "w") as f:
+            f.write("".join(lines))
+        one_line_error(["fdp", "--model-file", path], expect=f"{path}:{k + 1}: branches[1].joints[2].alhpa: unknown key")
+        one_line_error(["model", "--model", "example", "--out", os.path.join(d, "no-dir", "m.yaml")],
+                       expect="cannot create")
+    rc, out, err = run(["--help"])
+    check(rc == 0 and "fdp" in out, "--help")
+
+
+TESTS = {name[5:]: f for name, f in sorted(globals().items()) if name.startswith("test_")}
+
+
+def main(argv):
+    global PARAKIN, MODELS
+    if len(argv) >= 2 and argv[1] == "--list":
+        print("\n".join(TESTS))
+        return 0
+    if len(argv) < 3:
+        print(__doc__, file=sys.stderr)
+        return 2
+    PARAKIN, MODELS = argv[1], argv[2]
+    names = argv[3:] or list(TESTS)
+    failed = 0
+    for name in names:
+        try:
+            TESTS[name]()
+            print(f"ok   {name}")
+        except Exception as e:  # noqa: BLE001 - report and go on
+            failed += 1
+            print(f"FAIL {name}: {type(e).__name__}: {e}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,82 @@
+# The packaging test (see CMakeLists.txt). Arguments: BUILD_DIR, WORK_DIR, CONSUMER_DIR,
+# CONFIG, GENERATOR, CXX_COMPILER, EXPECT_VERSION, SANITIZE (the build's sanitizers: a
+# sanitized static parakin::io needs a sanitized consumer).
+cmake_minimum_required(VERSION 3.25)
+set(stage ${WORK_DIR}/stage)
+set(consumer_build ${WORK_DIR}/consumer-build)
+file(REMOVE_RECURSE ${stage} ${consumer_build})
+
+function(run)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  message("${out}${err}")
+  if(NOT rc EQUAL 0)
+    list(JOIN ARGN " " cmd)
+    message(FATAL_ERROR "packaging: command failed (${rc}): ${cmd}")
+  endif()
+  set(run_output "${out}" PARENT_SCOPE)
+endfunction()
+
+if(NOT CONFIG)
+  set(CONFIG Release)
+endif()
+
+message(STATUS "packaging: installing ${BUILD_DIR} into ${stage}")
+run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${stage} --config ${CONFIG})
+foreach(f include/parakin/parakin.hpp include/parakin/kinematics/forward.hpp)
+  if(NOT EXISTS ${stage}/${f})
+    message(FATAL_ERROR "packaging: ${f} was not installed")
+  endif()
+endforeach()
+file(GLOB_RECURSE config_files ${stage}/*/parakinConfig.cmake)
+if(NOT config_files)
+  message(FATAL_ERROR "packaging: no parakinConfig.cmake under ${stage}")
+endif()
+
+set(sanitize_flags)
+if(SANITIZE)
+  set(sanitize_flags "-DCMAKE_CXX_FLAGS=-fsanitize=${SANITIZE}"
+                     "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=${SANITIZE}")
+endif()
+
+# Only the staging prefix: no package registry, no system copy of parakin.
+run(${CMAKE_COMMAND} -S ${CONSUMER_DIR} -B ${consumer_build} -G ${GENERATOR}
+    -DCMAKE_BUILD_TYPE=${CONFIG}
+    -DCMAKE_CXX_COMPILER=${CXX_COMPILER}
+    -DCMAKE_PREFIX_PATH=${stage}
+    -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
+    -DPARAKIN_STAGE=${stage}
+    -DPARAKIN_EXPECT_VERSION=${EXPECT_VERSION}
+    ${sanitize_flags})
+run(${CMAKE_COMMAND} --build ${consumer_build} --config ${CONFIG})
+
+find_program(consumer_exe parakin_consumer PATHS ${consumer_build} ${consumer_build}/${CONFIG}
+             NO_DEFAULT_PATH REQUIRED)
+run(${consumer_exe})
+
+# The example manipulator at the pose of Tables 2.6/2.7 (hand-controller.md section 1).
+foreach(expect
+    "p1 0.962866 1.295648 0.596515"
+    "p2 -0.966252 -0.415850 0.281430"
+    "p3 1.503385 -1.179798 0.022055"
+    "rpy -0.300000 0.100000 0.200000"
+    "position 0.500000 -0.100000 0.300000"
+    "parakin consumer: ok")
+  string(FIND "${run_output}" "${expect}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "packaging: consumer output lacks '${expect}'")
+  endif()
+endforeach()
+# parakin::io, when it was installed.
+find_program(consumer_io_exe parakin_consumer_io PATHS ${consumer_build} ${consumer_build}/${CONFIG}
+             NO_DEFAULT_PATH)
+if(EXISTS ${stage}/include/parakin/io)
+  if(NOT consumer_io_exe)
+    message(FATAL_ERROR "packaging: parakin::io is installed but the consumer did not build against it")
+  endif()
+  run(${consumer_io_exe})
+  string(FIND "${run_output}" "parakin consumer io: ok" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "packaging: io consumer output lacks 'parakin consumer io: ok'")
+  endif()
+endif()
+message(STATUS "packaging: ok")

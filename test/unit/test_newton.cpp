@@ -1,0 +1,562 @@
+// Iterative FDP (newton.hpp): convergence from every sensing pattern with >= 6 sensed joints,
+// the analytic Jacobian against finite differences, refusal to report an unconverged or
+// inconsistent iterate, float and ceres::Jet instantiations, and no heap allocation.
+#define EIGEN_RUNTIME_NO_MALLOC
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <random>
+#include <vector>
+
+#include <Eigen/SVD>
+
+#include "parakin/kinematics/newton.hpp"
+#include "parakin/model/builtin.hpp"
+
+#if __has_include(<ceres/jet.h>)
+#include <ceres/jet.h>
+#define PARAKIN_TEST_HAS_JET 1
+#endif
+
+// A counting global operator new: every heap allocation of the process goes through it.
+// (malloc-backed, so the matching deletes call free.)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  ++g_allocations;
+  return std::malloc(n == 0 ? 1 : n);
+}
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace parakin {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// hand-controller.md section 1: the exact joints of the Table 2.6/2.7 test vector.
+Joints<double> thesis_joints() {
+  return {Vector3<double>(1.473550925, -2.203317106, 1.813900369),
+          Vector3<double>(1.365411446, -2.159415481, 1.601548489),
+          Vector3<double>(1.512361271, -2.431260684, 1.638358332)};
+}
+
+Pose<double> thesis_pose() {
+  Pose<double> T;
+  T.R = rotation_from_rpy(Vector3<double>(-0.3, 0.1, 0.2));
+  T.p = Vector3<double>(0.5, -0.1, 0.3);
+  return T;
+}
+
+// Numeric branch inverse (Gauss-Newton on branch_end), only to build test configurations.
+bool local_branch_inverse(const Model<double>& m, const Data<double>& d, int i, const Vector3<double>& target,
+                          Vector3<double>& q) {
+  for (int it = 0; it < 50; ++it) {
+    std::array<Transform<double>, 4> F;
+    branch_frames(m, d, i, q, F);
+    const Vector3<double> p = F[3] * m.branches[i].centre_3;
+    const Vector3<double> r = target - p;
+    if (r.norm() < 1e-14) return true;
+    Matrix3<double> J;
+    for (int j = 0; j < 3; ++j) J.col(j) = F[j].R.col(2).cross(p - F[j].p);
+    q += J.fullPivLu().solve(r);
+  }
+  return false;
+}
+
+struct Truth {
+  Model<double> model;
+  Data<double> data;
+  Joints<double> q;
+  Pose<double> pose;
+};
+
+// The thesis joints are given to 9 decimals (branch-end distances off by ~3e-9): polish
+// them at the thesis pose so the truth is an exact assembly, and check they are the same.
+Truth example_truth() {
+  Truth t{example_model(), Data<double>(example_model()), thesis_joints(), thesis_pose()};
+  for (int i = 0; i < 3; ++i) {
+    const Vector3<double> q0 = t.q[i];
+    EXPECT_TRUE(local_branch_inverse(t.model, t.data, i, t.pose * t.model.branches[i].attachment_P, t.q[i]));
+    EXPECT_LT((t.q[i] - q0).norm(), 1e-8) << "branch " << i;
+  }
+  return t;
+}
+
+// The RSI model at the thesis pose: h = 3.971 and branches A, B, C at -pi/2, 5pi/6, pi/6,
+// so its joints are solved from the pose, starting from the example's (B is branch 3 there).
+Truth rsi_truth() {
+  Truth t{rsi_nominal_model(), Data<double>(rsi_nominal_model()), {}, thesis_pose()};
+  const Joints<double> q0 = thesis_joints();
+  const int from[3] = {0, 2, 1};
+  for (int i = 0; i < 3; ++i) {
+    t.q[i] = q0[from[i]];
+    const bool ok = local_branch_inverse(t.model, t.data, i, t.pose * t.model.branches[i].attachment_P, t.q[i]);
+    EXPECT_TRUE(ok);
+    for (int j = 0; j < 3; ++j) EXPECT_TRUE(t.model.branches[i].joints[j].within_limits(t.q[i][j], 0.0));
+  }
+  return t;
+}
+
+Sensed sensed_from_mask(int unsensed_mask) {
+  Sensed s{};
+  for (int k = 0; k < 9; ++k) s[k / 3][k % 3] = !(unsensed_mask & (1 << k));
+  return s;
+}
+
+// Every pattern with at least six sensed joints and every branch sensed (127 patterns).
+std::vector<Sensed> valid_patterns() {
+  std::vector<Sensed> out;
+  for (int mask = 0; mask < 512; ++mask) {
+    const Sensed s = sensed_from_mask(mask);
+    if (sensing_case(s) != SensingCase::invalid) out.push_back(s);
+  }
+  return out;
+}
+
+std::string describe(const Sensed& s) {
+  std::string r;
+  for (int i = 0; i < 3; ++i) {
+    std::string b;
+    for (int j = 0; j < 3; ++j) {
+      if (!s[i][j]) b += (b.empty() ? "" : "&") + std::to_string(j + 1);
+    }
+    r += (i ? "-" : "") + (b.empty() ? std::string("0") : b);
+  }
+  return r + " (" + to_string(sensing_case(s)) + ")";
+}
+
+double angle_diff(double a, double b) { return std::remainder(a - b, 2 * kPi); }
+
+// Unsensed joints of the truth moved by +-0.05 rad (seeded signs).
+Joints<double> perturbed_start(const Joints<double>& q, const Sensed& s, std::mt19937& rng, double delta) {
+  Joints<double> out = q;
+  std::bernoulli_distribution coin(0.5);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      if (!s[i][j]) out[i][j] += coin(rng) ? delta : -delta;
+    }
+  }
+  return out;
+}
+
+// Smallest singular value of J_e_u at q (in per rad): how far the assembly is from a
+// tangency of the loci for this sensing pattern (0 at an uncertainty configuration).
+double sigma_min(const Truth& t, const Sensed& s) {
+  Vector3<double> e;
+  Matrix3<double> J;
+  const int n = edge_errors(t.model, t.data, s, t.q, e, J);
+  if (n == 0) return 1e9;
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(Eigen::MatrixXd(J.leftCols(n))).singularValues()(n - 1);
+}
+
+// Start: the truth with every unsensed joint moved by +-delta, the signs given by the bits.
+Joints<double> signed_start(const Joints<double>& q, const Sensed& s, int signs, double delta) {
+  Joints<double> out = q;
+  int bit = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      if (!s[i][j]) out[i][j] += (signs >> bit++) & 1 ? delta : -delta;
+    }
+  }
+  return out;
+}
+
+int unknown_count(const Sensed& s) { return 9 - sensed_count(s, 0) - sensed_count(s, 1) - sensed_count(s, 2); }
+
+void expect_solution_is_truth(const Truth& t, const Sensed& s, const Joints<double>& start,
+                              const FdpSolution<double>& sol) {
+  EXPECT_LT((sol.pose.R - t.pose.R).norm(), 1e-9) << describe(s);
+  EXPECT_LT((sol.pose.p - t.pose.p).norm(), 1e-9) << describe(s);
+  EXPECT_LT(sol.residual, 1e-11) << describe(s);
+  EXPECT_FALSE(sol.approximate) << describe(s);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT((sol.points[i] - t.pose * t.model.branches[i].attachment_P).norm(), 1e-9) << describe(s);
+    for (int j = 0; j < 3; ++j) {
+      if (s[i][j]) {
+        EXPECT_EQ(sol.joints[i][j], start[i][j]) << "sensed joints are measurements";
+      } else {
+        EXPECT_LT(std::abs(angle_diff(sol.joints[i][j], t.q[i][j])), 1e-9) << describe(s);
+      }
+    }
+  }
+}
+
+// Local convergence to the true pose from every corner of a box of half-width
+// delta = min(0.05 rad, 0.05 rad * sigma_min) about the truth. The box shrinks with sigma_min
+// because the thesis pose lies near tangencies for many patterns: other exact assembly
+// modes sit 0.003-0.15 rad away in joint space (e.g. 0.0031 rad for 0-1&3-0), and from a
+// fixed 0.05 rad Newton may rightly land on one of them (see FromFiveHundredthsRad...).
+void expect_converges_everywhere(const Truth& t) {
+  const std::vector<Sensed> patterns = valid_patterns();
+  ASSERT_EQ(patterns.size(), 127u);
+  int full_box = 0;
+  for (const Sensed& s : patterns) {
+    const double delta = std::min(0.05, 0.05 * sigma_min(t, s));
+    full_box += delta == 0.05;
+    for (int signs = 0; signs < (1 << unknown_count(s)); ++signs) {
+      const Joints<double> start = signed_start(t.q, s, signs, delta);
+      FdpSolution<double> sol;
+      NewtonSummary<double> summary;
+      ASSERT_TRUE(newton_fdp(t.model, t.data, start, s, sol, {}, &summary))
+          << describe(s) << " delta " << delta << " residual " << summary.residual << " step " << summary.step;
+      expect_solution_is_truth(t, s, start, sol);
+    }
+  }
+  EXPECT_GE(full_box, 20) << "patterns converging from the full 0.05 rad box";
+}
+
+// Table 2.6/2.7 test vector, all 127 sensing patterns.
+TEST(Newton, ConvergesFromEveryPatternExampleModelTable27) { expect_converges_everywhere(example_truth()); }
+
+TEST(Newton, ConvergesFromEveryPatternRsiModel) { expect_converges_everywhere(rsi_truth()); }
+
+// From every corner of the fixed 0.05 rad box: the outcome is the truth, another exact
+// assembly mode with the same measurements, or false; never an unconverged iterate.
+TEST(Newton, FromFiveHundredthsRadEveryOutcomeIsExactOrRefused) {
+  for (const Truth& t : {example_truth(), rsi_truth()}) {
+    int truth = 0, other = 0, refused = 0;
+    for (const Sensed& s : valid_patterns()) {
+      for (int signs = 0; signs < (1 << unknown_count(s)); ++signs) {
+        const Joints<double> start = signed_start(t.q, s, signs, 0.05);
+        FdpSolution<double> sol;
+        if (!newton_fdp(t.model, t.data, start, s, sol)) {
+          ++refused;
+          continue;
+        }
+        const bool is_truth = (sol.pose.p - t.pose.p).norm() < 1e-9 && (sol.pose.R - t.pose.R).norm() < 1e-9;
+        (is_truth ? truth : other) += 1;
+        EXPECT_LT(sol.residual, 1e-11) << describe(s);
+        for (int i = 0; i < 3; ++i) {
+          EXPECT_LT((branch_end(t.model, t.data, i, sol.joints[i]) - sol.points[i]).norm(), 1e-12);
+          EXPECT_LT((sol.pose * t.model.branches[i].attachment_P - sol.points[i]).norm(), 1e-9);
+          for (int j = 0; j < 3; ++j) {
+            if (s[i][j]) {
+              EXPECT_EQ(sol.joints[i][j], start[i][j]);
+            }
+          }
+        }
+      }
+    }
+    std::printf("[ info ] %s: from 0.05 rad: truth %d, other mode %d, refused %d\n", t.model.name.c_str(), truth,
+                other, refused);
+    EXPECT_GT(truth, 4 * (other + refused)) << "the truth should be the usual outcome";
+  }
+}
+
+TEST(Newton, RsiTruthIsTheThesisPose) {
+  const Truth t = rsi_truth();
+  std::array<Vector3<double>, 3> p;
+  for (int i = 0; i < 3; ++i) p[i] = branch_end(t.model, t.data, i, t.q[i]);
+  const Pose<double> T = platform_from_points(t.data, p);
+  EXPECT_LT((T.R - t.pose.R).norm(), 1e-12);
+  EXPECT_LT((T.p - t.pose.p).norm(), 1e-12);
+}
+
+TEST(Newton, AnalyticJacobianEqualsFiniteDifferences) {
+  for (const Model<double>& m : {example_model(), rsi_nominal_model()}) {
+    const Data<double> d(m);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> angle(-kPi, kPi);
+    int checked = 0;
+    for (int mask = 0; mask < 512; ++mask) {
+      const Sensed s = sensed_from_mask(mask);
+      if (9 - (sensed_count(s, 0) + sensed_count(s, 1) + sensed_count(s, 2)) > 3) continue;
+      Joints<double> q;
+      for (auto& b : q) b = Vector3<double>(angle(rng), angle(rng), angle(rng));
+      Vector3<double> e;
+      Matrix3<double> J;
+      const int n = edge_errors(m, d, s, q, e, J);
+      const double h = 1e-6;
+      int col = 0;
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+          if (s[i][j]) continue;
+          Joints<double> qp = q, qm = q;
+          qp[i][j] += h;
+          qm[i][j] -= h;
+          Vector3<double> ep, em;
+          Matrix3<double> unused;
+          edge_errors(m, d, s, qp, ep, unused);
+          edge_errors(m, d, s, qm, em, unused);
+          const Vector3<double> fd = (ep - em) / (2 * h);
+          EXPECT_LT((J.col(col) - fd).norm(), 1e-7 * (1 + fd.norm())) << describe(s) << " column " << col;
+          ++col;
+        }
+      }
+      ASSERT_EQ(col, n);
+      for (int c = n; c < 3; ++c) EXPECT_EQ(J.col(c).norm(), 0.0);
+      ++checked;
+    }
+    EXPECT_EQ(checked, 130);
+  }
+}
+
+TEST(Newton, ZeroUnknownsReturnsTheEdgeError) {
+  const Truth t = example_truth();
+  Joints<double> q = t.q;
+  EXPECT_LT(refine_unsensed(t.model, t.data, all_sensed(), q, 20, 1e-12), 1e-9);
+  q[0][1] += 0.1;
+  const Joints<double> before = q;
+  EXPECT_GT(refine_unsensed(t.model, t.data, all_sensed(), q, 20, 1e-12), 1e-3);
+  EXPECT_EQ(q, before);
+}
+
+TEST(Newton, RefineUnsensedNeverIncreasesTheError) {
+  const Truth t = example_truth();
+  std::mt19937 rng(3);
+  for (const Sensed& s : valid_patterns()) {
+    Joints<double> q = perturbed_start(t.q, s, rng, 0.8);
+    Vector3<double> e0;
+    Matrix3<double> J;
+    edge_errors(t.model, t.data, s, q, e0, J);
+    const double r = refine_unsensed(t.model, t.data, s, q, 5, 1e-12);
+    EXPECT_LE(r, std::sqrt(e0.squaredNorm() / 3) + 1e-15) << describe(s);
+  }
+}
+
+// Far from the truth with only two iterations: never a (wrong) pose, out untouched.
+TEST(Newton, FalseWhenCappedFarAway) {
+  const Truth t = example_truth();
+  std::mt19937 rng(11);
+  NewtonOptions opt;
+  opt.max_iterations = 2;
+  for (const Sensed& s : valid_patterns()) {
+    FdpSolution<double> sol;
+    sol.residual = -1;
+    const Joints<double> start = perturbed_start(t.q, s, rng, 1.0);
+    if (start == t.q) continue;  // 3-3-3: nothing to solve
+    EXPECT_FALSE(newton_fdp(t.model, t.data, start, s, sol, opt)) << describe(s);
+    EXPECT_EQ(sol.residual, -1) << "out must be left unchanged";
+  }
+}
+
+// From random far starts with the full budget: whenever it says true, the pose is an exact
+// assembly with the measured joints (possibly another mode), never an unconverged iterate.
+TEST(Newton, TrueOnlyForExactAssemblies) {
+  const Truth t = example_truth();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> angle(-kPi, kPi);
+  int converged = 0, total = 0;
+  for (const Sensed& s : valid_patterns()) {
+    for (int trial = 0; trial < 4; ++trial) {
+      Joints<double> start = t.q;
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+          if (!s[i][j]) start[i][j] = angle(rng);
+        }
+      }
+      FdpSolution<double> sol;
+      ++total;
+      if (!newton_fdp(t.model, t.data, start, s, sol)) continue;
+      ++converged;
+      for (int k = 0; k < 3; ++k) {
+        const int a = k == 0 ? 1 : 0, b = k == 2 ? 1 : 2;
+        EXPECT_NEAR((sol.points[a] - sol.points[b]).norm(), t.data.edge[k], 1e-9) << describe(s);
+      }
+      for (int i = 0; i < 3; ++i) {
+        EXPECT_LT((branch_end(t.model, t.data, i, sol.joints[i]) - sol.points[i]).norm(), 1e-12);
+        EXPECT_LT((sol.pose * t.model.branches[i].attachment_P - sol.points[i]).norm(), 1e-9);
+      }
+    }
+  }
+  EXPECT_GT(converged, total / 4) << "the iteration should usually find some assembly";
+}
+
+TEST(Newton, FalseOnInconsistentData) {
+  const Truth t = example_truth();
+  // 3-3-3 with one measurement off by 0.05 rad: the fixed points miss the platform.
+  Joints<double> q = t.q;
+  q[1][2] += 0.05;
+  FdpSolution<double> sol;
+  EXPECT_FALSE(newton_fdp(t.model, t.data, q, all_sensed(), sol));
+  // 2-2-2 on a platform far larger than the reach: no assembly at all.
+  Data<double> big = t.data;
+  big.edge = Vector3<double>(40, 40, 40);
+  const Sensed s222{{{true, true, false}, {true, false, true}, {false, true, true}}};
+  EXPECT_FALSE(newton_fdp(t.model, big, t.q, s222, sol));
+  // Non-finite measurement or invalid sensing.
+  q = t.q;
+  q[0][0] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(newton_fdp(t.model, t.data, q, s222, sol));
+  const Sensed five{{{true, true, false}, {true, false, false}, {false, true, true}}};
+  EXPECT_FALSE(newton_fdp(t.model, t.data, t.q, five, sol));
+}
+
+// Noisy redundant sensing (3-3-2): the least-squares fit is refused at the default
+// residual tolerance and accepted, flagged approximate, with a noise-level tolerance.
+TEST(Newton, NoisyRedundantSensingIsApproximate) {
+  const Truth t = example_truth();
+  Joints<double> q = t.q;
+  q[0][1] += 0.0045;  // 1.5 counts (hand-controller.md section 2)
+  const Sensed s332{{{true, true, true}, {true, true, true}, {true, true, false}}};
+  FdpSolution<double> sol;
+  EXPECT_FALSE(newton_fdp(t.model, t.data, q, s332, sol));
+  NewtonOptions opt;
+  opt.residual_tolerance = 0.05;
+  ASSERT_TRUE(newton_fdp(t.model, t.data, q, s332, sol, opt));
+  EXPECT_TRUE(sol.approximate);
+  EXPECT_GT(sol.residual, 1e-4);
+  EXPECT_LT((sol.pose.p - t.pose.p).norm(), 0.05);
+}
+
+TEST(Newton, JointLimitsRejectOrWrap) {
+  const Truth t = rsi_truth();
+  const Sensed s332{{{true, true, true}, {true, true, true}, {false, true, true}}};
+  // Starting 2 pi away, the solution is moved back into the limits.
+  Joints<double> start = t.q;
+  start[2][0] += 2 * kPi + 0.01;
+  FdpSolution<double> sol;
+  ASSERT_TRUE(newton_fdp(t.model, t.data, start, s332, sol));
+  EXPECT_NEAR(sol.joints[2][0], t.q[2][0], 1e-9);
+  // A model whose limits exclude the solution refuses it, unless told to ignore limits.
+  Model<double> tight = t.model;
+  tight.branches[2].joints[0].upper = t.q[2][0] - 0.1;
+  EXPECT_FALSE(newton_fdp(tight, t.data, t.q, s332, sol));
+  NewtonOptions no_limits;
+  no_limits.apply_limits = false;
+  EXPECT_TRUE(newton_fdp(tight, t.data, t.q, s332, sol, no_limits));
+}
+
+// Cold start from a pose: from the true pose itself every pattern lands on the truth (the
+// inverse solution nearest the measured joints is the true branch configuration).
+TEST(Newton, FromPoseConvergesToTruth) {
+  for (const Truth& t : {example_truth(), rsi_truth()}) {
+    for (const Sensed& s : valid_patterns()) {
+      Joints<double> measured = t.q;
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+          if (!s[i][j]) measured[i][j] = 0;  // unsensed entries are ignored when reachable
+        }
+      }
+      FdpSolution<double> sol;
+      NewtonSummary<double> summary;
+      ASSERT_TRUE(newton_fdp_from_pose(t.model, t.data, measured, s, t.pose, sol, {}, &summary)) << describe(s);
+      EXPECT_LE(summary.iterations, 2) << describe(s);
+      expect_solution_is_truth(t, s, measured, sol);
+    }
+  }
+}
+
+// The RSI rest pose (hand-controller.md section 2) as the cold start for the thesis pose:
+// whatever it returns is an exact assembly with the measured joints.
+TEST(Newton, FromRestPoseIsExactOrRefused) {
+  const Truth t = rsi_truth();
+  Pose<double> rest;
+  rest.p = Vector3<double>(0, 0, -2.666);
+  int truth = 0;
+  for (const Sensed& s : valid_patterns()) {
+    FdpSolution<double> sol;
+    if (!newton_fdp_from_pose(t.model, t.data, t.q, s, rest, sol)) continue;
+    EXPECT_LT(sol.residual, 1e-11) << describe(s);
+    truth += (sol.pose.p - t.pose.p).norm() < 1e-9;
+  }
+  std::printf("[ info ] rsi-nominal: cold from rest: truth for %d of 127 patterns\n", truth);
+  EXPECT_GT(truth, 0);
+}
+
+TEST(Newton, FloatConvergesFromEveryPattern) {
+  const Truth t = example_truth();
+  const Model<float> m = t.model.cast<float>();
+  const Data<float> d(m);
+  for (const Sensed& s : valid_patterns()) {
+    const double delta = std::min(0.05, 0.05 * sigma_min(t, s));
+    for (int signs = 0; signs < (1 << unknown_count(s)); ++signs) {
+      const Joints<double> start = signed_start(t.q, s, signs, delta);
+      Joints<float> startf;
+      for (int i = 0; i < 3; ++i) startf[i] = start[i].cast<float>();
+      FdpSolution<float> sol;
+      NewtonSummary<float> summary;
+      ASSERT_TRUE(newton_fdp(m, d, startf, s, sol, {}, &summary))
+          << describe(s) << " residual " << summary.residual << " step " << summary.step;
+      // float joint readings carry ~1e-7 rad; near tangencies that is amplified by 1/sigma.
+      const double tol = 1e-5 / std::min(1.0, sigma_min(t, s));
+      EXPECT_LT((sol.pose.R.cast<double>() - t.pose.R).norm(), tol) << describe(s);
+      EXPECT_LT((sol.pose.p.cast<double>() - t.pose.p).norm(), tol) << describe(s);
+      Joints<float> q = startf;
+      EXPECT_LT(refine_unsensed(m, d, s, q, 20, 1e-6), 1e-4f);
+    }
+  }
+}
+
+#ifdef PARAKIN_TEST_HAS_JET
+// Derivatives through the iteration equal the implicit-function derivative (central
+// differences of the double solver) for the 2-2-2 case, which has no closed form.
+TEST(Newton, JetDerivativeOfPoseMatchesFiniteDifferences) {
+  using Jet = ceres::Jet<double, 1>;
+  const Truth t = example_truth();
+  const Model<Jet> m = t.model.cast<Jet>();
+  const Data<Jet> d(m);
+  const Sensed s222{{{true, true, false}, {true, false, true}, {false, true, true}}};
+  Joints<Jet> q;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) q[i][j] = Jet(t.q[i][j] + (s222[i][j] ? 0.0 : 0.03));
+  }
+  q[1][0].v[0] = 1;  // d / d(sensed joint 1 of branch 2)
+  FdpSolution<Jet> sol;
+  ASSERT_TRUE(newton_fdp(m, d, q, s222, sol));
+  const double h = 1e-6;
+  FdpSolution<double> sp, sm;
+  Joints<double> qp = t.q, qm = t.q;
+  qp[1][0] += h;
+  qm[1][0] -= h;
+  ASSERT_TRUE(newton_fdp(t.model, t.data, qp, s222, sp));
+  ASSERT_TRUE(newton_fdp(t.model, t.data, qm, s222, sm));
+  for (int r = 0; r < 3; ++r) {
+    EXPECT_NEAR(sol.pose.p[r].a, t.pose.p[r], 1e-9);
+    EXPECT_NEAR(sol.pose.p[r].v[0], (sp.pose.p[r] - sm.pose.p[r]) / (2 * h), 1e-6);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(sol.pose.R(r, c).v[0], (sp.pose.R(r, c) - sm.pose.R(r, c)) / (2 * h), 1e-6);
+    }
+  }
+  EXPECT_TRUE(std::isfinite(sol.residual.v[0]));
+}
+#endif
+
+TEST(Newton, AllocationCounterSeesAllocations) {
+  const long before = g_allocations.load();
+  void* p = ::operator new(16);  // a direct call: not elided like a new-expression may be
+  ::operator delete(p);
+  EXPECT_GT(g_allocations.load(), before);
+}
+
+TEST(Newton, NoHeapAllocation) {
+  for (const Truth& t : {example_truth(), rsi_truth()}) {
+    std::mt19937 rng(1);
+    const std::vector<Sensed> patterns = valid_patterns();
+    std::vector<Joints<double>> starts;
+    for (const Sensed& s : patterns) starts.push_back(perturbed_start(t.q, s, rng, 0.05));
+    Pose<double> rest;
+    rest.p = Vector3<double>(0, 0, -2.666);
+    FdpSolution<double> sol;
+    int ok = 0;
+    const long before = g_allocations.load();
+    Eigen::internal::set_is_malloc_allowed(false);
+    for (std::size_t k = 0; k < patterns.size(); ++k) {
+      ok += newton_fdp(t.model, t.data, starts[k], patterns[k], sol);
+      ok += newton_fdp_from_pose(t.model, t.data, starts[k], patterns[k], rest, sol);
+      Joints<double> q = starts[k];
+      refine_unsensed(t.model, t.data, patterns[k], q, 20, 1e-12);
+    }
+    Eigen::internal::set_is_malloc_allowed(true);
+    EXPECT_EQ(g_allocations.load(), before);
+    EXPECT_GT(ok, int(patterns.size()));  // the calls did real work
+  }
+}
+
+}  // namespace
+}  // namespace parakin
