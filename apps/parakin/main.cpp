@@ -232,7 +232,9 @@ Json fdp_line(const Model<double>& model, const Data<double>& data, const FdpSet
   Json out;
   out["case"] = to_string(c);
   FdpOptions<double> options;
-  if (settings.miss_tolerance >= 0) options.miss_tolerance = settings.miss_tolerance;
+  // Typed-in or logged joint values carry a few significant digits, not double precision:
+  // by default accept a miss of 1e-6 of the device's size.
+  options.miss_tolerance = settings.miss_tolerance >= 0 ? settings.miss_tolerance : 1e-6 * data.length_scale;
   options.apply_joint_limits = !settings.no_joint_limits;
   FdpResult<double> result;
   fdp(model, data, q, s, result, options);
@@ -348,7 +350,7 @@ int main(int argc, char** argv) {
   add_model_options(fdp_cmd, fdp_model);
   fdp_cmd->add_option("--miss-tolerance", fdp_settings.miss_tolerance,
                       "Largest RMS platform edge-length error (model length unit) of an accepted assembly; "
-                      "default " + format_default(FdpOptions<double>{}.miss_tolerance) + ", raise it for noisy sensors")
+                      "default 1e-6 of the model's size (Data::length_scale), raise it for noisy sensors")
       ->type_name("X")
       ->check(finite_non_negative);
   fdp_cmd->add_flag("--no-joint-limits", fdp_settings.no_joint_limits, "Keep solutions outside the joint limits");

@@ -35,13 +35,16 @@ inline double rms_edge_error(const Model<double>& m, const Points& p) {
   return std::sqrt(s / 3);
 }
 
-/// Tolerances of check_solution.
+/// Tolerances of check_solution. An exact solution (approximate == false) must be rigid
+/// to `rigid`; an approximate one (if allowed) must report as residual its own RMS edge
+/// error, at most `max_residual`, and is rigid and posed only to within that residual.
 struct SolutionTolerances {
   double fk = 1e-8;        ///< forward kinematics of solution.joints vs solution.points
   double rigid = 1e-7;     ///< |p_i - p_j| vs the attachment distances
   double pose = 1e-7;      ///< pose * attachment_P vs points
   double residual = 1e-7;  ///< reported residual of an exact solution
   bool allow_approximate = false;
+  double max_residual = 1e-4;  ///< largest residual of an approximate solution
   double limits = 1e-9;    ///< unsensed joints within their limits
 };
 
@@ -75,21 +78,31 @@ std::string check_solution(const Model<double>& m, const Data<double>& d, const 
     const double e = (fk[i] - pts[i]).norm();
     if (!(e <= tol.fk)) err << " FK(joints) of branch " << i << " misses points by " << e << ";";
   }
+  const bool approx = sol_in.approximate && tol.allow_approximate;
+  // An approximate solution's points are not rigid: each edge may be off by up to
+  // sqrt(3) times the RMS, and the fitted pose misses them by about as much.
+  const double slack = approx ? 2 * std::max(0.0, residual) : 0.0;
   for (int a = 0; a < 3; ++a) {
     const int b = (a + 1) % 3;
     const double want = (m.branches[a].attachment_P - m.branches[b].attachment_P).norm();
     const double e = std::abs((pts[a] - pts[b]).norm() - want);
-    if (!(e <= tol.rigid)) err << " edge " << a << b << " off by " << e << ";";
+    if (!(e <= tol.rigid + slack)) err << " edge " << a << b << " off by " << e << ";";
   }
   const double ortho = (pose.R.transpose() * pose.R - Mat3::Identity()).norm();
   if (!(ortho <= 1e-6) || !(pose.R.determinant() > 0)) err << " pose rotation not proper (" << ortho << ");";
   for (int i = 0; i < 3; ++i) {
     const double e = (pose * m.branches[i].attachment_P - pts[i]).norm();
-    if (!(e <= tol.pose)) err << " pose * attachment " << i << " misses point by " << e << ";";
+    if (!(e <= tol.pose + 2 * slack)) err << " pose * attachment " << i << " misses point by " << e << ";";
   }
   if (!std::isfinite(residual) || residual < 0) err << " residual " << residual << " invalid;";
   if (!tol.allow_approximate && sol_in.approximate) err << " approximate on exact input;";
   if (!sol_in.approximate && !(residual <= tol.residual)) err << " residual " << residual << " on exact solution;";
+  if (approx) {
+    const double rms = rms_edge_error(m, pts);
+    if (!(std::abs(residual - rms) <= 1e-9 + 1e-3 * rms))
+      err << " reported residual " << residual << " is not the RMS edge error " << rms << ";";
+    if (!(residual <= tol.max_residual)) err << " residual " << residual << " above " << tol.max_residual << ";";
+  }
   return err.str();
 }
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "parakin/kinematics/fdp.hpp"
+#include "parakin/kinematics/inverse.hpp"
 #include "parakin/model/builtin.hpp"
 #include "support/designs.hpp"
 
@@ -149,6 +150,30 @@ TEST(FdpNoAlloc, NoAllocationInAnyCase) {
   }
   EXPECT_EQ(total, 0) << "allocations in " << calls << " fdp calls";
   EXPECT_GT(calls, 5000);
+}
+
+// branch_inverse too (it is on the same path).
+TEST(FdpNoAlloc, BranchInverseNoAllocation) {
+  std::mt19937 rng(92);
+  std::vector<Model<double>> models;
+  std::vector<Points> points;
+  for (int n = 0; n < 50; ++n) {
+    const DesignSample ds = random_design_sample(rng);
+    models.push_back(ds.model);
+    points.push_back(ds.config.p);
+  }
+  StaticVector<Vec3, 8> sols;
+  long total = 0;
+  for (std::size_t k = 0; k < models.size(); ++k) {
+    const Data<double> d(models[k]);
+    total += allocations_in([&] {
+      for (int i = 0; i < 3; ++i) {
+        branch_inverse(models[k], d, i, points[k][i], sols, true);
+        branch_inverse(models[k], d, i, points[k][i], sols, false);
+      }
+    });
+  }
+  EXPECT_EQ(total, 0);
 }
 
 #ifndef PARAKIN_TEST_DOUBLE_ONLY

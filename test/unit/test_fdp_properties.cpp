@@ -65,9 +65,15 @@ bool has_limits(const Model<double>& m) {
 
 /// Soundness of one fdp call on an exact configuration: status ok, the true pose among the
 /// solutions, every solution a valid assembly. Returns an error text (empty if fine).
+///
+/// Near-miss modes: fdp returns a tangency that misses by less than the miss tolerance as an
+/// approximate mode (fdp.hpp), and exact input can come that close to a tangency. So an
+/// approximate mode is allowed here if it reports its RMS edge error as residual (<= 1e-4);
+/// `near_misses` counts them, and the callers require them to be rare.
 std::string check_sound(const Model<double>& m, const Data<double>& d, const Configuration& c, const Sensed& s,
-                        const FdpResult<double>& r, double true_pose_tol = 1e-6,
-                        const SolutionTolerances& tol = {}) {
+                        const FdpResult<double>& r, int* near_misses = nullptr, double true_pose_tol = 1e-6) {
+  SolutionTolerances tol;
+  tol.allow_approximate = near_misses != nullptr;
   std::string err;
   if (r.status != FdpStatus::ok) err += std::string(" status ") + to_string(r.status) + ";";
   if (r.sensing_case != sensing_case(s)) err += " wrong sensing_case;";
@@ -81,15 +87,24 @@ std::string check_sound(const Model<double>& m, const Data<double>& d, const Con
   for (std::size_t n = 0; n < r.solutions.size(); ++n) {
     const std::string e = check_solution(m, d, c.q, s, r.solutions[n], has_limits(m), tol);
     if (!e.empty()) err += " solution " + std::to_string(n) + ":" + e;
+    if (near_misses && r.solutions[n].approximate) ++*near_misses;
   }
   return err;
 }
 
+/// Near-miss modes on exact input are allowed, but at most one per thousand fdp calls.
+void expect_rare_near_misses(int near_misses, int calls, const char* label) {
+  EXPECT_LE(near_misses * 1000, calls) << label << ": " << near_misses << " approximate modes on exact input in "
+                                       << calls << " calls";
+}
+
 std::string solutions_text(const FdpResult<double>& r) {
   std::string o;
-  for (const auto& s : r.solutions)
-    o += "\n    got " + format_pose(s.pose) + (s.approximate ? " (approximate)" : "") +
-         " residual " + std::to_string(s.residual);
+  for (const auto& s : r.solutions) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, " residual %.3g", s.residual);
+    o += "\n    got " + format_pose(s.pose) + (s.approximate ? " (approximate)" : "") + buf;
+  }
   return o;
 }
 
@@ -241,6 +256,7 @@ void soundness_on_model(const Model<double>& m, const PoseBox& box, unsigned see
   std::mt19937 rng(seed);
   Failures failures(label);
   FdpResult<double> r;
+  int near_misses = 0, calls = 0;
   for (int n = 0; n < poses_all_patterns + poses_random_patterns; ++n) {
     Configuration c;
     ASSERT_TRUE(random_configuration(m, d, box, rng, c)) << label;
@@ -250,12 +266,15 @@ void soundness_on_model(const Model<double>& m, const PoseBox& box, unsigned see
       const Sensed& s =
           all ? patterns[k] : patterns[std::uniform_int_distribution<std::size_t>(0, patterns.size() - 1)(rng)];
       fdp(m, d, hide_unsensed(c.q, s), s, r);
-      const std::string err = check_sound(m, d, c, s, r);
+      ++calls;
+      const std::string err = check_sound(m, d, c, s, r, &near_misses);
       if (!err.empty())
         failures.add(reproducer(std::string(label) + " sample " + std::to_string(n), c.q, s, c.T_0P) + "\n " + err +
                      solutions_text(r));
     }
   }
+  ::testing::Test::RecordProperty("near_misses", near_misses);
+  expect_rare_near_misses(near_misses, calls, label);
 }
 
 TEST(FdpSoundness, ExampleModelRandomPoses) {
@@ -316,12 +335,14 @@ void soundness_on_designs(const DesignOptions& opt, unsigned seed, int designs, 
   std::mt19937 rng(seed);
   Failures failures(label);
   FdpResult<double> r;
+  int near_misses = 0, calls = 0;
   for (int n = 0; n < designs; ++n) {
     const DesignSample ds = random_design_sample(rng, opt);
     const Data<double> d(ds.model);
     for (const Sensed& s : patterns) {
       fdp(ds.model, d, hide_unsensed(ds.config.q, s), s, r);
-      const std::string err = check_sound(ds.model, d, ds.config, s, r);
+      ++calls;
+      const std::string err = check_sound(ds.model, d, ds.config, s, r, &near_misses);
       if (!err.empty())
         failures.add(reproducer(std::string(label) + " design " + std::to_string(n) + " (seed " +
                                     std::to_string(seed) + ")",
@@ -329,6 +350,8 @@ void soundness_on_designs(const DesignOptions& opt, unsigned seed, int designs, 
                      "\n " + err + solutions_text(r) + "\n" + dump_model(ds.model));
     }
   }
+  ::testing::Test::RecordProperty("near_misses", near_misses);
+  expect_rare_near_misses(near_misses, calls, label);
 }
 
 TEST(FdpSoundness, RandomDesignsMixedLayouts) { soundness_on_designs({}, 21, 300, "random designs"); }
@@ -666,16 +689,9 @@ TEST(FdpNoise, SmallPerturbationStillSolves) {
         best = std::min(best, pose_distance(sol.pose, c.T_0P));
         SolutionTolerances tol;
         tol.allow_approximate = true;
-        tol.rigid = 0.02;  // the noisy points need not be rigid...
-        tol.pose = 0.02;
-        tol.residual = 1e-7;
+        tol.max_residual = opt.miss_tolerance;
         const std::string e = check_solution(m, d, noisy, s, sol, false, tol);
         if (!e.empty()) err += " solution:" + e;
-        const double rms = rms_edge_error(m, sol.points);
-        if (!(sol.residual <= opt.miss_tolerance)) err += " residual above the miss tolerance;";
-        if (sol.approximate && !(std::abs(sol.residual - rms) <= 1e-6 + 1e-3 * rms))
-          err += " reported residual " + std::to_string(sol.residual) + " is not the RMS edge error " +
-                 std::to_string(rms) + ";";
       }
       if (!(best < 0.05)) err += " no solution near the true pose (closest " + std::to_string(best) + ")";
       if (!err.empty())

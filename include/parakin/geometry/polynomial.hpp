@@ -243,11 +243,15 @@ void real_roots(const Poly<Scalar, N>& f_in, PolyRoots<Scalar>& roots, double ba
     default: detail::monic_quartic(k[3], k[2], k[1], k[0], raw); break;
   }
   const Poly4<Scalar> df = detail::derivative4(f);
-  StaticVector<double, 4> reals;
-  for (const auto& r : raw)
-    if (r.im == 0) reals.push_back(r.re);
-  std::sort(reals.begin(), reals.end());
-  for (double x : reals) roots.push_back({detail::polish(f, df, x), false});
+  double reals[4];
+  int m = 0;
+  for (const auto& r : raw) {
+    if (r.im != 0) continue;
+    int k = m++;  // insertion sort: at most four
+    for (; k > 0 && reals[k - 1] > r.re; --k) reals[k] = reals[k - 1];
+    reals[k] = r.re;
+  }
+  for (int k = 0; k < m; ++k) roots.push_back({detail::polish(f, df, reals[k]), false});
   if (band > 0)
     for (const auto& r : raw)
       if (r.im > 0 && r.im <= std::sqrt(band)) roots.push_back({Scalar(r.re), true});

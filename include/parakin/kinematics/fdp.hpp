@@ -23,8 +23,8 @@ namespace parakin {
 template <class Scalar>
 struct FdpOptions {
   /// Largest RMS platform edge-length error (model unit) of an assembly that is accepted:
-  /// set it from the sensor noise (see miss_tolerance_for_noise). Negative: automatic, ten
-  /// times the exact-agreement level (Constants::agreement() times Data::length_scale).
+  /// set it from the sensor noise (see miss_tolerance_for_noise). Negative: automatic, the
+  /// exact-agreement level Constants::agreement() times Data::length_scale (round-off only).
   Scalar miss_tolerance{-1};
   /// Drop modes whose solved joints are outside the joint limits.
   bool apply_joint_limits = true;
@@ -173,7 +173,7 @@ void fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scal
   c.tol.zero = 1e-1 * value_of(Constants<Scalar>::tiny()) * data.length_scale;
   c.exact = Constants<Scalar>::agreement() * data.length_scale;
   c.polish = 1e3 * value_of(Constants<Scalar>::epsilon()) * data.length_scale;
-  c.tol.miss = value_of(options.miss_tolerance) < 0 ? 10 * c.exact : value_of(options.miss_tolerance);
+  c.tol.miss = value_of(options.miss_tolerance) < 0 ? c.exact : value_of(options.miss_tolerance);
 
   const Vector3<Scalar>& p_i = c.sensed_end[i];
   if (sensed_count(sensed, j) == 3) {

@@ -31,7 +31,7 @@ template <class Scalar>
 void branch_inverse(const Model<Scalar>& model, const Data<Scalar>& data, int i, const Vector3<Scalar>& p,
                     StaticVector<Vector3<Scalar>, 8>& solutions, bool apply_limits = true) {
   solutions.clear();
-  const double zero = Constants<Scalar>::tiny() * 1e-1 * data.length_scale;
+  const double zero = value_of(Constants<Scalar>::tiny()) * 1e-1 * data.length_scale;
   Locus<Scalar> L;
   branch_locus(model, data, i, Vector3<Scalar>(Vector3<Scalar>::Zero()), std::array<bool, 3>{true, false, false}, L, zero);
   const Transform<Scalar>& F0 = data.T_0B[i];

@@ -1,13 +1,17 @@
 #pragma once
-/// Iterative forward displacement (thesis 1.3.1, 2.2.6): Gauss-Newton over the unsensed
-/// main-arm joints, minimising the platform edge-length errors
+/// Iterative forward displacement (thesis 1.3.1, 2.2.6): Gauss-Newton with Levenberg-Marquardt
+/// damping over the unsensed main-arm joints, minimising the platform edge-length errors
 ///   e_k = |p_i - p_j| - data.edge[k]   (k the branch opposite the edge i-j),
 /// from any sensing with at least six sensed joints and every branch sensed, 2-2-2 included.
 /// It finds one assembly mode, the one the start leads to (a warm start from the previous
 /// sample tracks the current mode); the closed forms of fdp.hpp find all of them.
 ///
+/// Near a tangency of the loci (an uncertainty configuration for that sensing) two modes
+/// lie close together and a start between them may reach either: the thesis's warning
+/// about single-solution iteration. test/bench/RESULTS.md counts how often that happens.
+///
 /// Real-time safe: fixed-size Eigen only (no allocation), no exceptions, bounded work
-/// (at most `max_iterations` Jacobians and 3x3 solves, each with a bounded step halving).
+/// (at most `max_iterations` 3x3 solves, each followed by one trial evaluation).
 /// Templated on Scalar (double, float, ceres::Jet); decisions use value_of().
 
 #include <algorithm>
@@ -15,17 +19,17 @@
 #include <cmath>
 
 #include "parakin/kinematics/forward.hpp"
-#include "parakin/kinematics/solution.hpp"
-
 #include "parakin/kinematics/inverse.hpp"
+#include "parakin/kinematics/solution.hpp"
 
 namespace parakin {
 
 /// Options of newton_fdp. Lengths in the model's unit, joint steps in rad (revolute) or
-/// the length unit (prismatic). Tolerances below the scalar's round-off floor (about
-/// 64 epsilon times the problem's scale: ~1e-14 for double, ~1e-5 for float) are raised to it.
+/// the length unit (prismatic). Tolerances below the scalar's round-off floor (16 epsilon
+/// times the largest platform edge for residuals, 4 epsilon (1 + |q|) for steps: ~9e-15 in
+/// and ~1e-14 rad for double, ~5e-6 in and ~2e-6 rad for float) are raised to it.
 struct NewtonOptions {
-  int max_iterations = 20;      ///< Jacobian evaluations (and 3x3 solves) at most
+  int max_iterations = 20;      ///< 3x3 solves at most (accepted and rejected steps)
   double step_tolerance = 1e-12;  ///< converged when the full Gauss-Newton step max|dq| is below this
   /// Converged only if the RMS edge error is below this. Raise it to accept noisy redundant
   /// sensing (e.g. 3-3-3), whose least-squares fit keeps a residual.
@@ -43,7 +47,9 @@ struct NewtonSummary {
   double step = 0;            ///< max |dq| of the last Gauss-Newton step computed (not applied)
   int iterations = 0;         ///< steps applied to q
   int unknowns = 0;           ///< unsensed joints solved for (0..3)
-  bool step_converged = false;  ///< the last full step was below the step tolerance
+  /// The last full step was below the step tolerance, or no step could improve an
+  /// assembly that is exact to round-off (near a tangency the step is round-off / sigma_min).
+  bool step_converged = false;
 };
 
 namespace detail {
@@ -185,7 +191,6 @@ template <class Scalar>
 double step_floor(double joint_magnitude) {
   return 4 * double(value_of(Constants<Scalar>::epsilon())) * (1 + joint_magnitude);
 }
-
 
 /// Initial 1 / (relative damping): the first step is nearly Gauss-Newton, which converges
 /// fastest from a warm start and near tangencies; the gain ratio adds damping when needed.
@@ -350,9 +355,9 @@ int edge_errors(const Model<Scalar>& model, const Data<Scalar>& data, const Sens
   return u.n;
 }
 
-/// Gauss-Newton (with step halving, so the edge error never grows) over the unsensed
-/// joints of q; the sensed entries are kept. At most `max_iterations` Jacobians; stops when
-/// the full step's max|dq| is below `step_tolerance`. Updates q in place and returns the RMS
+/// Levenberg-Marquardt (the edge error never grows) over the unsensed joints of q; the
+/// sensed entries are kept. At most `max_iterations` 3x3 solves; stops when the full step's
+/// max|dq| is below `step_tolerance` (or the error is at round-off). Updates q in place and returns the RMS
 /// edge error sqrt(sum e_k^2 / 3) at the returned q (with no unknowns, just that error).
 /// Precondition: at most three unsensed joints. Real-time safe.
 template <class Scalar>
