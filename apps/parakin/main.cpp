@@ -186,11 +186,6 @@ Json to_json(const FdpSolution<double>& s) {
   return out;
 }
 
-std::string format_default(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", x);
-  return buf;
-}
 
 // --- commands -----------------------------------------------------------------------
 
