@@ -69,8 +69,13 @@ class Curve {
     using std::cos;
     using std::sin;
     c_ = c.centre;
-    e1_ = c.radius * (cos(sigma0) * c.u + sin(sigma0) * c.v);
-    e2_ = c.radius * (-sin(sigma0) * c.u + cos(sigma0) * c.v);
+    if (value_of(sigma0) == 0.0) {
+      e1_ = c.radius * c.u;
+      e2_ = c.radius * c.v;
+    } else {
+      e1_ = c.radius * (cos(sigma0) * c.u + sin(sigma0) * c.v);
+      e2_ = c.radius * (-sin(sigma0) * c.u + cos(sigma0) * c.v);
+    }
     scale_ = value_of(c.radius);
   }
   explicit Curve(const Line<Scalar>& l) : circle_(false), as_line_(l) {

@@ -133,8 +133,7 @@ struct ConeFrustum {
 /// One intersection point.
 template <class Scalar>
 struct Hit {
-  Vector3<Scalar> point = Vector3<Scalar>::Zero();
-  Scalar t{0};             ///< parameter of the point on the query curve
+  Vector3<Scalar> point = Vector3<Scalar>::Zero();  ///< on the query curve (parameter_of gives its parameter)
   Scalar s1{0}, s2{0};     ///< parameters on the surface (see the file comment)
   bool near_miss = false;  ///< closest approach within the miss distance, not a crossing
 };
@@ -168,9 +167,8 @@ bool within(const Scalar& s, const Scalar& lo, const Scalar& hi, double tol) {
 }
 
 template <class Scalar>
-void add_hit(const Curve<Scalar>& curve, Intersection<Scalar>& out, const Vector3<Scalar>& x,
-             const Scalar& s1, const Scalar& s2, bool near_miss) {
-  out.hits.push_back({x, curve.parameter_of(x), s1, s2, near_miss});
+void add_hit(Intersection<Scalar>& out, const Vector3<Scalar>& x, const Scalar& s1, const Scalar& s2, bool near_miss) {
+  out.hits.push_back({x, s1, s2, near_miss});
 }
 
 /// Angle of the rotation about unit axis e (through o) that carries g onto x.
@@ -234,7 +232,7 @@ void intersect(const Curve<Scalar>& curve, const Plane<Scalar>& plane, Intersect
   PolyRoots<Scalar> roots;
   const auto eq = [&](const Curve<Scalar>& c) { return c.linear(plane.normal, -plane.normal.dot(plane.point)); };
   const Curve<Scalar> used = roots_on_curve(curve, eq, roots, curve.band(tol.miss));
-  for (const auto& r : roots) detail::add_hit(curve, out, used.point(r.u), Scalar(0), Scalar(0), r.near_miss);
+  for (const auto& r : roots) detail::add_hit(out, used.point(r.u), Scalar(0), Scalar(0), r.near_miss);
 }
 
 /// Curve and sphere (B.3): up to two points. A circle lying on the sphere is degenerate.
@@ -256,7 +254,7 @@ void intersect(const Curve<Scalar>& curve, const Sphere<Scalar>& sphere, Interse
     return c.squared_distance(sphere.centre) - c.w() * (sphere.radius * sphere.radius);
   };
   const Curve<Scalar> used = roots_on_curve(curve, eq, roots, curve.band(tol.miss));
-  for (const auto& r : roots) detail::add_hit(curve, out, used.point(r.u), Scalar(0), Scalar(0), r.near_miss);
+  for (const auto& r : roots) detail::add_hit(out, used.point(r.u), Scalar(0), Scalar(0), r.near_miss);
 }
 
 namespace detail {
@@ -269,27 +267,20 @@ double distance_to_circle(const Vector3<Scalar>& x, const Circle<Scalar>& c) {
   return std::hypot(h, rho - value_of(c.radius));
 }
 
-/// Points of `curve` on a circle given as plane and sphere: the curve's roots on each,
-/// kept where they are within the gate of the circle. Both are taken because near a
-/// noise-separated meeting one or the other is ill-conditioned (planes nearly parallel, or
-/// nearly tangent spheres); a coplanar curve only meets the sphere, a curve on the sphere
-/// only the plane.
+/// Points of `curve` on a circle given as plane and sphere. Every exact meeting lies on
+/// the circle's plane, so the plane route finds them all unless the curve lies in that
+/// plane. Near a noise-separated meeting with nearly parallel planes, though, the plane
+/// route's points are far from the closest approach: when it finds no exact point the
+/// sphere route's points are added. Candidates are kept within the gate of the circle.
 template <class Scalar>
 void on_circle(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Intersection<Scalar>& cand,
                const Tolerance& tol) {
-  const Vector3<Scalar> n = circle.normal();
-  Intersection<Scalar> a, b;
-  intersect(curve, Plane<Scalar>{circle.centre, n}, a, tol);
-  intersect(curve, Sphere<Scalar>{circle.centre, circle.radius}, b, tol);
   cand.clear();
-  if (a.degenerate && b.degenerate) {
-    cand.degenerate = true;
-    return;
-  }
   const double gate = tol.gate * tol.miss + tol.zero, same = tol.miss + 1e3 * tol.zero;
-  for (const Intersection<Scalar>* set : {&a, &b}) {
-    if (set->degenerate) continue;
-    for (const Hit<Scalar>& h : set->hits) {
+  bool exact = false;
+  const auto keep = [&](const Intersection<Scalar>& set) {
+    if (set.degenerate) return;
+    for (const Hit<Scalar>& h : set.hits) {
       const double miss = distance_to_circle(h.point, circle);
       if (miss > gate) continue;
       bool duplicate = false;
@@ -297,9 +288,18 @@ void on_circle(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Interse
       if (duplicate) continue;
       Hit<Scalar> k = h;
       k.near_miss = h.near_miss || miss > tol.zero;
+      exact = exact || !k.near_miss;
       cand.hits.push_back(k);
     }
-  }
+  };
+  Intersection<Scalar> set;
+  intersect(curve, Plane<Scalar>{circle.centre, circle.normal()}, set, tol);
+  const bool in_plane = set.degenerate;
+  keep(set);
+  if (exact) return;
+  intersect(curve, Sphere<Scalar>{circle.centre, circle.radius}, set, tol);
+  cand.degenerate = in_plane && set.degenerate;
+  keep(set);
 }
 
 }  // namespace detail
@@ -312,7 +312,7 @@ void intersect(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Interse
   detail::on_circle(curve, circle, cand, tol);
   out.clear();
   out.degenerate = cand.degenerate;
-  for (const auto& h : cand.hits) detail::add_hit(curve, out, h.point, circle.angle_of(h.point), Scalar(0), h.near_miss);
+  for (const auto& h : cand.hits) detail::add_hit(out, h.point, circle.angle_of(h.point), Scalar(0), h.near_miss);
 }
 
 /// Circle and line (Table 2.1's C n L): the line's points on the circle's plane and sphere
@@ -329,14 +329,15 @@ void intersect(const Curve<Scalar>& curve, const Line<Scalar>& line, Intersectio
     const Scalar sl = (line.direction.dot(w0) - b * a.direction.dot(w0)) / denom;
     const double miss = value_of((a.at(sa) - line.at(sl)).norm());
     if (miss <= tol.miss + tol.zero && detail::within(sl, line.lower, line.upper, tol.miss + tol.zero))
-      detail::add_hit(curve, out, a.at(sa), sl, Scalar(0), miss > tol.zero);
+      detail::add_hit(out, a.at(sa), sl, Scalar(0), miss > tol.zero);
     return;
   }
   Intersection<Scalar> cand;
   detail::on_circle(Curve<Scalar>(line), curve.circle(), cand, tol);
   for (const auto& h : cand.hits) {
-    if (!detail::within(h.t, line.lower, line.upper, tol.miss + tol.zero)) continue;
-    detail::add_hit(curve, out, h.point, h.t, Scalar(0), h.near_miss);
+    const Scalar s = line.direction.dot(h.point - line.point);
+    if (!detail::within(s, line.lower, line.upper, tol.miss + tol.zero)) continue;
+    detail::add_hit(out, h.point, s, Scalar(0), h.near_miss);
   }
 }
 
@@ -351,7 +352,7 @@ void intersect(const Curve<Scalar>& curve, const Ring<Scalar>& ring, Intersectio
   for (const auto& h : cand.hits) {
     const Scalar rho = (h.point - ring.centre).norm();
     if (!detail::within(rho, ring.inner, ring.outer, tol.miss + tol.zero)) continue;
-    detail::add_hit(curve, out, h.point, frame.angle_of(h.point), rho, h.near_miss);
+    detail::add_hit(out, h.point, frame.angle_of(h.point), rho, h.near_miss);
   }
 }
 
@@ -374,7 +375,7 @@ void intersect(const Curve<Scalar>& curve, const Parallelogram<Scalar>& pg, Inte
     const Scalar r1 = pg.d1.dot(y), r2 = pg.d2.dot(y);
     const Scalar s1 = (r1 - c * r2) / det, s2 = (r2 - c * r1) / det;
     if (detail::within(s1, pg.lower1, pg.upper1, slack) && detail::within(s2, pg.lower2, pg.upper2, slack))
-      detail::add_hit(curve, out, h.point, s1, s2, h.near_miss);
+      detail::add_hit(out, h.point, s1, s2, h.near_miss);
   }
 }
 
@@ -394,7 +395,7 @@ void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus, Intersect
   const double slack_len = tol.miss + tol.zero;
   const auto emit = [&](const Vector3<Scalar>& x, const Scalar& t, bool near) {
     const Vector3<Scalar> gx = g.at(t);
-    detail::add_hit(curve, out, x, detail::revolve_angle(o, e, gx, x), t, near);
+    detail::add_hit(out, x, detail::revolve_angle(o, e, gx, x), t, near);
   };
   const TorusKind kind = torus.kind(tol.zero);
   if (kind == TorusKind::circle) {
@@ -405,7 +406,7 @@ void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus, Intersect
     intersect(curve, c, cand, tol);
     for (const auto& h : cand.hits) {
       if (value_of(g.radius) <= tol.zero) emit(h.point, Scalar(0), h.near_miss);
-      else detail::add_hit(curve, out, h.point, Scalar(0), h.s1, h.near_miss);
+      else detail::add_hit(out, h.point, Scalar(0), h.s1, h.near_miss);
     }
     out.degenerate = true;
     return;
@@ -466,13 +467,13 @@ void intersect(const Curve<Scalar>& curve, const Cylinder<Scalar>& cyl, Intersec
   const Vector3<Scalar> n = g.normal(), &e = cyl.direction;
   const double slack = tol.miss + tol.zero;
   const auto emit = [&](const Vector3<Scalar>& x, const Scalar& s, bool near) {
-    if (detail::within(s, cyl.lower, cyl.upper, slack)) detail::add_hit(curve, out, x, s, g.angle_of(x - s * e), near);
+    if (detail::within(s, cyl.lower, cyl.upper, slack)) detail::add_hit(out, x, s, g.angle_of(x - s * e), near);
   };
   switch (cyl.kind(tol.zero)) {
     case CylinderKind::line: {
       Intersection<Scalar> cand;
       intersect(curve, Line<Scalar>{g.centre, e, cyl.lower, cyl.upper}, cand, tol);
-      for (const auto& h : cand.hits) detail::add_hit(curve, out, h.point, h.s1, Scalar(0), h.near_miss);
+      for (const auto& h : cand.hits) detail::add_hit(out, h.point, h.s1, Scalar(0), h.near_miss);
       out.degenerate = true;
       return;
     }
@@ -524,13 +525,13 @@ void intersect(const Curve<Scalar>& curve, const ConeFrustum<Scalar>& cone, Inte
   const double slack = tol.miss + tol.zero;
   const auto emit = [&](const Vector3<Scalar>& x, const Scalar& t, bool near) {
     if (detail::within(t, g.lower, g.upper, slack))
-      detail::add_hit(curve, out, x, detail::revolve_angle(o, e, g.at(t), x), t, near);
+      detail::add_hit(out, x, detail::revolve_angle(o, e, g.at(t), x), t, near);
   };
   const ConeKind kind = cone.kind(tol.zero);
   if (kind == ConeKind::line) {
     Intersection<Scalar> cand;
     intersect(curve, g, cand, tol);
-    for (const auto& h : cand.hits) detail::add_hit(curve, out, h.point, Scalar(0), h.s1, h.near_miss);
+    for (const auto& h : cand.hits) detail::add_hit(out, h.point, Scalar(0), h.s1, h.near_miss);
     out.degenerate = true;
     return;
   }

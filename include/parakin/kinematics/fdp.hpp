@@ -54,8 +54,11 @@ struct FdpContext {
   std::array<Vector3<Scalar>, 3> sensed_end;  ///< branch ends of the fully sensed branches
 };
 
+/// A candidate assembly: joints q, and the branch ends already known exactly (`known`
+/// marks them; the others are computed from q).
 template <class Scalar>
-void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss) {
+void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss, std::array<Vector3<Scalar>, 3> p,
+                   std::array<bool, 3> known) {
   const auto& branches = c.model.branches;
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
@@ -64,9 +67,8 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss) {
       if (jt.type == JointType::revolute) q[i][j] = wrap_angle(q[i][j], jt);
     }
   }
-  std::array<Vector3<Scalar>, 3> p;
   for (int i = 0; i < 3; ++i)
-    p[i] = sensed_count(c.sensed, i) == 3 ? c.sensed_end[i] : branch_end(c.model, c.data, i, q[i]);
+    if (!known[i] || near_miss) p[i] = branch_end(c.model, c.data, i, q[i]);
   const auto rms_edge = [&]() {
     using std::sqrt;
     const Scalar e0 = (p[1] - p[2]).norm() - c.data.edge[0], e1 = (p[0] - p[2]).norm() - c.data.edge[1],
@@ -105,9 +107,15 @@ template <class Scalar>
 void solve_third(FdpContext<Scalar>& c, int i, int j, int k, const Joints<Scalar>& q,
                  const Vector3<Scalar>& p_i, const Vector3<Scalar>& p_j, bool near_miss) {
   const auto& br = c.model.branches;
-  const int nk = sensed_count(c.sensed, k);
-  if (nk == 3) {
-    add_candidate(c, q, near_miss);
+  std::array<Vector3<Scalar>, 3> p;
+  std::array<bool, 3> known{};
+  p[i] = p_i;
+  p[j] = p_j;
+  known[i] = known[j] = true;
+  if (sensed_count(c.sensed, k) == 3) {
+    p[k] = c.sensed_end[k];
+    known[k] = true;
+    add_candidate(c, q, near_miss, p, known);
     return;
   }
   // C_ij in platform coordinates: the foot of a_k on edge a_i a_j, and the distance to it.
@@ -124,10 +132,12 @@ void solve_third(FdpContext<Scalar>& c, int i, int j, int k, const Joints<Scalar
   Intersection<Scalar> hits;
   intersect(Curve<Scalar>(C), L, hits, c.tol);
   c.result.degenerate = c.result.degenerate || hits.degenerate;
+  known[k] = true;
   for (const Hit<Scalar>& h : hits.hits) {
     Joints<Scalar> qq = q;
     qq[k] = L.joints(h, false);
-    add_candidate(c, qq, near_miss || h.near_miss);
+    p[k] = h.point;
+    add_candidate(c, qq, near_miss || h.near_miss, p, known);
   }
 }
 

@@ -34,8 +34,26 @@ Transform<Scalar> joint_transform(const Model<Scalar>& model, const Data<Scalar>
 template <class Scalar>
 void branch_frames(const Model<Scalar>& model, const Data<Scalar>& data, int i,
                    const Vector3<Scalar>& q, std::array<Transform<Scalar>, 4>& frames) {
+  using std::cos;
+  using std::sin;
   frames[0] = data.T_0B[i];
-  for (int j = 0; j < 3; ++j) frames[j + 1] = frames[j] * joint_transform(model, data, i, j, q[j]);
+  for (int j = 0; j < 3; ++j) {
+    const Joint<Scalar>& jt = model.branches[i].joints[j];
+    const auto& jd = data.joints[i][j];
+    const Transform<Scalar>& F = frames[j];
+    Transform<Scalar> G;  // F times the variable part of the joint
+    if (jt.type == JointType::revolute) {
+      const Scalar c = cos(jt.theta + q[j]), s = sin(jt.theta + q[j]);
+      G.R.col(0) = c * F.R.col(0) + s * F.R.col(1);
+      G.R.col(1) = c * F.R.col(1) - s * F.R.col(0);
+      G.R.col(2) = F.R.col(2);
+      G.p = F.p;
+    } else {
+      G.R = F.R * jd.pre;
+      G.p = F.p + G.R.col(2) * (jt.d + q[j]);
+    }
+    frames[j + 1] = G * jd.post;
+  }
 }
 
 /// Spherical centre p_i of branch i in F0 for joint values q (the joint transforms applied
@@ -80,7 +98,7 @@ Transform<Scalar> canonical_frame(const Vector3<Scalar>& p0, const Vector3<Scala
 /// with the platform (noise) it is the thesis's construction, eqs. 2.1-2.4.
 template <class Scalar>
 Pose<Scalar> platform_from_points(const Data<Scalar>& data, const std::array<Vector3<Scalar>, 3>& p) {
-  return canonical_frame(p[0], p[1], p[2]) * data.T_P_canonical.inverse();
+  return canonical_frame(p[0], p[1], p[2]) * data.T_canonical_P;
 }
 
 template <class Scalar>
@@ -107,7 +125,7 @@ Data<Scalar>::Data(const Model<Scalar>& model) {
   const auto& a = model.branches;
   edge = {(a[1].attachment_P - a[2].attachment_P).norm(), (a[0].attachment_P - a[2].attachment_P).norm(),
           (a[0].attachment_P - a[1].attachment_P).norm()};
-  T_P_canonical = canonical_frame(a[0].attachment_P, a[1].attachment_P, a[2].attachment_P);
+  T_canonical_P = canonical_frame(a[0].attachment_P, a[1].attachment_P, a[2].attachment_P).inverse();
   length_scale = 0.0;
   for (const Branch<Scalar>& b : a) {
     double reach = std::abs(value_of(b.base.r_b)) + std::abs(value_of(b.base.z_b)) + value_of(b.centre_3.norm()) +

@@ -51,7 +51,7 @@ void branch_inverse(const Model<Scalar>& model, const Data<Scalar>& data, int i,
   const double accept = 1e4 * zero;
   for (const Hit<Scalar>& h : hits.hits) {
     Vector3<Scalar> q = L.joints(h, false);
-    q[0] = revolute ? detail::revolve_angle(o, e, h.point, p) : h.t;
+    q[0] = revolute ? detail::revolve_angle(o, e, h.point, p) : e.dot(p - h.point);
     bool ok = true;
     for (int j = 0; j < 3; ++j) {
       if (joints[j].type == JointType::revolute) q[j] = wrap_angle(q[j], joints[j]);

@@ -57,11 +57,11 @@ struct Locus {
   Curve<Scalar> curve() const { return free_count == 1 && kind == LocusKind::line ? Curve<Scalar>(line) : Curve<Scalar>(circle); }
 
   /// Branch joint values of a hit on this locus: for one unsensed joint the hit's parameter
-  /// on the locus (`on_curve`: the locus was the query curve, use t; else s1); for two,
-  /// joint a = s1 and joint b = s2.
+  /// on the locus (`on_curve`: the locus was the query curve, so its parameter at the point;
+  /// else s1); for two, joint a = s1 and joint b = s2.
   Vector3<Scalar> joints(const Hit<Scalar>& h, bool on_curve) const {
     Vector3<Scalar> q = q_ref;
-    if (free_count == 1) q[free[0]] = on_curve ? h.t : h.s1;
+    if (free_count == 1) q[free[0]] = on_curve ? curve().parameter_of(h.point) : h.s1;
     if (free_count == 2) {
       q[free[0]] = h.s1;
       q[free[1]] = h.s2;

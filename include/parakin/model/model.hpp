@@ -145,8 +145,9 @@ struct Data {
   /// Platform edge lengths |a_i - a_j| indexed by the branch opposite the edge:
   /// edge[0] = |a1 a2|, edge[1] = |a0 a2|, edge[2] = |a0 a1|.
   Vector3<Scalar> edge;
-  /// The canonical frame of the attachment points in F_P (see platform_from_points).
-  Transform<Scalar> T_P_canonical;
+  /// The inverse of the canonical frame of the attachment points in F_P (see
+  /// platform_from_points).
+  Transform<Scalar> T_canonical_P;
   /// A characteristic length of the device (model unit): the longest branch reach plus the
   /// platform size. Tolerances that must be scale-free are relative to it.
   double length_scale = 1.0;
