@@ -453,8 +453,10 @@ void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus, Intersect
   for (const auto& r : roots) {
     const Vector3<Scalar> x = used.point(r.u);
     const Scalar Z = e.dot(x - g.centre), P = (x - o).squaredNorm() - K;
-    emit(x, atan2(A1 * P - A2 * Z, B2 * Z - B1 * P) + Scalar(value_of(det) < 0 ? Constants<double>::pi() : 0.0),
-         r.near_miss);
+    using std::sqrt;
+    const Scalar c = (B2 * Z - B1 * P) / det, s = (A1 * P - A2 * Z) / det, norm = sqrt(c * c + s * s);
+    const Vector3<Scalar> gx = g.centre + (c * r0 + s * r1) / norm;
+    detail::add_hit(out, x, detail::revolve_angle(o, e, gx, x), atan2(s, c), r.near_miss);
   }
 }
 
