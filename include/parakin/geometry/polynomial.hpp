@@ -26,11 +26,6 @@ struct Poly {
     for (int k = N - 1; k >= 0; --k) r = r * u + c[k];
     return r;
   }
-  Poly<Scalar, N - 1> derivative() const {
-    Poly<Scalar, N - 1> d;
-    for (int k = 1; k <= N; ++k) d.c[k - 1] = Scalar(k) * c[k];
-    return d;
-  }
   Poly operator+(const Poly& o) const {
     Poly r;
     for (int k = 0; k <= N; ++k) r.c[k] = c[k] + o.c[k];

@@ -29,31 +29,36 @@ Transform<Scalar> joint_transform(const Model<Scalar>& model, const Data<Scalar>
   return T * jd.post;
 }
 
+/// F T_{j-1,j}(q): frame F followed by joint j of branch i (the rotation about F's z axis
+/// applied to F's columns, without a full matrix product).
+template <class Scalar>
+Transform<Scalar> append_joint(const Model<Scalar>& model, const Data<Scalar>& data, int i, int j,
+                               const Transform<Scalar>& F, const Scalar& q) {
+  using std::cos;
+  using std::sin;
+  const Joint<Scalar>& jt = model.branches[i].joints[j];
+  const auto& jd = data.joints[i][j];
+  Transform<Scalar> G;
+  if (jt.type == JointType::revolute) {
+    const Scalar c = cos(jt.theta + q), s = sin(jt.theta + q);
+    G.R.col(0) = c * F.R.col(0) + s * F.R.col(1);
+    G.R.col(1) = c * F.R.col(1) - s * F.R.col(0);
+    G.R.col(2) = F.R.col(2);
+    G.p = F.p;
+  } else {
+    G.R = F.R * jd.pre;
+    G.p = F.p + G.R.col(2) * (jt.d + q);
+  }
+  return G * jd.post;
+}
+
 /// Frames of branch i in F0: frames[0] = T_0B, frames[j] = T_0B T_01 ... T_{j-1,j}.
 /// The axis of joint j (0-based) is the z axis of frames[j].
 template <class Scalar>
 void branch_frames(const Model<Scalar>& model, const Data<Scalar>& data, int i,
                    const Vector3<Scalar>& q, std::array<Transform<Scalar>, 4>& frames) {
-  using std::cos;
-  using std::sin;
   frames[0] = data.T_0B[i];
-  for (int j = 0; j < 3; ++j) {
-    const Joint<Scalar>& jt = model.branches[i].joints[j];
-    const auto& jd = data.joints[i][j];
-    const Transform<Scalar>& F = frames[j];
-    Transform<Scalar> G;  // F times the variable part of the joint
-    if (jt.type == JointType::revolute) {
-      const Scalar c = cos(jt.theta + q[j]), s = sin(jt.theta + q[j]);
-      G.R.col(0) = c * F.R.col(0) + s * F.R.col(1);
-      G.R.col(1) = c * F.R.col(1) - s * F.R.col(0);
-      G.R.col(2) = F.R.col(2);
-      G.p = F.p;
-    } else {
-      G.R = F.R * jd.pre;
-      G.p = F.p + G.R.col(2) * (jt.d + q[j]);
-    }
-    frames[j + 1] = G * jd.post;
-  }
+  for (int j = 0; j < 3; ++j) frames[j + 1] = append_joint(model, data, i, j, frames[j], q[j]);
 }
 
 /// Spherical centre p_i of branch i in F0 for joint values q (the joint transforms applied

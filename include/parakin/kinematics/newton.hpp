@@ -108,7 +108,7 @@ template <class Scalar>
 void eval_branch_from(const Model<Scalar>& model, const Data<Scalar>& data, int i, int first,
                       const Vector3<Scalar>& q, EdgeEval<Scalar>& ev) {
   auto& F = ev.frames[i];
-  for (int j = first; j < 3; ++j) F[j + 1] = F[j] * joint_transform(model, data, i, j, q[j]);
+  for (int j = first; j < 3; ++j) F[j + 1] = append_joint(model, data, i, j, F[j], q[j]);
   ev.p[i] = F[3] * model.branches[i].centre_3;
 }
 
