@@ -102,9 +102,10 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss, std:
   c.result.solutions.push_back(s);
 }
 
-/// Branch ends i and j known: branch k's end on the circle C_ij about the edge.
+/// Branch ends i and j known: branch k's end on the circle C_ij about the edge, and on
+/// its locus L (unused when branch k is fully sensed).
 template <class Scalar>
-void solve_third(FdpContext<Scalar>& c, int i, int j, int k, const Joints<Scalar>& q,
+void solve_third(FdpContext<Scalar>& c, int i, int j, int k, const Joints<Scalar>& q, const Locus<Scalar>& L,
                  const Vector3<Scalar>& p_i, const Vector3<Scalar>& p_j, bool near_miss) {
   const auto& br = c.model.branches;
   std::array<Vector3<Scalar>, 3> p;
@@ -127,8 +128,6 @@ void solve_third(FdpContext<Scalar>& c, int i, int j, int k, const Joints<Scalar
   C.radius = (a_ik - lambda * a_ij).norm();
   C.u = Circle<Scalar>::any_orthogonal(n);
   C.v = n.cross(C.u);
-  Locus<Scalar> L;
-  branch_locus(c.model, c.data, k, q[k], c.sensed[k], L, c.tol.zero);
   Intersection<Scalar> hits;
   intersect(Curve<Scalar>(C), L, hits, c.tol);
   c.result.degenerate = c.result.degenerate || hits.degenerate;
@@ -138,6 +137,32 @@ void solve_third(FdpContext<Scalar>& c, int i, int j, int k, const Joints<Scalar
     qq[k] = L.joints(h, false);
     p[k] = h.point;
     add_candidate(c, qq, near_miss || h.near_miss, p, known);
+  }
+}
+
+/// The cases with unsensed joints: branch i fully sensed, j before k by sensed count.
+template <class Scalar>
+void solve_unknown(FdpContext<Scalar>& c, int i, int j, int k, const Joints<Scalar>& q0) {
+  const Model<Scalar>& model = c.model;
+  const Data<Scalar>& data = c.data;
+  const Sensed& sensed = c.sensed;
+  const Vector3<Scalar>& p_i = c.sensed_end[i];
+  Locus<Scalar> Lk;
+  if (sensed_count(sensed, k) < 3) branch_locus(model, data, k, q0[k], sensed[k], Lk, c.tol.zero);
+  if (sensed_count(sensed, j) == 3) {
+    solve_third(c, i, j, k, q0, Lk, p_i, c.sensed_end[j], false);
+  } else {
+    Locus<Scalar> Lj;
+    branch_locus(model, data, j, q0[j], sensed[j], Lj, c.tol.zero);
+    const Scalar r_ij = (model.branches[j].attachment_P - model.branches[i].attachment_P).norm();
+    Intersection<Scalar> hits;
+    intersect(Lj.curve(), Sphere<Scalar>{p_i, r_ij}, hits, c.tol);
+    c.result.degenerate = c.result.degenerate || hits.degenerate;
+    for (const Hit<Scalar>& h : hits.hits) {
+      Joints<Scalar> qq = q0;
+      qq[j] = Lj.joints(h, true);
+      solve_third(c, i, j, k, qq, Lk, p_i, h.point, h.near_miss);
+    }
   }
 }
 
@@ -185,21 +210,10 @@ void fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scal
   c.polish = 1e3 * value_of(Constants<Scalar>::epsilon()) * data.length_scale;
   c.tol.miss = value_of(options.miss_tolerance) < 0 ? c.exact : value_of(options.miss_tolerance);
 
-  const Vector3<Scalar>& p_i = c.sensed_end[i];
-  if (sensed_count(sensed, j) == 3) {
-    detail::solve_third(c, i, j, k, q0, p_i, c.sensed_end[j], false);
+  if (result.sensing_case == SensingCase::s333) {
+    detail::add_candidate(c, q0, false, c.sensed_end, std::array<bool, 3>{true, true, true});
   } else {
-    Locus<Scalar> Lj;
-    branch_locus(model, data, j, q0[j], sensed[j], Lj, c.tol.zero);
-    const Scalar r_ij = (model.branches[j].attachment_P - model.branches[i].attachment_P).norm();
-    Intersection<Scalar> hits;
-    intersect(Lj.curve(), Sphere<Scalar>{p_i, r_ij}, hits, c.tol);
-    result.degenerate = result.degenerate || hits.degenerate;
-    for (const Hit<Scalar>& h : hits.hits) {
-      Joints<Scalar> qq = q0;
-      qq[j] = Lj.joints(h, true);
-      detail::solve_third(c, i, j, k, qq, p_i, h.point, h.near_miss);
-    }
+    detail::solve_unknown(c, i, j, k, q0);
   }
   if (!result.solutions.empty()) result.status = FdpStatus::ok;
 }
