@@ -25,6 +25,13 @@ class StaticVector {
     items_[size_++] = v;
     return true;
   }
+  /// Appends an element to be filled in place (it keeps whatever value the slot held);
+  /// returns false when full.
+  bool grow() {
+    if (size_ == Capacity) return false;
+    ++size_;
+    return true;
+  }
   void erase(std::size_t i) {
     PARAKIN_ASSERT(i < size_, "StaticVector::erase out of range");
     for (std::size_t k = i + 1; k < size_; ++k) items_[k - 1] = items_[k];

@@ -93,13 +93,13 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss, std:
     for (int i = 0; i < 3; ++i) d = std::max(d, value_of((s.points[i] - p[i]).norm()));
     if (d <= merge) return;
   }
-  FdpSolution<Scalar> s;
+  if (!c.result.solutions.grow()) return;
+  FdpSolution<Scalar>& s = c.result.solutions.back();
   s.points = p;
   s.joints = q;
   s.pose = platform_from_points(c.data, p);
   s.approximate = value_of(residual) > c.exact;
   s.residual = residual;
-  c.result.solutions.push_back(s);
 }
 
 /// Branch ends i and j known: branch k's end on the circle C_ij about the edge, and on
