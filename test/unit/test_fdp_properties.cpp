@@ -469,50 +469,39 @@ TEST(FdpCompleteness, ThesisTestVectorAllPatterns) {
   EXPECT_GT(stats.compared, 60);
 }
 
-TEST(FdpCompleteness, ExampleModelRandomPoses) {
-  const Model<double> m = example_model();
+// Random poses of a built-in model, a random sample of the sensing patterns at each,
+// compared with the dense scan.
+template <class Box>
+void completeness_on_model(const Model<double>& m, const Box& box, unsigned seed, int poses,
+                           const std::string& label) {
   const Data<double> d(m);
-  std::mt19937 rng(51);
-  Failures failures("example model vs scan");
+  std::mt19937 rng(seed);
+  const std::string what = label + " vs scan";
+  Failures failures(what.c_str());
   CompletenessStats stats;
   ScanOptions so;
   so.samples = 2400;
   so.grid = 360;
   const std::vector<Sensed> patterns = closed_form_patterns();
-  for (int n = 0; n < 25; ++n) {
+  for (int n = 0; n < poses; ++n) {
     Configuration c;
-    ASSERT_TRUE(random_configuration(m, d, example_box(), rng, c));
+    ASSERT_TRUE(random_configuration(m, d, box, rng, c));
     for (int k = 0; k < 12; ++k) {
       const Sensed& s = patterns[std::uniform_int_distribution<std::size_t>(0, patterns.size() - 1)(rng)];
-      compare_with_scan(m, d, c, s, so, "example model sample " + std::to_string(n), failures, stats);
+      compare_with_scan(m, d, c, s, so, label + " sample " + std::to_string(n), failures, stats);
     }
   }
-  RecordProperty("compared", stats.compared);
-  RecordProperty("skipped_not_separated", stats.skipped);
+  ::testing::Test::RecordProperty("compared", stats.compared);
+  ::testing::Test::RecordProperty("skipped_not_separated", stats.skipped);
   EXPECT_GT(stats.compared, stats.skipped);
 }
 
+TEST(FdpCompleteness, ExampleModelRandomPoses) {
+  completeness_on_model(example_model(), example_box(), 51, 25, "example model");
+}
+
 TEST(FdpCompleteness, RsiModelRandomPosesWithinLimits) {
-  const Model<double> m = rsi_nominal_model();
-  const Data<double> d(m);
-  std::mt19937 rng(52);
-  Failures failures("rsi-nominal model vs scan");
-  CompletenessStats stats;
-  ScanOptions so;
-  so.samples = 2400;
-  so.grid = 360;
-  const std::vector<Sensed> patterns = closed_form_patterns();
-  for (int n = 0; n < 15; ++n) {
-    Configuration c;
-    ASSERT_TRUE(random_configuration(m, d, rsi_box(), rng, c));
-    for (int k = 0; k < 12; ++k) {
-      const Sensed& s = patterns[std::uniform_int_distribution<std::size_t>(0, patterns.size() - 1)(rng)];
-      compare_with_scan(m, d, c, s, so, "rsi-nominal model sample " + std::to_string(n), failures, stats);
-    }
-  }
-  RecordProperty("compared", stats.compared);
-  RecordProperty("skipped_not_separated", stats.skipped);
-  EXPECT_GT(stats.compared, stats.skipped);
+  completeness_on_model(rsi_nominal_model(), rsi_box(), 52, 15, "rsi-nominal model");
 }
 
 TEST(FdpCompleteness, RandomDesigns) {
