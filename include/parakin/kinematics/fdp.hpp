@@ -60,13 +60,13 @@ template <class Scalar>
 void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss, std::array<Vector3<Scalar>, 3> p,
                    std::array<bool, 3> known) {
   const auto& branches = c.model.branches;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) {
-      if (c.sensed[i][j]) continue;
-      const Joint<Scalar>& jt = branches[i].joints[j];
-      if (jt.type == JointType::revolute) q[i][j] = wrap_angle(q[i][j], jt);
-    }
-  }
+  const auto wrap_unsensed = [&]() {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (!c.sensed[i][j] && branches[i].joints[j].type == JointType::revolute)
+          q[i][j] = wrap_angle(q[i][j], branches[i].joints[j]);
+  };
+  wrap_unsensed();
   for (int i = 0; i < 3; ++i)
     if (!known[i] || near_miss) p[i] = branch_end(c.model, c.data, i, q[i]);
   const auto rms_edge = [&]() {
@@ -77,7 +77,8 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss, std:
   };
   Scalar residual = rms_edge();
   if (near_miss || value_of(residual) > c.polish) {
-    residual = refine_unsensed(c.model, c.data, c.sensed, q, 12, Scalar(1e-13));
+    refine_unsensed(c.model, c.data, c.sensed, q, 12, Scalar(1e-13));
+    wrap_unsensed();
     for (int i = 0; i < 3; ++i) p[i] = branch_end(c.model, c.data, i, q[i]);
     residual = rms_edge();
   }
