@@ -504,78 +504,45 @@ TEST(FdpCompleteness, RsiModelRandomPosesWithinLimits) {
   completeness_on_model(rsi_nominal_model(), rsi_box(), 52, 15, "rsi-nominal model");
 }
 
-TEST(FdpCompleteness, RandomDesigns) {
-  std::mt19937 rng(61);
-  Failures failures("random designs vs scan");
+// Random designs, a random sample of the sensing patterns on each, compared with the scan.
+void completeness_on_designs(unsigned seed, const DesignOptions& opt, int designs, const std::string& label) {
+  std::mt19937 rng(seed);
+  const std::string what = label + "s vs scan";
+  Failures failures(what.c_str());
   CompletenessStats stats;
   ScanOptions so;
   so.samples = 2400;
   so.grid = 360;
   const std::vector<Sensed> patterns = closed_form_patterns();
-  for (int n = 0; n < 80; ++n) {
-    const DesignSample ds = random_design_sample(rng);
+  for (int n = 0; n < designs; ++n) {
+    const DesignSample ds = random_design_sample(rng, opt);
     const Data<double> d(ds.model);
     for (int k = 0; k < 10; ++k) {
       const Sensed& s = patterns[std::uniform_int_distribution<std::size_t>(0, patterns.size() - 1)(rng)];
       compare_with_scan(ds.model, d, ds.config, s, so,
-                        "random design " + std::to_string(n) + " (seed 61)\n" + dump_model(ds.model), failures,
-                        stats);
+                        label + " " + std::to_string(n) + " (seed " + std::to_string(seed) + ")\n" +
+                            dump_model(ds.model),
+                        failures, stats);
     }
   }
-  RecordProperty("compared", stats.compared);
-  RecordProperty("skipped_not_separated", stats.skipped);
+  ::testing::Test::RecordProperty("compared", stats.compared);
+  ::testing::Test::RecordProperty("skipped_not_separated", stats.skipped);
   EXPECT_GT(stats.compared, stats.skipped);
 }
 
+TEST(FdpCompleteness, RandomDesigns) { completeness_on_designs(61, DesignOptions{}, 80, "random design"); }
+
 TEST(FdpCompleteness, RandomDesignsSpecialAxes) {
-  std::mt19937 rng(63);
-  Failures failures("special-axes random designs vs scan");
-  CompletenessStats stats;
-  ScanOptions so;
-  so.samples = 2400;
-  so.grid = 360;
   DesignOptions opt;
   opt.special_probability = 0.9;
   opt.hayati_probability = 0;
-  const std::vector<Sensed> patterns = closed_form_patterns();
-  for (int n = 0; n < 30; ++n) {
-    const DesignSample ds = random_design_sample(rng, opt);
-    const Data<double> d(ds.model);
-    for (int k = 0; k < 10; ++k) {
-      const Sensed& s = patterns[std::uniform_int_distribution<std::size_t>(0, patterns.size() - 1)(rng)];
-      compare_with_scan(ds.model, d, ds.config, s, so,
-                        "special-axes random design " + std::to_string(n) + " (seed 63)\n" + dump_model(ds.model),
-                        failures, stats);
-    }
-  }
-  RecordProperty("compared", stats.compared);
-  RecordProperty("skipped_not_separated", stats.skipped);
-  EXPECT_GT(stats.compared, stats.skipped);
+  completeness_on_designs(63, opt, 30, "special-axes random design");
 }
 
 TEST(FdpCompleteness, RandomDesignsRevoluteLimits) {
-  std::mt19937 rng(64);
-  Failures failures("random designs with revolute limits vs scan");
-  CompletenessStats stats;
-  ScanOptions so;
-  so.samples = 2400;
-  so.grid = 360;
   DesignOptions opt;
   opt.revolute_limits = true;
-  const std::vector<Sensed> patterns = closed_form_patterns();
-  for (int n = 0; n < 30; ++n) {
-    const DesignSample ds = random_design_sample(rng, opt);
-    const Data<double> d(ds.model);
-    for (int k = 0; k < 10; ++k) {
-      const Sensed& s = patterns[std::uniform_int_distribution<std::size_t>(0, patterns.size() - 1)(rng)];
-      compare_with_scan(ds.model, d, ds.config, s, so,
-                        "revolute-limits random design " + std::to_string(n) + " (seed 64)\n" + dump_model(ds.model),
-                        failures, stats);
-    }
-  }
-  RecordProperty("compared", stats.compared);
-  RecordProperty("skipped_not_separated", stats.skipped);
-  EXPECT_GT(stats.compared, stats.skipped);
+  completeness_on_designs(64, opt, 30, "revolute-limits random design");
 }
 
 // ---------------------------------------------------------------------------------------

@@ -424,7 +424,7 @@ void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus, Intersect
     intersect(curve, Plane<Scalar>{g.centre, e}, cand, tol);
     for (const auto& h : cand.hits) {
       const Scalar P = (h.point - o).squaredNorm() - K;
-      const int n = detail::solve_harmonic(A2, B2, P, 2.0 * value_of(qo.norm()) * slack_len * 2.0, ts, near);
+      const int n = detail::solve_harmonic(A2, B2, P, 4.0 * value_of(qo.norm()) * slack_len, ts, near);
       for (int k = 0; k < n; ++k) emit(h.point, ts[k], near || h.near_miss);
     }
     return;
