@@ -21,3 +21,10 @@
 #include "parakin/kinematics/locus.hpp"
 #include "parakin/kinematics/newton.hpp"
 #include "parakin/kinematics/solution.hpp"
+
+#include "parakin/device/frame.hpp"
+#include "parakin/device/source.hpp"
+
+#include "parakin/sim/device.hpp"
+#include "parakin/sim/random.hpp"
+#include "parakin/sim/workspace.hpp"

@@ -1,0 +1,49 @@
+#pragma once
+// What every parakin subcommand shares: error kinds, exit codes, model selection, and the
+// registration hook. Each subcommand lives in its own file and is added to the app by an
+// add_*_commands() function called from main.cpp.
+
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "parakin/model/model.hpp"
+
+namespace parakin::cli {
+
+constexpr int exit_unanswered = 1;
+constexpr int exit_bad = 2;
+
+/// Bad arguments, unknown model, unreadable input file: one line on stderr, exit 2.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Newlines folded into spaces, trailing spaces dropped: error messages stay one line.
+std::string one_line(std::string s);
+
+/// --model NAME | --model-file FILE, exactly one.
+struct ModelChoice {
+  std::string name, file;
+};
+void add_model_options(CLI::App* cmd, ModelChoice& c);
+/// The chosen model; UsageError naming `command` when none or both were given.
+Model<double> load_model(const ModelChoice& c, const std::string& command);
+
+/// A finite number >= 0 (CLI11's NonNegativeNumber prints DBL_MAX in its message).
+extern const CLI::Validator finite_non_negative;
+
+/// A subcommand and what runs it once the command line has been parsed.
+struct Subcommand {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+using Subcommands = std::vector<Subcommand>;
+
+/// fdp, ik, model (kinematics.cpp).
+void add_kinematics_commands(CLI::App& app, Subcommands& out);
+
+}  // namespace parakin::cli

@@ -1,0 +1,84 @@
+#pragma once
+/// One sample of the A/D converter, as every backend (drivers/sim, drivers/socketcan,
+/// drivers/replay) delivers it, and the channel map that turns it into joint values and
+/// buttons (thesis appendix D, Table D.1). Fixed-size value types: real-time safe.
+
+#include <array>
+#include <cstdint>
+
+#include "parakin/model/model.hpp"
+
+namespace parakin::device {
+
+/// A/D channels a frame can carry (the RTI600 has 32; the RSI device uses 18..31).
+inline constexpr int max_channels = 32;
+
+enum class ChannelStatus : std::uint8_t {
+  missing = 0,   ///< not delivered in this frame (never seen, or not wired)
+  ok,            ///< fresh reading
+  stale,         ///< repeated from an earlier frame (its part of the frame was lost)
+  out_of_range,  ///< outside the converter's or the sensor's span (rail, short, open supply)
+};
+
+struct Frame {
+  std::uint64_t seq = 0;        ///< the source's sample counter (gaps = lost samples)
+  std::int64_t t_mono_ns = 0;   ///< sample time, CLOCK_MONOTONIC, ns
+  std::array<double, max_channels> counts{};         ///< indexed by A/D channel; averaged data may be fractional
+  std::array<ChannelStatus, max_channels> status{};  ///< missing unless the backend filled the channel
+};
+
+/// The 12-bit converter over +-10 V with the pots on +-5 V (appendix D): 0..4095 counts,
+/// potentiometers on 1024..3072, rest reading 2048.
+struct AdSpan {
+  double converter_max = 4095;
+  double pot_low = 1024, pot_high = 3072;
+};
+
+/// The hand controller's switches (Table D.1): bit i of the button byte is channel[i],
+/// pressed when its reading is above `threshold` counts. Bit order is the wire format's:
+/// trigger in, trigger out, thumb right, thumb left, grip.
+struct ButtonMap {
+  static constexpr int count = 5;
+  std::array<int, count> channel{{27, 28, 29, 30, 31}};  ///< -1: not wired
+  double threshold = 2560;
+};
+
+inline bool channel_valid(int channel) { return channel >= 0 && channel < max_channels; }
+
+/// The button byte of a frame; a switch whose channel is not ok reads as released.
+inline std::uint8_t buttons(const ButtonMap& map, const Frame& f) noexcept {
+  std::uint8_t bits = 0;
+  for (int i = 0; i < ButtonMap::count; ++i) {
+    const int ch = map.channel[i];
+    if (channel_valid(ch) && f.status[ch] == ChannelStatus::ok && f.counts[ch] > map.threshold)
+      bits = std::uint8_t(bits | (1u << i));
+  }
+  return bits;
+}
+
+/// Joint values from a frame through each branch's sensors (q = gain * counts + offset,
+/// eq. D.1). `have[i][j]` is true where joint j of branch i has a sensor whose channel
+/// is ok in this frame; elsewhere q is left at 0. Real-time safe.
+template <class Scalar>
+void joints_from_frame(const Model<Scalar>& model, const Frame& f, Joints<Scalar>& q, Sensed& have) noexcept {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const Sensor<Scalar>& s = model.branches[i].sensors[j];
+      have[i][j] = channel_valid(s.channel) && f.status[s.channel] == ChannelStatus::ok;
+      q[i][j] = have[i][j] ? s.gain * Scalar(f.counts[s.channel]) + s.offset : Scalar(0);
+    }
+}
+
+/// The exact (noise-free, unquantised) counts a sensor reads at joint value q: the
+/// inverse of eq. D.1. Channels without a sensor are left untouched.
+template <class Scalar>
+void counts_from_joints(const Model<Scalar>& model, const Joints<Scalar>& q,
+                        std::array<double, max_channels>& counts) noexcept {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const Sensor<Scalar>& s = model.branches[i].sensors[j];
+      if (channel_valid(s.channel) && s.gain != Scalar(0)) counts[s.channel] = value_of((q[i][j] - s.offset) / s.gain);
+    }
+}
+
+}  // namespace parakin::device

@@ -1,0 +1,137 @@
+#pragma once
+/// Poses a simulated device visits: random reachable poses in a box about a centre pose
+/// (calibration experiments), and a smooth random trajectory that stays reachable (the
+/// daemon's sim backend, fault evaluation). "Reachable" means every branch has an inverse
+/// solution inside its joint limits.
+
+#include <array>
+#include <cmath>
+
+#include "parakin/kinematics/forward.hpp"
+#include "parakin/kinematics/inverse.hpp"
+#include "parakin/sim/random.hpp"
+
+namespace parakin::sim {
+
+/// A box of poses: position centre.p +- half_position (model unit), orientation
+/// centre.R * R(rpy) with |rpy_k| <= half_rpy_k (rad, R = Rz Ry Rx).
+struct Workspace {
+  Pose<double> centre;
+  Vector3<double> half_position{1.5, 1.5, 1.5};
+  Vector3<double> half_rpy{0.6, 0.6, 0.6};
+
+  Pose<double> at(const Vector3<double>& dp, const Vector3<double>& rpy) const {
+    Pose<double> T;
+    T.R = centre.R * rotation_from_rpy(rpy);
+    T.p = centre.p + dp;
+    return T;
+  }
+};
+
+/// The RSI hand controller's rest pose (hand-controller.md 2): (0, 0, -2.666), identity.
+inline Pose<double> rsi_rest_pose() {
+  Pose<double> T;
+  T.p = {0, 0, -2.666};
+  return T;
+}
+
+/// The workspace the simulator uses by default: +-1.5 in and +-0.6 rad about the rest pose
+/// (the RSI device reaches about +-3 in and +-pi/2 at the extremes, not all at once).
+inline Workspace rsi_workspace() { return {rsi_rest_pose(), {1.5, 1.5, 1.5}, {0.6, 0.6, 0.6}}; }
+
+/// Joint values of every branch at platform pose T_0P, inside the joint limits; of several
+/// solutions, the one nearest `near` (when given). False if some branch cannot reach.
+/// Real-time safe.
+inline bool joints_at_pose(const Model<double>& model, const Data<double>& data, const Pose<double>& T_0P,
+                           Joints<double>& q, const Joints<double>* near = nullptr) noexcept {
+  for (int i = 0; i < 3; ++i) {
+    StaticVector<Vector3<double>, 8> solutions;
+    branch_inverse(model, data, i, Vector3<double>(T_0P * model.branches[i].attachment_P), solutions, true);
+    if (solutions.empty()) return false;
+    int best = 0;
+    if (near)
+      for (int k = 1; k < int(solutions.size()); ++k)
+        if ((solutions[k] - (*near)[i]).squaredNorm() < (solutions[best] - (*near)[i]).squaredNorm()) best = k;
+    q[i] = solutions[best];
+  }
+  return true;
+}
+
+/// A uniformly random reachable pose of the workspace (rejection sampling, at most
+/// `tries` draws). False if none was found.
+inline bool random_reachable_pose(const Model<double>& model, const Data<double>& data, const Workspace& ws,
+                                  Random& rng, Pose<double>& T_0P, Joints<double>& q, int tries = 1000) {
+  for (int n = 0; n < tries; ++n) {
+    Vector3<double> dp, rpy;
+    for (int k = 0; k < 3; ++k) {
+      dp[k] = rng.uniform(-ws.half_position[k], ws.half_position[k]);
+      rpy[k] = rng.uniform(-ws.half_rpy[k], ws.half_rpy[k]);
+    }
+    T_0P = ws.at(dp, rpy);
+    if (joints_at_pose(model, data, T_0P, q)) return true;
+  }
+  return false;
+}
+
+/// A smooth random trajectory through the workspace: each of the six coordinates is a sum
+/// of three sinusoids (0.05-0.4 Hz by default, random phases) scaled to its half range.
+/// Where the pose would leave the reachable set it is pulled back toward the centre along
+/// the same ray (bisection), so every sample is reachable and the path stays continuous.
+class Trajectory {
+ public:
+  Trajectory(const Workspace& ws, std::uint64_t seed, double min_hz = 0.05, double max_hz = 0.4) : ws_(ws) {
+    Random rng(seed);
+    for (int c = 0; c < 6; ++c) {
+      double total = 0;
+      for (int k = 0; k < 3; ++k) {
+        terms_[c][k] = {rng.uniform(0.5, 1.0), 2 * Constants<double>::pi() * rng.uniform(min_hz, max_hz),
+                        rng.uniform(0, 2 * Constants<double>::pi())};
+        total += terms_[c][k].amplitude;
+      }
+      for (int k = 0; k < 3; ++k) terms_[c][k].amplitude /= total;
+    }
+  }
+
+  /// The unclamped pose at t seconds (may be unreachable).
+  Pose<double> nominal(double t) const noexcept {
+    Vector3<double> dp, rpy;
+    offsets(t, dp, rpy);
+    return ws_.at(dp, rpy);
+  }
+
+  /// The reachable pose at t and its joint values (nearest `near` when given). False only
+  /// if even the centre is unreachable. Real-time safe.
+  bool sample(const Model<double>& model, const Data<double>& data, double t, Pose<double>& T_0P,
+              Joints<double>& q, const Joints<double>* near = nullptr) const noexcept {
+    Vector3<double> dp, rpy;
+    offsets(t, dp, rpy);
+    T_0P = ws_.at(dp, rpy);
+    if (joints_at_pose(model, data, T_0P, q, near)) return true;
+    double lo = 0, hi = 1;
+    for (int n = 0; n < 20; ++n) {
+      const double mid = 0.5 * (lo + hi);
+      Joints<double> qm;
+      if (joints_at_pose(model, data, ws_.at(mid * dp, mid * rpy), qm, near)) lo = mid; else hi = mid;
+    }
+    T_0P = ws_.at(lo * dp, lo * rpy);
+    return joints_at_pose(model, data, T_0P, q, near);
+  }
+
+  const Workspace& workspace() const noexcept { return ws_; }
+
+ private:
+  struct Term {
+    double amplitude, omega, phase;
+  };
+  void offsets(double t, Vector3<double>& dp, Vector3<double>& rpy) const noexcept {
+    for (int c = 0; c < 6; ++c) {
+      double x = 0;
+      for (const Term& term : terms_[c]) x += term.amplitude * std::sin(term.omega * t + term.phase);
+      if (c < 3) dp[c] = ws_.half_position[c] * x; else rpy[c - 3] = ws_.half_rpy[c - 3] * x;
+    }
+  }
+  Workspace ws_;
+  std::array<std::array<Term, 3>, 6> terms_{};
+};
+
+}  // namespace parakin::sim
