@@ -1,0 +1,80 @@
+#pragma once
+/// Counts logs: the CSV that recordings export to and that calibration and the monitor read
+/// (issue 3, section 5). A header row, then one row per sample or per pose:
+///   time_s (optional), ch18 ... ch26 (required; counts, decimals allowed for averaged data),
+///   ch27 ... ch31 (switches, optional), x y z thx thy thz (a fixture pose, optional: all six
+///   or none; lengths in the model's unit, R = Rz(thz) Ry(thy) Rx(thx)).
+/// Any other chN column (N < 32) is read too; unknown columns are ignored. Fields are plain
+/// decimal numbers; a malformed row is a CountsLogError naming the line and the column.
+///
+/// Setup-time code (allocates, throws); never call it from the loop.
+
+#include <array>
+#include <cmath>
+#include <istream>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "parakin/device/frame.hpp"
+
+namespace parakin {
+
+/// A counts log could not be read or written: one line, `FILE:LINE: COLUMN: REASON`
+/// (LINE 0 and no column when the whole file is at fault).
+class CountsLogError : public std::runtime_error {
+ public:
+  CountsLogError(const std::string& source, int line, const std::string& column, const std::string& reason);
+};
+
+/// One row. Channels not in the file have status missing; those in it are ok.
+struct CountsRow {
+  int line = 0;  ///< 1-based line number in the file
+  double time_s = std::numeric_limits<double>::quiet_NaN();  ///< NaN without a time_s column
+  device::Frame frame;            ///< counts by channel; t_mono_ns from time_s, seq = row index
+  bool has_fixture = false;
+  std::array<double, 6> fixture{};  ///< x y z thx thy thz
+};
+
+/// The columns a log has, in file order.
+struct CountsLogColumns {
+  bool time = false, fixture = false;
+  std::vector<int> channels;
+};
+
+/// Reads a log row by row (the monitor streams stdin through it).
+class CountsLogReader {
+ public:
+  /// Reads the header; `source` names the input in errors. Throws CountsLogError.
+  CountsLogReader(std::istream& in, std::string source);
+  /// The next row into `row`; false at the end of the input. Throws CountsLogError.
+  bool next(CountsRow& row);
+  const CountsLogColumns& columns() const { return columns_; }
+
+ private:
+  enum Field : int { ignored = -1, time = -2, fixture0 = -10 };  ///< else: the channel number
+  std::istream& in_;
+  std::string source_;
+  std::vector<std::string> names_;
+  std::vector<int> fields_;
+  CountsLogColumns columns_;
+  int line_ = 1;
+  std::uint64_t rows_ = 0;
+};
+
+struct CountsLog {
+  CountsLogColumns columns;
+  std::vector<CountsRow> rows;
+};
+
+/// The whole log at `path`; at least one row. Throws CountsLogError.
+CountsLog load_counts_log(const std::string& path);
+
+/// The CSV text of `log` (its columns; counts with full precision).
+std::string format_counts_log(const CountsLog& log);
+
+/// Writes `format_counts_log(log)` to `path` atomically. Throws CountsLogError.
+void save_counts_log(const CountsLog& log, const std::string& path);
+
+}  // namespace parakin
