@@ -40,6 +40,7 @@ target_compile_options(parakin_warnings INTERFACE $<BUILD_INTERFACE:-Wall -Wextr
 set_target_properties(parakin_warnings PROPERTIES EXPORT_NAME warnings)
 
 add_subdirectory(src)
+add_subdirectory(drivers)
 if(PARAKIN_BUILD_APPS)
   add_subdirectory(apps)
 endif()
