@@ -5,6 +5,7 @@
 /// header under those directories is missing from this list.
 
 #include "parakin/core/scalar.hpp"
+#include "parakin/core/sincos.hpp"
 #include "parakin/core/static_vector.hpp"
 
 #include "parakin/geometry/curve.hpp"

@@ -76,7 +76,9 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss, std:
     return sqrt((e0 * e0 + e1 * e1 + e2 * e2) / Scalar(3));
   };
   Scalar residual = rms_edge();
-  if (near_miss || value_of(residual) > c.polish) {
+  // 3-3-3 has nothing to polish: its residual is the sensors' disagreement.
+  const bool polishable = c.result.sensing_case != SensingCase::s333;
+  if (polishable && (near_miss || value_of(residual) > c.polish)) {
     refine_unsensed(c.model, c.data, c.sensed, q, 12, Scalar(1e-13));
     wrap_unsensed();
     for (int i = 0; i < 3; ++i) p[i] = branch_end(c.model, c.data, i, q[i]);

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 
+#include "parakin/core/sincos.hpp"
 #include "parakin/model/model.hpp"
 
 namespace parakin {
@@ -34,13 +35,12 @@ Transform<Scalar> joint_transform(const Model<Scalar>& model, const Data<Scalar>
 template <class Scalar>
 Transform<Scalar> append_joint(const Model<Scalar>& model, const Data<Scalar>& data, int i, int j,
                                const Transform<Scalar>& F, const Scalar& q) {
-  using std::cos;
-  using std::sin;
   const Joint<Scalar>& jt = model.branches[i].joints[j];
   const auto& jd = data.joints[i][j];
   Transform<Scalar> G;
   if (jt.type == JointType::revolute) {
-    const Scalar c = cos(jt.theta + q), s = sin(jt.theta + q);
+    Scalar s, c;
+    sin_cos(Scalar(jt.theta + q), s, c);
     G.R.col(0) = c * F.R.col(0) + s * F.R.col(1);
     G.R.col(1) = c * F.R.col(1) - s * F.R.col(0);
     G.R.col(2) = F.R.col(2);
@@ -66,15 +66,14 @@ void branch_frames(const Model<Scalar>& model, const Data<Scalar>& data, int i,
 template <class Scalar>
 Vector3<Scalar> branch_end(const Model<Scalar>& model, const Data<Scalar>& data, int i,
                            const Vector3<Scalar>& q) {
-  using std::cos;
-  using std::sin;
   Vector3<Scalar> x = model.branches[i].centre_3;
   for (int j = 2; j >= 0; --j) {
     const Joint<Scalar>& jt = model.branches[i].joints[j];
     const auto& jd = data.joints[i][j];
     const Vector3<Scalar> y = jd.post * x;
     if (jt.type == JointType::revolute) {
-      const Scalar c = cos(jt.theta + q[j]), s = sin(jt.theta + q[j]);
+      Scalar s, c;
+      sin_cos(Scalar(jt.theta + q[j]), s, c);
       x = Vector3<Scalar>(c * y.x() - s * y.y(), s * y.x() + c * y.y(), y.z());
     } else {
       x = jd.pre * y + jd.pre.col(2) * (jt.d + q[j]);
