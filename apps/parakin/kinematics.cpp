@@ -7,8 +7,7 @@
 // fdp and ik read one JSON object per line on stdin and write one JSON line per input
 // line on stdout (flushed), in the model's length unit and radians. A bad line gets
 // {"error": "line N: ..."} and processing goes on. Exit status: 0 every line answered;
-// 1 no bad line, but some valid lines could not be answered by this tool (2-2-2 sensing:
-// no closed form); 2 a bad line, or bad arguments / model (one line on stderr).
+// 2 a bad line, or bad arguments / model (one line on stderr).
 
 #include <cmath>
 #include <iostream>
@@ -146,9 +145,8 @@ struct FdpSettings {
   bool no_joint_limits = false;
 };
 
-/// Answers one parsed fdp line; sets `unanswered` for a valid line the tool cannot solve.
-Json fdp_line(const Model<double>& model, const Data<double>& data, const FdpSettings& settings,
-              const Json& in, bool& unanswered) {
+/// Answers one parsed fdp line.
+Json fdp_line(const Model<double>& model, const Data<double>& data, const FdpSettings& settings, const Json& in) {
   check_keys(in, {"joints", "sensed", "id"});
   const Sensed s = read_sensed(in);
   const Joints<double> q = read_joints(in, s);
@@ -173,12 +171,6 @@ Json fdp_line(const Model<double>& model, const Data<double>& data, const FdpSet
   switch (result.status) {
     case FdpStatus::ok:
     case FdpStatus::no_solution: break;
-    case FdpStatus::not_closed_form:
-      unanswered = true;
-      out["error"] = std::string(to_string(c)) +
-                     " sensing has no closed-form solution; it needs the iterative solver, which this tool "
-                     "does not offer yet";
-      return out;
     case FdpStatus::invalid_sensing:
     case FdpStatus::invalid_input: throw LineError(std::string("solver: ") + to_string(result.status));
   }
@@ -217,7 +209,7 @@ Json ik_line(const Model<double>& model, const Data<double>& data, bool joint_li
 /// are skipped (they still count for the line numbers in errors).
 template <class Answer>
 int run_lines(std::istream& in, std::ostream& out, Answer answer) {
-  bool any_bad = false, any_unanswered = false;
+  bool any_bad = false;
   std::string line;
   for (long n = 1; std::getline(in, line); ++n) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -237,10 +229,7 @@ int run_lines(std::istream& in, std::ostream& out, Answer answer) {
         const std::size_t col = what.find("column ");
         throw LineError("not JSON (" + one_line(col == std::string::npos ? what : what.substr(col)) + ")");
       }
-      bool unanswered = false;
-      result = answer(request, unanswered);
-      if (result.contains("error")) result["error"] = where + result["error"].get<std::string>();
-      any_unanswered = any_unanswered || unanswered;
+      result = answer(request);
     } catch (const LineError& e) {
       result = Json::object();
       result["error"] = where + one_line(e.what());
@@ -259,7 +248,7 @@ int run_lines(std::istream& in, std::ostream& out, Answer answer) {
     out << result.dump(-1, ' ', false, Json::error_handler_t::replace) << '\n';
     out.flush();
   }
-  return any_bad ? exit_bad : any_unanswered ? exit_unanswered : 0;
+  return any_bad ? exit_bad : 0;
 }
 
 }  // namespace
@@ -285,8 +274,8 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
   out.push_back({fdp_cmd, [o] {
                    const Model<double> model = load_model(o->fdp_model, "fdp");
                    const Data<double> data(model);
-                   return run_lines(std::cin, std::cout, [&](const Json& in, bool& unanswered) {
-                     return fdp_line(model, data, o->fdp, in, unanswered);
+                   return run_lines(std::cin, std::cout, [&](const Json& in) {
+                     return fdp_line(model, data, o->fdp, in);
                    });
                  }});
 
@@ -297,7 +286,7 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
   out.push_back({ik_cmd, [o] {
                    const Model<double> model = load_model(o->ik_model, "ik");
                    const Data<double> data(model);
-                   return run_lines(std::cin, std::cout, [&](const Json& in, bool&) {
+                   return run_lines(std::cin, std::cout, [&](const Json& in) {
                      return ik_line(model, data, !o->ik_no_limits, in);
                    });
                  }});

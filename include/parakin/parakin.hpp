@@ -11,6 +11,7 @@
 #include "parakin/geometry/curve.hpp"
 #include "parakin/geometry/intersect.hpp"
 #include "parakin/geometry/polynomial.hpp"
+#include "parakin/geometry/three_curves.hpp"
 #include "parakin/geometry/transform.hpp"
 
 #include "parakin/model/builtin.hpp"

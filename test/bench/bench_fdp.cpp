@@ -254,7 +254,7 @@ void BM_NewtonCold(benchmark::State& state, const Case* c) {
 const bool kRegistered = [] {
   for (const Case& c : kCases) {
 #ifdef PARAKIN_BENCH_HAS_FDP
-    if (std::string(c.name) != "2-2-2") benchmark::RegisterBenchmark((std::string("ClosedForm/") + c.name).c_str(), BM_ClosedForm, &c);
+    benchmark::RegisterBenchmark((std::string("ClosedForm/") + c.name).c_str(), BM_ClosedForm, &c);
 #endif
     benchmark::RegisterBenchmark((std::string("NewtonWarm/") + c.name).c_str(), BM_NewtonWarm, &c);
     benchmark::RegisterBenchmark((std::string("NewtonCold/") + c.name).c_str(), BM_NewtonCold, &c);

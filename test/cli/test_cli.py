@@ -158,11 +158,10 @@ def test_fdp_bad_lines():
 
 
 def test_fdp_222():
-    """2-2-2: an error line naming the case (the iterative solver is not in the tool); exit 1."""
+    """2-2-2 (thesis 2.2.6): the true pose is among the modes; exit 0."""
     rc, out, err = fdp([{"joints": Q, "sensed": [[1, 1, 0], [0, 1, 1], [1, 0, 1]]}, {"joints": Q}])
-    check(rc == 1, f"exit {rc}, expected 1")
-    check(out[0]["case"] == "2-2-2" and "iterative solver" in out[0]["error"], out[0])
-    check(out[0]["error"].startswith("line 1: "), out[0])
+    check(rc == 0, f"exit {rc}, expected 0: {err}")
+    check(out[0]["case"] == "2-2-2" and has_pose(out[0], POSE, 1e-6), out[0])
     check(has_pose(out[1], POSE, 1e-6), out[1])
 
 

@@ -70,7 +70,7 @@ TEST(FdpNoAlloc, NoAllocationInAnyCase) {
     inputs.emplace_back();
     add_config(ds.config);
   }
-  // Invalid sensing and 2-2-2 too.
+  // Invalid sensing and 2-2-2 (the eigenvalue solve of three_curves.hpp) too.
   for (const Sensed& s : all_patterns()) {
     const SensingCase c = sensing_case(s);
     if (c == SensingCase::invalid || c == SensingCase::s222) inputs[0].push_back({thesis_test_joints(), s});

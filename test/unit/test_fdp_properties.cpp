@@ -716,17 +716,15 @@ TEST(FdpNoise, LargeMissGivesNoSolution) {
 // ---------------------------------------------------------------------------------------
 // Invalid input
 
-TEST(FdpInput, SensingCasesWithoutClosedForm) {
+TEST(FdpInput, InvalidSensingCases) {
   const Model<double> m = example_model();
   const Data<double> d(m);
   const Joints<double> q = thesis_test_joints();
   FdpResult<double> r;
   for (const Sensed& s : all_patterns()) {
-    const SensingCase c = sensing_case(s);
-    if (c != SensingCase::invalid && c != SensingCase::s222) continue;
+    if (sensing_case(s) != SensingCase::invalid) continue;
     fdp(m, d, q, s, r);
-    EXPECT_EQ(r.status, c == SensingCase::s222 ? FdpStatus::not_closed_form : FdpStatus::invalid_sensing)
-        << unsensed_name(s);
+    EXPECT_EQ(r.status, FdpStatus::invalid_sensing) << unsensed_name(s);
     EXPECT_TRUE(r.solutions.empty()) << unsensed_name(s);
   }
 }

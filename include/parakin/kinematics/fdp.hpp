@@ -1,8 +1,8 @@
 #pragma once
-/// Closed-form forward displacement (thesis chapter 2, section 2.3) for every sensing case
-/// with a fully sensed branch: 3-3-3, 3-3-2, 3-3-1, 3-2-2, 3-2-1, any permutation of
-/// branches and joints, revolute or prismatic unsensed joints. Every real assembly mode is
-/// returned (at most 1, 2, 4, 4 and 8).
+/// Forward displacement (thesis chapter 2) for every sensing case: 3-3-3, 3-3-2, 3-3-1,
+/// 3-2-2, 3-2-1 in closed form (section 2.3) and 2-2-2 by the eliminant of degree 16 of
+/// three_curves.hpp (2.2.6); any permutation of branches and joints, revolute or prismatic
+/// unsensed joints. Every real assembly mode is returned (at most 1, 2, 4, 4, 8 and 16).
 ///
 /// With branch i fully sensed, its end p_i is known. A second branch j is fully sensed too
 /// (3-3-x) or traces a circle or line, which meets the sphere about p_i of radius |p_i p_j|
@@ -14,6 +14,7 @@
 /// residual. Two modes closer than the miss tolerance are one mode (noise cannot separate
 /// them). Real-time safe: no allocation, no exceptions, bounded time.
 
+#include "parakin/geometry/three_curves.hpp"
 #include "parakin/kinematics/inverse.hpp"
 #include "parakin/kinematics/newton.hpp"
 #include "parakin/kinematics/solution.hpp"
@@ -169,11 +170,43 @@ void solve_unknown(FdpContext<Scalar>& c, int i, int j, int k, const Joints<Scal
   }
 }
 
+/// 2-2-2: each branch end on the circle or line of its one unsensed joint, at the
+/// platform's edge lengths from the others (thesis 2.2.6): every mode from the eliminant
+/// of three_curves.hpp, each refined on the loop equations by add_candidate.
+template <class Scalar>
+void solve_222(FdpContext<Scalar>& c, const Joints<Scalar>& q0) {
+  std::array<Locus<Scalar>, 3> L;
+  for (int b = 0; b < 3; ++b) {
+    branch_locus(c.model, c.data, b, q0[b], c.sensed[b], L[b], c.tol.zero);
+    if (L[b].kind == LocusKind::circle) {
+      const double r = value_of(L[b].circle.radius);
+      if (!(r > c.tol.zero)) {
+        c.result.degenerate = true;  // the branch end is on its unsensed axis: it does not move
+        return;
+      }
+      // Near that branch singularity the eliminant's roots crowd below double precision:
+      // modes a hair apart may come back as one.
+      if (r < 1e-2 * c.data.length_scale) c.result.degenerate = true;
+    }
+  }
+  ThreeCurvesResult<Scalar> found;
+  three_curves<Scalar>({L[0].curve(), L[1].curve(), L[2].curve()}, c.data.edge, c.data.length_scale, found);
+  c.result.degenerate = c.result.degenerate || found.degenerate;
+  for (const ThreeCurvesCandidate<Scalar>& cand : found.candidates) {
+    Joints<Scalar> q = q0;
+    for (int b = 0; b < 3; ++b) {
+      Hit<Scalar> h;
+      h.point = cand.x[b];
+      q[b] = L[b].joints(h, true);
+    }
+    add_candidate(c, q, cand.near_double, cand.x, std::array<bool, 3>{});
+  }
+}
+
 }  // namespace detail
 
 /// Every assembly mode for joint values q (branch-major; unsensed entries ignored) with
-/// the joints marked in `sensed`. 2-2-2 sensing returns status not_closed_form (use
-/// newton_fdp). Real-time safe.
+/// the joints marked in `sensed`. Real-time safe.
 template <class Scalar>
 void fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q, const Sensed& sensed,
          FdpResult<Scalar>& result, const FdpOptions<Scalar>& options = {}) {
@@ -183,10 +216,6 @@ void fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scal
   result.status = FdpStatus::no_solution;
   if (result.sensing_case == SensingCase::invalid) {
     result.status = FdpStatus::invalid_sensing;
-    return;
-  }
-  if (result.sensing_case == SensingCase::s222) {
-    result.status = FdpStatus::not_closed_form;
     return;
   }
   Joints<Scalar> q0;
@@ -215,6 +244,8 @@ void fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scal
 
   if (result.sensing_case == SensingCase::s333) {
     detail::add_candidate(c, q0, false, c.sensed_end, std::array<bool, 3>{true, true, true});
+  } else if (result.sensing_case == SensingCase::s222) {
+    detail::solve_222(c, q0);
   } else {
     detail::solve_unknown(c, i, j, k, q0);
   }

@@ -55,7 +55,6 @@ enum class FdpStatus : std::uint8_t {
   ok,                 ///< at least one assembly mode
   no_solution,        ///< the loci do not meet within the miss tolerance
   invalid_sensing,    ///< fewer than six sensed joints, or a branch with none
-  not_closed_form,    ///< 2-2-2: no fully sensed branch; use the iterative solver
   invalid_input,      ///< a sensed joint value is not finite
 };
 
@@ -64,7 +63,6 @@ inline const char* to_string(FdpStatus s) {
     case FdpStatus::ok: return "ok";
     case FdpStatus::no_solution: return "no solution";
     case FdpStatus::invalid_sensing: return "invalid sensing";
-    case FdpStatus::not_closed_form: return "not closed form";
     case FdpStatus::invalid_input: return "invalid input";
   }
   return "invalid";
