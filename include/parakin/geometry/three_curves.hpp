@@ -6,17 +6,16 @@
 ///
 /// On curve i, x_i = X_i(u_i) / w_i(u_i) (curve.hpp: quadratic numerators); each distance
 /// condition |x_i - x_j|^2 = d_ij^2 times w_i w_j is biquadratic, F_ij(u_i, u_j) = 0.
-/// Eliminating u_2 (Sylvester resultant of F_01 and F_02... see eliminant()) leaves one
-/// polynomial of degree 16 in u_0 (lower when lines take part). With u_0 = tan(sigma/2) it is,
-/// times cos^16(sigma/2), a trigonometric polynomial of degree 8 in sigma: sampled at 32
-/// angles around the whole curve (homogeneous in sin and cos of sigma/2, so sigma = pi is
-/// an ordinary point) its coefficients come from one DFT, and its real roots are the roots
-/// on the unit circle of a polynomial of degree 16 in z = e^(i sigma), found as companion-
-/// matrix eigenvalues. That basis is well conditioned where the monomial one in u is not
-/// (roots bunched on a part of the circle), and an eigenvalue problem cannot skip a root
-/// the way a scan or an iteration can. Each root is carried back to u_1 and u_2; callers
-/// refine the candidates on the original equations. A line is parameterised by
-/// u = scale tan(sigma/2), so the same sampling covers it.
+/// Eliminating u_1 and u_2 leaves one polynomial of degree 16 in u_0 (lower when lines take
+/// part; see eliminant()). With u_0 = tan(sigma/2) it is, times cos^16(sigma/2), a
+/// trigonometric polynomial T of degree 8 in sigma: sampled at 32 angles around the whole
+/// curve (homogeneous in sin and cos of sigma/2, so sigma = pi is an ordinary point), its 17
+/// coefficients come from one DFT. Its real roots are the real eigenvalues of a companion
+/// matrix, so none can be skipped the way a scan or an iteration skips one; each is then
+/// polished by Newton on the series itself (companion eigenvalues lose accuracy where
+/// roots bunch), and a near-real pair, which two nearly coincident roots can become, is
+/// searched for sign changes. Each root is carried back to u_1 and u_2; callers refine the
+/// candidates on the original equations.
 /// Real-time safe: fixed-size matrices, no allocation.
 
 #include <complex>
@@ -255,17 +254,42 @@ void three_curves(const std::array<Curve<Scalar>, 3>& c, const Vector3<Scalar>& 
     out.degenerate = true;
     return;
   }
-  int hi = 16, lo = 0;  // drop negligible leading and trailing coefficients (roots at infinity or 0)
-  while (hi > 0 && std::abs(P[hi]) <= 1e-13 * biggest) --hi;
-  while (lo < hi && std::abs(P[lo]) <= 1e-13 * biggest) ++lo;
-  out.degree = hi - lo;
+  // The real roots as eigenvalues: with u = tan((sigma - delta)/2), (1 + u^2)^8 T is a real
+  // polynomial of degree 16 in u, sum_n t_n e^(i n delta) (1 + iu)^(8+n) (1 - iu)^(8-n). Its
+  // leading coefficient is T(pi + delta); of eight turns delta, the one that makes it
+  // largest keeps every root finite.
+  const auto T_at = [&](double sigma) {
+    Cplx value = 0;
+    for (int n = 1; n <= 8; ++n) value += P[8 + n] * std::polar(1.0, n * sigma);
+    return P[8].real() + 2 * value.real();
+  };
+  double delta = 0;
+  for (int k = 1; k < 8; ++k)
+    if (std::abs(T_at(pi + k * pi / 4)) > std::abs(T_at(pi + delta))) delta = k * pi / 4;
+  std::array<double, 17> Q{};
+  {
+    std::array<std::array<Cplx, 17>, 17> plus{}, minus{};  // (1 + iu)^k, (1 - iu)^k
+    plus[0][0] = minus[0][0] = 1;
+    for (int k = 1; k <= 16; ++k)
+      for (int j = 0; j <= k; ++j) {
+        const Cplx lower = j > 0 ? plus[k - 1][j - 1] : Cplx(0), lower_m = j > 0 ? minus[k - 1][j - 1] : Cplx(0);
+        plus[k][j] = plus[k - 1][j] + Cplx(0, 1) * lower;
+        minus[k][j] = minus[k - 1][j] - Cplx(0, 1) * lower_m;
+      }
+    for (int n = -8; n <= 8; ++n) {
+      const Cplx t = P[8 + n] * std::polar(1.0, n * delta);
+      for (int i = 0; i <= 8 + n; ++i)
+        for (int j = 0; j <= 8 - n; ++j) Q[i + j] += (t * plus[8 + n][i] * minus[8 - n][j]).real();
+    }
+  }
+  out.degree = 16;
+  while (out.degree > 0 && std::abs(Q[out.degree]) <= 1e-13 * biggest) --out.degree;
   if (out.degree == 0) return;
-
-  using Companion = Eigen::Matrix<Cplx, Eigen::Dynamic, Eigen::Dynamic, 0, 16, 16>;
+  using Companion = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 16, 16>;
   Companion M = Companion::Zero(out.degree, out.degree);
-  for (int k = 0; k < out.degree; ++k) M(0, k) = -P[hi - 1 - k] / P[hi];
+  for (int k = 0; k < out.degree; ++k) M(0, k) = -Q[out.degree - 1 - k] / Q[out.degree];
   for (int k = 1; k < out.degree; ++k) M(k, k - 1) = 1;
-  Eigen::ComplexEigenSolver<Companion> eig(M, false);
+  Eigen::EigenSolver<Companion> eig(M, false);
   if (eig.info() != Eigen::Success) {
     out.degenerate = true;
     return;
@@ -310,8 +334,8 @@ void three_curves(const std::array<Curve<Scalar>, 3>& c, const Vector3<Scalar>& 
   // changes of T nearby, and gives its closest approach to zero if there are none.
   const double band = 0.05;
   for (int r = 0; r < out.degree; ++r) {
-    const Cplx z = eig.eigenvalues()[r];
-    const double off = std::abs(std::abs(z) - 1), sigma = std::arg(z);
+    const Cplx u = eig.eigenvalues()[r], z = (Cplx(1) + Cplx(0, 1) * u) / (Cplx(1) - Cplx(0, 1) * u);
+    const double off = std::abs(std::abs(z) - 1), sigma = std::arg(z) + delta;
     if (off > band) continue;
     if (off < 1e-7) {
       add_angle(polish(sigma), false);
