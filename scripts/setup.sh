@@ -9,7 +9,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 preset=${PARAKIN_PRESET:-default}
 packages=(
-  cmake ninja-build g++ python3
+  cmake ninja-build g++ python3 python3-matplotlib
   libeigen3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev

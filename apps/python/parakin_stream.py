@@ -60,16 +60,12 @@ class Backend(enum.IntEnum):
     REPLAY = 2
 
 
+_FLAG_NAMES = {f.value.bit_length() - 1: f.name.lower() for f in PoseFlags}
+
+
 def flag_names(flags):
     """Names of the set bits of a flags value, lowest bit first ("pose_valid", ..., "bit9")."""
-    names = []
-    for bit in range(16):
-        if flags & (1 << bit):
-            try:
-                names.append(PoseFlags(1 << bit).name.lower())
-            except ValueError:
-                names.append(f"bit{bit}")
-    return tuple(names)
+    return tuple(_FLAG_NAMES.get(bit, f"bit{bit}") for bit in range(16) if flags >> bit & 1)
 
 
 class PacketError(ValueError):
@@ -441,23 +437,25 @@ class Receiver:
     """Receives hcd's pose and stats packets on a UDP port.
 
     Receiver("127.0.0.1", 45454) binds that address; a multicast host (224.0.0.0/4 or
-    ff00::/8) is joined on `interface` (default: any). poll(timeout) reads every datagram
+    ff00::/8) is joined on `interface` (an IPv4 address or an IPv6 interface name; default:
+    any). `on_pose(packet)`, if given, is called for every pose that becomes the latest
+    (not for late or duplicate ones), so a client misses none. poll(timeout) reads every datagram
     waiting (blocking at most `timeout` seconds for the first one) and updates the latest
     pose, the latest stats packet and the link figures. Not thread-safe; never blocks
     beyond the timeout. Close with close() or use as a context manager.
     """
 
     def __init__(self, host="127.0.0.1", port=DEFAULT_PORT, *, interface=None, device_id=None,
-                 window=10000, rcvbuf=4 << 20):
-        family = socket.AF_INET6 if ":" in host else socket.AF_INET
+                 window=10000, rcvbuf=4 << 20, on_pose=None):
+        family, _, _, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_DGRAM)[0]
         self.sock = socket.socket(family, socket.SOCK_DGRAM)
         try:
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             self._set_rcvbuf(rcvbuf)
-            self.multicast = host and ipaddress.ip_address(host).is_multicast
-            self.sock.bind((host, port))
+            self.multicast = ipaddress.ip_address(address[0]).is_multicast
+            self.sock.bind(address)
             if self.multicast:
-                self._join(family, host, interface)
+                self._join(family, address[0], interface)
             self.sock.setblocking(False)
             self.kernel_stamps = False
             if _SO_TIMESTAMPNS is not None:
@@ -471,6 +469,7 @@ class Receiver:
             raise
         self.address = self.sock.getsockname()[:2]
         self.device_id = device_id
+        self.on_pose = on_pose    # called with each pose that becomes the latest, in order
         self.link = LinkStats()
         self._seq = SequenceTracker(self.link)
         self.pose = None          # latest PosePacket (highest seq), None before the first
@@ -568,6 +567,8 @@ class Receiver:
             self.pose = packet
             self.pose_arrival_ns = arrival_ns
             self.latency_ns.add(arrival_ns - packet.t_unix_ns)
+            if self.on_pose is not None:
+                self.on_pose(packet)
         return packet
 
     # --- haptics-style accessors (the latest pose; LookupError before the first) -------
