@@ -125,6 +125,7 @@ class Sender:
             now_ns = time.monotonic_ns()
             if due_ns > now_ns:
                 time.sleep((due_ns - now_ns) / 1e9)
+            if what == "pose" and seq - first_seq >= cycles:  # in order: its period's lateness
                 self._late_ns.append(max(0, time.monotonic_ns() - due_ns))
             pose = pose_at(seq, self.rate_hz, t0_mono, t0_unix, self.device_id, first_seq)
             if what == "garbage":
