@@ -413,7 +413,7 @@ class Hcview(unittest.TestCase):
         with tempfile.TemporaryDirectory() as tmp:
             plot = os.path.join(tmp, "pose" + suffix)
             lines, m = self.run_with_sender(
-                ["--duration", "3", "--plot", plot, "--window", "5"],
+                ["--duration", "4", "--plot", plot, "--window", "5"],
                 ["--rate", "500", "--duration", "1.5", "--drop", "100,200", "--swap", "300",
                  "--duplicate", "400"])
             self.check_summary(m, 750 - 2 + 1, 2, 1, 1)
@@ -480,24 +480,28 @@ class Hcview(unittest.TestCase):
             port = s.getsockname()[1]
         master, slave = pty.openpty()
         env = dict(os.environ, TERM="xterm", COLUMNS="120", LINES="40")
-        proc = subprocess.Popen([HCVIEW, "--listen", f"127.0.0.1:{port}", "--duration", "4"],
+        proc = subprocess.Popen([HCVIEW, "--listen", f"127.0.0.1:{port}", "--duration", "5"],
                                 stdin=slave, stdout=slave, stderr=subprocess.PIPE, env=env)
         os.close(slave)
-        time.sleep(0.8)
+        screen = b""
+
+        def read_until(text):
+            nonlocal screen
+            while text not in screen:
+                ready, _, _ = select.select([master], [], [], 20)
+                try:
+                    chunk = os.read(master, 65536) if ready else b""
+                except OSError:  # the terminal closed: hcview ended
+                    chunk = b""
+                if not chunk:
+                    return False
+                screen += chunk
+            return True
+
+        self.assertTrue(read_until(b"waiting for hcd"), screen)
         fake = run_fake(port, "--count", "1500", "--rate", "1000", "--drop", "100")
         self.assertEqual(fake.returncode, 0)
-        screen = b""
-        while True:
-            ready, _, _ = select.select([master], [], [], 10)
-            if not ready:
-                break
-            try:
-                chunk = os.read(master, 65536)
-            except OSError:  # the terminal closed: hcview ended
-                break
-            if not chunk:
-                break
-            screen += chunk
+        read_until(b"no such text: read until hcview closes the terminal")
         proc.wait(timeout=30)
         os.close(master)
         text = screen.decode("utf-8", "replace")
