@@ -5,8 +5,10 @@ scripted loss, reordering, duplicates and malformed datagrams. Python standard l
 
 usage: fake_hcd.py --dest HOST:PORT [--dest ...] [--rate HZ] (--duration S | --count N)
                    [--drop SEQ,..] [--drop-every N] [--swap SEQ,..] [--duplicate SEQ,..]
-                   [--garbage SEQ,..] [--start-seq N] [--device-id N] [--no-stats]
---swap S sends S+1 before S; --garbage S sends a truncated packet in S's slot after it.
+                   [--garbage SEQ,..] [--invalid FROM:TO] [--start-seq N] [--device-id N]
+                   [--no-stats]
+--swap S sends S+1 before S; --garbage S sends a truncated packet in S's slot after it;
+--invalid sends seq FROM..TO-1 as lost poses (valid bit clear, stale input, all zeros).
 """
 
 import argparse
@@ -29,11 +31,15 @@ def _waves(t, amplitudes, freqs):
     return values, rates
 
 
-def pose_at(seq, rate_hz, t0_mono_ns, t0_unix_ns, device_id=1, first_seq=0):
+def pose_at(seq, rate_hz, t0_mono_ns, t0_unix_ns, device_id=1, first_seq=0, valid=True):
     """The pose packet of `seq`: sample time t = (seq - first_seq) / rate after t0, smooth
-    and deterministic."""
+    and deterministic; not valid: stale input, pose and velocity all zero."""
     t = (seq - first_seq) / rate_hz
     dt_ns = round(t * 1e9)
+    if not valid:
+        return ps.PosePacket(flags=int(ps.PoseFlags.STALE_INPUT), seq=seq,
+                             t_mono_ns=t0_mono_ns + dt_ns, t_unix_ns=t0_unix_ns + dt_ns,
+                             quaternion=(0.0,) * 4, device_id=device_id, compute_ns=900)
     (x, y, z), v = _waves(t, (0.010, 0.008, 0.004), (0.5, 0.3, 0.7))
     (phi, theta, psi), (dphi, dtheta, dpsi) = _waves(t, (0.30, 0.20, 0.10), (0.2, 0.25, 0.4))
     # world angular velocity of R = Rz(phi) Ry(theta) Rx(psi)
@@ -77,11 +83,12 @@ def send_order(seqs, drop=(), swap=(), duplicate=(), garbage=()):
 class Sender:
     """Paces the schedule to absolute deadlines (time.monotonic) and sends to every dest."""
 
-    def __init__(self, dests, rate_hz, device_id=1, stats=True):
+    def __init__(self, dests, rate_hz, device_id=1, stats=True, invalid=range(0)):
         self.dests = dests
         self.rate_hz = rate_hz
         self.device_id = device_id
         self.stats = stats
+        self.invalid = invalid
         family = socket.AF_INET6 if any(":" in h for h, _ in dests) else socket.AF_INET
         self.sock = socket.socket(family, socket.SOCK_DGRAM)
         if family == socket.AF_INET:
@@ -127,7 +134,8 @@ class Sender:
                 time.sleep((due_ns - now_ns) / 1e9)
             if what == "pose" and seq - first_seq >= cycles:  # in order: its period's lateness
                 self._late_ns.append(max(0, time.monotonic_ns() - due_ns))
-            pose = pose_at(seq, self.rate_hz, t0_mono, t0_unix, self.device_id, first_seq)
+            pose = pose_at(seq, self.rate_hz, t0_mono, t0_unix, self.device_id, first_seq,
+                           valid=seq not in self.invalid)
             if what == "garbage":
                 self._send(pose.encode()[:100])
                 continue
@@ -148,6 +156,14 @@ def _seq_list(text):
         raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of seq") from None
 
 
+def _seq_range(text):
+    try:
+        start, stop = (int(x) for x in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not FROM:TO") from None
+    return range(start, stop)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--dest", action="append", required=True, help="HOST:PORT (repeatable)")
@@ -161,6 +177,7 @@ def main(argv=None):
     ap.add_argument("--swap", type=_seq_list, default=[])
     ap.add_argument("--duplicate", type=_seq_list, default=[])
     ap.add_argument("--garbage", type=_seq_list, default=[])
+    ap.add_argument("--invalid", type=_seq_range, default=range(0), metavar="FROM:TO")
     ap.add_argument("--no-stats", action="store_true")
     args = ap.parse_args(argv)
     try:
@@ -173,7 +190,8 @@ def main(argv=None):
     seqs = range(args.start_seq, args.start_seq + count)
     drop = set(args.drop) | ({s for s in seqs if (s + 1) % args.drop_every == 0}
                              if args.drop_every > 0 else set())
-    sender = Sender(dests, args.rate, args.device_id, stats=not args.no_stats)
+    sender = Sender(dests, args.rate, args.device_id, stats=not args.no_stats,
+                    invalid=args.invalid)
     sender.run(send_order(seqs, drop, args.swap, args.duplicate, args.garbage), seqs.start)
     print(f"fake_hcd: sent {sender.sent} pose packets (seq {seqs.start}..{seqs.stop - 1}, "
           f"{len(drop)} dropped), {sender.sent_stats} stats packets", file=sys.stderr)

@@ -107,8 +107,8 @@ class _Layout:
                     if not isinstance(item, int) or not 0 <= item < 1 << _INT_BITS[code]:
                         raise ValueError(f"{kind} packet: {name} {item!r} is not a "
                                          f"u{_INT_BITS[code]}")
-                elif code == "d":
-                    item = float(item)
+                elif code == "d" and not isinstance(item, (int, float)):
+                    raise ValueError(f"{kind} packet: {name} {item!r} is not a number")
             flat.extend(items)
         return self.struct.pack(*flat)
 

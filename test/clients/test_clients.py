@@ -208,7 +208,8 @@ class Codec(unittest.TestCase):
         cases = [(dict(seq=-1), "seq -1 is not a u64"), (dict(buttons=256), "buttons 256"),
                  (dict(flags=1 << 16), "flags 65536 is not a u16"),
                  (dict(compute_ns=2.5), "compute_ns 2.5"),
-                 (dict(position=(0.0, 1.0)), "position needs 3 values, got 2")]
+                 (dict(position=(0.0, 1.0)), "position needs 3 values, got 2"),
+                 (dict(linear_velocity=(0.0, "1", 0.0)), "linear_velocity '1' is not a number")]
         for change, message in cases:
             with self.assertRaises(ValueError, msg=message) as cm:
                 ps.PosePacket(**{**POSE_VECTOR, **change}).encode()
@@ -413,12 +414,15 @@ class Hcview(unittest.TestCase):
         with tempfile.TemporaryDirectory() as tmp:
             plot = os.path.join(tmp, "pose" + suffix)
             lines, m = self.run_with_sender(
-                ["--duration", "4", "--plot", plot, "--window", "5"],
+                ["--duration", "4", "--plot", plot, "--window", "5", "--interval", "0.25"],
                 ["--rate", "500", "--duration", "1.5", "--drop", "100,200", "--swap", "300",
-                 "--duplicate", "400"])
+                 "--duplicate", "400", "--invalid", "350:550"])
             self.check_summary(m, 750 - 2 + 1, 2, 1, 1)
             self.assertTrue(any(l.startswith("seq ") and " m rpy(z,y,x) " in l for l in lines),
                             lines)
+            # an invalid pose (all zero, no rotation) is shown, not a crash
+            self.assertTrue(any("rpy(z,y,x) +nan +nan +nan deg buttons 00000 flags stale_input "
+                                in l for l in lines), lines)
             self.assertEqual([f for f in os.listdir(tmp)], ["pose" + suffix])  # no temp left
             with open(plot, "rb") as f:
                 return f.read()
