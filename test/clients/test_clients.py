@@ -300,6 +300,23 @@ class Sequence(unittest.TestCase):
 
 
 class Receiver(unittest.TestCase):
+    def test_jitter_is_arrival_spacing_minus_sample_spacing(self):
+        rnd = random.Random(3)
+        delays = [rnd.randrange(0, 200_000) for _ in range(2000)]  # ns after the sample
+        with ps.Receiver("127.0.0.1", 0) as rx:
+            for seq, d in enumerate(delays):
+                if seq in (500, 501):  # lost: the spacing spans the gap
+                    continue
+                rx.feed(fake_hcd.pose_at(seq, 1000.0, 10**12, 5 * 10**12).encode(),
+                        5 * 10**12 + seq * 1_000_000 + d)
+            kept = [s for s in range(2000) if s not in (500, 501)]
+            expected = [abs(delays[b] - delays[a]) for a, b in zip(kept, kept[1:])]
+            self.assertEqual(rx.jitter(50), ps.percentile(expected, 50))
+            self.assertEqual(rx.jitter(99), ps.percentile(expected, 99))
+            self.assertEqual(rx.jitter_ns.max, max(expected))
+            self.assertEqual(rx.latency_ns.p(100), max(delays))
+            self.assertEqual(rx.link.lost, 2)
+
     def receive_while(self, rx, proc, settle=0.3):
         while proc.poll() is None:
             rx.poll(0.05)
