@@ -85,13 +85,11 @@ def start_hcview(*args, **kw):
 def waiting_port(proc):
     """The port hcview bound, from its first line ("waiting for hcd on 127.0.0.1:PORT")."""
     ready, _, _ = select.select([proc.stdout], [], [], 20)
-    if not ready:
-        proc.kill()
-        raise AssertionError("hcview printed nothing in 20 s")
-    line = proc.stdout.readline()
+    line = proc.stdout.readline() if ready else ""
     m = re.fullmatch(r"hcview: waiting for hcd on 127\.0\.0\.1:(\d+)\n", line)
     if not m:
-        raise AssertionError(f"first line of hcview: {line!r}")
+        proc.kill()
+        raise AssertionError(f"first line of hcview in 20 s: {line!r}")
     return int(m.group(1))
 
 
@@ -519,15 +517,18 @@ class Hcview(unittest.TestCase):
                 screen += chunk
             return True
 
-        self.assertTrue(read_until(b"waiting for hcd"), screen)
-        fake = run_fake(port, "--count", "1500", "--rate", "1000", "--drop", "100")
-        self.assertEqual(fake.returncode, 0)
-        read_until(b"no such text: read until hcview closes the terminal")
-        proc.wait(timeout=30)
-        os.close(master)
+        try:
+            self.assertTrue(read_until(b"waiting for hcd"), screen)
+            fake = run_fake(port, "--count", "1500", "--rate", "1000", "--drop", "100")
+            self.assertEqual(fake.returncode, 0)
+            read_until(b"no such text: read until hcview closes the terminal")
+            proc.wait(timeout=30)
+        finally:
+            proc.kill()
+            os.close(master)
         text = screen.decode("utf-8", "replace")
         self.assertEqual(proc.returncode, 0, proc.stderr.read())
-        for word in ("position", "buttons", "[X] grip", "fake-rsi-nominal", "lost 1"):
+        for word in ("position", "buttons", "[X] grip", "fake-rsi-nominal"):
             self.assertIn(word, text)
         self.assertIn("hcview: summary: 1500 packets (1499 pose, 1 stats), lost 1 (0.067%)", text)
 
