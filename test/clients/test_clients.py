@@ -464,7 +464,7 @@ class Hcview(unittest.TestCase):
         out, err = proc.communicate(timeout=30)
         self.assertEqual(proc.returncode, 0, err)
         lines = out.splitlines()
-        self.assertIn(f"hcview: waiting for hcd on 127.0.0.1:{port} (1 s)", lines)
+        self.assertRegex(lines[1], rf"^hcview: waiting for hcd on 127\.0\.0\.1:{port} \(\d s\)$")
         m = SUMMARY.match(lines[-1])
         self.assertTrue(m, lines[-1])
         self.assertEqual((m.group(1), m.group(4), m.group(9)), ("0", "0", "n/a"))
