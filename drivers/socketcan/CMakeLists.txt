@@ -1,0 +1,11 @@
+# parakin::driver_socketcan — the A/D module on a Linux raw CAN / CAN FD socket
+# (docs/can-frame-layout.md): the pure frame codec and the device::Source over a socket.
+add_library(parakin_driver_socketcan src/can_codec.cpp src/socketcan.cpp)
+add_library(parakin::driver_socketcan ALIAS parakin_driver_socketcan)
+target_include_directories(parakin_driver_socketcan PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(parakin_driver_socketcan PUBLIC parakin::core PRIVATE parakin_warnings)
+set_target_properties(parakin_driver_socketcan PROPERTIES
+  EXPORT_NAME driver_socketcan
+  POSITION_INDEPENDENT_CODE ON)

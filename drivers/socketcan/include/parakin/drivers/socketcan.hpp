@@ -1,0 +1,67 @@
+#pragma once
+/// drivers/socketcan: the A/D module on a Linux raw CAN / CAN FD socket as a
+/// device::Source (frame layout: can_codec.hpp, docs/can-frame-layout.md).
+///
+/// Pacing: the module free-runs at its own rate and the loop samples it (Pacing::loop):
+/// read() takes in every frame that has arrived and returns the newest sample not returned
+/// before; older ones it skips are counted in `superseded`. When no new sample is there it
+/// waits for one until the deadline (a deadline in the past never blocks). The frame's
+/// t_mono_ns is the kernel's receive time of the sample's first frame (CLOCK_MONOTONIC),
+/// so the loop's `now - t_mono_ns` is the sample's age. With Pacing::source, read()
+/// returns every sample in order instead (the caller keeps up with the module).
+///
+/// The constructor opens and configures the socket and may throw std::runtime_error with
+/// one line ("socketcan: interface can0: No such device"); read() is noexcept,
+/// allocation-free and blocks at most until its deadline: real-time safe.
+
+#include <string>
+
+#include "parakin/device/source.hpp"
+#include "parakin/drivers/can_codec.hpp"
+
+namespace parakin::drivers {
+
+struct SocketCanOptions {
+  std::string interface = "can0";
+  CanLayout layout;
+  device::Pacing pacing = device::Pacing::loop;
+};
+
+/// Counters of the backend beyond the decoder's.
+struct SocketCanCounters {
+  CanCounters codec;
+  std::uint64_t superseded = 0;      ///< samples skipped for a newer one (Pacing::loop)
+  std::uint64_t socket_dropped = 0;  ///< frames the kernel dropped on a full socket queue (SO_RXQ_OVFL)
+  std::uint64_t socket_errors = 0;   ///< failed receives (interface down, ...)
+};
+
+class SocketCanSource final : public device::Source {
+ public:
+  explicit SocketCanSource(const SocketCanOptions& options);
+  ~SocketCanSource() override;
+  SocketCanSource(const SocketCanSource&) = delete;
+  SocketCanSource& operator=(const SocketCanSource&) = delete;
+
+  device::Pacing pacing() const noexcept override { return pacing_; }
+  /// `failed` while the bus is off (until the controller restarts) or the socket fails.
+  device::ReadStatus read(std::int64_t deadline_ns, device::Frame& out) noexcept override;
+  device::SourceCounters counters() const noexcept override { return decoder_.counters().source; }
+  const char* name() const noexcept override { return name_.c_str(); }
+
+  SocketCanCounters can_counters() const noexcept;
+  const CanLayout& layout() const noexcept { return decoder_.layout(); }
+  int fd() const noexcept { return socket_; }
+
+ private:
+  /// Feeds the decoder what has arrived (at most a bounded batch); false on a socket error.
+  bool receive() noexcept;
+  bool take(device::Frame& out) noexcept;
+
+  CanDecoder decoder_;
+  device::Pacing pacing_;
+  std::string name_;
+  int socket_ = -1;
+  std::uint64_t superseded_ = 0, socket_dropped_ = 0, socket_errors_ = 0;
+};
+
+}  // namespace parakin::drivers
