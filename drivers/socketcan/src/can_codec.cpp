@@ -199,7 +199,8 @@ void CanDecoder::close_older_than(std::uint64_t seq) noexcept {
 }
 
 std::int64_t CanDecoder::expiry(const Slot& s) const noexcept {
-  return s.first_t > int64_max - layout_.sample_period_ns ? int64_max : s.first_t + layout_.sample_period_ns;
+  const std::int64_t allowance = layout_.sample_period_ns + layout_.sample_period_ns / 2;
+  return s.first_t > int64_max - allowance ? int64_max : s.first_t + allowance;
 }
 
 void CanDecoder::expire(std::int64_t now_ns) noexcept {

@@ -38,9 +38,10 @@ struct CanLayout {
   int first_channel = 18;         ///< A/D channel of the first value on the wire
   int channel_count = 14;         ///< consecutive channels carried
   std::uint16_t max_count = 4095; ///< readings above are out_of_range (0xFFFF: "no reading")
-  /// The module's sample period, ns. A sample whose parts do not all arrive within one
-  /// period of its first is closed with the missing channels stale; it also resolves the
-  /// 8-bit sequence after a silence longer than 64 periods.
+  /// The module's sample period, ns. A sample whose parts do not all arrive within 1.5
+  /// periods of its first is closed with the missing channels stale (so a part overtaken by
+  /// the next sample's first frame is still in time); it also resolves the 8-bit sequence
+  /// after a silence longer than 64 periods.
   std::int64_t sample_period_ns = 1'000'000;
 
   /// Frames per sample: ceil(channel_count / 3) classic, 1 for CAN FD.
@@ -94,7 +95,7 @@ struct CanCounters {
 /// Two samples are assembled at once (the newest and the one before), so a part overtaken
 /// by the next sample's first frame is still used. A sample is delivered when all its parts
 /// are in, or closed as partial when a newer sample completes, a sample two newer starts,
-/// or one sample period has passed since its first part (missing channels stale: the last
+/// or 1.5 sample periods have passed since its first part (missing channels stale: the last
 /// value with status stale, or missing if never seen). Samples come out of pop() in
 /// sequence order; Frame::seq is the module's counter extended to 64 bits and
 /// Frame::t_mono_ns the arrival time of the sample's first part.
