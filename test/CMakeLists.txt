@@ -18,3 +18,4 @@ if(PARAKIN_INSTALL)
   add_subdirectory(packaging)  # packaging
 endif()
 add_subdirectory(cli)          # cli_* (the parakin tool; needs PARAKIN_BUILD_APPS)
+add_subdirectory(can)          # socketcan_vcan_vm (the socketcan backend in a QEMU VM)

@@ -91,7 +91,7 @@ bool SocketCanSource::receive() noexcept {
   // Kernel receive stamps are CLOCK_REALTIME; the offset to CLOCK_MONOTONIC is taken once
   // per batch.
   const std::int64_t realtime_minus_monotonic = now_ns(CLOCK_REALTIME) - now_ns(CLOCK_MONOTONIC);
-  const int batch = 64 * decoder_.layout().parts();
+  const int batch = 4096;  // more than a socket queue holds: a bound, not a limit
   for (int i = 0; i < batch; ++i) {
     if (pacing_ == device::Pacing::source && decoder_.ready() > 0) return true;
     canfd_frame frame;
@@ -104,11 +104,14 @@ bool SocketCanSource::receive() noexcept {
     message.msg_controllen = sizeof control;
     const ssize_t n = ::recvmsg(socket_, &message, MSG_DONTWAIT);
     if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK) return true;
       if (errno == EINTR) continue;
-      ++socket_errors_;
-      return false;
+      if (errno != EAGAIN && errno != EWOULDBLOCK) {
+        ++socket_errors_;
+        down_ = true;  // ENETDOWN, ENODEV: until the module is heard again
+      }
+      return !down_;
     }
+    down_ = false;
     if (n != ssize_t(CAN_MTU) && n != ssize_t(CANFD_MTU)) continue;
     std::int64_t t_ns = now_ns(CLOCK_MONOTONIC);
     for (cmsghdr* c = CMSG_FIRSTHDR(&message); c; c = CMSG_NXTHDR(&message, c)) {
@@ -124,14 +127,24 @@ bool SocketCanSource::receive() noexcept {
       }
     }
     decoder_.push(frame, n == ssize_t(CANFD_MTU), t_ns);
+    if (pacing_ == device::Pacing::loop) keep_newest();
   }
   return true;
 }
 
+void SocketCanSource::keep_newest() noexcept {
+  while (decoder_.pop(newest_)) {
+    if (have_newest_) ++superseded_;
+    have_newest_ = true;
+  }
+}
+
 bool SocketCanSource::take(device::Frame& out) noexcept {
-  if (!decoder_.pop(out)) return false;
-  if (pacing_ == device::Pacing::loop)
-    while (decoder_.pop(out)) ++superseded_;
+  if (pacing_ == device::Pacing::source) return decoder_.pop(out);
+  keep_newest();
+  if (!have_newest_) return false;
+  out = newest_;
+  have_newest_ = false;
   return true;
 }
 

@@ -31,8 +31,10 @@ struct SocketCanOptions {
 struct SocketCanCounters {
   CanCounters codec;
   std::uint64_t superseded = 0;      ///< samples skipped for a newer one (Pacing::loop)
-  std::uint64_t socket_dropped = 0;  ///< frames the kernel dropped on a full socket queue (SO_RXQ_OVFL)
-  std::uint64_t socket_errors = 0;   ///< failed receives (interface down, ...)
+  /// Frames the kernel dropped on a full socket queue (SO_RXQ_OVFL: known with the first
+  /// frame queued after the drops).
+  std::uint64_t socket_dropped = 0;
+  std::uint64_t socket_errors = 0;   ///< failed receives (interface down or removed)
 };
 
 class SocketCanSource final : public device::Source {
@@ -43,7 +45,8 @@ class SocketCanSource final : public device::Source {
   SocketCanSource& operator=(const SocketCanSource&) = delete;
 
   device::Pacing pacing() const noexcept override { return pacing_; }
-  /// `failed` while the bus is off (until the controller restarts) or the socket fails.
+  /// `failed` while the bus is off (until the controller restarts) or the interface is
+  /// down or gone (until a frame arrives again).
   device::ReadStatus read(std::int64_t deadline_ns, device::Frame& out) noexcept override;
   device::SourceCounters counters() const noexcept override { return decoder_.counters().source; }
   const char* name() const noexcept override { return name_.c_str(); }
@@ -56,11 +59,16 @@ class SocketCanSource final : public device::Source {
   /// Feeds the decoder what has arrived (at most a bounded batch); false on a socket error.
   bool receive() noexcept;
   bool take(device::Frame& out) noexcept;
+  /// Pacing::loop: moves decoded samples into newest_, counting the ones it replaces.
+  void keep_newest() noexcept;
 
   CanDecoder decoder_;
   device::Pacing pacing_;
   std::string name_;
   int socket_ = -1;
+  bool down_ = false;
+  device::Frame newest_{};
+  bool have_newest_ = false;
   std::uint64_t superseded_ = 0, socket_dropped_ = 0, socket_errors_ = 0;
 };
 

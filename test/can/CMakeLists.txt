@@ -1,0 +1,16 @@
+# socketcan_vcan_vm: the socketcan backend against a real kernel's CAN stack, in a QEMU VM
+# (run_vcan_vm.sh). SKIP (77) only when QEMU or a kernel image is missing. The test program
+# is linked statically (the initramfs has no libraries), which sanitizer builds cannot do.
+if(NOT TARGET parakin_driver_socketcan)
+  return()
+endif()
+if(PARAKIN_SANITIZE)
+  message(STATUS "parakin: socketcan_vcan_vm not built with PARAKIN_SANITIZE (needs a static binary)")
+  return()
+endif()
+add_executable(vcan_test vcan_test.cpp)
+target_link_libraries(vcan_test PRIVATE parakin::driver_socketcan parakin_warnings)
+target_link_options(vcan_test PRIVATE -static)
+add_test(NAME socketcan_vcan_vm
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_vm.sh $<TARGET_FILE:vcan_test> ${CMAKE_CURRENT_BINARY_DIR}/vm)
+set_tests_properties(socketcan_vcan_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 150)
