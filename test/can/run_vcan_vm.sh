@@ -49,13 +49,16 @@ mount -t devtmpfs devtmpfs /dev
 exec 0</dev/console 1>/dev/console 2>&1
 mount -t proc proc /proc
 mount -t sysfs sysfs /sys
+echo
+read up idle </proc/uptime; echo "vcan-vm: guest up $up s at /init"
 for m in can can-raw can-dev vcan; do insmod /modules/$m.ko || echo "vcan-vm: insmod $m failed"; done
 ip link set up dev lo
 ip link add dev vcan0 type vcan && ip link set dev vcan0 mtu 16 && ip link set up dev vcan0
 ip link add dev vcan1 type vcan && ip link set dev vcan1 mtu 72 && ip link set up dev vcan1
 ip link add dev vcan2 type vcan
 /bin/vcan_test
-echo "vcan-vm: test exit status $?"
+status=$?
+read up idle </proc/uptime; echo "vcan-vm: test exit status $status, guest up $up s"
 poweroff -f
 EOF
 chmod +x "$work/root/init"
