@@ -15,6 +15,8 @@ packages=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libceres-dev
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib
+  qemu-system-x86 linux-image-amd64 busybox-static cpio   # socketcan test in a VM (test/can)
+  clang libclang-rt-14-dev                                # libFuzzer (test/fuzz)
 )
 
 missing=()

@@ -83,6 +83,24 @@ TEST(CanLayout, RsiHandControllerFiveClassicPartsOrOneFdFrame) {
   EXPECT_EQ(extended.can_id(2), canid_t(0x1ABCDE02) | CAN_EFF_FLAG);
 }
 
+// The example of docs/can-frame-layout.md.
+TEST(CanCodec, DocumentedTestVector) {
+  RawCounts c{};
+  c[18] = 2048;
+  c[19] = 1024;
+  c[20] = 4095;
+  canfd_frame f;
+  encode_part(CanLayout{}, 0, 0x12A, c, f);
+  EXPECT_EQ(f.can_id, canid_t(0x180));
+  ASSERT_EQ(f.len, 7);
+  const std::uint8_t expected[7] = {0x2A, 0x00, 0x08, 0x00, 0x04, 0xFF, 0x0F};
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(f.data[i], expected[i]) << i;
+  encode_part(fd_layout(), 0, 0x2A, c, f);
+  ASSERT_EQ(f.len, 32);
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(f.data[i], expected[i]) << i;
+  for (int i = 29; i < 32; ++i) EXPECT_EQ(f.data[i], 0) << i;
+}
+
 TEST(CanLayout, ValidateNamesTheField) {
   auto message = [](CanLayout l) {
     try {
