@@ -10,6 +10,7 @@ if(PARAKIN_SANITIZE)
 endif()
 add_executable(vcan_test vcan_test.cpp)
 target_link_libraries(vcan_test PRIVATE parakin::driver_socketcan parakin_warnings)
+target_include_directories(vcan_test PRIVATE ${PROJECT_SOURCE_DIR}/test)
 target_link_options(vcan_test PRIVATE -static)
 add_test(NAME socketcan_vcan_vm
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_vm.sh $<TARGET_FILE:vcan_test> ${CMAKE_CURRENT_BINARY_DIR}/vm)

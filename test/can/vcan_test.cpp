@@ -4,6 +4,7 @@
 // samples, missing, overtaken and duplicated parts, foreign and malformed frames, error
 // frames and bus-off; the backend's frames and counters are checked. Prints
 // "vcan-test: PASS" (exit 0) or "vcan-test: FAIL ..." lines (exit 1).
+#define EIGEN_RUNTIME_NO_MALLOC
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
@@ -21,6 +22,7 @@
 
 #include "parakin/drivers/socketcan.hpp"
 #include "parakin/sim/random.hpp"
+#include "support/allocation_counter.hpp"
 
 namespace {
 
@@ -268,6 +270,15 @@ void scripted(const char* ifname, CanLayout layout) {
   again.sample(newest + 3, c = random_counts(rng));
   CHECK(read_within(source, f, 1000) == ReadStatus::frame);
   CHECK(f.seq == newest + 3 && same_counts(layout, f, c));
+
+  // read() does not allocate.
+  long allocations = 0;
+  for (std::uint64_t s = newest + 4; s < newest + 14; ++s) {
+    again.sample(s, c = random_counts(rng));
+    allocations += test::allocations_in([&] { read_within(source, f, 1000); });
+    CHECK(f.seq == s && same_counts(layout, f, c));
+  }
+  CHECK(allocations == 0);
   std::printf("vcan-test: %s scripted done\n", ifname);
 }
 
