@@ -9,3 +9,9 @@ target_link_libraries(parakin_driver_socketcan PUBLIC parakin::core PRIVATE para
 set_target_properties(parakin_driver_socketcan PROPERTIES
   EXPORT_NAME driver_socketcan
   POSITION_INDEPENDENT_CODE ON)
+if(PARAKIN_INSTALL)
+  include(GNUInstallDirs)
+  install(TARGETS parakin_driver_socketcan EXPORT parakinTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endif()

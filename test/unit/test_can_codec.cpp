@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "parakin/drivers/can_codec.hpp"
+#include "parakin/drivers/socketcan.hpp"
 #include "parakin/sim/random.hpp"
 #include "support/allocation_counter.hpp"
 
@@ -472,6 +473,30 @@ TEST(CanCodec, DecodePathDoesNotAllocate) {
     EXPECT_EQ(allocations, 0);
     EXPECT_GT(delivered, 400u);
   }
+}
+
+// Whether or not this kernel has CAN: one line naming the interface (the VM test checks
+// each message against a kernel with CAN).
+TEST(SocketCanSource, ConfigurationErrorsAreOneLine) {
+  auto message = [](const std::string& interface, const CanLayout& layout = CanLayout{}) {
+    SocketCanOptions o;
+    o.interface = interface;
+    o.layout = layout;
+    try {
+      SocketCanSource source(o);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string m = message("pk_no_such0");
+  EXPECT_EQ(m.rfind("socketcan: interface pk_no_such0: ", 0), 0u) << m;
+  EXPECT_EQ(m.find('\n'), std::string::npos);
+  EXPECT_EQ(message("an_interface_name_too_long"),
+            "socketcan: interface an_interface_name_too_long: an interface name has 1 to 15 characters");
+  CanLayout bad;
+  bad.channel_count = 40;
+  EXPECT_EQ(message("can0", bad), "socketcan: channel_count 40: must be 1..32");
 }
 
 TEST(AllocationCounter, CountsAHeapAllocation) {

@@ -107,7 +107,7 @@ class CanDecoder {
   /// Feeds one received frame; `fd`: it came as a CAN FD frame (CANFD_MTU bytes); `t_ns`:
   /// its arrival time (CLOCK_MONOTONIC; non-decreasing). Real-time safe.
   void push(const canfd_frame& f, bool fd, std::int64_t t_ns) noexcept;
-  /// Closes samples whose period has passed at `now_ns`. Real-time safe.
+  /// Closes the samples due at `now_ns` (1.5 periods after their first part). Real-time safe.
   void expire(std::int64_t now_ns) noexcept;
   /// When the oldest open sample expires (INT64_MAX: none open).
   std::int64_t next_expiry_ns() const noexcept;
