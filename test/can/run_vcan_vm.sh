@@ -17,9 +17,13 @@ fail() { echo "vcan-vm: FAIL: $*"; exit 1; }
 qemu=$(command -v qemu-system-x86_64) || skip "qemu-system-x86_64 not found (Debian package qemu-system-x86)"
 kernel=
 for k in $(ls -1 /boot/vmlinuz-* 2>/dev/null | sort -V -r); do
-  if [[ -r $k && -d /lib/modules/${k#/boot/vmlinuz-}/kernel/net/can ]]; then kernel=$k; break; fi
+  # The newest kernel that ships vcan (Debian's cloud flavour does not).
+  if [[ -r $k ]] && compgen -G "/lib/modules/${k#/boot/vmlinuz-}/kernel/drivers/net/can/vcan.ko*" >/dev/null; then
+    kernel=$k
+    break
+  fi
 done
-[[ -n $kernel ]] || skip "no readable /boot/vmlinuz-* with CAN modules (Debian package linux-image-amd64)"
+[[ -n $kernel ]] || skip "no readable /boot/vmlinuz-* with the vcan module (Debian package linux-image-amd64)"
 version=${kernel#/boot/vmlinuz-}
 modules=/lib/modules/$version/kernel
 

@@ -184,6 +184,9 @@ void scripted(const char* ifname, CanLayout layout) {
     CHECK(f.seq == 6 && f.status[18] == ChannelStatus::ok && f.counts[18] == c[18]);
     CHECK(f.status[24] == ChannelStatus::stale && f.counts[24] == before[24]);
     CHECK(source.can_counters().codec.partial == 1);
+    module.part(2, 6, c);  // after its sample was closed: late
+    CHECK(read_within(source, f, 30) == ReadStatus::timeout);
+    CHECK(source.counters().late == 1);
   }
 
   // A lost sample.
