@@ -17,7 +17,7 @@ fail() { echo "vcan-vm: FAIL: $*"; exit 1; }
 qemu=$(command -v qemu-system-x86_64) || skip "qemu-system-x86_64 not found (Debian package qemu-system-x86)"
 kernel=
 for k in $(ls -1 /boot/vmlinuz-* 2>/dev/null | sort -V -r); do
-  # The newest kernel that ships vcan (Debian's cloud flavour does not).
+  # The newest kernel with the vcan module (a kernel flavour may lack it).
   if [[ -r $k ]] && compgen -G "/lib/modules/${k#/boot/vmlinuz-}/kernel/drivers/net/can/vcan.ko*" >/dev/null; then
     kernel=$k
     break
