@@ -1,0 +1,252 @@
+#include "loop.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "parakin/device/clock.hpp"
+
+namespace parakin::hcd {
+namespace {
+
+void sleep_until(std::int64_t t_ns) noexcept {
+  timespec ts{time_t(t_ns / 1000000000), long(t_ns % 1000000000)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+std::uint32_t saturate_u32(std::int64_t x) noexcept {
+  return x < 0 ? 0u : x > std::int64_t(UINT32_MAX) ? UINT32_MAX : std::uint32_t(x);
+}
+
+/// Element `rank` of the first n values (reorders them).
+std::uint32_t order_statistic(std::vector<std::uint32_t>& v, std::size_t n, std::size_t rank) noexcept {
+  if (n == 0) return 0;
+  rank = std::min(rank, n - 1);
+  std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(rank), v.begin() + std::ptrdiff_t(n));
+  return v[rank];
+}
+
+}  // namespace
+
+Loop::Loop(device::Source& source, const ModelState& model, const PipelineOptions& pipeline,
+           const LoopOptions& options, UdpSender& sender)
+    : source_(source), pipeline_(pipeline), options_(options), sender_(sender) {
+  period_ns_ = std::int64_t(std::llround(1e9 / options.rate_hz));
+  cycle_limit_ = options.duration_s > 0 ? std::uint64_t(std::llround(options.duration_s * options.rate_hz)) : 0;
+  cycles_per_stats_ = std::max<std::uint64_t>(1, std::uint64_t(std::llround(options.rate_hz)));
+  compute_ns_.assign(cycles_per_stats_ + 8, 0);
+  jitter_ns_.assign(cycles_per_stats_ + 8, 0);
+  pipeline_.set_model(&model);
+  packet_.device_id = options.device_id;
+}
+
+bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
+  const std::uint64_t n = cycles_.load(std::memory_order_relaxed);
+  if (cycle_limit_ && n >= cycle_limit_) return false;
+  std::uint16_t extra = pending_flags_;
+  pending_flags_ = 0;
+  if (const ModelState* m = offered_model_.exchange(nullptr, std::memory_order_acq_rel)) {
+    pipeline_.set_model(m);
+    extra |= stream::flag::model_reloaded;
+    events_.model_applied.fetch_add(1, std::memory_order_relaxed);
+  }
+
+  const device::ReadStatus status = source_.read(read_deadline_ns, frame_);
+  if (status == device::ReadStatus::end_of_stream) return false;
+  const std::int64_t t0 = device::monotonic_ns();
+  const bool fresh = status == device::ReadStatus::frame;
+  bool ok = false;
+  if (fresh) {
+    if (drivers::RecordingWriter* w = recorder_.load(std::memory_order_acquire)) w->push(frame_);
+    if (have_frame_seq_ && frame_.seq > last_frame_seq_ + 1) lost_input_ += frame_.seq - last_frame_seq_ - 1;
+    have_frame_seq_ = true;
+    last_frame_seq_ = frame_.seq;
+    ok = pipeline_.step(frame_, packet_);
+  }
+
+  if (ok) {
+    if (consecutive_invalid_ >= std::uint64_t(options_.invalid_limit)) {
+      events_.recovered_after.store(consecutive_invalid_, std::memory_order_relaxed);
+      events_.recovered_seq.store(n, std::memory_order_relaxed);
+      events_.recovered.fetch_add(1, std::memory_order_release);
+    }
+    consecutive_invalid_ = 0;
+    held_ = packet_;
+    have_held_ = true;
+    packet_.flags = std::uint16_t(packet_.flags | extra);
+  } else {
+    // No pose this cycle: repeat the last good one, valid for fewer than invalid_limit cycles.
+    ++invalid_cycles_;
+    ++consecutive_invalid_;
+    const bool still_valid = have_held_ && consecutive_invalid_ < std::uint64_t(options_.invalid_limit);
+    const std::uint16_t state = fresh ? std::uint16_t(packet_.flags & Pipeline::state_flags & ~stream::flag::pose_valid) : 0;
+    if (have_held_) {
+      packet_.position = held_.position;
+      packet_.quaternion = held_.quaternion;
+      packet_.t_mono_ns = held_.t_mono_ns;
+    }
+    packet_.linear_velocity = {};
+    packet_.angular_velocity = {};
+    if (!fresh) packet_.modes = 0;
+    packet_.flags = std::uint16_t(state | extra | stream::flag::stale_input | (still_valid ? stream::flag::pose_valid : 0));
+    if (consecutive_invalid_ == std::uint64_t(options_.invalid_limit)) {
+      events_.input_lost_seq.store(n, std::memory_order_relaxed);
+      events_.input_lost.fetch_add(1, std::memory_order_release);
+    }
+  }
+
+  if (options_.deadman_button >= 0) {
+    const bool engaged = (packet_.buttons >> options_.deadman_button) & 1u;
+    if (!engaged && !frozen_) frozen_pose_ = packet_;
+    frozen_ = !engaged;
+    if (frozen_) {
+      packet_.position = frozen_pose_.position;
+      packet_.quaternion = frozen_pose_.quaternion;
+      packet_.linear_velocity = {};
+      packet_.angular_velocity = {};
+    }
+  }
+
+  packet_.seq = n;
+  packet_.device_id = options_.device_id;
+  packet_.t_unix_ns = std::uint64_t(device::realtime_ns());
+  const std::uint32_t compute = saturate_u32(device::monotonic_ns() - t0);
+  packet_.compute_ns = compute;
+  std::uint8_t buffer[stream::pose_packet_size];
+  stream::encode(packet_, buffer);
+  sender_.send(buffer, sizeof buffer);
+
+  record_interval(wake_ns, compute);
+  cycles_.store(n + 1, std::memory_order_release);
+  if ((n + 1) % cycles_per_stats_ == 0) emit_stats(device::monotonic_ns());
+  return !(cycle_limit_ && n + 1 >= cycle_limit_);
+}
+
+void Loop::record_interval(std::int64_t wake_ns, std::uint32_t compute_ns) noexcept {
+  if (interval_n_ < compute_ns_.size()) compute_ns_[interval_n_++] = compute_ns;
+  compute_max_ = std::max(compute_max_, compute_ns);
+  if (last_wake_ns_ != 0) {
+    const std::int64_t jitter = (wake_ns - last_wake_ns_) - period_ns_;
+    const std::uint32_t magnitude = saturate_u32(jitter < 0 ? -jitter : jitter);
+    if (jitter_n_ < jitter_ns_.size()) jitter_ns_[jitter_n_++] = magnitude;
+    jitter_max_ = std::max(jitter_max_, magnitude);
+    ++histogram_[std::size_t(stream::jitter_bucket(jitter))];
+  }
+  last_wake_ns_ = wake_ns;
+}
+
+void Loop::emit_stats(std::int64_t now_ns) noexcept {
+  stream::StatsPacket& s = stats_;
+  s.flags = packet_.flags;
+  s.seq = packet_.seq;
+  s.t_mono_ns = std::uint64_t(now_ns);
+  s.t_unix_ns = std::uint64_t(device::realtime_ns());
+  s.rate_hz = std::uint32_t(std::llround(options_.rate_hz));
+  s.interval_ms = saturate_u32((now_ns - interval_start_ns_) / 1000000);
+  s.cycles = cycles_.load(std::memory_order_relaxed);
+  s.overruns = overruns_;
+  s.lost_input_frames = lost_input_;
+  s.invalid_cycles = invalid_cycles_;
+  s.compute_p50_ns = order_statistic(compute_ns_, interval_n_, interval_n_ / 2);
+  s.compute_p99_ns = order_statistic(compute_ns_, interval_n_, interval_n_ * 99 / 100);
+  s.compute_max_ns = compute_max_;
+  s.jitter_p99_ns = order_statistic(jitter_ns_, jitter_n_, jitter_n_ * 99 / 100);
+  s.jitter_max_ns = jitter_max_;
+  s.device_id = options_.device_id;
+  s.backend = std::uint8_t(options_.backend);
+  const ModelState* m = pipeline_.model();
+  s.model_hash = m->hash;
+  s.model_name.fill('\0');
+  std::memcpy(s.model_name.data(), m->model.name.data(), std::min<std::size_t>(m->model.name.size(), 64));
+  s.jitter_histogram = histogram_;
+  std::uint8_t buffer[stream::stats_packet_size];
+  stream::encode(s, buffer);
+  sender_.send(buffer, sizeof buffer);
+  publish(s);
+  interval_n_ = jitter_n_ = 0;
+  compute_max_ = jitter_max_ = 0;
+  histogram_.fill(0);
+  interval_start_ns_ = now_ns;
+}
+
+// A sequence lock: odd while the loop writes; a reader retries until it saw one even value.
+void Loop::publish(const stream::StatsPacket& s) noexcept {
+  const std::uint32_t v = stats_version_.load(std::memory_order_relaxed);
+  stats_version_.store(v + 1, std::memory_order_relaxed);
+  std::atomic_thread_fence(std::memory_order_release);
+  published_ = s;
+  have_published_ = true;
+  stats_version_.store(v + 2, std::memory_order_release);
+}
+
+bool Loop::latest_stats(stream::StatsPacket& out) const noexcept {
+  for (;;) {
+    const std::uint32_t v1 = stats_version_.load(std::memory_order_acquire);
+    if (v1 & 1u) continue;
+    const bool have = have_published_;
+    out = published_;
+    std::atomic_thread_fence(std::memory_order_acquire);
+    if (stats_version_.load(std::memory_order_relaxed) == v1) return have;
+  }
+}
+
+void Loop::run() {
+  if (options_.realtime) {
+    std::string warnings;
+    apply_realtime(options_.priority, options_.cpu, warnings);
+    if (!warnings.empty()) std::fputs(warnings.c_str(), stderr);
+  }
+  const bool loop_paced = source_.pacing() == device::Pacing::loop;
+  interval_start_ns_ = device::monotonic_ns();
+  std::int64_t next = interval_start_ns_ + period_ns_;
+  while (!stop_.load(std::memory_order_relaxed)) {
+    std::int64_t wake, read_deadline;
+    if (loop_paced) {
+      sleep_until(next);
+      wake = device::monotonic_ns();
+      read_deadline = next + period_ns_ / 2;
+    } else {
+      wake = device::monotonic_ns();
+      read_deadline = next + period_ns_;
+    }
+    if (!cycle(wake, read_deadline)) break;
+    next = loop_paced ? next + period_ns_ : wake + period_ns_;
+    const std::int64_t end = device::monotonic_ns();
+    if (end > next) {
+      ++overruns_;
+      pending_flags_ |= stream::flag::overrun;
+      // More than a whole period late: resume on the grid instead of racing to catch up.
+      if (loop_paced && end > next + period_ns_) next += (end - next) / period_ns_ * period_ns_;
+    }
+  }
+}
+
+void apply_realtime(int priority, int cpu, std::string& warnings) {
+  sched_param sp{};
+  sp.sched_priority = priority;
+  if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); rc != 0)
+    warnings += "hcd: warning: SCHED_FIFO priority " + std::to_string(priority) + " not permitted (" +
+                std::strerror(rc) + "): running with normal scheduling, expect jitter (LimitRTPRIO)\n";
+  if (cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    if (const int rc = pthread_setaffinity_np(pthread_self(), sizeof set, &set); rc != 0)
+      warnings += "hcd: warning: cannot pin the loop to CPU " + std::to_string(cpu) + " (" + std::strerror(rc) + ")\n";
+  }
+}
+
+void lock_memory(std::string& warnings) {
+  // MCL_FUTURE also locks (and so populates) the loop thread's stack when it is created.
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+    warnings += std::string("hcd: warning: mlockall not permitted (") + std::strerror(errno) +
+                "): page faults may delay cycles (LimitMEMLOCK)\n";
+}
+
+}  // namespace parakin::hcd

@@ -1,0 +1,133 @@
+#pragma once
+/// hcd's real-time loop: periodic on CLOCK_MONOTONIC absolute deadlines, one Pipeline step
+/// per cycle, a pose packet every cycle and a stats packet every second to the UDP
+/// destinations. The Source is injected, so tests run the loop on any backend. Construct
+/// and configure outside the loop (allocates); cycle() — the loop body — is real-time safe:
+/// no allocation, no locks, no blocking call beyond the source's read and the non-blocking
+/// send. Other threads talk to a running loop through atomics only (stop, model hand-over,
+/// recorder hand-over, the latest stats through a sequence lock).
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "parakin/device/source.hpp"
+#include "parakin/drivers/recording.hpp"
+#include "parakin/stream/packet.hpp"
+#include "pipeline.hpp"
+#include "udp.hpp"
+
+namespace parakin::hcd {
+
+enum class Backend : std::uint8_t { sim = 0, socketcan = 1, replay = 2 };
+
+struct LoopOptions {
+  double rate_hz = 1000;
+  double duration_s = 0;   ///< stop after round(duration_s * rate_hz) cycles; 0: until stop()
+  int invalid_limit = 20;  ///< consecutive invalid cycles after which the valid bit clears
+  std::uint8_t device_id = 0;
+  Backend backend = Backend::sim;
+  int deadman_button = -1;  ///< button bit whose release freezes the streamed pose; -1: none
+  bool realtime = true;     ///< try SCHED_FIFO (and the CPU below) in run()
+  int priority = 80;        ///< SCHED_FIFO priority
+  int cpu = -1;             ///< pin the loop thread to this CPU; -1: no affinity
+};
+
+/// What the loop reports to the thread that logs (monotonic counters and the latest values).
+struct LoopEvents {
+  std::atomic<std::uint64_t> input_lost{0};       ///< times invalid_limit consecutive invalid cycles were reached
+  std::atomic<std::uint64_t> input_lost_seq{0};   ///< seq of the latest such cycle
+  std::atomic<std::uint64_t> recovered{0};        ///< times a valid pose came back after that
+  std::atomic<std::uint64_t> recovered_seq{0};
+  std::atomic<std::uint64_t> recovered_after{0};  ///< invalid cycles of the latest outage
+  std::atomic<std::uint64_t> model_applied{0};    ///< models switched to at a cycle boundary
+};
+
+class Loop {
+ public:
+  Loop(device::Source& source, const ModelState& model, const PipelineOptions& pipeline, const LoopOptions& options,
+       UdpSender& sender);
+
+  /// Runs in the calling thread until stop(), the configured duration or the end of a finite
+  /// source. Applies SCHED_FIFO / CPU affinity first when asked, printing one warning line
+  /// to stderr for each that is not permitted.
+  void run();
+  /// Asks run() to return after the current cycle. Async-signal-safe.
+  void stop() noexcept { stop_.store(true, std::memory_order_relaxed); }
+
+  /// The loop body: reads a frame (waiting at most until `read_deadline_ns`), computes and
+  /// sends. `wake_ns` is when the cycle started (for jitter). False once the source has
+  /// ended or the configured number of cycles is done. Real-time safe.
+  bool cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept;
+
+  /// Hands over a model (kept alive by the caller) to be used from the next cycle; the
+  /// first packet computed with it has the model-reloaded flag. Any thread.
+  void offer_model(const ModelState* m) noexcept { offered_model_.store(m, std::memory_order_release); }
+  /// Starts (non-null) or stops (null) recording frames from the next cycle. The previous
+  /// writer may be stopped once cycles() has advanced by two. Any thread.
+  void set_recorder(drivers::RecordingWriter* w) noexcept { recorder_.store(w, std::memory_order_release); }
+
+  /// The latest stats packet (false before the first). Any thread.
+  bool latest_stats(stream::StatsPacket& out) const noexcept;
+  const LoopEvents& events() const noexcept { return events_; }
+  std::uint64_t cycles() const noexcept { return cycles_.load(std::memory_order_acquire); }
+  const ModelState* model() const noexcept { return pipeline_.model(); }
+  /// The pose packet of the latest cycle (loop thread, or after run() returned).
+  const stream::PosePacket& last_packet() const noexcept { return packet_; }
+  /// Overruns so far (loop thread, or after run() returned).
+  std::uint64_t overruns() const noexcept { return overruns_; }
+
+ private:
+  void record_interval(std::int64_t wake_ns, std::uint32_t compute_ns) noexcept;
+  void emit_stats(std::int64_t now_ns) noexcept;
+  void publish(const stream::StatsPacket& s) noexcept;
+
+  device::Source& source_;
+  Pipeline pipeline_;
+  LoopOptions options_;
+  UdpSender& sender_;
+  std::int64_t period_ns_;
+  std::uint64_t cycle_limit_;
+  std::uint64_t cycles_per_stats_;
+
+  std::atomic<bool> stop_{false};
+  std::atomic<const ModelState*> offered_model_{nullptr};
+  std::atomic<drivers::RecordingWriter*> recorder_{nullptr};
+  std::atomic<std::uint64_t> cycles_{0};
+  LoopEvents events_;
+
+  device::Frame frame_;
+  stream::PosePacket packet_;
+  stream::PosePacket held_;  ///< the last good pose (repeated while the input is invalid)
+  bool have_held_ = false;
+  stream::PosePacket frozen_pose_;  ///< the pose when the deadman button was released
+  bool frozen_ = false;
+  std::uint16_t pending_flags_ = 0;  ///< overrun / model reloaded, for the next packet
+  std::uint64_t consecutive_invalid_ = 0;
+  bool have_frame_seq_ = false;
+  std::uint64_t last_frame_seq_ = 0;
+
+  // Totals and the current stats interval (buffers sized before the loop).
+  std::uint64_t overruns_ = 0, lost_input_ = 0, invalid_cycles_ = 0;
+  std::vector<std::uint32_t> compute_ns_, jitter_ns_;
+  std::size_t interval_n_ = 0, jitter_n_ = 0;
+  std::uint32_t compute_max_ = 0, jitter_max_ = 0;
+  std::array<std::uint32_t, stream::jitter_buckets> histogram_{};
+  std::int64_t interval_start_ns_ = 0, last_wake_ns_ = 0;
+  stream::StatsPacket stats_;
+
+  mutable std::atomic<std::uint32_t> stats_version_{0};
+  stream::StatsPacket published_;
+  bool have_published_ = false;
+};
+
+/// SCHED_FIFO at `priority` for the calling thread, and affinity to `cpu` (>= 0): one
+/// warning line per failure in `warnings` (nothing if all were applied).
+void apply_realtime(int priority, int cpu, std::string& warnings);
+
+/// Locks the process's memory, present and future (mlockall); a warning line in `warnings`
+/// if not permitted. Call before the loop thread starts.
+void lock_memory(std::string& warnings);
+
+}  // namespace parakin::hcd

@@ -1,0 +1,63 @@
+#pragma once
+/// drivers/sim: the simulated hand controller (parakin/sim/device.hpp) as a device::Source.
+/// Paced by the loop: every read() returns at once the next sample, n, taken at simulated
+/// time n / rate_hz, so a run is reproducible for a seed whatever the host's timing; the
+/// frame's t_mono_ns is the host's CLOCK_MONOTONIC at the read. truth() is the ground truth
+/// of the latest frame (for tests and evaluation). Configure (allocates), then read() is
+/// real-time safe.
+
+#include <vector>
+
+#include "parakin/device/clock.hpp"
+#include "parakin/device/source.hpp"
+#include "parakin/sim/device.hpp"
+
+namespace parakin::drivers {
+
+struct SimOptions {
+  std::uint64_t seed = 1;
+  double rate_hz = 1000;                        ///< sample interval 1 / rate_hz of simulated time
+  sim::Workspace workspace = sim::rsi_workspace();  ///< trajectory box (model unit)
+  sim::SensorOptions sensors;
+  std::vector<sim::Fault> faults;
+  std::vector<sim::ButtonEvent> buttons;
+};
+
+class SimSource final : public device::Source {
+ public:
+  /// `truth`: the device as it really is (the model the daemon loads, unless a test wants
+  /// a mismatch).
+  SimSource(const Model<double>& truth, const SimOptions& options)
+      : options_(options),
+        device_(truth, sim::Trajectory(options.workspace, options.seed), options.sensors,
+                options.seed ^ 0x9e3779b97f4a7c15ull) {
+    for (const sim::Fault& f : options.faults) device_.sensors().add_fault(f);
+    for (const sim::ButtonEvent& e : options.buttons) device_.sensors().add_button_event(e);
+  }
+
+  device::Pacing pacing() const noexcept override { return device::Pacing::loop; }
+
+  device::ReadStatus read(std::int64_t, device::Frame& out) noexcept override {
+    device_.sample(double(next_) / options_.rate_hz, next_, out, &truth_);
+    out.t_mono_ns = device::monotonic_ns();
+    ++next_;
+    ++counters_.frames;
+    return device::ReadStatus::frame;
+  }
+
+  device::SourceCounters counters() const noexcept override { return counters_; }
+  const char* name() const noexcept override { return "sim"; }
+
+  /// Ground truth (platform pose T_0P in the model unit, exact joints) of the latest frame.
+  const sim::Truth& truth() const noexcept { return truth_; }
+  const SimOptions& options() const noexcept { return options_; }
+
+ private:
+  SimOptions options_;
+  sim::DeviceSimulator device_;
+  sim::Truth truth_;
+  std::uint64_t next_ = 0;
+  device::SourceCounters counters_;
+};
+
+}  // namespace parakin::drivers

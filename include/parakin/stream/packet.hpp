@@ -1,0 +1,238 @@
+#pragma once
+/// The hcd streaming protocol (docs/protocol.md): UDP datagrams, little-endian, a pose packet
+/// (kind 1, 144 bytes) every cycle and a stats packet (kind 2, 232 bytes) every second.
+/// Positions in metres, velocities in m/s and rad/s, quaternion (w, x, y, z), all in the
+/// world frame given by hcd's mounting transform (ROS REP 103: right-handed, metres).
+/// Encoding and decoding are header-only, allocation-free and exception-free: real-time safe.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+namespace parakin::stream {
+
+inline constexpr std::uint8_t protocol_version = 1;
+inline constexpr std::array<std::uint8_t, 4> magic{{'P', 'K', 'H', 'C'}};
+
+enum class PacketKind : std::uint8_t { pose = 1, stats = 2 };
+
+/// Bits of the pose packet's flags (also copied into the stats packet).
+namespace flag {
+inline constexpr std::uint16_t pose_valid = 1u << 0;
+inline constexpr std::uint16_t degraded = 1u << 1;          ///< fault-tolerant sensing case in use
+inline constexpr std::uint16_t fault_detected = 1u << 2;
+inline constexpr std::uint16_t ambiguous_mode = 1u << 3;    ///< assembly mode not resolved by continuity
+inline constexpr std::uint16_t near_uncertainty = 1u << 4;  ///< approximate or degenerate solution
+inline constexpr std::uint16_t overrun = 1u << 5;           ///< the previous cycle missed its deadline
+inline constexpr std::uint16_t stale_input = 1u << 6;       ///< no fresh frame this cycle (pose held)
+inline constexpr std::uint16_t model_reloaded = 1u << 7;    ///< first packet after a model reload
+}  // namespace flag
+
+inline constexpr std::uint8_t no_channel = 255;
+
+/// Kind 1: one cycle's pose. Field order and units as on the wire.
+struct PosePacket {
+  std::uint16_t flags = 0;
+  std::uint64_t seq = 0;          ///< +1 every cycle, valid or not
+  std::uint64_t t_mono_ns = 0;    ///< sample time (CLOCK_MONOTONIC of the sending host)
+  std::uint64_t t_unix_ns = 0;    ///< CLOCK_REALTIME when the packet was built
+  std::array<double, 3> position{};           ///< m, world frame
+  std::array<double, 4> quaternion{{1, 0, 0, 0}};  ///< w, x, y, z; world from end-effector
+  std::uint8_t buttons = 0;       ///< bit0 trigger in, 1 trigger out, 2 thumb right, 3 thumb left, 4 grip
+  std::uint8_t modes = 0;         ///< assembly modes found
+  std::uint8_t isolated_channel = no_channel;  ///< A/D channel excluded from the solution
+  std::uint8_t device_id = 0;
+  std::uint32_t compute_ns = 0;   ///< this cycle's computation, frame read to send
+  std::array<double, 3> linear_velocity{};   ///< m/s, world frame, of the end-effector origin
+  std::array<double, 3> angular_velocity{};  ///< rad/s, world frame
+};
+
+inline constexpr int jitter_buckets = 16;
+
+/// Kind 2: the daemon's statistics, every second. The five compute/jitter figures and the
+/// histogram cover the last `interval_ms`; the counters are totals since start.
+struct StatsPacket {
+  std::uint16_t flags = 0;        ///< of the latest pose packet
+  std::uint64_t seq = 0;          ///< of the latest pose packet
+  std::uint64_t t_mono_ns = 0;
+  std::uint64_t t_unix_ns = 0;
+  std::uint32_t rate_hz = 0;
+  std::uint32_t interval_ms = 0;
+  std::uint64_t cycles = 0, overruns = 0, lost_input_frames = 0, invalid_cycles = 0;
+  std::uint32_t compute_p50_ns = 0, compute_p99_ns = 0, compute_max_ns = 0;
+  std::uint32_t jitter_p99_ns = 0, jitter_max_ns = 0;
+  std::uint8_t device_id = 0;
+  std::uint8_t backend = 0;       ///< 0 sim, 1 socketcan, 2 replay
+  std::uint64_t model_hash = 0;   ///< FNV-1a 64 of parakin::format_model(model)
+  std::array<char, 64> model_name{};  ///< UTF-8, NUL-padded
+  std::array<std::uint32_t, jitter_buckets> jitter_histogram{};  ///< see jitter_bucket()
+};
+
+inline constexpr std::size_t pose_packet_size = 144;
+inline constexpr std::size_t stats_packet_size = 232;
+
+/// Histogram bucket of a period jitter |j| (ns): 0 below 1 us, k in 1..14 for
+/// 2^(k-1) <= |j| < 2^k us, 15 from 16384 us.
+inline int jitter_bucket(std::int64_t jitter_ns) noexcept {
+  const std::uint64_t us = std::uint64_t(jitter_ns < 0 ? -jitter_ns : jitter_ns) / 1000;
+  if (us == 0) return 0;
+  int k = 1;
+  while (k < 15 && us >= (std::uint64_t(1) << k)) ++k;
+  return k;
+}
+
+/// FNV-1a 64-bit hash of `size` bytes.
+inline std::uint64_t fnv1a64(const char* data, std::size_t size) noexcept {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (std::size_t i = 0; i < size; ++i) {
+    h ^= std::uint8_t(data[i]);
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+
+namespace detail {
+
+inline void put_u8(std::uint8_t* b, std::size_t at, std::uint8_t v) noexcept { b[at] = v; }
+template <class U>
+void put_le(std::uint8_t* b, std::size_t at, U v) noexcept {
+  for (std::size_t i = 0; i < sizeof(U); ++i) b[at + i] = std::uint8_t(std::uint64_t(v) >> (8 * i));
+}
+template <class U>
+U get_le(const std::uint8_t* b, std::size_t at) noexcept {
+  std::uint64_t v = 0;
+  for (std::size_t i = 0; i < sizeof(U); ++i) v |= std::uint64_t(b[at + i]) << (8 * i);
+  return U(v);
+}
+inline void put_f64(std::uint8_t* b, std::size_t at, double x) noexcept {
+  std::uint64_t bits;
+  std::memcpy(&bits, &x, 8);
+  put_le(b, at, bits);
+}
+inline double get_f64(const std::uint8_t* b, std::size_t at) noexcept {
+  const std::uint64_t bits = get_le<std::uint64_t>(b, at);
+  double x;
+  std::memcpy(&x, &bits, 8);
+  return x;
+}
+template <std::size_t N>
+void put_f64s(std::uint8_t* b, std::size_t at, const std::array<double, N>& v) noexcept {
+  for (std::size_t i = 0; i < N; ++i) put_f64(b, at + 8 * i, v[i]);
+}
+template <std::size_t N>
+void get_f64s(const std::uint8_t* b, std::size_t at, std::array<double, N>& v) noexcept {
+  for (std::size_t i = 0; i < N; ++i) v[i] = get_f64(b, at + 8 * i);
+}
+/// Magic, version, kind, flags, seq, t_mono_ns, t_unix_ns: bytes 0..31 of both kinds.
+inline void put_header(std::uint8_t* b, PacketKind kind, std::uint16_t flags, std::uint64_t seq,
+                       std::uint64_t t_mono_ns, std::uint64_t t_unix_ns) noexcept {
+  std::memcpy(b, magic.data(), 4);
+  put_u8(b, 4, protocol_version);
+  put_u8(b, 5, std::uint8_t(kind));
+  put_le(b, 6, flags);
+  put_le(b, 8, seq);
+  put_le(b, 16, t_mono_ns);
+  put_le(b, 24, t_unix_ns);
+}
+inline bool header_ok(const std::uint8_t* b, std::size_t size, PacketKind kind, std::size_t expected) noexcept {
+  return size == expected && std::memcmp(b, magic.data(), 4) == 0 && b[4] == protocol_version &&
+         b[5] == std::uint8_t(kind);
+}
+
+}  // namespace detail
+
+/// Writes `p` into the 144 bytes at `out`. Real-time safe.
+inline void encode(const PosePacket& p, std::uint8_t* out) noexcept {
+  using namespace detail;
+  put_header(out, PacketKind::pose, p.flags, p.seq, p.t_mono_ns, p.t_unix_ns);
+  put_f64s(out, 32, p.position);
+  put_f64s(out, 56, p.quaternion);
+  put_u8(out, 88, p.buttons);
+  put_u8(out, 89, p.modes);
+  put_u8(out, 90, p.isolated_channel);
+  put_u8(out, 91, p.device_id);
+  put_le(out, 92, p.compute_ns);
+  put_f64s(out, 96, p.linear_velocity);
+  put_f64s(out, 120, p.angular_velocity);
+}
+
+/// Writes `s` into the 232 bytes at `out`. Real-time safe.
+inline void encode(const StatsPacket& s, std::uint8_t* out) noexcept {
+  using namespace detail;
+  put_header(out, PacketKind::stats, s.flags, s.seq, s.t_mono_ns, s.t_unix_ns);
+  put_le(out, 32, s.rate_hz);
+  put_le(out, 36, s.interval_ms);
+  put_le(out, 40, s.cycles);
+  put_le(out, 48, s.overruns);
+  put_le(out, 56, s.lost_input_frames);
+  put_le(out, 64, s.invalid_cycles);
+  put_le(out, 72, s.compute_p50_ns);
+  put_le(out, 76, s.compute_p99_ns);
+  put_le(out, 80, s.compute_max_ns);
+  put_le(out, 84, s.jitter_p99_ns);
+  put_le(out, 88, s.jitter_max_ns);
+  put_u8(out, 92, s.device_id);
+  put_u8(out, 93, s.backend);
+  put_le(out, 94, std::uint16_t(0));
+  put_le(out, 96, s.model_hash);
+  std::memcpy(out + 104, s.model_name.data(), 64);
+  for (int k = 0; k < jitter_buckets; ++k) put_le(out, 168 + 4 * std::size_t(k), s.jitter_histogram[k]);
+}
+
+/// The kind of a datagram if it is a well-formed packet of this protocol version (magic,
+/// version, kind and exact size), else 0.
+inline int packet_kind(const std::uint8_t* in, std::size_t size) noexcept {
+  if (detail::header_ok(in, size, PacketKind::pose, pose_packet_size)) return int(PacketKind::pose);
+  if (detail::header_ok(in, size, PacketKind::stats, stats_packet_size)) return int(PacketKind::stats);
+  return 0;
+}
+
+/// Decodes a pose datagram; false (and `p` untouched) unless it is one. Real-time safe.
+inline bool decode(const std::uint8_t* in, std::size_t size, PosePacket& p) noexcept {
+  using namespace detail;
+  if (!header_ok(in, size, PacketKind::pose, pose_packet_size)) return false;
+  p.flags = get_le<std::uint16_t>(in, 6);
+  p.seq = get_le<std::uint64_t>(in, 8);
+  p.t_mono_ns = get_le<std::uint64_t>(in, 16);
+  p.t_unix_ns = get_le<std::uint64_t>(in, 24);
+  get_f64s(in, 32, p.position);
+  get_f64s(in, 56, p.quaternion);
+  p.buttons = in[88];
+  p.modes = in[89];
+  p.isolated_channel = in[90];
+  p.device_id = in[91];
+  p.compute_ns = get_le<std::uint32_t>(in, 92);
+  get_f64s(in, 96, p.linear_velocity);
+  get_f64s(in, 120, p.angular_velocity);
+  return true;
+}
+
+/// Decodes a stats datagram; false (and `s` untouched) unless it is one. Real-time safe.
+inline bool decode(const std::uint8_t* in, std::size_t size, StatsPacket& s) noexcept {
+  using namespace detail;
+  if (!header_ok(in, size, PacketKind::stats, stats_packet_size)) return false;
+  s.flags = get_le<std::uint16_t>(in, 6);
+  s.seq = get_le<std::uint64_t>(in, 8);
+  s.t_mono_ns = get_le<std::uint64_t>(in, 16);
+  s.t_unix_ns = get_le<std::uint64_t>(in, 24);
+  s.rate_hz = get_le<std::uint32_t>(in, 32);
+  s.interval_ms = get_le<std::uint32_t>(in, 36);
+  s.cycles = get_le<std::uint64_t>(in, 40);
+  s.overruns = get_le<std::uint64_t>(in, 48);
+  s.lost_input_frames = get_le<std::uint64_t>(in, 56);
+  s.invalid_cycles = get_le<std::uint64_t>(in, 64);
+  s.compute_p50_ns = get_le<std::uint32_t>(in, 72);
+  s.compute_p99_ns = get_le<std::uint32_t>(in, 76);
+  s.compute_max_ns = get_le<std::uint32_t>(in, 80);
+  s.jitter_p99_ns = get_le<std::uint32_t>(in, 84);
+  s.jitter_max_ns = get_le<std::uint32_t>(in, 88);
+  s.device_id = in[92];
+  s.backend = in[93];
+  s.model_hash = get_le<std::uint64_t>(in, 96);
+  std::memcpy(s.model_name.data(), in + 104, 64);
+  for (int k = 0; k < jitter_buckets; ++k) s.jitter_histogram[k] = get_le<std::uint32_t>(in, 168 + 4 * std::size_t(k));
+  return true;
+}
+
+}  // namespace parakin::stream

@@ -1,0 +1,238 @@
+// The streaming protocol (docs/protocol.md): the required hex test vectors (the Python
+// client tests the same bytes), round trips of random packets, rejection of malformed
+// datagrams, the jitter buckets and the client's loss counting.
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "parakin/stream/client.hpp"
+#include "parakin/stream/packet.hpp"
+
+namespace parakin::stream {
+namespace {
+
+std::string hex(const std::uint8_t* b, std::size_t n) {
+  static const char* digits = "0123456789abcdef";
+  std::string s;
+  for (std::size_t i = 0; i < n; ++i) {
+    s += digits[b[i] >> 4];
+    s += digits[b[i] & 15];
+  }
+  return s;
+}
+
+std::vector<std::uint8_t> bytes(const std::string& h) {
+  std::vector<std::uint8_t> b;
+  for (std::size_t i = 0; i + 1 < h.size(); i += 2) b.push_back(std::uint8_t(std::stoi(h.substr(i, 2), nullptr, 16)));
+  return b;
+}
+
+// docs/protocol.md, "Test vectors": the pose packet.
+const char* const pose_vector =
+    "504b4843010109002a00000000000000cb04fb711f01000000001d254b9d8018a60a462575028a3f1fa2d11dc4ce64bf"
+    "772167abdc55b1bf468d32cf6b90ed3f0000000000000000000000000000000063a9aea6e27dd83f1102ff01c4090000"
+    "9a9999999999b93f9a9999999999c9bf333333333333d33f00000000000000000000000000000000000000000000f83f";
+
+PosePacket vector_pose() {
+  PosePacket p;
+  p.flags = 0x0009;
+  p.seq = 42;
+  p.t_mono_ns = 1234567890123ull;
+  p.t_unix_ns = 1765584000000000000ull;
+  p.position = {0.0127, -0.00254, -0.0677164};
+  p.quaternion = {0.9238795325112867, 0, 0, 0.3826834323650898};
+  p.buttons = 0b10001;
+  p.modes = 2;
+  p.isolated_channel = 255;
+  p.device_id = 1;
+  p.compute_ns = 2500;
+  p.linear_velocity = {0.1, -0.2, 0.3};
+  p.angular_velocity = {0, 0, 1.5};
+  return p;
+}
+
+// docs/protocol.md, "Test vectors": the stats packet.
+const char* const stats_vector =
+    "504b484301020100e703000000000000009435770000000000cab7604b9d8018e8030000e8030000e803000000000000"
+    "03000000000000000200000000000000010000000000000004100000dc1e0000983a00000852000080bb000001000000"
+    "efcdab89674523017273692d6e6f6d696e616c0000000000000000000000000000000000000000000000000000000000"
+    "000000000000000000000000000000000000000000000000640000006500000066000000670000006800000069000000"
+    "6a0000006b0000006c0000006d0000006e0000006f00000070000000710000007200000073000000";
+
+StatsPacket vector_stats() {
+  StatsPacket s;
+  s.flags = 0x0001;
+  s.seq = 999;
+  s.t_mono_ns = 2000000000;
+  s.t_unix_ns = 1765584001000000000ull;
+  s.rate_hz = 1000;
+  s.interval_ms = 1000;
+  s.cycles = 1000;
+  s.overruns = 3;
+  s.lost_input_frames = 2;
+  s.invalid_cycles = 1;
+  s.compute_p50_ns = 4100;
+  s.compute_p99_ns = 7900;
+  s.compute_max_ns = 15000;
+  s.jitter_p99_ns = 21000;
+  s.jitter_max_ns = 48000;
+  s.device_id = 1;
+  s.backend = 0;
+  s.model_hash = 0x0123456789abcdefull;
+  const std::string name = "rsi-nominal";
+  std::copy(name.begin(), name.end(), s.model_name.begin());
+  for (int k = 0; k < jitter_buckets; ++k) s.jitter_histogram[k] = std::uint32_t(100 + k);
+  return s;
+}
+
+TEST(StreamPacket, PoseTestVector) {
+  std::uint8_t b[pose_packet_size];
+  encode(vector_pose(), b);
+  EXPECT_EQ(hex(b, sizeof b), pose_vector);
+  PosePacket d;
+  const std::vector<std::uint8_t> v = bytes(pose_vector);
+  ASSERT_EQ(packet_kind(v.data(), v.size()), 1);
+  ASSERT_TRUE(decode(v.data(), v.size(), d));
+  EXPECT_EQ(d.seq, 42u);
+  EXPECT_EQ(d.flags, 0x0009);
+  EXPECT_EQ(d.position[2], -0.0677164);
+  EXPECT_EQ(d.quaternion[3], 0.3826834323650898);
+  EXPECT_EQ(d.buttons, 0b10001);
+  EXPECT_EQ(d.isolated_channel, 255);
+  EXPECT_EQ(d.compute_ns, 2500u);
+  EXPECT_EQ(d.angular_velocity[2], 1.5);
+}
+
+TEST(StreamPacket, StatsTestVector) {
+  std::uint8_t b[stats_packet_size];
+  encode(vector_stats(), b);
+  EXPECT_EQ(hex(b, sizeof b), stats_vector);
+  StatsPacket d;
+  const std::vector<std::uint8_t> v = bytes(stats_vector);
+  ASSERT_EQ(packet_kind(v.data(), v.size()), 2);
+  ASSERT_TRUE(decode(v.data(), v.size(), d));
+  EXPECT_EQ(d.model_hash, 0x0123456789abcdefull);
+  EXPECT_EQ(std::string(d.model_name.data()), "rsi-nominal");
+  EXPECT_EQ(d.jitter_histogram[15], 115u);
+  EXPECT_EQ(d.compute_p99_ns, 7900u);
+}
+
+TEST(StreamPacket, RandomRoundTrips) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-10, 10);
+  for (int n = 0; n < 1000; ++n) {
+    PosePacket p;
+    p.flags = std::uint16_t(rng());
+    p.seq = rng();
+    p.t_mono_ns = rng();
+    p.t_unix_ns = rng();
+    for (double& x : p.position) x = u(rng);
+    for (double& x : p.quaternion) x = u(rng);
+    for (double& x : p.linear_velocity) x = u(rng);
+    for (double& x : p.angular_velocity) x = u(rng);
+    p.buttons = std::uint8_t(rng());
+    p.modes = std::uint8_t(rng());
+    p.isolated_channel = std::uint8_t(rng());
+    p.device_id = std::uint8_t(rng());
+    p.compute_ns = std::uint32_t(rng());
+    std::uint8_t b[pose_packet_size], b2[pose_packet_size];
+    encode(p, b);
+    PosePacket d;
+    ASSERT_TRUE(decode(b, sizeof b, d));
+    encode(d, b2);
+    ASSERT_EQ(hex(b, sizeof b), hex(b2, sizeof b2));
+    EXPECT_EQ(d.seq, p.seq);
+    EXPECT_EQ(d.position, p.position);
+  }
+}
+
+TEST(StreamPacket, RejectsMalformedDatagrams) {
+  std::uint8_t b[stats_packet_size];
+  encode(vector_pose(), b);
+  PosePacket d;
+  StatsPacket s;
+  EXPECT_FALSE(decode(b, pose_packet_size - 1, d));      // short
+  EXPECT_FALSE(decode(b, pose_packet_size + 1, d));      // long
+  EXPECT_FALSE(decode(b, pose_packet_size, s));          // a pose is not stats
+  b[4] = 2;                                              // version
+  EXPECT_FALSE(decode(b, pose_packet_size, d));
+  EXPECT_EQ(packet_kind(b, pose_packet_size), 0);
+  b[4] = 1;
+  b[0] = 'X';                                            // magic
+  EXPECT_FALSE(decode(b, pose_packet_size, d));
+}
+
+TEST(StreamPacket, JitterBuckets) {
+  EXPECT_EQ(jitter_bucket(0), 0);
+  EXPECT_EQ(jitter_bucket(999), 0);
+  EXPECT_EQ(jitter_bucket(-999), 0);
+  EXPECT_EQ(jitter_bucket(1000), 1);
+  EXPECT_EQ(jitter_bucket(1999), 1);
+  EXPECT_EQ(jitter_bucket(2000), 2);
+  EXPECT_EQ(jitter_bucket(-3999), 2);
+  EXPECT_EQ(jitter_bucket(8191999), 13);
+  EXPECT_EQ(jitter_bucket(8192000), 14);
+  EXPECT_EQ(jitter_bucket(16383999), 14);
+  EXPECT_EQ(jitter_bucket(16384000), 15);
+  EXPECT_EQ(jitter_bucket(INT64_C(1) << 50), 15);
+}
+
+TEST(StreamPacket, Fnv1a64KnownValues) {
+  EXPECT_EQ(fnv1a64("", 0), 0xcbf29ce484222325ull);
+  EXPECT_EQ(fnv1a64("a", 1), 0xaf63dc4c8601ec8cull);
+  EXPECT_EQ(fnv1a64("foobar", 6), 0x85944171f73967e8ull);
+}
+
+TEST(StreamClient, CountsLossAndReorderingAndDecodesState) {
+  Client c;
+  PosePacket p = vector_pose();
+  for (std::uint64_t s : {10u, 11u, 14u, 13u, 15u}) {
+    p.seq = s;
+    c.accept(p);
+  }
+  EXPECT_EQ(c.status().received, 4u);
+  EXPECT_EQ(c.status().lost, 2u);  // 12 and 13 (13 came late and was dropped)
+  EXPECT_EQ(c.status().out_of_order, 1u);
+  EXPECT_TRUE(c.status().valid);
+  EXPECT_TRUE(c.status().ambiguous);
+  EXPECT_FALSE(c.status().stale);
+  EXPECT_TRUE(c.button(0));
+  EXPECT_TRUE(c.button(4));
+  EXPECT_FALSE(c.button(1));
+  EXPECT_DOUBLE_EQ(c.position().z(), -0.0677164);
+  EXPECT_NEAR(c.orientation().angularDistance(Eigen::Quaterniond(Eigen::AngleAxisd(0.25 * M_PI, Eigen::Vector3d::UnitZ()))), 0, 1e-12);
+}
+
+TEST(StreamClient, ReceivesOverLoopback) {
+  Client c;
+  ASSERT_TRUE(c.open(39217, "127.0.0.1"));
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(39217);
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::uint8_t b[stats_packet_size];
+  encode(vector_pose(), b);
+  ASSERT_EQ(::sendto(fd, b, pose_packet_size, 0, reinterpret_cast<sockaddr*>(&a), sizeof a), ssize_t(pose_packet_size));
+  encode(vector_stats(), b);
+  ASSERT_EQ(::sendto(fd, b, stats_packet_size, 0, reinterpret_cast<sockaddr*>(&a), sizeof a), ssize_t(stats_packet_size));
+  ::close(fd);
+  int poses = 0;
+  for (int k = 0; k < 100 && poses == 0; ++k) {
+    poses += c.poll();
+    usleep(1000);
+  }
+  usleep(2000);
+  c.poll();
+  EXPECT_EQ(poses, 1);
+  EXPECT_EQ(c.pose().seq, 42u);
+  StatsPacket s;
+  EXPECT_TRUE(c.stats(s));
+  EXPECT_EQ(s.overruns, 3u);
+}
+
+}  // namespace
+}  // namespace parakin::stream
