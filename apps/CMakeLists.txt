@@ -8,3 +8,4 @@ add_executable(parakin parakin/main.cpp parakin/command.cpp parakin/kinematics.c
 target_link_libraries(parakin PRIVATE
   parakin::io parakin::core CLI11::CLI11 nlohmann_json::nlohmann_json parakin_warnings)
 target_compile_definitions(parakin PRIVATE PARAKIN_VERSION="${PROJECT_VERSION}")
+add_subdirectory(hcd)

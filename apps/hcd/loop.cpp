@@ -56,6 +56,7 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
     extra |= stream::flag::model_reloaded;
     events_.model_applied.fetch_add(1, std::memory_order_relaxed);
   }
+  if (clear_requested_.exchange(false, std::memory_order_relaxed)) pipeline_.reset();
 
   const device::ReadStatus status = source_.read(read_deadline_ns, frame_);
   if (status == device::ReadStatus::end_of_stream) return false;

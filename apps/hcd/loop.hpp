@@ -68,6 +68,11 @@ class Loop {
   /// writer may be stopped once cycles() has advanced by two. Any thread.
   void set_recorder(drivers::RecordingWriter* w) noexcept { recorder_.store(w, std::memory_order_release); }
 
+  /// Restarts the filters and the assembly-mode tracking at the next cycle (after a latched
+  /// fault has been dealt with). Any thread.
+  void clear_fault() noexcept { clear_requested_.store(true, std::memory_order_relaxed); }
+  double rate_hz() const noexcept { return options_.rate_hz; }
+
   /// The latest stats packet (false before the first). Any thread.
   bool latest_stats(stream::StatsPacket& out) const noexcept;
   const LoopEvents& events() const noexcept { return events_; }
@@ -92,6 +97,7 @@ class Loop {
   std::uint64_t cycles_per_stats_;
 
   std::atomic<bool> stop_{false};
+  std::atomic<bool> clear_requested_{false};
   std::atomic<const ModelState*> offered_model_{nullptr};
   std::atomic<drivers::RecordingWriter*> recorder_{nullptr};
   std::atomic<std::uint64_t> cycles_{0};

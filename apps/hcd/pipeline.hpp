@@ -78,8 +78,16 @@ class Pipeline {
   }
   const ModelState* model() const noexcept { return model_; }
 
+  /// Forgets the filter contents, the previous pose and the velocity history. Real-time safe.
+  void reset() noexcept {
+    for (auto& branch : filters_)
+      for (ChannelFilter& f : branch) f.reset();
+    have_previous_ = false;
+    history_size_ = 0;
+  }
+
   /// One cycle on a fresh frame: fills the pose fields, buttons, modes, isolated channel and
-  /// the flags valid, degraded, fault detected, ambiguous and near uncertainty of `out`;
+  /// the flags (only state_flags: valid, degraded, fault detected, ambiguous, near uncertainty);
   /// false (and `out`'s pose untouched) when no pose could be computed. Real-time safe.
   bool step(const device::Frame& frame, stream::PosePacket& out) noexcept {
     const Model<double>& model = model_->model;
@@ -115,16 +123,18 @@ class Pipeline {
     if (result_.status != FdpStatus::ok || result_.solutions.empty()) {
       history_size_ = 0;
       have_previous_ = false;
-      out.flags = std::uint16_t((out.flags & ~state_flags) | flags);
+      out.flags = flags;
       return false;
     }
     const FdpSolution<double>& chosen = choose_mode(flags);
-    if (chosen.approximate || result_.degenerate) flags |= stream::flag::near_uncertainty;
+    // Noise makes every 3-3-3 solution approximate; with unsensed joints an approximate
+    // solution is a near-tangency of the loci: an uncertainty configuration (thesis 2.3).
+    if (result_.degenerate || (chosen.approximate && rejected > 0)) flags |= stream::flag::near_uncertainty;
     previous_ = chosen.pose;
     have_previous_ = true;
     write_pose(chosen, out);
     update_velocity(chosen, frame.t_mono_ns, out);
-    out.flags = std::uint16_t((out.flags & ~state_flags) | flags | stream::flag::pose_valid);
+    out.flags = std::uint16_t(flags | stream::flag::pose_valid);
     return true;
   }
 
@@ -190,10 +200,10 @@ class Pipeline {
       v_points[i].setZero();
       for (int j = 0; j < 3; ++j) {
         const Vector3<double> z = frames[j].R.col(2);
-        const double rate = (s.joints[i][j] - old.joints[i][j]) / dt;
-        v_points[i] += rate * (model.branches[i].joints[j].type == JointType::revolute
-                                   ? Vector3<double>(z.cross(s.points[i] - frames[j].p))
-                                   : z);
+        const bool revolute = model.branches[i].joints[j].type == JointType::revolute;
+        double dq = s.joints[i][j] - old.joints[i][j];
+        if (revolute) dq = std::remainder(dq, 2 * Constants<double>::pi());  // angles are wrapped
+        v_points[i] += dq / dt * (revolute ? Vector3<double>(z.cross(s.points[i] - frames[j].p)) : z);
       }
       v_c += v_points[i] / 3;
       c += s.points[i] / 3;

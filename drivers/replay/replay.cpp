@@ -17,7 +17,7 @@ ReplayLog load_replay_log(const std::string& path) {
     log.rate_hz = r.rate_hz;
     log.warning = std::move(r.error);
   } else {
-    io::CountsLog csv = io::load_counts_log(path);
+    CountsLog csv = load_counts_log(path);
     std::vector<double> steps;
     for (std::size_t k = 0; k < csv.rows.size(); ++k) {
       log.frames.push_back(csv.rows[k].frame);

@@ -13,6 +13,8 @@
 namespace parakin::stream {
 
 inline constexpr std::uint8_t protocol_version = 1;
+/// The UDP port hcd sends to and clients listen on unless configured otherwise.
+inline constexpr std::uint16_t default_port = 45454;
 inline constexpr std::array<std::uint8_t, 4> magic{{'P', 'K', 'H', 'C'}};
 
 enum class PacketKind : std::uint8_t { pose = 1, stats = 2 };

@@ -19,7 +19,7 @@ struct ReplayLog {
 };
 
 /// Loads a recording or a CSV (told apart by the recording magic). Throws std::runtime_error
-/// (io::CountsLogError for a malformed CSV) with a one-line message; an empty log is an error.
+/// (CountsLogError for a malformed CSV) with a one-line message; an empty log is an error.
 ReplayLog load_replay_log(const std::string& path);
 
 class ReplaySource final : public device::Source {

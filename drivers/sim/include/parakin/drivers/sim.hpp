@@ -2,7 +2,7 @@
 /// drivers/sim: the simulated hand controller (parakin/sim/device.hpp) as a device::Source.
 /// Paced by the loop: every read() returns at once the next sample, n, taken at simulated
 /// time n / rate_hz, so a run is reproducible for a seed whatever the host's timing; the
-/// frame's t_mono_ns is the host's CLOCK_MONOTONIC at the read. truth() is the ground truth
+/// frame's t_mono_ns is that sample time on CLOCK_MONOTONIC, counted from the first read. truth() is the ground truth
 /// of the latest frame (for tests and evaluation). Configure (allocates), then read() is
 /// real-time safe.
 
@@ -38,8 +38,10 @@ class SimSource final : public device::Source {
   device::Pacing pacing() const noexcept override { return device::Pacing::loop; }
 
   device::ReadStatus read(std::int64_t, device::Frame& out) noexcept override {
-    device_.sample(double(next_) / options_.rate_hz, next_, out, &truth_);
-    out.t_mono_ns = device::monotonic_ns();
+    const double t = double(next_) / options_.rate_hz;
+    device_.sample(t, next_, out, &truth_);
+    if (next_ == 0) start_ns_ = device::monotonic_ns();
+    out.t_mono_ns = start_ns_ + std::int64_t(std::llround(t * 1e9));
     ++next_;
     ++counters_.frames;
     return device::ReadStatus::frame;
@@ -57,6 +59,7 @@ class SimSource final : public device::Source {
   sim::DeviceSimulator device_;
   sim::Truth truth_;
   std::uint64_t next_ = 0;
+  std::int64_t start_ns_ = 0;
   device::SourceCounters counters_;
 };
 

@@ -1,0 +1,24 @@
+# hcd: the hand-controller daemon (docs/hcd.md) and hcdctl. parakin_hcd holds the loop and
+# its parts so that tests can drive them with any device::Source.
+find_package(Threads REQUIRED)
+if(TARGET yaml-cpp::yaml-cpp)
+  set(HCD_YAML yaml-cpp::yaml-cpp)
+else()
+  set(HCD_YAML yaml-cpp)
+endif()
+
+add_library(parakin_hcd STATIC loop.cpp config.cpp backends.cpp control.cpp)
+target_include_directories(parakin_hcd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(parakin_hcd
+  PUBLIC parakin::core parakin::io parakin::driver_sim parakin::driver_replay Threads::Threads
+  PRIVATE ${HCD_YAML} parakin_warnings)
+
+add_executable(hcd main.cpp)
+target_link_libraries(hcd PRIVATE parakin_hcd parakin_warnings)
+
+add_executable(hcdctl hcdctl.cpp)
+target_link_libraries(hcdctl PRIVATE parakin_hcd parakin_warnings)
+
+if(PARAKIN_INSTALL)
+  install(TARGETS hcd hcdctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

@@ -1,0 +1,106 @@
+#include "backends.hpp"
+
+#include <cmath>
+
+#include "parakin/drivers/recording.hpp"
+#include "parakin/drivers/replay.hpp"
+#include "parakin/drivers/sim.hpp"
+#include "parakin/io/counts_log.hpp"
+#include "parakin/io/model_file.hpp"
+#include "parakin/model/builtin.hpp"
+
+namespace parakin::hcd {
+
+std::unique_ptr<ModelState> load_model_state(const Config& c) {
+  Model<double> m;
+  std::string from;
+  if (!c.model_file.empty()) {
+    m = load_model_file(c.model_file);  // io::ModelFileError: FILE:LINE: KEY: REASON
+    from = c.model_file;
+  } else if (builtin_model(c.model, m)) {
+    from = c.model;
+  } else {
+    throw ConfigError("model: unknown built-in model \"" + c.model + "\" (example, rsi-nominal)");
+  }
+  for (const Branch<double>& b : m.branches)
+    for (const Sensor<double>& s : b.sensors)
+      if (!device::channel_valid(s.channel))
+        throw ConfigError("model: branch " + b.name + " has a joint without a sensor: hcd needs nine");
+  const std::string text = format_model(m);
+  // Joint noise for the FDP miss tolerance: sim_noise counts through the largest gain,
+  // averaged over the filter window, with a floor for unmodelled error.
+  double gain = 0;
+  for (const Branch<double>& b : m.branches)
+    for (const Sensor<double>& s : b.sensors) gain = std::max(gain, std::abs(s.gain));
+  const double sigma = std::max(1e-4, gain * std::max(c.sim_noise, 1.0) / std::sqrt(double(c.filter_window)));
+  return std::make_unique<ModelState>(m, stream::fnv1a64(text.data(), text.size()), from, sigma);
+}
+
+std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& model, double& rate_hz,
+                                            std::string& log) {
+  rate_hz = c.rate;
+  if (c.backend == "sim") {
+    drivers::SimOptions o;
+    o.seed = c.sim_seed;
+    o.rate_hz = c.rate;
+    o.sensors.noise_counts = c.sim_noise;
+    for (const std::string& f : c.sim_fault) o.faults.push_back(parse_fault(f));
+    for (const std::string& b : c.sim_button)
+      for (const sim::ButtonEvent& e : parse_button(b)) o.buttons.push_back(e);
+    return std::make_unique<drivers::SimSource>(model.model, o);
+  }
+  if (c.backend == "replay") {
+    drivers::ReplayLog replay = drivers::load_replay_log(c.replay);
+    if (!replay.warning.empty()) log += "hcd: warning: " + replay.warning + "\n";
+    rate_hz = c.replay_rate > 0 ? c.replay_rate : replay.rate_hz > 0 ? replay.rate_hz : c.rate;
+    return std::make_unique<drivers::ReplaySource>(std::move(replay.frames), "replay " + c.replay);
+  }
+  // drivers/socketcan is built by its own branch; its Source is created here once merged.
+  throw ConfigError("backend: socketcan is not available in this build of hcd");
+}
+
+PipelineOptions pipeline_options(const Config& c) {
+  PipelineOptions p;
+  p.filter_window = c.filter_window;
+  p.T_W0.p = Vector3<double>(c.mount[0], c.mount[1], c.mount[2]);
+  p.T_W0.R = rotation_from_rpy(Vector3<double>(c.mount[5], c.mount[4], c.mount[3]));
+  return p;
+}
+
+LoopOptions loop_options(const Config& c, double rate_hz) {
+  LoopOptions o;
+  o.rate_hz = rate_hz;
+  o.duration_s = c.duration;
+  o.invalid_limit = c.invalid_limit;
+  o.device_id = c.device_id;
+  o.backend = c.backend == "sim" ? Backend::sim : c.backend == "replay" ? Backend::replay : Backend::socketcan;
+  o.deadman_button = c.deadman_button;
+  o.realtime = c.realtime;
+  o.priority = c.priority;
+  o.cpu = c.cpu;
+  return o;
+}
+
+std::string export_csv(const std::string& recording, const std::string& csv) {
+  drivers::Recording r = drivers::read_recording(recording);
+  if (r.frames.empty()) throw std::runtime_error(recording + ": no records" + (r.error.empty() ? "" : " (" + r.error + ")"));
+  CountsLog log;
+  log.columns.time = true;
+  for (int ch = 0; ch < device::max_channels; ++ch)
+    for (const device::Frame& f : r.frames)
+      if (f.status[ch] == device::ChannelStatus::ok) {
+        log.columns.channels.push_back(ch);
+        break;
+      }
+  for (const device::Frame& f : r.frames) {
+    CountsRow row;
+    row.line = int(log.rows.size()) + 2;
+    row.time_s = 1e-9 * double(f.t_mono_ns - r.frames.front().t_mono_ns);
+    row.frame = f;
+    log.rows.push_back(row);
+  }
+  save_counts_log(log, csv);
+  return r.error;
+}
+
+}  // namespace parakin::hcd

@@ -1,0 +1,30 @@
+#pragma once
+/// Building hcd's parts from its configuration (setup time: allocates, throws ConfigError or
+/// std::runtime_error with a one-line message).
+
+#include <memory>
+#include <string>
+
+#include "config.hpp"
+#include "loop.hpp"
+#include "parakin/device/source.hpp"
+
+namespace parakin::hcd {
+
+/// The model the config names (model_file, else the built-in `model`), ready for the loop.
+std::unique_ptr<ModelState> load_model_state(const Config& c);
+
+/// The configured backend. `rate_hz` is the loop's rate: the configured one, or for replay
+/// replay_rate / the recorded rate. `log` gets one line per notice (a torn replay file).
+std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& model, double& rate_hz,
+                                            std::string& log);
+
+PipelineOptions pipeline_options(const Config& c);
+LoopOptions loop_options(const Config& c, double rate_hz);
+
+/// hcd --export-csv: a recording to the counts-log CSV (time_s from the first frame, every
+/// channel that was ever ok), written atomically. A torn or corrupt recording exports its
+/// good prefix and returns the reason ("" otherwise). Throws std::runtime_error.
+std::string export_csv(const std::string& recording, const std::string& csv);
+
+}  // namespace parakin::hcd

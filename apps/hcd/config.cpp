@@ -1,0 +1,363 @@
+#include "config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <sstream>
+
+#include "udp.hpp"
+
+namespace parakin::hcd {
+namespace {
+
+using Reason = std::invalid_argument;
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(s);
+  while (std::getline(in, part, sep)) parts.push_back(part);
+  if (!s.empty() && s.back() == sep) parts.emplace_back();
+  return parts;
+}
+
+double to_double(const std::string& s, double lo, double hi) {
+  char* end = nullptr;
+  const double x = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end != '\0' || !std::isfinite(x)) throw Reason("not a number (\"" + s + "\")");
+  if (x < lo || x > hi) {
+    char range[96];
+    std::snprintf(range, sizeof range, "%g not in [%g, %g]", x, lo, hi);
+    throw Reason(range);
+  }
+  return x;
+}
+
+long long to_integer(const std::string& s, long long lo, long long hi) {
+  char* end = nullptr;
+  errno = 0;
+  const long long x = std::strtoll(s.c_str(), &end, 10);
+  if (s.empty() || *end != '\0' || errno == ERANGE) throw Reason("not an integer (\"" + s + "\")");
+  if (x < lo || x > hi) throw Reason(std::to_string(x) + " not in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return x;
+}
+
+bool to_bool(const std::string& s) {
+  if (s == "true" || s == "yes" || s == "on" || s == "1") return true;
+  if (s == "false" || s == "no" || s == "off" || s == "0") return false;
+  throw Reason("not true or false (\"" + s + "\")");
+}
+
+/// The shortest decimal that reads back to x.
+std::string number(double x) {
+  char b[40];
+  for (int digits = 15; digits <= 17; ++digits) {
+    std::snprintf(b, sizeof b, "%.*g", digits, x);
+    if (std::strtod(b, nullptr) == x) break;
+  }
+  return b;
+}
+
+struct Key {
+  const char* name;
+  const char* help;
+  bool list;
+  std::function<void(Config&, const std::string&)> set;  ///< throws Reason; a list key appends
+  std::function<std::vector<std::string>(const Config&)> get;
+  std::function<void(Config&)> clear;
+};
+
+template <class T>
+Key scalar(const char* name, const char* help, T Config::*field, std::function<T(const std::string&)> parse,
+           std::function<std::string(const T&)> show) {
+  return {name, help, false, [=](Config& c, const std::string& v) { c.*field = parse(v); },
+          [=](const Config& c) { return std::vector<std::string>{show(c.*field)}; }, nullptr};
+}
+
+Key text(const char* name, const char* help, std::string Config::*field) {
+  return scalar<std::string>(name, help, field, [](const std::string& v) { return v; },
+                             [](const std::string& v) { return v; });
+}
+
+Key real(const char* name, const char* help, double Config::*field, double lo, double hi) {
+  return scalar<double>(name, help, field, [=](const std::string& v) { return to_double(v, lo, hi); }, number);
+}
+
+Key integer(const char* name, const char* help, int Config::*field, int lo, int hi) {
+  return scalar<int>(name, help, field, [=](const std::string& v) { return int(to_integer(v, lo, hi)); },
+                     [](const int& v) { return std::to_string(v); });
+}
+
+Key list(const char* name, const char* help, std::vector<std::string> Config::*field,
+         std::function<void(const std::string&)> check) {
+  return {name, help, true,
+          [=](Config& c, const std::string& v) {
+            check(v);
+            (c.*field).push_back(v);
+          },
+          [=](const Config& c) { return c.*field; }, [=](Config& c) { (c.*field).clear(); }};
+}
+
+const std::vector<Key>& keys() {
+  static const std::vector<Key> k = {
+      scalar<std::string>("backend", "sim | socketcan | replay", &Config::backend,
+                          [](const std::string& v) {
+                            if (v != "sim" && v != "socketcan" && v != "replay")
+                              throw Reason("unknown backend \"" + v + "\" (sim, socketcan, replay)");
+                            return v;
+                          },
+                          [](const std::string& v) { return v; }),
+      text("model", "built-in model name (example, rsi-nominal)", &Config::model),
+      text("model_file", "model file (overrides model; SIGHUP reloads it)", &Config::model_file),
+      real("rate", "loop rate, Hz", &Config::rate, 1, 10000),
+      list("dest", "HOST:PORT to send to (repeatable; unicast or multicast)", &Config::dest,
+           [](const std::string& v) { UdpSender::resolve(v); }),
+      real("duration", "stop after S seconds (0: run until SIGTERM/SIGINT)", &Config::duration, 0, 1e9),
+      scalar<std::uint8_t>("device_id", "device id in every packet, 0..255", &Config::device_id,
+                           [](const std::string& v) { return std::uint8_t(to_integer(v, 0, 255)); },
+                           [](const std::uint8_t& v) { return std::to_string(v); }),
+      integer("filter_window", "moving-average window, samples (thesis D.3)", &Config::filter_window, 1, 32),
+      integer("invalid_limit", "consecutive invalid cycles before the valid bit clears", &Config::invalid_limit, 1,
+              1000000),
+      scalar<std::vector<double>>(
+          "mount", "world from F0: x,y,z (m),roll,pitch,yaw (rad), R = Rz(yaw) Ry(pitch) Rx(roll)", &Config::mount,
+          [](const std::string& v) {
+            const std::vector<std::string> parts = split(v, ',');
+            if (parts.size() != 6) throw Reason("needs 6 numbers x,y,z,roll,pitch,yaw (\"" + v + "\")");
+            std::vector<double> m;
+            for (const std::string& p : parts) m.push_back(to_double(p, -1e6, 1e6));
+            return m;
+          },
+          [](const std::vector<double>& m) {
+            std::string s;
+            for (double x : m) s += (s.empty() ? "" : ",") + number(x);
+            return s;
+          }),
+      integer("deadman_button", "button bit (0..4) whose release freezes the pose; -1 none", &Config::deadman_button,
+              -1, 4),
+      scalar<bool>("realtime", "try SCHED_FIFO, mlockall and the CPU affinity", &Config::realtime, to_bool,
+                   [](const bool& b) { return std::string(b ? "true" : "false"); }),
+      integer("priority", "SCHED_FIFO priority 1..99", &Config::priority, 1, 99),
+      integer("cpu", "CPU to pin the loop thread to (-1: none)", &Config::cpu, -1, 1023),
+      text("control_socket", "Unix socket for hcdctl (\"\": default path, \"none\": off)", &Config::control_socket),
+      scalar<std::uint64_t>("sim_seed", "simulator seed", &Config::sim_seed,
+                            [](const std::string& v) { return std::uint64_t(to_integer(v, 0, INT64_MAX)); },
+                            [](const std::uint64_t& v) { return std::to_string(v); }),
+      real("sim_noise", "simulated sensor noise, counts (one sigma)", &Config::sim_noise, 0, 1000),
+      list("sim_fault", "CH:KIND:SIZE:AT_S[:FOR_S] injected fault (repeatable)", &Config::sim_fault,
+           [](const std::string& v) { parse_fault(v); }),
+      list("sim_button", "BIT:AT_S[:FOR_S] scripted button press (repeatable)", &Config::sim_button,
+           [](const std::string& v) { parse_button(v); }),
+      text("record", "record raw frames to FILE", &Config::record),
+      text("replay", "recording or counts-log CSV to replay", &Config::replay),
+      real("replay_rate", "replay rate, Hz (0: the recorded rate)", &Config::replay_rate, 0, 10000),
+      text("can_if", "CAN interface of the socketcan backend", &Config::can_if),
+  };
+  return k;
+}
+
+const Key* find_key(const std::string& name) {
+  for (const Key& k : keys())
+    if (name == k.name) return &k;
+  return nullptr;
+}
+
+std::string yaml_line(const YAML::Node& n) { return std::to_string(n.Mark().line + 1); }
+
+}  // namespace
+
+sim::Fault parse_fault(const std::string& spec) {
+  const std::vector<std::string> p = split(spec, ':');
+  if (p.size() != 4 && p.size() != 5) throw Reason("not CH:KIND:SIZE:AT_S[:FOR_S] (\"" + spec + "\")");
+  sim::Fault f;
+  f.channel = int(to_integer(p[0], 0, 31));
+  if (!sim::fault_kind_from_string(p[1], f.kind))
+    throw Reason("unknown fault kind \"" + p[1] + "\" (stuck, bias, drift, gain, noise, open, wiper, dropout)");
+  f.size = to_double(p[2], -1e6, 1e6);
+  f.at_s = to_double(p[3], 0, 1e9);
+  if (p.size() == 5) f.for_s = to_double(p[4], 0, 1e9);
+  return f;
+}
+
+std::vector<sim::ButtonEvent> parse_button(const std::string& spec) {
+  const std::vector<std::string> p = split(spec, ':');
+  if (p.size() != 2 && p.size() != 3) throw Reason("not BIT:AT_S[:FOR_S] (\"" + spec + "\")");
+  const int bit = int(to_integer(p[0], 0, 4));
+  const double at = to_double(p[1], 0, 1e9);
+  std::vector<sim::ButtonEvent> e{{bit, at, true}};
+  if (p.size() == 3) e.push_back({bit, at + to_double(p[2], 0, 1e9), false});
+  return e;
+}
+
+void load_config_file(const std::string& path, Config& c) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(path + ": cannot read the config file");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  if (root.IsNull()) return;
+  if (!root.IsMap()) throw ConfigError(path + ":" + yaml_line(root) + ": the config must be a map of key: value");
+  for (const auto& entry : root) {
+    const std::string name = entry.first.as<std::string>();
+    const std::string where = path + ":" + yaml_line(entry.first) + ": " + name + ": ";
+    const Key* key = find_key(name);
+    if (!key) throw ConfigError(where + "unknown key");
+    const YAML::Node& v = entry.second;
+    try {
+      if (key->list) {
+        key->clear(c);
+        if (v.IsSequence()) {
+          for (const YAML::Node& item : v) {
+            if (!item.IsScalar()) throw Reason("list items must be plain values");
+            key->set(c, item.Scalar());
+          }
+        } else if (v.IsScalar()) {
+          key->set(c, v.Scalar());
+        } else if (!v.IsNull()) {
+          throw Reason("must be a value or a list of values");
+        }
+      } else if (v.IsScalar()) {
+        key->set(c, v.Scalar());
+      } else if (v.IsSequence()) {
+        std::string joined;
+        for (const YAML::Node& item : v) {
+          if (!item.IsScalar()) throw Reason("list items must be plain values");
+          joined += (joined.empty() ? "" : ",") + item.Scalar();
+        }
+        key->set(c, joined);
+      } else {
+        throw Reason("missing value");
+      }
+    } catch (const Reason& e) {
+      throw ConfigError(where + e.what());
+    }
+  }
+}
+
+std::string format_config(const Config& c) {
+  YAML::Emitter out;
+  out << YAML::BeginMap;
+  for (const Key& k : keys()) {
+    out << YAML::Key << k.name << YAML::Value;
+    const std::vector<std::string> values = k.get(c);
+    if (k.list) {
+      out << YAML::Flow << YAML::BeginSeq;
+      for (const std::string& v : values) out << v;
+      out << YAML::EndSeq;
+    } else if (std::string(k.name) == "mount") {
+      out << YAML::Flow << YAML::BeginSeq;
+      for (const std::string& v : split(values[0], ',')) out << YAML::Value << v;
+      out << YAML::EndSeq;
+    } else {
+      out << (values[0].empty() ? YAML::DoubleQuoted : YAML::Auto) << values[0];
+    }
+  }
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+void validate(const Config& c) {
+  if (c.backend == "replay" && c.replay.empty()) throw ConfigError("replay: the replay backend needs --replay FILE");
+  if (c.backend != "replay" && !c.replay.empty()) throw ConfigError("replay: set, but the backend is " + c.backend);
+  if (c.backend != "replay" && c.replay_rate > 0) throw ConfigError("replay_rate: set, but the backend is " + c.backend);
+  if (c.backend != "sim" && (!c.sim_fault.empty() || !c.sim_button.empty()))
+    throw ConfigError(std::string(c.sim_fault.empty() ? "sim_button" : "sim_fault") + ": set, but the backend is " +
+                      c.backend);
+  if (c.dest.empty()) throw ConfigError("dest: no destination");
+  if (c.dest.size() > std::size_t(UdpSender::max_destinations))
+    throw ConfigError("dest: at most " + std::to_string(UdpSender::max_destinations) + " destinations");
+  if (c.model_file.empty() && c.model.empty()) throw ConfigError("model: no model (give model or model_file)");
+  if (!c.record.empty() && c.record == c.replay) throw ConfigError("record: would overwrite the replayed file");
+}
+
+Invocation parse_command_line(const std::vector<std::string>& args) {
+  Invocation inv;
+  // --config first, so that flags override the file wherever they appear.
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    std::string a = args[i];
+    if (a.rfind("--config=", 0) == 0) {
+      load_config_file(a.substr(9), inv.config);
+    } else if (a == "--config") {
+      if (i + 1 >= args.size()) throw ConfigError("--config: needs a FILE");
+      load_config_file(args[++i], inv.config);
+    }
+  }
+  std::vector<const Key*> cleared;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--config") {
+      ++i;
+      continue;
+    }
+    if (a.rfind("--config=", 0) == 0) continue;
+    if (a == "--print-config") {
+      inv.print_config = true;
+      continue;
+    }
+    if (a == "--help" || a == "-h") {
+      inv.help = true;
+      continue;
+    }
+    if (a == "--export-csv") {
+      if (i + 2 >= args.size()) throw ConfigError("--export-csv: needs RECORDING CSV");
+      inv.export_from = args[i + 1];
+      inv.export_to = args[i + 2];
+      i += 2;
+      continue;
+    }
+    if (a.rfind("--", 0) != 0) throw ConfigError(a + ": unexpected argument (flags are --KEY VALUE)");
+    std::string name = a.substr(2), value;
+    const auto eq = name.find('=');
+    const bool inline_value = eq != std::string::npos;
+    if (inline_value) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+    }
+    std::string key_name = name;
+    for (char& ch : key_name)
+      if (ch == '-') ch = '_';
+    const Key* key = find_key(key_name);
+    if (!key) throw ConfigError("--" + name + ": unknown flag (hcd --help lists them)");
+    if (!inline_value) {
+      if (i + 1 >= args.size()) throw ConfigError("--" + name + ": needs a value");
+      value = args[++i];
+    }
+    try {
+      if (key->list && std::find(cleared.begin(), cleared.end(), key) == cleared.end()) {
+        key->clear(inv.config);
+        cleared.push_back(key);
+      }
+      key->set(inv.config, value);
+    } catch (const Reason& e) {
+      throw ConfigError("--" + name + ": " + e.what());
+    }
+  }
+  if (inv.export_from.empty()) validate(inv.config);
+  return inv;
+}
+
+std::string config_help() {
+  std::string s =
+      "usage: hcd [--config FILE] [--KEY VALUE ...] [--print-config]\n"
+      "       hcd --export-csv RECORDING CSV\n"
+      "Every key of the YAML config is also a flag (underscores as dashes):\n";
+  for (const Key& k : keys()) {
+    std::string flag = k.name;
+    for (char& ch : flag)
+      if (ch == '_') ch = '-';
+    char line[200];
+    std::snprintf(line, sizeof line, "  --%-16s %s%s\n", flag.c_str(), k.help, k.list ? "" : "");
+    s += line;
+  }
+  s += "Signals: SIGTERM/SIGINT stop, SIGHUP reloads the model file, SIGUSR1 logs the statistics.\n";
+  return s;
+}
+
+}  // namespace parakin::hcd

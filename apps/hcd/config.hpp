@@ -1,0 +1,80 @@
+#pragma once
+/// hcd's configuration: a YAML file (`--config FILE`) whose every key is also a flag
+/// (`--KEY VALUE` or `--KEY=VALUE`, underscores as dashes); flags override the file, and a
+/// repeated list flag (--dest, --sim-fault, --sim-button) replaces the file's list. Every
+/// error is a ConfigError whose message is one line naming the key and the reason
+/// ("cfg.yaml:4: rate: not a number (\"fast\")", "--backend: unknown backend \"can\" (sim,
+/// socketcan, replay)"). Setup-time code (allocates, throws). Keys: docs/hcd.md.
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "parakin/sim/device.hpp"
+
+namespace parakin::hcd {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Config {
+  std::string backend = "sim";          ///< sim | socketcan | replay
+  std::string model = "rsi-nominal";    ///< built-in model name
+  std::string model_file;               ///< model file (overrides `model`; SIGHUP reloads it)
+  double rate = 1000;                   ///< Hz
+  std::vector<std::string> dest{"127.0.0.1:45454"};  ///< HOST:PORT destinations
+  double duration = 0;                  ///< s; 0: until SIGTERM / SIGINT
+  std::uint8_t device_id = 0;
+  int filter_window = 5;
+  int invalid_limit = 20;
+  std::vector<double> mount{0, 0, 0, 0, 0, 0};  ///< world from F0: x y z (m) roll pitch yaw (rad)
+  int deadman_button = -1;
+  bool realtime = true;
+  int priority = 80;
+  int cpu = -1;
+  std::string control_socket;           ///< Unix socket path; "" = $XDG_RUNTIME_DIR/hcd.sock (or /tmp/hcd-UID.sock); "none": off
+  std::uint64_t sim_seed = 1;
+  double sim_noise = 0.7;               ///< counts, one standard deviation
+  std::vector<std::string> sim_fault;   ///< CH:KIND:SIZE:AT_S[:FOR_S] (parse_fault)
+  std::vector<std::string> sim_button;  ///< BIT:AT_S[:FOR_S] (parse_button)
+  std::string record;                   ///< record raw frames to this file
+  std::string replay;                   ///< recording or counts-log CSV to replay
+  double replay_rate = 0;               ///< Hz; 0: the recorded rate
+  std::string can_if = "can0";
+};
+
+/// What the command line asked for besides the configuration.
+struct Invocation {
+  Config config;
+  bool print_config = false;
+  bool help = false;
+  std::string export_from, export_to;  ///< --export-csv RECORDING CSV
+};
+
+/// Parses argv (after argv[0]): `--config FILE` is read first wherever it appears, then
+/// every flag in order. Validates the result. Throws ConfigError.
+Invocation parse_command_line(const std::vector<std::string>& args);
+
+/// Reads a YAML config file into `c` (only the keys it has). Throws ConfigError.
+void load_config_file(const std::string& path, Config& c);
+
+/// The configuration as YAML that load_config_file reads back to the same values.
+std::string format_config(const Config& c);
+
+/// Checks values that depend on each other (backend needs, rate range, ...). Throws ConfigError.
+void validate(const Config& c);
+
+/// A --sim-fault spec CH:KIND:SIZE:AT_S[:FOR_S] (KIND as sim::fault_kind_from_string; SIZE in
+/// counts, counts per second for a drift, percent for a dropout). Throws std::invalid_argument.
+sim::Fault parse_fault(const std::string& spec);
+/// A --sim-button spec BIT:AT_S[:FOR_S]: button BIT pressed at AT_S, released FOR_S later
+/// (never if absent). Throws std::invalid_argument.
+std::vector<sim::ButtonEvent> parse_button(const std::string& spec);
+
+/// The flags' help text.
+std::string config_help();
+
+}  // namespace parakin::hcd

@@ -1,0 +1,146 @@
+#include "control.hpp"
+
+#include <fcntl.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cinttypes>
+#include <cstring>
+#include <stdexcept>
+#include <thread>
+
+#include "backends.hpp"
+
+namespace parakin::hcd {
+
+std::string control_socket_path(const std::string& configured) {
+  if (configured == "none") return "";
+  if (!configured.empty()) return configured;
+  if (const char* dir = std::getenv("XDG_RUNTIME_DIR"); dir && *dir) return std::string(dir) + "/hcd.sock";
+  return "/tmp/hcd-" + std::to_string(::getuid()) + ".sock";
+}
+
+Control::Control(const std::string& configured) : path_(control_socket_path(configured)) {
+  if (path_.empty()) return;
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  if (path_.size() >= sizeof a.sun_path) throw std::runtime_error("control_socket: path too long: " + path_);
+  std::memcpy(a.sun_path, path_.c_str(), path_.size() + 1);
+  fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) throw std::runtime_error(std::string("control_socket: ") + std::strerror(errno));
+  // A socket file left by a dead hcd is replaced; a live one is not.
+  if (::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) {
+    ::close(fd_);
+    throw std::runtime_error("control_socket: " + path_ + " is in use by a running hcd");
+  }
+  ::unlink(path_.c_str());
+  const mode_t old = ::umask(0177);
+  const int rc = ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  ::umask(old);
+  if (rc != 0 || ::chmod(path_.c_str(), 0600) != 0 || ::listen(fd_, 4) != 0) {
+    const std::string reason = std::strerror(errno);
+    ::close(fd_);
+    throw std::runtime_error("control_socket: cannot listen on " + path_ + ": " + reason);
+  }
+}
+
+Control::~Control() {
+  if (fd_ >= 0) {
+    ::close(fd_);
+    ::unlink(path_.c_str());
+  }
+}
+
+void Control::serve(Loop& loop, const Config& c, std::vector<std::unique_ptr<ModelState>>& models,
+                    std::unique_ptr<drivers::RecordingWriter>& recorder) {
+  if (fd_ < 0) return;
+  for (;;) {
+    const int client = ::accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC);
+    if (client < 0) return;
+    timeval timeout{1, 0};
+    ::setsockopt(client, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    std::string request;
+    char buf[512];
+    while (request.find('\n') == std::string::npos && request.size() < 4096) {
+      const ssize_t n = ::recv(client, buf, sizeof buf, 0);
+      if (n <= 0) break;
+      request.append(buf, std::size_t(n));
+    }
+    if (const auto nl = request.find('\n'); nl != std::string::npos) request.resize(nl);
+    std::string reply;
+    try {
+      reply = handle(request, loop, c, models, recorder);
+    } catch (const std::exception& e) {
+      reply = std::string("error ") + e.what();
+    }
+    reply += "\n";
+    (void)!::send(client, reply.data(), reply.size(), MSG_NOSIGNAL);
+    ::close(client);
+  }
+}
+
+std::string status_line(const Loop& loop, const drivers::RecordingWriter* recorder) {
+  const ModelState* m = loop.model();
+  char b[512];
+  stream::StatsPacket s;
+  const bool have = loop.latest_stats(s);
+  std::snprintf(b, sizeof b,
+                "ok model %s hash %016" PRIx64 " cycles %" PRIu64 " overruns %" PRIu64 " flags 0x%04x invalid %" PRIu64
+                " compute_p99_us %.1f jitter_p99_us %.1f recording %s",
+                m->model.name.c_str(), m->hash, loop.cycles(), have ? s.overruns : 0, have ? s.flags : 0,
+                have ? s.invalid_cycles : 0, have ? s.compute_p99_ns / 1e3 : 0.0, have ? s.jitter_p99_ns / 1e3 : 0.0,
+                recorder ? recorder->path().c_str() : "off");
+  return b;
+}
+
+std::string reload_model(const Config& c, Loop& loop, std::vector<std::unique_ptr<ModelState>>& models) {
+  if (c.model_file.empty()) return "error reload: no model_file configured (a built-in model does not change)";
+  try {
+    models.push_back(load_model_state(c));
+  } catch (const std::exception& e) {
+    return std::string("error reload failed, keeping the current model: ") + e.what();
+  }
+  loop.offer_model(models.back().get());
+  char b[64];
+  std::snprintf(b, sizeof b, "%016" PRIx64, models.back()->hash);
+  return "ok reload: model " + models.back()->model.name + " from " + c.model_file + " (hash " + b +
+         ") from the next cycle";
+}
+
+std::string Control::handle(const std::string& request, Loop& loop, const Config& c,
+                            std::vector<std::unique_ptr<ModelState>>& models,
+                            std::unique_ptr<drivers::RecordingWriter>& recorder) {
+  if (request == "status") return status_line(loop, recorder.get());
+  if (request == "reload") return reload_model(c, loop, models);
+  if (request == "clear-fault") {
+    loop.clear_fault();
+    return "ok clear-fault: filters and assembly-mode tracking restart from the next cycle";
+  }
+  if (request.rfind("record-start ", 0) == 0) {
+    if (recorder) return "error record-start: already recording to " + recorder->path();
+    const std::string file = request.substr(13);
+    if (file.empty()) return "error record-start: needs a FILE";
+    recorder = std::make_unique<drivers::RecordingWriter>(file, unsigned(std::lround(loop.rate_hz())));
+    loop.set_recorder(recorder.get());
+    return "ok record-start: recording to " + file;
+  }
+  if (request == "record-stop") {
+    if (!recorder) return "error record-stop: not recording";
+    loop.set_recorder(nullptr);
+    // The loop may be pushing to the writer in the cycle under way: wait for two cycles.
+    const std::uint64_t n = loop.cycles();
+    for (int k = 0; k < 2000 && loop.cycles() < n + 2; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    recorder->stop();
+    const std::string reply = "ok record-stop: " + recorder->path() + ": " + std::to_string(recorder->written()) +
+                              " frames, " + std::to_string(recorder->dropped()) + " dropped";
+    recorder.reset();
+    return reply;
+  }
+  return "error unknown request \"" + request + "\" (status, reload, clear-fault, record-start FILE, record-stop)";
+}
+
+}  // namespace parakin::hcd

@@ -1,0 +1,149 @@
+// hcd: the hand-controller daemon (docs/hcd.md). Parses the configuration (any error: one
+// line, exit 2, nothing started), builds the backend, model and destinations, runs the loop
+// in a real-time thread and, in this thread, handles signals, logging and the control socket.
+
+#include <pthread.h>
+#include <signal.h>
+
+#include <atomic>
+#include <cinttypes>
+#include <cstdio>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "backends.hpp"
+#include "config.hpp"
+#include "control.hpp"
+#include "loop.hpp"
+
+using namespace parakin;
+using namespace parakin::hcd;
+
+namespace {
+
+std::string stats_line(const stream::StatsPacket& s) {
+  char b[320];
+  std::snprintf(b, sizeof b,
+                "hcd: stats: seq %" PRIu64 " cycles %" PRIu64 " at %u Hz, overruns %" PRIu64 ", lost input %" PRIu64
+                ", invalid %" PRIu64 ", compute p50/p99/max %.1f/%.1f/%.1f us, jitter p99/max %.1f/%.1f us, flags 0x%04x",
+                s.seq, s.cycles, s.rate_hz, s.overruns, s.lost_input_frames, s.invalid_cycles, s.compute_p50_ns / 1e3,
+                s.compute_p99_ns / 1e3, s.compute_max_ns / 1e3, s.jitter_p99_ns / 1e3, s.jitter_max_ns / 1e3, s.flags);
+  return b;
+}
+
+/// Reports what the loop signalled since the last call (one loud line per event).
+struct EventLog {
+  std::uint64_t lost = 0, recovered = 0;
+  void poll(const Loop& loop, int invalid_limit) {
+    const LoopEvents& e = loop.events();
+    if (const std::uint64_t n = e.input_lost.load(std::memory_order_acquire); n != lost) {
+      lost = n;
+      std::fprintf(stderr,
+                   "hcd: INPUT LOST: %d consecutive cycles without a pose (seq %" PRIu64
+                   "): streaming with the valid bit clear until the input recovers\n",
+                   invalid_limit, e.input_lost_seq.load());
+    }
+    if (const std::uint64_t n = e.recovered.load(std::memory_order_acquire); n != recovered) {
+      recovered = n;
+      std::fprintf(stderr, "hcd: input recovered at seq %" PRIu64 " after %" PRIu64 " invalid cycles\n",
+                   e.recovered_seq.load(), e.recovered_after.load());
+    }
+  }
+};
+
+int run(const Invocation& inv) {
+  const Config& c = inv.config;
+  std::vector<std::unique_ptr<ModelState>> models;  // every model handed to the loop stays alive
+  models.push_back(load_model_state(c));
+  std::string log;
+  double rate_hz = 0;
+  std::unique_ptr<device::Source> source = make_source(c, *models.back(), rate_hz, log);
+  UdpSender sender;
+  for (const std::string& d : c.dest) sender.add(d);
+  std::unique_ptr<drivers::RecordingWriter> recorder;
+  if (!c.record.empty()) recorder = std::make_unique<drivers::RecordingWriter>(c.record, unsigned(std::lround(rate_hz)));
+  const LoopOptions lo = loop_options(c, rate_hz);
+  Loop loop(*source, *models.back(), pipeline_options(c), lo, sender);
+  loop.set_recorder(recorder.get());
+  Control control(c.control_socket);
+
+  // Signals go to this thread only (sigtimedwait below); the loop thread inherits the mask.
+  sigset_t signals;
+  sigemptyset(&signals);
+  for (int s : {SIGTERM, SIGINT, SIGHUP, SIGUSR1}) sigaddset(&signals, s);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  if (c.realtime) lock_memory(log);
+  std::fputs(log.c_str(), stderr);
+  std::fprintf(stderr, "hcd: %s, model %s (%s, hash %016" PRIx64 "), %.0f Hz, %zu destination(s) from %s%s%s\n",
+               source->name(), models.back()->model.name.c_str(), models.back()->source.c_str(), models.back()->hash,
+               rate_hz, c.dest.size(), c.dest.front().c_str(), control.path().empty() ? "" : ", control ",
+               control.path().c_str());
+
+  std::atomic<bool> finished{false};
+  std::thread thread([&] {
+    loop.run();
+    finished.store(true);
+  });
+  EventLog events;
+  const timespec tick{0, 50 * 1000 * 1000};
+  while (!finished.load()) {
+    siginfo_t info;
+    const int sig = sigtimedwait(&signals, &info, &tick);
+    if (sig == SIGTERM || sig == SIGINT) {
+      std::fprintf(stderr, "hcd: %s: stopping\n", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+      loop.stop();
+    } else if (sig == SIGUSR1) {
+      stream::StatsPacket s;
+      if (loop.latest_stats(s)) std::fprintf(stderr, "%s\n", stats_line(s).c_str());
+      else std::fprintf(stderr, "hcd: stats: none yet (the first after one second)\n");
+    } else if (sig == SIGHUP) {
+      std::fprintf(stderr, "%s\n", reload_model(c, loop, models).c_str());
+    }
+    events.poll(loop, c.invalid_limit);
+    control.serve(loop, c, models, recorder);
+  }
+  thread.join();
+  events.poll(loop, c.invalid_limit);
+  if (recorder) {
+    recorder->stop();
+    std::fprintf(stderr, "hcd: recording %s: %" PRIu64 " frames written, %" PRIu64 " dropped%s\n", c.record.c_str(),
+                 recorder->written(), recorder->dropped(), recorder->error() ? " (write error)" : "");
+  }
+  stream::StatsPacket s;
+  std::fprintf(stderr, "hcd: stopped after %" PRIu64 " cycles, %" PRIu64 " overruns, %" PRIu64 " send errors\n",
+               loop.cycles(), loop.overruns(), sender.errors());
+  if (loop.latest_stats(s)) std::fprintf(stderr, "%s\n", stats_line(s).c_str());
+  return recorder && recorder->error() ? 1 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Invocation inv;
+  try {
+    inv = parse_command_line(std::vector<std::string>(argv + 1, argv + argc));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hcd: %s\n", e.what());
+    return 2;
+  }
+  if (inv.help) {
+    std::fputs(config_help().c_str(), stdout);
+    return 0;
+  }
+  if (inv.print_config) {
+    std::fputs(format_config(inv.config).c_str(), stdout);
+    return 0;
+  }
+  try {
+    if (!inv.export_from.empty()) {
+      const std::string warning = export_csv(inv.export_from, inv.export_to);
+      if (!warning.empty()) std::fprintf(stderr, "hcd: warning: %s\n", warning.c_str());
+      return 0;
+    }
+    return run(inv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hcd: %s\n", e.what());
+    return 2;
+  }
+}

@@ -1,0 +1,462 @@
+// hcd's loop driven cycle by cycle (no sleeping) on injected sources: the loop body
+// allocates nothing (style.md, Tests 10); poses follow the simulator's truth within the
+// stated error; a sensor on the rail is isolated (3-3-2, degraded) with the pose kept; lost
+// input holds the pose, then clears the valid bit after invalid_limit cycles and recovers;
+// a model hand-over marks exactly one packet; the deadman freezes the pose; a recording
+// replays to the same packets bit for bit apart from t_unix_ns and compute ns; a torn or
+// corrupt recording keeps its good prefix.
+
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <vector>
+
+#include "backends.hpp"
+#include "loop.hpp"
+#include "parakin/drivers/recording.hpp"
+#include "parakin/drivers/replay.hpp"
+#include "parakin/drivers/sim.hpp"
+#include "parakin/model/builtin.hpp"
+#include "support/allocation_counter.hpp"
+
+namespace parakin::hcd {
+namespace {
+
+using stream::PosePacket;
+
+/// A UDP socket on an ephemeral loopback port that collects every datagram it receives.
+struct Receiver {
+  int fd = -1;
+  std::uint16_t port = 0;
+  Receiver() {
+    fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
+    const int size = 16 << 20;
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &size, sizeof size);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    socklen_t len = sizeof a;
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+    port = ntohs(a.sin_port);
+  }
+  ~Receiver() { ::close(fd); }
+  std::string dest() const { return "127.0.0.1:" + std::to_string(port); }
+  /// Pose datagrams waiting (raw bytes), in arrival order.
+  std::vector<std::vector<std::uint8_t>> poses() {
+    std::vector<std::vector<std::uint8_t>> out;
+    std::uint8_t b[512];
+    for (ssize_t n; (n = ::recv(fd, b, sizeof b, 0)) > 0;)
+      if (stream::packet_kind(b, std::size_t(n)) == 1) out.emplace_back(b, b + n);
+    return out;
+  }
+};
+
+/// A port nobody listens on (ICMP port unreachable comes back).
+std::string closed_port() {
+  Receiver r;
+  return r.dest();  // closed when r goes out of scope
+}
+
+Config sim_config() {
+  Config c;
+  c.realtime = false;
+  return c;
+}
+
+struct Rig {
+  Config config;
+  std::unique_ptr<ModelState> model;
+  std::unique_ptr<device::Source> source;
+  UdpSender sender;
+  std::unique_ptr<Loop> loop;
+  double rate = 0;
+  explicit Rig(const Config& c, const std::string& dest) : config(c) {
+    model = load_model_state(c);
+    std::string log;
+    source = make_source(c, *model, rate, log);
+    sender.add(dest);
+    loop = std::make_unique<Loop>(*source, *model, pipeline_options(c), loop_options(c, rate), sender);
+  }
+  drivers::SimSource& sim() { return static_cast<drivers::SimSource&>(*source); }
+  bool step() { return loop->cycle(device::monotonic_ns(), 0); }
+};
+
+TEST(HcdLoop, CounterSeesAnAllocation) {
+  EXPECT_GE(test::allocations_in([] { delete new int(3); }), 1);
+}
+
+/// Yields a frame, then `gap` timeouts, repeatedly: the stale-input path.
+class GappySource final : public device::Source {
+ public:
+  GappySource(device::Source& inner, int every, int gap) : inner_(inner), every_(every), gap_(gap) {}
+  device::Pacing pacing() const noexcept override { return device::Pacing::loop; }
+  device::ReadStatus read(std::int64_t d, device::Frame& out) noexcept override {
+    const int phase = n_++ % (every_ + gap_);
+    if (phase >= every_) return device::ReadStatus::timeout;
+    return inner_.read(d, out);
+  }
+  device::SourceCounters counters() const noexcept override { return inner_.counters(); }
+  const char* name() const noexcept override { return "gappy"; }
+
+ private:
+  device::Source& inner_;
+  int every_, gap_, n_ = 0;
+};
+
+TEST(HcdLoop, LoopBodyAllocatesNothing) {
+  Config c = sim_config();
+  c.sim_fault = {"20:open:1:1.0:0.5"};  // the degraded 3-3-2 path from 1.0 s to 1.5 s
+  c.sim_button = {"4:0.3:0.4"};
+  c.deadman_button = 4;
+  Rig rig(c, closed_port());
+  for (int k = 0; k < 100; ++k) rig.step();
+  std::uint64_t degraded = 0;
+  const long n = test::allocations_in([&] {
+    for (int k = 0; k < 2500; ++k) {  // two stats packets included
+      rig.step();
+      degraded += (rig.loop->last_packet().flags & stream::flag::degraded) != 0;
+    }
+  });
+  EXPECT_EQ(n, 0);
+  EXPECT_GT(degraded, 400u);
+  ASSERT_GE(rig.loop->cycles(), 2600u);
+
+  GappySource gappy(*rig.source, 3, 25);
+  Loop loop(gappy, *rig.model, pipeline_options(c), loop_options(c, 1000), rig.sender);
+  for (int k = 0; k < 10; ++k) loop.cycle(device::monotonic_ns(), 0);
+  EXPECT_EQ(test::allocations_in([&] {
+              for (int k = 0; k < 1200; ++k) loop.cycle(device::monotonic_ns(), 0);
+            }),
+            0);
+  EXPECT_GE(loop.events().input_lost.load(), 10u);
+}
+
+// Stated error of the streamed pose on the simulated RSI device (noise 0.7 counts, window
+// 5, trajectory up to ~0.1 m/s): position within 2 mm of the truth at the sample time,
+// orientation within 0.02 rad; the filter's lag of (window - 1) / 2 samples is most of it.
+TEST(HcdLoop, PosesFollowTheSimulatorTruth) {
+  Config c = sim_config();
+  c.sim_seed = 7;
+  Receiver rx;
+  Rig rig(c, rx.dest());
+  double worst_p = 0, worst_R = 0, sum_p = 0;
+  int n = 0, valid = 0;
+  for (int k = 0; k < 3000; ++k) {
+    rig.step();
+    const PosePacket& p = rig.loop->last_packet();
+    const sim::Truth& t = rig.sim().truth();
+    const Pose<double> T_0E = t.T_0P * rig.model->model.T_PE;
+    const Vector3<double> p_true = 0.0254 * T_0E.p;
+    const Eigen::Quaterniond q(p.quaternion[0], p.quaternion[1], p.quaternion[2], p.quaternion[3]);
+    if (p.flags & stream::flag::pose_valid) ++valid;
+    if (k < 10) continue;
+    const double e = (Vector3<double>(p.position[0], p.position[1], p.position[2]) - p_true).norm();
+    worst_p = std::max(worst_p, e);
+    sum_p += e;
+    worst_R = std::max(worst_R, q.angularDistance(Eigen::Quaterniond(T_0E.R)));
+    ++n;
+    EXPECT_EQ(p.seq, std::uint64_t(k));
+    EXPECT_EQ(p.modes, 1);
+  }
+  EXPECT_EQ(valid, 3000);
+  EXPECT_LT(worst_p, 2e-3);
+  EXPECT_LT(sum_p / n, 0.7e-3);
+  EXPECT_LT(worst_R, 0.02);
+  std::printf("sim seed 7: position error mean %.3f mm, max %.3f mm; orientation max %.4f rad\n", 1e3 * sum_p / n,
+              1e3 * worst_p, worst_R);
+}
+
+// Velocity through the branch Jacobians (thesis C.19-C.22) against the truth's finite
+// difference: zero until the filter window is full, then within 2 mm/s and 0.02 rad/s.
+TEST(HcdLoop, VelocityFromBranchJacobiansMatchesTheTruth) {
+  // Exact counts (no noise, no quantisation: one count is 2.9 mrad, 0.6 rad/s over the
+  // 5 ms window), so what is compared is the kinematics.
+  Config c = sim_config();
+  Receiver rx;
+  UdpSender sender;
+  sender.add(rx.dest());
+  const std::unique_ptr<ModelState> model = load_model_state(c);
+  drivers::SimOptions o;
+  o.seed = 3;
+  o.sensors.noise_counts = 0;
+  o.sensors.quantise = false;
+  drivers::SimSource sim(model->model, o);
+  Loop loop(sim, *model, pipeline_options(c), loop_options(c, 1000), sender);
+  Pose<double> previous;
+  double worst_v = 0, worst_w = 0, speed = 0;
+  for (int k = 0; k < 2000; ++k) {
+    loop.cycle(device::monotonic_ns(), 0);
+    const PosePacket& p = loop.last_packet();
+    const Pose<double> T = sim.truth().T_0P * model->model.T_PE;
+    if (k < 5) {
+      EXPECT_EQ(p.linear_velocity[0], 0.0);
+      EXPECT_EQ(p.angular_velocity[2], 0.0);
+    }
+    if (k > 10) {
+      // The window's rate is the rate at its midpoint, 2.5 samples back: compare there.
+      const Vector3<double> v_true = 0.0254 * (T.p - previous.p) * 1000;
+      const Eigen::AngleAxisd d(T.R * previous.R.transpose());
+      const Vector3<double> w_true = d.angle() * d.axis() * 1000;
+      const Vector3<double> v(p.linear_velocity[0], p.linear_velocity[1], p.linear_velocity[2]);
+      const Vector3<double> w(p.angular_velocity[0], p.angular_velocity[1], p.angular_velocity[2]);
+      worst_v = std::max(worst_v, (v - v_true).norm());
+      worst_w = std::max(worst_w, (w - w_true).norm());
+      speed = std::max(speed, v_true.norm());
+    }
+    previous = T;
+  }
+  EXPECT_GT(speed, 0.01);  // the trajectory moves
+  EXPECT_LT(worst_v, 0.002);
+  EXPECT_LT(worst_w, 0.02);
+  std::printf("velocity: max speed %.3f m/s, max error %.4f m/s, %.4f rad/s\n", speed, worst_v, worst_w);
+}
+
+TEST(HcdLoop, OpenSensorIsIsolatedAndThePoseKept) {
+  Config c = sim_config();
+  c.sim_fault = {"22:open:1:0.5"};  // ch22 (branch B joint 1) to the rail from 0.5 s
+  Receiver rx;
+  Rig rig(c, rx.dest());
+  double worst = 0;
+  for (int k = 0; k < 1500; ++k) {
+    rig.step();
+    const PosePacket& p = rig.loop->last_packet();
+    if (k < 500) {
+      EXPECT_EQ(p.flags & (stream::flag::degraded | stream::flag::fault_detected), 0) << k;
+      continue;
+    }
+    EXPECT_TRUE(p.flags & stream::flag::degraded) << k;
+    EXPECT_TRUE(p.flags & stream::flag::fault_detected) << k;
+    EXPECT_EQ(p.isolated_channel, 22);
+    if (p.flags & stream::flag::pose_valid) {
+      const Vector3<double> p_true = 0.0254 * (rig.sim().truth().T_0P * rig.model->model.T_PE).p;
+      worst = std::max(worst, (Vector3<double>(p.position[0], p.position[1], p.position[2]) - p_true).norm());
+    }
+  }
+  EXPECT_LT(worst, 5e-3);
+}
+
+TEST(HcdLoop, LostInputHoldsThenClearsValidThenRecovers) {
+  Config c = sim_config();
+  c.invalid_limit = 20;
+  Receiver rx;
+  Rig rig(c, rx.dest());
+  GappySource gappy(*rig.source, 50, 30);  // 50 frames, 30 timeouts
+  Loop loop(gappy, *rig.model, pipeline_options(c), loop_options(c, 1000), rig.sender);
+  std::vector<PosePacket> packets;
+  for (int k = 0; k < 160; ++k) {
+    loop.cycle(device::monotonic_ns(), 0);
+    packets.push_back(loop.last_packet());
+  }
+  for (int k = 50; k < 80; ++k) {
+    const PosePacket& p = packets[std::size_t(k)];
+    EXPECT_TRUE(p.flags & stream::flag::stale_input) << k;
+    EXPECT_EQ(bool(p.flags & stream::flag::pose_valid), k - 50 + 1 < 20) << k;
+    EXPECT_EQ(p.position, packets[49].position);  // held
+    EXPECT_EQ(p.t_mono_ns, packets[49].t_mono_ns);
+    EXPECT_EQ(p.linear_velocity[0], 0.0);
+  }
+  EXPECT_TRUE(packets[80].flags & stream::flag::pose_valid);
+  EXPECT_FALSE(packets[80].flags & stream::flag::stale_input);
+  EXPECT_EQ(loop.events().input_lost.load(), 2u);  // cycles 69 and 149
+  EXPECT_EQ(loop.events().recovered.load(), 1u);
+  EXPECT_EQ(loop.events().recovered_after.load(), 30u);
+  for (std::size_t k = 0; k < packets.size(); ++k) EXPECT_EQ(packets[k].seq, k);
+}
+
+TEST(HcdLoop, ModelHandOverMarksExactlyOnePacket) {
+  Config c = sim_config();
+  Receiver rx;
+  Rig rig(c, rx.dest());
+  Model<double> m = rsi_nominal_model();
+  m.name = "rsi-recalibrated";
+  m.branches[0].sensors[0].offset += 1e-3;
+  ModelState other(m, 12345, "test", 1e-3);
+  int marked = 0;
+  for (int k = 0; k < 1000; ++k) {
+    if (k == 100) rig.loop->offer_model(&other);
+    rig.step();
+    const bool reloaded = rig.loop->last_packet().flags & stream::flag::model_reloaded;
+    marked += reloaded;
+    if (reloaded) {
+      EXPECT_EQ(k, 100);
+    }
+    EXPECT_TRUE(rig.loop->last_packet().flags & stream::flag::pose_valid);
+  }
+  EXPECT_EQ(marked, 1);
+  EXPECT_EQ(rig.loop->model(), &other);
+  EXPECT_EQ(rig.loop->events().model_applied.load(), 1u);
+  stream::StatsPacket s;
+  ASSERT_TRUE(rig.loop->latest_stats(s));
+  EXPECT_EQ(s.model_hash, 12345u);
+  EXPECT_EQ(std::string(s.model_name.data()), "rsi-recalibrated");
+}
+
+TEST(HcdLoop, DeadmanReleaseFreezesThePose) {
+  Config c = sim_config();
+  c.deadman_button = 4;
+  c.sim_button = {"4:0.2:0.3"};  // grip held from 0.2 s to 0.5 s
+  Receiver rx;
+  Rig rig(c, rx.dest());
+  std::vector<PosePacket> p;
+  for (int k = 0; k < 800; ++k) {
+    rig.step();
+    p.push_back(rig.loop->last_packet());
+  }
+  EXPECT_EQ(p[100].position, p[0].position);  // released from the start: frozen at the first pose
+  EXPECT_NE(p[300].position, p[250].position);  // held: moving
+  EXPECT_TRUE(p[300].buttons & 0x10);
+  EXPECT_FALSE(p[600].buttons & 0x10);
+  EXPECT_EQ(p[700].position, p[500].position);  // released at 0.5 s: frozen there
+  EXPECT_EQ(p[700].linear_velocity[0], 0.0);
+}
+
+std::vector<std::vector<std::uint8_t>> run_collect(Rig& rig, Receiver& rx, int cycles) {
+  std::vector<std::vector<std::uint8_t>> all;
+  while (rig.step() && cycles-- > 0)
+    for (auto& b : rx.poses()) all.push_back(std::move(b));
+  for (auto& b : rx.poses()) all.push_back(std::move(b));
+  return all;
+}
+
+/// The bytes of a pose packet that must reproduce: all but t_unix_ns (24..31) and compute
+/// ns (92..95).
+std::vector<std::uint8_t> reproducible(std::vector<std::uint8_t> b) {
+  std::fill(b.begin() + 24, b.begin() + 32, 0);
+  std::fill(b.begin() + 92, b.begin() + 96, 0);
+  return b;
+}
+
+TEST(HcdLoop, ReplayOfARecordingReproducesThePacketsBitForBit) {
+  const std::string file = ::testing::TempDir() + "hcd_replay_test.pkrc";
+  Config c = sim_config();
+  c.sim_seed = 11;
+  c.sim_fault = {"19:open:1:0.6:0.3"};
+  c.sim_button = {"0:0.2:0.5"};
+  Receiver rx;
+  std::vector<std::vector<std::uint8_t>> live;
+  {
+    Rig rig(c, rx.dest());
+    drivers::RecordingWriter writer(file, 1000);
+    rig.loop->set_recorder(&writer);
+    live = run_collect(rig, rx, 1500);
+    writer.stop();
+    EXPECT_EQ(writer.written(), 1501u);
+    EXPECT_EQ(writer.dropped(), 0u);
+  }
+  ASSERT_GE(live.size(), 1500u);
+  Config r = c;
+  r.backend = "replay";
+  r.replay = file;
+  r.sim_fault.clear();
+  r.sim_button.clear();
+  Rig replay(r, rx.dest());
+  EXPECT_EQ(replay.rate, 1000);
+  const auto again = run_collect(replay, rx, 100000);
+  ASSERT_EQ(again.size(), live.size());
+  int differ = 0;
+  for (std::size_t k = 0; k < live.size(); ++k) differ += reproducible(live[k]) != reproducible(again[k]);
+  EXPECT_EQ(differ, 0);
+  std::remove(file.c_str());
+}
+
+TEST(HcdLoop, CsvExportReplaysToTheSamePoses) {
+  const std::string file = ::testing::TempDir() + "hcd_export_test.pkrc", csv = file + ".csv";
+  Config c = sim_config();
+  Receiver rx;
+  std::vector<std::vector<std::uint8_t>> live;
+  {
+    Rig rig(c, rx.dest());
+    drivers::RecordingWriter writer(file, 1000);
+    rig.loop->set_recorder(&writer);
+    live = run_collect(rig, rx, 600);
+  }
+  EXPECT_EQ(export_csv(file, csv), "");
+  Config r = c;
+  r.backend = "replay";
+  r.replay = csv;
+  Rig replay(r, rx.dest());
+  EXPECT_NEAR(replay.rate, 1000, 50);  // from the time_s steps
+  const auto again = run_collect(replay, rx, 100000);
+  ASSERT_EQ(again.size(), live.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < live.size(); ++k) {
+    PosePacket a, b;
+    ASSERT_TRUE(stream::decode(live[k].data(), live[k].size(), a));
+    ASSERT_TRUE(stream::decode(again[k].data(), again[k].size(), b));
+    for (int i = 0; i < 3; ++i) worst = std::max(worst, std::abs(a.position[i] - b.position[i]));
+    EXPECT_EQ(a.buttons, b.buttons);
+    EXPECT_EQ(a.flags, b.flags);
+  }
+  EXPECT_LT(worst, 1e-9);
+  std::remove(file.c_str());
+  std::remove(csv.c_str());
+}
+
+TEST(HcdRecording, TornAndCorruptTailsKeepTheGoodPrefix) {
+  const std::string file = ::testing::TempDir() + "hcd_torn_test.pkrc";
+  {
+    drivers::RecordingWriter writer(file, 500);
+    device::Frame f;
+    for (int k = 0; k < 100; ++k) {
+      f.seq = std::uint64_t(k);
+      f.t_mono_ns = 1000000 * k;
+      f.counts[18] = 2048 + k;
+      f.status[18] = device::ChannelStatus::ok;
+      ASSERT_TRUE(writer.push(f));
+    }
+  }
+  drivers::Recording whole = drivers::read_recording(file);
+  EXPECT_EQ(whole.error, "");
+  EXPECT_EQ(whole.rate_hz, 500u);
+  ASSERT_EQ(whole.frames.size(), 100u);
+  EXPECT_EQ(whole.frames[99].counts[18], 2147);
+  EXPECT_EQ(whole.frames[99].status[18], device::ChannelStatus::ok);
+  EXPECT_EQ(whole.frames[99].status[17], device::ChannelStatus::missing);
+
+  // kill -9 in the middle of a write: a torn last record.
+  ::truncate(file.c_str(), off_t(drivers::recording_header_size + 60 * drivers::recording_record_size + 100));
+  drivers::Recording torn = drivers::read_recording(file);
+  EXPECT_EQ(torn.frames.size(), 60u);
+  EXPECT_NE(torn.error.find("torn tail: record 60 has 100 of 312 bytes"), std::string::npos) << torn.error;
+
+  // One flipped byte in record 42.
+  {
+    std::fstream io(file, std::ios::in | std::ios::out | std::ios::binary);
+    io.seekp(std::streamoff(drivers::recording_header_size + 42 * drivers::recording_record_size + 30));
+    io.put('\x7f');
+  }
+  drivers::Recording corrupt = drivers::read_recording(file);
+  EXPECT_EQ(corrupt.frames.size(), 42u);
+  EXPECT_NE(corrupt.error.find("record 42"), std::string::npos);
+  EXPECT_NE(corrupt.error.find("checksum mismatch"), std::string::npos);
+  const drivers::ReplayLog log = drivers::load_replay_log(file);
+  EXPECT_EQ(log.frames.size(), 42u);
+  EXPECT_NE(log.warning, "");
+
+  std::ofstream(file, std::ios::binary) << "PKRX garbage";
+  EXPECT_FALSE(drivers::is_recording_file(file));
+  std::remove(file.c_str());
+  EXPECT_THROW(drivers::read_recording(file), std::runtime_error);
+}
+
+TEST(HcdRecording, FullRingDropsAndCounts) {
+  const std::string file = ::testing::TempDir() + "hcd_ring_test.pkrc";
+  drivers::RecordingWriter writer(file, 1000, 4);
+  device::Frame f;
+  int accepted = 0;
+  for (int k = 0; k < 100000; ++k) accepted += writer.push(f);
+  writer.stop();
+  EXPECT_EQ(writer.written(), std::uint64_t(accepted));
+  EXPECT_EQ(writer.dropped(), std::uint64_t(100000 - accepted));
+  EXPECT_EQ(drivers::read_recording(file).frames.size(), std::size_t(accepted));
+  std::remove(file.c_str());
+}
+
+}  // namespace
+}  // namespace parakin::hcd
