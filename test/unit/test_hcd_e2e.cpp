@@ -1,0 +1,370 @@
+// End to end: the hcd executable on the sim backend at 1 kHz to a receiver on loopback.
+// Sequence contiguous and >= 99.9% received; the poses equal (1e-9 m) the poses recomputed
+// from the recorded counts (moving average of the last 5 counts -> eq. D.1 -> FDP) and lie
+// within the stated error of the simulator's truth; buttons follow the scripted events; an
+// injected fault sets the flags at once; SIGHUP reloads with no missed cycle; SIGTERM
+// flushes the recording; bad input exits 2 with one line, nothing started.
+
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "backends.hpp"
+#include "parakin/drivers/recording.hpp"
+#include "parakin/drivers/sim.hpp"
+#include "parakin/io/model_file.hpp"
+#include "parakin/kinematics/fdp.hpp"
+#include "parakin/model/builtin.hpp"
+#include "parakin/stream/packet.hpp"
+
+extern char** environ;
+
+namespace parakin::hcd {
+namespace {
+
+using stream::PosePacket;
+using stream::StatsPacket;
+
+std::string temp(const std::string& name) { return ::testing::TempDir() + "hcd_e2e_" + name; }
+
+/// Collects pose and stats packets on an ephemeral loopback port from a thread.
+class Listener {
+ public:
+  Listener() {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+    const int size = 8 << 20;
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &size, sizeof size);
+    timeval tv{0, 20000};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    socklen_t len = sizeof a;
+    ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len);
+    port_ = ntohs(a.sin_port);
+    thread_ = std::thread([this] {
+      std::uint8_t b[512];
+      while (!stop_) {
+        const ssize_t n = ::recv(fd_, b, sizeof b, 0);
+        PosePacket p;
+        StatsPacket s;
+        if (n > 0 && stream::decode(b, std::size_t(n), p)) poses.push_back(p);
+        else if (n > 0 && stream::decode(b, std::size_t(n), s)) stats.push_back(s);
+      }
+    });
+  }
+  ~Listener() {
+    finish();
+    ::close(fd_);
+  }
+  void finish() {
+    if (thread_.joinable()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      stop_ = true;
+      thread_.join();
+    }
+  }
+  std::string dest() const { return "127.0.0.1:" + std::to_string(port_); }
+  std::vector<PosePacket> poses;
+  std::vector<StatsPacket> stats;
+
+ private:
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+struct Process {
+  pid_t pid = -1;
+  std::string err_file;
+  /// Waits; the exit status (128 + signal if killed).
+  int wait() {
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+  std::string stderr_text() const {
+    std::ifstream in(err_file);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+};
+
+Process spawn_hcd(std::vector<std::string> args) {
+  static int n = 0;
+  Process p;
+  p.err_file = temp("stderr_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
+  args.insert(args.begin(), HCD_BINARY);
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, p.err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  EXPECT_EQ(posix_spawn(&p.pid, HCD_BINARY, &fa, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+  return p;
+}
+
+/// Runs hcd to completion: exit status and stderr.
+std::pair<int, std::string> run_hcd(const std::vector<std::string>& args) {
+  Process p = spawn_hcd(args);
+  const int rc = p.wait();
+  return {rc, p.stderr_text()};
+}
+
+int count_lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
+
+void expect_contiguous(const std::vector<PosePacket>& poses, std::uint64_t expected) {
+  ASSERT_FALSE(poses.empty());
+  std::uint64_t gaps = 0, back = 0;
+  for (std::size_t k = 1; k < poses.size(); ++k) {
+    if (poses[k].seq <= poses[k - 1].seq) ++back;
+    else gaps += poses[k].seq - poses[k - 1].seq - 1;
+  }
+  EXPECT_EQ(back, 0u);
+  EXPECT_EQ(poses.front().seq, 0u);
+  EXPECT_EQ(poses.back().seq, expected - 1);
+  EXPECT_GE(double(poses.size()), 0.999 * double(expected));
+  EXPECT_EQ(gaps, expected - poses.size());
+}
+
+Vector3<double> position(const PosePacket& p) { return {p.position[0], p.position[1], p.position[2]}; }
+
+TEST(HcdEndToEnd, SimAt1kHzMatchesRecordedCountsTruthAndButtons) {
+  Listener rx;
+  const std::string record = temp("run.pkrc");
+  const auto [rc, err] = run_hcd({"--duration", "3", "--rate", "1000", "--dest", rx.dest(), "--record", record,
+                                  "--sim-seed", "5", "--sim-button", "0:0.5:1.0", "--sim-button", "4:1.2",
+                                  "--control-socket", "none"});
+  rx.finish();
+  ASSERT_EQ(rc, 0) << err;
+  expect_contiguous(rx.poses, 3000);
+
+  // The recorded counts, recomputed here: moving average of the last 5 counts, eq. D.1, FDP.
+  const drivers::Recording rec = drivers::read_recording(record);
+  ASSERT_EQ(rec.error, "");
+  ASSERT_EQ(rec.frames.size(), 3000u);
+  const Model<double> model = rsi_nominal_model();
+  const Data<double> data(model);
+  Config c;
+  const std::unique_ptr<ModelState> state = load_model_state(c);
+  std::vector<Vector3<double>> recomputed(rec.frames.size());
+  for (std::size_t k = 0; k < rec.frames.size(); ++k) {
+    Joints<double> q;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const Sensor<double>& s = model.branches[i].sensors[j];
+        double sum = 0;
+        int n = 0;
+        for (std::size_t m = k >= 4 ? k - 4 : 0; m <= k; ++m, ++n) sum += rec.frames[m].counts[s.channel];
+        q[i][j] = s.gain * (sum / n) + s.offset;
+      }
+    FdpResult<double> r;
+    fdp(model, data, q, all_sensed(), r, state->fdp);
+    ASSERT_EQ(r.solutions.size(), 1u) << k;
+    recomputed[k] = 0.0254 * (r.solutions[0].pose * model.T_PE).p;
+  }
+
+  // The simulator's truth, from a simulator built as hcd builds it.
+  drivers::SimOptions o;
+  o.seed = 5;
+  drivers::SimSource sim(model, o);
+  device::Frame f;
+  double worst_recomputed = 0, worst_truth = 0;
+  std::size_t next = 0;
+  for (std::size_t k = 0; k < rec.frames.size(); ++k) {
+    sim.read(0, f);
+    EXPECT_EQ(f.counts[20], rec.frames[k].counts[20]) << k;  // the same noise: deterministic for the seed
+    if (next >= rx.poses.size() || rx.poses[next].seq != k) continue;
+    const PosePacket& p = rx.poses[next++];
+    worst_recomputed = std::max(worst_recomputed, (position(p) - recomputed[k]).norm());
+    worst_truth = std::max(worst_truth, (position(p) - 0.0254 * (sim.truth().T_0P * model.T_PE).p).norm());
+    EXPECT_TRUE(p.flags & stream::flag::pose_valid);
+    EXPECT_EQ(p.t_mono_ns, std::uint64_t(rec.frames[k].t_mono_ns));
+    const bool trigger = k >= 500 && k < 1500, grip = k >= 1200;
+    EXPECT_EQ(p.buttons, (trigger ? 1 : 0) | (grip ? 0x10 : 0)) << k;
+  }
+  EXPECT_LT(worst_recomputed, 1e-9);
+  EXPECT_LT(worst_truth, 2e-3);
+
+  ASSERT_GE(rx.stats.size(), 2u);
+  const StatsPacket& s = rx.stats.back();
+  EXPECT_EQ(s.rate_hz, 1000u);
+  EXPECT_EQ(s.cycles % 1000, 0u);
+  EXPECT_EQ(s.backend, 0);
+  const std::string text = format_model(model);
+  EXPECT_EQ(s.model_hash, stream::fnv1a64(text.data(), text.size()));
+  EXPECT_EQ(std::string(s.model_name.data()), "rsi-nominal");
+  EXPECT_EQ(s.invalid_cycles, 0u);
+  std::printf("1 kHz, 3 s: %zu of 3000 packets; max |pose - recomputed| %.2e m, max |pose - truth| %.3f mm; "
+              "last stats: compute p99 %.1f us, jitter p99 %.1f us, overruns %llu\n",
+              rx.poses.size(), worst_recomputed, 1e3 * worst_truth, s.compute_p99_ns / 1e3, s.jitter_p99_ns / 1e3,
+              static_cast<unsigned long long>(s.overruns));
+  std::remove(record.c_str());
+}
+
+TEST(HcdEndToEnd, InjectedFaultSetsTheFlagsAndKeepsThePose) {
+  Listener rx;
+  const auto [rc, err] = run_hcd({"--duration", "2", "--dest", rx.dest(), "--sim-fault", "21:open:1:1.0",
+                                  "--control-socket", "none"});
+  rx.finish();
+  ASSERT_EQ(rc, 0) << err;
+  expect_contiguous(rx.poses, 2000);
+  for (const PosePacket& p : rx.poses) {
+    const bool faulty = p.seq >= 1000;  // the plain checks see a rail at once
+    EXPECT_EQ(bool(p.flags & stream::flag::degraded), faulty) << p.seq;
+    EXPECT_EQ(p.isolated_channel, faulty ? 21 : 255) << p.seq;
+    EXPECT_TRUE(p.flags & stream::flag::pose_valid);
+  }
+}
+
+TEST(HcdEndToEnd, SighupReloadsTheModelWithoutMissingACycle) {
+  Listener rx;
+  const std::string model_file = temp("model.yaml");
+  save_model_file(rsi_nominal_model(), model_file);
+  Process p = spawn_hcd({"--duration", "2.5", "--dest", rx.dest(), "--model-file", model_file, "--control-socket",
+                         "none"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  Model<double> m = rsi_nominal_model();
+  m.name = "rsi-recalibrated";
+  save_model_file(m, model_file);
+  ::kill(p.pid, SIGHUP);
+  ASSERT_EQ(p.wait(), 0) << p.stderr_text();
+  rx.finish();
+  expect_contiguous(rx.poses, 2500);
+  int reloaded = 0;
+  for (const PosePacket& q : rx.poses) reloaded += (q.flags & stream::flag::model_reloaded) != 0;
+  EXPECT_EQ(reloaded, 1);
+  EXPECT_EQ(std::string(rx.stats.back().model_name.data()), "rsi-recalibrated");
+  EXPECT_NE(p.stderr_text().find("ok reload: model rsi-recalibrated"), std::string::npos) << p.stderr_text();
+  std::remove(model_file.c_str());
+}
+
+TEST(HcdEndToEnd, SigtermStopsCleanlyAndFlushesTheRecording) {
+  Listener rx;
+  const std::string record = temp("term.pkrc");
+  Process p = spawn_hcd({"--dest", rx.dest(), "--record", record, "--control-socket", "none"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  ::kill(p.pid, SIGTERM);
+  ASSERT_EQ(p.wait(), 0) << p.stderr_text();
+  rx.finish();
+  const drivers::Recording rec = drivers::read_recording(record);
+  EXPECT_EQ(rec.error, "");
+  ASSERT_FALSE(rx.poses.empty());
+  EXPECT_EQ(rec.frames.size(), rx.poses.back().seq + 1);  // every cycle's frame is on disk
+  EXPECT_NE(p.stderr_text().find("SIGTERM: stopping"), std::string::npos);
+  std::remove(record.c_str());
+}
+
+TEST(HcdEndToEnd, UnreachableDestinationDoesNotStopTheLoop) {
+  Listener rx;
+  std::string closed;
+  {
+    Listener gone;
+    closed = gone.dest();
+  }
+  const auto [rc, err] = run_hcd({"--duration", "1", "--dest", closed, "--dest", "192.0.2.1:9", "--dest", rx.dest(),
+                                  "--control-socket", "none"});
+  rx.finish();
+  ASSERT_EQ(rc, 0) << err;
+  expect_contiguous(rx.poses, 1000);
+}
+
+TEST(HcdEndToEnd, ReplayOfATornRecordingUsesTheGoodPrefix) {
+  Listener rx;
+  const std::string record = temp("torn.pkrc");
+  ASSERT_EQ(run_hcd({"--duration", "0.5", "--dest", rx.dest(), "--record", record, "--control-socket", "none"}).first,
+            0);
+  ::truncate(record.c_str(), off_t(drivers::recording_header_size + 300 * drivers::recording_record_size + 7));
+  Listener rx2;
+  const auto [rc, err] = run_hcd({"--backend", "replay", "--replay", record, "--dest", rx2.dest(), "--control-socket",
+                                  "none"});
+  rx2.finish();
+  EXPECT_EQ(rc, 0) << err;
+  EXPECT_NE(err.find("torn tail: record 300 has 7 of 312 bytes"), std::string::npos) << err;
+  expect_contiguous(rx2.poses, 300);
+  std::remove(record.c_str());
+}
+
+TEST(HcdEndToEnd, BadInputIsOneLineExit2AndNothingStarted) {
+  const std::string cfg = temp("bad.yaml");
+  struct Case {
+    std::vector<std::string> args;
+    std::string file_text, expected;
+  };
+  const std::vector<Case> cases = {
+      {{"--backend", "canbus"}, "", "--backend: unknown backend \"canbus\" (sim, socketcan, replay)"},
+      {{"--rate", "fast"}, "", "--rate: not a number (\"fast\")"},
+      {{"--rate", "0"}, "", "--rate: 0 not in [1, 10000]"},
+      {{"--no-such-flag", "1"}, "", "--no-such-flag: unknown flag"},
+      {{"--dest", "localhost"}, "", "--dest: not HOST:PORT"},
+      {{"--dest", "127.0.0.1:99999"}, "", "--dest: port \"99999\" not in 1..65535"},
+      {{"--sim-fault", "20:melt:1:0"}, "", "--sim-fault: unknown fault kind \"melt\""},
+      {{"--backend", "replay"}, "", "replay: the replay backend needs --replay FILE"},
+      {{"--backend", "replay", "--replay", "/nonexistent.pkrc"}, "", "/nonexistent.pkrc"},
+      {{"--model", "nope"}, "", "model: unknown built-in model \"nope\""},
+      {{"--model-file", "/nonexistent.yaml"}, "", "/nonexistent.yaml"},
+      {{"--config", cfg}, "rate: 1000\nfilter_window: 99\n", "bad.yaml:2: filter_window: 99 not in [1, 32]"},
+      {{"--config", cfg}, "rate: 1000\nspeed: 3\n", "bad.yaml:2: speed: unknown key"},
+      {{"--config", cfg}, "rate: [1, 2\n", "bad.yaml:"},
+      {{"--config", cfg}, "backend: socketcan\n", "backend: socketcan is not available"},
+  };
+  for (const Case& c : cases) {
+    if (!c.file_text.empty()) std::ofstream(cfg) << c.file_text;
+    const auto [rc, err] = run_hcd(c.args);
+    EXPECT_EQ(rc, 2) << c.args[0] << " " << err;
+    EXPECT_EQ(count_lines(err), 1) << err;
+    EXPECT_EQ(err.rfind("hcd: ", 0), 0u) << err;
+    EXPECT_NE(err.find(c.expected), std::string::npos) << err;
+  }
+  std::remove(cfg.c_str());
+}
+
+TEST(HcdEndToEnd, PrintConfigReadsBackAsTheSameConfig) {
+  const std::string cfg = temp("round.yaml");
+  const std::string out = temp("round.out");
+  {
+    Process p = spawn_hcd({"--print-config"});
+    p.wait();
+  }
+  // A config with every kind of value, printed, then read back and printed again.
+  std::ofstream(cfg) << "rate: 4000\ndest: [\"127.0.0.1:7001\", \"127.0.0.1:7002\"]\nmount: [0.1, 0, 0.5, 0, 0, 1.5707963267948966]\n"
+                        "sim_fault: \"20:drift:3:1.5:2\"\nsim_noise: 0.7\nrealtime: false\n";
+  Invocation a = parse_command_line({"--config", cfg, "--device-id", "3"});
+  std::ofstream(out) << format_config(a.config);
+  Invocation b = parse_command_line({"--config", out});
+  EXPECT_EQ(format_config(a.config), format_config(b.config));
+  EXPECT_EQ(b.config.rate, 4000);
+  EXPECT_EQ(b.config.dest.size(), 2u);
+  EXPECT_EQ(b.config.mount[5], 1.5707963267948966);
+  EXPECT_EQ(b.config.sim_fault, std::vector<std::string>{"20:drift:3:1.5:2"});
+  EXPECT_EQ(b.config.sim_noise, 0.7);
+  EXPECT_EQ(b.config.device_id, 3);
+  EXPECT_FALSE(b.config.realtime);
+  // A flag overrides the file; a list flag replaces the file's list.
+  Invocation c = parse_command_line({"--rate=500", "--config", cfg, "--dest", "127.0.0.1:9"});
+  EXPECT_EQ(c.config.rate, 500);
+  EXPECT_EQ(c.config.dest, std::vector<std::string>{"127.0.0.1:9"});
+  std::remove(cfg.c_str());
+  std::remove(out.c_str());
+}
+
+}  // namespace
+}  // namespace parakin::hcd
