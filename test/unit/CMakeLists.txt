@@ -35,6 +35,7 @@ endif()
 if(TARGET hcd)
   # Runs the hcd executable (end to end over loopback UDP).
   parakin_add_test(test_hcd_e2e LIBS parakin_hcd)
-  target_compile_definitions(test_hcd_e2e PRIVATE HCD_BINARY="$<TARGET_FILE:hcd>")
-  add_dependencies(test_hcd_e2e hcd)
+  target_compile_definitions(test_hcd_e2e PRIVATE HCD_BINARY="$<TARGET_FILE:hcd>"
+                                                  HCDCTL_BINARY="$<TARGET_FILE:hcdctl>")
+  add_dependencies(test_hcd_e2e hcd hcdctl)
 endif()

@@ -10,6 +10,7 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -335,6 +336,62 @@ TEST(HcdEndToEnd, BadInputIsOneLineExit2AndNothingStarted) {
     EXPECT_NE(err.find(c.expected), std::string::npos) << err;
   }
   std::remove(cfg.c_str());
+}
+
+/// hcdctl's exit status and output.
+std::pair<int, std::string> run_hcdctl(const std::vector<std::string>& args) {
+  std::string cmd = std::string(HCDCTL_BINARY);
+  for (const std::string& a : args) cmd += " '" + a + "'";
+  cmd += " 2>&1";
+  FILE* f = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char b[512];
+  while (std::fgets(b, sizeof b, f)) out += b;
+  const int status = ::pclose(f);
+  return {WEXITSTATUS(status), out};
+}
+
+TEST(HcdEndToEnd, SigusrOneLogsStatsAndHcdctlControlsTheDaemon) {
+  Listener rx;
+  const std::string sock = temp("ctl.sock"), record = temp("ctl.pkrc");
+  Process p = spawn_hcd({"--duration", "4", "--dest", rx.dest(), "--control-socket", sock});
+  std::this_thread::sleep_for(std::chrono::milliseconds(1300));
+  ::kill(p.pid, SIGUSR1);
+  struct stat st {};
+  ASSERT_EQ(::stat(sock.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);  // owner only
+  EXPECT_TRUE(S_ISSOCK(st.st_mode));
+  auto [rc, out] = run_hcdctl({"--socket", sock, "status"});
+  EXPECT_EQ(rc, 0) << out;
+  const std::string text = format_model(rsi_nominal_model());
+  char hash[17];
+  std::snprintf(hash, sizeof hash, "%016llx",
+                static_cast<unsigned long long>(stream::fnv1a64(text.data(), text.size())));
+  EXPECT_EQ(out.rfind("ok model rsi-nominal hash " + std::string(hash) + " cycles ", 0), 0u) << out;
+  std::tie(rc, out) = run_hcdctl({"--socket", sock, "record-start", record});
+  EXPECT_EQ(rc, 0) << out;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::tie(rc, out) = run_hcdctl({"--socket", sock, "record-stop"});
+  EXPECT_EQ(rc, 0) << out;
+  const std::size_t frames = drivers::read_recording(record).frames.size();
+  EXPECT_GT(frames, 300u);
+  EXPECT_LT(frames, 1500u);
+  EXPECT_NE(out.find(std::to_string(frames) + " frames"), std::string::npos) << out;
+  std::tie(rc, out) = run_hcdctl({"--socket", sock, "reload"});
+  EXPECT_EQ(rc, 1) << out;  // a built-in model: nothing to reload
+  EXPECT_NE(out.find("no model_file"), std::string::npos) << out;
+  std::tie(rc, out) = run_hcdctl({"--socket", sock, "clear-fault"});
+  EXPECT_EQ(rc, 0) << out;
+  std::tie(rc, out) = run_hcdctl({"--socket", sock, "dance"});
+  EXPECT_EQ(rc, 1) << out;
+  ASSERT_EQ(p.wait(), 0) << p.stderr_text();
+  rx.finish();
+  expect_contiguous(rx.poses, 4000);  // clear-fault restarts the filters, not the sequence
+  EXPECT_NE(p.stderr_text().find("hcd: stats: seq "), std::string::npos) << p.stderr_text();
+  EXPECT_NE(::access(sock.c_str(), F_OK), 0);  // removed at exit
+  std::tie(rc, out) = run_hcdctl({"--socket", sock, "status"});
+  EXPECT_EQ(rc, 2) << out;
+  std::remove(record.c_str());
 }
 
 TEST(HcdEndToEnd, PrintConfigReadsBackAsTheSameConfig) {
