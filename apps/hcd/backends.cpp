@@ -59,6 +59,26 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
   throw ConfigError("backend: socketcan is not available in this build of hcd");
 }
 
+std::unique_ptr<ModelState> tared_model(const ModelState& current, const SensorCounts& at_rest) {
+  Pose<double> rest = sim::rsi_rest_pose();
+  rest.p *= metres_per(LengthUnit::inch) / current.metres_per_unit;
+  Joints<double> q;
+  if (!sim::joints_at_pose(current.model, current.data, rest, q))
+    throw std::runtime_error("the rest pose is out of reach of model " + current.model.name);
+  Model<double> m = current.model;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      Sensor<double>& s = m.branches[i].sensors[j];
+      if (!std::isfinite(at_rest[i][j]))
+        throw std::runtime_error("no reading on channel " + std::to_string(s.channel));
+      s.offset = q[i][j] - s.gain * at_rest[i][j];
+    }
+  const std::string text = format_model(m);
+  auto state = std::make_unique<ModelState>(m, stream::fnv1a64(text.data(), text.size()), current.source + " (tared)", 0);
+  state->fdp = current.fdp;
+  return state;
+}
+
 PipelineOptions pipeline_options(const Config& c) {
   PipelineOptions p;
   p.filter_window = c.filter_window;

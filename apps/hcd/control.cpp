@@ -120,6 +120,20 @@ std::string Control::handle(const std::string& request, Loop& loop, const Config
     loop.clear_fault();
     return "ok clear-fault: filters and assembly-mode tracking restart from the next cycle";
   }
+  if (request == "tare") {
+    // The mean of 20 snapshots of the (already filtered) counts over 0.1 s.
+    SensorCounts mean{};
+    for (int k = 0; k < 20; ++k) {
+      SensorCounts now;
+      if (!loop.latest_counts(now)) return "error tare: no frame yet";
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) mean[i][j] += now[i][j] / 20;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    models.push_back(tared_model(*loop.model(), mean));
+    loop.offer_model(models.back().get());
+    return "ok tare: sensor offsets re-homed at the rest pose from the next cycle (a reload restores the file's)";
+  }
   if (request.rfind("record-start ", 0) == 0) {
     if (recorder) return "error record-start: already recording to " + recorder->path();
     const std::string file = request.substr(13);
@@ -140,7 +154,7 @@ std::string Control::handle(const std::string& request, Loop& loop, const Config
     recorder.reset();
     return reply;
   }
-  return "error unknown request \"" + request + "\" (status, reload, clear-fault, record-start FILE, record-stop)";
+  return "error unknown request \"" + request + "\" (status, reload, clear-fault, tare, record-start FILE, record-stop)";
 }
 
 }  // namespace parakin::hcd

@@ -1,7 +1,7 @@
 #pragma once
 /// hcd's local control interface: a Unix domain stream socket, owner-only (0600), no network
 /// exposure. One request line per connection, one reply line ("ok ..." or "error ...").
-/// Requests: status | reload | clear-fault | record-start FILE | record-stop. Served from
+/// Requests: status | reload | clear-fault | tare | record-start FILE | record-stop. Served from
 /// the main thread (never the loop), non-blocking. Setup throws std::runtime_error.
 
 #include <memory>

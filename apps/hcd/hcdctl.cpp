@@ -1,5 +1,5 @@
 // hcdctl: talks to a running hcd over its Unix control socket (docs/hcd.md).
-//   hcdctl [--socket PATH] status | reload | clear-fault | record-start FILE | record-stop
+//   hcdctl [--socket PATH] status | reload | clear-fault | tare | record-start FILE | record-stop
 // Exit status: 0 for an "ok" reply, 1 for an "error" reply, 2 for a usage or connection error.
 
 #include <sys/socket.h>
@@ -20,14 +20,14 @@ int main(int argc, char** argv) {
     if (a == "--socket" && i + 1 < argc) {
       socket_path = argv[++i];
     } else if (a == "--help" || a == "-h") {
-      std::puts("usage: hcdctl [--socket PATH] status | reload | clear-fault | record-start FILE | record-stop");
+      std::puts("usage: hcdctl [--socket PATH] status | reload | clear-fault | tare | record-start FILE | record-stop");
       return 0;
     } else {
       request += (request.empty() ? "" : " ") + a;
     }
   }
   if (request.empty()) {
-    std::fputs("hcdctl: no request (status, reload, clear-fault, record-start FILE, record-stop)\n", stderr);
+    std::fputs("hcdctl: no request (status, reload, clear-fault, tare, record-start FILE, record-stop)\n", stderr);
     return 2;
   }
   const std::string path = parakin::hcd::control_socket_path(socket_path);

@@ -69,6 +69,7 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
     have_frame_seq_ = true;
     last_frame_seq_ = frame_.seq;
     ok = pipeline_.step(frame_, packet_);
+    published_counts_.store(pipeline_.filtered_counts());
   }
 
   if (ok) {
@@ -169,32 +170,11 @@ void Loop::emit_stats(std::int64_t now_ns) noexcept {
   std::uint8_t buffer[stream::stats_packet_size];
   stream::encode(s, buffer);
   sender_.send(buffer, sizeof buffer);
-  publish(s);
+  published_stats_.store(s);
   interval_n_ = jitter_n_ = 0;
   compute_max_ = jitter_max_ = 0;
   histogram_.fill(0);
   interval_start_ns_ = now_ns;
-}
-
-// A sequence lock: odd while the loop writes; a reader retries until it saw one even value.
-void Loop::publish(const stream::StatsPacket& s) noexcept {
-  const std::uint32_t v = stats_version_.load(std::memory_order_relaxed);
-  stats_version_.store(v + 1, std::memory_order_relaxed);
-  std::atomic_thread_fence(std::memory_order_release);
-  published_ = s;
-  have_published_ = true;
-  stats_version_.store(v + 2, std::memory_order_release);
-}
-
-bool Loop::latest_stats(stream::StatsPacket& out) const noexcept {
-  for (;;) {
-    const std::uint32_t v1 = stats_version_.load(std::memory_order_acquire);
-    if (v1 & 1u) continue;
-    const bool have = have_published_;
-    out = published_;
-    std::atomic_thread_fence(std::memory_order_acquire);
-    if (stats_version_.load(std::memory_order_relaxed) == v1) return have;
-  }
 }
 
 void Loop::run() {

@@ -22,6 +22,37 @@ namespace parakin::hcd {
 
 enum class Backend : std::uint8_t { sim = 0, socketcan = 1, replay = 2 };
 
+/// A value one thread (the loop) publishes and others read, through a sequence lock: the
+/// writer never waits; a reader retries while a write is under way.
+template <class T>
+class Published {
+ public:
+  void store(const T& value) noexcept {
+    const std::uint32_t v = version_.load(std::memory_order_relaxed);
+    version_.store(v + 1, std::memory_order_relaxed);
+    std::atomic_thread_fence(std::memory_order_release);
+    value_ = value;
+    have_ = true;
+    version_.store(v + 2, std::memory_order_release);
+  }
+  /// False (and `out` unspecified) before the first store.
+  bool load(T& out) const noexcept {
+    for (;;) {
+      const std::uint32_t v1 = version_.load(std::memory_order_acquire);
+      if (v1 & 1u) continue;
+      const bool have = have_;
+      out = value_;
+      std::atomic_thread_fence(std::memory_order_acquire);
+      if (version_.load(std::memory_order_relaxed) == v1) return have;
+    }
+  }
+
+ private:
+  std::atomic<std::uint32_t> version_{0};
+  T value_{};
+  bool have_ = false;
+};
+
 struct LoopOptions {
   double rate_hz = 1000;
   double duration_s = 0;   ///< stop after round(duration_s * rate_hz) cycles; 0: until stop()
@@ -74,7 +105,9 @@ class Loop {
   double rate_hz() const noexcept { return options_.rate_hz; }
 
   /// The latest stats packet (false before the first). Any thread.
-  bool latest_stats(stream::StatsPacket& out) const noexcept;
+  bool latest_stats(stream::StatsPacket& out) const noexcept { return published_stats_.load(out); }
+  /// The latest filtered sensor counts (false before the first frame). Any thread.
+  bool latest_counts(SensorCounts& out) const noexcept { return published_counts_.load(out); }
   const LoopEvents& events() const noexcept { return events_; }
   std::uint64_t cycles() const noexcept { return cycles_.load(std::memory_order_acquire); }
   const ModelState* model() const noexcept { return pipeline_.model(); }
@@ -86,7 +119,6 @@ class Loop {
  private:
   void record_interval(std::int64_t wake_ns, std::uint32_t compute_ns) noexcept;
   void emit_stats(std::int64_t now_ns) noexcept;
-  void publish(const stream::StatsPacket& s) noexcept;
 
   device::Source& source_;
   Pipeline pipeline_;
@@ -123,9 +155,8 @@ class Loop {
   std::int64_t interval_start_ns_ = 0, last_wake_ns_ = 0;
   stream::StatsPacket stats_;
 
-  mutable std::atomic<std::uint32_t> stats_version_{0};
-  stream::StatsPacket published_;
-  bool have_published_ = false;
+  Published<stream::StatsPacket> published_stats_;
+  Published<SensorCounts> published_counts_;
 };
 
 /// SCHED_FIFO at `priority` for the calling thread, and affinity to `cpu` (>= 0): one

@@ -8,6 +8,7 @@
 #include <Eigen/Cholesky>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include "parakin/device/frame.hpp"
@@ -33,6 +34,10 @@ struct ModelState {
 };
 
 inline constexpr int max_filter_window = 32;
+
+/// The moving-averaged counts of each joint's sensor (branch-major; NaN where the reading
+/// was rejected this cycle).
+using SensorCounts = std::array<std::array<double, 3>, 3>;
 
 struct PipelineOptions {
   int filter_window = 5;          ///< moving average over this many samples (thesis D.3), 1..32
@@ -103,13 +108,15 @@ class Pipeline {
         sensed[i][j] = reading_plausible(frame, s.channel, options_.span);
         if (!sensed[i][j]) {
           filter.reset();
+          counts_[i][j] = std::numeric_limits<double>::quiet_NaN();
           if (device::channel_valid(s.channel)) {
             ++rejected;
             rejected_channel = s.channel;
           }
           continue;
         }
-        q[i][j] = s.gain * filter.push(frame.counts[s.channel], options_.filter_window) + s.offset;
+        counts_[i][j] = filter.push(frame.counts[s.channel], options_.filter_window);
+        q[i][j] = s.gain * counts_[i][j] + s.offset;
       }
     // The fault monitor (include/parakin/fault) plugs in here: from the filtered joints and
     // `sensed` it isolates a faulty sensor, clears its entry in `sensed` and sets the
@@ -137,6 +144,9 @@ class Pipeline {
     out.flags = std::uint16_t(flags | stream::flag::pose_valid);
     return true;
   }
+
+  /// The filtered counts of the latest step().
+  const SensorCounts& filtered_counts() const noexcept { return counts_; }
 
   /// The flags step() owns.
   static constexpr std::uint16_t state_flags = stream::flag::pose_valid | stream::flag::degraded |
@@ -233,6 +243,7 @@ class Pipeline {
   PipelineOptions options_;
   const ModelState* model_ = nullptr;
   std::array<std::array<ChannelFilter, 3>, 3> filters_;
+  SensorCounts counts_{};
   FdpResult<double> result_;
   Pose<double> previous_;
   bool have_previous_ = false;

@@ -3,3 +3,12 @@
 find_package(benchmark REQUIRED)
 add_executable(bench_fdp bench_fdp.cpp)
 target_link_libraries(bench_fdp PRIVATE parakin::core parakin_warnings benchmark::benchmark)
+
+# hcd: one cycle's compute (Google Benchmark) and the real loop's timing over a run
+# (hcd_timing RATE SECONDS). Results: HCD_RESULTS.md.
+if(TARGET parakin_hcd)
+  add_executable(bench_hcd_cycle bench_hcd_cycle.cpp)
+  target_link_libraries(bench_hcd_cycle PRIVATE parakin_hcd parakin_warnings benchmark::benchmark)
+  add_executable(hcd_timing hcd_timing.cpp)
+  target_link_libraries(hcd_timing PRIVATE parakin_hcd parakin_warnings)
+endif()

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <random>
 #include <vector>
 
 #include "backends.hpp"
@@ -314,6 +315,51 @@ TEST(HcdLoop, DeadmanReleaseFreezesThePose) {
   EXPECT_FALSE(p[600].buttons & 0x10);
   EXPECT_EQ(p[700].position, p[500].position);  // released at 0.5 s: frozen there
   EXPECT_EQ(p[700].linear_velocity[0], 0.0);
+}
+
+// Re-homing at the rest pose: a model whose offsets are off by up to 0.03 rad reads the
+// resting device millimetres off; tared from the filtered counts, within the noise.
+TEST(HcdLoop, TareAtTheRestPoseRemovesOffsetErrors) {
+  Config c = sim_config();
+  Receiver rx;
+  UdpSender sender;
+  sender.add(rx.dest());
+  const std::unique_ptr<ModelState> truth = load_model_state(c);
+  drivers::SimOptions o;
+  o.workspace = {sim::rsi_rest_pose(), Vector3<double>::Zero(), Vector3<double>::Zero()};  // resting
+  drivers::SimSource sim(truth->model, o);
+  Model<double> wrong = truth->model;
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(-0.03, 0.03);
+  for (Branch<double>& b : wrong.branches)
+    for (Sensor<double>& s : b.sensors) s.offset += u(rng);
+  ModelState miscalibrated(wrong, 1, "wrong", 1e-3);
+  miscalibrated.fdp = truth->fdp;
+  Loop loop(sim, miscalibrated, pipeline_options(c), loop_options(c, 1000), sender);
+  const Vector3<double> rest = 0.0254 * sim::rsi_rest_pose().p;
+  const auto error = [&] { return (Vector3<double>(loop.last_packet().position[0], loop.last_packet().position[1],
+                                                   loop.last_packet().position[2]) - rest).norm(); };
+  SensorCounts mean{};
+  for (int k = 0; k < 200; ++k) {
+    loop.cycle(device::monotonic_ns(), 0);
+    SensorCounts now;
+    ASSERT_TRUE(loop.latest_counts(now));
+    if (k >= 100)
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) mean[i][j] += now[i][j] / 100;
+  }
+  const double before = error();
+  const std::unique_ptr<ModelState> tared = tared_model(miscalibrated, mean);
+  loop.offer_model(tared.get());
+  for (int k = 0; k < 20; ++k) loop.cycle(device::monotonic_ns(), 0);
+  EXPECT_GT(before, 1e-3);
+  EXPECT_LT(error(), 0.2e-3);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(tared->model.branches[i].sensors[j].offset, truth->model.branches[i].sensors[j].offset, 2e-3);
+  SensorCounts missing = mean;
+  missing[1][2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(tared_model(miscalibrated, missing), std::runtime_error);
 }
 
 std::vector<std::vector<std::uint8_t>> run_collect(Rig& rig, Receiver& rx, int cycles) {

@@ -1,0 +1,67 @@
+// The compute of one hcd cycle without waiting (Google Benchmark; results in
+// HCD_RESULTS.md): Pipeline::step on recorded simulator frames (filter, eq. D.1, FDP 3-3-3
+// and 3-3-2 with mode tracking, velocity), and a whole Loop::cycle on the sim backend
+// (which includes the simulator's own inverse kinematics and the UDP send).
+
+#include <benchmark/benchmark.h>
+
+#include <vector>
+
+#include "backends.hpp"
+#include "loop.hpp"
+#include "parakin/drivers/sim.hpp"
+
+namespace parakin::hcd {
+namespace {
+
+std::vector<device::Frame> frames(const Config& c, const ModelState& m, int n) {
+  drivers::SimOptions o;
+  o.seed = 2;
+  for (const std::string& f : c.sim_fault) o.faults.push_back(parse_fault(f));
+  drivers::SimSource sim(m.model, o);
+  std::vector<device::Frame> out(static_cast<std::size_t>(n), device::Frame{});
+  for (device::Frame& f : out) sim.read(0, f);
+  return out;
+}
+
+void run_pipeline(benchmark::State& state, const Config& c) {
+  const std::unique_ptr<ModelState> model = load_model_state(c);
+  const std::vector<device::Frame> f = frames(c, *model, 2000);
+  Pipeline p(pipeline_options(c));
+  p.set_model(model.get());
+  stream::PosePacket out;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(p.step(f[k], out));
+    k = (k + 1) % f.size();
+  }
+}
+
+void BM_PipelineStep333(benchmark::State& state) { run_pipeline(state, Config{}); }
+BENCHMARK(BM_PipelineStep333);
+
+void BM_PipelineStep332(benchmark::State& state) {
+  Config c;
+  c.sim_fault = {"20:open:1:0"};
+  run_pipeline(state, c);
+}
+BENCHMARK(BM_PipelineStep332);
+
+void BM_LoopCycleSim(benchmark::State& state) {
+  Config c;
+  c.dest = {"127.0.0.1:9"};
+  const std::unique_ptr<ModelState> model = load_model_state(c);
+  double rate = 0;
+  std::string log;
+  const std::unique_ptr<device::Source> source = make_source(c, *model, rate, log);
+  UdpSender sender;
+  sender.add(c.dest[0]);
+  Loop loop(*source, *model, pipeline_options(c), loop_options(c, rate), sender);
+  for (auto _ : state) benchmark::DoNotOptimize(loop.cycle(0, 0));
+}
+BENCHMARK(BM_LoopCycleSim);
+
+}  // namespace
+}  // namespace parakin::hcd
+
+BENCHMARK_MAIN();
