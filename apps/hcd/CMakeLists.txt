@@ -20,5 +20,6 @@ add_executable(hcdctl hcdctl.cpp)
 target_link_libraries(hcdctl PRIVATE parakin_hcd parakin_warnings)
 
 if(PARAKIN_INSTALL)
+  include(GNUInstallDirs)
   install(TARGETS hcd hcdctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

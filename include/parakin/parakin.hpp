@@ -1,6 +1,6 @@
 #pragma once
 /// Umbrella header of parakin::core: every public header of the Eigen-only layers
-/// (core, geometry, model, kinematics). Model files (parakin/io/) need parakin::io and
+/// (core, geometry, model, kinematics, device, sim, stream). Model files (parakin/io/) need parakin::io and
 /// yaml-cpp and are not included here. The ctest `umbrella_header_complete` fails when a
 /// header under those directories is missing from this list.
 
@@ -22,9 +22,13 @@
 #include "parakin/kinematics/newton.hpp"
 #include "parakin/kinematics/solution.hpp"
 
+#include "parakin/device/clock.hpp"
 #include "parakin/device/frame.hpp"
 #include "parakin/device/source.hpp"
 
 #include "parakin/sim/device.hpp"
 #include "parakin/sim/random.hpp"
 #include "parakin/sim/workspace.hpp"
+
+#include "parakin/stream/client.hpp"
+#include "parakin/stream/packet.hpp"
