@@ -62,6 +62,9 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
   if (status == device::ReadStatus::end_of_stream) return false;
   const std::int64_t t0 = device::monotonic_ns();
   const bool fresh = status == device::ReadStatus::frame;
+  // A cycle starts when the loop wakes, or, when the source paces, when its frame arrives.
+  last_start_ns_ = source_.pacing() == device::Pacing::loop ? wake_ns : t0;
+  last_fresh_ = fresh;
   bool ok = false;
   if (fresh) {
     if (drivers::RecordingWriter* w = recorder_.load(std::memory_order_acquire)) w->push(frame_);
@@ -124,7 +127,7 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
   stream::encode(packet_, buffer);
   sender_.send(buffer, sizeof buffer);
 
-  record_interval(wake_ns, compute);
+  record_interval(last_start_ns_, compute);
   cycles_.store(n + 1, std::memory_order_release);
   if ((n + 1) % cycles_per_stats_ == 0) emit_stats(device::monotonic_ns());
   return !(cycle_limit_ && n + 1 >= cycle_limit_);
@@ -183,27 +186,23 @@ void Loop::run() {
     apply_realtime(options_.priority, options_.cpu, warnings);
     if (!warnings.empty()) std::fputs(warnings.c_str(), stderr);
   }
+  // Loop pacing: sleep to each deadline, then take the source's newest frame. Source
+  // pacing: wait for the frame expected one period after the last, until half a period
+  // past it; a frame that does not come makes a stale cycle on the same grid.
   const bool loop_paced = source_.pacing() == device::Pacing::loop;
   interval_start_ns_ = device::monotonic_ns();
   std::int64_t next = interval_start_ns_ + period_ns_;
   while (!stop_.load(std::memory_order_relaxed)) {
-    std::int64_t wake, read_deadline;
-    if (loop_paced) {
-      sleep_until(next);
-      wake = device::monotonic_ns();
-      read_deadline = next + period_ns_ / 2;
-    } else {
-      wake = device::monotonic_ns();
-      read_deadline = next + period_ns_;
-    }
-    if (!cycle(wake, read_deadline)) break;
-    next = loop_paced ? next + period_ns_ : wake + period_ns_;
+    if (loop_paced) sleep_until(next);
+    const std::int64_t wake = device::monotonic_ns();
+    if (!cycle(wake, next + period_ns_ / 2)) break;
+    next = !loop_paced && last_fresh_ ? last_start_ns_ + period_ns_ : next + period_ns_;
     const std::int64_t end = device::monotonic_ns();
     if (end > next) {
       ++overruns_;
       pending_flags_ |= stream::flag::overrun;
       // More than a whole period late: resume on the grid instead of racing to catch up.
-      if (loop_paced && end > next + period_ns_) next += (end - next) / period_ns_ * period_ns_;
+      if (end > next + period_ns_) next += (end - next) / period_ns_ * period_ns_;
     }
   }
 }

@@ -88,7 +88,8 @@ class Loop {
   void stop() noexcept { stop_.store(true, std::memory_order_relaxed); }
 
   /// The loop body: reads a frame (waiting at most until `read_deadline_ns`), computes and
-  /// sends. `wake_ns` is when the cycle started (for jitter). False once the source has
+  /// sends. `wake_ns` is when the loop woke (the cycle's start for jitter, unless the source
+  /// paces: then its frame's arrival). False once the source has
   /// ended or the configured number of cycles is done. Real-time safe.
   bool cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept;
 
@@ -142,6 +143,8 @@ class Loop {
   stream::PosePacket frozen_pose_;  ///< the pose when the deadman button was released
   bool frozen_ = false;
   std::uint16_t pending_flags_ = 0;  ///< overrun / model reloaded, for the next packet
+  std::int64_t last_start_ns_ = 0;   ///< when the latest cycle started (jitter, source pacing)
+  bool last_fresh_ = false;          ///< the latest cycle had a fresh frame
   std::uint64_t consecutive_invalid_ = 0;
   bool have_frame_seq_ = false;
   std::uint64_t last_frame_seq_ = 0;

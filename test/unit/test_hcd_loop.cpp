@@ -9,6 +9,7 @@
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <gtest/gtest.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -360,6 +361,72 @@ TEST(HcdLoop, TareAtTheRestPoseRemovesOffsetErrors) {
   SensorCounts missing = mean;
   missing[1][2] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(tared_model(miscalibrated, missing), std::runtime_error);
+}
+
+/// A backend that paces the loop (like an A/D module sending frames at its own rate):
+/// read() waits until its next frame is due, every `period_ns`; it stops delivering after
+/// `silent_after` frames for `silence` frames' time.
+class PacingSource final : public device::Source {
+ public:
+  PacingSource(device::Source& inner, std::int64_t period_ns, int silent_after, int silence)
+      : inner_(inner), period_ns_(period_ns), silent_after_(silent_after), silence_(silence) {}
+  device::Pacing pacing() const noexcept override { return device::Pacing::source; }
+  device::ReadStatus read(std::int64_t deadline_ns, device::Frame& out) noexcept override {
+    if (next_ns_ == 0) next_ns_ = device::monotonic_ns() + period_ns_;
+    const bool silent = sent_ >= silent_after_ && sent_ < silent_after_ + silence_;
+    const std::int64_t due = next_ns_;
+    if (silent || due > deadline_ns) {
+      const std::int64_t until = std::min(deadline_ns, silent ? deadline_ns : due);
+      timespec ts{time_t(until / 1000000000), long(until % 1000000000)};
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+      if (silent && device::monotonic_ns() >= next_ns_) {
+        next_ns_ += period_ns_;
+        ++sent_;  // a frame time passed without a frame
+      }
+      return device::ReadStatus::timeout;
+    }
+    timespec ts{time_t(due / 1000000000), long(due % 1000000000)};
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+    next_ns_ += period_ns_;
+    ++sent_;
+    return inner_.read(deadline_ns, out);
+  }
+  device::SourceCounters counters() const noexcept override { return inner_.counters(); }
+  const char* name() const noexcept override { return "pacing"; }
+
+ private:
+  device::Source& inner_;
+  std::int64_t period_ns_, next_ns_ = 0;
+  int silent_after_, silence_, sent_ = 0;
+};
+
+// Source pacing (the socketcan case): the loop follows the frames; when they stop, each
+// period without one is a stale cycle, and the loop carries on when they return.
+TEST(HcdLoop, SourcePacedLoopFollowsTheFramesAndReportsSilence) {
+  Config c = sim_config();
+  c.duration = 0.6;
+  c.invalid_limit = 20;
+  Receiver rx;
+  Rig rig(c, rx.dest());
+  PacingSource paced(*rig.source, 1000000, 200, 50);
+  Loop loop(paced, *rig.model, pipeline_options(c), loop_options(c, 1000), rig.sender);
+  const std::int64_t t0 = device::monotonic_ns();
+  loop.run();
+  const double elapsed = 1e-9 * double(device::monotonic_ns() - t0);
+  EXPECT_EQ(loop.cycles(), 600u);
+  EXPECT_GT(elapsed, 0.55);  // paced by the frames, not run flat out
+  EXPECT_LT(elapsed, 1.5);
+  std::size_t stale = 0, valid = 0;
+  for (const auto& b : rx.poses()) {
+    PosePacket p;
+    ASSERT_TRUE(stream::decode(b.data(), b.size(), p));
+    stale += (p.flags & stream::flag::stale_input) != 0;
+    valid += (p.flags & stream::flag::pose_valid) != 0;
+  }
+  EXPECT_NEAR(double(stale), 50, 10);
+  EXPECT_NEAR(double(valid), 600 - 50 + 19, 10);
+  EXPECT_EQ(loop.events().input_lost.load(), 1u);
+  EXPECT_EQ(loop.events().recovered.load(), 1u);
 }
 
 std::vector<std::vector<std::uint8_t>> run_collect(Rig& rig, Receiver& rx, int cycles) {
