@@ -16,6 +16,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -28,6 +29,7 @@
 #include "parakin/io/model_file.hpp"
 #include "parakin/kinematics/fdp.hpp"
 #include "parakin/model/builtin.hpp"
+#include "parakin/stream/client.hpp"
 #include "parakin/stream/packet.hpp"
 
 extern char** environ;
@@ -336,6 +338,37 @@ TEST(HcdEndToEnd, BadInputIsOneLineExit2AndNothingStarted) {
     EXPECT_NE(err.find(c.expected), std::string::npos) << err;
   }
   std::remove(cfg.c_str());
+}
+
+// The C++ receiving client on a multicast group: the DHD/CHAI3D-shaped accessors follow the
+// stream. Skipped where the host has no multicast route.
+TEST(HcdEndToEnd, MulticastToTheReceivingClient) {
+  stream::Client client;
+  const std::uint16_t port = std::uint16_t(40000 + ::getpid() % 20000);
+  if (!client.open(port, "239.255.77.1")) GTEST_SKIP() << "no multicast here: " << std::strerror(errno);
+  Process p = spawn_hcd({"--duration", "1.5", "--dest", "239.255.77.1:" + std::to_string(port), "--sim-button",
+                         "4:0.5", "--control-socket", "none"});
+  bool grip_seen = false, valid_seen = false;
+  Vector3<double> first = Vector3<double>::Zero();
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(4);
+  while (std::chrono::steady_clock::now() < until && client.status().received < 1500) {
+    if (client.poll() > 0) {
+      if (first.isZero()) first = client.position();
+      grip_seen |= client.button(4);
+      valid_seen |= client.status().valid;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  ASSERT_EQ(p.wait(), 0) << p.stderr_text();
+  if (client.status().received == 0) GTEST_SKIP() << "multicast not delivered on this host";
+  EXPECT_GE(double(client.status().received), 0.999 * 1500);
+  EXPECT_EQ(client.status().lost + client.status().received, client.pose().seq + 1);
+  EXPECT_TRUE(valid_seen);
+  EXPECT_TRUE(grip_seen);
+  EXPECT_NEAR(first.z(), -2.666 * 0.0254, 0.04);  // about the rest pose
+  EXPECT_NEAR(client.orientation().norm(), 1.0, 1e-12);
+  StatsPacket s;
+  EXPECT_TRUE(client.stats(s));
 }
 
 /// hcdctl's exit status and output.
