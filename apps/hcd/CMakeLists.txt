@@ -13,6 +13,12 @@ target_link_libraries(parakin_hcd
   PUBLIC parakin::core parakin::io parakin::driver_sim parakin::driver_replay Threads::Threads
   PRIVATE ${HCD_YAML} parakin_warnings)
 
+# The socketcan backend, where drivers/socketcan is part of the build.
+if(TARGET parakin::driver_socketcan)
+  target_link_libraries(parakin_hcd PUBLIC parakin::driver_socketcan)
+  target_compile_definitions(parakin_hcd PRIVATE PARAKIN_HAVE_SOCKETCAN)
+endif()
+
 add_executable(hcd main.cpp)
 target_link_libraries(hcd PRIVATE parakin_hcd parakin_warnings)
 

@@ -8,6 +8,9 @@
 #include "parakin/io/counts_log.hpp"
 #include "parakin/io/model_file.hpp"
 #include "parakin/model/builtin.hpp"
+#ifdef PARAKIN_HAVE_SOCKETCAN
+#include "parakin/drivers/socketcan.hpp"
+#endif
 
 namespace parakin::hcd {
 
@@ -55,8 +58,16 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
     rate_hz = c.replay_rate > 0 ? c.replay_rate : replay.rate_hz > 0 ? replay.rate_hz : c.rate;
     return std::make_unique<drivers::ReplaySource>(std::move(replay.frames), "replay " + c.replay);
   }
-  // drivers/socketcan is built by its own branch; its Source is created here once merged.
-  throw ConfigError("backend: socketcan is not available in this build of hcd");
+#ifdef PARAKIN_HAVE_SOCKETCAN
+  drivers::SocketCanOptions o;  // the module free-runs; the loop samples its newest frame
+  o.interface = c.can_if;
+  o.layout.base_id = c.can_base_id;
+  o.layout.fd = c.can_fd;
+  o.layout.sample_period_ns = std::llround(1e9 / c.rate);
+  return std::make_unique<drivers::SocketCanSource>(o);
+#else
+  throw ConfigError("backend: socketcan is not available in this build of hcd (drivers/socketcan missing)");
+#endif
 }
 
 std::unique_ptr<ModelState> tared_model(const ModelState& current, const SensorCounts& at_rest) {

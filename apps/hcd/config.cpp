@@ -92,6 +92,10 @@ Key integer(const char* name, const char* help, int Config::*field, int lo, int 
                      [](const int& v) { return std::to_string(v); });
 }
 
+Key boolean(const char* name, const char* help, bool Config::*field) {
+  return scalar<bool>(name, help, field, to_bool, [](const bool& b) { return std::string(b ? "true" : "false"); });
+}
+
 Key list(const char* name, const char* help, std::vector<std::string> Config::*field,
          std::function<void(const std::string&)> check) {
   return {name, help, true,
@@ -139,8 +143,7 @@ const std::vector<Key>& keys() {
           }),
       integer("deadman_button", "button bit (0..4) whose release freezes the pose; -1 none", &Config::deadman_button,
               -1, 4),
-      scalar<bool>("realtime", "try SCHED_FIFO, mlockall and the CPU affinity", &Config::realtime, to_bool,
-                   [](const bool& b) { return std::string(b ? "true" : "false"); }),
+      boolean("realtime", "try SCHED_FIFO, mlockall and the CPU affinity", &Config::realtime),
       integer("priority", "SCHED_FIFO priority 1..99", &Config::priority, 1, 99),
       integer("cpu", "CPU to pin the loop thread to (-1: none)", &Config::cpu, -1, 1023),
       text("control_socket", "Unix socket for hcdctl (\"\": default path, \"none\": off)", &Config::control_socket),
@@ -156,6 +159,20 @@ const std::vector<Key>& keys() {
       text("replay", "recording or counts-log CSV to replay", &Config::replay),
       real("replay_rate", "replay rate, Hz (0: the recorded rate)", &Config::replay_rate, 0, 10000),
       text("can_if", "CAN interface of the socketcan backend", &Config::can_if),
+      scalar<std::uint32_t>("can_base_id", "CAN ID of a sample's first frame (0x... or decimal)", &Config::can_base_id,
+                            [](const std::string& v) {
+                              char* end = nullptr;
+                              const unsigned long id = std::strtoul(v.c_str(), &end, 0);
+                              if (v.empty() || *end != '\0' || id > 0x1FFFFFFFul)
+                                throw Reason("not a CAN ID 0..0x1FFFFFFF (\"" + v + "\")");
+                              return std::uint32_t(id);
+                            },
+                            [](const std::uint32_t& v) {
+                              char b[16];
+                              std::snprintf(b, sizeof b, "0x%x", v);
+                              return std::string(b);
+                            }),
+      boolean("can_fd", "every channel in one CAN FD frame (4 kHz needs it)", &Config::can_fd),
   };
   return k;
 }
@@ -267,6 +284,9 @@ void validate(const Config& c) {
   if (c.backend == "replay" && c.replay.empty()) throw ConfigError("replay: the replay backend needs --replay FILE");
   if (c.backend != "replay" && !c.replay.empty()) throw ConfigError("replay: set, but the backend is " + c.backend);
   if (c.backend != "replay" && c.replay_rate > 0) throw ConfigError("replay_rate: set, but the backend is " + c.backend);
+  if (c.backend == "socketcan" && !c.can_fd && c.rate > 1000)
+    throw ConfigError("can_fd: a sample is 5 classic CAN frames, more than a 1 Mbit/s bus carries at " +
+                      number(c.rate) + " Hz: set can_fd: true");
   if (c.backend != "sim" && (!c.sim_fault.empty() || !c.sim_button.empty()))
     throw ConfigError(std::string(c.sim_fault.empty() ? "sim_button" : "sim_fault") + ": set, but the backend is " +
                       c.backend);

@@ -44,6 +44,8 @@ struct Config {
   std::string replay;                   ///< recording or counts-log CSV to replay
   double replay_rate = 0;               ///< Hz; 0: the recorded rate
   std::string can_if = "can0";
+  std::uint32_t can_base_id = 0x180;    ///< CAN ID of the first frame of a sample
+  bool can_fd = false;                  ///< every channel in one CAN FD frame (needed for 4 kHz)
 };
 
 /// What the command line asked for besides the configuration.

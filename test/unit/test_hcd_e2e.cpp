@@ -327,7 +327,9 @@ TEST(HcdEndToEnd, BadInputIsOneLineExit2AndNothingStarted) {
       {{"--config", cfg}, "rate: 1000\nfilter_window: 99\n", "bad.yaml:2: filter_window: 99 not in [1, 32]"},
       {{"--config", cfg}, "rate: 1000\nspeed: 3\n", "bad.yaml:2: speed: unknown key"},
       {{"--config", cfg}, "rate: [1, 2\n", "bad.yaml:"},
-      {{"--config", cfg}, "backend: socketcan\n", "backend: socketcan is not available"},
+      // Without drivers/socketcan: "not available"; with it: no CAN interface on this machine.
+      {{"--config", cfg}, "backend: socketcan\ncan_if: nocan7\n", "socketcan"},
+      {{"--backend", "socketcan", "--rate", "4000"}, "", "can_fd: a sample is 5 classic CAN frames"},
   };
   for (const Case& c : cases) {
     if (!c.file_text.empty()) std::ofstream(cfg) << c.file_text;
