@@ -3,6 +3,8 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -223,7 +225,16 @@ void apply_realtime(int priority, int cpu, std::string& warnings) {
 }
 
 void lock_memory(std::string& warnings) {
-  // MCL_FUTURE also locks (and so populates) the loop thread's stack when it is created.
+  // MCL_FUTURE also locks (and so populates) every later mapping, thread stacks included: a
+  // small RLIMIT_MEMLOCK would make the threads fail to start, so lock only with room.
+  rlimit limit{};
+  constexpr rlim_t needed = rlim_t(256) << 20;
+  if (::geteuid() != 0 && getrlimit(RLIMIT_MEMLOCK, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY &&
+      limit.rlim_cur < needed) {
+    warnings += "hcd: warning: memory lock limit " + std::to_string(limit.rlim_cur >> 10) +
+                " kB too small to lock hcd: page faults may delay cycles (LimitMEMLOCK=infinity)\n";
+    return;
+  }
   if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
     warnings += std::string("hcd: warning: mlockall not permitted (") + std::strerror(errno) +
                 "): page faults may delay cycles (LimitMEMLOCK)\n";

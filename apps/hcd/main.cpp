@@ -4,11 +4,13 @@
 
 #include <pthread.h>
 #include <signal.h>
+#include <sys/mman.h>
 
 #include <atomic>
 #include <cinttypes>
 #include <cstdio>
 #include <memory>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -81,10 +83,19 @@ int run(const Invocation& inv) {
                control.path().c_str());
 
   std::atomic<bool> finished{false};
-  std::thread thread([&] {
+  const auto body = [&] {
     loop.run();
     finished.store(true);
-  });
+  };
+  std::thread thread;
+  try {
+    thread = std::thread(body);
+  } catch (const std::system_error& e) {
+    if (!c.realtime) throw;
+    munlockall();  // the locked stack did not fit the memory lock limit
+    std::fprintf(stderr, "hcd: warning: cannot start the loop with memory locked (%s): running unlocked\n", e.what());
+    thread = std::thread(body);
+  }
   EventLog events;
   const timespec tick{0, 50 * 1000 * 1000};
   while (!finished.load()) {

@@ -9,6 +9,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -21,6 +22,7 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "backends.hpp"
@@ -40,7 +42,9 @@ namespace {
 using stream::PosePacket;
 using stream::StatsPacket;
 
-std::string temp(const std::string& name) { return ::testing::TempDir() + "hcd_e2e_" + name; }
+std::string temp(const std::string& name) {
+  return ::testing::TempDir() + "hcd_e2e_" + std::to_string(::getpid()) + "_" + name;
+}
 
 /// Collects pose and stats packets on an ephemeral loopback port from a thread.
 class Listener {
@@ -94,6 +98,12 @@ class Listener {
 struct Process {
   pid_t pid = -1;
   std::string err_file;
+  Process() = default;
+  Process(Process&& o) noexcept : pid(o.pid), err_file(std::exchange(o.err_file, {})) {}
+  Process(const Process&) = delete;
+  ~Process() {
+    if (!err_file.empty()) std::remove(err_file.c_str());
+  }
   /// Waits; the exit status (128 + signal if killed).
   int wait() {
     int status = 0;
@@ -111,7 +121,7 @@ struct Process {
 Process spawn_hcd(std::vector<std::string> args) {
   static int n = 0;
   Process p;
-  p.err_file = temp("stderr_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
+  p.err_file = temp("stderr_" + std::to_string(n++));
   args.insert(args.begin(), HCD_BINARY);
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
@@ -427,6 +437,27 @@ TEST(HcdEndToEnd, SigusrOneLogsStatsAndHcdctlControlsTheDaemon) {
   std::tie(rc, out) = run_hcdctl({"--socket", sock, "status"});
   EXPECT_EQ(rc, 2) << out;
   std::remove(record.c_str());
+}
+
+// Without the privileges (an unprivileged user, no LimitRTPRIO / LimitMEMLOCK): one warning
+// line each for SCHED_FIFO and the memory lock, and the daemon runs on.
+TEST(HcdEndToEnd, WithoutRealTimePrivilegesOneWarningEachAndRunsOn) {
+  if (::geteuid() != 0 || ::access("/usr/bin/setpriv", X_OK) != 0) GTEST_SKIP() << "needs root and setpriv";
+  const std::string cmd = std::string("/usr/bin/setpriv --reuid=65534 --regid=65534 --clear-groups --inh-caps=-all ") +
+                          HCD_BINARY + " --duration 0.3 --dest 127.0.0.1:9 --control-socket none 2>&1";
+  FILE* f = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char b[512];
+  while (std::fgets(b, sizeof b, f)) out += b;
+  const int rc = WEXITSTATUS(::pclose(f));
+  if (rc == 126 || rc == 127) GTEST_SKIP() << "the build is not executable by nobody: " << out;
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("hcd: warning: SCHED_FIFO priority 80 not permitted"), std::string::npos) << out;
+  rlimit memlock{};
+  ::getrlimit(RLIMIT_MEMLOCK, &memlock);  // inherited by the child
+  if (memlock.rlim_cur != RLIM_INFINITY && memlock.rlim_cur < (rlim_t(256) << 20))
+    EXPECT_NE(out.find("hcd: warning: memory lock limit"), std::string::npos) << out;
+  EXPECT_NE(out.find("hcd: stopped after 300 cycles"), std::string::npos) << out;
 }
 
 TEST(HcdEndToEnd, PrintConfigReadsBackAsTheSameConfig) {

@@ -65,6 +65,10 @@ std::string closed_port() {
   return r.dest();  // closed when r goes out of scope
 }
 
+std::string temp(const std::string& name) {
+  return ::testing::TempDir() + std::to_string(::getpid()) + "_" + name;
+}
+
 Config sim_config() {
   Config c;
   c.realtime = false;
@@ -446,7 +450,7 @@ std::vector<std::uint8_t> reproducible(std::vector<std::uint8_t> b) {
 }
 
 TEST(HcdLoop, ReplayOfARecordingReproducesThePacketsBitForBit) {
-  const std::string file = ::testing::TempDir() + "hcd_replay_test.pkrc";
+  const std::string file = temp("hcd_replay_test.pkrc");
   Config c = sim_config();
   c.sim_seed = 11;
   c.sim_fault = {"19:open:1:0.6:0.3"};
@@ -479,7 +483,7 @@ TEST(HcdLoop, ReplayOfARecordingReproducesThePacketsBitForBit) {
 }
 
 TEST(HcdLoop, CsvExportReplaysToTheSamePoses) {
-  const std::string file = ::testing::TempDir() + "hcd_export_test.pkrc", csv = file + ".csv";
+  const std::string file = temp("hcd_export_test.pkrc"), csv = file + ".csv";
   Config c = sim_config();
   Receiver rx;
   std::vector<std::vector<std::uint8_t>> live;
@@ -512,7 +516,7 @@ TEST(HcdLoop, CsvExportReplaysToTheSamePoses) {
 }
 
 TEST(HcdRecording, TornAndCorruptTailsKeepTheGoodPrefix) {
-  const std::string file = ::testing::TempDir() + "hcd_torn_test.pkrc";
+  const std::string file = temp("hcd_torn_test.pkrc");
   {
     drivers::RecordingWriter writer(file, 500);
     device::Frame f;
@@ -559,7 +563,7 @@ TEST(HcdRecording, TornAndCorruptTailsKeepTheGoodPrefix) {
 }
 
 TEST(HcdRecording, FullRingDropsAndCounts) {
-  const std::string file = ::testing::TempDir() + "hcd_ring_test.pkrc";
+  const std::string file = temp("hcd_ring_test.pkrc");
   drivers::RecordingWriter writer(file, 1000, 4);
   device::Frame f;
   int accepted = 0;
