@@ -455,8 +455,9 @@ TEST(HcdEndToEnd, WithoutRealTimePrivilegesOneWarningEachAndRunsOn) {
   EXPECT_NE(out.find("hcd: warning: SCHED_FIFO priority 80 not permitted"), std::string::npos) << out;
   rlimit memlock{};
   ::getrlimit(RLIMIT_MEMLOCK, &memlock);  // inherited by the child
-  if (memlock.rlim_cur != RLIM_INFINITY && memlock.rlim_cur < (rlim_t(256) << 20))
+  if (memlock.rlim_cur != RLIM_INFINITY && memlock.rlim_cur < (rlim_t(256) << 20)) {
     EXPECT_NE(out.find("hcd: warning: memory lock limit"), std::string::npos) << out;
+  }
   EXPECT_NE(out.find("hcd: stopped after 300 cycles"), std::string::npos) << out;
 }
 
