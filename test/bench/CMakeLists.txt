@@ -6,6 +6,7 @@ target_link_libraries(bench_fdp PRIVATE parakin::core parakin_warnings benchmark
 if(TARGET parakin::driver_socketcan)
   add_executable(bench_can_codec bench_can_codec.cpp)
   target_link_libraries(bench_can_codec PRIVATE parakin::driver_socketcan parakin_warnings benchmark::benchmark)
+endif()
 
 # hcd: one cycle's compute (Google Benchmark) and the real loop's timing over a run
 # (hcd_timing RATE SECONDS). Results: HCD_RESULTS.md.
