@@ -17,3 +17,17 @@ target_link_libraries(parakin_io
 set_target_properties(parakin_io PROPERTIES
   EXPORT_NAME io
   POSITION_INDEPENDENT_CODE ON)
+
+# parakin::calibration — kinematic calibration (Ceres, Debian libceres-dev; issue 3). Only
+# where Ceres is installed; the core never includes it.
+find_package(Ceres QUIET)
+if(Ceres_FOUND)
+  add_library(parakin_calibration calibration/calibrate.cpp)
+  add_library(parakin::calibration ALIAS parakin_calibration)
+  target_link_libraries(parakin_calibration
+    PUBLIC parakin::core
+    PRIVATE Ceres::ceres parakin_warnings)
+  set_target_properties(parakin_calibration PROPERTIES
+    EXPORT_NAME calibration
+    POSITION_INDEPENDENT_CODE ON)
+endif()
