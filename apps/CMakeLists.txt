@@ -8,3 +8,10 @@ add_executable(parakin parakin/main.cpp parakin/command.cpp parakin/kinematics.c
 target_link_libraries(parakin PRIVATE
   parakin::io parakin::core CLI11::CLI11 nlohmann_json::nlohmann_json parakin_warnings)
 target_compile_definitions(parakin PRIVATE PARAKIN_VERSION="${PROJECT_VERSION}")
+
+# parakin calibrate / simulate, where parakin::calibration (Ceres) is built.
+if(TARGET parakin::calibration)
+  target_sources(parakin PRIVATE parakin/calibrate.cpp parakin/report.cpp)
+  target_link_libraries(parakin PRIVATE parakin::calibration)
+  target_compile_definitions(parakin PRIVATE PARAKIN_HAVE_CALIBRATION)
+endif()

@@ -18,6 +18,9 @@ int main(int argc, char** argv) {
 
   Subcommands commands;
   add_kinematics_commands(app, commands);
+#ifdef PARAKIN_HAVE_CALIBRATION
+  add_calibration_commands(app, commands);
+#endif
 
   try {
     app.parse(argc, argv);
