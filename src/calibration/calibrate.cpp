@@ -291,20 +291,40 @@ Result calibrate(const Model<double>& start, const std::vector<PoseSample>& pose
   const bool use_distances = o.objective != Objective::fixture, use_fixture = o.objective != Objective::distances;
   const Vector3<double> edges = o.has_edges ? o.edges : platform_edges(start);
 
-  Residuals res;
-  res.poses = int(poses.size());
-  for (const PoseSample& s : poses) {
+  // Each pose's distance errors whitened by their covariance under independent, equal
+  // noise on the nine counts, G G^T (G = d errors / d counts at `y`), scaled so that the
+  // weights average to one (the cost stays in the model's length unit).
+  const auto build = [&](const Vector& y) {
+    Residuals res;
+    res.poses = int(poses.size());
+    std::vector<Matrix3<double>> weights;
+    double mean_gain = 0;
     if (use_distances) {
-      res.blocks.emplace_back(new ceres::AutoDiffCostFunction<DistanceResidual, 3, solver_size>(
-          new DistanceResidual{start, s.counts, edges, o.pivot_counts}));
-      res.rows += 3;
+      for (const PoseSample& s : poses) {
+        const Eigen::Matrix<double, 3, 9> G = distance_count_jacobian({start, s.counts, edges, o.pivot_counts}, y.data());
+        const Matrix3<double> C = G * G.transpose() + 1e-12 * Matrix3<double>::Identity();
+        mean_gain += std::sqrt(C.trace() / 3);
+        weights.push_back(Eigen::LLT<Matrix3<double>>(C).matrixL().solve(Matrix3<double>::Identity()));
+      }
+      mean_gain /= double(poses.size());
     }
-    if (use_fixture && s.has_fixture) {
-      res.blocks.emplace_back(new ceres::AutoDiffCostFunction<PoseResidual, 6, solver_size>(
-          new PoseResidual{start, s.counts, fixture_pose(s.fixture), o.orientation_weight, o.pivot_counts}));
-      res.rows += 6;
+    for (std::size_t n = 0; n < poses.size(); ++n) {
+      const PoseSample& s = poses[n];
+      if (use_distances) {
+        res.blocks.emplace_back(new ceres::AutoDiffCostFunction<DistanceResidual, 3, solver_size>(
+            new DistanceResidual{start, s.counts, edges, o.pivot_counts, mean_gain * weights[n]}));
+        res.rows += 3;
+      }
+      if (use_fixture && s.has_fixture) {
+        res.blocks.emplace_back(new ceres::AutoDiffCostFunction<PoseResidual, 6, solver_size>(
+            new PoseResidual{start, s.counts, fixture_pose(s.fixture), o.orientation_weight, o.pivot_counts}));
+        res.rows += 6;
+      }
     }
-  }
+    return res;
+  };
+  const Vector y0 = to_solver(start, o.pivot_counts);
+  Residuals res = build(y0);
   if (use_fixture && !use_distances && res.rows == 0)
     throw CalibrationError("the fixture objective needs fixture poses (columns x y z thx thy thz)");
 
@@ -319,7 +339,6 @@ Result calibrate(const Model<double>& start, const std::vector<PoseSample>& pose
   Result out;
   out.free = o.free;
   out.free_count = nfree;
-  const Vector y0 = to_solver(start, o.pivot_counts);
   VectorXd r;
   MatrixXd J;
   res.evaluate(y0, r, &J);
@@ -327,16 +346,19 @@ Result calibrate(const Model<double>& start, const std::vector<PoseSample>& pose
   const Spectrum s0 = spectrum(J, coords, o.rank_tolerance);
   const MatrixXd B0 = subspace(coords, s0);
 
-  // First the plain solve; if its result is not physical or another start does better,
-  // the best start is carried back into the starting gauge and polished there.
+  // First the plain solve. If it ends at a trivial null solution (a gain collapsing toward
+  // zero, thesis 1.3.3) or does not converge, further starts are staged from scaled gains:
+  // the sensors' mid-span angles alone, then every sensor parameter, then all, each in its
+  // own identifiable subspace; the result is carried back into the starting gauge and
+  // polished there.
+  const auto usable = [&](const Run& run) {
+    return (run.summary.termination_type == ceres::CONVERGENCE || run.summary.termination_type == ceres::USER_SUCCESS) &&
+           physical(run.y, y0, nullptr, start);
+  };
   Run best = solve(res, y0, B0, o);
-  std::string why;
-  bool best_ok = physical(best.y, y0, &why, start);
-  double best_cost = best.summary.final_cost;
   out.starts = 1;
   const double scales[] = {1.0, 0.85, 1.15, 0.75, 1.3, 0.95, 1.05};
-  for (int attempt = 0; attempt < o.max_starts - 1 && attempt < 7; ++attempt) {
-    // Staged from a gain scaling: mid-span angles, then all sensors, then everything free.
+  for (int attempt = 0; !usable(best) && attempt < o.max_starts - 1 && attempt < 7; ++attempt) {
     Vector y = y0;
     for (int i = 0; i < parameter_count; ++i)
       if (is_gain(kind_of(i)) && o.free[i]) y[i] *= scales[attempt];
@@ -353,23 +375,25 @@ Result calibrate(const Model<double>& start, const std::vector<PoseSample>& pose
       y = solve(res, y, subspace(c, spectrum(Js, c, o.rank_tolerance)), o).y;
     }
     ++out.starts;
-    // Back into the starting gauge: project onto y0 + range(B0), then polish there.
     const VectorXd dy = Eigen::Map<const VectorXd>(y.data(), solver_size) - Eigen::Map<const VectorXd>(y0.data(), solver_size);
     const VectorXd z = B0.completeOrthogonalDecomposition().solve(dy);
     Vector yp;
     Eigen::Map<VectorXd>(yp.data(), solver_size) = Eigen::Map<const VectorXd>(y0.data(), solver_size) + B0 * z;
     Run run = solve(res, yp, B0, o);
-    const bool ok = physical(run.y, y0, nullptr, start);
-    if ((ok && !best_ok) || (ok == best_ok && run.summary.final_cost < best_cost * (1 - 1e-9))) {
-      best = run;
-      best_ok = ok;
-      best_cost = run.summary.final_cost;
-    }
-    // A clearly better optimum than the plain solve is rare from close starts; stop early
-    // once two further starts agree with the best.
-    if (best_ok && attempt >= 1 && std::abs(run.summary.final_cost - best_cost) <= 1e-6 * best_cost + 1e-15) break;
+    if (usable(run)) best = run;
   }
-
+  // The weights again at the solution, and a polish with them.
+  if (use_distances && usable(best)) {
+    res = build(best.y);
+    Run again = solve(res, best.y, B0, o);
+    if (usable(again)) {
+      again.summary.iterations.insert(again.summary.iterations.begin(), best.summary.iterations.begin(),
+                                      best.summary.iterations.end());
+      best = again;
+    }
+  }
+  std::string why;
+  const bool best_ok = physical(best.y, y0, &why, start);
   const bool solver_ok = best.summary.termination_type == ceres::CONVERGENCE || best.summary.termination_type == ceres::USER_SUCCESS;
   out.converged = solver_ok && best_ok;
   out.message = best_ok ? best.summary.message : "not physical: " + why;

@@ -28,3 +28,9 @@ parakin_add_test(test_geometry)
 parakin_add_test(test_fdp_inverse)
 parakin_add_test(test_sim)
 parakin_add_test(test_counts_log LIBS parakin::io)
+
+# Kinematic calibration (Ceres): only where parakin::calibration is built.
+if(TARGET parakin::calibration AND TARGET parakin::io)
+  parakin_add_test(test_calibration LIBS parakin::calibration parakin::io Ceres::ceres)
+  target_compile_definitions(test_calibration PRIVATE PARAKIN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+endif()

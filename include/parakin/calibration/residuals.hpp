@@ -71,11 +71,15 @@ inline Vector3<double> platform_edges(const Model<double>& model) {
 /// Branch-end distance errors of one pose (thesis eqs. 5.9-5.11): |p_i - p_j| - d_ij for
 /// AB, BC, AC, in the model's unit. Eq. 5.9 is the same error in squared distances; the
 /// plain distance error weighs every pose alike and is what Tables 5.5/5.8/5.11 report.
+/// The residual is `weight` times the three errors: the calibration whitens each pose's
+/// errors by the covariance the counts' noise gives them (AB and AC share branch A's
+/// sensors), so that the least-squares estimate and its standard errors are honest.
 struct DistanceResidual {
   Model<double> base;      ///< fields that are not calibration parameters (joint types, P points)
   PoseCounts counts;
   Vector3<double> edges;   ///< d_AB, d_BC, d_AC (model unit)
   double pivot = 2048;
+  Matrix3<double> weight = Matrix3<double>::Identity();
 
   template <class T>
   bool operator()(const T* y, T* r) const {
@@ -83,10 +87,31 @@ struct DistanceResidual {
     apply_solver(y, pivot, m);
     const Data<T> d(m);
     const std::array<Vector3<T>, 3> p = branch_ends(m, d, counts);
-    for (int k = 0; k < 3; ++k) r[k] = (p[edge_pairs[k][0]] - p[edge_pairs[k][1]]).norm() - T(edges[k]);
+    Vector3<T> e;
+    for (int k = 0; k < 3; ++k) e[k] = (p[edge_pairs[k][0]] - p[edge_pairs[k][1]]).norm() - T(edges[k]);
+    const Vector3<T> w = weight.cast<T>() * e;
+    for (int k = 0; k < 3; ++k) r[k] = w[k];
     return true;
   }
 };
+
+/// d(errors)/d(counts) of one pose at solver vector y (3 x 9, central differences).
+inline Eigen::Matrix<double, 3, 9> distance_count_jacobian(const DistanceResidual& unweighted, const double* y) {
+  Eigen::Matrix<double, 3, 9> G;
+  DistanceResidual r = unweighted;
+  r.weight.setIdentity();
+  for (int c = 0; c < 9; ++c) {
+    double plus[3], minus[3];
+    const double h = 0.5, keep = r.counts[c / 3][c % 3];
+    r.counts[c / 3][c % 3] = keep + h;
+    r(y, plus);
+    r.counts[c / 3][c % 3] = keep - h;
+    r(y, minus);
+    r.counts[c / 3][c % 3] = keep;
+    for (int k = 0; k < 3; ++k) G(k, c) = (plus[k] - minus[k]) / (2 * h);
+  }
+  return G;
+}
 
 /// The fixture pose of a log row: (x, y, z, thx, thy, thz), R = Rz(thz) Ry(thy) Rx(thx).
 inline Pose<double> fixture_pose(const std::array<double, 6>& f) {
