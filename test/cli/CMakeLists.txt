@@ -23,3 +23,21 @@ foreach(t IN LISTS _cli_tests)
     COMMAND ${Python3_EXECUTABLE} ${_cli_script} $<TARGET_FILE:parakin> ${PROJECT_SOURCE_DIR}/models ${t})
   set_tests_properties(cli_${t} PROPERTIES TIMEOUT 120 LABELS cli)
 endforeach()
+
+# test_calibration_cli.py: parakin simulate / calibrate, where they are built (Ceres).
+if(TARGET parakin::calibration)
+  set(_cal_script ${CMAKE_CURRENT_SOURCE_DIR}/test_calibration_cli.py)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_cal_script})
+  execute_process(COMMAND ${Python3_EXECUTABLE} ${_cal_script} --list
+                  OUTPUT_VARIABLE _cal_tests RESULT_VARIABLE _cal_rc)
+  if(NOT _cal_rc EQUAL 0)
+    message(FATAL_ERROR "test/cli: ${_cal_script} --list failed")
+  endif()
+  string(STRIP "${_cal_tests}" _cal_tests)
+  string(REPLACE "\n" ";" _cal_tests "${_cal_tests}")
+  foreach(t IN LISTS _cal_tests)
+    add_test(NAME cli_calibration_${t}
+      COMMAND ${Python3_EXECUTABLE} ${_cal_script} $<TARGET_FILE:parakin> ${PROJECT_SOURCE_DIR}/models ${t})
+    set_tests_properties(cli_calibration_${t} PROPERTIES TIMEOUT 300 LABELS cli)
+  endforeach()
+endif()

@@ -1,0 +1,163 @@
+#!/usr/bin/env python3
+"""CLI tests of `parakin simulate` and `parakin calibrate` (python3 standard library only).
+
+usage: test_calibration_cli.py PARAKIN MODELS_DIR [TEST ...]   (no TEST: run all; --list: names)
+"""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+PARAKIN = MODELS = None
+SUMMARY_KEYS = ["converged", "iterations", "cost", "parameters", "std_errors", "not_identifiable", "residuals"]
+
+
+def run(args):
+    p = subprocess.run([PARAKIN] + args, capture_output=True, text=True, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+def check(cond, msg):
+    if not cond:
+        raise AssertionError(msg)
+
+
+def simulate(tmp, name, extra, model="rsi-thesis-improved.yaml"):
+    path = os.path.join(tmp, name)
+    rc, out, err = run(["simulate", "--model-file", os.path.join(MODELS, model), "--out", path] + extra)
+    check(rc == 0, f"simulate failed: {err}")
+    return path
+
+
+def calibrate(tmp, log, level, extra=()):
+    out, summary = os.path.join(tmp, "cal.yaml"), os.path.join(tmp, "summary.json")
+    rc, _, err = run(["calibrate", "--model", "rsi-nominal", "--level", level, "--log", log,
+                      "--out", out, "--summary", summary] + list(extra))
+    return rc, err, out, summary
+
+
+def test_simulate_poses_log_format():
+    with tempfile.TemporaryDirectory() as tmp:
+        log = simulate(tmp, "d.csv", ["--poses", "30", "--seed", "4", "--samples-per-pose", "20"])
+        rows = list(csv.DictReader(open(log)))
+        check(len(rows) == 30, f"{len(rows)} rows")
+        check(all(f"ch{c}" in rows[0] for c in range(18, 27)), "channels")
+        counts = [float(r["ch18"]) for r in rows]
+        check(all(1024 < c < 3072 for c in counts), "counts in the pots' span")
+        check(len(set(counts)) > 20, "poses differ")
+        again = simulate(tmp, "e.csv", ["--poses", "30", "--seed", "4"])
+        check(open(again).read() == open(log).read(), "same seed, same data")
+
+
+def test_simulate_fixture_table52():
+    with tempfile.TemporaryDirectory() as tmp:
+        log = simulate(tmp, "f.csv", ["--fixture"])
+        rows = list(csv.DictReader(open(log)))
+        check(40 <= len(rows) <= 48, f"{len(rows)} fixture poses")
+        check(float(rows[0]["z"]) == -3.966 and float(rows[0]["thz"]) == 0, "Table 5.2 pose 1")
+
+
+def test_calibrate_improved_summary():
+    with tempfile.TemporaryDirectory() as tmp:
+        log = simulate(tmp, "d.csv", ["--poses", "100", "--seed", "5"])
+        report = os.path.join(tmp, "r.html")
+        rc, err, out, summary = calibrate(tmp, log, "improved", ["--report", report])
+        check(rc == 0, f"calibrate rc {rc}: {err}")
+        s = json.load(open(summary))
+        check(list(s)[:len(SUMMARY_KEYS)] == SUMMARY_KEYS, f"keys {list(s)}")
+        check(s["converged"] is True and s["iterations"] > 0, "converged")
+        check(s["cost"]["final"] < s["cost"]["initial"], "cost went down")
+        check(len(s["parameters"]) == 44 and set(s["parameters"]) == set(s["std_errors"]), "44 free")
+        check(s["identifiability"]["rank"] == 36 and len(s["not_identifiable"]) == 8, "rank 36")
+        for edge in ("AB", "BC", "AC"):
+            before, after = s["residuals"]["before"][edge], s["residuals"]["after"][edge]
+            check(set(after) == {"min", "max", "mean", "std"}, "stats")
+            check(after["std"] < 0.5 * before["std"] and after["std"] < 0.005, f"{edge} std {after['std']}")
+        # The calibrated model loads in the other tools.
+        rc, outp, err = run(["model", "--model-file", out])
+        check(rc == 0, f"model: {err}")
+        html = open(report).read()
+        check(html.startswith("<!DOCTYPE html>") and html.count("<svg") == 7 and "</html>" in html, "report")
+        check("gain_A1" in html and "Not determined" in html, "report table")
+
+
+def test_calibrate_fixture_objective():
+    with tempfile.TemporaryDirectory() as tmp:
+        log = simulate(tmp, "f.csv", ["--fixture"], model="rsi-thesis-original.yaml")
+        rc, err, _, summary = calibrate(tmp, log, "original", ["--fixture"])
+        check(rc == 0, f"rc {rc}: {err}")
+        check(json.load(open(summary))["converged"], "converged")
+
+
+def test_calibrate_free_fix_thesis_runs():
+    with tempfile.TemporaryDirectory() as tmp:
+        log = simulate(tmp, "d.csv", ["--poses", "60", "--seed", "6"])
+        for level, fix, free, n in (("original", "geometry", "", 18), ("complete", "zb_*", "", 56),
+                                    ("original", "pots", "", 11), ("original", "", "zb_B", 30)):
+            extra = (["--fix", fix] if fix else []) + (["--free", free] if free else [])
+            rc, err, _, summary = calibrate(tmp, log, level, extra)
+            check(rc == 0, f"{level} {fix} rc {rc}: {err}")
+            check(len(json.load(open(summary))["parameters"]) == n, f"{level} --fix {fix}: {n} free")
+
+
+def bad(args, needle):
+    rc, out, err = run(args)
+    check(rc == 2, f"rc {rc} for {args}: {err}")
+    check(err.count("\n") == 1 and needle in err, f"one line naming {needle!r}: {err!r}")
+
+
+def test_calibrate_bad_input():
+    with tempfile.TemporaryDirectory() as tmp:
+        log = simulate(tmp, "d.csv", ["--poses", "40", "--seed", "7"])
+        out, summary = os.path.join(tmp, "o.yaml"), os.path.join(tmp, "o.json")
+        base = ["calibrate", "--model", "rsi-nominal", "--level", "improved", "--out", out, "--summary", summary]
+        empty = os.path.join(tmp, "empty.csv")
+        open(empty, "w").write(",".join(f"ch{c}" for c in range(18, 27)) + "\n")
+        bad(base + ["--log", empty], "no data rows")
+        few = os.path.join(tmp, "few.csv")
+        open(few, "w").write("".join(open(log).readlines()[:6]))
+        bad(base + ["--log", few], "too few poses")
+        lines = open(log).readlines()
+        fields = lines[3].split(",")
+        fields[2] = "nan"
+        lines[3] = ",".join(fields)
+        nan = os.path.join(tmp, "nan.csv")
+        open(nan, "w").write("".join(lines))
+        bad(base + ["--log", nan], "nan.csv:4")
+        bad(base + ["--log", log, "--free", "h_Q"], "unknown parameter \"h_Q\"")
+        bad(base + ["--log", log, "--fix", "zz_*"], "unknown parameter")
+        bad(["calibrate", "--model", "rsi-nominal", "--level", "best", "--log", log, "--out", out,
+             "--summary", summary], "--level")
+        bad(base + ["--log", log, "--fixture"], "fixture")
+        check(not os.path.exists(out) and not os.path.exists(summary), "nothing written on bad input")
+        bad(["simulate", "--model", "rsi-nominal", "--out", os.path.join(tmp, "x.csv")], "--poses")
+
+
+TESTS = {name[5:]: f for name, f in sorted(globals().items()) if name.startswith("test_")}
+
+
+def main(argv):
+    global PARAKIN, MODELS
+    if len(argv) >= 2 and argv[1] == "--list":
+        print("\n".join(TESTS))
+        return 0
+    if len(argv) < 3:
+        print(__doc__, file=sys.stderr)
+        return 2
+    PARAKIN, MODELS = argv[1], argv[2]
+    failed = 0
+    for name in argv[3:] or list(TESTS):
+        try:
+            TESTS[name]()
+            print(f"ok   {name}")
+        except Exception as e:  # noqa: BLE001 - report and go on
+            failed += 1
+            print(f"FAIL {name}: {type(e).__name__}: {e}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
