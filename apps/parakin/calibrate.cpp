@@ -1,4 +1,4 @@
-// parakin calibrate (docs/calibration.md, docs/cli.md).
+// parakin calibrate, simulate, capture (docs/calibration.md, docs/cli.md).
 //
 //   parakin calibrate (--model NAME | --model-file FILE) --level original|improved|complete
 //                     [--free NAMES] [--fix NAMES] --log data.csv [--fixture] --out calibrated.yaml
@@ -95,7 +95,7 @@ std::vector<PoseSample> read_poses(const Model<double>& model, const std::string
 struct CalibrateArgs {
   ModelChoice model;
   std::string level, free, fix, log, out, summary, report, objective, edges;
-  bool fixture = false, mount = false;
+  bool fixture = false, mount = false, joint_level = false;
   double orientation_weight = 1.0, huber = 0;
   int max_iterations = 200, starts = 8;
 };
@@ -148,8 +148,8 @@ int run_calibrate(const CalibrateArgs& a) {
   }
   Result r;
   try {
-    r = calibrate(start, poses, o);
-  } catch (const CalibrationError& e) {
+    r = calibrate(a.joint_level ? joint_level_calibration(start, poses) : start, poses, o);
+  } catch (const std::invalid_argument& e) {  // CalibrationError, CalibrationInputError
     throw UsageError("calibrate: " + a.log + ": " + e.what());
   }
   const Json summary = summary_json(start, r, a.level, poses.size());
@@ -168,7 +168,7 @@ int run_calibrate(const CalibrateArgs& a) {
 
 struct SimulateArgs {
   ModelChoice model;
-  int poses = 0, samples = 20;
+  int poses = 0, samples = 20, hold = 0, move = 25;
   bool fixture = false, no_quantise = false;
   double noise = 0.7;
   std::uint64_t seed = 1;
@@ -182,6 +182,29 @@ int run_simulate(const SimulateArgs& a) {
   so.noise_counts = a.noise;
   so.samples_averaged = a.samples;
   so.quantise = !a.no_quantise;
+  CountsLog log;
+  log.columns.time = true;
+  log.columns.fixture = a.fixture;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (device::channel_valid(truth.branches[i].sensors[j].channel))
+        log.columns.channels.push_back(truth.branches[i].sensors[j].channel);
+  if (a.hold > 0) {  // a raw recording: one row per sample
+    if (a.fixture) throw UsageError("simulate: --hold makes a recording of random poses, not of the fixture");
+    so.samples_averaged = 1;
+    for (const device::Frame& f : simulate_recording(truth, a.poses, a.hold, a.move, so, a.seed)) {
+      CountsRow row;
+      row.time_s = double(f.t_mono_ns) * 1e-9;
+      row.frame = f;
+      log.rows.push_back(row);
+    }
+    try {
+      save_counts_log(log, a.out);
+    } catch (const CountsLogError& e) {
+      throw UsageError(e.what());
+    }
+    return 0;
+  }
   std::vector<SimulatedPose> poses;
   int skipped = 0;
   try {
@@ -190,13 +213,6 @@ int run_simulate(const SimulateArgs& a) {
   } catch (const CalibrationInputError& e) {
     throw UsageError(std::string("simulate: ") + e.what());
   }
-  CountsLog log;
-  log.columns.time = true;
-  log.columns.fixture = a.fixture;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      if (device::channel_valid(truth.branches[i].sensors[j].channel))
-        log.columns.channels.push_back(truth.branches[i].sensors[j].channel);
   for (std::size_t k = 0; k < poses.size(); ++k) {
     CountsRow row;
     row.time_s = double(k);
@@ -215,6 +231,96 @@ int run_simulate(const SimulateArgs& a) {
   return 0;
 }
 
+// --- capture ---------------------------------------------------------------------------
+
+struct CaptureArgs {
+  ModelChoice model;
+  std::string log, out, level = "improved", free, fix;
+  int window = 20, max_poses = 100;
+  double still = 2.0, separation = 30.0;
+};
+
+int run_capture(const CaptureArgs& a) {
+  const Model<double> model = load_model(a.model, "capture");
+  Level level;
+  if (!level_from_string(a.level, level))
+    throw UsageError("capture: --level: expected original, improved or complete, got \"" + a.level + "\"");
+  Options o;
+  try {
+    o.free = free_parameters(model, level, a.free, a.fix);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("capture: ") + e.what());
+  }
+  CountsLog log;
+  try {
+    log = load_counts_log(a.log);
+  } catch (const CountsLogError& e) {
+    throw UsageError(e.what());
+  }
+  std::vector<device::Frame> frames;
+  for (const CountsRow& row : log.rows) frames.push_back(row.frame);
+  const int first_line = log.rows.front().line;
+  const std::vector<PoseSample> still = still_poses(model, frames, a.window, a.still, first_line);
+  const std::vector<PoseSample> poses = spread_poses(still, a.max_poses, a.separation);
+  int free = 0;
+  for (bool f : o.free) free += f;
+  Json verdict = {{"frames", frames.size()}, {"still_poses", still.size()}, {"poses", poses.size()},
+                  {"level", a.level}, {"free", free}};
+  Json advice = Json::array();
+  bool good = int(poses.size()) >= free;
+  if (!good)
+    advice.push_back("only " + std::to_string(poses.size()) + " distinct still poses for " + std::to_string(free) +
+                     " free parameters: hold the handle still (" + std::to_string(a.window) +
+                     " samples) at more places");
+  if (poses.size() * 3 > std::size_t(free)) {
+    const Identifiability id = assess(model, poses, o);
+    verdict["rank"] = id.rank;
+    verdict["condition_number"] = number_or_null(id.condition_number);
+    verdict["not_identifiable"] = id.not_identifiable;
+    if (!(id.condition_number < 1000)) {
+      good = false;
+      advice.push_back("condition number over 1000: spread the poses over the whole workspace");
+    } else if (!(id.condition_number < 100)) {
+      advice.push_back("condition number over 100 (the usual bar for a reliable set): more poses near the workspace limits help");
+    }
+  }
+  const auto cover = coverage(poses);
+  Json cj = Json::object();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const std::string pot = model.branches[i].name + std::to_string(j + 1);
+      cj[pot] = cover[i][j];
+      if (cover[i][j] < 0.1) {
+        good = false;
+        advice.push_back("pot " + pot + " moved over less than 10% of its span");
+      }
+    }
+  verdict["coverage"] = cj;
+  verdict["good"] = good;
+  verdict["advice"] = advice;
+  CountsLog out;
+  out.columns.time = log.columns.time;
+  out.columns.channels = log.columns.channels;
+  for (const PoseSample& p : poses) {
+    CountsRow row;
+    const CountsRow& src = log.rows[std::size_t(p.line - first_line)];
+    row.time_s = src.time_s;
+    row.frame = src.frame;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) row.frame.counts[model.branches[i].sensors[j].channel] = p.counts[i][j];
+    out.rows.push_back(row);
+  }
+  if (!out.rows.empty()) {
+    try {
+      save_counts_log(out, a.out);
+    } catch (const CountsLogError& e) {
+      throw UsageError(e.what());
+    }
+  }
+  std::cout << verdict.dump() << "\n";
+  return good ? 0 : exit_unanswered;
+}
+
 }  // namespace
 
 void add_calibration_commands(CLI::App& app, Subcommands& out) {
@@ -227,6 +333,7 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   cal->add_option("--log", c->log, "Counts log (CSV: ch18..ch26, optional fixture x y z thx thy thz)")->required();
   cal->add_flag("--fixture", c->fixture, "Add the fixture pose error (eq. 5.6) to the distance errors");
   cal->add_option("--objective", c->objective, "distances (default), fixture, or both");
+  cal->add_flag("--joint-level", c->joint_level, "Start from the joint-level regression on the fixture poses (5.3.1)");
   cal->add_flag("--fixture-mount", c->mount, "Estimate the fixture's mounting pose (6 nuisance parameters)");
   cal->add_option("--orientation-weight", c->orientation_weight, "w of eq. 5.6 (model unit per radian)")
       ->check(finite_non_negative);
@@ -249,8 +356,27 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   sim->add_option("--noise-counts", s->noise, "Noise of one sample, counts (std)")->check(finite_non_negative);
   sim->add_option("--seed", s->seed, "Random seed");
   sim->add_flag("--no-quantise", s->no_quantise, "Do not round samples to whole counts");
+  sim->add_option("--hold", s->hold, "A raw recording instead (for capture): each pose held this many samples")
+      ->check(CLI::PositiveNumber);
+  sim->add_option("--move", s->move, "With --hold: samples moving between poses")->check(CLI::NonNegativeNumber);
   sim->add_option("--out", s->out, "Counts log to write (CSV)")->required();
   out.push_back({sim, [s] { return run_simulate(*s); }});
+
+  auto k = std::make_shared<CaptureArgs>();
+  CLI::App* cap = app.add_subcommand("capture", "Still, well-spread poses from a recording, and whether they suffice");
+  add_model_options(cap, k->model);
+  cap->add_option("--log", k->log, "Recording (counts log, one row per sample)")->required();
+  cap->add_option("--out", k->out, "Selected poses (counts log, averaged)")->required();
+  cap->add_option("--window", k->window, "Samples a still pose lasts at least")->check(CLI::PositiveNumber);
+  cap->add_option("--still-counts", k->still, "Largest change of any pot within a still pose, counts")
+      ->check(finite_non_negative);
+  cap->add_option("--max-poses", k->max_poses, "Most poses to keep")->check(CLI::PositiveNumber);
+  cap->add_option("--min-separation", k->separation, "Smallest distance between kept poses (counts over the nine pots)")
+      ->check(finite_non_negative);
+  cap->add_option("--level", k->level, "Model level the set is judged for");
+  cap->add_option("--free", k->free, "Also free these parameters");
+  cap->add_option("--fix", k->fix, "Fix these parameters");
+  out.push_back({cap, [k] { return run_capture(*k); }});
 }
 
 }  // namespace parakin::cli

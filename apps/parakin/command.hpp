@@ -46,7 +46,7 @@ using Subcommands = std::vector<Subcommand>;
 /// fdp, ik, model (kinematics.cpp).
 void add_kinematics_commands(CLI::App& app, Subcommands& out);
 
-/// calibrate, simulate (calibrate.cpp); only where Ceres is installed.
+/// calibrate, simulate, capture (calibrate.cpp); only where Ceres is installed.
 void add_calibration_commands(CLI::App& app, Subcommands& out);
 
 }  // namespace parakin::cli

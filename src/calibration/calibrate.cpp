@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <sstream>
 
@@ -280,7 +281,21 @@ std::array<EdgeStats, 3> edge_stats(const std::vector<std::array<double, 3>>& er
   return st;
 }
 
-Result calibrate(const Model<double>& start, const std::vector<PoseSample>& poses, const Options& o) {
+namespace {
+
+/// What calibrate() and assess() share: the checked input, the residual blocks (rebuilt
+/// with weights at any y), the start and the free coordinates.
+struct Setup {
+  std::function<Residuals(const Vector&)> build;
+  Residuals res;
+  Vector y0{};
+  Coordinates coords;
+  bool use_distances = true, mount = false;
+  Vector3<double> edges;
+};
+
+Setup prepare(const Model<double>& start, const std::vector<PoseSample>& poses, const Options& o) {
+  Setup setup;
   if (poses.empty()) throw CalibrationError("no poses to calibrate from");
   for (const PoseSample& s : poses)
     for (int i = 0; i < 3; ++i)
@@ -290,11 +305,13 @@ Result calibrate(const Model<double>& start, const std::vector<PoseSample>& pose
                                  std::to_string(start.branches[i].sensors[j].channel) + ": counts not finite");
   const bool use_distances = o.objective != Objective::fixture, use_fixture = o.objective != Objective::distances;
   const Vector3<double> edges = o.has_edges ? o.edges : platform_edges(start);
+  setup.edges = edges;
+  setup.use_distances = use_distances;
 
   // Each pose's distance errors whitened by their covariance under independent, equal
   // noise on the nine counts, G G^T (G = d errors / d counts at `y`), scaled so that the
   // weights average to one (the cost stays in the model's length unit).
-  const auto build = [&](const Vector& y) {
+  setup.build = [start, poses, o, edges, use_distances, use_fixture](const Vector& y) {
     Residuals res;
     res.poses = int(poses.size());
     std::vector<Matrix3<double>> weights;
@@ -323,18 +340,41 @@ Result calibrate(const Model<double>& start, const std::vector<PoseSample>& pose
     }
     return res;
   };
-  const Vector y0 = to_solver(start, o.pivot_counts);
-  Residuals res = build(y0);
+  setup.y0 = to_solver(start, o.pivot_counts);
+  const Residuals& res = setup.res = setup.build(setup.y0);
   if (use_fixture && !use_distances && res.rows == 0)
     throw CalibrationError("the fixture objective needs fixture poses (columns x y z thx thy thz)");
 
-  const bool mount = use_fixture && o.fixture_mount;
-  const Coordinates coords = coordinates(o.free, mount, o.pivot_counts);
-  const int nfree = int(coords.user.size());
+  setup.mount = use_fixture && o.fixture_mount;
+  setup.coords = coordinates(o.free, setup.mount, o.pivot_counts);
+  const int nfree = int(setup.coords.user.size());
   if (nfree == 0) throw CalibrationError("no free parameters");
   if (res.rows <= nfree)
     throw CalibrationError("too few poses: " + std::to_string(poses.size()) + " poses give " + std::to_string(res.rows) +
                            " residuals for " + std::to_string(nfree) + " free parameters (need more residuals than parameters)");
+
+  return setup;
+}
+
+}  // namespace
+
+Identifiability assess(const Model<double>& start, const std::vector<PoseSample>& poses, const Options& o) {
+  const Setup setup = prepare(start, poses, o);
+  VectorXd r;
+  MatrixXd J;
+  setup.res.evaluate(setup.y0, r, &J);
+  return identify(J, setup.coords, o, setup.res.poses, start);
+}
+
+Result calibrate(const Model<double>& start, const std::vector<PoseSample>& poses, const Options& o) {
+  Setup setup = prepare(start, poses, o);
+  Residuals& res = setup.res;
+  const Vector& y0 = setup.y0;
+  const Coordinates& coords = setup.coords;
+  const bool mount = setup.mount, use_distances = setup.use_distances;
+  const Vector3<double> edges = setup.edges;
+  const auto& build = setup.build;
+  const int nfree = int(coords.user.size());
 
   Result out;
   out.free = o.free;

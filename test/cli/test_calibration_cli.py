@@ -103,6 +103,23 @@ def test_calibrate_free_fix_thesis_runs():
             check(len(json.load(open(summary))["parameters"]) == n, f"{level} --fix {fix}: {n} free")
 
 
+def test_capture_workflow():
+    with tempfile.TemporaryDirectory() as tmp:
+        rec = simulate(tmp, "rec.csv", ["--poses", "60", "--hold", "30", "--move", "20", "--seed", "8"])
+        check(len(open(rec).readlines()) == 1 + 60 * 50, "one row per sample")
+        poses = os.path.join(tmp, "poses.csv")
+        rc, out, err = run(["capture", "--model", "rsi-nominal", "--log", rec, "--out", poses, "--level", "original"])
+        check(rc == 0, f"capture rc {rc}: {err} {out}")
+        v = json.loads(out)
+        check(v["still_poses"] == 60 and v["poses"] == 60 and v["good"] is True, f"verdict {v}")
+        check(v["rank"] == 29 and set(v["coverage"]) == {f"{b}{j}" for b in "ABC" for j in "123"}, "rank, coverage")
+        check(len(open(poses).readlines()) == 61, "poses written")
+        rc, err, _, summary = calibrate(tmp, poses, "original")
+        check(rc == 0 and json.load(open(summary))["converged"], f"calibrate the captured poses: {err}")
+        rc, out, err = run(["capture", "--model", "rsi-nominal", "--log", rec, "--out", poses, "--max-poses", "10"])
+        check(rc == 1 and json.loads(out)["good"] is False and json.loads(out)["advice"], "too few poses judged")
+
+
 def bad(args, needle):
     rc, out, err = run(args)
     check(rc == 2, f"rc {rc} for {args}: {err}")

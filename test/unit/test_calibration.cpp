@@ -288,6 +288,53 @@ TEST(CalibrationFixture, PoseObjectiveWithMountRecoversTheDevice) {  // eq. 5.6,
   for (int k = 0; k < 3; ++k) EXPECT_LT(r.after[k].std, 1e-4);
 }
 
+// 5.3.1: with the device's true geometry the regression recovers its pots from exact data.
+TEST(CalibrationJointLevel, RegressionRecoversPotsFromFixturePoses) {
+  const Model<double> truth = thesis_device("original");
+  sim::SensorOptions exact;
+  exact.noise_counts = 0;
+  exact.quantise = false;
+  const auto poses = pose_samples(truth, simulate_fixture_poses(truth, exact, 1));
+  Model<double> guess = truth;
+  for (auto& b : guess.branches)
+    for (auto& s : b.sensors) s = {s.channel, s.gain * 1.1, s.offset + 0.1};
+  const Model<double> fitted = joint_level_calibration(guess, poses);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(fitted.branches[i].sensors[j].gain, truth.branches[i].sensors[j].gain, 1e-9);
+      EXPECT_NEAR(fitted.branches[i].sensors[j].offset, truth.branches[i].sensors[j].offset, 1e-6);
+    }
+  EXPECT_THROW(joint_level_calibration(guess, {}), CalibrationInputError);
+}
+
+// The capture workflow: a recording held still at 30 poses gives those 30 poses back
+// (averaged to well under a count), a well-spread subset, and a set good enough to solve.
+TEST(CalibrationCapture, StillPosesFromARecording) {
+  const Model<double> truth = thesis_device("improved");
+  sim::SensorOptions raw;
+  raw.samples_averaged = 1;
+  const auto frames = simulate_recording(truth, 30, 40, 25, raw, 71);
+  ASSERT_EQ(frames.size(), 30u * 65u);
+  const auto still = still_poses(truth, frames, 20, 3.0);
+  ASSERT_EQ(still.size(), 30u);
+  sim::SensorOptions exact;
+  exact.noise_counts = 0;
+  exact.quantise = false;
+  const auto truth_poses = pose_samples(truth, simulate_random_poses(truth, 30, exact, 71));
+  for (std::size_t k = 0; k < still.size(); ++k)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) EXPECT_NEAR(still[k].counts[i][j], truth_poses[k].counts[i][j], 0.6);
+  const auto spread = spread_poses(still, 20, 30.0);
+  EXPECT_EQ(spread.size(), 20u);
+  for (const auto& c : coverage(spread))
+    for (double x : c) EXPECT_GT(x, 0.05);
+  Options o;
+  o.free = free_parameters(truth, Level::original);
+  const Identifiability id = assess(rsi_nominal_model(), spread, o);
+  EXPECT_EQ(id.rank, 29);
+  EXPECT_LT(id.condition_number, 1000);
+}
+
 TEST(CalibrationBadInput, EachIsACalibrationError) {
   const Model<double> m = rsi_nominal_model();
   Options o;

@@ -99,6 +99,10 @@ std::vector<std::array<double, 3>> distance_errors(const Model<double>& model, c
 /// Their statistics per edge.
 std::array<EdgeStats, 3> edge_stats(const std::vector<std::array<double, 3>>& errors);
 
+/// The identifiability of the free parameters on `poses` at `start`, without solving: is
+/// this pose set good enough (rank, condition number)? Same input checks as calibrate().
+Identifiability assess(const Model<double>& start, const std::vector<PoseSample>& poses, const Options& options);
+
 /// Calibrates `start` on `poses`. Throws CalibrationError for input it cannot use: no
 /// poses, non-finite counts, fewer residuals than free parameters, fixture objective
 /// without fixture poses, nothing free.

@@ -4,7 +4,9 @@
 /// Setup-time code (allocates, throws CalibrationInputError).
 
 #include <array>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -130,6 +132,30 @@ inline std::vector<SimulatedPose> simulate_fixture_poses(const Model<double>& tr
   return out;
 }
 
+/// A recording for the capture workflow: `count` random reachable poses, each held still
+/// for `hold` samples and left over `move` samples of joint-space motion toward the next,
+/// every sample read through `sensors` (use samples_averaged = 1: raw samples).
+inline std::vector<device::Frame> simulate_recording(const Model<double>& truth, int count, int hold, int move,
+                                                     const sim::SensorOptions& sensors, std::uint64_t seed,
+                                                     const sim::Workspace& ws = sim::rsi_workspace()) {
+  const std::vector<SimulatedPose> poses = simulate_random_poses(truth, count, sensors, seed, ws);
+  sim::SensorSimulator electronics(truth, sensors, seed + 1);
+  std::vector<device::Frame> out;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    const Joints<double>& q = poses[k].q;
+    const Joints<double>& next = poses[(k + 1) % poses.size()].q;
+    for (int n = 0; n < hold + move; ++n) {
+      Joints<double> now = q;
+      if (n >= hold)
+        for (int i = 0; i < 3; ++i) now[i] = q[i] + (next[i] - q[i]) * (double(n - hold + 1) / (move + 1));
+      device::Frame f;
+      electronics.sample(now, double(out.size()) * 0.02, out.size(), f);
+      out.push_back(f);
+    }
+  }
+  return out;
+}
+
 /// Poses for calibrate() from simulated ones.
 inline std::vector<PoseSample> pose_samples(const Model<double>& model, const std::vector<SimulatedPose>& sim) {
   std::vector<PoseSample> out;
@@ -138,6 +164,134 @@ inline std::vector<PoseSample> pose_samples(const Model<double>& model, const st
     s.has_fixture = sim[k].has_fixture;
     s.fixture = sim[k].fixture;
     out.push_back(s);
+  }
+  return out;
+}
+
+/// The capture workflow's first step: the still poses of a recording (the handle moved
+/// around and held still now and then). A still pose is a run of at least `window`
+/// consecutive frames in which every pot stays within `tolerance` counts of the run's
+/// first reading; it becomes one pose, the mean of the run (averaging as the thesis's 20
+/// samples per pose, D.3). `first_line` numbers frame 0 in messages. Frames whose pots
+/// are not all ok end a run.
+inline std::vector<PoseSample> still_poses(const Model<double>& model, const std::vector<device::Frame>& frames,
+                                           int window, double tolerance, int first_line = 2) {
+  std::vector<PoseSample> out;
+  std::size_t begin = 0;
+  PoseSample sum, first;
+  const auto close_run = [&](std::size_t end) {
+    const std::size_t n = end - begin;
+    if (n >= std::size_t(window)) {
+      for (auto& b : sum.counts)
+        for (double& c : b) c /= double(n);
+      sum.line = first_line + int(begin);
+      out.push_back(sum);
+    }
+  };
+  bool in_run = false;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    PoseSample p;
+    try {
+      p = pose_from_frame(model, frames[k], first_line + int(k));
+    } catch (const CalibrationInputError&) {
+      if (in_run) close_run(k);
+      in_run = false;
+      continue;
+    }
+    bool still = in_run;
+    for (int i = 0; i < 3 && still; ++i)
+      for (int j = 0; j < 3 && still; ++j) still = std::abs(p.counts[i][j] - first.counts[i][j]) <= tolerance;
+    if (!still) {
+      if (in_run) close_run(k);
+      begin = k;
+      first = sum = p;
+      in_run = true;
+      continue;
+    }
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) sum.counts[i][j] += p.counts[i][j];
+  }
+  if (in_run) close_run(frames.size());
+  return out;
+}
+
+/// Well-spread poses: farthest-point selection in the space of the nine readings, at most
+/// `max_poses`, none within `min_separation` counts (Euclidean over the nine) of another.
+inline std::vector<PoseSample> spread_poses(const std::vector<PoseSample>& poses, int max_poses, double min_separation) {
+  std::vector<PoseSample> chosen;
+  if (poses.empty()) return chosen;
+  const auto distance = [](const PoseSample& a, const PoseSample& b) {
+    double d = 0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) d += square(a.counts[i][j] - b.counts[i][j]);
+    return std::sqrt(d);
+  };
+  std::vector<double> nearest(poses.size(), std::numeric_limits<double>::infinity());
+  std::size_t next = 0;
+  while (int(chosen.size()) < max_poses) {
+    chosen.push_back(poses[next]);
+    double best = -1;
+    for (std::size_t k = 0; k < poses.size(); ++k) {
+      nearest[k] = std::min(nearest[k], distance(poses[k], poses[next]));
+      if (nearest[k] > best) {
+        best = nearest[k];
+        next = k;
+      }
+    }
+    if (!(best >= min_separation)) break;
+  }
+  return chosen;
+}
+
+/// Per pot (branch-major) the span of its readings over `poses` as a fraction of the
+/// pots' span (1024..3072 counts, appendix D): how much of each joint's range the set covers.
+inline std::array<std::array<double, 3>, 3> coverage(const std::vector<PoseSample>& poses,
+                                                     const device::AdSpan& span = {}) {
+  std::array<std::array<double, 3>, 3> c{};
+  if (poses.empty()) return c;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      double lo = poses[0].counts[i][j], hi = lo;
+      for (const PoseSample& p : poses) {
+        lo = std::min(lo, p.counts[i][j]);
+        hi = std::max(hi, p.counts[i][j]);
+      }
+      c[i][j] = (hi - lo) / (span.pot_high - span.pot_low);
+    }
+  return c;
+}
+
+/// Joint-level calibration (thesis 5.3.1): the joint values of each fixture pose from the
+/// inverse displacement of `model` (joint limits applied), and per pot the straight line
+/// q = gain * counts + offset fitted to them (least squares). Returns `model` with those
+/// gains and offsets: the thesis's starting point for the kinematic calibration. Throws
+/// CalibrationInputError with fewer than two reachable fixture poses.
+inline Model<double> joint_level_calibration(const Model<double>& model, const std::vector<PoseSample>& poses) {
+  const Data<double> data(model);
+  std::array<std::array<double, 5>, 9> sums{};  // n, sum c, sum q, sum c^2, sum c q
+  for (const PoseSample& s : poses) {
+    if (!s.has_fixture) continue;
+    Joints<double> q;
+    if (!sim::joints_at_pose(model, data, fixture_pose(s.fixture), q)) continue;
+    for (int k = 0; k < 9; ++k) {
+      const double c = s.counts[k / 3][k % 3], x = q[k / 3][k % 3];
+      auto& a = sums[std::size_t(k)];
+      a[0] += 1;
+      a[1] += c;
+      a[2] += x;
+      a[3] += c * c;
+      a[4] += c * x;
+    }
+  }
+  Model<double> out = model;
+  for (int k = 0; k < 9; ++k) {
+    const auto& a = sums[std::size_t(k)];
+    const double det = a[0] * a[3] - a[1] * a[1];
+    if (a[0] < 2 || !(std::abs(det) > 1e-9 * a[0] * a[3]))
+      throw CalibrationInputError("joint-level calibration needs at least two reachable fixture poses with different readings");
+    Sensor<double>& s = out.branches[k / 3].sensors[k % 3];
+    s.gain = (a[0] * a[4] - a[1] * a[2]) / det;
+    s.offset = (a[2] - s.gain * a[1]) / a[0];
   }
   return out;
 }
