@@ -237,7 +237,7 @@ struct CaptureArgs {
   ModelChoice model;
   std::string log, out, level = "improved", free, fix;
   int window = 20, max_poses = 100;
-  double still = 2.0, separation = 30.0;
+  double still = 4.0, separation = 30.0;
 };
 
 int run_capture(const CaptureArgs& a) {

@@ -171,14 +171,14 @@ inline std::vector<PoseSample> pose_samples(const Model<double>& model, const st
 /// The capture workflow's first step: the still poses of a recording (the handle moved
 /// around and held still now and then). A still pose is a run of at least `window`
 /// consecutive frames in which every pot stays within `tolerance` counts of the run's
-/// first reading; it becomes one pose, the mean of the run (averaging as the thesis's 20
+/// mean so far; it becomes one pose, the mean of the run (averaging as the thesis's 20
 /// samples per pose, D.3). `first_line` numbers frame 0 in messages. Frames whose pots
 /// are not all ok end a run.
 inline std::vector<PoseSample> still_poses(const Model<double>& model, const std::vector<device::Frame>& frames,
                                            int window, double tolerance, int first_line = 2) {
   std::vector<PoseSample> out;
   std::size_t begin = 0;
-  PoseSample sum, first;
+  PoseSample sum;
   const auto close_run = [&](std::size_t end) {
     const std::size_t n = end - begin;
     if (n >= std::size_t(window)) {
@@ -199,12 +199,13 @@ inline std::vector<PoseSample> still_poses(const Model<double>& model, const std
       continue;
     }
     bool still = in_run;
+    const double n = double(k - begin);
     for (int i = 0; i < 3 && still; ++i)
-      for (int j = 0; j < 3 && still; ++j) still = std::abs(p.counts[i][j] - first.counts[i][j]) <= tolerance;
+      for (int j = 0; j < 3 && still; ++j) still = std::abs(p.counts[i][j] - sum.counts[i][j] / n) <= tolerance;
     if (!still) {
       if (in_run) close_run(k);
       begin = k;
-      first = sum = p;
+      sum = p;
       in_run = true;
       continue;
     }
@@ -229,10 +230,11 @@ inline std::vector<PoseSample> spread_poses(const std::vector<PoseSample>& poses
   std::vector<double> nearest(poses.size(), std::numeric_limits<double>::infinity());
   std::size_t next = 0;
   while (int(chosen.size()) < max_poses) {
-    chosen.push_back(poses[next]);
+    const std::size_t current = next;
+    chosen.push_back(poses[current]);
     double best = -1;
     for (std::size_t k = 0; k < poses.size(); ++k) {
-      nearest[k] = std::min(nearest[k], distance(poses[k], poses[next]));
+      nearest[k] = std::min(nearest[k], distance(poses[k], poses[current]));
       if (nearest[k] > best) {
         best = nearest[k];
         next = k;
