@@ -89,7 +89,13 @@ def test_calibrate_fixture_objective():
         log = simulate(tmp, "f.csv", ["--fixture"], model="rsi-thesis-original.yaml")
         rc, err, _, summary = calibrate(tmp, log, "original", ["--fixture"])
         check(rc == 0, f"rc {rc}: {err}")
-        check(json.load(open(summary))["converged"], "converged")
+        s1 = json.load(open(summary))
+        check(s1["converged"], "converged")
+        # Joint-level regression first (5.3.1): the pots start nearer, the cost starts lower.
+        rc, err, _, summary2 = calibrate(tmp, log, "original", ["--fixture", "--joint-level"])
+        check(rc == 0, f"--joint-level rc {rc}: {err}")
+        s2 = json.load(open(summary2))
+        check(s2["converged"] and s2["cost"]["initial"] < s1["cost"]["initial"], "joint-level start")
 
 
 def test_calibrate_free_fix_thesis_runs():
