@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <ceres/jet.h>
+#include <Eigen/Geometry>
 
 #include <cmath>
 #include <iostream>
@@ -205,6 +206,35 @@ TEST(CalibrationRecovery, HeldOutPosesCloseTheLoops) {
     EXPECT_LT(after[k].std, 0.5 * rec.floor[k].std) << k;
     EXPECT_GT(nominal[k].std, 5 * after[k].std) << k;
   }
+  // Gauge-free: the calibrated model puts every branch end where the true one does, up to
+  // one rigid motion of the base (the undetermined directions), for counts it never saw.
+  const Data<double> dt(rec.truth), de(rec.result.model);
+  Eigen::Matrix3Xd pt(3, 3 * held_out.size()), pe(3, 3 * held_out.size());
+  for (std::size_t n = 0; n < held_out.size(); ++n) {
+    const auto a = branch_ends(rec.truth, dt, held_out[n].counts), b = branch_ends(rec.result.model, de, held_out[n].counts);
+    for (int i = 0; i < 3; ++i) {
+      pt.col(Eigen::Index(3 * n) + i) = a[i];
+      pe.col(Eigen::Index(3 * n) + i) = b[i];
+    }
+  }
+  const Eigen::Matrix4d T = Eigen::umeyama(pe, pt, false);
+  const Eigen::Matrix3Xd aligned = (T.topLeftCorner<3, 3>() * pe).colwise() + T.topRightCorner<3, 1>();
+  const double rms = std::sqrt((aligned - pt).colwise().squaredNorm().mean());
+  const double rms_nominal = [&] {
+    const Model<double> nominal = rsi_nominal_model();
+    const Data<double> dn(nominal);
+    Eigen::Matrix3Xd pn(3, pt.cols());
+    for (std::size_t n = 0; n < held_out.size(); ++n) {
+      const auto c = branch_ends(nominal, dn, held_out[n].counts);
+      for (int i = 0; i < 3; ++i) pn.col(Eigen::Index(3 * n) + i) = c[i];
+    }
+    const Eigen::Matrix4d Tn = Eigen::umeyama(pn, pt, false);
+    return std::sqrt((((Tn.topLeftCorner<3, 3>() * pn).colwise() + Tn.topRightCorner<3, 1>()) - pt).colwise().squaredNorm().mean());
+  }();
+  std::cout << "branch ends vs truth after one rigid alignment (rms): calibrated " << rms << ", nominal "
+            << rms_nominal << "\n";
+  EXPECT_LT(rms, 1.5 * rec.floor[0].std) << rms;
+  EXPECT_GT(rms_nominal, 8 * rms) << rms_nominal;
 }
 
 // Honest standard errors: over repeated simulations with fresh noise about 95% of the
