@@ -14,7 +14,6 @@
 
 namespace parakin::cli {
 
-constexpr int exit_unanswered = 1;
 constexpr int exit_bad = 2;
 
 /// Bad arguments, unknown model, unreadable input file: one line on stderr, exit 2.
@@ -45,5 +44,8 @@ using Subcommands = std::vector<Subcommand>;
 
 /// fdp, ik, model (kinematics.cpp).
 void add_kinematics_commands(CLI::App& app, Subcommands& out);
+
+/// calibrate, simulate, capture (calibrate.cpp); only where Ceres is installed.
+void add_calibration_commands(CLI::App& app, Subcommands& out);
 
 }  // namespace parakin::cli

@@ -16,3 +16,10 @@ if(TARGET parakin_hcd)
   add_executable(hcd_timing hcd_timing.cpp)
   target_link_libraries(hcd_timing PRIVATE parakin_hcd parakin_warnings)
 endif()
+
+# bench_calibration: parakin::calibration (Ceres), complete model on 100 poses.
+if(TARGET parakin::calibration AND TARGET parakin::io)
+  add_executable(bench_calibration bench_calibration.cpp)
+  target_link_libraries(bench_calibration PRIVATE parakin::calibration parakin::io parakin_warnings benchmark::benchmark)
+  target_compile_definitions(bench_calibration PRIVATE PARAKIN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+endif()

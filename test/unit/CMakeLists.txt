@@ -43,3 +43,9 @@ if(TARGET hcd)
                                                   HCDCTL_BINARY="$<TARGET_FILE:hcdctl>")
   add_dependencies(test_hcd_e2e hcd hcdctl)
 endif()
+
+# Kinematic calibration (Ceres): only where parakin::calibration is built.
+if(TARGET parakin::calibration AND TARGET parakin::io)
+  parakin_add_test(test_calibration LIBS parakin::calibration parakin::io Ceres::ceres)
+  target_compile_definitions(test_calibration PRIVATE PARAKIN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+endif()
