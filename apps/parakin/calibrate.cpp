@@ -161,7 +161,7 @@ int run_calibrate(const CalibrateArgs& a) {
     throw UsageError(std::string("calibrate: ") + e.what());
   }
   if (!r.converged) std::cerr << "parakin: calibrate: did not converge: " << one_line(r.message) << "\n";
-  return r.converged ? 0 : exit_unanswered;
+  return r.converged ? 0 : exit_incomplete;
 }
 
 // --- simulate -------------------------------------------------------------------------
@@ -318,7 +318,7 @@ int run_capture(const CaptureArgs& a) {
     }
   }
   std::cout << verdict.dump() << "\n";
-  return good ? 0 : exit_unanswered;
+  return good ? 0 : exit_incomplete;
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 
 namespace parakin::cli {
 
+constexpr int exit_incomplete = 1;  ///< ran, but the answer is not usable (calibration did not converge, ...)
 constexpr int exit_bad = 2;
 
 /// Bad arguments, unknown model, unreadable input file: one line on stderr, exit 2.
