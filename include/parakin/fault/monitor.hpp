@@ -1,0 +1,629 @@
+#pragma once
+/// Sensor fault detection, isolation and fault-tolerant pose for three-branch manipulators
+/// with nine sensed main-arm joints (thesis chapter 6, made statistical; docs/fault-monitor.md).
+///
+/// Each cycle, Monitor::update:
+///  1. hardware checks per channel (checks.hpp);
+///  2. the parity test of the readings not set aside (parity.hpp): chi-square with 3 degrees
+///     of freedom for nine readings, threshold from the per-sample false-alarm probability,
+///     plus a CUSUM of the statistic for small persistent faults;
+///  3. on an alarm, isolation: for each reading, the closed-form eight-reading solutions
+///     without it (fdp, every assembly mode, closest points for near misses) and the parity
+///     of the other eight there (the generalised likelihood ratio with that reading free);
+///     a reading is isolated when it alone explains the inconsistency. Ambiguities get a
+///     named status, never a guess;
+///  4. the pose: maximum-likelihood from all readings when they agree (Gauss-Newton on the
+///     constraint manifold from the 3-3-3 closed form), else closed form from the remaining
+///     readings with the assembly mode chosen by continuity, polished the same way; with
+///     its covariance (the Cramer-Rao bound of the readings used).
+/// An isolated reading is latched (after `confirm_samples` agreeing cycles, hardware
+/// findings at once) until clear().
+///
+/// Real-time safe after construction: update() does not allocate, throw or loop unboundedly
+/// (at most 9 + 9 closed-form solves per cycle). The constructor copies the model (allocates).
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "parakin/device/frame.hpp"
+#include "parakin/fault/checks.hpp"
+#include "parakin/fault/chi_square.hpp"
+#include "parakin/fault/parity.hpp"
+#include "parakin/kinematics/fdp.hpp"
+
+namespace parakin::fault {
+
+struct MonitorOptions {
+  /// Standard deviation of one reading of each potentiometer (joint index order), counts.
+  std::array<double, joint_count> noise_counts{{0.7, 0.7, 0.7, 0.7, 0.7, 0.7, 0.7, 0.7, 0.7}};
+  bool quantised = true;       ///< readings are whole counts: adds 1/12 count^2 of variance
+  double false_alarm = 1e-7;   ///< per-sample false-alarm probability of each test
+  /// Probability that the true single-fault explanation fails its eight-reading test.
+  double isolation_miss = 1e-3;
+  /// Model error: standard deviation of each platform edge closure, model length unit.
+  double edge_sigma = 0;
+  bool sequential = true;        ///< CUSUM of the parity statistic for small faults
+  double cusum_allowance = 9;    ///< subtracted from each statistic (chi-square(3) mean is 3)
+  int confirm_samples = 3;       ///< agreeing isolations before a consistency finding latches
+  /// Bias (counts) for which the geometric sensitivity of each reading is judged: a reading
+  /// is flagged insensitive where a bias this large could be missed or confused.
+  double insensitive_bias_counts = 20;
+  int ml_iterations = 2;         ///< Gauss-Newton steps of the maximum-likelihood polish
+  ChannelCheckOptions checks;
+  /// Start-up choice among assembly modes with no tracked pose: the mode nearest `rest`
+  /// when it is nearer than `rest_ratio` times the next one; otherwise the pose is unknown.
+  bool has_rest = false;
+  Pose<double> rest;
+  double rest_ratio = 0.5;
+};
+
+enum class Mode : std::uint8_t {
+  nominal,   ///< all nine readings agree; maximum-likelihood pose
+  degraded,  ///< a reading is set aside (or a fault is being accumulated); pose from the rest
+  lost,      ///< no trustworthy pose
+};
+
+enum class Status : std::uint8_t {
+  consistent,                 ///< the readings used agree
+  fault_detected,             ///< inconsistent, not yet attributed (sequential evidence building)
+  fault_isolated,             ///< one reading (or a latched set) explains it; pose from the others
+  geometrically_insensitive,  ///< several single readings explain it equally (e.g. joints 1, 2 at rest)
+  two_faults_one_branch,      ///< two readings of one branch are bad (suspect branch known)
+  two_branches,               ///< no single reading explains it: faults on two branches at once
+  too_many_faults,            ///< too few good readings remain for a pose
+  unknown_pose,               ///< readings usable but the assembly mode cannot be chosen
+};
+
+inline const char* to_string(Mode m) {
+  switch (m) {
+    case Mode::nominal: return "nominal";
+    case Mode::degraded: return "degraded";
+    case Mode::lost: return "lost";
+  }
+  return "?";
+}
+
+inline const char* to_string(Status s) {
+  switch (s) {
+    case Status::consistent: return "consistent";
+    case Status::fault_detected: return "fault_detected";
+    case Status::fault_isolated: return "fault_isolated";
+    case Status::geometrically_insensitive: return "geometrically_insensitive";
+    case Status::two_faults_one_branch: return "two_faults_one_branch";
+    case Status::two_branches: return "two_branches";
+    case Status::too_many_faults: return "too_many_faults";
+    case Status::unknown_pose: return "unknown_pose";
+  }
+  return "?";
+}
+
+/// What one cycle concluded. Fixed size.
+template <class Scalar>
+struct MonitorStatus {
+  Mode mode = Mode::lost;
+  Status status = Status::unknown_pose;
+  bool detected = false;     ///< this cycle's tests (parity or CUSUM) reject the readings in use
+  JointMask excluded = 0;    ///< readings set aside this cycle (latched or failed a hardware check)
+  JointMask latched = 0;     ///< readings latched as failed (until clear())
+  int isolated = -1;         ///< joint index of the reading isolated this cycle or latched last, -1 none
+  Reason reason = Reason::none;  ///< why `isolated` is set aside
+  int suspect_branch = -1;   ///< branch under suspicion (ambiguous cases), -1 none
+  JointMask insensitive = 0; ///< readings whose fault of insensitive_bias_counts geometry hides or confuses
+  bool pose_valid = false;
+  Pose<Scalar> T_0P;         ///< platform pose in F0 (model unit)
+  /// Covariance of (dt, dw): displacement of F_P's origin (model unit) and small rotation
+  /// (rad), both in F0. Valid with pose_valid and covariance_valid.
+  Matrix6<Scalar> covariance = Matrix6<Scalar>::Zero();
+  bool covariance_valid = false;
+  int assembly_modes = 0;    ///< assembly modes of the closed form used (1 for nine readings)
+  Scalar statistic{0};       ///< parity statistic of the readings used
+  int dof = 0;               ///< its degrees of freedom
+  Scalar threshold{0};       ///< its alarm threshold
+  Scalar cusum{0};           ///< CUSUM of the nine-reading statistic
+
+  /// sqrt(trace) of the position covariance (model unit).
+  Scalar position_sigma() const {
+    using std::sqrt;
+    return sqrt(covariance.template topLeftCorner<3, 3>().trace());
+  }
+};
+
+template <class Scalar>
+class Monitor {
+ public:
+  /// Builds the monitor for `model` (its sensors' gains and channels). Not real-time.
+  Monitor(const Model<Scalar>& model, const MonitorOptions& options)
+      : model_(model), data_(model), options_(options), checks_(options.checks) {
+    for (int k = 0; k < joint_count; ++k) {
+      const Sensor<Scalar>& s = model.branches[k / 3].sensors[k % 3];
+      channel_[k] = s.channel;
+      gain_[k] = std::abs(double(value_of(s.gain)));
+      const double sigma2 = square(options.noise_counts[k]) + (options.quantised ? 1.0 / 12.0 : 0.0);
+      variance_[k] = Scalar(sigma2 * gain_[k] * gain_[k]);
+    }
+    edge_variance_ = Scalar(square(options.edge_sigma));
+    for (int dof = 1; dof <= 3; ++dof) {
+      detect_[dof] = chi_square_threshold(options.false_alarm, dof);
+      explain_[dof] = chi_square_threshold(options.isolation_miss, dof);
+    }
+    // CUSUM of (T - allowance): the false-alarm exponent theta solves E exp(theta (T - a)) = 1
+    // for T ~ chi-square(3), (1 - 2 theta)^(-3/2) = exp(theta a); the run length to a false
+    // alarm is about exp(theta h).
+    double lo = 1e-6, hi = 0.5 - 1e-9;
+    for (int it = 0; it < 100; ++it) {
+      const double th = 0.5 * (lo + hi);
+      if (-1.5 * std::log(1 - 2 * th) - th * options.cusum_allowance < 0) lo = th; else hi = th;
+    }
+    cusum_threshold_ = -std::log(options.false_alarm) / lo;
+  }
+
+  /// One cycle from an A/D frame at time t (s). Real-time safe.
+  const MonitorStatus<Scalar>& update(const device::Frame& frame, double t) noexcept {
+    Joints<Scalar> z;
+    Sensed have;
+    device::joints_from_frame(model_, frame, z, have);
+    const ChannelVerdicts v = checks_.check(frame, channel_, t);
+    return run(z, v);
+  }
+
+  /// One cycle from joint readings (rad or model unit) and their validity; no hardware
+  /// checks beyond validity. Real-time safe.
+  const MonitorStatus<Scalar>& update(const Joints<Scalar>& z, const Sensed& have) noexcept {
+    ChannelVerdicts v;
+    for (int k = 0; k < joint_count; ++k)
+      if (!have[k / 3][k % 3] || !std::isfinite(double(value_of(z[k / 3][k % 3])))) {
+        v.reason[k] = Reason::missing;
+        v.failed = JointMask(v.failed | bit(k));
+      }
+    return run(z, v);
+  }
+
+  /// Unlatches every reading and resets the sequential test (operator or recalibration).
+  void clear() noexcept {
+    latched_ = 0;
+    latch_reason_ = {};
+    pending_ = -1;
+    pending_count_ = 0;
+    reset_cusum();
+    end_episode();
+    missing_run_ = {};
+  }
+
+  /// Forgets the tracked pose as well (a restart).
+  void reset() noexcept {
+    clear();
+    tracked_ = false;
+    checks_.reset();
+  }
+
+  const MonitorStatus<Scalar>& status() const noexcept { return status_; }
+  const Model<Scalar>& model() const noexcept { return model_; }
+  const Data<Scalar>& data() const noexcept { return data_; }
+  /// Variance of each reading used by the tests (rad^2 or unit^2).
+  const Vector9<Scalar>& variance() const noexcept { return variance_; }
+  /// A/D channel of joint index k.
+  int channel(int k) const noexcept { return channel_[k]; }
+  double detection_threshold(int dof) const noexcept { return detect_[dof]; }
+  double cusum_threshold() const noexcept { return cusum_threshold_; }
+
+ private:
+  /// One candidate solution with a set of readings set aside.
+  struct Candidate {
+    bool valid = false;
+    Joints<Scalar> q;        ///< linearisation point (closed-form assembly)
+    Closure<Scalar> closure;
+    Parity<Scalar> parity;
+    int modes = 0;           ///< assembly modes of the closed form
+    bool ambiguous = false;  ///< several modes and no way to choose
+  };
+
+  const MonitorStatus<Scalar>& run(const Joints<Scalar>& z, const ChannelVerdicts& v) noexcept {
+    MonitorStatus<Scalar> s;
+    s.cusum = Scalar(cusum_);
+    // Hardware findings: latched at once, except missing readings, which latch only when
+    // missing for confirm_samples cycles in a row (intermittent dropouts are set aside per cycle).
+    JointMask excluded = latched_;
+    for (int k = 0; k < joint_count; ++k) {
+      missing_run_[k] = v.reason[k] == Reason::missing ? missing_run_[k] + 1 : 0;
+      if (v.reason[k] == Reason::none || has(latched_, k)) continue;
+      excluded = JointMask(excluded | bit(k));
+      if (v.reason[k] != Reason::missing || missing_run_[k] >= std::max(1, options_.confirm_samples))
+        latch(k, v.reason[k]);
+      s.isolated = k;
+      s.reason = v.reason[k];
+    }
+    s.excluded = excluded;
+    if (s.isolated < 0) last_isolated(s);
+
+    if (count(excluded) > 2) {
+      s.status = Status::too_many_faults;
+      finish(s);
+      return status_;
+    }
+    Candidate c;
+    solve(z, excluded, c, true);
+    if (!c.valid) {
+      s.status = c.ambiguous ? Status::unknown_pose : Status::too_many_faults;
+      finish(s);
+      return status_;
+    }
+    s.statistic = c.parity.statistic;
+    s.dof = c.parity.dof;
+    s.threshold = Scalar(detect_[c.parity.dof]);
+    s.assembly_modes = c.modes;
+    const double T = double(value_of(c.parity.statistic));
+    bool cusum_alarm = false;
+    if (excluded == 0) {
+      s.insensitive = insensitive(c);
+      if (options_.sequential) cusum_alarm = update_cusum(c.parity);
+      s.cusum = Scalar(cusum_);
+    }
+    s.detected = T > detect_[c.parity.dof] || cusum_alarm;
+    if (!s.detected) {
+      s.status = excluded == 0 ? Status::consistent : excluded_status(excluded);
+      s.mode = excluded == 0 ? Mode::nominal : Mode::degraded;
+      pending_count_ = 0;
+      end_episode();
+      pose_from(z, excluded, c, s);
+      finish(s);
+      return status_;
+    }
+    isolate(z, excluded, T > detect_[c.parity.dof], s, c);
+    finish(s);
+    return status_;
+  }
+
+  Status excluded_status(JointMask excluded) const {
+    int b = -1;
+    for (int k = 0; k < joint_count; ++k)
+      if (has(excluded, k)) {
+        if (b >= 0 && b == k / 3) return Status::two_faults_one_branch;
+        b = k / 3;
+      }
+    return Status::fault_isolated;
+  }
+
+  void last_isolated(MonitorStatus<Scalar>& s) const {
+    for (int k = 0; k < joint_count; ++k)
+      if (has(latched_, k)) {
+        s.isolated = k;
+        s.reason = latch_reason_[k];
+      }
+  }
+
+  void latch(int k, Reason r) {
+    if (has(latched_, k)) return;
+    latched_ = JointMask(latched_ | bit(k));
+    latch_reason_[k] = r;
+    reset_cusum();
+    end_episode();
+  }
+
+  void end_episode() {
+    episode_ = {};
+    episode_length_ = 0;
+  }
+
+  void reset_cusum() {
+    cusum_ = 0;
+    run_numerator_.setZero();
+    run_information_.setZero();
+  }
+
+  /// CUSUM of the statistic and the per-reading sums of the w-test terms over the current
+  /// run (the GLR of a constant bias on reading k over the run is numerator^2 / information).
+  bool update_cusum(const Parity<Scalar>& p) {
+    cusum_ = std::max(0.0, cusum_ + double(value_of(p.statistic)) - options_.cusum_allowance);
+    if (cusum_ == 0) {
+      run_numerator_.setZero();
+      run_information_.setZero();
+      return false;
+    }
+    for (int k = 0; k < joint_count; ++k) {
+      run_numerator_[k] += double(value_of(p.w_numerator[k]));
+      run_information_[k] += double(value_of(p.w_information[k]));
+    }
+    return cusum_ > cusum_threshold_;
+  }
+
+  /// Miss tolerance of the closed forms: ten standard deviations of an edge closure.
+  Scalar miss_tolerance(const Closure<Scalar>& c) const {
+    double worst = 0;
+    for (int e = 0; e < 3; ++e) {
+      double var = double(value_of(edge_variance_));
+      for (int k = 0; k < joint_count; ++k) var += double(value_of(variance_[k] * square(c.J_e_q(e, k))));
+      worst = std::max(worst, var);
+    }
+    return Scalar(10 * std::sqrt(worst));
+  }
+
+  /// The closed-form assembly with the readings `free` set aside: for none, the nine
+  /// readings themselves (3-3-3); else every mode of fdp, then the one chosen by continuity
+  /// (`choose`) or the most consistent (for isolation). Parity evaluated there.
+  void solve(const Joints<Scalar>& z, JointMask free, Candidate& out, bool choose) {
+    out = Candidate{};
+    if (free == 0) {
+      out.q = z;
+      evaluate_closure(model_, data_, z, out.closure);
+      parity(out.closure, zero_, variance_, edge_variance_, 0, out.parity);
+      out.modes = 1;
+      out.valid = out.parity.valid;
+      return;
+    }
+    Sensed sensed = all_sensed();
+    for (int k = 0; k < joint_count; ++k) sensed[k / 3][k % 3] = !has(free, k);
+    if (sensing_case(sensed) == SensingCase::invalid) return;
+    if (!nominal_valid_) {
+      evaluate_closure(model_, data_, z, nominal_closure_);
+      nominal_valid_ = true;
+    }
+    FdpOptions<Scalar> fo;
+    fo.miss_tolerance = miss_tolerance(nominal_closure_);
+    fdp(model_, data_, z, sensed, fdp_, fo);
+    out.modes = int(fdp_.solutions.size());
+    int best = -1;
+    double best_key = 0;
+    std::array<double, 16> distance{};
+    for (int m = 0; m < out.modes; ++m) {
+      const auto& sol = fdp_.solutions[m];
+      if (choose) {
+        distance[m] = tracked_ ? max_distance(sol.points, tracked_points_) : rest_distance(sol.points);
+        if (best < 0 || distance[m] < best_key) {
+          best = m;
+          best_key = distance[m];
+        }
+      } else {
+        Closure<Scalar> c;
+        Parity<Scalar> p;
+        evaluate_closure(model_, data_, sol.joints, c);
+        parity(c, zero_, variance_, edge_variance_, free, p);
+        if (!p.valid) continue;
+        const double T = double(value_of(p.statistic));
+        if (best < 0 || T < best_key) {
+          best = m;
+          best_key = T;
+          out.closure = c;
+          out.parity = p;
+        }
+      }
+    }
+    if (best < 0) return;
+    if (choose && !tracked_ && out.modes > 1) {
+      // Start-up: the rest pose must single out one mode.
+      double second = std::numeric_limits<double>::infinity();
+      for (int m = 0; m < out.modes; ++m)
+        if (m != best) second = std::min(second, distance[m]);
+      if (!options_.has_rest || !(best_key < options_.rest_ratio * second)) {
+        out.ambiguous = true;
+        return;
+      }
+    }
+    out.q = fdp_.solutions[best].joints;
+    if (choose) {
+      evaluate_closure(model_, data_, out.q, out.closure);
+      parity(out.closure, zero_, variance_, edge_variance_, free, out.parity);
+    }
+    out.valid = out.parity.valid;
+  }
+
+  static double max_distance(const std::array<Vector3<Scalar>, 3>& a, const std::array<Vector3<Scalar>, 3>& b) {
+    double d = 0;
+    for (int i = 0; i < 3; ++i) d = std::max(d, double(value_of((a[i] - b[i]).norm())));
+    return d;
+  }
+  double rest_distance(const std::array<Vector3<Scalar>, 3>& p) const {
+    if (!options_.has_rest) return 0;
+    std::array<Vector3<Scalar>, 3> r;
+    for (int i = 0; i < 3; ++i)
+      r[i] = (options_.rest.template cast<Scalar>() * model_.branches[i].attachment_P);
+    return max_distance(p, r);
+  }
+
+  /// Maximum-likelihood pose from candidate c (Gauss-Newton on the constraint manifold,
+  /// readings `free` solved as unknowns) with its covariance; updates the tracked pose.
+  void pose_from(const Joints<Scalar>& z, JointMask free, const Candidate& c, MonitorStatus<Scalar>& s) {
+    Vector9<Scalar> q = stack(c.q) + c.parity.step;
+    const Vector9<Scalar> zs = stack(z);
+    const Closure<Scalar>* lin = &c.closure;
+    for (int it = 1; it < options_.ml_iterations; ++it) {
+      evaluate_closure(model_, data_, unstack(q), work_closure_);
+      Vector9<Scalar> offset = zs - q;
+      for (int k = 0; k < joint_count; ++k)
+        if (has(free, k)) offset[k] = Scalar(0);
+      parity(work_closure_, offset, variance_, edge_variance_, free, work_parity_);
+      if (!work_parity_.valid) break;
+      q += work_parity_.step;
+      lin = &work_closure_;
+    }
+    const Joints<Scalar> qj = unstack(q);
+    std::array<Vector3<Scalar>, 3> p;
+    for (int i = 0; i < 3; ++i) p[i] = branch_end(model_, data_, i, qj[i]);
+    s.T_0P = platform_from_points(data_, p);
+    s.pose_valid = true;
+    s.covariance_valid = pose_covariance(*lin, s.T_0P.p, variance_, free, s.covariance);
+    tracked_ = true;
+    tracked_points_ = p;
+  }
+
+  /// Readings whose bias of insensitive_bias_counts the geometry hides (detection power
+  /// below 99.9%) or confuses with another reading (its eight-reading test would pass
+  /// for the wrong reading more than 1% of the time).
+  JointMask insensitive(const Candidate& c) const {
+    const Eigen::Matrix<Scalar, 9, 9> I = c.closure.J_e_q.transpose() * c.parity.M * c.closure.J_e_q;
+    const double detect_margin = square(std::sqrt(detect_[3]) + 3.09);
+    const double separate_margin = square(std::sqrt(explain_[2]) + 2.33);
+    JointMask out = 0;
+    for (int k = 0; k < joint_count; ++k) {
+      const double ck = double(value_of(I(k, k)));
+      const double lambda = square(options_.insensitive_bias_counts * gain_[k]) * ck;
+      bool bad = !(lambda >= detect_margin);
+      for (int l = 0; l < joint_count && !bad; ++l) {
+        if (l == k) continue;
+        const double cl = double(value_of(I(l, l)));
+        const double rho2 = cl > 0 ? square(double(value_of(I(k, l)))) / (ck * cl) : 0.0;
+        bad = !(lambda * (1 - rho2) >= separate_margin);
+      }
+      if (bad) out = JointMask(out | bit(k));
+    }
+    return out;
+  }
+
+  /// Isolation after an alarm with the readings `base` already set aside.
+  void isolate(const Joints<Scalar>& z, JointMask base, bool sample_alarm, MonitorStatus<Scalar>& s,
+               const Candidate& current) {
+    s.mode = Mode::degraded;
+    if (!sample_alarm) {
+      // Sequential alarm: the accumulated w-tests of the run; isolate a reading whose GLR
+      // beats every other by the single-test margin.
+      int best = -1;
+      double g1 = 0, g2 = 0;
+      for (int k = 0; k < joint_count; ++k) {
+        if (has(base, k) || !(run_information_[k] > 0)) continue;
+        const double g = square(run_numerator_[k]) / run_information_[k];
+        if (g > g1) {
+          g2 = g1;
+          g1 = g;
+          best = k;
+        } else if (g > g2) {
+          g2 = g;
+        }
+      }
+      if (best >= 0 && g1 - g2 > detect_[1]) {
+        latch(best, Reason::sequential);
+        s.isolated = best;
+        s.reason = Reason::sequential;
+        settle(z, JointMask(base | bit(best)), s);
+        return;
+      }
+    }
+    // The nine (or fewer) exclusions, each judged by its parity with that reading free;
+    // the statistics are summed over the alarm episode, a sequential likelihood-ratio test
+    // between the single-fault hypotheses (a fault of any time profile on reading k).
+    JointMask explains = 0;
+    const double cap = 1e3;
+    for (int k = 0; k < joint_count; ++k) {
+      if (has(base, k)) continue;
+      solve(z, JointMask(base | bit(k)), work_, false);
+      const double T = work_.valid ? std::min(cap, double(value_of(work_.parity.statistic))) : cap;
+      episode_[k] += T;
+      if (work_.valid && T < explain_[work_.parity.dof]) explains = JointMask(explains | bit(k));
+    }
+    ++episode_length_;
+    const int n = count(explains);
+    if (n >= 1) {
+      int best = -1;
+      for (int k = 0; k < joint_count; ++k)
+        if (has(explains, k) && (best < 0 || episode_[k] < episode_[best])) best = k;
+      double margin = std::numeric_limits<double>::infinity();
+      for (int l = 0; l < joint_count; ++l)
+        if (l != best && !has(base, l)) margin = std::min(margin, episode_[l] - episode_[best]);
+      if (margin > detect_[1]) {
+        pending_count_ = pending_ == best ? pending_count_ + 1 : 1;
+        pending_ = best;
+        if (pending_count_ >= std::max(1, options_.confirm_samples) && episode_length_ >= options_.confirm_samples)
+          latch(best, Reason::consistency);
+        s.isolated = best;
+        s.reason = Reason::consistency;
+        settle(z, JointMask(base | bit(best)), s);
+        return;
+      }
+    }
+    pending_count_ = 0;
+    if (!sample_alarm) {
+      // Only the cumulative test has fired: evidence still building.
+      s.status = Status::fault_detected;
+      pose_from(z, base, current, s);
+      return;
+    }
+    if (n >= 1) {
+      s.status = Status::geometrically_insensitive;
+      s.suspect_branch = common_branch(explains);
+      // The readings that explain it all set aside, if that still leaves a pose.
+      if (count(JointMask(base | explains)) <= 2) settle(z, JointMask(base | explains), s, false);
+      return;
+    }
+    // No single reading: two on one branch?
+    JointMask pairs = 0;
+    for (int k = 0; k < joint_count; ++k)
+      for (int l = k + 1; l < joint_count; ++l) {
+        if (k / 3 != l / 3 || has(base, k) || has(base, l) || count(JointMask(base | bit(k) | bit(l))) > 2) continue;
+        solve(z, JointMask(base | bit(k) | bit(l)), work_, false);
+        if (work_.valid && double(value_of(work_.parity.statistic)) < explain_[work_.parity.dof])
+          pairs = JointMask(pairs | bit(k) | bit(l));
+      }
+    const int b = common_branch(pairs);
+    s.status = pairs != 0 && b >= 0 ? Status::two_faults_one_branch : Status::two_branches;
+    s.suspect_branch = b;
+    s.mode = Mode::lost;
+  }
+
+  static int common_branch(JointMask m) {
+    int b = -1;
+    for (int k = 0; k < joint_count; ++k)
+      if (has(m, k)) {
+        if (b >= 0 && b != k / 3) return -1;
+        b = k / 3;
+      }
+    return b;
+  }
+
+  /// The pose with `free` set aside (continuity choice), and the status that goes with it.
+  void settle(const Joints<Scalar>& z, JointMask free, MonitorStatus<Scalar>& s, bool set_status = true) {
+    s.excluded = free;
+    solve(z, free, work_, true);
+    if (set_status) s.status = excluded_status(free);
+    if (!work_.valid) {
+      s.mode = Mode::lost;
+      if (work_.ambiguous && set_status) s.status = Status::unknown_pose;
+      return;
+    }
+    s.assembly_modes = work_.modes;
+    s.statistic = work_.parity.statistic;
+    s.dof = work_.parity.dof;
+    s.threshold = Scalar(detect_[work_.parity.dof]);
+    s.mode = Mode::degraded;
+    pose_from(z, free, work_, s);
+  }
+
+  void finish(MonitorStatus<Scalar>& s) {
+    s.latched = latched_;
+    if (s.mode == Mode::lost) s.pose_valid = false;
+    if (!s.pose_valid) s.covariance_valid = false;
+    status_ = s;
+    nominal_valid_ = false;
+  }
+
+  Model<Scalar> model_;
+  Data<Scalar> data_;
+  MonitorOptions options_;
+  ChannelChecks checks_;
+  std::array<int, joint_count> channel_{};
+  std::array<double, joint_count> gain_{};
+  Vector9<Scalar> variance_ = Vector9<Scalar>::Zero(), zero_ = Vector9<Scalar>::Zero();
+  Scalar edge_variance_{0};
+  std::array<double, 4> detect_{}, explain_{};
+  double cusum_threshold_ = 0;
+
+  JointMask latched_ = 0;
+  std::array<Reason, joint_count> latch_reason_{};
+  std::array<int, joint_count> missing_run_{};
+  int pending_ = -1, pending_count_ = 0;
+  std::array<double, joint_count> episode_{};  ///< sums of the eight-reading statistics over the alarm
+  int episode_length_ = 0;
+  double cusum_ = 0;
+  Vector9<double> run_numerator_ = Vector9<double>::Zero(), run_information_ = Vector9<double>::Zero();
+  bool tracked_ = false;
+  std::array<Vector3<Scalar>, 3> tracked_points_{};
+
+  MonitorStatus<Scalar> status_;
+  FdpResult<Scalar> fdp_;
+  Candidate work_;
+  Closure<Scalar> nominal_closure_, work_closure_;
+  Parity<Scalar> work_parity_;
+  bool nominal_valid_ = false;
+};
+
+}  // namespace parakin::fault
