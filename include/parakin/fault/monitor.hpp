@@ -52,6 +52,9 @@ struct MonitorOptions {
   /// is flagged insensitive where a bias this large could be missed or confused.
   double insensitive_bias_counts = 20;
   int ml_iterations = 2;         ///< Gauss-Newton steps of the maximum-likelihood polish
+  /// Largest sqrt(trace) of the position covariance (model unit) of a pose still reported;
+  /// beyond it (near a singularity of the readings in use) the mode is lost.
+  double max_position_sigma = 0.1;
   ChannelCheckOptions checks;
   /// Start-up choice among assembly modes with no tracked pose: the mode nearest `rest`
   /// when it is nearer than `rest_ratio` times the next one; otherwise the pose is unknown.
@@ -364,6 +367,11 @@ class Monitor {
     fo.miss_tolerance = miss_tolerance(nominal_closure_);
     fdp(model_, data_, z, sensed, fdp_, fo);
     out.modes = int(fdp_.solutions.size());
+    if (choose && fdp_.degenerate) {
+      // A locus coincides with another (thesis 6.3.1): the pose is not determined.
+      out.ambiguous = true;
+      return;
+    }
     int best = -1;
     double best_key = 0;
     std::array<double, 16> distance{};
@@ -444,6 +452,12 @@ class Monitor {
     s.T_0P = platform_from_points(data_, p);
     s.pose_valid = true;
     s.covariance_valid = pose_covariance(*lin, s.T_0P.p, variance_, free, s.covariance);
+    if (!s.covariance_valid || double(value_of(s.position_sigma())) > options_.max_position_sigma) {
+      // Nearly singular for these readings: no pose worth reporting.
+      s.pose_valid = false;
+      s.mode = Mode::lost;
+      return;
+    }
     tracked_ = true;
     tracked_points_ = p;
   }

@@ -1,0 +1,268 @@
+// Evaluation of the fault monitor on the simulated RSI hand controller (issue 4, section 4):
+// 1 kHz, 0.7-count noise, a smooth random trajectory over the workspace, faults of each kind
+// and size on each of the nine channels. Writes a Markdown table to stdout.
+//
+//   eval_monitor [--trials N] [--hours H] [--model-error S] [--seed K] [--check]
+//
+// --trials: trials per kind and channel (default 30); --hours: fault-free run for the
+// false-alarm count (default 1); --model-error S: the device is simulated from the nominal
+// model with every length perturbed by N(0, S) (in) and every angle by N(0, S / 4 in/rad),
+// and the monitor is given the nominal model with an edge-closure sigma of 3 S (a synthetic
+// stand-in for the Table 5.9 experiment). --check: exit 1 unless the quick targets hold
+// (used by ctest with small --trials and --hours).
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "parakin/fault/monitor.hpp"
+#include "parakin/model/builtin.hpp"
+#include "parakin/sim/device.hpp"
+
+using namespace parakin;
+
+namespace {
+
+struct Kind {
+  const char* label;
+  sim::FaultKind kind;
+  double size;
+  double after_s;  // how long the trial runs after the fault starts
+};
+
+struct Row {
+  int trials = 0, detected_10ms = 0, detected_50ms = 0, detected = 0, isolated_right = 0, isolated_wrong = 0;
+  int flagged = 0, unflagged = 0, unflagged_detected_10ms = 0, unflagged_isolated = 0, early_latch = 0;
+  double delay_sum = 0, isolation_delay_sum = 0;
+  long pose_samples = 0, pose_valid = 0, ft_samples = 0;
+  double ft_error2 = 0, ft_nees = 0;
+};
+
+Model<double> perturbed(const Model<double>& m, double sigma, std::uint64_t seed) {
+  Model<double> out = m;
+  sim::Random rng(seed);
+  const double s_angle = sigma / 4;
+  for (Branch<double>& b : out.branches) {
+    b.base.r_b += sigma * rng.normal();
+    b.base.z_b += sigma * rng.normal();
+    b.base.phi += s_angle * rng.normal();
+    b.base.alpha_b += s_angle * rng.normal();
+    for (Joint<double>& j : b.joints) {
+      j.a += sigma * rng.normal();
+      j.d += sigma * rng.normal();
+      j.alpha += s_angle * rng.normal();
+      j.theta += s_angle * rng.normal();
+    }
+    b.centre_3.z() += sigma * rng.normal();
+    for (Sensor<double>& s : b.sensors) s.offset += s_angle * rng.normal();
+  }
+  return out;
+}
+
+double nees3(const fault::MonitorStatus<double>& s, const Pose<double>& truth) {
+  const Eigen::Vector3d e = s.T_0P.p - truth.p;
+  const Eigen::Matrix3d P = s.covariance.topLeftCorner<3, 3>();
+  return e.dot(P.ldlt().solve(e));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int trials = 30;
+  double hours = 1, model_error = 0;
+  std::uint64_t seed = 1;
+  bool check = false;
+  for (int a = 1; a < argc; ++a) {
+    const std::string arg = argv[a];
+    const bool has_value = a + 1 < argc;
+    if (arg == "--trials" && has_value) trials = std::atoi(argv[++a]);
+    else if (arg == "--hours" && has_value) hours = std::atof(argv[++a]);
+    else if (arg == "--model-error" && has_value) model_error = std::atof(argv[++a]);
+    else if (arg == "--seed" && has_value) seed = std::strtoull(argv[++a], nullptr, 10);
+    else if (arg == "--check") check = true;
+    else {
+      std::fprintf(stderr, "eval_monitor: unknown argument %s\n", arg.c_str());
+      return 2;
+    }
+  }
+  const Model<double> nominal = rsi_nominal_model();
+  const Model<double> truth = model_error > 0 ? perturbed(nominal, model_error, seed + 77) : nominal;
+  const Data<double> truth_data(truth);
+  fault::MonitorOptions options;
+  options.has_rest = true;
+  options.rest = sim::rsi_rest_pose();
+  options.edge_sigma = 3 * model_error;
+  sim::SensorOptions sensor_options;  // 0.7 counts, quantised
+  const double rate = 1000, dt = 1 / rate;
+
+  // --- fault-free run: false alarms (events = rising edges), ML pose error and NEES ---
+  long samples = 0, alarm_events = 0, latch_events = 0, nees_n = 0, flagged_any = 0;
+  std::array<long, fault::joint_count> flagged{};
+  double nees_sum = 0, ml_error2 = 0, plain_error2 = 0, predicted2 = 0;
+  {
+    const long n = long(hours * 3600 * rate);
+    sim::Trajectory trajectory(sim::rsi_workspace(), seed);
+    sim::DeviceSimulator device(truth, trajectory, sensor_options, seed + 1);
+    fault::Monitor<double> monitor(nominal, options);
+    bool was_detected = false;
+    Data<double> data(nominal);
+    for (long i = 0; i < n; ++i) {
+      device::Frame f;
+      sim::Truth t;
+      device.sample(double(i) * dt, std::uint64_t(i), f, &t);
+      const auto& s = monitor.update(f, double(i) * dt);
+      ++samples;
+      if (s.detected && !was_detected) ++alarm_events;
+      was_detected = s.detected;
+      if (s.latched != 0) {
+        ++latch_events;
+        monitor.clear();
+      }
+      for (int k = 0; k < fault::joint_count; ++k) flagged[k] += fault::has(s.insensitive, k);
+      flagged_any += s.insensitive != 0;
+      if (s.pose_valid && s.covariance_valid && s.mode == fault::Mode::nominal) {
+        nees_sum += nees3(s, t.T_0P);
+        ++nees_n;
+        ml_error2 += (s.T_0P.p - t.T_0P.p).squaredNorm();
+        predicted2 += s.covariance.topLeftCorner<3, 3>().trace();
+        Joints<double> q;
+        Sensed have;
+        device::joints_from_frame(nominal, f, q, have);
+        std::array<Vector3<double>, 3> p;
+        for (int b = 0; b < 3; ++b) p[b] = branch_end(nominal, data, b, q[b]);
+        plain_error2 += (platform_from_points(data, p).p - t.T_0P.p).squaredNorm();
+      }
+    }
+  }
+  const double sim_hours = double(samples) / rate / 3600;
+
+  // --- faults ---
+  const std::vector<Kind> kinds = {
+      {"bias 5", sim::FaultKind::bias, 5, 0.5},     {"bias 10", sim::FaultKind::bias, 10, 0.5},
+      {"bias 20", sim::FaultKind::bias, 20, 0.5},   {"bias 50", sim::FaultKind::bias, 50, 0.5},
+      {"drift 20/s", sim::FaultKind::drift, 20, 2}, {"stuck", sim::FaultKind::stuck, 0, 2},
+      {"open", sim::FaultKind::open, 0, 0.5},       {"wiper", sim::FaultKind::wiper, 0, 0.5},
+  };
+  std::vector<Row> rows(kinds.size());
+  std::array<std::array<int, 2>, fault::joint_count> bias20_channel{};  // right, trials
+  sim::Random pick(seed + 5);
+  for (std::size_t ki = 0; ki < kinds.size(); ++ki) {
+    Row& r = rows[ki];
+    for (int k = 0; k < fault::joint_count; ++k) {
+      for (int trial = 0; trial < trials; ++trial) {
+        const std::uint64_t ts = seed * 1000003 + ki * 10007 + std::uint64_t(k) * 101 + std::uint64_t(trial);
+        sim::Trajectory trajectory(sim::rsi_workspace(), ts);
+        sim::DeviceSimulator device(truth, trajectory, sensor_options, ts + 1);
+        const double t_fault = 0.2 + 60 * pick.uniform();
+        const double t_start = t_fault - 0.2;
+        sim::Fault fault;
+        fault.channel = nominal.branches[k / 3].sensors[k % 3].channel;
+        fault.kind = kinds[ki].kind;
+        fault.size = kinds[ki].size;
+        fault.at_s = t_fault;
+        device.sensors().add_fault(fault);
+        fault::Monitor<double> monitor(nominal, options);
+        ++r.trials;
+        bool flag = false, detected = false, isolated = false;
+        const long n = long((t_fault - t_start + kinds[ki].after_s) * rate);
+        for (long i = 0; i < n; ++i) {
+          const double t = t_start + double(i) * dt;
+          device::Frame f;
+          sim::Truth truth_now;
+          device.sample(t, std::uint64_t(i), f, &truth_now);
+          const auto& s = monitor.update(f, t);
+          if (t < t_fault) {
+            flag = fault::has(s.insensitive, k);
+            if (s.latched != 0) ++r.early_latch;
+            if (s.latched != 0) monitor.clear();
+            continue;
+          }
+          const double since = t - t_fault;
+          ++r.pose_samples;
+          r.pose_valid += s.pose_valid;
+          if (!detected && (s.detected || s.excluded != 0)) {
+            detected = true;
+            r.delay_sum += since;
+            ++r.detected;
+            if (since < 0.0105) ++r.detected_10ms;
+            if (since < 0.0505) ++r.detected_50ms;
+            if (!flag && since < 0.0105) ++r.unflagged_detected_10ms;
+          }
+          if (!isolated && s.latched != 0) {
+            isolated = true;
+            if (s.latched == fault::bit(k)) {
+              ++r.isolated_right;
+              r.isolation_delay_sum += since;
+              if (!flag) ++r.unflagged_isolated;
+              if (kinds[ki].kind == sim::FaultKind::bias && kinds[ki].size == 20) ++bias20_channel[k][0];
+            } else {
+              ++r.isolated_wrong;
+            }
+          }
+          if (isolated && s.latched == fault::bit(k) && s.pose_valid && s.covariance_valid) {
+            ++r.ft_samples;
+            r.ft_error2 += (s.T_0P.p - truth_now.T_0P.p).squaredNorm();
+            r.ft_nees += nees3(s, truth_now.T_0P);
+          }
+        }
+        if (kinds[ki].kind == sim::FaultKind::bias && kinds[ki].size == 20) ++bias20_channel[k][1];
+        r.flagged += flag;
+        r.unflagged += !flag;
+      }
+    }
+  }
+
+  // --- report ---
+  std::printf("## Fault monitor evaluation (%s)\n\n", model_error > 0 ? "model error" : "true model");
+  std::printf("Simulated RSI hand controller, 1 kHz, 0.7-count noise (quantised), trajectory over the\n"
+              "workspace (+-1.5 in, +-0.6 rad about rest); %d trials per kind and channel (%d per kind);\n"
+              "false-alarm probability 1e-7 per sample per test.",
+              trials, trials * fault::joint_count);
+  if (model_error > 0)
+    std::printf(" Device simulated from a perturbed model (lengths N(0, %.3g in), angles N(0, %.3g rad));\n"
+                "monitor given the nominal model and an edge sigma of %.3g in.",
+                model_error, model_error / 4, 3 * model_error);
+  std::printf("\n\n");
+  std::printf("Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour), %ld latched isolations.\n",
+              sim_hours, alarm_events, double(alarm_events) / sim_hours, latch_events);
+  if (nees_n > 0)
+    std::printf("Nominal pose: RMS position error %.4f in (maximum likelihood) vs %.4f in (3-3-3 construction);\n"
+                "predicted (Cramer-Rao) %.4f in; mean NEES (position, 3 dof) %.3f.\n",
+                std::sqrt(ml_error2 / nees_n), std::sqrt(plain_error2 / nees_n), std::sqrt(predicted2 / nees_n),
+                nees_sum / nees_n);
+  std::printf("Samples flagged geometrically insensitive (20-count bias, per reading):");
+  for (int k = 0; k < fault::joint_count; ++k) std::printf(" %s%d %.1f%%", nominal.branches[k / 3].name.c_str(), k % 3 + 1, 100.0 * flagged[k] / samples);
+  std::printf("; any reading %.1f%%.\n\n", 100.0 * flagged_any / samples);
+
+  std::printf("| fault | trials | flagged at onset | detected <= 10 ms | <= 50 ms | ever | mean delay (ms) | "
+              "isolated right | wrong | right, unflagged | mean isolation delay (ms) | pose returned | "
+              "FT RMS error (in) | FT NEES |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  bool ok = alarm_events <= std::max(1.0, sim_hours) * 1.0 + 1;
+  for (std::size_t ki = 0; ki < kinds.size(); ++ki) {
+    const Row& r = rows[ki];
+    const auto pct = [](int a, int b) { return b > 0 ? 100.0 * a / b : 0.0; };
+    std::printf("| %s | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f | %.1f%% | %.1f%% | %.1f%% | %.1f | %.2f%% | %.4f | %.2f |\n",
+                kinds[ki].label, r.trials, pct(r.flagged, r.trials), pct(r.detected_10ms, r.trials),
+                pct(r.detected_50ms, r.trials), pct(r.detected, r.trials),
+                r.detected > 0 ? 1e3 * r.delay_sum / r.detected : 0.0, pct(r.isolated_right, r.trials),
+                pct(r.isolated_wrong, r.trials), pct(r.unflagged_isolated, r.unflagged),
+                r.isolated_right > 0 ? 1e3 * r.isolation_delay_sum / r.isolated_right : 0.0,
+                r.pose_samples > 0 ? 100.0 * double(r.pose_valid) / double(r.pose_samples) : 0.0,
+                r.ft_samples > 0 ? std::sqrt(r.ft_error2 / double(r.ft_samples)) : 0.0,
+                r.ft_samples > 0 ? r.ft_nees / double(r.ft_samples) : 0.0);
+    if (kinds[ki].size >= 20 && kinds[ki].kind == sim::FaultKind::bias)
+      ok = ok && r.detected_10ms == r.trials && r.isolated_wrong == 0;
+  }
+  std::printf("\nBias 20 counts, correct isolation by channel:");
+  for (int k = 0; k < fault::joint_count; ++k)
+    std::printf(" %s%d %d/%d", nominal.branches[k / 3].name.c_str(), k % 3 + 1, bias20_channel[k][0], bias20_channel[k][1]);
+  std::printf("\n");
+  if (check && !ok) {
+    std::fprintf(stderr, "eval_monitor: targets not met\n");
+    return 1;
+  }
+  return 0;
+}

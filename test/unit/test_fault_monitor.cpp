@@ -1,0 +1,251 @@
+// The fault monitor (fault/monitor.hpp, fault/checks.hpp): each hardware check, isolation
+// by the eight-reading solutions, the honest statuses (two faults on a branch, two branches,
+// the thesis's zero-orientation blind spot, 6.3.1), latch and clear, start-up, and no heap
+// allocation in a cycle.
+
+#define EIGEN_RUNTIME_NO_MALLOC
+#include "support/allocation_counter.hpp"
+
+#include <gtest/gtest.h>
+
+#include "parakin/fault/monitor.hpp"
+#include "parakin/model/builtin.hpp"
+#include "parakin/sim/device.hpp"
+
+namespace parakin::fault {
+namespace {
+
+constexpr double kDt = 1e-3;
+
+/// The RSI device held at a pose (or moving along a trajectory), with faults, 0.7 counts.
+struct Bench {
+  Model<double> model = rsi_nominal_model();
+  Data<double> data{model};
+  Pose<double> T_0P;
+  Joints<double> q;
+  sim::SensorSimulator sensors{model, sim::SensorOptions{}, 21};
+  MonitorOptions options;
+  std::uint64_t seq = 0;
+
+  explicit Bench(const Vector3<double>& rpy = {0.3, -0.25, 0.2}, const Vector3<double>& dp = {0.4, -0.3, 0.2}) {
+    T_0P = sim::rsi_workspace().at(dp, rpy);
+    EXPECT_TRUE(sim::joints_at_pose(model, data, T_0P, q));
+    options.has_rest = true;
+    options.rest = sim::rsi_rest_pose();
+    options.checks.frozen_samples = 0;  // a device held still
+  }
+  int channel(int k) const { return model.branches[k / 3].sensors[k % 3].channel; }
+  void fault(int k, sim::FaultKind kind, double size, double at_s = 0.05) {
+    sensors.add_fault({channel(k), kind, size, at_s});
+  }
+  device::Frame frame() {
+    device::Frame f;
+    sensors.sample(q, double(seq) * kDt, seq, f);
+    ++seq;
+    return f;
+  }
+  /// Runs `n` cycles; returns the last status.
+  MonitorStatus<double> run(Monitor<double>& m, int n) {
+    MonitorStatus<double> s;
+    for (int i = 0; i < n; ++i) {
+      const device::Frame f = frame();
+      s = m.update(f, double(f.seq) * kDt);
+    }
+    return s;
+  }
+};
+
+TEST(ChannelChecks, EachCheckNamesItsReason) {
+  Bench b;
+  std::array<int, joint_count> channel;
+  for (int k = 0; k < joint_count; ++k) channel[k] = b.channel(k);
+  ChannelCheckOptions o;
+  o.frozen_samples = 10;
+  ChannelChecks checks(o);
+  device::Frame f = b.frame();
+  for (int n = 0; n < 20; ++n) {
+    f = b.frame();
+    f.counts[channel[4]] = 2000;  // frozen while the others move with their noise
+    const ChannelVerdicts v = checks.check(f, channel, double(n) * kDt);
+    EXPECT_EQ(v.failed & ~bit(4), 0);
+    if (n >= 10) {
+      EXPECT_EQ(v.reason[4], Reason::frozen) << n;
+    }
+    if (n < 8) {
+      EXPECT_EQ(v.reason[4], Reason::none) << n;
+    }
+  }
+  f = b.frame();
+  f.counts[channel[0]] = 4095;                               // open supply: the rail
+  f.counts[channel[1]] += 60;                                // impossible in 1 ms
+  f.status[channel[2]] = device::ChannelStatus::missing;     // dropped
+  f.counts[channel[3]] = 900;                                // below the pot's span
+  const ChannelVerdicts v = checks.check(f, channel, 20 * kDt);
+  EXPECT_EQ(v.reason[0], Reason::out_of_span);
+  EXPECT_EQ(v.reason[1], Reason::jump);
+  EXPECT_EQ(v.reason[2], Reason::missing);
+  EXPECT_EQ(v.reason[3], Reason::out_of_span);
+  EXPECT_EQ(v.reason[5], Reason::none);
+}
+
+TEST(Monitor, NoFaultIsNominalAndConsistent) {
+  Bench b;
+  Monitor<double> m(b.model, b.options);
+  int alarms = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const device::Frame f = b.frame();
+    const auto& s = m.update(f, double(f.seq) * kDt);
+    alarms += s.detected;
+    ASSERT_EQ(s.mode, Mode::nominal);
+    ASSERT_EQ(s.status, Status::consistent);
+    ASSERT_TRUE(s.pose_valid && s.covariance_valid);
+    ASSERT_LT((s.T_0P.p - b.T_0P.p).norm(), 0.06);
+  }
+  EXPECT_EQ(alarms, 0);
+}
+
+// A bias below the jump limit on every reading in turn, at a tilted pose where the
+// readings are separable: isolated by consistency, latched, and the eight-reading pose
+// returned near the truth with a covariance that covers the error.
+TEST(Monitor, IsolatesABiasOnEachReadingByConsistency) {
+  for (int k = 0; k < joint_count; ++k) {
+    Bench b;
+    b.options.checks.max_counts_per_s = 1e9;  // no jump check: consistency alone
+    b.fault(k, sim::FaultKind::bias, 40);
+    Monitor<double> m(b.model, b.options);
+    const MonitorStatus<double> s = b.run(m, 300);
+    EXPECT_EQ(s.latched, bit(k)) << "reading " << k;
+    EXPECT_EQ(s.isolated, k);
+    EXPECT_EQ(s.reason, Reason::consistency);
+    EXPECT_EQ(s.status, Status::fault_isolated);
+    EXPECT_EQ(s.mode, Mode::degraded);
+    EXPECT_FALSE(s.detected);  // the other eight agree
+    ASSERT_TRUE(s.pose_valid && s.covariance_valid);
+    const Vector3<double> e = s.T_0P.p - b.T_0P.p;
+    EXPECT_LT(e.dot(s.covariance.topLeftCorner<3, 3>().ldlt().solve(e)), 25) << "reading " << k;
+  }
+}
+
+TEST(Monitor, HardwareFindingsLatchAtOnceAndClearUnlatches) {
+  Bench b;
+  b.fault(5, sim::FaultKind::open, 0);
+  Monitor<double> m(b.model, b.options);
+  MonitorStatus<double> s = b.run(m, 51);
+  EXPECT_EQ(s.latched, bit(5));
+  EXPECT_EQ(s.reason, Reason::out_of_span);
+  EXPECT_TRUE(s.pose_valid);
+  m.clear();
+  EXPECT_EQ(m.status().latched, bit(5));  // the last status is kept...
+  s = b.run(m, 1);
+  EXPECT_EQ(s.latched, bit(5));  // ...and a fault still present latches again
+  EXPECT_EQ(s.mode, Mode::degraded);
+}
+
+TEST(Monitor, OpenWiperAtMidScaleCaughtOnlyByConsistency) {
+  Bench b({0.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
+  b.T_0P = sim::rsi_workspace().at({0.5, 0.3, -0.4}, {0.35, 0.3, -0.3});
+  ASSERT_TRUE(sim::joints_at_pose(b.model, b.data, b.T_0P, b.q));
+  b.options.checks.max_counts_per_s = 1e9;
+  b.fault(2, sim::FaultKind::wiper, 0);  // floats to 2048: in span, no frozen value
+  Monitor<double> m(b.model, b.options);
+  const MonitorStatus<double> s = b.run(m, 200);
+  EXPECT_EQ(s.latched, bit(2));
+  EXPECT_TRUE(s.reason == Reason::consistency || s.reason == Reason::sequential);
+}
+
+// Thesis 6.3.1: at zero platform orientation the lines p_i p_j are parallel to joints 1 and
+// 2 of the third branch and a fault on either looks the same: a named status, the suspect
+// branch, and a pose from the readings that remain once both are set aside.
+TEST(Monitor, ZeroOrientationBlindSpotIsNamed) {
+  Bench b({0.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
+  b.options.checks.max_counts_per_s = 1e9;
+  b.fault(0, sim::FaultKind::bias, 30);
+  Monitor<double> m(b.model, b.options);
+  b.run(m, 50);
+  bool named = false;
+  for (int i = 0; i < 100; ++i) {
+    const MonitorStatus<double> s = b.run(m, 1);
+    ASSERT_EQ(s.latched, 0) << "a guess at " << i;
+    if (s.detected && s.status == Status::geometrically_insensitive) {
+      named = true;
+      EXPECT_EQ(s.suspect_branch, 0);
+      EXPECT_TRUE(has(s.insensitive, 0));
+      if (s.pose_valid) {  // only with a covariance that covers the error
+        EXPECT_EQ(s.excluded & bit(0), bit(0));
+        EXPECT_LT((s.T_0P.p - b.T_0P.p).norm(), 5 * s.position_sigma());
+      } else {
+        EXPECT_EQ(s.mode, Mode::lost);
+      }
+    }
+  }
+  EXPECT_TRUE(named);
+}
+
+TEST(Monitor, TwoFaultsOnOneBranchAndOnTwoBranches) {
+  {
+    Bench b;
+    b.options.checks.max_counts_per_s = 1e9;
+    b.fault(4, sim::FaultKind::bias, 60);
+    b.fault(5, sim::FaultKind::bias, -60);
+    Monitor<double> m(b.model, b.options);
+    const MonitorStatus<double> s = b.run(m, 60);
+    EXPECT_TRUE(s.detected);
+    EXPECT_EQ(s.status, Status::two_faults_one_branch);
+    EXPECT_EQ(s.suspect_branch, 1);
+    EXPECT_EQ(s.mode, Mode::lost);
+    EXPECT_FALSE(s.pose_valid);
+    EXPECT_EQ(s.latched, 0);
+  }
+  {
+    Bench b;
+    b.options.checks.max_counts_per_s = 1e9;
+    b.fault(2, sim::FaultKind::bias, 60);
+    b.fault(8, sim::FaultKind::bias, 60);
+    Monitor<double> m(b.model, b.options);
+    const MonitorStatus<double> s = b.run(m, 60);
+    EXPECT_TRUE(s.detected);
+    EXPECT_EQ(s.status, Status::two_branches);
+    EXPECT_EQ(s.mode, Mode::lost);
+    EXPECT_FALSE(s.pose_valid);
+  }
+}
+
+TEST(Monitor, StartUpWithAFaultUsesTheRestPoseOrSaysUnknown) {
+  Bench b({0.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
+  b.fault(1, sim::FaultKind::open, 0, 0.0);
+  Monitor<double> m(b.model, b.options);
+  MonitorStatus<double> s = b.run(m, 1);
+  EXPECT_EQ(s.latched, bit(1));
+  ASSERT_TRUE(s.pose_valid);  // near rest, the rest pose picks the mode
+  EXPECT_LT((s.T_0P.p - b.T_0P.p).norm(), 0.05);
+
+  b.options.has_rest = false;
+  Monitor<double> blind(b.model, b.options);
+  s = b.run(blind, 1);
+  if (s.assembly_modes > 1) {
+    EXPECT_EQ(s.status, Status::unknown_pose);
+    EXPECT_FALSE(s.pose_valid);
+  }
+}
+
+TEST(Monitor, CycleDoesNotAllocate) {
+  Bench b;
+  b.options.checks.max_counts_per_s = 1e9;
+  b.fault(3, sim::FaultKind::bias, 40, 0.02);
+  Monitor<double> m(b.model, b.options);
+  std::vector<device::Frame> frames(100);
+  for (device::Frame& f : frames) f = b.frame();
+  int i = 0;
+  long worst = 0;
+  bool isolated = false;
+  for (const device::Frame& f : frames) {
+    const long n = test::allocations_in([&] { m.update(f, double(i++) * kDt); });
+    worst = std::max(worst, n);
+    isolated = isolated || m.status().latched != 0;
+  }
+  EXPECT_EQ(worst, 0);
+  EXPECT_TRUE(isolated);  // the isolation path (nine closed-form solves) ran too
+}
+
+}  // namespace
+}  // namespace parakin::fault
