@@ -1,6 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 add_subdirectory(unit)
+add_subdirectory(eval)       # fault_eval_quick (the fault monitor's evaluation table, short)
 
 # Benchmarks: only when the directory exists and Google Benchmark is installed.
 if(PARAKIN_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)

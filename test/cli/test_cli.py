@@ -243,6 +243,52 @@ def one_line_error(args, stdin="", expect=None):
         check(expect in err, f"{args}: {err!r} lacks {expect!r}")
 
 
+# RSI nominal gains and offsets (hand-controller.md section 2), channel 18 + 3 * branch + joint.
+RSI_GAIN = [-0.002835, -0.002854, 0.002866, -0.002862, -0.002897, 0.002916, -0.002900, -0.002877, 0.002834]
+RSI_OFFSET = [6.107738, 3.941238, -4.312349, 6.137053, 3.938330, -4.426159, 6.264743, 3.899044, -4.257495]
+
+
+def rest_counts_log(rows, bias_channel=None, bias=0.0, from_row=0):
+    """A counts log of the RSI device held at its rest pose, 0.7-count seeded noise."""
+    import random
+    rc, out, _ = run(["ik", "--model", "rsi-nominal"], lines_in([{"rpy": [0, 0, 0], "position": [0, 0, -2.666]}]))
+    check(rc == 0, "ik failed")
+    q = [j for b in json.loads(out)["branches"] for j in b["solutions"][0]]
+    rng = random.Random(7)
+    text = "time_s," + ",".join("ch%d" % (18 + k) for k in range(9)) + "\n"
+    for r in range(rows):
+        counts = [(q[k] - RSI_OFFSET[k]) / RSI_GAIN[k] + rng.gauss(0, 0.7) for k in range(9)]
+        if bias_channel is not None and r >= from_row:
+            counts[bias_channel - 18] += bias
+        text += "%.3f," % (r * 1e-3) + ",".join("%d" % round(c) for c in counts) + "\n"
+    return text
+
+
+def test_monitor_nominal_then_isolated():
+    rc, out, err = run(["monitor", "--model", "rsi-nominal"], rest_counts_log(120, 21, 80.0, 60))
+    check(rc == 0, "exit %d: %s" % (rc, err))
+    lines = [json.loads(l) for l in out.splitlines()]
+    check(len(lines) == 120, "one line per row")
+    for s in lines[:60]:
+        check(s["mode"] == "nominal" and s["status"] == "consistent" and not s["detected"], "nominal: %s" % s)
+        check(close(s["position"], [0, 0, -2.666], 0.05) and close(s["rpy"], [0, 0, 0], 0.05), "rest pose: %s" % s)
+        check(0 < s["position_sigma"] < 0.05, "sigma: %s" % s)
+    for s in lines[60:]:
+        check(s["mode"] == "degraded" and s["isolated"] == "ch21" and s["latched"] == ["ch21"], "isolated: %s" % s)
+        check(s["position"] is not None and close(s["position"], [0, 0, -2.666], 0.1), "fault-tolerant pose: %s" % s)
+    check(lines[60]["row"] == 60 and lines[60]["reason"] == "jump", "an 80-count step is an impossible jump")
+
+
+def test_monitor_bad_log():
+    rc, out, err = run(["monitor", "--model", "rsi-nominal"], "time_s,ch18,ch19\n0,2000,2000\n")
+    check(rc == 2 and err.count("\n") == 1 and "ch20" in err, "missing column: %d %r" % (rc, err))
+    log = rest_counts_log(3).replace("\n0.001,", "\n0.001,x", 1)
+    rc, out, err = run(["monitor", "--model", "rsi-nominal"], log)
+    check(rc == 2 and ":3:" in err and "ch18" in err, "bad field names line and column: %r" % err)
+    rc, out, err = run(["monitor", "--model", "rsi-nominal", "--false-alarm", "2"], "")
+    check(rc == 2, "false-alarm out of range")
+
+
 def test_bad_arguments():
     """Wrong flag, unknown model, unreadable or bad model file: one line on stderr, exit 2."""
     one_line_error(["fdp", "--model", "example", "--bogus"], expect="--bogus")

@@ -54,7 +54,12 @@ struct MonitorOptions {
   int ml_iterations = 2;         ///< Gauss-Newton steps of the maximum-likelihood polish
   /// Largest sqrt(trace) of the position covariance (model unit) of a pose still reported;
   /// beyond it (near a singularity of the readings in use) the mode is lost.
-  double max_position_sigma = 0.1;
+  double max_position_sigma = 0.25;
+  /// Another assembly mode closer than this (model unit) may be the true one (near a
+  /// tangency continuity cannot tell): its offset is added to the position covariance.
+  double mode_ambiguity = 0.5;
+  /// Tolerance on the joint limits of solved joints (rad or model unit).
+  double limit_tolerance = 0.05;
   ChannelCheckOptions checks;
   /// Start-up choice among assembly modes with no tracked pose: the mode nearest `rest`
   /// when it is nearer than `rest_ratio` times the next one; otherwise the pose is unknown.
@@ -221,6 +226,10 @@ class Monitor {
     Parity<Scalar> parity;
     int modes = 0;           ///< assembly modes of the closed form
     bool ambiguous = false;  ///< several modes and no way to choose
+    /// Platform position of the nearest other assembly mode minus the chosen one's: near a
+    /// tangency the choice by continuity may be wrong, and the covariance must say so.
+    Vector3<Scalar> other_mode = Vector3<Scalar>::Zero();
+    bool has_other_mode = false;
   };
 
   const MonitorStatus<Scalar>& run(const Joints<Scalar>& z, const ChannelVerdicts& v) noexcept {
@@ -332,7 +341,8 @@ class Monitor {
     return cusum_ > cusum_threshold_;
   }
 
-  /// Miss tolerance of the closed forms: ten standard deviations of an edge closure.
+  /// Miss tolerance of the closed forms: five standard deviations of an edge closure (also
+  /// the distance within which fdp merges two modes).
   Scalar miss_tolerance(const Closure<Scalar>& c) const {
     double worst = 0;
     for (int e = 0; e < 3; ++e) {
@@ -340,7 +350,7 @@ class Monitor {
       for (int k = 0; k < joint_count; ++k) var += double(value_of(variance_[k] * square(c.J_e_q(e, k))));
       worst = std::max(worst, var);
     }
-    return Scalar(10 * std::sqrt(worst));
+    return Scalar(5 * std::sqrt(worst));
   }
 
   /// The closed-form assembly with the readings `free` set aside: for none, the nine
@@ -365,7 +375,17 @@ class Monitor {
     }
     FdpOptions<Scalar> fo;
     fo.miss_tolerance = miss_tolerance(nominal_closure_);
+    // Limits with a tolerance: a solved joint at its stop is beyond it half the time by noise.
+    fo.apply_joint_limits = false;
     fdp(model_, data_, z, sensed, fdp_, fo);
+    for (int m = int(fdp_.solutions.size()) - 1; m >= 0; --m) {
+      bool inside = true;
+      for (int k = 0; k < joint_count; ++k)
+        inside = inside && (!has(free, k) || model_.branches[k / 3].joints[k % 3].within_limits(
+                                                 fdp_.solutions[m].joints[k / 3][k % 3], Scalar(options_.limit_tolerance)));
+      if (!inside) fdp_.solutions.erase(std::size_t(m));
+    }
+    if (choose && tracked_) add_tracked_mode(z, sensed, double(value_of(fo.miss_tolerance)));
     out.modes = int(fdp_.solutions.size());
     if (choose && fdp_.degenerate) {
       // A locus coincides with another (thesis 6.3.1): the pose is not determined.
@@ -411,10 +431,38 @@ class Monitor {
     }
     out.q = fdp_.solutions[best].joints;
     if (choose) {
+      for (int m = 0; m < out.modes; ++m) {
+        if (m == best) continue;
+        const Vector3<Scalar> d = fdp_.solutions[m].pose.p - fdp_.solutions[best].pose.p;
+        if (!out.has_other_mode || value_of(d.norm()) < value_of(out.other_mode.norm())) out.other_mode = d;
+        out.has_other_mode = true;
+      }
       evaluate_closure(model_, data_, out.q, out.closure);
       parity(out.closure, zero_, variance_, edge_variance_, free, out.parity);
     }
     out.valid = out.parity.valid;
+  }
+
+  /// The tracked mode continued by least squares from the last cycle's joints: near a
+  /// tangency the closed form may return only one of two close modes, and not the one
+  /// the device is in.
+  void add_tracked_mode(const Joints<Scalar>& z, const Sensed& sensed, double miss) {
+    Joints<Scalar> q = tracked_q_;
+    for (int k = 0; k < joint_count; ++k)
+      if (sensed[k / 3][k % 3]) q[k / 3][k % 3] = z[k / 3][k % 3];
+    const Scalar residual = refine_unsensed(model_, data_, sensed, q, 10, Scalar(1e-12));
+    if (!(double(value_of(residual)) <= miss)) return;
+    std::array<Vector3<Scalar>, 3> p;
+    for (int i = 0; i < 3; ++i) p[i] = branch_end(model_, data_, i, q[i]);
+    for (const auto& sol : fdp_.solutions)
+      if (max_distance(sol.points, p) < 1e-3 * data_.length_scale) return;
+    if (!fdp_.solutions.grow()) return;
+    FdpSolution<Scalar>& sol = fdp_.solutions.back();
+    sol.points = p;
+    sol.joints = q;
+    sol.pose = platform_from_points(data_, p);
+    sol.residual = residual;
+    sol.approximate = true;
   }
 
   static double max_distance(const std::array<Vector3<Scalar>, 3>& a, const std::array<Vector3<Scalar>, 3>& b) {
@@ -452,6 +500,8 @@ class Monitor {
     s.T_0P = platform_from_points(data_, p);
     s.pose_valid = true;
     s.covariance_valid = pose_covariance(*lin, s.T_0P.p, variance_, free, s.covariance);
+    if (s.covariance_valid && c.has_other_mode && double(value_of(c.other_mode.norm())) < options_.mode_ambiguity)
+      s.covariance.template topLeftCorner<3, 3>() += c.other_mode * c.other_mode.transpose();
     if (!s.covariance_valid || double(value_of(s.position_sigma())) > options_.max_position_sigma) {
       // Nearly singular for these readings: no pose worth reporting.
       s.pose_valid = false;
@@ -460,6 +510,7 @@ class Monitor {
     }
     tracked_ = true;
     tracked_points_ = p;
+    tracked_q_ = qj;
   }
 
   /// Readings whose bias of insensitive_bias_counts the geometry hides (detection power
@@ -631,6 +682,7 @@ class Monitor {
   Vector9<double> run_numerator_ = Vector9<double>::Zero(), run_information_ = Vector9<double>::Zero();
   bool tracked_ = false;
   std::array<Vector3<Scalar>, 3> tracked_points_{};
+  Joints<Scalar> tracked_q_{};
 
   MonitorStatus<Scalar> status_;
   FdpResult<Scalar> fdp_;

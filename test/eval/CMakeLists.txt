@@ -1,0 +1,7 @@
+# Fault monitor evaluation (issue 4, section 4). The full table by hand:
+#   build/test/eval/eval_monitor --trials 100 --hours 2 > table.md
+# ctest runs a short version that checks the bias >= 20 count targets and the false alarms.
+add_executable(eval_monitor eval_monitor.cpp)
+target_link_libraries(eval_monitor PRIVATE parakin::core parakin_warnings)
+add_test(NAME fault_eval_quick COMMAND eval_monitor --trials 2 --hours 0.02 --check)
+set_tests_properties(fault_eval_quick PROPERTIES TIMEOUT 300)
