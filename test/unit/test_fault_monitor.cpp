@@ -170,12 +170,8 @@ TEST(Monitor, ZeroOrientationBlindSpotIsNamed) {
       named = true;
       EXPECT_EQ(s.suspect_branch, 0);
       EXPECT_TRUE(has(s.insensitive, 0));
-      if (s.pose_valid) {  // only with a covariance that covers the error
-        EXPECT_EQ(s.excluded & bit(0), bit(0));
-        EXPECT_LT((s.T_0P.p - b.T_0P.p).norm(), 5 * s.position_sigma());
-      } else {
-        EXPECT_EQ(s.mode, Mode::lost);
-      }
+      EXPECT_EQ(s.mode, Mode::lost);  // no pose resting on the degenerate geometry
+      EXPECT_FALSE(s.pose_valid);
     }
   }
   EXPECT_TRUE(named);

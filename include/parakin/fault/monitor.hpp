@@ -51,10 +51,14 @@ struct MonitorOptions {
   /// Bias (counts) for which the geometric sensitivity of each reading is judged: a reading
   /// is flagged insensitive where a bias this large could be missed or confused.
   double insensitive_bias_counts = 20;
+  int insensitive_window = 50;
+  /// Cycles between closed-form refreshes of the assembly modes while a reading is set
+  /// aside (in between, the tracked mode is continued by least squares).
+  int mode_refresh_cycles = 20;  ///< cycles of evidence the separation flag allows for (50 ms at 1 kHz)
   int ml_iterations = 2;         ///< Gauss-Newton steps of the maximum-likelihood polish
   /// Largest sqrt(trace) of the position covariance (model unit) of a pose still reported;
   /// beyond it (near a singularity of the readings in use) the mode is lost.
-  double max_position_sigma = 0.25;
+  double max_position_sigma = 1.0;
   /// Another assembly mode closer than this (model unit) may be the true one (near a
   /// tangency continuity cannot tell): its offset is added to the position covariance.
   double mode_ambiguity = 0.5;
@@ -256,7 +260,7 @@ class Monitor {
       return status_;
     }
     Candidate c;
-    solve(z, excluded, c, true);
+    solve(z, excluded, c, How::track);
     if (!c.valid) {
       s.status = c.ambiguous ? Status::unknown_pose : Status::too_many_faults;
       finish(s);
@@ -356,8 +360,15 @@ class Monitor {
   /// The closed-form assembly with the readings `free` set aside: for none, the nine
   /// readings themselves (3-3-3); else every mode of fdp, then the one chosen by continuity
   /// (`choose`) or the most consistent (for isolation). Parity evaluated there.
-  void solve(const Joints<Scalar>& z, JointMask free, Candidate& out, bool choose) {
+  enum class How : std::uint8_t {
+    test,   ///< isolation: least squares from the readings (the nearest assembly), no mode choice
+    exact,  ///< isolation, robust pass: every closed-form mode, the most consistent
+    track,  ///< the pose: tracked mode continued, closed form refreshed every few cycles
+  };
+
+  void solve(const Joints<Scalar>& z, JointMask free, Candidate& out, How how) {
     out = Candidate{};
+    const bool choose = how == How::track;
     if (free == 0) {
       out.q = z;
       evaluate_closure(model_, data_, z, out.closure);
@@ -373,8 +384,37 @@ class Monitor {
       evaluate_closure(model_, data_, z, nominal_closure_);
       nominal_valid_ = true;
     }
+    const Scalar miss = miss_tolerance(nominal_closure_);
+    if (how == How::test) {
+      out.q = z;
+      const Scalar residual = refine_unsensed(model_, data_, sensed, out.q, 8, Scalar(1e-10));
+      if (!(value_of(residual) <= value_of(miss))) return;
+      evaluate_closure(model_, data_, out.q, out.closure);
+      parity(out.closure, zero_, variance_, edge_variance_, free, out.parity);
+      out.modes = 1;
+      out.valid = out.parity.valid;
+      return;
+    }
+    if (how == How::track && tracked_ && free == fdp_free_ && fdp_age_ < options_.mode_refresh_cycles) {
+      // Between closed-form refreshes: the tracked mode continued by least squares.
+      Joints<Scalar> q = tracked_q_;
+      for (int k = 0; k < joint_count; ++k)
+        if (!has(free, k)) q[k / 3][k % 3] = z[k / 3][k % 3];
+      const Scalar residual = refine_unsensed(model_, data_, sensed, q, 10, Scalar(1e-12));
+      if (value_of(residual) <= value_of(miss)) {
+        ++fdp_age_;
+        out.q = q;
+        evaluate_closure(model_, data_, q, out.closure);
+        parity(out.closure, zero_, variance_, edge_variance_, free, out.parity);
+        out.modes = fdp_modes_;
+        out.other_mode = fdp_other_mode_;
+        out.has_other_mode = fdp_has_other_mode_;
+        out.valid = out.parity.valid;
+        return;
+      }
+    }
     FdpOptions<Scalar> fo;
-    fo.miss_tolerance = miss_tolerance(nominal_closure_);
+    fo.miss_tolerance = miss;
     // Limits with a tolerance: a solved joint at its stop is beyond it half the time by noise.
     fo.apply_joint_limits = false;
     fdp(model_, data_, z, sensed, fdp_, fo);
@@ -385,7 +425,7 @@ class Monitor {
                                                  fdp_.solutions[m].joints[k / 3][k % 3], Scalar(options_.limit_tolerance)));
       if (!inside) fdp_.solutions.erase(std::size_t(m));
     }
-    if (choose && tracked_) add_tracked_mode(z, sensed, double(value_of(fo.miss_tolerance)));
+    if (choose && tracked_) add_tracked_mode(z, sensed, double(value_of(miss)));
     out.modes = int(fdp_.solutions.size());
     if (choose && fdp_.degenerate) {
       // A locus coincides with another (thesis 6.3.1): the pose is not determined.
@@ -439,6 +479,11 @@ class Monitor {
       }
       evaluate_closure(model_, data_, out.q, out.closure);
       parity(out.closure, zero_, variance_, edge_variance_, free, out.parity);
+      fdp_free_ = free;
+      fdp_age_ = 0;
+      fdp_modes_ = out.modes;
+      fdp_other_mode_ = out.other_mode;
+      fdp_has_other_mode_ = out.has_other_mode;
     }
     out.valid = out.parity.valid;
   }
@@ -513,10 +558,12 @@ class Monitor {
     tracked_q_ = qj;
   }
 
-  /// Readings whose bias of insensitive_bias_counts the geometry hides (detection power
-  /// below 99.9%) or confuses with another reading (its eight-reading test would pass
-  /// for the wrong reading more than 1% of the time).
-  JointMask insensitive(const Candidate& c) const {
+  /// Readings whose bias of insensitive_bias_counts the geometry hides (single-sample
+  /// detection power below 99.9%) or confuses with another reading: the separating
+  /// evidence lambda (1 - rho^2) summed over the last `insensitive_window` cycles (the
+  /// episode sums of isolate()) below what makes the wrong eight-reading explanation fail
+  /// 99% of the time.
+  JointMask insensitive(const Candidate& c) {
     const Eigen::Matrix<Scalar, 9, 9> I = c.closure.J_e_q.transpose() * c.parity.M * c.closure.J_e_q;
     const double detect_margin = square(std::sqrt(detect_[3]) + 3.09);
     const double separate_margin = square(std::sqrt(explain_[2]) + 2.33);
@@ -525,11 +572,14 @@ class Monitor {
       const double ck = double(value_of(I(k, k)));
       const double lambda = square(options_.insensitive_bias_counts * gain_[k]) * ck;
       bool bad = !(lambda >= detect_margin);
-      for (int l = 0; l < joint_count && !bad; ++l) {
+      const double a = 1.0 / std::max(1, options_.insensitive_window);
+      for (int l = 0; l < joint_count; ++l) {
         if (l == k) continue;
         const double cl = double(value_of(I(l, l)));
-        const double rho2 = cl > 0 ? square(double(value_of(I(k, l)))) / (ck * cl) : 0.0;
-        bad = !(lambda * (1 - rho2) >= separate_margin);
+        const double rho2 = cl > 0 && ck > 0 ? square(double(value_of(I(k, l)))) / (ck * cl) : 1.0;
+        double& sum = separation_[k][l];
+        sum = (1 - a) * sum + lambda * (1 - rho2);
+        bad = bad || !(sum >= separate_margin);
       }
       if (bad) out = JointMask(out | bit(k));
     }
@@ -567,15 +617,21 @@ class Monitor {
     // The nine (or fewer) exclusions, each judged by its parity with that reading free;
     // the statistics are summed over the alarm episode, a sequential likelihood-ratio test
     // between the single-fault hypotheses (a fault of any time profile on reading k).
+    // Least squares from the readings first; the closed forms (every mode) only when no
+    // reading explains the alarm that way (a fault too large for the nearest assembly).
     JointMask explains = 0;
     const double cap = 1e3;
-    for (int k = 0; k < joint_count; ++k) {
-      if (has(base, k)) continue;
-      solve(z, JointMask(base | bit(k)), work_, false);
-      const double T = work_.valid ? std::min(cap, double(value_of(work_.parity.statistic))) : cap;
-      episode_[k] += T;
-      if (work_.valid && T < explain_[work_.parity.dof]) explains = JointMask(explains | bit(k));
+    std::array<double, joint_count> T{};
+    for (How how : {How::test, How::exact}) {
+      for (int k = 0; k < joint_count; ++k) {
+        if (has(base, k)) continue;
+        solve(z, JointMask(base | bit(k)), work_, how);
+        T[k] = work_.valid ? std::min(cap, double(value_of(work_.parity.statistic))) : cap;
+        if (work_.valid && T[k] < explain_[work_.parity.dof]) explains = JointMask(explains | bit(k));
+      }
+      if (explains != 0) break;
     }
+    for (int k = 0; k < joint_count; ++k) episode_[k] += T[k];
     ++episode_length_;
     const int n = count(explains);
     if (n >= 1) {
@@ -606,8 +662,9 @@ class Monitor {
     if (n >= 1) {
       s.status = Status::geometrically_insensitive;
       s.suspect_branch = common_branch(explains);
-      // The readings that explain it all set aside, if that still leaves a pose.
-      if (count(JointMask(base | explains)) <= 2) settle(z, JointMask(base | explains), s, false);
+      // Several readings explain it: any pose from the rest would rest on a near-degenerate
+      // geometry (6.3.1, where the 3-3-1 loci coincide), so none is reported.
+      s.mode = Mode::lost;
       return;
     }
     // No single reading: two on one branch?
@@ -615,7 +672,7 @@ class Monitor {
     for (int k = 0; k < joint_count; ++k)
       for (int l = k + 1; l < joint_count; ++l) {
         if (k / 3 != l / 3 || has(base, k) || has(base, l) || count(JointMask(base | bit(k) | bit(l))) > 2) continue;
-        solve(z, JointMask(base | bit(k) | bit(l)), work_, false);
+        solve(z, JointMask(base | bit(k) | bit(l)), work_, How::exact);
         if (work_.valid && double(value_of(work_.parity.statistic)) < explain_[work_.parity.dof])
           pairs = JointMask(pairs | bit(k) | bit(l));
       }
@@ -636,13 +693,13 @@ class Monitor {
   }
 
   /// The pose with `free` set aside (continuity choice), and the status that goes with it.
-  void settle(const Joints<Scalar>& z, JointMask free, MonitorStatus<Scalar>& s, bool set_status = true) {
+  void settle(const Joints<Scalar>& z, JointMask free, MonitorStatus<Scalar>& s) {
     s.excluded = free;
-    solve(z, free, work_, true);
-    if (set_status) s.status = excluded_status(free);
+    solve(z, free, work_, How::track);
+    s.status = excluded_status(free);
     if (!work_.valid) {
       s.mode = Mode::lost;
-      if (work_.ambiguous && set_status) s.status = Status::unknown_pose;
+      if (work_.ambiguous) s.status = Status::unknown_pose;
       return;
     }
     s.assembly_modes = work_.modes;
@@ -683,6 +740,11 @@ class Monitor {
   bool tracked_ = false;
   std::array<Vector3<Scalar>, 3> tracked_points_{};
   Joints<Scalar> tracked_q_{};
+  JointMask fdp_free_ = 0;  ///< readings set aside at the last closed-form refresh
+  int fdp_age_ = 0, fdp_modes_ = 0;
+  Vector3<Scalar> fdp_other_mode_ = Vector3<Scalar>::Zero();
+  bool fdp_has_other_mode_ = false;
+  std::array<std::array<double, joint_count>, joint_count> separation_{};  ///< windowed lambda (1 - rho^2)
 
   MonitorStatus<Scalar> status_;
   FdpResult<Scalar> fdp_;
