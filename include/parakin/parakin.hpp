@@ -1,6 +1,6 @@
 #pragma once
 /// Umbrella header of parakin::core: every public header of the Eigen-only layers
-/// (core, geometry, model, kinematics). Model files (parakin/io/) need parakin::io and
+/// (core, geometry, model, kinematics, device, sim, fault). Model files (parakin/io/) need parakin::io and
 /// yaml-cpp and are not included here. The ctest `umbrella_header_complete` fails when a
 /// header under those directories is missing from this list.
 
@@ -28,3 +28,8 @@
 #include "parakin/sim/device.hpp"
 #include "parakin/sim/random.hpp"
 #include "parakin/sim/workspace.hpp"
+
+#include "parakin/fault/checks.hpp"
+#include "parakin/fault/chi_square.hpp"
+#include "parakin/fault/monitor.hpp"
+#include "parakin/fault/parity.hpp"

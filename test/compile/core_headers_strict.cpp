@@ -27,6 +27,8 @@ template struct parakin::Poly<double, 4>;
 template struct parakin::Poly<float, 4>;
 template class parakin::StaticVector<parakin::FdpSolution<float>, 16>;
 template class parakin::StaticVector<parakin::PolyRoot<float>, 8>;
+template class parakin::fault::Monitor<double>;
+template class parakin::fault::Monitor<float>;
 
 namespace {
 

@@ -323,25 +323,11 @@ class Monitor {
     episode_length_ = 0;
   }
 
-  void reset_cusum() {
-    cusum_ = 0;
-    run_numerator_.setZero();
-    run_information_.setZero();
-  }
+  void reset_cusum() { cusum_ = 0; }
 
-  /// CUSUM of the statistic and the per-reading sums of the w-test terms over the current
-  /// run (the GLR of a constant bias on reading k over the run is numerator^2 / information).
+  /// CUSUM of the statistic; true on an alarm.
   bool update_cusum(const Parity<Scalar>& p) {
     cusum_ = std::max(0.0, cusum_ + double(value_of(p.statistic)) - options_.cusum_allowance);
-    if (cusum_ == 0) {
-      run_numerator_.setZero();
-      run_information_.setZero();
-      return false;
-    }
-    for (int k = 0; k < joint_count; ++k) {
-      run_numerator_[k] += double(value_of(p.w_numerator[k]));
-      run_information_[k] += double(value_of(p.w_information[k]));
-    }
     return cusum_ > cusum_threshold_;
   }
 
@@ -379,7 +365,7 @@ class Monitor {
     }
     Sensed sensed = all_sensed();
     for (int k = 0; k < joint_count; ++k) sensed[k / 3][k % 3] = !has(free, k);
-    if (sensing_case(sensed) == SensingCase::invalid) return;
+    if (count(free) > 2 || sensing_case(sensed) == SensingCase::invalid) return;
     if (!nominal_valid_) {
       evaluate_closure(model_, data_, z, nominal_closure_);
       nominal_valid_ = true;
@@ -590,30 +576,14 @@ class Monitor {
   void isolate(const Joints<Scalar>& z, JointMask base, bool sample_alarm, MonitorStatus<Scalar>& s,
                const Candidate& current) {
     s.mode = Mode::degraded;
-    if (!sample_alarm) {
-      // Sequential alarm: the accumulated w-tests of the run; isolate a reading whose GLR
-      // beats every other by the single-test margin.
-      int best = -1;
-      double g1 = 0, g2 = 0;
-      for (int k = 0; k < joint_count; ++k) {
-        if (has(base, k) || !(run_information_[k] > 0)) continue;
-        const double g = square(run_numerator_[k]) / run_information_[k];
-        if (g > g1) {
-          g2 = g1;
-          g1 = g;
-          best = k;
-        } else if (g > g2) {
-          g2 = g;
-        }
-      }
-      if (best >= 0 && g1 - g2 > detect_[1]) {
-        latch(best, Reason::sequential);
-        s.isolated = best;
-        s.reason = Reason::sequential;
-        settle(z, JointMask(base | bit(best)), s);
-        return;
-      }
+    if (count(base) >= 2) {  // a third inconsistency: nothing left to test it with
+      s.status = Status::too_many_faults;
+      s.mode = Mode::lost;
+      return;
     }
+    // A cumulative (CUSUM) alarm goes the same way: the episode sums then carry the
+    // evidence of many small inconsistencies.
+    const Reason why = sample_alarm ? Reason::consistency : Reason::sequential;
     // The nine (or fewer) exclusions, each judged by its parity with that reading free;
     // the statistics are summed over the alarm episode, a sequential likelihood-ratio test
     // between the single-fault hypotheses (a fault of any time profile on reading k).
@@ -645,9 +615,9 @@ class Monitor {
         pending_count_ = pending_ == best ? pending_count_ + 1 : 1;
         pending_ = best;
         if (pending_count_ >= std::max(1, options_.confirm_samples) && episode_length_ >= options_.confirm_samples)
-          latch(best, Reason::consistency);
+          latch(best, why);
         s.isolated = best;
-        s.reason = Reason::consistency;
+        s.reason = why;
         settle(z, JointMask(base | bit(best)), s);
         return;
       }
@@ -736,7 +706,6 @@ class Monitor {
   std::array<double, joint_count> episode_{};  ///< sums of the eight-reading statistics over the alarm
   int episode_length_ = 0;
   double cusum_ = 0;
-  Vector9<double> run_numerator_ = Vector9<double>::Zero(), run_information_ = Vector9<double>::Zero();
   bool tracked_ = false;
   std::array<Vector3<Scalar>, 3> tracked_points_{};
   Joints<Scalar> tracked_q_{};
