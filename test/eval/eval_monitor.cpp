@@ -7,8 +7,8 @@
 // --trials: trials per kind and channel (default 30); --hours: fault-free run for the
 // false-alarm count (default 1); --model-error S: the device is simulated from the nominal
 // model with every length perturbed by N(0, S) (in) and every angle by N(0, S / 4 in/rad),
-// and the monitor is given the nominal model with an edge-closure sigma of 3 S (a synthetic
-// stand-in for the Table 5.9 experiment). --check: exit 1 unless the quick targets hold
+// and the monitor is given the nominal model with an edge-closure sigma of 3 S, or of X with
+// --edge-sigma X (a synthetic stand-in for the Table 5.9 experiment). --check: exit 1 unless the quick targets hold
 // (used by ctest with small --trials and --hours).
 
 #include <cmath>
@@ -72,7 +72,7 @@ double nees3(const fault::MonitorStatus<double>& s, const Pose<double>& truth) {
 
 int main(int argc, char** argv) {
   int trials = 30;
-  double hours = 1, model_error = 0;
+  double hours = 1, model_error = 0, edge_sigma = -1;
   std::uint64_t seed = 1;
   bool check = false;
   for (int a = 1; a < argc; ++a) {
@@ -81,6 +81,7 @@ int main(int argc, char** argv) {
     if (arg == "--trials" && has_value) trials = std::atoi(argv[++a]);
     else if (arg == "--hours" && has_value) hours = std::atof(argv[++a]);
     else if (arg == "--model-error" && has_value) model_error = std::atof(argv[++a]);
+    else if (arg == "--edge-sigma" && has_value) edge_sigma = std::atof(argv[++a]);
     else if (arg == "--seed" && has_value) seed = std::strtoull(argv[++a], nullptr, 10);
     else if (arg == "--check") check = true;
     else {
@@ -94,7 +95,7 @@ int main(int argc, char** argv) {
   fault::MonitorOptions options;
   options.has_rest = true;
   options.rest = sim::rsi_rest_pose();
-  options.edge_sigma = 3 * model_error;
+  options.edge_sigma = edge_sigma >= 0 ? edge_sigma : 3 * model_error;
   sim::SensorOptions sensor_options;  // 0.7 counts, quantised
   const double rate = 1000, dt = 1 / rate;
 
@@ -224,7 +225,7 @@ int main(int argc, char** argv) {
   if (model_error > 0)
     std::printf(" Device simulated from a perturbed model (lengths N(0, %.3g in), angles N(0, %.3g rad));\n"
                 "monitor given the nominal model and an edge sigma of %.3g in.",
-                model_error, model_error / 4, 3 * model_error);
+                model_error, model_error / 4, options.edge_sigma);
   std::printf("\n\n");
   std::printf("Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour), %ld latched isolations.\n",
               sim_hours, alarm_events, double(alarm_events) / sim_hours, latch_events);
