@@ -55,7 +55,9 @@ struct MonitorOptions {
   /// Cycles between closed-form refreshes of the assembly modes while a reading is set
   /// aside (in between, the tracked mode is continued by least squares).
   int mode_refresh_cycles = 20;  ///< cycles of evidence the separation flag allows for (50 ms at 1 kHz)
-  int ml_iterations = 2;         ///< Gauss-Newton steps of the maximum-likelihood polish
+  /// Gauss-Newton steps of the maximum-likelihood polish (one reaches the Cramer-Rao bound
+  /// from the closed form: the second changes the pose by noise squared).
+  int ml_iterations = 1;
   /// Largest sqrt(trace) of the position covariance (model unit) of a pose still reported;
   /// beyond it (near a singularity of the readings in use) the mode is lost.
   double max_position_sigma = 1.0;
