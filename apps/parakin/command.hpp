@@ -45,6 +45,8 @@ using Subcommands = std::vector<Subcommand>;
 
 /// fdp, ik, model (kinematics.cpp).
 void add_kinematics_commands(CLI::App& app, Subcommands& out);
+/// monitor (monitor.cpp).
+void add_monitor_commands(CLI::App& app, Subcommands& out);
 
 /// calibrate, simulate, capture (calibrate.cpp); only where Ceres is installed.
 void add_calibration_commands(CLI::App& app, Subcommands& out);

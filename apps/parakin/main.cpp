@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
 #ifdef PARAKIN_HAVE_CALIBRATION
   add_calibration_commands(app, commands);
 #endif
+  add_monitor_commands(app, commands);
 
   try {
     app.parse(argc, argv);

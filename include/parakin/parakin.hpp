@@ -1,6 +1,6 @@
 #pragma once
 /// Umbrella header of parakin::core: every public header of the Eigen-only layers
-/// (core, geometry, model, kinematics, device, sim, stream). Model files (parakin/io/) need parakin::io and
+/// (core, geometry, model, kinematics, device, sim, stream, fault). Model files (parakin/io/) need parakin::io and
 /// yaml-cpp and are not included here. The ctest `umbrella_header_complete` fails when a
 /// header under those directories is missing from this list.
 
@@ -34,3 +34,8 @@
 
 #include "parakin/stream/client.hpp"
 #include "parakin/stream/packet.hpp"
+
+#include "parakin/fault/checks.hpp"
+#include "parakin/fault/chi_square.hpp"
+#include "parakin/fault/monitor.hpp"
+#include "parakin/fault/parity.hpp"
