@@ -28,3 +28,5 @@ parakin_add_test(test_geometry)
 parakin_add_test(test_fdp_inverse)
 parakin_add_test(test_sim)
 parakin_add_test(test_counts_log LIBS parakin::io)
+# Screw theory (include/parakin/screw): screws, wrench systems, cases, velocity and statics.
+parakin_add_test(test_screw)
