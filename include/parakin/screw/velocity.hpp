@@ -75,12 +75,12 @@ Scalar line_rate(const WrenchSystem<Scalar>& ws, int l, int k) {
   return Vector3<Scalar>(ws.lines.col(l).template head<3>()).dot(ws.branches[i].J_p_q.col(k));
 }
 
-/// The twist from the scaled unknowns {L omega; v_c}.
+/// The twist from the scaled unknowns {v_c; L omega} (the pairing of scaled_wrench rows).
 template <class Scalar>
 Screw<Scalar> twist_from_scaled(const WrenchSystem<Scalar>& ws, const Eigen::Matrix<Scalar, 6, 1>& x) {
   Screw<Scalar> V;
-  V.template head<3>() = x.template head<3>() / ws.length;
-  V.template tail<3>() = x.template tail<3>() + ws.centre.cross(Vector3<Scalar>(V.template head<3>()));
+  V.template head<3>() = x.template tail<3>() / ws.length;
+  V.template tail<3>() = x.template head<3>() + ws.centre.cross(Vector3<Scalar>(V.template head<3>()));
   return V;
 }
 

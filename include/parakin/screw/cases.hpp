@@ -1,0 +1,197 @@
+#pragma once
+/// The line-dependency case of an uncertainty configuration (thesis 3.2, Figure 3.1), named
+/// from the geometry of the wrench system's lines.
+///
+/// A set S of the n lines is the cause of an uncertainty when its own dependency is deep
+/// enough to take the whole system below order six: |S| - rank(S) >= n - 5 (any dependent S
+/// for six lines; with redundant actuation, deeper ones). The minimal such sets are found by
+/// enumeration (at most 2^9 subsets) and each is named by the variety of its rank:
+///   rank 1: Case 1 (collinear);  rank 2: Case 2b (flat pencil);
+///   rank 3: 3c (bundle: concurrent), 3d (planar field: coplanar), 3b (two flat pencils with
+///           a common line), otherwise 3a (regulus);
+///   rank 4: from the 2-system of twists reciprocal to S: every member of zero pitch (a flat
+///           pencil: lines in a plane or through a point of it) 4d; two real zero-pitch
+///           members (lines meeting two skew lines) 4b; one double 4c; none 4a;
+///   rank 5: the twist reciprocal to S of zero pitch (or a pure translation, a line at
+///           infinity): special complex 5b; otherwise general complex 5a.
+/// Not real-time code (bounded, allocation-free, about 1 ms).
+
+#include <Eigen/SVD>
+#include <cstdint>
+
+#include "parakin/screw/wrench_system.hpp"
+
+namespace parakin {
+
+enum class LineCase : std::uint8_t { c1, c2b, c3a, c3b, c3c, c3d, c4a, c4b, c4c, c4d, c5a, c5b };
+
+inline const char* to_string(LineCase c) {
+  static const char* const names[] = {"1", "2b", "3a", "3b", "3c", "3d", "4a", "4b", "4c", "4d", "5a", "5b"};
+  return names[int(c)];
+}
+
+/// One dependent set of lines that causes the uncertainty.
+struct CaseReport {
+  LineCase kind = LineCase::c5b;
+  std::uint16_t lines = 0;  ///< bit l: column l of WrenchSystem::lines
+  int rank = 0;             ///< rank of the set (its variety)
+};
+
+namespace detail {
+
+using Lines9 = Eigen::Matrix<double, 6, 9>;
+
+struct LineSet {
+  Eigen::Matrix<double, 3, 9> point, dir;  ///< point (divided by L) and unit direction
+  Lines9 scaled;                           ///< {f; (p - c) x f / L}
+  int n = 0;
+};
+
+inline int popcount(unsigned m) {
+  int k = 0;
+  for (; m; m &= m - 1) ++k;
+  return k;
+}
+
+inline Lines9 columns(const LineSet& s, unsigned mask) {
+  Lines9 A = Lines9::Zero();
+  for (int l = 0; l < s.n; ++l)
+    if (mask >> l & 1u) A.col(l) = s.scaled.col(l);
+  return A;
+}
+
+inline int rank_of(const LineSet& s, unsigned mask, double tol) {
+  const Eigen::JacobiSVD<Lines9> svd(columns(s, mask));
+  int r = 0;
+  for (int k = 0; k < 6; ++k) r += svd.singularValues()[k] > tol ? 1 : 0;
+  return r;
+}
+
+/// All lines of `mask` through one point (or all parallel: a point at infinity).
+inline bool concurrent(const LineSet& s, unsigned mask, double tol) {
+  int first = -1;
+  bool parallel = true;
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (int l = 0; l < s.n; ++l) {
+    if (!(mask >> l & 1u)) continue;
+    if (first < 0) first = l;
+    parallel = parallel && s.dir.col(l).cross(s.dir.col(first)).norm() < tol;
+    const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - s.dir.col(l) * s.dir.col(l).transpose();
+    M += P;
+    rhs += P * s.point.col(l);
+  }
+  if (parallel) return true;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Vector3d c = svd.solve(rhs);
+  for (int l = 0; l < s.n; ++l)
+    if ((mask >> l & 1u) && (s.dir.col(l).cross(c - s.point.col(l))).norm() > tol) return false;
+  return true;
+}
+
+/// All lines of `mask` in one plane.
+inline bool coplanar(const LineSet& s, unsigned mask, double tol) {
+  Eigen::Matrix<double, 18, 3> A = Eigen::Matrix<double, 18, 3>::Zero();
+  int first = -1, r = 0;
+  for (int l = 0; l < s.n; ++l) {
+    if (!(mask >> l & 1u)) continue;
+    if (first < 0) first = l;
+    A.row(r++) = s.dir.col(l).transpose();
+    A.row(r++) = (s.point.col(l) - s.point.col(first)).transpose();
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 18, 3>> svd(A);
+  return svd.singularValues()[2] < tol;
+}
+
+/// `mask` splits into two flat pencils (each at least two lines, concurrent and coplanar).
+inline bool two_pencils(const LineSet& s, unsigned mask, double tol) {
+  int idx[9], k = 0;
+  for (int l = 0; l < s.n; ++l)
+    if (mask >> l & 1u) idx[k++] = l;
+  for (unsigned colour = 1; colour < (1u << (k - 1)); ++colour) {
+    unsigned a = 0, b = 0;
+    for (int t = 0; t < k; ++t) (colour >> t & 1u ? a : b) |= 1u << idx[t];
+    if (popcount(a) < 2 || popcount(b) < 2) continue;
+    if (concurrent(s, a, tol) && coplanar(s, a, tol) && concurrent(s, b, tol) && coplanar(s, b, tol)) return true;
+  }
+  return false;
+}
+
+/// Zero-pitch form of a scaled twist {v_c; L omega}: proportional to omega . v_c.
+inline double pitch_form(const Eigen::Matrix<double, 6, 1>& x, const Eigen::Matrix<double, 6, 1>& y) {
+  return 0.5 * (x.head<3>().dot(y.tail<3>()) + y.head<3>().dot(x.tail<3>()));
+}
+
+inline LineCase name_set(const LineSet& s, unsigned mask, int rank, double tol) {
+  switch (rank) {
+    case 1: return LineCase::c1;
+    case 2: return LineCase::c2b;
+    case 3:
+      if (concurrent(s, mask, tol)) return LineCase::c3c;
+      if (coplanar(s, mask, tol)) return LineCase::c3d;
+      return two_pencils(s, mask, tol) ? LineCase::c3b : LineCase::c3a;
+    default: break;
+  }
+  // Twists reciprocal to the set, in scaled coordinates {v_c; L omega}: the left singular
+  // vectors of {f; m/L} with zero singular value (u . W = u_f . f + u_m . m / L = 0).
+  const Eigen::JacobiSVD<Lines9> svd(columns(s, mask), Eigen::ComputeFullU);
+  const Eigen::Matrix<double, 6, 6> U = svd.matrixU();
+  if (rank == 4) {
+    const Eigen::Matrix<double, 6, 1> x = U.col(4), y = U.col(5);
+    Eigen::Matrix2d Q;
+    Q << pitch_form(x, x), pitch_form(x, y), pitch_form(x, y), pitch_form(y, y);
+    const Eigen::Vector2d e = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(Q, Eigen::EigenvaluesOnly).eigenvalues();
+    const bool z0 = std::abs(e[0]) < tol, z1 = std::abs(e[1]) < tol;
+    if (z0 && z1) return LineCase::c4d;
+    if (z0 || z1) return LineCase::c4c;
+    return e[0] * e[1] < 0 ? LineCase::c4b : LineCase::c4a;
+  }
+  const Eigen::Matrix<double, 6, 1> x = U.col(5);
+  const double w = x.tail<3>().norm();
+  if (w < tol) return LineCase::c5b;                                      // a translation
+  return std::abs(x.head<3>().dot(x.tail<3>())) / (w * w) < tol ? LineCase::c5b : LineCase::c5a;
+}
+
+}  // namespace detail
+
+/// The dependency cases of the wrench system at an uncertainty configuration (empty if the
+/// system has order six); `tolerance` is relative (singular values of the scaled lines,
+/// distances over the platform radius L, dimensionless pitch).
+template <class Scalar>
+void classify_uncertainty(const WrenchSystem<Scalar>& ws, StaticVector<CaseReport, 16>& out, double tolerance = 1e-7) {
+  out.clear();
+  detail::LineSet s;
+  s.n = ws.count;
+  s.scaled.setZero();
+  s.point.setZero();
+  s.dir.setZero();
+  const double L = value_of(ws.length);
+  for (int l = 0; l < ws.count; ++l) {
+    const int i = ws.labels[l].branch;
+    for (int k = 0; k < 3; ++k) {
+      s.dir(k, l) = value_of(ws.lines(k, l));
+      s.point(k, l) = value_of(ws.branches[i].p[k]) / L;
+    }
+    const Eigen::Vector3d c(value_of(ws.centre[0]) / L, value_of(ws.centre[1]) / L, value_of(ws.centre[2]) / L);
+    s.scaled.col(l).head<3>() = s.dir.col(l);
+    s.scaled.col(l).tail<3>() = (s.point.col(l) - c).cross(s.dir.col(l));
+  }
+  const unsigned all = (1u << s.n) - 1;
+  if (s.n == 0 || detail::rank_of(s, all, tolerance) == 6) return;
+  const int need = s.n - 5;  // the deficiency that takes the system below order six
+  StaticVector<unsigned, 16> found;
+  for (int size = need + 1; size <= s.n; ++size) {
+    for (unsigned mask = 1; mask <= all; ++mask) {
+      if (detail::popcount(mask) != size) continue;
+      bool super = false;
+      for (unsigned f : found) super = super || (mask & f) == f;
+      if (super) continue;
+      const int r = detail::rank_of(s, mask, tolerance);
+      if (size - r < need) continue;
+      if (!found.push_back(mask)) return;
+      out.push_back({detail::name_set(s, mask, r, tolerance), std::uint16_t(mask), r});
+    }
+  }
+}
+
+}  // namespace parakin
