@@ -47,6 +47,26 @@ struct LineSet {
   int n = 0;
 };
 
+/// The lines of a wrench system in units of L, moments about the centre.
+template <class Scalar>
+void fill_line_set(const WrenchSystem<Scalar>& ws, LineSet& s) {
+  s.n = ws.count;
+  s.scaled.setZero();
+  s.point.setZero();
+  s.dir.setZero();
+  const double L = value_of(ws.length);
+  const Eigen::Vector3d c(value_of(ws.centre[0]) / L, value_of(ws.centre[1]) / L, value_of(ws.centre[2]) / L);
+  for (int l = 0; l < ws.count; ++l) {
+    const int i = ws.labels[l].branch;
+    for (int k = 0; k < 3; ++k) {
+      s.dir(k, l) = value_of(ws.lines(k, l));
+      s.point(k, l) = value_of(ws.branches[i].p[k]) / L;
+    }
+    s.scaled.col(l).head<3>() = s.dir.col(l);
+    s.scaled.col(l).tail<3>() = (s.point.col(l) - c).cross(s.dir.col(l));
+  }
+}
+
 inline int popcount(unsigned m) {
   int k = 0;
   for (; m; m &= m - 1) ++k;
@@ -67,30 +87,35 @@ inline int rank_of(const LineSet& s, unsigned mask, double tol) {
   return r;
 }
 
-/// All lines of `mask` through one point (or all parallel: a point at infinity).
-inline bool concurrent(const LineSet& s, unsigned mask, double tol) {
+/// Largest distance (over L) of the lines of `mask` from their least-squares common point;
+/// 0 for parallel lines (a point at infinity).
+inline double concurrency_residual(const LineSet& s, unsigned mask) {
   int first = -1;
-  bool parallel = true;
+  double parallel = 0;
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
   Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
   for (int l = 0; l < s.n; ++l) {
     if (!(mask >> l & 1u)) continue;
     if (first < 0) first = l;
-    parallel = parallel && s.dir.col(l).cross(s.dir.col(first)).norm() < tol;
+    parallel = std::max(parallel, s.dir.col(l).cross(s.dir.col(first)).norm());
     const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - s.dir.col(l) * s.dir.col(l).transpose();
     M += P;
     rhs += P * s.point.col(l);
   }
-  if (parallel) return true;
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  svd.setThreshold(1e-12);
   const Eigen::Vector3d c = svd.solve(rhs);
+  double worst = 0;
   for (int l = 0; l < s.n; ++l)
-    if ((mask >> l & 1u) && (s.dir.col(l).cross(c - s.point.col(l))).norm() > tol) return false;
-  return true;
+    if (mask >> l & 1u) worst = std::max(worst, (s.dir.col(l).cross(c - s.point.col(l))).norm());
+  return std::min(worst, parallel);
 }
 
-/// All lines of `mask` in one plane.
-inline bool coplanar(const LineSet& s, unsigned mask, double tol) {
+inline bool concurrent(const LineSet& s, unsigned mask, double tol) { return concurrency_residual(s, mask) < tol; }
+
+/// Smallest singular value of the lines' directions and point differences (over L): 0 when
+/// every line of `mask` lies in one plane.
+inline double coplanarity_residual(const LineSet& s, unsigned mask) {
   Eigen::Matrix<double, 18, 3> A = Eigen::Matrix<double, 18, 3>::Zero();
   int first = -1, r = 0;
   for (int l = 0; l < s.n; ++l) {
@@ -100,8 +125,10 @@ inline bool coplanar(const LineSet& s, unsigned mask, double tol) {
     A.row(r++) = (s.point.col(l) - s.point.col(first)).transpose();
   }
   const Eigen::JacobiSVD<Eigen::Matrix<double, 18, 3>> svd(A);
-  return svd.singularValues()[2] < tol;
+  return svd.singularValues()[2];
 }
+
+inline bool coplanar(const LineSet& s, unsigned mask, double tol) { return coplanarity_residual(s, mask) < tol; }
 
 /// `mask` splits into two flat pencils (each at least two lines, concurrent and coplanar).
 inline bool two_pencils(const LineSet& s, unsigned mask, double tol) {
@@ -122,6 +149,13 @@ inline double pitch_form(const Eigen::Matrix<double, 6, 1>& x, const Eigen::Matr
   return 0.5 * (x.head<3>().dot(y.tail<3>()) + y.head<3>().dot(x.tail<3>()));
 }
 
+/// The zero-pitch form on the 2-system spanned by scaled twists x, y.
+inline Eigen::Matrix2d pitch_matrix(const Eigen::Matrix<double, 6, 1>& x, const Eigen::Matrix<double, 6, 1>& y) {
+  Eigen::Matrix2d Q;
+  Q << pitch_form(x, x), pitch_form(x, y), pitch_form(x, y), pitch_form(y, y);
+  return Q;
+}
+
 inline LineCase name_set(const LineSet& s, unsigned mask, int rank, double tol) {
   switch (rank) {
     case 1: return LineCase::c1;
@@ -137,10 +171,9 @@ inline LineCase name_set(const LineSet& s, unsigned mask, int rank, double tol) 
   const Eigen::JacobiSVD<Lines9> svd(columns(s, mask), Eigen::ComputeFullU);
   const Eigen::Matrix<double, 6, 6> U = svd.matrixU();
   if (rank == 4) {
-    const Eigen::Matrix<double, 6, 1> x = U.col(4), y = U.col(5);
-    Eigen::Matrix2d Q;
-    Q << pitch_form(x, x), pitch_form(x, y), pitch_form(x, y), pitch_form(y, y);
-    const Eigen::Vector2d e = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(Q, Eigen::EigenvaluesOnly).eigenvalues();
+    const Eigen::Vector2d e =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(pitch_matrix(U.col(4), U.col(5)), Eigen::EigenvaluesOnly)
+            .eigenvalues();
     const bool z0 = std::abs(e[0]) < tol, z1 = std::abs(e[1]) < tol;
     if (z0 && z1) return LineCase::c4d;
     if (z0 || z1) return LineCase::c4c;
@@ -161,21 +194,7 @@ template <class Scalar>
 void classify_uncertainty(const WrenchSystem<Scalar>& ws, StaticVector<CaseReport, 16>& out, double tolerance = 1e-7) {
   out.clear();
   detail::LineSet s;
-  s.n = ws.count;
-  s.scaled.setZero();
-  s.point.setZero();
-  s.dir.setZero();
-  const double L = value_of(ws.length);
-  for (int l = 0; l < ws.count; ++l) {
-    const int i = ws.labels[l].branch;
-    for (int k = 0; k < 3; ++k) {
-      s.dir(k, l) = value_of(ws.lines(k, l));
-      s.point(k, l) = value_of(ws.branches[i].p[k]) / L;
-    }
-    const Eigen::Vector3d c(value_of(ws.centre[0]) / L, value_of(ws.centre[1]) / L, value_of(ws.centre[2]) / L);
-    s.scaled.col(l).head<3>() = s.dir.col(l);
-    s.scaled.col(l).tail<3>() = (s.point.col(l) - c).cross(s.dir.col(l));
-  }
+  detail::fill_line_set(ws, s);
   const unsigned all = (1u << s.n) - 1;
   if (s.n == 0 || detail::rank_of(s, all, tolerance) == 6) return;
   const int need = s.n - 5;  // the deficiency that takes the system below order six

@@ -25,7 +25,11 @@ struct SurveyOptions {
   int starts = 6;                ///< random starting poses per line set
   int evaluations = 1500;        ///< Nelder-Mead budget per start
   double reached = 1e-8;         ///< vanishing singular values below this: dependency reached
-  double tolerance = 1e-5;       ///< rank and classification tolerance at the end
+  double tolerance = 1e-6;       ///< rank and classification tolerance at the end
+  /// A finding counts only if classifying with `margin` as the tolerance names the same
+  /// cases: a set only nearly dependent (the search approaching it without reaching it) or
+  /// a pitch only nearly zero would change the name.
+  double margin = 1e-3;
   Vector3<double> centre{0, 0, 0};       ///< sampled positions: centre +- half (model unit)
   Vector3<double> half{3, 3, 4};
   std::uint64_t seed = 1;
@@ -42,7 +46,8 @@ struct SurveyFinding {
 struct SurveyResult {
   std::vector<SurveyFinding> findings;  ///< one per case found (the first configuration)
   double min_index = 1;                 ///< smallest index seen over the whole search
-  int sets = 0, minimisations = 0;
+  int ambiguous = 0;  ///< dependencies reached whose name depends on the tolerance
+  int sets = 0, minimisations = 0;  ///< searches (line set, target) and local minimisations
 };
 
 namespace detail {
@@ -138,8 +143,7 @@ inline SurveyResult survey_layout(const Model<double>& model, const Data<double>
     const int size = detail::popcount(mask);
     if (size - detail::rank_bound(c) >= need) sets.push_back(mask);
   }
-  out.sets = int(sets.size());
-
+  
   auto at = [&](const Pose<double>& start, const Vec6& x) {
     Pose<double> T;
     T.R = rotation_from_rpy(Vector3<double>(x.tail<3>())) * start.R;
@@ -158,23 +162,49 @@ inline SurveyResult survey_layout(const Model<double>& model, const Data<double>
     }
     return true;
   };
-  // RMS of the singular values of set `mask` that must vanish (1e3 if unreachable).
+  // RMS of the singular values of set `mask` that must vanish (1e3 if unreachable), plus
+  // for a targeted search the distance to the target variety: concurrency (3c), coplanarity
+  // (3d), a zero-pitch reciprocal 2-system (4d) or one zero-pitch direction of it (4c), a
+  // zero-pitch reciprocal screw (5b).
   WrenchSystem<double> ws;
-  auto objective = [&](unsigned mask, const Joints<double>& q) {
+  detail::LineSet lines;
+  auto objective = [&](unsigned mask, LineCase target, const Joints<double>& q) {
     wrench_system(model, data, q, actuated, ws, 1e-9);
     if (ws.count != n) return 1e3;
-    Eigen::Matrix<double, 6, 9> A = Eigen::Matrix<double, 6, 9>::Zero();
-    for (int l = 0; l < n; ++l)
-      if (mask >> l & 1u) A.col(l) = scaled_wrench(ws, ws.branches[ws.labels[l].branch].p, Vector3<double>(ws.lines.col(l).head<3>()));
+    detail::fill_line_set(ws, lines);
     const int size = detail::popcount(mask);
     const int vanish = size <= 6 ? need : n + 1 - size;
-    const Eigen::JacobiSVD<Eigen::Matrix<double, 6, 9>> svd(A);
+    const Eigen::JacobiSVD<detail::Lines9> svd(detail::columns(lines, mask), Eigen::ComputeFullU);
     double s = 0;
     for (int k = std::min(size, 6) - vanish; k < std::min(size, 6); ++k) s += square(svd.singularValues()[k]);
-    return std::sqrt(s / vanish);
+    s = std::sqrt(s / vanish);
+    const Eigen::Matrix<double, 6, 6> U = svd.matrixU();
+    switch (target) {
+      case LineCase::c3c: return detail::concurrency_residual(lines, mask);
+      case LineCase::c3d: return detail::coplanarity_residual(lines, mask);
+      case LineCase::c4c:
+      case LineCase::c4d: {
+        const Eigen::Matrix2d Q = detail::pitch_matrix(U.col(4), U.col(5));
+        return s + (target == LineCase::c4d ? Q.norm() : std::abs(Q.determinant()));
+      }
+      case LineCase::c5b: return s + std::abs(detail::pitch_form(U.col(5), U.col(5)));
+      default: return s;
+    }
   };
 
+  struct Search {
+    unsigned mask;
+    LineCase target;  ///< c1: no target, only the rank
+  };
+  std::vector<Search> searches;
   for (unsigned mask : sets) {
+    searches.push_back({mask, LineCase::c1});
+    const int rho = detail::popcount(mask) - need;
+    if (rho == 3) searches.push_back({mask, LineCase::c3c}), searches.push_back({mask, LineCase::c3d});
+    if (rho == 4 && detail::popcount(mask) <= 6) searches.push_back({mask, LineCase::c4c}), searches.push_back({mask, LineCase::c4d});
+    if (rho == 5 || detail::popcount(mask) > 6) searches.push_back({mask, LineCase::c5b});
+  }
+  for (const Search& search : searches) {
     for (int start = 0; start < opt.starts; ++start) {
       Pose<double> T0;
       Joints<double> q0{};
@@ -198,7 +228,7 @@ inline SurveyResult survey_layout(const Model<double>& model, const Data<double>
       const auto f = [&](const Vec6& y) {
         Joints<double> qy;
         if (!joints(at(T0, y), q0, qy)) return 1e3;
-        return objective(mask, qy);
+        return objective(search.mask, search.target, qy);
       };
       const double best = detail::nelder_mead(f, x, 0.3, opt.evaluations, opt.reached * 0.1);
       const Pose<double> T = at(T0, x);
@@ -208,8 +238,15 @@ inline SurveyResult survey_layout(const Model<double>& model, const Data<double>
       analyse(ws, a, opt.tolerance);
       out.min_index = std::min(out.min_index, a.index);
       if (best > opt.reached) continue;
-      StaticVector<CaseReport, 16> cases;
+      StaticVector<CaseReport, 16> cases, coarse;
       classify_uncertainty(ws, cases, opt.tolerance);
+      classify_uncertainty(ws, coarse, opt.margin);
+      bool same = cases.size() == coarse.size();
+      for (std::size_t k = 0; same && k < cases.size(); ++k) same = cases[k].kind == coarse[k].kind;
+      if (!same) {
+        ++out.ambiguous;
+        continue;
+      }
       for (const CaseReport& c : cases) {
         bool known = false;
         for (const SurveyFinding& s : out.findings) known = known || s.kind == c.kind;
@@ -217,6 +254,7 @@ inline SurveyResult survey_layout(const Model<double>& model, const Data<double>
       }
     }
   }
+  out.sets = int(searches.size());
   return out;
 }
 
