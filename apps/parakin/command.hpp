@@ -45,5 +45,7 @@ using Subcommands = std::vector<Subcommand>;
 
 /// fdp, ik, model (kinematics.cpp).
 void add_kinematics_commands(CLI::App& app, Subcommands& out);
+/// screws, survey (screws.cpp).
+void add_screw_commands(CLI::App& app, Subcommands& out);
 
 }  // namespace parakin::cli

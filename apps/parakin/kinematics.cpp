@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "json_lines.hpp"
 #include "parakin/io/model_file.hpp"
 #include "parakin/kinematics/fdp.hpp"
 #include "parakin/kinematics/forward.hpp"
@@ -28,51 +29,7 @@
 namespace parakin::cli {
 namespace {
 
-using Json = nlohmann::ordered_json;
-
-/// A bad input line: becomes {"error": "line N: <what>"}.
-struct LineError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-// --- JSON in ------------------------------------------------------------------------
-
-void check_keys(const Json& in, std::initializer_list<const char*> allowed) {
-  if (!in.is_object()) throw LineError(std::string("expected a JSON object, got ") + in.type_name());
-  for (const auto& kv : in.items()) {
-    bool known = false;
-    for (const char* a : allowed) known = known || kv.key() == a;
-    if (!known) {
-      std::string list;
-      for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-      throw LineError("unknown key \"" + kv.key() + "\" (expected " + list + ")");
-    }
-  }
-}
-
-const Json& require(const Json& in, const char* key) {
-  const auto it = in.find(key);
-  if (it == in.end()) throw LineError(std::string("missing \"") + key + "\"");
-  return *it;
-}
-
-void check_array(const Json& j, std::size_t n, const std::string& what) {
-  if (!j.is_array()) throw LineError(what + ": expected an array of " + std::to_string(n) + ", got " + j.type_name());
-  if (j.size() != n)
-    throw LineError(what + ": expected " + std::to_string(n) + " elements, got " + std::to_string(j.size()));
-}
-
-double finite_number(const Json& j, const std::string& what) {
-  if (!j.is_number()) throw LineError(what + ": not a number (" + one_line(j.dump()) + ")");
-  const double x = j.get<double>();
-  if (!std::isfinite(x)) throw LineError(what + ": not a finite number");
-  return x;
-}
-
-Vector3<double> vector3(const Json& j, const std::string& what) {
-  check_array(j, 3, what);
-  return {finite_number(j[0], what + "[0]"), finite_number(j[1], what + "[1]"), finite_number(j[2], what + "[2]")};
-}
+using cli::to_json;  // json_lines.hpp's, beside the FdpSolution one below
 
 std::string index(const char* key, int i, int j) {
   return std::string(key) + "[" + std::to_string(i) + "][" + std::to_string(j) + "]";
@@ -123,7 +80,6 @@ Joints<double> read_joints(const Json& in, const Sensed& s) {
 
 // --- JSON out -----------------------------------------------------------------------
 
-Json to_json(const Vector3<double>& v) { return Json::array({v[0], v[1], v[2]}); }
 
 Json to_json(const FdpSolution<double>& s) {
   const Eigen::Vector4d quat = quaternion_from_rotation(s.pose.R);
@@ -211,55 +167,6 @@ Json ik_line(const Model<double>& model, const Data<double>& data, bool joint_li
   Json out;
   out["branches"] = std::move(branches);
   return out;
-}
-
-/// The JSON-lines loop: one output line per non-blank input line, flushed. Blank lines
-/// are skipped (they still count for the line numbers in errors).
-template <class Answer>
-int run_lines(std::istream& in, std::ostream& out, Answer answer) {
-  bool any_bad = false, any_unanswered = false;
-  std::string line;
-  for (long n = 1; std::getline(in, line); ++n) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos) continue;
-    const std::string where = "line " + std::to_string(n) + ": ";
-    Json result, request;
-    try {
-      try {
-        request = Json::parse(line);
-      } catch (const Json::out_of_range& e) {  // e.g. a number too large for a double
-        std::string what = e.what();
-        const std::size_t msg = what.find("] ");
-        throw LineError("not JSON (" + one_line(msg == std::string::npos ? what : what.substr(msg + 2)) + ")");
-      } catch (const Json::parse_error& e) {
-        // "[json.exception.parse_error.101] parse error at line 1, column 4: ..." -> "column 4: ..."
-        std::string what = e.what();
-        const std::size_t col = what.find("column ");
-        throw LineError("not JSON (" + one_line(col == std::string::npos ? what : what.substr(col)) + ")");
-      }
-      bool unanswered = false;
-      result = answer(request, unanswered);
-      if (result.contains("error")) result["error"] = where + result["error"].get<std::string>();
-      any_unanswered = any_unanswered || unanswered;
-    } catch (const LineError& e) {
-      result = Json::object();
-      result["error"] = where + one_line(e.what());
-      any_bad = true;
-    } catch (const Json::exception& e) {  // not expected: every access above is checked
-      result = Json::object();
-      result["error"] = where + one_line(e.what());
-      any_bad = true;
-    }
-    if (request.is_object() && request.contains("id")) {
-      Json with_id;
-      with_id["id"] = request["id"];
-      for (auto& kv : result.items()) with_id[kv.key()] = kv.value();
-      result = std::move(with_id);
-    }
-    out << result.dump(-1, ' ', false, Json::error_handler_t::replace) << '\n';
-    out.flush();
-  }
-  return any_bad ? exit_bad : any_unanswered ? exit_unanswered : 0;
 }
 
 }  // namespace

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
 
   Subcommands commands;
   add_kinematics_commands(app, commands);
+  add_screw_commands(app, commands);
 
   try {
     app.parse(argc, argv);

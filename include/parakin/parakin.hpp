@@ -1,6 +1,6 @@
 #pragma once
 /// Umbrella header of parakin::core: every public header of the Eigen-only layers
-/// (core, geometry, model, kinematics). Model files (parakin/io/) need parakin::io and
+/// (core, geometry, model, kinematics, screw, device, sim). Model files (parakin/io/) need parakin::io and
 /// yaml-cpp and are not included here. The ctest `umbrella_header_complete` fails when a
 /// header under those directories is missing from this list.
 
@@ -22,6 +22,13 @@
 #include "parakin/kinematics/locus.hpp"
 #include "parakin/kinematics/newton.hpp"
 #include "parakin/kinematics/solution.hpp"
+
+#include "parakin/screw/branch_screws.hpp"
+#include "parakin/screw/cases.hpp"
+#include "parakin/screw/screw.hpp"
+#include "parakin/screw/survey.hpp"
+#include "parakin/screw/velocity.hpp"
+#include "parakin/screw/wrench_system.hpp"
 
 #include "parakin/device/frame.hpp"
 #include "parakin/device/source.hpp"

@@ -3,7 +3,7 @@
 # -fno-exceptions -fno-rtti. The object library is not part of `all`: the test builds it,
 # so a new warning fails ctest without blocking the rest of the build.
 
-set(_parakin_core_dirs core geometry model kinematics device sim)
+set(_parakin_core_dirs core geometry model kinematics screw device sim)
 set(_parakin_core_headers)
 foreach(dir IN LISTS _parakin_core_dirs)
   file(GLOB _h CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include

@@ -71,7 +71,23 @@ Scalar exercise() {
   StaticVector<Vector3<Scalar>, 8> inverse;
   branch_inverse(model, data, 0, p[0], inverse);
 
-  return Scalar(converged) + s.residual + Scalar(inverse.size()) + T_0E.p.sum() + wxyz.sum() +
+  // Screw theory: the wrench system and its index, velocity and statics (3-2-1 layout).
+  WrenchSystem<Scalar> ws;
+  const Scalar index = conditioning_index(model, data, q, sensed, ws);
+  WrenchAnalysis<Scalar> analysis;
+  wrench_system(model, data, q, sensed, ws);
+  analyse(ws, analysis);
+  StaticVector<CaseReport, 16> cases;
+  classify_uncertainty(ws, cases);
+  Screw<Scalar> V = Screw<Scalar>::Zero(), F = Screw<Scalar>::Zero();
+  Joints<Scalar> qdot, tau;
+  inverse_velocity(model, data, q, V, qdot);
+  forward_velocity(model, data, q, qdot, sensed, V, ws);
+  inverse_statics(model, data, q, sensed, F, tau, ws);
+  forward_statics(model, data, q, sensed, tau, F);
+
+  return index + V.sum() + F.sum() + Scalar(cases.size()) + analysis.index +
+         Scalar(converged) + s.residual + Scalar(inverse.size()) + T_0E.p.sum() + wxyz.sum() +
          frames[3].p.sum() + Scalar(roots.size()) +
          Scalar(narrowed.branches[0].joints[0].a) + Scalar(to_string(result.status)[0]) +
          Scalar(to_string(result.sensing_case)[0]) + Scalar(metres_per(model.unit));

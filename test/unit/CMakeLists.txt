@@ -31,3 +31,4 @@ parakin_add_test(test_counts_log LIBS parakin::io)
 # Screw theory (include/parakin/screw): screws, wrench systems, cases, velocity and statics.
 parakin_add_test(test_screw)
 parakin_add_test(test_screw_velocity)
+parakin_add_test(test_screw_cases)

@@ -113,19 +113,19 @@ inline double concurrency_residual(const LineSet& s, unsigned mask) {
 
 inline bool concurrent(const LineSet& s, unsigned mask, double tol) { return concurrency_residual(s, mask) < tol; }
 
-/// Smallest singular value of the lines' directions and point differences (over L): 0 when
-/// every line of `mask` lies in one plane.
+/// Smallest singular value of the lines' directions and point differences (over L), from
+/// the 3x3 normal matrix: 0 when every line of `mask` lies in one plane.
 inline double coplanarity_residual(const LineSet& s, unsigned mask) {
-  Eigen::Matrix<double, 18, 3> A = Eigen::Matrix<double, 18, 3>::Zero();
-  int first = -1, r = 0;
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();  // sum of r r^T over the rows r
+  int first = -1;
   for (int l = 0; l < s.n; ++l) {
     if (!(mask >> l & 1u)) continue;
     if (first < 0) first = l;
-    A.row(r++) = s.dir.col(l).transpose();
-    A.row(r++) = (s.point.col(l) - s.point.col(first)).transpose();
+    const Eigen::Vector3d d = s.point.col(l) - s.point.col(first);
+    M += s.dir.col(l) * s.dir.col(l).transpose() + d * d.transpose();
   }
-  const Eigen::JacobiSVD<Eigen::Matrix<double, 18, 3>> svd(A);
-  return svd.singularValues()[2];
+  const double lo = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(M, Eigen::EigenvaluesOnly).eigenvalues()[0];
+  return std::sqrt(std::max(0.0, lo));
 }
 
 inline bool coplanar(const LineSet& s, unsigned mask, double tol) { return coplanarity_residual(s, mask) < tol; }

@@ -1,0 +1,296 @@
+// parakin screws / survey (docs/cli.md, docs/screw-theory.md).
+//
+//   parakin screws (--model NAME | --model-file FILE) (--actuated 3-3-2 | --actuated-joints 111/110/011)
+//                  [--tolerance X]
+//   parakin survey (--model NAME | --model-file FILE) [--quick] [--symmetric] [--starts N] [--seed S]
+//
+// screws reads one JSON object per line, {"rpy": [phi_z, theta_y, psi_x], "position": [x, y, z]}
+// (the platform pose; each branch takes its first inverse solution inside the joint limits)
+// or {"joints": 3x3}, and writes {"rank", "singular_values", "index", "cases", "twists",
+// "degenerate"}. survey searches the workspace for the dependency cases of every actuation
+// layout and prints the result beside the thesis's Table 3.1.
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+#include "json_lines.hpp"
+#include "parakin/kinematics/inverse.hpp"
+#include "parakin/screw/survey.hpp"
+
+namespace parakin::cli {
+namespace {
+
+/// "111/110/011": per branch, 1 for an actuated joint.
+Actuated parse_joints_layout(const std::string& s) {
+  Actuated a{};
+  if (s.size() != 11 || s[3] != '/' || s[7] != '/')
+    throw UsageError("--actuated-joints: expected three groups of three 0/1 separated by '/', e.g. 111/110/011, got \"" +
+                     s + "\"");
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const char c = s[4 * i + j];
+      if (c != '0' && c != '1') throw UsageError("--actuated-joints: '" + std::string(1, c) + "' is not 0 or 1 in \"" + s + "\"");
+      a[i][j] = c == '1';
+    }
+  return a;
+}
+
+std::string layout_name(const Actuated& a) {
+  std::string s;
+  for (int i = 0; i < 3; ++i) {
+    if (i) s += '/';
+    for (int j = 0; j < 3; ++j) s += a[i][j] ? '1' : '0';
+  }
+  return s;
+}
+
+std::string counts_name(const Actuated& a) {
+  return std::to_string(sensed_count(a, 0)) + "-" + std::to_string(sensed_count(a, 1)) + "-" +
+         std::to_string(sensed_count(a, 2));
+}
+
+/// The layout from --actuated (counts, the first n_i joints of each branch by default) and/or
+/// --actuated-joints (explicit; its counts must then agree).
+Actuated resolve_layout(const std::string& counts, const std::string& joints) {
+  Actuated a{};
+  if (!joints.empty()) {
+    a = parse_joints_layout(joints);
+  } else if (!counts.empty()) {
+    if (counts.size() != 5 || counts[1] != '-' || counts[3] != '-')
+      throw UsageError("--actuated: expected n1-n2-n3 with each n in 1..3, e.g. 3-3-2, got \"" + counts + "\"");
+    for (int i = 0; i < 3; ++i) {
+      const char c = counts[2 * i];
+      if (c < '1' || c > '3') throw UsageError("--actuated: branch count '" + std::string(1, c) + "' is not 1, 2 or 3 in \"" + counts + "\"");
+      for (int j = 0; j < c - '0'; ++j) a[i][j] = true;
+    }
+  } else {
+    throw UsageError("screws: give --actuated n1-n2-n3 or --actuated-joints 111/110/011");
+  }
+  if (!joints.empty() && !counts.empty() && counts_name(a) != counts)
+    throw UsageError("--actuated " + counts + " disagrees with --actuated-joints " + joints + " (" + counts_name(a) + ")");
+  for (int i = 0; i < 3; ++i)
+    if (sensed_count(a, i) == 0)
+      throw UsageError("actuation " + layout_name(a) + ": branch " + std::to_string(i) +
+                       " has no actuated joint (3.1.2: every branch needs one)");
+  if (sensed_count(a, 0) + sensed_count(a, 1) + sensed_count(a, 2) < 6)
+    throw UsageError("actuation " + layout_name(a) + ": fewer than six actuated joints");
+  return a;
+}
+
+Json screws_line(const Model<double>& model, const Data<double>& data, const Actuated& layout, double tolerance,
+                 const Json& in, bool& unanswered) {
+  Joints<double> q;
+  if (in.is_object() && in.contains("joints")) {
+    check_keys(in, {"joints", "id"});
+    const Json& jq = in["joints"];
+    check_array(jq, 3, "joints");
+    for (int i = 0; i < 3; ++i) q[i] = vector3(jq[i], "joints[" + std::to_string(i) + "]");
+  } else {
+    check_keys(in, {"rpy", "position", "id"});
+    Pose<double> T_0P;
+    T_0P.R = rotation_from_rpy(vector3(require(in, "rpy"), "rpy"));
+    T_0P.p = vector3(require(in, "position"), "position");
+    for (int i = 0; i < 3; ++i) {
+      StaticVector<Vector3<double>, 8> s;
+      branch_inverse(model, data, i, Vector3<double>(T_0P * model.branches[i].attachment_P), s, true);
+      if (s.empty()) {
+        unanswered = true;
+        Json out;
+        out["error"] = "branch " + model.branches[i].name + " cannot reach the pose within its joint limits";
+        return out;
+      }
+      q[i] = s[0];
+    }
+  }
+  WrenchSystem<double> ws;
+  wrench_system(model, data, q, layout, ws, tolerance);
+  WrenchAnalysis<double> a;
+  analyse(ws, a, tolerance);
+  StaticVector<CaseReport, 16> cases;
+  classify_uncertainty(ws, cases, tolerance);
+  Json out;
+  out["rank"] = a.rank;
+  Json sv = Json::array();
+  for (int k = 0; k < 6; ++k) sv.push_back(a.singular_values[k]);
+  out["singular_values"] = std::move(sv);
+  out["index"] = a.index;
+  Json cj = Json::array();
+  for (const CaseReport& c : cases) {
+    bool seen = false;
+    for (const auto& x : cj) seen = seen || x.get<std::string>() == to_string(c.kind);
+    if (!seen) cj.push_back(to_string(c.kind));
+  }
+  out["cases"] = std::move(cj);
+  Json tw = Json::array();
+  for (const Screw<double>& t : a.twists) {
+    const ScrewAxis<double> ax = screw_axis(t, tolerance);
+    Json j;
+    j["axis"] = to_json(ax.direction);
+    j["point"] = to_json(ax.point);
+    j["pitch"] = ax.infinite_pitch ? Json(nullptr) : Json(ax.pitch);  // null: a pure translation
+    tw.push_back(std::move(j));
+  }
+  out["twists"] = std::move(tw);
+  out["degenerate"] = Json::array({ws.degenerate[0], ws.degenerate[1], ws.degenerate[2]});
+  return out;
+}
+
+// --- survey -------------------------------------------------------------------------
+
+constexpr int kCases = 12;
+constexpr int kColumns = 6;
+const char* const kColumnNames[kColumns] = {"2-2-2", "3-2-1", "3-2-2", "3-3-1", "3-3-2", "3-3-3"};
+/// Table 3.1: rows 1, 2b, 3a, 3b, 3c, 3d, 4a, 4b, 4c, 4d, 5a, 5b; columns as kColumnNames.
+const char* const kThesisTable[kCases] = {"xx----", "xxxx--", "------", "xx----", "xxxx--", "xxxx--",
+                                          "------", "xx----", "------", "xxxx--", "x-----", "xxxxx-"};
+
+int column_of(const Actuated& a) {
+  std::array<int, 3> n{sensed_count(a, 0), sensed_count(a, 1), sensed_count(a, 2)};
+  std::sort(n.begin(), n.end());
+  const int key = 100 * n[2] + 10 * n[1] + n[0];
+  switch (key) {
+    case 222: return 0;
+    case 321: return 1;
+    case 322: return 2;
+    case 331: return 3;
+    case 332: return 4;
+    case 333: return 5;
+    default: return -1;
+  }
+}
+
+struct SurveySettings {
+  bool quick = false;
+  bool symmetric = false;
+  int starts = 2;
+  unsigned long long seed = 1;
+};
+
+int run_survey(const Model<double>& model, const SurveySettings& settings) {
+  const Data<double> data(model);
+  std::vector<Actuated> layouts;
+  if (settings.quick) {
+    // The layouts of the examples of 3.3.2: first and third joints everywhere (Cases 1,
+    // 2b, 3c, 3d, 4b, 5b), the 3-2-1 of Case 4d, and one each of 3-3-2 and 3-3-3.
+    for (const char* s : {"101/101/101", "111/110/010", "111/111/101", "111/111/111"}) layouts.push_back(parse_joints_layout(s));
+  } else {
+    for (int bits = 0; bits < 512; ++bits) {
+      Actuated a{};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) a[i][j] = (bits >> (3 * i + j)) & 1;
+      // With three-fold symmetry a layout and its cyclic rotations (branch i -> i+1) are the
+      // same mechanism: keep the one with the smallest bit pattern.
+      const int rot1 = ((bits & 0x3f) << 3) | (bits >> 6), rot2 = ((bits & 0x7) << 6) | (bits >> 3);
+      if (settings.symmetric && (rot1 < bits || rot2 < bits)) continue;
+      if (column_of(a) >= 0) layouts.push_back(a);
+    }
+  }
+  SurveyOptions opt;
+  opt.starts = settings.starts;
+  opt.seed = settings.seed;
+  bool found[kCases][kColumns] = {};
+  std::vector<std::string> witnesses[kCases][kColumns];
+  double min_index[kColumns] = {1, 1, 1, 1, 1, 1};
+  bool surveyed[kColumns] = {};
+  const auto t0 = std::chrono::steady_clock::now();
+  int ambiguous = 0;
+  for (const Actuated& a : layouts) {
+    const int col = column_of(a);
+    surveyed[col] = true;
+    const SurveyResult r = survey_layout(model, data, a, opt);
+    ambiguous += r.ambiguous;
+    min_index[col] = std::min(min_index[col], r.min_index);
+    for (const SurveyFinding& f : r.findings) {
+      found[int(f.kind)][col] = true;
+      const Vector3<double> rpy = rpy_from_rotation(f.T_0P.R);
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s at rpy (%.4f, %.4f, %.4f) position (%.4f, %.4f, %.4f)", layout_name(a).c_str(),
+                    rpy[0], rpy[1], rpy[2], f.T_0P.p[0], f.T_0P.p[1], f.T_0P.p[2]);
+      witnesses[int(f.kind)][col].push_back(buf);
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("Survey of model \"%s\": %zu actuation layouts, %d starts per search, seed %llu, %.0f s\n",
+              model.name.c_str(), layouts.size(), settings.starts, settings.seed, seconds);
+  std::printf("Each cell: found here / Table 3.1 (x possible, - impossible, . not surveyed)\n\n");
+  std::printf("%-8s", "Case");
+  for (const char* c : kColumnNames) std::printf(" | %-7s", c);
+  std::printf("\n");
+  int contradictions = 0;
+  for (int r = 0; r < kCases; ++r) {
+    std::printf("%-8s", (std::string("Case ") + to_string(LineCase(r))).c_str());
+    for (int c = 0; c < kColumns; ++c) {
+      const char thesis = kThesisTable[r][c];
+      const char here = !surveyed[c] ? '.' : found[r][c] ? 'x' : '-';
+      contradictions += here == 'x' && thesis == '-';
+      std::printf(" | %c / %c  ", here, thesis == 'x' ? 'x' : '-');
+    }
+    std::printf("\n");
+  }
+  std::printf("%-8s", "min idx");
+  for (int c = 0; c < kColumns; ++c) std::printf(" | %-7.1e", surveyed[c] ? min_index[c] : 1.0);
+  std::printf("\n\nFound where Table 3.1 says impossible: %d cell(s). Dependencies reached but named differently "
+              "at tolerances 1e-6 and 1e-3 (not counted): %d.\n\nWitnesses (first per layout):\n", contradictions, ambiguous);
+  for (int r = 0; r < kCases; ++r)
+    for (int c = 0; c < kColumns; ++c)
+      for (const std::string& w : witnesses[r][c])
+        std::printf("  Case %-3s %s: %s\n", to_string(LineCase(r)), kColumnNames[c], w.c_str());
+  std::fflush(stdout);
+  return 0;
+}
+
+}  // namespace
+
+void add_screw_commands(CLI::App& app, Subcommands& out) {
+  struct Options {
+    ModelChoice screws_model, survey_model;
+    std::string actuated, actuated_joints;
+    double tolerance = 1e-6;
+    SurveySettings survey;
+  };
+  auto o = std::make_shared<Options>();
+
+  CLI::App* cmd = app.add_subcommand(
+      "screws", "Uncertainty analysis of an actuation layout (rank, singular values, index, cases, unconstrained "
+                "twists). In: {\"rpy\": [...], \"position\": [...]} or {\"joints\": 3x3}");
+  add_model_options(cmd, o->screws_model);
+  cmd->add_option("--actuated", o->actuated, "Actuated joints per branch n1-n2-n3 (the first n_i joints), e.g. 3-3-2")
+      ->type_name("N-N-N");
+  cmd->add_option("--actuated-joints", o->actuated_joints, "Actuated joints, 1 per joint, branches separated by '/'")
+      ->type_name("111/110/011");
+  cmd->add_option("--tolerance", o->tolerance,
+                  "Relative tolerance of rank and case decisions (singular values over the largest, distances over "
+                  "the platform radius); default 1e-6")
+      ->type_name("X")
+      ->check(finite_non_negative);
+  out.push_back({cmd, [o] {
+                   const Actuated layout = resolve_layout(o->actuated, o->actuated_joints);
+                   const Model<double> model = load_model(o->screws_model, "screws");
+                   const Data<double> data(model);
+                   return run_lines(std::cin, std::cout, [&](const Json& in, bool& unanswered) {
+                     return screws_line(model, data, layout, o->tolerance, in, unanswered);
+                   });
+                 }});
+
+  CLI::App* survey = app.add_subcommand(
+      "survey", "Search the workspace for the line-dependency cases of every actuation layout (thesis Table 3.1)");
+  add_model_options(survey, o->survey_model);
+  survey->add_flag("--quick", o->survey.quick, "Only the layouts of the examples of thesis 3.3.2");
+  survey->add_flag("--symmetric", o->survey.symmetric,
+                   "The model is three-fold symmetric (the example): one layout of each cyclic class of branch "
+                   "rotations");
+  survey->add_option("--starts", o->survey.starts, "Random starts per search (default 2)")
+      ->type_name("N")
+      ->check(CLI::Range(1, 1000));
+  survey->add_option("--seed", o->survey.seed, "Random seed (default 1)")->type_name("S");
+  out.push_back({survey, [o] { return run_survey(load_model(o->survey_model, "survey"), o->survey); }});
+}
+
+}  // namespace parakin::cli
