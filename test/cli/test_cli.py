@@ -269,6 +269,35 @@ def test_bad_arguments():
     check(rc == 0 and "fdp" in out, "--help")
 
 
+def test_screws_case_2b():
+    """parakin screws: 3.3.2 Case 2b (platform turned pi/2, third joints actuated) has rank 5,
+    one unconstrained twist about the platform normal; a general pose has rank 6."""
+    rc, out, err = run(["screws", "--model", "example", "--actuated-joints", "101/101/101"],
+                       lines_in([{"rpy": [math.pi / 2, 0, 0], "position": [0, 0, 1]},
+                                 {"rpy": [-0.3, 0.1, 0.2], "position": [0.5, -0.1, 0.3], "id": 7}]))
+    check(rc == 0, f"exit {rc}: {err}")
+    a, b = [json.loads(l) for l in out.splitlines()]
+    check(a["rank"] == 5 and a["cases"] == ["2b"] and a["index"] < 1e-9, f"case 2b: {a}")
+    check(len(a["twists"]) == 1 and abs(abs(a["twists"][0]["axis"][2]) - 1) < 1e-9, f"twist: {a['twists']}")
+    check(b["id"] == 7 and b["rank"] == 6 and b["cases"] == [] and b["twists"] == [] and b["index"] > 0.1, f"general: {b}")
+    check(len(b["singular_values"]) == 6 and b["singular_values"] == sorted(b["singular_values"], reverse=True), "sv")
+
+
+def test_screws_bad_arguments():
+    """parakin screws: layouts that are not three-branch actuations are refused (exit 2)."""
+    one_line_error(["screws", "--model", "example"], expect="--actuated")
+    one_line_error(["screws", "--model", "example", "--actuated", "3-3-0"], expect="3-3-0")
+    one_line_error(["screws", "--model", "example", "--actuated", "2-2-1"], expect="fewer than six")
+    one_line_error(["screws", "--model", "example", "--actuated-joints", "111/11/011"], expect="111/11/011")
+    one_line_error(["screws", "--model", "example", "--actuated", "3-3-2", "--actuated-joints", "111/110/011"],
+                   expect="disagrees")
+    rc, out, err = run(["screws", "--model", "example", "--actuated", "3-3-2"],
+                       lines_in([{"rpy": [0, 0, 0], "position": [0, 0, 40]}, {"rpy": [0, 0]}]))
+    check(rc == 2, f"exit {rc}")
+    far, bad = [json.loads(l) for l in out.splitlines()]
+    check("cannot reach" in far["error"] and bad["error"].startswith("line 2: rpy"), f"{far} {bad}")
+
+
 TESTS = {name[5:]: f for name, f in sorted(globals().items()) if name.startswith("test_")}
 
 

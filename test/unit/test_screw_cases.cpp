@@ -76,7 +76,10 @@ TEST(LineCases, Case3cBundleAtABranchEnd) {
 }
 
 TEST(LineCases, Case3dFourCoplanarLines) {
-  EXPECT_EQ(cases_of(lines({{{Vec3(0.2, 1, 0), Vec3(1, 0.3, 0)}, {Vec3(1, 0.1, 0), Vec3(-0.4, 1, 0)}, {kGeneric1, kGeneric2}}})),
+  // A plane through p1 p2 but not p3 (the platform plane would also put branch 3's lines
+  // through a point of it: Case 4d).
+  const Vec3 e = kEnds[1] - kEnds[0], t(0.3, 0.2, 1.0);
+  EXPECT_EQ(cases_of(lines({{{t, e + t}, {t + 0.3 * e, -e + 2.0 * t}, {kGeneric1, kGeneric2}}})),
             std::set<std::string>{"3d"});
 }
 
@@ -99,7 +102,7 @@ TEST(LineCases, Case4bFiveLinesMeetTwoSkewLines) {
 TEST(LineCases, Case4dLinesInAPlaneOrThroughAPointOfIt) {
   // Plane z = 0, point p1: branch 1 through p1 out of the plane; branch 2's lines in the plane
   // (one through p1); branch 3 one line in the plane.
-  EXPECT_EQ(cases_of(lines({{{Vec3(0, 0, 1), Vec3(0, 1, 1)}, {Vec3(0, 1, 0), kEnds[0] - kEnds[1]}, {Vec3(0, 1, 0), kGeneric1}}})),
+  EXPECT_EQ(cases_of(lines({{{Vec3(0, 0, 1), Vec3(0, 1, 1)}, {Vec3(0, 1, 0), kEnds[0] - kEnds[1]}, {Vec3(1, 0.4, 0), kGeneric1}}})),
             std::set<std::string>{"4d"});
 }
 
@@ -171,9 +174,13 @@ TEST(SurveyShort, Example321Case4d) {
   for (const char* impossible : {"3a", "4a", "4c", "5a"}) EXPECT_EQ(s.count(impossible), 0u) << impossible;
 }
 
-// 3-3-2: only Case 5b (7.1.4); 3-3-3 never loses rank.
+// 3-3-2: Case 5b (7.1.4: its only case), and no case that needs fewer lines; 3-3-3 never
+// loses rank. (A 4d set of seven lines, three through p_i and four in the platform plane,
+// can occur with 5b: docs/screw-theory.md.)
 TEST(SurveyShort, Example332OnlySpecialComplexAnd333Never) {
-  EXPECT_EQ(surveyed("111/111/101", 1), std::set<std::string>{"5b"});
+  const std::set<std::string> s = surveyed("111/111/101", 1);
+  EXPECT_EQ(s.count("5b"), 1u);
+  for (const char* impossible : {"1", "2b", "3a", "3b", "3c", "3d", "4a", "4b", "4c", "5a"}) EXPECT_EQ(s.count(impossible), 0u) << impossible;
   double min_index = 0;
   EXPECT_TRUE(surveyed("111/111/111", 2, &min_index).empty());
   EXPECT_GT(min_index, 1e-2);

@@ -14,9 +14,14 @@
 ///           members (lines meeting two skew lines) 4b; one double 4c; none 4a;
 ///   rank 5: the twist reciprocal to S of zero pitch (or a pure translation, a line at
 ///           infinity): special complex 5b; otherwise general complex 5a.
+/// With redundant actuation, when the whole system has order 5, its complex (5a or 5b) is
+/// reported as well.
 /// Not real-time code (bounded, allocation-free, about 1 ms).
 
 #include <Eigen/SVD>
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "parakin/screw/wrench_system.hpp"
@@ -44,6 +49,8 @@ using Lines9 = Eigen::Matrix<double, 6, 9>;
 struct LineSet {
   Eigen::Matrix<double, 3, 9> point, dir;  ///< point (divided by L) and unit direction
   Lines9 scaled;                           ///< {f; (p - c) x f / L}
+  std::array<int, 9> branch{};
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< c / L
   int n = 0;
 };
 
@@ -56,8 +63,10 @@ void fill_line_set(const WrenchSystem<Scalar>& ws, LineSet& s) {
   s.dir.setZero();
   const double L = value_of(ws.length);
   const Eigen::Vector3d c(value_of(ws.centre[0]) / L, value_of(ws.centre[1]) / L, value_of(ws.centre[2]) / L);
+  s.centre = c;
   for (int l = 0; l < ws.count; ++l) {
     const int i = ws.labels[l].branch;
+    s.branch[l] = i;
     for (int k = 0; k < 3; ++k) {
       s.dir(k, l) = value_of(ws.lines(k, l));
       s.point(k, l) = value_of(ws.branches[i].p[k]) / L;
@@ -67,18 +76,41 @@ void fill_line_set(const WrenchSystem<Scalar>& ws, LineSet& s) {
   }
 }
 
+/// The lines of `mask` (compacted), the directions of each branch's lines made orthonormal:
+/// lines through one point span the same screws as any basis of their directions, so rank
+/// and variety are unchanged, but two lines of a branch that nearly merge (near a branch
+/// degeneracy) no longer look dependent.
+inline LineSet subset(const LineSet& s, unsigned mask) {
+  LineSet out;
+  out.centre = s.centre;
+  out.scaled.setZero();
+  out.point.setZero();
+  out.dir.setZero();
+  for (int i = 0; i < 3; ++i) {
+    const int first = out.n;
+    for (int l = 0; l < s.n; ++l) {
+      if (!(mask >> l & 1u) || s.branch[l] != i) continue;
+      Eigen::Vector3d d = s.dir.col(l);
+      for (int k = first; k < out.n; ++k) d -= out.dir.col(k).dot(d) * out.dir.col(k);
+      if (!(d.norm() > 1e-300)) continue;
+      out.dir.col(out.n) = d.normalized();
+      out.point.col(out.n) = s.point.col(l);
+      out.branch[out.n] = i;
+      out.scaled.col(out.n).head<3>() = out.dir.col(out.n);
+      out.scaled.col(out.n).tail<3>() = (s.point.col(l) - s.centre).cross(out.dir.col(out.n));
+      ++out.n;
+    }
+  }
+  return out;
+}
+
 inline int popcount(unsigned m) {
   int k = 0;
   for (; m; m &= m - 1) ++k;
   return k;
 }
 
-inline Lines9 columns(const LineSet& s, unsigned mask) {
-  Lines9 A = Lines9::Zero();
-  for (int l = 0; l < s.n; ++l)
-    if (mask >> l & 1u) A.col(l) = s.scaled.col(l);
-  return A;
-}
+inline Lines9 columns(const LineSet& s, unsigned mask) { return subset(s, mask).scaled; }
 
 inline int rank_of(const LineSet& s, unsigned mask, double tol) {
   const Eigen::JacobiSVD<Lines9> svd(columns(s, mask));
@@ -89,7 +121,9 @@ inline int rank_of(const LineSet& s, unsigned mask, double tol) {
 
 /// Largest distance (over L) of the lines of `mask` from their least-squares common point;
 /// 0 for parallel lines (a point at infinity).
-inline double concurrency_residual(const LineSet& s, unsigned mask) {
+inline double concurrency_residual(const LineSet& all, unsigned mask) {
+  const LineSet s = subset(all, mask);
+  mask = (1u << s.n) - 1;
   int first = -1;
   double parallel = 0;
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
@@ -113,9 +147,11 @@ inline double concurrency_residual(const LineSet& s, unsigned mask) {
 
 inline bool concurrent(const LineSet& s, unsigned mask, double tol) { return concurrency_residual(s, mask) < tol; }
 
-/// Smallest singular value of the lines' directions and point differences (over L), from
-/// the 3x3 normal matrix: 0 when every line of `mask` lies in one plane.
-inline double coplanarity_residual(const LineSet& s, unsigned mask) {
+/// Largest distance (over L, and sine) of the lines of `mask` from their best common plane:
+/// 0 when every line lies in one plane.
+inline double coplanarity_residual(const LineSet& all, unsigned mask) {
+  const LineSet s = subset(all, mask);
+  mask = (1u << s.n) - 1;
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();  // sum of r r^T over the rows r
   int first = -1;
   for (int l = 0; l < s.n; ++l) {
@@ -124,8 +160,13 @@ inline double coplanarity_residual(const LineSet& s, unsigned mask) {
     const Eigen::Vector3d d = s.point.col(l) - s.point.col(first);
     M += s.dir.col(l) * s.dir.col(l).transpose() + d * d.transpose();
   }
-  const double lo = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(M, Eigen::EigenvaluesOnly).eigenvalues()[0];
-  return std::sqrt(std::max(0.0, lo));
+  // The normal: the eigenvector of the smallest eigenvalue; the residual measured with it
+  // directly (the eigenvalue itself is only accurate to round-off of |M|).
+  const Eigen::Vector3d normal = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(M).eigenvectors().col(0);
+  double worst = 0;
+  for (int l = 0; l < s.n; ++l)
+    worst = std::max({worst, std::abs(normal.dot(s.dir.col(l))), std::abs(normal.dot(s.point.col(l) - s.point.col(first)))});
+  return worst;
 }
 
 inline bool coplanar(const LineSet& s, unsigned mask, double tol) { return coplanarity_residual(s, mask) < tol; }
@@ -210,6 +251,15 @@ void classify_uncertainty(const WrenchSystem<Scalar>& ws, StaticVector<CaseRepor
       if (!found.push_back(mask)) return;
       out.push_back({detail::name_set(s, mask, r, tolerance), std::uint16_t(mask), r});
     }
+  }
+  // The complex of the whole system (the thesis names a redundant layout's uncertainty by
+  // it, e.g. 3-3-2's Case 5b, even where a smaller set, here a 4d one, already causes it).
+  const int r = detail::rank_of(s, all, tolerance);
+  if (r == 5 && s.n > 6) {
+    const LineCase whole = detail::name_set(s, all, r, tolerance);
+    bool known = false;
+    for (const CaseReport& c : out) known = known || c.kind == whole;
+    if (!known) out.push_back({whole, std::uint16_t(all), r});
   }
 }
 

@@ -49,7 +49,7 @@ struct WrenchSystem {
   int scaled_count = 0;
   std::array<BranchScrews<Scalar>, 3> branches;
   std::array<int, 3> branch_dim{};     ///< forces each branch resists (3.4: may exceed n_i)
-  std::array<bool, 3> degenerate{};    ///< branch Jacobian J_p_q rank deficient (3.4)
+  std::array<bool, 3> degenerate{};    ///< J_p_q rank deficient (3.4); set only with lines
   Vector3<Scalar> centre = Vector3<Scalar>::Zero();  ///< c: centroid of the branch ends (F0)
   Scalar length{1};                                  ///< L: RMS distance of the ends from c
 };
