@@ -133,6 +133,27 @@ TEST(LineCases, ExampleCase2bOf332) {
   }
 }
 
+// Cases 3b and 5a do occur on the example with 2-2-2 actuation (joints 1 and 2 actuated),
+// contrary to 3.3.2: configurations found by `parakin survey` (docs/screw-theory.md). The
+// other singular values stay large, so the names do not depend on the tolerance.
+TEST(LineCases, Example222ReachesCases3bAnd5a) {
+  const Data<double> d(example());
+  const struct {
+    const char* name;
+    Joints<double> q;
+  } witnesses[] = {{"3b", {Vec3(-0.69094859466303293, -2.9382804515178527, -1.580862946154473), Vec3(0.74093680458966005, 1.2734062625638125, -1.3577536691149059), Vec3(-0.19466332987573856, 2.6821001832396005, -2.1543335345128489)}}, {"5a", {Vec3(-0.10230100240745935, -1.6178695559825078, -0.88690685581639483), Vec3(1.6181810559198067, 2.193493870595943, -2.1091796698715508), Vec3(0.21643627193455953, -2.2906597899636183, -1.5445289725934948)}}};
+  for (const auto& w : witnesses) {
+    WrenchSystem<double> ws;
+    wrench_system(example(), d, w.q, layout("110/110/110"), ws);
+    WrenchAnalysis<double> a;
+    analyse(ws, a, 1e-6);
+    EXPECT_EQ(a.rank, 5) << w.name;
+    EXPECT_GT(a.singular_values[4], 0.3) << w.name;
+    EXPECT_EQ(cases_of(ws, 1e-6), std::set<std::string>{w.name});
+    EXPECT_EQ(cases_of(ws, 1e-3), std::set<std::string>{w.name});
+  }
+}
+
 /// Short Table 3.1 survey for the example (the full one: `parakin survey`, docs/screw-theory.md).
 std::set<std::string> surveyed(const char* lay, int starts, double* min_index = nullptr) {
   const Data<double> d(example());
