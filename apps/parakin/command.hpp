@@ -51,4 +51,7 @@ void add_monitor_commands(CLI::App& app, Subcommands& out);
 /// calibrate, simulate, capture (calibrate.cpp); only where Ceres is installed.
 void add_calibration_commands(CLI::App& app, Subcommands& out);
 
+/// screws, survey (screws.cpp).
+void add_screw_commands(CLI::App& app, Subcommands& out);
+
 }  // namespace parakin::cli

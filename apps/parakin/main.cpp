@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   add_calibration_commands(app, commands);
 #endif
   add_monitor_commands(app, commands);
+  add_screw_commands(app, commands);
 
   try {
     app.parse(argc, argv);

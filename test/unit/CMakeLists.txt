@@ -51,3 +51,7 @@ if(TARGET parakin::calibration AND TARGET parakin::io)
 endif()
 parakin_add_test(test_fault_parity)
 parakin_add_test(test_fault_monitor)
+# Screw theory (include/parakin/screw): screws, wrench systems, cases, velocity and statics.
+parakin_add_test(test_screw)
+parakin_add_test(test_screw_velocity)
+parakin_add_test(test_screw_cases)
