@@ -1,5 +1,27 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+
+# One ctest entry per test of a Python script that lists its tests with `--list` and runs
+# one when given its name last: <prefix><name>, run as `python3 SCRIPT ARGS... NAME`.
+#   parakin_add_python_tests(SCRIPT PREFIX LABEL TIMEOUT [ARGS ...])
+function(parakin_add_python_tests script prefix label timeout)
+  find_package(Python3 COMPONENTS Interpreter)
+  if(NOT Python3_Interpreter_FOUND)
+    message(STATUS "parakin: python3 not found, ${script} skipped")
+    return()
+  endif()
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${script})
+  execute_process(COMMAND ${Python3_EXECUTABLE} ${script} --list OUTPUT_VARIABLE tests RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${script} --list failed")
+  endif()
+  string(STRIP "${tests}" tests)
+  string(REPLACE "\n" ";" tests "${tests}")
+  foreach(t IN LISTS tests)
+    add_test(NAME ${prefix}${t} COMMAND ${Python3_EXECUTABLE} ${script} ${ARGN} ${t})
+    set_tests_properties(${prefix}${t} PROPERTIES TIMEOUT ${timeout} LABELS ${label})
+  endforeach()
+endfunction()
 add_subdirectory(unit)
 add_subdirectory(eval)       # fault_eval_quick (the fault monitor's evaluation table, short)
 
