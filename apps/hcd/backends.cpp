@@ -25,18 +25,32 @@ std::unique_ptr<ModelState> load_model_state(const Config& c) {
   } else {
     throw ConfigError("model: unknown built-in model \"" + c.model + "\" (example, rsi-nominal)");
   }
-  for (const Branch<double>& b : m.branches)
-    for (const Sensor<double>& s : b.sensors)
-      if (!device::channel_valid(s.channel))
-        throw ConfigError("model: branch " + b.name + " has a joint without a sensor: hcd needs nine");
+  Sensed sensors{};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) sensors[i][j] = device::channel_valid(m.branches[i].sensors[j].channel);
+  if (sensing_case(sensors) == SensingCase::invalid)
+    throw ConfigError("model: sensors " + sensed_pattern(sensors) +
+                      " are not a sensing case the FDP solves (3-3-3, 3-3-2, 3-3-1, 3-2-2, 3-2-1 or 2-2-2)");
   const std::string text = format_model(m);
-  // Joint noise for the FDP miss tolerance: sim_noise counts through the largest gain,
-  // averaged over the filter window, with a floor for unmodelled error.
-  double gain = 0;
-  for (const Branch<double>& b : m.branches)
-    for (const Sensor<double>& s : b.sensors) gain = std::max(gain, std::abs(s.gain));
-  const double sigma = std::max(1e-4, gain * std::max(c.sim_noise, 1.0) / std::sqrt(double(c.filter_window)));
-  return std::make_unique<ModelState>(m, stream::fnv1a64(text.data(), text.size()), from, sigma);
+  return std::make_unique<ModelState>(m, stream::fnv1a64(text.data(), text.size()), from,
+                                      monitor_options(c, metres_per(m.unit)), c.filter_window);
+}
+
+Pose<double> rest_pose(const Config& c, double metres_per_unit) {
+  Pose<double> T;
+  T.p = Vector3<double>(c.rest_pose[0], c.rest_pose[1], c.rest_pose[2]) / metres_per_unit;
+  T.R = rotation_from_rpy(Vector3<double>(c.rest_pose[5], c.rest_pose[4], c.rest_pose[3]));
+  return T;
+}
+
+fault::MonitorOptions monitor_options(const Config& c, double metres_per_unit) {
+  fault::MonitorOptions o;
+  o.noise_counts.fill(c.noise_counts);
+  o.false_alarm = c.false_alarm;
+  o.edge_sigma = c.edge_sigma / metres_per_unit;
+  o.has_rest = true;
+  o.rest = rest_pose(c, metres_per_unit);
+  return o;
 }
 
 std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& model, double& rate_hz,
@@ -70,12 +84,10 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
 #endif
 }
 
-std::unique_ptr<ModelState> tared_model(const ModelState& current, const SensorCounts& at_rest) {
-  Pose<double> rest = sim::rsi_rest_pose();
-  rest.p *= metres_per(LengthUnit::inch) / current.metres_per_unit;
+std::unique_ptr<ModelState> tared_model(const Config& c, const ModelState& current, const SensorCounts& at_rest) {
   Joints<double> q;
-  if (!sim::joints_at_pose(current.model, current.data, rest, q))
-    throw std::runtime_error("the rest pose is out of reach of model " + current.model.name);
+  if (!sim::joints_at_pose(current.model, current.data, rest_pose(c, current.metres_per_unit), q))
+    throw std::runtime_error("the rest pose (rest_pose) is out of reach of model " + current.model.name);
   Model<double> m = current.model;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {
@@ -85,9 +97,8 @@ std::unique_ptr<ModelState> tared_model(const ModelState& current, const SensorC
       s.offset = q[i][j] - s.gain * at_rest[i][j];
     }
   const std::string text = format_model(m);
-  auto state = std::make_unique<ModelState>(m, stream::fnv1a64(text.data(), text.size()), current.source + " (tared)", 0);
-  state->fdp = current.fdp;
-  return state;
+  return std::make_unique<ModelState>(m, stream::fnv1a64(text.data(), text.size()), current.source + " (tared)",
+                                      monitor_options(c, current.metres_per_unit), c.filter_window);
 }
 
 PipelineOptions pipeline_options(const Config& c) {
@@ -95,6 +106,12 @@ PipelineOptions pipeline_options(const Config& c) {
   p.filter_window = c.filter_window;
   p.T_W0.p = Vector3<double>(c.mount[0], c.mount[1], c.mount[2]);
   p.T_W0.R = rotation_from_rpy(Vector3<double>(c.mount[5], c.mount[4], c.mount[3]));
+  p.monitor = c.monitor;
+  p.layout_in_use = c.uncertainty_layout == "in-use";
+  if (!p.layout_in_use) parse_sensed_pattern(c.uncertainty_layout, p.layout);
+  p.near_uncertainty = c.near_uncertainty;
+  p.near_uncertainty_clear = c.near_uncertainty_clear;
+  p.mode_ambiguity = c.mode_ambiguity;
   return p;
 }
 

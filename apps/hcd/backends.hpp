@@ -19,12 +19,16 @@ std::unique_ptr<ModelState> load_model_state(const Config& c);
 std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& model, double& rate_hz,
                                             std::string& log);
 
-/// Re-homing (tare) at the rest pose: `current` with each sensor's offset set so that the
-/// filtered counts `at_rest`, read with the device held at its rest pose (the RSI rest pose
-/// (0, 0, -2.666) in, identity), give the rest pose's joint values (eq. D.1 solved for the
-/// offset). Throws std::runtime_error if a reading is missing or the rest pose is out of reach.
-std::unique_ptr<ModelState> tared_model(const ModelState& current, const SensorCounts& at_rest);
+/// Re-homing (tare) at the configured rest pose: `current` with each sensor's offset set so
+/// that the filtered counts `at_rest`, read with the device held at its rest pose, give the
+/// rest pose's joint values (eq. D.1 solved for the offset). Throws std::runtime_error if a
+/// reading is missing or the rest pose is out of reach.
+std::unique_ptr<ModelState> tared_model(const Config& c, const ModelState& current, const SensorCounts& at_rest);
 
+/// The platform pose at rest (config rest_pose) in F0, in the unit of a model with
+/// `metres_per_unit`.
+Pose<double> rest_pose(const Config& c, double metres_per_unit);
+fault::MonitorOptions monitor_options(const Config& c, double metres_per_unit);
 PipelineOptions pipeline_options(const Config& c);
 LoopOptions loop_options(const Config& c, double rate_hz);
 

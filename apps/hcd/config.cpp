@@ -9,6 +9,7 @@
 #include <functional>
 #include <sstream>
 
+#include "parakin/model/model.hpp"
 #include "udp.hpp"
 
 namespace parakin::hcd {
@@ -96,6 +97,24 @@ Key boolean(const char* name, const char* help, bool Config::*field) {
   return scalar<bool>(name, help, field, to_bool, [](const bool& b) { return std::string(b ? "true" : "false"); });
 }
 
+/// x,y,z (m),roll,pitch,yaw (rad): six numbers.
+Key pose(const char* name, const char* help, std::vector<double> Config::*field) {
+  return scalar<std::vector<double>>(
+      name, help, field,
+      [](const std::string& v) {
+        const std::vector<std::string> parts = split(v, ',');
+        if (parts.size() != 6) throw Reason("needs 6 numbers x,y,z,roll,pitch,yaw (\"" + v + "\")");
+        std::vector<double> m;
+        for (const std::string& p : parts) m.push_back(to_double(p, -1e6, 1e6));
+        return m;
+      },
+      [](const std::vector<double>& m) {
+        std::string s;
+        for (double x : m) s += (s.empty() ? "" : ",") + number(x);
+        return s;
+      });
+}
+
 Key list(const char* name, const char* help, std::vector<std::string> Config::*field,
          std::function<void(const std::string&)> check) {
   return {name, help, true,
@@ -127,22 +146,28 @@ const std::vector<Key>& keys() {
       integer("filter_window", "moving-average window, samples (thesis D.3)", &Config::filter_window, 1, 32),
       integer("invalid_limit", "consecutive invalid cycles before the valid bit clears", &Config::invalid_limit, 1,
               1000000),
-      scalar<std::vector<double>>(
-          "mount", "world from F0: x,y,z (m),roll,pitch,yaw (rad), R = Rz(yaw) Ry(pitch) Rx(roll)", &Config::mount,
-          [](const std::string& v) {
-            const std::vector<std::string> parts = split(v, ',');
-            if (parts.size() != 6) throw Reason("needs 6 numbers x,y,z,roll,pitch,yaw (\"" + v + "\")");
-            std::vector<double> m;
-            for (const std::string& p : parts) m.push_back(to_double(p, -1e6, 1e6));
-            return m;
-          },
-          [](const std::vector<double>& m) {
-            std::string s;
-            for (double x : m) s += (s.empty() ? "" : ",") + number(x);
-            return s;
-          }),
+      pose("mount", "world from F0: x,y,z (m),roll,pitch,yaw (rad), R = Rz(yaw) Ry(pitch) Rx(roll)", &Config::mount),
+      pose("rest_pose", "platform in F0 at rest (tare, start-up mode choice): x,y,z (m),roll,pitch,yaw (rad)",
+           &Config::rest_pose),
       integer("deadman_button", "button bit (0..4) whose release freezes the pose; -1 none", &Config::deadman_button,
               -1, 4),
+      boolean("monitor", "run the fault monitor (false: plain per-channel checks only)", &Config::monitor),
+      real("noise_counts", "the device's sensor noise, counts (one sigma per sample)", &Config::noise_counts, 0.01, 1000),
+      real("false_alarm", "the monitor's per-sample false-alarm probability", &Config::false_alarm, 1e-15, 0.1),
+      real("edge_sigma", "model error of a platform edge closure, m (one sigma)", &Config::edge_sigma, 0, 1),
+      scalar<std::string>("uncertainty_layout", "layout judged for near-uncertainty: in-use | 111/110/011",
+                          &Config::uncertainty_layout,
+                          [](const std::string& v) {
+                            Sensed layout;
+                            if (v != "in-use" && !parse_sensed_pattern(v, layout))
+                              throw Reason("not in-use or three groups of three 0/1 like 111/110/011 (\"" + v + "\")");
+                            return v;
+                          },
+                          [](const std::string& v) { return v; }),
+      real("near_uncertainty", "near-uncertainty flag below this conditioning index", &Config::near_uncertainty, 0, 1),
+      real("near_uncertainty_clear", "and cleared above this index (hysteresis)", &Config::near_uncertainty_clear, 0, 1),
+      real("mode_ambiguity", "another assembly mode this near (m) sets the ambiguous flag", &Config::mode_ambiguity, 0,
+           10),
       boolean("realtime", "try SCHED_FIFO, mlockall and the CPU affinity", &Config::realtime),
       integer("priority", "SCHED_FIFO priority 1..99", &Config::priority, 1, 99),
       integer("cpu", "CPU to pin the loop thread to (-1: none)", &Config::cpu, -1, 1023),
@@ -268,7 +293,7 @@ std::string format_config(const Config& c) {
       out << YAML::Flow << YAML::BeginSeq;
       for (const std::string& v : values) out << v;
       out << YAML::EndSeq;
-    } else if (std::string(k.name) == "mount") {
+    } else if (std::string(k.name) == "mount" || std::string(k.name) == "rest_pose") {
       out << YAML::Flow << YAML::BeginSeq;
       for (const std::string& v : split(values[0], ',')) out << YAML::Value << v;
       out << YAML::EndSeq;
@@ -294,6 +319,9 @@ void validate(const Config& c) {
   if (c.dest.size() > std::size_t(UdpSender::max_destinations))
     throw ConfigError("dest: at most " + std::to_string(UdpSender::max_destinations) + " destinations");
   if (c.model_file.empty() && c.model.empty()) throw ConfigError("model: no model (give model or model_file)");
+  if (c.near_uncertainty_clear < c.near_uncertainty)
+    throw ConfigError("near_uncertainty_clear: " + number(c.near_uncertainty_clear) + " is below near_uncertainty " +
+                      number(c.near_uncertainty) + " (the flag would never clear)");
   if (!c.record.empty() && c.record == c.replay) throw ConfigError("record: would overwrite the replayed file");
 }
 
@@ -373,7 +401,7 @@ std::string config_help() {
     for (char& ch : flag)
       if (ch == '_') ch = '-';
     char line[200];
-    std::snprintf(line, sizeof line, "  --%-16s %s%s\n", flag.c_str(), k.help, k.list ? "" : "");
+    std::snprintf(line, sizeof line, "  --%-24s %s\n", flag.c_str(), k.help);
     s += line;
   }
   s += "Signals: SIGTERM/SIGINT stop, SIGHUP reloads the model file, SIGUSR1 logs the statistics.\n";

@@ -31,7 +31,16 @@ struct Config {
   int filter_window = 5;
   int invalid_limit = 20;
   std::vector<double> mount{0, 0, 0, 0, 0, 0};  ///< world from F0: x y z (m) roll pitch yaw (rad)
+  std::vector<double> rest_pose{0, 0, -0.0677164, 0, 0, 0};  ///< platform in F0 at rest: x y z (m) roll pitch yaw (rad)
   int deadman_button = -1;
+  bool monitor = true;                  ///< run the fault monitor (false: plain per-channel checks only)
+  double noise_counts = 0.7;            ///< the device's sensor noise, counts (one sigma per sample)
+  double false_alarm = 1e-7;            ///< the monitor's per-sample false-alarm probability
+  double edge_sigma = 0;                ///< model error of a platform edge closure, m (one sigma)
+  std::string uncertainty_layout = "in-use";  ///< layout judged for near-uncertainty: in-use | 111/110/011
+  double near_uncertainty = 0.05;       ///< flag below this conditioning index
+  double near_uncertainty_clear = 0.08; ///< clear above this index
+  double mode_ambiguity = 0.005;        ///< m: another assembly mode this near sets the ambiguous flag
   bool realtime = true;
   int priority = 80;
   int cpu = -1;

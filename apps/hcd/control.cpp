@@ -83,6 +83,23 @@ void Control::serve(Loop& loop, const Config& c, std::vector<std::unique_ptr<Mod
   }
 }
 
+std::string describe(const Health& h) {
+  std::string s = std::string(fault::to_string(h.mode)) + " " + fault::to_string(h.status);
+  if (h.isolated_channel >= 0)
+    s += " ch" + std::to_string(h.isolated_channel) + " (" + fault::to_string(h.reason) + ")";
+  if (h.suspect_branch >= 0) s += " suspect branch " + std::to_string(h.suspect_branch);
+  std::string latched;
+  for (int ch = 0; ch < device::max_channels; ++ch)
+    if ((h.latched_channels >> ch) & 1u) latched += (latched.empty() ? "ch" : ",ch") + std::to_string(ch);
+  if (!latched.empty()) s += " latched " + latched;
+  if (h.conditioning < 1) {
+    char b[48];
+    std::snprintf(b, sizeof b, " conditioning %.3f", h.conditioning);
+    s += b;
+  }
+  return s;
+}
+
 std::string status_line(const Loop& loop, const drivers::RecordingWriter* recorder) {
   const ModelState* m = loop.model();
   char b[512];
@@ -94,7 +111,8 @@ std::string status_line(const Loop& loop, const drivers::RecordingWriter* record
                 m->model.name.c_str(), m->hash, loop.cycles(), have ? s.overruns : 0, have ? s.flags : 0,
                 have ? s.invalid_cycles : 0, have ? s.compute_p99_ns / 1e3 : 0.0, have ? s.jitter_p99_ns / 1e3 : 0.0,
                 recorder ? recorder->path().c_str() : "off");
-  return b;
+  Health h;
+  return std::string(b) + " monitor " + (loop.latest_health(h) ? describe(h) : "no frame yet");
 }
 
 std::string reload_model(const Config& c, Loop& loop, std::vector<std::unique_ptr<ModelState>>& models) {
@@ -118,7 +136,7 @@ std::string Control::handle(const std::string& request, Loop& loop, const Config
   if (request == "reload") return reload_model(c, loop, models);
   if (request == "clear-fault") {
     loop.clear_fault();
-    return "ok clear-fault: filters and assembly-mode tracking restart from the next cycle";
+    return "ok clear-fault: latched faults cleared; filters and assembly-mode tracking restart from the next cycle";
   }
   if (request == "tare") {
     // The mean of 20 snapshots of the (already filtered) counts over 0.1 s.
@@ -130,7 +148,7 @@ std::string Control::handle(const std::string& request, Loop& loop, const Config
         for (int j = 0; j < 3; ++j) mean[i][j] += now[i][j] / 20;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    models.push_back(tared_model(*loop.model(), mean));
+    models.push_back(tared_model(c, *loop.model(), mean));
     loop.offer_model(models.back().get());
     return "ok tare: sensor offsets re-homed at the rest pose from the next cycle (a reload restores the file's)";
   }

@@ -41,7 +41,11 @@ class Control {
 /// boundary); the reply line says what happened. The loop keeps its model on any error.
 std::string reload_model(const Config& c, Loop& loop, std::vector<std::unique_ptr<ModelState>>& models);
 
-/// The status line: model, cycles, the latest statistics, recording.
+/// The monitor's verdict in words: "nominal consistent", "degraded fault_isolated ch21
+/// (consistency) latched ch21", "lost two_branches", with the conditioning index when judged.
+std::string describe(const Health& h);
+
+/// The status line: model, cycles, the latest statistics, the monitor's verdict, recording.
 std::string status_line(const Loop& loop, const drivers::RecordingWriter* recorder);
 
 }  // namespace parakin::hcd

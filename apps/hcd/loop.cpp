@@ -36,7 +36,7 @@ std::uint32_t order_statistic(std::vector<std::uint32_t>& v, std::size_t n, std:
 
 }  // namespace
 
-Loop::Loop(device::Source& source, const ModelState& model, const PipelineOptions& pipeline,
+Loop::Loop(device::Source& source, ModelState& model, const PipelineOptions& pipeline,
            const LoopOptions& options, UdpSender& sender)
     : source_(source), pipeline_(pipeline), options_(options), sender_(sender) {
   period_ns_ = std::int64_t(std::llround(1e9 / options.rate_hz));
@@ -53,7 +53,7 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
   if (cycle_limit_ && n >= cycle_limit_) return false;
   std::uint16_t extra = pending_flags_;
   pending_flags_ = 0;
-  if (const ModelState* m = offered_model_.exchange(nullptr, std::memory_order_acq_rel)) {
+  if (ModelState* m = offered_model_.exchange(nullptr, std::memory_order_acq_rel)) {
     pipeline_.set_model(m);
     extra |= stream::flag::model_reloaded;
     events_.model_applied.fetch_add(1, std::memory_order_relaxed);
@@ -75,6 +75,7 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
     last_frame_seq_ = frame_.seq;
     ok = pipeline_.step(frame_, packet_);
     published_counts_.store(pipeline_.filtered_counts());
+    published_health_.store(pipeline_.health());
   }
 
   if (ok) {

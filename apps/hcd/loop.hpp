@@ -77,7 +77,7 @@ struct LoopEvents {
 
 class Loop {
  public:
-  Loop(device::Source& source, const ModelState& model, const PipelineOptions& pipeline, const LoopOptions& options,
+  Loop(device::Source& source, ModelState& model, const PipelineOptions& pipeline, const LoopOptions& options,
        UdpSender& sender);
 
   /// Runs in the calling thread until stop(), the configured duration or the end of a finite
@@ -93,15 +93,15 @@ class Loop {
   /// ended or the configured number of cycles is done. Real-time safe.
   bool cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept;
 
-  /// Hands over a model (kept alive by the caller) to be used from the next cycle; the
-  /// first packet computed with it has the model-reloaded flag. Any thread.
-  void offer_model(const ModelState* m) noexcept { offered_model_.store(m, std::memory_order_release); }
+  /// Hands over a model (kept alive by the caller, not used by another loop) to be used from
+  /// the next cycle; the first packet computed with it has the model-reloaded flag. Any thread.
+  void offer_model(ModelState* m) noexcept { offered_model_.store(m, std::memory_order_release); }
   /// Starts (non-null) or stops (null) recording frames from the next cycle. The previous
   /// writer may be stopped once cycles() has advanced by two. Any thread.
   void set_recorder(drivers::RecordingWriter* w) noexcept { recorder_.store(w, std::memory_order_release); }
 
-  /// Restarts the filters and the assembly-mode tracking at the next cycle (after a latched
-  /// fault has been dealt with). Any thread.
+  /// Clears the latched faults and restarts the filters and the assembly-mode tracking at
+  /// the next cycle (after the fault has been dealt with). Any thread.
   void clear_fault() noexcept { clear_requested_.store(true, std::memory_order_relaxed); }
   double rate_hz() const noexcept { return options_.rate_hz; }
 
@@ -109,6 +109,8 @@ class Loop {
   bool latest_stats(stream::StatsPacket& out) const noexcept { return published_stats_.load(out); }
   /// The latest filtered sensor counts (false before the first frame). Any thread.
   bool latest_counts(SensorCounts& out) const noexcept { return published_counts_.load(out); }
+  /// The monitor's verdict of the latest fresh frame (false before the first). Any thread.
+  bool latest_health(Health& out) const noexcept { return published_health_.load(out); }
   const LoopEvents& events() const noexcept { return events_; }
   std::uint64_t cycles() const noexcept { return cycles_.load(std::memory_order_acquire); }
   const ModelState* model() const noexcept { return pipeline_.model(); }
@@ -131,7 +133,7 @@ class Loop {
 
   std::atomic<bool> stop_{false};
   std::atomic<bool> clear_requested_{false};
-  std::atomic<const ModelState*> offered_model_{nullptr};
+  std::atomic<ModelState*> offered_model_{nullptr};
   std::atomic<drivers::RecordingWriter*> recorder_{nullptr};
   std::atomic<std::uint64_t> cycles_{0};
   LoopEvents events_;
@@ -160,6 +162,7 @@ class Loop {
 
   Published<stream::StatsPacket> published_stats_;
   Published<SensorCounts> published_counts_;
+  Published<Health> published_health_;
 };
 
 /// SCHED_FIFO at `priority` for the calling thread, and affinity to `cpu` (>= 0): one

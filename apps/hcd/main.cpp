@@ -37,7 +37,17 @@ std::string stats_line(const stream::StatsPacket& s) {
 /// Reports what the loop signalled since the last call (one loud line per event).
 struct EventLog {
   std::uint64_t lost = 0, recovered = 0;
+  std::uint32_t latched = 0;
+  bool pose_lost = false;
   void poll(const Loop& loop, int invalid_limit) {
+    // Latches, clears and losing the pose; not the cycles a reading is set aside for.
+    Health h;
+    if (loop.latest_health(h) && (h.latched_channels != latched || (h.mode == fault::Mode::lost) != pose_lost)) {
+      const bool worse = (h.latched_channels & ~latched) != 0 || (h.mode == fault::Mode::lost && !pose_lost);
+      std::fprintf(stderr, "hcd: %smonitor: %s\n", worse ? "FAULT: " : "", describe(h).c_str());
+      latched = h.latched_channels;
+      pose_lost = h.mode == fault::Mode::lost;
+    }
     const LoopEvents& e = loop.events();
     if (const std::uint64_t n = e.input_lost.load(std::memory_order_acquire); n != lost) {
       lost = n;
@@ -76,6 +86,9 @@ int run(const Invocation& inv) {
   for (int s : {SIGTERM, SIGINT, SIGHUP, SIGUSR1}) sigaddset(&signals, s);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   if (c.realtime) lock_memory(log);
+  if (c.monitor && !models.back()->monitored)
+    log += "hcd: warning: monitor off: model " + models.back()->model.name +
+           " has fewer than nine sensors, no redundancy to test (plain checks only)\n";
   std::fputs(log.c_str(), stderr);
   std::fprintf(stderr, "hcd: %s, model %s (%s, hash %016" PRIx64 "), %.0f Hz, %zu destination(s) from %s%s%s\n",
                source->name(), models.back()->model.name.c_str(), models.back()->source.c_str(), models.back()->hash,

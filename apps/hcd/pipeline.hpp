@@ -1,9 +1,13 @@
 #pragma once
-/// The per-cycle computation of hcd, without timing or I/O: checks -> moving average ->
-/// counts to angles -> FDP with assembly-mode tracking -> pose and velocity in the world
-/// frame (metres, REP 103). The loop (loop.hpp) calls step() once per cycle; tests feed it
-/// recorded frames to recompute the streamed poses. Construct and set_model() outside the
-/// loop (allocates); step() is real-time safe: no allocation, no exceptions, bounded time.
+/// The per-cycle computation of hcd, without timing or I/O: fault monitor (hardware checks,
+/// parity test, isolation) -> moving average of the readings it accepts -> counts to angles
+/// -> FDP (3-3-3, or the fault-tolerant case) with assembly-mode tracking -> conditioning of
+/// the sensing layout in use -> pose and velocity in the world frame (metres, REP 103).
+/// The monitor sees every raw sample: its tests assume independent samples of the stated
+/// noise, which the moving average would correlate. The loop (loop.hpp) calls step() once
+/// per cycle; tests feed it recorded frames to recompute the streamed poses. Construct
+/// ModelState and the Pipeline outside the loop (allocates); set_model() and step() are
+/// real-time safe: no allocation, no exceptions, bounded time.
 
 #include <Eigen/Cholesky>
 #include <array>
@@ -12,31 +16,53 @@
 #include <string>
 
 #include "parakin/device/frame.hpp"
+#include "parakin/fault/monitor.hpp"
 #include "parakin/kinematics/fdp.hpp"
 #include "parakin/kinematics/forward.hpp"
+#include "parakin/screw/wrench_system.hpp"
 #include "parakin/stream/packet.hpp"
 
 namespace parakin::hcd {
 
-/// A model with everything the loop derives from it; built off the loop, then handed over.
+/// A model with everything the loop derives from it, the fault monitor included (its
+/// latched faults belong to this calibration: a reload or a tare starts a fresh one); built
+/// off the loop, then handed over.
 struct ModelState {
   Model<double> model;
   Data<double> data;
   FdpOptions<double> fdp;
+  fault::Monitor<double> monitor;
+  bool monitored = false;  ///< every joint has a sensor: the monitor's redundancy is there
+  Pose<double> rest;       ///< T_0P at rest (model unit): the start-up choice of assembly mode
   double metres_per_unit = 1;
   std::uint64_t hash = 0;  ///< FNV-1a 64 of format_model(model)
   std::string source;      ///< built-in name or file path
 
-  ModelState(const Model<double>& m, std::uint64_t model_hash, std::string from, double joint_sigma_rad)
-      : model(m), data(m), metres_per_unit(metres_per(m.unit)), hash(model_hash), source(std::move(from)) {
-    fdp.miss_tolerance = miss_tolerance_for_noise(data, joint_sigma_rad);
+  /// `filter_window`: the moving average the FDP's readings pass through (their noise).
+  ModelState(const Model<double>& m, std::uint64_t model_hash, std::string from, const fault::MonitorOptions& monitor_options,
+             int filter_window)
+      : model(m),
+        data(m),
+        monitor(m, monitor_options),
+        rest(monitor_options.rest),
+        metres_per_unit(metres_per(m.unit)),
+        hash(model_hash),
+        source(std::move(from)) {
+    monitored = true;
+    for (int k = 0; k < fault::joint_count; ++k) monitored = monitored && device::channel_valid(monitor.channel(k));
+    // The largest joint noise after averaging, with a floor for unmodelled error.
+    double sigma = 0;
+    for (int k = 0; k < fault::joint_count; ++k)
+      if (device::channel_valid(monitor.channel(k))) sigma = std::max(sigma, monitor.variance()[k]);
+    fdp.miss_tolerance = miss_tolerance_for_noise(data, std::max(1e-4, std::sqrt(sigma / filter_window)));
   }
 };
 
 inline constexpr int max_filter_window = 32;
 
-/// The moving-averaged counts of each joint's sensor (branch-major; NaN where the reading
-/// was rejected this cycle).
+/// The moving-averaged counts of each joint's sensor (branch-major; NaN where the channel
+/// is not ok or out of the potentiometer's span this cycle), also of readings the monitor
+/// sets aside.
 using SensorCounts = std::array<std::array<double, 3>, 3>;
 
 struct PipelineOptions {
@@ -44,6 +70,15 @@ struct PipelineOptions {
   Transform<double> T_W0;         ///< mounting: F0 in the world frame, metres
   device::ButtonMap buttons;
   device::AdSpan span;
+  bool monitor = true;            ///< run the fault monitor; off: only the plain per-channel checks
+  /// The layout whose conditioning sets the near-uncertainty flag: the readings in use
+  /// (`layout_in_use`), or a fixed actuation layout (a force-feedback master's motors).
+  bool layout_in_use = true;
+  Actuated layout = all_sensed();
+  double near_uncertainty = 0.05;        ///< flag when the conditioning index falls below this
+  double near_uncertainty_clear = 0.08;  ///< and clear it when it rises above this (hysteresis)
+  /// Another assembly mode within this distance (m) of the tracked one: the ambiguous flag.
+  double mode_ambiguity = 0.005;
 };
 
 /// One A/D channel's moving average over the last `window` accepted samples.
@@ -64,31 +99,47 @@ class ChannelFilter {
   int size_ = 0, next_ = 0;
 };
 
-/// The plain per-channel checks that stand in for the fault monitor: a sensor reading is
-/// used if its channel is ok and inside the potentiometer span.
+/// The plain per-channel check, also with the monitor on: a reading is used only if its
+/// channel is ok and inside the potentiometer span.
 inline bool reading_plausible(const device::Frame& f, int channel, const device::AdSpan& span) noexcept {
   return device::channel_valid(channel) && f.status[channel] == device::ChannelStatus::ok &&
          f.counts[channel] >= span.pot_low && f.counts[channel] <= span.pot_high;
 }
 
+/// What the latest cycle concluded about the readings and the configuration.
+struct Health {
+  fault::Mode mode = fault::Mode::lost;
+  fault::Status status = fault::Status::unknown_pose;
+  int isolated_channel = -1;   ///< A/D channel set aside or latched last, -1 none
+  fault::Reason reason = fault::Reason::none;
+  std::uint32_t latched_channels = 0;  ///< bit per A/D channel latched as failed
+  int suspect_branch = -1;
+  double position_sigma = 0;   ///< sqrt(trace) of the position covariance, metres (0: unknown)
+  double conditioning = 1;     ///< conditioning index of the layout judged (1 when not computed)
+};
+
 class Pipeline {
  public:
   explicit Pipeline(const PipelineOptions& options) : options_(options) {}
 
-  /// Switches to `m` (kept alive by the caller) at a cycle boundary; the filters and the
-  /// assembly-mode tracking carry on, the velocity history restarts. Real-time safe.
-  void set_model(const ModelState* m) noexcept {
+  /// Switches to `m` (kept alive by the caller; its monitor is used by this pipeline alone)
+  /// at a cycle boundary; the filters and the assembly-mode tracking carry on, the velocity
+  /// history restarts. Real-time safe.
+  void set_model(ModelState* m) noexcept {
     model_ = m;
     history_size_ = 0;
   }
   const ModelState* model() const noexcept { return model_; }
 
-  /// Forgets the filter contents, the previous pose and the velocity history. Real-time safe.
+  /// Forgets the filter contents, the previous pose, the velocity history and the
+  /// monitor's latched faults (the operator's clear). Real-time safe.
   void reset() noexcept {
     for (auto& branch : filters_)
       for (ChannelFilter& f : branch) f.reset();
     have_previous_ = false;
     history_size_ = 0;
+    near_ = false;
+    model_->monitor.reset();
   }
 
   /// One cycle on a fresh frame: fills the pose fields, buttons, modes, isolated channel and
@@ -98,45 +149,66 @@ class Pipeline {
     const Model<double>& model = model_->model;
     out.buttons = device::buttons(options_.buttons, frame);
     out.t_mono_ns = std::uint64_t(frame.t_mono_ns);
+    std::uint16_t flags = 0;
+    fault::JointMask excluded = 0;
+    health_ = Health{};
+    if (options_.monitor && model_->monitored) {
+      const fault::MonitorStatus<double>& m = model_->monitor.update(frame, 1e-9 * double(frame.t_mono_ns));
+      excluded = m.excluded;
+      note_monitor(m, flags);
+      if (m.mode == fault::Mode::lost) {
+        // Two faults, an undecidable one or too few good readings: no pose rather than a guess.
+        forget_pose();
+        out.modes = 0;
+        out.flags = flags;
+        return false;
+      }
+    }
     Joints<double> q{};
     Sensed sensed{};
     int rejected = 0, rejected_channel = -1;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) {
-        const Sensor<double>& s = model.branches[i].sensors[j];
-        ChannelFilter& filter = filters_[i][j];
-        sensed[i][j] = reading_plausible(frame, s.channel, options_.span);
-        if (!sensed[i][j]) {
-          filter.reset();
-          counts_[i][j] = std::numeric_limits<double>::quiet_NaN();
-          if (device::channel_valid(s.channel)) {
-            ++rejected;
-            rejected_channel = s.channel;
-          }
-          continue;
-        }
+    for (int k = 0; k < fault::joint_count; ++k) {
+      const int i = k / 3, j = k % 3;
+      const Sensor<double>& s = model.branches[i].sensors[j];
+      ChannelFilter& filter = filters_[i][j];
+      if (reading_plausible(frame, s.channel, options_.span)) {
         counts_[i][j] = filter.push(frame.counts[s.channel], options_.filter_window);
         q[i][j] = s.gain * counts_[i][j] + s.offset;
+      } else {
+        filter.reset();
+        counts_[i][j] = std::numeric_limits<double>::quiet_NaN();
       }
-    // The fault monitor (include/parakin/fault) plugs in here: from the filtered joints and
-    // `sensed` it isolates a faulty sensor, clears its entry in `sensed` and sets the
-    // degraded / fault-detected flags and the isolated channel.
-    std::uint16_t flags = 0;
+      sensed[i][j] = !fault::has(excluded, k) && std::isfinite(counts_[i][j]);
+      if (!sensed[i][j] && device::channel_valid(s.channel)) {
+        ++rejected;
+        rejected_channel = s.channel;
+      }
+    }
     if (rejected > 0) flags |= stream::flag::fault_detected | stream::flag::degraded;
-    out.isolated_channel = rejected == 1 ? std::uint8_t(rejected_channel) : stream::no_channel;
+    if (!(options_.monitor && model_->monitored)) {
+      out.isolated_channel = rejected == 1 ? std::uint8_t(rejected_channel) : stream::no_channel;
+      health_.isolated_channel = rejected == 1 ? rejected_channel : -1;
+      health_.mode = rejected ? fault::Mode::degraded : fault::Mode::nominal;
+      health_.status = rejected ? fault::Status::fault_isolated : fault::Status::consistent;
+    } else {
+      out.isolated_channel = health_.isolated_channel >= 0 ? std::uint8_t(health_.isolated_channel) : stream::no_channel;
+    }
 
     fdp(model, model_->data, q, sensed, result_, model_->fdp);
     out.modes = std::uint8_t(result_.solutions.size());
     if (result_.status != FdpStatus::ok || result_.solutions.empty()) {
-      history_size_ = 0;
-      have_previous_ = false;
+      forget_pose();
       out.flags = flags;
       return false;
     }
-    const FdpSolution<double>& chosen = choose_mode(flags);
-    // Noise makes every 3-3-3 solution approximate; with unsensed joints an approximate
-    // solution is a near-tangency of the loci: an uncertainty configuration (thesis 2.3).
-    if (result_.degenerate || (chosen.approximate && rejected > 0)) flags |= stream::flag::near_uncertainty;
+    const FdpSolution<double>* mode = choose_mode(flags);
+    if (!mode) {
+      forget_pose();
+      out.flags = flags;
+      return false;
+    }
+    const FdpSolution<double>& chosen = *mode;
+    if (near_uncertainty(chosen, sensed) || result_.degenerate) flags |= stream::flag::near_uncertainty;
     previous_ = chosen.pose;
     have_previous_ = true;
     write_pose(chosen, out);
@@ -147,6 +219,8 @@ class Pipeline {
 
   /// The filtered counts of the latest step().
   const SensorCounts& filtered_counts() const noexcept { return counts_; }
+  /// The monitor's and the conditioning's verdict of the latest step().
+  const Health& health() const noexcept { return health_; }
 
   /// The flags step() owns.
   static constexpr std::uint16_t state_flags = stream::flag::pose_valid | stream::flag::degraded |
@@ -154,17 +228,49 @@ class Pipeline {
                                                stream::flag::near_uncertainty;
 
  private:
-  /// The assembly mode nearest the previous pose (continuity). Ambiguous when there is no
-  /// previous pose to tell several modes apart, or when the runner-up is nearly as close.
-  const FdpSolution<double>& choose_mode(std::uint16_t& flags) noexcept {
+  void forget_pose() noexcept {
+    history_size_ = 0;
+    have_previous_ = false;
+  }
+
+  void note_monitor(const fault::MonitorStatus<double>& m, std::uint16_t& flags) noexcept {
+    const fault::Monitor<double>& monitor = model_->monitor;
+    health_.mode = m.mode;
+    health_.status = m.status;
+    health_.reason = m.reason;
+    health_.suspect_branch = m.suspect_branch;
+    health_.isolated_channel = m.isolated >= 0 ? monitor.channel(m.isolated) : -1;
+    for (int k = 0; k < fault::joint_count; ++k)
+      if (fault::has(m.latched, k)) health_.latched_channels |= 1u << monitor.channel(k);
+    if (m.covariance_valid) health_.position_sigma = model_->metres_per_unit * m.position_sigma();
+    if (m.status != fault::Status::consistent || m.detected) flags |= stream::flag::fault_detected;
+    if (m.mode == fault::Mode::degraded) flags |= stream::flag::degraded;
+  }
+
+  /// The conditioning index of the judged layout at the chosen pose, through the hysteresis
+  /// band. Nine readings in use cannot lose rank (thesis Table 3.1): not computed then.
+  bool near_uncertainty(const FdpSolution<double>& s, const Sensed& in_use) noexcept {
+    const Actuated& layout = options_.layout_in_use ? in_use : options_.layout;
+    if (layout == all_sensed()) {
+      near_ = false;
+      return false;
+    }
+    health_.conditioning = conditioning_index(model_->model, model_->data, s.joints, layout, wrenches_);
+    if (health_.conditioning < options_.near_uncertainty) near_ = true;
+    if (health_.conditioning > options_.near_uncertainty_clear) near_ = false;
+    return near_;
+  }
+
+  /// The assembly mode continuous with the previous pose (the nearest), ambiguous when
+  /// another mode lies within mode_ambiguity of it. With no previous pose, the mode nearest
+  /// the rest pose if it is under half as far as the next; else none (the pose is unknown).
+  const FdpSolution<double>* choose_mode(std::uint16_t& flags) noexcept {
     const auto& sols = result_.solutions;
-    if (sols.size() == 1) return sols[0];
-    const double L = model_->data.length_scale;
+    const Pose<double>& from = have_previous_ ? previous_ : model_->rest;
     int best = 0;
-    double d_best = Constants<double>::infinity(), d_second = Constants<double>::infinity();
+    double d_best = Constants<double>::infinity(), d_second = d_best;
     for (int k = 0; k < int(sols.size()); ++k) {
-      const double d = have_previous_ ? (sols[k].pose.p - previous_.p).norm() + L * (sols[k].pose.R - previous_.R).norm()
-                                      : sols[k].residual;
+      const double d = pose_distance(sols[k].pose, from);
       if (d < d_best) {
         d_second = d_best;
         d_best = d;
@@ -173,8 +279,21 @@ class Pipeline {
         d_second = d;
       }
     }
-    if (!have_previous_ || d_second < 2 * d_best + 0.01 * L) flags |= stream::flag::ambiguous_mode;
-    return sols[best];
+    double nearest_other = Constants<double>::infinity();
+    for (int k = 0; k < int(sols.size()); ++k)
+      if (k != best) nearest_other = std::min(nearest_other, pose_distance(sols[k].pose, sols[best].pose));
+    if (model_->metres_per_unit * nearest_other < options_.mode_ambiguity) flags |= stream::flag::ambiguous_mode;
+    if (!have_previous_ && !(d_best < 0.5 * d_second)) {
+      flags |= stream::flag::ambiguous_mode;
+      return nullptr;
+    }
+    return &sols[best];
+  }
+
+  /// Distance between two platform poses: position plus the orientation difference scaled by
+  /// the platform's size (model unit).
+  double pose_distance(const Pose<double>& a, const Pose<double>& b) const noexcept {
+    return (a.p - b.p).norm() + model_->data.length_scale * (a.R - b.R).norm();
   }
 
   void write_pose(const FdpSolution<double>& s, stream::PosePacket& out) const noexcept {
@@ -241,7 +360,10 @@ class Pipeline {
   };
 
   PipelineOptions options_;
-  const ModelState* model_ = nullptr;
+  ModelState* model_ = nullptr;
+  Health health_;
+  WrenchSystem<double> wrenches_;
+  bool near_ = false;
   std::array<std::array<ChannelFilter, 3>, 3> filters_;
   SensorCounts counts_{};
   FdpResult<double> result_;

@@ -27,29 +27,15 @@
 namespace parakin::cli {
 namespace {
 
-/// "111/110/011": per branch, 1 for an actuated joint.
 Actuated parse_joints_layout(const std::string& s) {
   Actuated a{};
-  if (s.size() != 11 || s[3] != '/' || s[7] != '/')
+  if (!parse_sensed_pattern(s, a))
     throw UsageError("--actuated-joints: expected three groups of three 0/1 separated by '/', e.g. 111/110/011, got \"" +
                      s + "\"");
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      const char c = s[4 * i + j];
-      if (c != '0' && c != '1') throw UsageError("--actuated-joints: '" + std::string(1, c) + "' is not 0 or 1 in \"" + s + "\"");
-      a[i][j] = c == '1';
-    }
   return a;
 }
 
-std::string layout_name(const Actuated& a) {
-  std::string s;
-  for (int i = 0; i < 3; ++i) {
-    if (i) s += '/';
-    for (int j = 0; j < 3; ++j) s += a[i][j] ? '1' : '0';
-  }
-  return s;
-}
+std::string layout_name(const Actuated& a) { return sensed_pattern(a); }
 
 std::string counts_name(const Actuated& a) {
   return std::to_string(sensed_count(a, 0)) + "-" + std::to_string(sensed_count(a, 1)) + "-" +

@@ -248,6 +248,46 @@ TEST(HcdEndToEnd, InjectedFaultSetsTheFlagsAndKeepsThePose) {
   }
 }
 
+// A bias that only the monitor's consistency test sees, on ch19 from 1.0 s: the flags
+// within its detection delay (issue 4: 50 ms for 10 counts), the isolated channel soon
+// after, and the pose within its stated error of the truth throughout.
+TEST(HcdEndToEnd, ConsistencyFaultSetsTheFlagsWithinTheDetectionDelay) {
+  Listener rx;
+  const auto [rc, err] = run_hcd({"--duration", "2", "--dest", rx.dest(), "--sim-seed", "3", "--sim-fault",
+                                  "19:bias:9:1.0", "--control-socket", "none"});
+  rx.finish();
+  ASSERT_EQ(rc, 0) << err;
+  EXPECT_NE(err.find("FAULT: monitor: degraded fault_isolated ch19 (consistency) latched ch19"), std::string::npos)
+      << err;
+  expect_contiguous(rx.poses, 2000);
+  drivers::SimOptions o;
+  o.seed = 3;
+  o.faults = {parse_fault("19:bias:9:1.0")};
+  const Model<double> model = rsi_nominal_model();
+  drivers::SimSource sim(model, o);
+  device::Frame f;
+  std::uint64_t flagged = 0, isolated = 0;
+  double worst = 0;
+  std::size_t next = 0;
+  for (std::uint64_t k = 0; k < 2000; ++k) {
+    sim.read(0, f);
+    if (next >= rx.poses.size() || rx.poses[next].seq != k) continue;
+    const PosePacket& p = rx.poses[next++];
+    if (k < 1000) EXPECT_EQ(p.flags & (stream::flag::fault_detected | stream::flag::degraded), 0) << k;
+    if (!flagged && (p.flags & stream::flag::fault_detected)) flagged = k;
+    if (!isolated && p.isolated_channel == 19) isolated = k;
+    if (p.flags & stream::flag::pose_valid)
+      worst = std::max(worst, (position(p) - 0.0254 * (sim.truth().T_0P * model.T_PE).p).norm());
+  }
+  EXPECT_GE(flagged, 1000u);
+  EXPECT_LT(flagged, 1050u);
+  EXPECT_GE(isolated, flagged);
+  EXPECT_LT(isolated, 1100u);
+  EXPECT_EQ(rx.poses.back().isolated_channel, 19);
+  EXPECT_TRUE(rx.poses.back().flags & stream::flag::degraded);
+  EXPECT_LT(worst, 2e-3);
+}
+
 TEST(HcdEndToEnd, SighupReloadsTheModelWithoutMissingACycle) {
   Listener rx;
   const std::string model_file = temp("model.yaml");
@@ -399,7 +439,9 @@ std::pair<int, std::string> run_hcdctl(const std::vector<std::string>& args) {
 TEST(HcdEndToEnd, SigusrOneLogsStatsAndHcdctlControlsTheDaemon) {
   Listener rx;
   const std::string sock = temp("ctl.sock"), record = temp("ctl.pkrc");
-  Process p = spawn_hcd({"--duration", "4", "--dest", rx.dest(), "--control-socket", sock});
+  // A bias from 0.5 s to 1.0 s: latched by the monitor until hcdctl clears it.
+  Process p = spawn_hcd({"--duration", "4", "--dest", rx.dest(), "--control-socket", sock, "--sim-fault",
+                         "19:bias:9:0.5:0.5"});
   std::this_thread::sleep_for(std::chrono::milliseconds(1300));
   ::kill(p.pid, SIGUSR1);
   struct stat st {};
@@ -413,6 +455,7 @@ TEST(HcdEndToEnd, SigusrOneLogsStatsAndHcdctlControlsTheDaemon) {
   std::snprintf(hash, sizeof hash, "%016llx",
                 static_cast<unsigned long long>(stream::fnv1a64(text.data(), text.size())));
   EXPECT_EQ(out.rfind("ok model rsi-nominal hash " + std::string(hash) + " cycles ", 0), 0u) << out;
+  EXPECT_NE(out.find(" monitor degraded fault_isolated ch19 (consistency) latched ch19"), std::string::npos) << out;
   std::tie(rc, out) = run_hcdctl({"--socket", sock, "record-start", record});
   EXPECT_EQ(rc, 0) << out;
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
@@ -427,11 +470,15 @@ TEST(HcdEndToEnd, SigusrOneLogsStatsAndHcdctlControlsTheDaemon) {
   EXPECT_NE(out.find("no model_file"), std::string::npos) << out;
   std::tie(rc, out) = run_hcdctl({"--socket", sock, "clear-fault"});
   EXPECT_EQ(rc, 0) << out;
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::tie(rc, out) = run_hcdctl({"--socket", sock, "status"});
+  EXPECT_NE(out.find(" monitor nominal consistent"), std::string::npos) << out;
+  EXPECT_EQ(out.find("latched"), std::string::npos) << out;
   std::tie(rc, out) = run_hcdctl({"--socket", sock, "dance"});
   EXPECT_EQ(rc, 1) << out;
   ASSERT_EQ(p.wait(), 0) << p.stderr_text();
   rx.finish();
-  expect_contiguous(rx.poses, 4000);  // clear-fault restarts the filters, not the sequence
+  expect_contiguous(rx.poses, 4000);  // clear-fault restarts the monitor and the filters, not the sequence
   EXPECT_NE(p.stderr_text().find("hcd: stats: seq "), std::string::npos) << p.stderr_text();
   EXPECT_NE(::access(sock.c_str(), F_OK), 0);  // removed at exit
   std::tie(rc, out) = run_hcdctl({"--socket", sock, "status"});

@@ -1,6 +1,8 @@
 // hcd's loop driven cycle by cycle (no sleeping) on injected sources: the loop body
 // allocates nothing (style.md, Tests 10); poses follow the simulator's truth within the
-// stated error; a sensor on the rail is isolated (3-3-2, degraded) with the pose kept; lost
+// stated error; a sensor on the rail is isolated (3-3-2, degraded) with the pose kept; a
+// bias only the fault monitor's consistency test sees is isolated, latched and cleared; the
+// near-uncertainty flag follows the conditioning index with hysteresis; lost
 // input holds the pose, then clears the valid bit after invalid_limit cycles and recovers;
 // a model hand-over marks exactly one packet; the deadman freezes the pose; a recording
 // replays to the same packets bit for bit apart from t_unix_ns and compute ns; a torn or
@@ -12,6 +14,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -117,7 +120,9 @@ class GappySource final : public device::Source {
 
 TEST(HcdLoop, LoopBodyAllocatesNothing) {
   Config c = sim_config();
-  c.sim_fault = {"20:open:1:1.0:0.5"};  // the degraded 3-3-2 path from 1.0 s to 1.5 s
+  // The degraded 3-3-2 path from 1.0 s to 1.5 s; from 1.8 s a bias only the consistency
+  // test sees: the isolation path (nine eight-reading solves).
+  c.sim_fault = {"20:open:1:1.0:0.5", "24:bias:9:1.8"};
   c.sim_button = {"4:0.3:0.4"};
   c.deadman_button = 4;
   Rig rig(c, closed_port());
@@ -247,6 +252,103 @@ TEST(HcdLoop, OpenSensorIsIsolatedAndThePoseKept) {
   EXPECT_LT(worst, 5e-3);
 }
 
+Vector3<double> position(const PosePacket& p) { return {p.position[0], p.position[1], p.position[2]}; }
+
+// A 9-count bias on ch24 from 0.5 s to 1.5 s (under the jump check's 13.5 counts with room
+// for noise and motion: only the consistency test sees it): flagged within the monitor's
+// detection delay, isolated and latched, the pose from the other eight within the stated
+// error; the latch outlives the fault until the operator clears it, then all is nominal.
+TEST(HcdLoop, ConsistencyFaultIsIsolatedLatchedAndCleared) {
+  Config c = sim_config();
+  c.sim_fault = {"24:bias:9:0.5:1.0"};
+  Receiver rx;
+  Rig rig(c, rx.dest());
+  int first_detected = -1, first_isolated = -1;
+  double worst = 0;
+  for (int k = 0; k < 2000; ++k) {
+    if (k == 1700) rig.loop->clear_fault();
+    rig.step();
+    const PosePacket& p = rig.loop->last_packet();
+    Health h;
+    ASSERT_TRUE(rig.loop->latest_health(h));
+    if (k < 500) {
+      EXPECT_EQ(p.flags & (stream::flag::degraded | stream::flag::fault_detected), 0) << k;
+      EXPECT_EQ(h.mode, fault::Mode::nominal) << k;
+      continue;
+    }
+    if (first_detected < 0 && (p.flags & stream::flag::fault_detected)) first_detected = k;
+    if (first_isolated < 0 && h.latched_channels == 1u << 24) {
+      first_isolated = k;
+      EXPECT_EQ(h.reason, fault::Reason::consistency);
+    }
+    if (k >= 600 && k < 1700) {
+      EXPECT_EQ(h.latched_channels, 1u << 24) << k;
+      EXPECT_EQ(p.isolated_channel, 24) << k;
+      EXPECT_TRUE(p.flags & stream::flag::degraded) << k;
+      ASSERT_TRUE(p.flags & stream::flag::pose_valid) << k;
+      worst = std::max(worst, (position(p) - 0.0254 * (rig.sim().truth().T_0P * rig.model->model.T_PE).p).norm());
+    }
+    if (k >= 1710) {
+      EXPECT_EQ(h.latched_channels, 0u) << k;
+      EXPECT_EQ(h.mode, fault::Mode::nominal) << k;
+      EXPECT_EQ(p.flags & (stream::flag::degraded | stream::flag::fault_detected), 0) << k;
+      EXPECT_EQ(p.isolated_channel, stream::no_channel) << k;
+    }
+  }
+  EXPECT_GE(first_detected, 500);
+  EXPECT_LT(first_detected, 550);  // issue 4: a 10-count bias within 50 ms
+  EXPECT_GE(first_isolated, first_detected);
+  EXPECT_LT(first_isolated, 600);
+  EXPECT_LT(worst, 5e-3);
+  std::printf("bias 9 counts on ch24 at 0.5 s: flagged after %d ms, latched after %d ms; worst error %.2f mm\n",
+              first_detected - 500, first_isolated - 500, 1e3 * worst);
+}
+
+// The near-uncertainty flag on a fixed 3-3-1 layout follows the conditioning index through
+// its hysteresis band, and the index is that of the simulator's true joints.
+TEST(HcdLoop, NearUncertaintyFlagFollowsTheIndexWithHysteresis) {
+  Config c = sim_config();
+  c.uncertainty_layout = "111/111/100";
+  Receiver rx;
+  {  // the index range along this trajectory, to put the band inside it
+    Rig probe(c, rx.dest());
+    std::vector<double> index;
+    for (int k = 0; k < 3000; ++k) {
+      probe.step();
+      Health h;
+      ASSERT_TRUE(probe.loop->latest_health(h));
+      index.push_back(h.conditioning);
+    }
+    std::sort(index.begin(), index.end());
+    c.near_uncertainty = index[1000];
+    c.near_uncertainty_clear = index[2000];
+  }
+  Rig rig(c, rx.dest());
+  const ModelState& m = *rig.model;
+  Actuated layout;
+  ASSERT_TRUE(parse_sensed_pattern(c.uncertainty_layout, layout));
+  WrenchSystem<double> ws;
+  bool near = false;
+  int set = 0, cleared = 0;
+  double worst = 0;
+  for (int k = 0; k < 3000; ++k) {
+    rig.step();
+    Health h;
+    ASSERT_TRUE(rig.loop->latest_health(h));
+    const bool was = near;
+    if (h.conditioning < c.near_uncertainty) near = true;
+    if (h.conditioning > c.near_uncertainty_clear) near = false;
+    set += near && !was;
+    cleared += was && !near;
+    EXPECT_EQ(bool(rig.loop->last_packet().flags & stream::flag::near_uncertainty), near) << k;
+    const double truth = conditioning_index(m.model, m.data, rig.sim().truth().q, layout, ws);
+    worst = std::max(worst, std::abs(truth - h.conditioning));
+  }
+  EXPECT_GE(set, 1);
+  EXPECT_GE(cleared, 1);
+  EXPECT_LT(worst, 0.02);
+}
+
 TEST(HcdLoop, LostInputHoldsThenClearsValidThenRecovers) {
   Config c = sim_config();
   c.invalid_limit = 20;
@@ -282,7 +384,7 @@ TEST(HcdLoop, ModelHandOverMarksExactlyOnePacket) {
   Model<double> m = rsi_nominal_model();
   m.name = "rsi-recalibrated";
   m.branches[0].sensors[0].offset += 1e-3;
-  ModelState other(m, 12345, "test", 1e-3);
+  ModelState other(m, 12345, "test", fault::MonitorOptions{}, c.filter_window);
   int marked = 0;
   for (int k = 0; k < 1000; ++k) {
     if (k == 100) rig.loop->offer_model(&other);
@@ -338,7 +440,7 @@ TEST(HcdLoop, TareAtTheRestPoseRemovesOffsetErrors) {
   std::uniform_real_distribution<double> u(-0.03, 0.03);
   for (Branch<double>& b : wrong.branches)
     for (Sensor<double>& s : b.sensors) s.offset += u(rng);
-  ModelState miscalibrated(wrong, 1, "wrong", 1e-3);
+  ModelState miscalibrated(wrong, 1, "wrong", monitor_options(c, truth->metres_per_unit), c.filter_window);
   miscalibrated.fdp = truth->fdp;
   Loop loop(sim, miscalibrated, pipeline_options(c), loop_options(c, 1000), sender);
   const Vector3<double> rest = 0.0254 * sim::rsi_rest_pose().p;
@@ -353,18 +455,18 @@ TEST(HcdLoop, TareAtTheRestPoseRemovesOffsetErrors) {
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) mean[i][j] += now[i][j] / 100;
   }
-  const double before = error();
-  const std::unique_ptr<ModelState> tared = tared_model(miscalibrated, mean);
+  const double before = error();  // the monitor sets the worst reading aside: under 1 mm off already
+  const std::unique_ptr<ModelState> tared = tared_model(c, miscalibrated, mean);
   loop.offer_model(tared.get());
   for (int k = 0; k < 20; ++k) loop.cycle(device::monotonic_ns(), 0);
-  EXPECT_GT(before, 1e-3);
+  EXPECT_GT(before, 0.5e-3);
   EXPECT_LT(error(), 0.2e-3);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       EXPECT_NEAR(tared->model.branches[i].sensors[j].offset, truth->model.branches[i].sensors[j].offset, 2e-3);
   SensorCounts missing = mean;
   missing[1][2] = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THROW(tared_model(miscalibrated, missing), std::runtime_error);
+  EXPECT_THROW(tared_model(c, miscalibrated, missing), std::runtime_error);
 }
 
 /// A backend that paces the loop (like an A/D module sending frames at its own rate):

@@ -114,6 +114,27 @@ inline int sensed_count(const Sensed& s, int branch) {
 }
 inline Sensed all_sensed() { return {{{true, true, true}, {true, true, true}, {true, true, true}}}; }
 
+/// "111/110/011": per branch, 1 for each sensed (or actuated) joint.
+inline std::string sensed_pattern(const Sensed& s) {
+  std::string out;
+  for (int i = 0; i < 3; ++i) {
+    if (i) out += '/';
+    for (int j = 0; j < 3; ++j) out += s[i][j] ? '1' : '0';
+  }
+  return out;
+}
+/// Reads sensed_pattern's form; false if `text` is not three groups of three 0/1.
+inline bool parse_sensed_pattern(const std::string& text, Sensed& out) {
+  if (text.size() != 11 || text[3] != '/' || text[7] != '/') return false;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const char c = text[4 * i + j];
+      if (c != '0' && c != '1') return false;
+      out[i][j] = c == '1';
+    }
+  return true;
+}
+
 template <class Scalar>
 struct Model {
   std::string name;
