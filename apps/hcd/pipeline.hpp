@@ -19,6 +19,7 @@
 #include "parakin/fault/monitor.hpp"
 #include "parakin/kinematics/fdp.hpp"
 #include "parakin/kinematics/forward.hpp"
+#include "parakin/kinematics/newton.hpp"
 #include "parakin/screw/wrench_system.hpp"
 #include "parakin/stream/packet.hpp"
 
@@ -195,6 +196,10 @@ class Pipeline {
     }
 
     fdp(model, model_->data, q, sensed, result_, model_->fdp);
+    const bool continued = have_previous_ && result_.sensing_case != SensingCase::s333 &&
+                           result_.sensing_case != SensingCase::invalid &&
+                           add_continued_mode(model, model_->data, sensed, q, previous_joints_,
+                                              model_->fdp.miss_tolerance, result_);
     out.modes = std::uint8_t(result_.solutions.size());
     if (result_.status != FdpStatus::ok || result_.solutions.empty()) {
       forget_pose();
@@ -208,8 +213,12 @@ class Pipeline {
       return false;
     }
     const FdpSolution<double>& chosen = *mode;
-    if (near_uncertainty(chosen, sensed) || result_.degenerate) flags |= stream::flag::near_uncertainty;
+    // A tracked mode the closed form no longer finds has merged with another: at an
+    // uncertainty configuration (thesis 2.3), as are coincident loci (degenerate).
+    const bool merged = continued && &chosen == &result_.solutions.back();
+    if (near_uncertainty(chosen, sensed) || result_.degenerate || merged) flags |= stream::flag::near_uncertainty;
     previous_ = chosen.pose;
+    previous_joints_ = chosen.joints;
     have_previous_ = true;
     write_pose(chosen, out);
     update_velocity(chosen, frame.t_mono_ns, out);
@@ -368,6 +377,7 @@ class Pipeline {
   SensorCounts counts_{};
   FdpResult<double> result_;
   Pose<double> previous_;
+  Joints<double> previous_joints_{};
   bool have_previous_ = false;
   std::array<Sample, max_filter_window + 1> history_{};
   std::uint64_t history_count_ = 0;

@@ -349,6 +349,46 @@ TEST(HcdLoop, NearUncertaintyFlagFollowsTheIndexWithHysteresis) {
   EXPECT_LT(worst, 0.02);
 }
 
+// The original RSI sensing, two pots per branch (2-2-2: every joint 3 unsensed): several
+// assembly modes each cycle. Until the rest pose singles one out (here the trajectory
+// starts away from rest) there is no pose, with the ambiguous flag; from then on the
+// tracked mode is the device's, within the stated error of the truth every cycle. The
+// monitor is off (no redundancy to test).
+TEST(HcdLoop, TwoTwoTwoSensingTracksTheTrueAssemblyMode) {
+  Config c = sim_config();
+  const std::unique_ptr<ModelState> truth = load_model_state(c);
+  Model<double> m = truth->model;
+  for (Branch<double>& b : m.branches) b.sensors[2].channel = -1;
+  ModelState two(m, 2, "2-2-2", monitor_options(c, truth->metres_per_unit), c.filter_window);
+  EXPECT_FALSE(two.monitored);
+  drivers::SimOptions o;
+  drivers::SimSource sim(truth->model, o);
+  Pipeline pipeline(pipeline_options(c));
+  pipeline.set_model(&two);
+  device::Frame f;
+  PosePacket p;
+  double worst = 0;
+  int most_modes = 0, first = -1;
+  for (int k = 0; k < 6000; ++k) {
+    ASSERT_EQ(sim.read(0, f), device::ReadStatus::frame);
+    const bool ok = pipeline.step(f, p);
+    most_modes = std::max(most_modes, int(p.modes));
+    EXPECT_EQ(p.flags & (stream::flag::degraded | stream::flag::fault_detected), 0) << k;
+    if (first < 0 && ok) first = k;
+    if (first < 0) {
+      EXPECT_EQ(p.flags, stream::flag::ambiguous_mode) << k;
+      continue;
+    }
+    ASSERT_TRUE(ok) << k << " modes " << int(p.modes) << " flags " << p.flags;
+    worst = std::max(worst, (position(p) - 0.0254 * (sim.truth().T_0P * m.T_PE).p).norm());
+  }
+  EXPECT_GE(first, 0);
+  EXPECT_GE(most_modes, 2);
+  EXPECT_LT(worst, 2e-3);
+  std::printf("2-2-2: up to %d modes per cycle; mode chosen at cycle %d, then worst error %.2f mm\n", most_modes,
+              first, 1e3 * worst);
+}
+
 TEST(HcdLoop, LostInputHoldsThenClearsValidThenRecovers) {
   Config c = sim_config();
   c.invalid_limit = 20;
