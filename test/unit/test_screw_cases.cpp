@@ -1,14 +1,19 @@
 // Line-dependency cases (include/parakin/screw/cases.hpp) on constructed line sets of the
-// 2-2-2 form (two lines through each branch end), the example of 3.3.2 (Case 2b), and a
-// short version of the Table 3.1 survey for the example manipulator (survey.hpp).
+// 2-2-2 form (two lines through each branch end), the example of 3.3.2 (Case 2b), Cases 3b
+// and 5a on the example (against 3.3.2, checked from the lines by code independent of the
+// library's), and a short version of the Table 3.1 survey for the example (survey.hpp).
 
 #include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 
 #include <algorithm>
 #include <cmath>
 #include <initializer_list>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "parakin/model/builtin.hpp"
 #include "parakin/screw/survey.hpp"
@@ -112,6 +117,30 @@ TEST(LineCases, Case5bBranchKLinesInThePlatformPlane) {
             std::set<std::string>{"5b"});
 }
 
+/// Two lines through kEnds[i] in the plane through kEnds[i] containing the line (a, u):
+/// generic combinations of the directions to a and along u.
+std::vector<Vec3> pencil_toward(int i, const Vec3& a, const Vec3& u, double t1, double t2) {
+  const Vec3 r = a - kEnds[i];
+  return {r + t1 * u, r + t2 * u};
+}
+
+TEST(LineCases, Case5aPencilPlanesMeetThePlatformPlaneInOnePoint) {
+  // 3.2.1 Case 5a: each branch's plane meets the platform plane (z = 0) in a line through O,
+  // O away from the centre; the three planes share no line. Generic lines in each plane.
+  const Vec3 O(0.4, -2.0, 0);
+  const Vec3 t[3] = {Vec3(0.2, 0.5, 1), Vec3(-0.6, 0.1, 1), Vec3(0.3, -0.4, 1)};
+  std::array<std::vector<Vec3>, 3> dirs;
+  for (int i = 0; i < 3; ++i) dirs[i] = {O - kEnds[i] + 0.7 * t[i], O - kEnds[i] - 1.3 * t[i]};
+  EXPECT_EQ(cases_of(lines(dirs)), std::set<std::string>{"5a"});
+}
+
+TEST(LineCases, Case5bPencilPlanesShareALine) {
+  // 3.2.1 Case 5b sub-case (3): the three planes contain one line (a, u), which meets all six.
+  const Vec3 a(0.1, 0.2, 1.5), u(0.3, -0.2, 1.0);
+  EXPECT_EQ(cases_of(lines({{pencil_toward(0, a, u, 0.4, -1.1), pencil_toward(1, a, u, 0.9, -0.3), pencil_toward(2, a, u, 1.7, -0.6)}})),
+            std::set<std::string>{"5b"});
+}
+
 const Model<double>& example() {
   static const Model<double> m = example_model();
   return m;
@@ -133,9 +162,89 @@ TEST(LineCases, ExampleCase2bOf332) {
   }
 }
 
-// Cases 3b and 5a do occur on the example with 2-2-2 actuation (joints 1 and 2 actuated),
-// contrary to 3.3.2: configurations found by `parakin survey` (docs/screw-theory.md). The
-// other singular values stay large, so the names do not depend on the tolerance.
+// --- Cases 3b and 5a on the example (3.3.2 says it reaches neither; docs/screw-theory.md,
+// "Erratum") --------------------------------------------------------------------------------
+
+/// The example's 2-2-2 lines by the thesis's own definitions (3.3.1), computed here without
+/// reciprocal_wrench: the line of actuated joint j passes through p_i and meets the other two
+/// joint axes, so it is the common line of the planes through p_i and each of those axes. With
+/// joint m_i passive, both lines of branch i lie in the plane through p_i and axis m_i: branch
+/// i is the flat pencil (p_i, n_i).
+struct Pencils {
+  std::array<Vec3, 3> p, n;                 ///< branch ends, unit normals of the pencil planes
+  std::array<std::array<Vec3, 2>, 3> d;     ///< unit directions, actuated joints in order
+  Vec3 c = Vec3::Zero();                    ///< centroid of the branch ends
+  double L = 1;                             ///< RMS distance of the ends from c
+  Eigen::Matrix<double, 6, 6> A;            ///< lines {d; (p - c) x d / L}
+};
+
+Pencils pencils(const Model<double>& m, const Data<double>& data, const Joints<double>& q, const std::array<int, 3>& passive) {
+  Pencils g;
+  for (int i = 0; i < 3; ++i) {
+    std::array<Transform<double>, 4> F;
+    branch_frames(m, data, i, q[i], F);
+    g.p[i] = F[3] * m.branches[i].centre_3;
+    std::array<Vec3, 3> nj;  // normal of the plane through p_i and joint axis j
+    for (int j = 0; j < 3; ++j) nj[j] = F[j].R.col(2).cross(g.p[i] - F[j].p).normalized();
+    g.n[i] = nj[passive[i]];
+    for (int j = 0, k = 0; j < 3; ++j)
+      if (j != passive[i]) g.d[i][k++] = nj[passive[i]].cross(nj[3 - passive[i] - j]).normalized();
+  }
+  g.c = (g.p[0] + g.p[1] + g.p[2]) / 3;
+  g.L = std::sqrt(((g.p[0] - g.c).squaredNorm() + (g.p[1] - g.c).squaredNorm() + (g.p[2] - g.c).squaredNorm()) / 3);
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 2; ++k) g.A.col(2 * i + k) << g.d[i][k], ((g.p[i] - g.c) / g.L).cross(g.d[i][k]);
+  return g;
+}
+
+/// What the six lines say directly: their singular values, the coefficients of their one
+/// dependency (the null vector: its support is the dependent set) and the pitch (over L) of
+/// the twist reciprocal to all six. A line meeting all six lines is a zero-pitch screw
+/// reciprocal to them; at rank 5 the reciprocal twist is unique, so a common transversal
+/// (Case 5b) exists exactly when this pitch is 0 (or the twist is a translation).
+struct Dependency {
+  Eigen::Matrix<double, 6, 1> sigma, coefficients;
+  double pitch = 0;
+};
+
+Dependency dependency(const Pencils& g) {
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Eigen::MatrixXd(g.A), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Dependency d;
+  d.sigma = svd.singularValues();
+  d.coefficients = svd.matrixV().col(5).cwiseAbs();
+  // t x W = 0 for every line W = {d; m}: (t_s . m + t_m . d) = 0, so {t_m; t_s} is the left
+  // null vector u (u . {d; m} = 0): t_s = u.tail, t_m = u.head.
+  const Eigen::Matrix<double, 6, 1> u = svd.matrixU().col(5);
+  d.pitch = u.tail<3>().norm() > 1e-6 ? u.tail<3>().dot(u.head<3>()) / u.tail<3>().squaredNorm() : 0.0;
+  return d;
+}
+
+std::array<int, 3> passive_joints(const char* lay) {
+  std::array<int, 3> m{};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (lay[4 * i + j] == '0') m[i] = j;
+  return m;
+}
+
+/// The library's lines are the ones defined above (same lines, same order, up to sign).
+void expect_same_lines(const WrenchSystem<double>& ws, const Pencils& g) {
+  ASSERT_EQ(ws.count, 6);
+  for (int l = 0; l < 6; ++l) {
+    const Vec3 d = ws.lines.col(l).head<3>();
+    EXPECT_LT(d.cross(g.d[l / 2][l % 2]).norm(), 1e-9) << "line " << l;
+    EXPECT_LT((ws.branches[l / 2].p - g.p[l / 2]).norm(), 1e-12);
+  }
+}
+
+// Witnesses found by `parakin survey` (joints 1 and 2 actuated), checked here from the lines
+// alone. 5a: one dependency of all six lines (no dependent subset: not Case 1-4), a reciprocal
+// twist of pitch 0.24 L (no line meets all six: not 5b), and the three pencil planes meet the
+// platform plane in one point O (the thesis's own condition for 5a) that is 2.27 L from the
+// platform centre, the only point 3.3.2's argument considers. 3b: the plane of branch 1
+// contains p_2 and the plane of branch 2 contains p_1, the planes cross at 66 degrees (not
+// coplanar: not 3d), and the dependency involves only the four lines of branches 1 and 2
+// (3.2.1's definition of 3b; 3.3.2 says only the coplanar case 3d can do this).
 TEST(LineCases, Example222ReachesCases3bAnd5a) {
   const Data<double> d(example());
   const struct {
@@ -143,14 +252,190 @@ TEST(LineCases, Example222ReachesCases3bAnd5a) {
     Joints<double> q;
   } witnesses[] = {{"3b", {Vec3(-0.69094859466303293, -2.9382804515178527, -1.580862946154473), Vec3(0.74093680458966005, 1.2734062625638125, -1.3577536691149059), Vec3(-0.19466332987573856, 2.6821001832396005, -2.1543335345128489)}}, {"5a", {Vec3(-0.10230100240745935, -1.6178695559825078, -0.88690685581639483), Vec3(1.6181810559198067, 2.193493870595943, -2.1091796698715508), Vec3(0.21643627193455953, -2.2906597899636183, -1.5445289725934948)}}};
   for (const auto& w : witnesses) {
+    SCOPED_TRACE(w.name);
     WrenchSystem<double> ws;
     wrench_system(example(), d, w.q, layout("110/110/110"), ws);
     WrenchAnalysis<double> a;
     analyse(ws, a, 1e-6);
-    EXPECT_EQ(a.rank, 5) << w.name;
-    EXPECT_GT(a.singular_values[4], 0.3) << w.name;
+    EXPECT_EQ(a.rank, 5);
+    EXPECT_GT(a.singular_values[4], 0.3);
     EXPECT_EQ(cases_of(ws, 1e-6), std::set<std::string>{w.name});
     EXPECT_EQ(cases_of(ws, 1e-3), std::set<std::string>{w.name});
+
+    const Pencils g = pencils(example(), d, w.q, passive_joints("110/110/110"));
+    expect_same_lines(ws, g);
+    const Dependency dep = dependency(g);
+    EXPECT_LT(dep.sigma[5], 1e-9);
+    EXPECT_GT(dep.sigma[4], 0.1);
+    // The library's unconstrained twist has the same pitch.
+    ASSERT_EQ(a.twists.size(), 1u);
+    EXPECT_NEAR(screw_axis(a.twists[0]).pitch / g.L, dep.pitch, 1e-7);
+    const Vec3 normal_P = (g.p[1] - g.p[0]).cross(g.p[2] - g.p[0]).normalized();
+    if (std::string(w.name) == "5a") {
+      EXPECT_GT(dep.coefficients.minCoeff(), 0.05);
+      EXPECT_NEAR(dep.pitch, 0.238, 1e-3);
+      Eigen::Matrix3d N;
+      Vec3 rhs;
+      for (int i = 0; i < 3; ++i) N.row(i) = g.n[i].transpose(), rhs[i] = g.n[i].dot(g.p[i]);
+      EXPECT_GT(Eigen::JacobiSVD<Eigen::Matrix3d>(N).singularValues()[2], 0.2);  // no common line
+      const Vec3 O = N.fullPivLu().solve(rhs);
+      EXPECT_LT(std::abs(normal_P.dot(O - g.p[0])) / g.L, 1e-8);
+      EXPECT_NEAR((O - g.c).norm() / g.L, 2.27, 0.01);
+    } else {
+      EXPECT_LT(std::abs(g.n[0].dot(g.p[1] - g.p[0])) / g.L, 1e-8);
+      EXPECT_LT(std::abs(g.n[1].dot(g.p[0] - g.p[1])) / g.L, 1e-8);
+      EXPECT_NEAR(g.n[0].cross(g.n[1]).norm(), 0.915, 1e-3);
+      EXPECT_GT(dep.coefficients.head<4>().minCoeff(), 0.05);
+      EXPECT_LT(dep.coefficients.tail<2>().maxCoeff(), 1e-8);
+      EXPECT_GT(std::abs(dep.pitch), 5e-3);
+    }
+  }
+}
+
+/// Random start on the example: a random pose in the survey's box with random working modes.
+bool random_configuration(sim::Random& rng, Pose<double>& T, Joints<double>& q) {
+  const Data<double> d(example());
+  Eigen::Quaterniond r(rng.normal(), rng.normal(), rng.normal(), rng.normal());
+  T.R = r.normalized().toRotationMatrix();
+  T.p = Vec3(rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-4, 4));
+  for (int i = 0; i < 3; ++i) {
+    StaticVector<Vec3, 8> s;
+    branch_inverse(example(), d, i, Vec3(T * example().branches[i].attachment_P), s, false);
+    if (s.empty()) return false;
+    q[i] = s[std::min<std::size_t>(s.size() - 1, std::size_t(rng.uniform() * double(s.size())))];
+  }
+  return true;
+}
+
+/// Joint values at pose T in the working modes of `near` (false if a branch cannot reach or
+/// jumps to another mode).
+bool track(const Pose<double>& T, const Joints<double>& near, Joints<double>& q) {
+  const Data<double> d(example());
+  for (int i = 0; i < 3; ++i) {
+    StaticVector<Vec3, 8> s;
+    branch_inverse(example(), d, i, Vec3(T * example().branches[i].attachment_P), s, false);
+    if (s.empty()) return false;
+    int best = 0;
+    for (int k = 1; k < int(s.size()); ++k)
+      if ((s[k] - near[i]).squaredNorm() < (s[best] - near[i]).squaredNorm()) best = k;
+    if ((s[best] - near[i]).norm() > 0.2) return false;
+    q[i] = s[best];
+  }
+  return true;
+}
+
+Pose<double> displaced(const Pose<double>& T0, const Eigen::Matrix<double, 6, 1>& x) {
+  Pose<double> T;
+  T.R = rotation_from_rpy(Vec3(x.tail<3>())) * T0.R;
+  T.p = T0.p + x.head<3>();
+  return T;
+}
+
+// The generic uncertainty of 2-2-2 on the example is a general complex. With joint m_i
+// passive, branch i is a flat pencil (p_i, plane through p_i and axis m_i), and six lines of
+// three pencils are dependent exactly when the three planes and the platform plane share a
+// point (the 6-3 singularity; 3.2.1's 5a condition). That is one condition on the pose; a
+// common transversal (5b) needs another. So the roots of det[W] along random lines in pose
+// space are 5a, and the classifier must name them so; the pitch is checked independently.
+TEST(LineCases, Example222GenericUncertaintyIsAGeneralComplex) {
+  const Data<double> d(example());
+  sim::Random rng(31);
+  for (const char* lay : {"110/110/110", "101/101/101", "011/011/011", "110/101/011"}) {
+    SCOPED_TRACE(lay);
+    const std::array<int, 3> passive = passive_joints(lay);
+    auto det = [&](const Joints<double>& q) { return pencils(example(), d, q, passive).A.determinant(); };
+    int roots = 0;
+    for (int segment = 0; segment < 40; ++segment) {
+      Pose<double> T0;
+      Joints<double> qa;
+      if (!random_configuration(rng, T0, qa)) continue;
+      Eigen::Matrix<double, 6, 1> dir;
+      for (int k = 0; k < 6; ++k) dir[k] = rng.normal();
+      dir.normalize();
+      double ta = 0, da = det(qa);
+      for (int step = 1; step <= 200; ++step) {
+        const double tb = 0.01 * step;
+        Joints<double> qb;
+        if (!track(displaced(T0, tb * dir), qa, qb)) break;
+        const double db = det(qb);
+        if ((da < 0) != (db < 0)) {  // bisect the sign change
+          double lo = ta, hi = tb, dlo = da;
+          Joints<double> qlo = qa, qm;
+          bool tracked = true;
+          for (int it = 0; it < 60 && tracked; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            tracked = track(displaced(T0, mid * dir), qlo, qm);
+            const double dm = tracked ? det(qm) : 0;
+            if (tracked && (dm < 0) == (dlo < 0)) lo = mid, dlo = dm, qlo = qm; else hi = mid;
+          }
+          const Pencils g = pencils(example(), d, qlo, passive);
+          const Dependency dep = dependency(g);
+          if (tracked && dep.sigma[5] < 1e-9 && dep.sigma[4] > 1e-2 && std::abs(dep.pitch) > 1e-4) {
+            ++roots;
+            EXPECT_GT(dep.coefficients.minCoeff(), 1e-6);  // all six lines are involved
+            WrenchSystem<double> ws;
+            wrench_system(example(), d, qlo, layout(lay), ws);
+            expect_same_lines(ws, g);
+            EXPECT_EQ(cases_of(ws, 1e-6), std::set<std::string>{"5a"});
+          }
+        }
+        qa = qb, ta = tb, da = db;
+      }
+    }
+    EXPECT_GE(roots, 3);
+  }
+}
+
+// Case 3b on the example in every 2-2-2 layout of branches 1 and 2: Newton steps (least
+// norm, over the pose) on the two conditions "p_2 in the plane of branch 1, p_1 in the plane
+// of branch 2" from random starts reach configurations where the planes are distinct (not
+// 3d), the system keeps order 5, and the classifier names 3b.
+TEST(LineCases, Example222ReachesCase3bInEveryLayout) {
+  const Data<double> d(example());
+  sim::Random rng(17);
+  for (const char* lay : {"110/110/110", "101/101/101", "011/011/011", "110/101/011", "011/110/101"}) {
+    SCOPED_TRACE(lay);
+    const std::array<int, 3> passive = passive_joints(lay);
+    auto residual = [&](const Joints<double>& q) {
+      const Pencils g = pencils(example(), d, q, passive);
+      return Eigen::Vector2d(g.n[0].dot(g.p[1] - g.p[0]) / g.L, g.n[1].dot(g.p[0] - g.p[1]) / g.L);
+    };
+    int found = 0;
+    for (int start = 0; start < 20 && found < 2; ++start) {
+      Pose<double> T0;
+      Joints<double> q;
+      if (!random_configuration(rng, T0, q)) continue;
+      Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
+      bool tracked = true;
+      for (int it = 0; it < 30 && tracked && residual(q).norm() > 1e-12; ++it) {
+        const Eigen::Vector2d f = residual(q);
+        Eigen::Matrix<double, 2, 6> J;
+        for (int k = 0; k < 6 && tracked; ++k) {
+          Eigen::Matrix<double, 6, 1> y = x;
+          y[k] += 1e-7;
+          Joints<double> qy;
+          tracked = track(displaced(T0, y), q, qy);
+          if (tracked) J.col(k) = (residual(qy) - f) / 1e-7;
+        }
+        if (!tracked) break;
+        Eigen::Matrix<double, 6, 1> dx = -J.transpose() * (J * J.transpose()).ldlt().solve(f);
+        if (dx.norm() > 0.2) dx *= 0.2 / dx.norm();
+        Joints<double> qn;
+        tracked = track(displaced(T0, x + dx), q, qn);
+        if (tracked) x += dx, q = qn;
+      }
+      if (!tracked || residual(q).norm() > 1e-10) continue;
+      const Pencils g = pencils(example(), d, q, passive);
+      const Dependency dep = dependency(g);
+      if (g.n[0].cross(g.n[1]).norm() < 0.1 || dep.sigma[4] < 1e-2) continue;
+      ++found;
+      EXPECT_LT(dep.sigma[5], 1e-8);
+      EXPECT_LT(dep.coefficients.tail<2>().maxCoeff(), 1e-6);  // branch 3 is not involved
+      WrenchSystem<double> ws;
+      wrench_system(example(), d, q, layout(lay), ws);
+      EXPECT_EQ(cases_of(ws, 1e-6), std::set<std::string>{"3b"});
+    }
+    EXPECT_GE(found, 1);
   }
 }
 
