@@ -7,9 +7,13 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <Eigen/QR>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
 #include <initializer_list>
 #include <set>
 #include <string>
@@ -386,57 +390,261 @@ TEST(LineCases, Example222GenericUncertaintyIsAGeneralComplex) {
   }
 }
 
-// Case 3b on the example in every 2-2-2 layout of branches 1 and 2: Newton steps (least
-// norm, over the pose) on the two conditions "p_2 in the plane of branch 1, p_1 in the plane
-// of branch 2" from random starts reach configurations where the planes are distinct (not
-// 3d), the system keeps order 5, and the classifier names 3b.
+/// Points of branch i of the example at q_i: base point b (on S1), q (S2 meets S3), spherical
+/// centre p, unit direction of S1 (= S2).
+struct ArmPoints {
+  Vec3 b, q, p, s1;
+};
+
+std::array<ArmPoints, 3> arm_points(const Joints<double>& q) {
+  const Data<double> d(example());
+  std::array<ArmPoints, 3> out;
+  for (int i = 0; i < 3; ++i) {
+    std::array<Transform<double>, 4> F;
+    branch_frames(example(), d, i, q[i], F);
+    out[i] = {F[0].p, F[2].p, F[3] * example().branches[i].centre_3, F[0].R.col(2)};
+  }
+  return out;
+}
+
+using Residual = std::function<Eigen::VectorXd(const Joints<double>&)>;
+
+/// Newton steps (least norm, over the platform pose, each branch kept in its working mode,
+/// halved until the residual falls) on residual(q) = 0 from pose T0 with joints q; returns
+/// the final residual norm.
+double newton_on_example(const Pose<double>& T0, Joints<double>& q, const Residual& residual) {
+  Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
+  double r = residual(q).norm();
+  for (int it = 0; it < 60 && r > 1e-12; ++it) {
+    const Eigen::VectorXd f = residual(q);
+    Eigen::MatrixXd J(f.size(), 6);
+    for (int k = 0; k < 6; ++k) {
+      Eigen::Matrix<double, 6, 1> y = x;
+      y[k] += 1e-7;
+      Joints<double> qy;
+      if (!track(displaced(T0, y), q, qy)) return r;
+      J.col(k) = (residual(qy) - f) / 1e-7;
+    }
+    Eigen::Matrix<double, 6, 1> dx = -J.completeOrthogonalDecomposition().solve(f);
+    if (dx.norm() > 0.3) dx *= 0.3 / dx.norm();
+    bool fell = false;
+    for (int half = 0; half < 12 && !fell; ++half, dx *= 0.5) {
+      Joints<double> qn;
+      if (!track(displaced(T0, x + dx), q, qn) || !(residual(qn).norm() < r)) continue;
+      fell = true, x += dx, q = qn, r = residual(q).norm();
+    }
+    if (!fell) break;
+  }
+  return r;
+}
+
+/// Rank and sigma_5 of the wrench system of `lay` at q.
+WrenchAnalysis<double> analysis(const char* lay, const Joints<double>& q) {
+  const Data<double> d(example());
+  WrenchSystem<double> ws;
+  wrench_system(example(), d, q, layout(lay), ws);
+  WrenchAnalysis<double> a;
+  analyse(ws, a, 1e-6);
+  return a;
+}
+
+/// residual(q) = 0 solved from random starts; true with the first solution where the lines
+/// of `lay` lose exactly one order (sigma_5 > 0.01: no further coincidence), or, with
+/// `uncertain` false, any solution.
+bool solve_on_example(sim::Random& rng, const char* lay, const Residual& residual, Joints<double>& q, int starts = 60,
+                      bool uncertain = true) {
+  for (int start = 0; start < starts; ++start) {
+    Pose<double> T0;
+    if (!random_configuration(rng, T0, q) || newton_on_example(T0, q, residual) > 1e-10) continue;
+    const WrenchAnalysis<double> a = analysis(lay, q);
+    if (!uncertain || (a.rank == 5 && a.singular_values[4] > 1e-2)) return true;
+  }
+  return false;
+}
+
+std::set<std::string> example_cases(const char* lay, const Joints<double>& q) {
+  const Data<double> d(example());
+  WrenchSystem<double> ws;
+  wrench_system(example(), d, q, layout(lay), ws);
+  return cases_of(ws, 1e-6);
+}
+
+/// Unit direction from a to b.
+Vec3 towards(const Vec3& a, const Vec3& b) { return (b - a).normalized(); }
+
+Eigen::VectorXd stack(std::initializer_list<Vec3> v, std::initializer_list<double> s = {}) {
+  Eigen::VectorXd out(3 * v.size() + s.size());
+  int k = 0;
+  for (const Vec3& x : v) out.segment<3>(k) = x, k += 3;
+  for (double x : s) out[k++] = x;
+  return out;
+}
+
+// Case 3b on the example in 2-2-2 layouts of branches 1 and 2: the two conditions "p_2 in
+// the plane of branch 1, p_1 in the plane of branch 2" solved from random starts give
+// configurations where the planes are distinct (not 3d), the dependency involves only the
+// lines of branches 1 and 2, and the classifier names 3b.
 TEST(LineCases, Example222ReachesCase3bInEveryLayout) {
   const Data<double> d(example());
   sim::Random rng(17);
   for (const char* lay : {"110/110/110", "101/101/101", "011/011/011", "110/101/011", "011/110/101"}) {
     SCOPED_TRACE(lay);
     const std::array<int, 3> passive = passive_joints(lay);
-    auto residual = [&](const Joints<double>& q) {
+    const Residual residual = [&](const Joints<double>& q) {
       const Pencils g = pencils(example(), d, q, passive);
-      return Eigen::Vector2d(g.n[0].dot(g.p[1] - g.p[0]) / g.L, g.n[1].dot(g.p[0] - g.p[1]) / g.L);
+      return stack({}, {g.n[0].dot(g.p[1] - g.p[0]) / g.L, g.n[1].dot(g.p[0] - g.p[1]) / g.L});
     };
-    int found = 0;
-    for (int start = 0; start < 20 && found < 2; ++start) {
-      Pose<double> T0;
-      Joints<double> q;
-      if (!random_configuration(rng, T0, q)) continue;
-      Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
-      bool tracked = true;
-      for (int it = 0; it < 30 && tracked && residual(q).norm() > 1e-12; ++it) {
-        const Eigen::Vector2d f = residual(q);
-        Eigen::Matrix<double, 2, 6> J;
-        for (int k = 0; k < 6 && tracked; ++k) {
-          Eigen::Matrix<double, 6, 1> y = x;
-          y[k] += 1e-7;
-          Joints<double> qy;
-          tracked = track(displaced(T0, y), q, qy);
-          if (tracked) J.col(k) = (residual(qy) - f) / 1e-7;
-        }
-        if (!tracked) break;
-        Eigen::Matrix<double, 6, 1> dx = -J.transpose() * (J * J.transpose()).ldlt().solve(f);
-        if (dx.norm() > 0.2) dx *= 0.2 / dx.norm();
-        Joints<double> qn;
-        tracked = track(displaced(T0, x + dx), q, qn);
-        if (tracked) x += dx, q = qn;
-      }
-      if (!tracked || residual(q).norm() > 1e-10) continue;
+    Joints<double> q;
+    bool found = false;
+    for (int attempt = 0; attempt < 5 && !found; ++attempt) {
+      if (!solve_on_example(rng, lay, residual, q)) continue;
       const Pencils g = pencils(example(), d, q, passive);
+      if (g.n[0].cross(g.n[1]).norm() < 0.1) continue;
+      found = true;
       const Dependency dep = dependency(g);
-      if (g.n[0].cross(g.n[1]).norm() < 0.1 || dep.sigma[4] < 1e-2) continue;
-      ++found;
       EXPECT_LT(dep.sigma[5], 1e-8);
       EXPECT_LT(dep.coefficients.tail<2>().maxCoeff(), 1e-6);  // branch 3 is not involved
-      WrenchSystem<double> ws;
-      wrench_system(example(), d, q, layout(lay), ws);
-      EXPECT_EQ(cases_of(ws, 1e-6), std::set<std::string>{"3b"});
+      EXPECT_EQ(example_cases(lay, q), std::set<std::string>{"3b"});
     }
-    EXPECT_GE(found, 1);
+    EXPECT_TRUE(found);
   }
+}
+
+// The example configurations of 3.3.2, built from the thesis's own descriptions (solved for
+// the pose) and named by the classifier. i, j, k = branches 1, 2, 3.
+TEST(LineCases, ExampleCase1Of332) {
+  // W_1i, W_1j coaxial: q_i, p_i, p_j, q_j collinear (first joints actuated). Random starts
+  // rarely get there (four conditions), so start from the survey's witness pose in each
+  // combination of working modes.
+  const Data<double> d(example());
+  const Residual collinear = [](const Joints<double>& q) {
+    const auto a = arm_points(q);
+    return stack({towards(a[0].q, a[0].p).cross(towards(a[0].p, a[1].p)), towards(a[1].q, a[1].p).cross(towards(a[0].p, a[1].p))});
+  };
+  Pose<double> T0;
+  T0.R = rotation_from_rpy(Vec3(0.5161, 0.2495, 0.9527));
+  T0.p = Vec3(-1.1349, 2.1296, -0.6443);
+  std::array<StaticVector<Vec3, 8>, 3> modes;
+  for (int i = 0; i < 3; ++i) branch_inverse(example(), d, i, Vec3(T0 * example().branches[i].attachment_P), modes[i], false);
+  int found = 0;
+  for (const Vec3& a : modes[0])
+    for (const Vec3& b : modes[1])
+      for (const Vec3& c : modes[2]) {
+        Joints<double> q{a, b, c};
+        if (newton_on_example(T0, q, collinear) > 1e-10) continue;
+        const WrenchAnalysis<double> an = analysis("101/101/101", q);
+        if (an.rank != 5 || an.singular_values[4] < 1e-2) continue;
+        ++found;
+        EXPECT_EQ(example_cases("101/101/101", q), std::set<std::string>{"1"});
+      }
+  EXPECT_GE(found, 1);
+}
+
+TEST(LineCases, ExampleCase3cOf332) {
+  // W_1i, W_1j through p_k: q_i, p_i, p_k collinear and q_j, p_j, p_k collinear.
+  sim::Random rng(43);
+  Joints<double> q;
+  ASSERT_TRUE(solve_on_example(rng, "101/101/101", [](const Joints<double>& q) {
+    const auto a = arm_points(q);
+    return stack({towards(a[0].q, a[0].p).cross(towards(a[0].p, a[2].p)), towards(a[1].q, a[1].p).cross(towards(a[1].p, a[2].p))});
+  }, q));
+  EXPECT_EQ(example_cases("101/101/101", q), std::set<std::string>{"3c"});
+}
+
+TEST(LineCases, ExampleCase3dOf332) {
+  // First and third joints actuated: p_i p_j and both upper arms q_i p_i, q_j p_j parallel to
+  // the base: W_1i, W_3i, W_1j, W_3j in one horizontal plane.
+  sim::Random rng(47);
+  Joints<double> q;
+  ASSERT_TRUE(solve_on_example(rng, "101/101/101", [](const Joints<double>& q) {
+    const auto a = arm_points(q);
+    return stack({}, {a[1].p.z() - a[0].p.z(), towards(a[0].q, a[0].p).z(), towards(a[1].q, a[1].p).z()});
+  }, q));
+  EXPECT_EQ(example_cases("101/101/101", q), std::set<std::string>{"3d"});
+}
+
+/// Reciprocal product (over L) of the common line of the pencil planes of branches 1 and 2
+/// with the line through p_3 along w: 0 when they meet.
+double common_line_meets(const Pencils& g, const Vec3& w) {
+  const Vec3 u = g.n[0].cross(g.n[1]).normalized();
+  Eigen::Matrix<double, 2, 3> M;
+  M << g.n[0].transpose(), g.n[1].transpose();
+  const Vec3 x0 = M.completeOrthogonalDecomposition().solve(Eigen::Vector2d(g.n[0].dot(g.p[0]), g.n[1].dot(g.p[1])));
+  return (u.dot(g.p[2].cross(w)) + x0.cross(u).dot(w)) / g.L;
+}
+
+TEST(LineCases, ExampleCase4bOf332) {
+  // 3.3.2: with q_k p_k in the platform plane, p_i p_j meets W_1i, W_3i, W_1j, W_3j and
+  // W_1k; the second skew line is the common line of the planes of branches i and j, when it
+  // meets W_1k. Both conditions solved for the pose.
+  const Data<double> d(example());
+  const char* lay = "101/101/101";
+  sim::Random rng(53);
+  Joints<double> q;
+  ASSERT_TRUE(solve_on_example(rng, lay, [&](const Joints<double>& q) {
+    const auto a = arm_points(q);
+    const Vec3 n_P = (a[1].p - a[0].p).cross(a[2].p - a[0].p).normalized();
+    return stack({}, {n_P.dot(towards(a[2].q, a[2].p)), common_line_meets(pencils(example(), d, q, passive_joints(lay)), towards(a[2].q, a[2].p))});
+  }, q));
+  EXPECT_EQ(example_cases(lay, q), std::set<std::string>{"4b"});
+  // Erratum: the thesis's sufficient condition (p_i p_j horizontal, the plane b_k q_k p_k
+  // vertical, q_k p_k in the platform plane) does not make the common line meet W_1k: such
+  // configurations are generally not uncertain at all.
+  ASSERT_TRUE(solve_on_example(rng, lay, [](const Joints<double>& q) {
+    const auto a = arm_points(q);
+    const Vec3 n_k = (a[2].q - a[2].b).cross(a[2].p - a[2].b).normalized();
+    const Vec3 n_P = (a[1].p - a[0].p).cross(a[2].p - a[0].p).normalized();
+    return stack({}, {a[1].p.z() - a[0].p.z(), n_k.z(), n_P.dot(towards(a[2].q, a[2].p))});
+  }, q, 60, false));
+  const WrenchAnalysis<double> an = analysis(lay, q);
+  EXPECT_EQ(an.rank, 6);
+  EXPECT_GT(an.index, 1e-3);
+}
+
+TEST(LineCases, ExampleCase4dOf332) {
+  // 3-2-1: branch i all three joints, branch j joints 1 and 2, branch k joint 2. 3.3.2's
+  // configuration: p_i p_k a horizontal line in the base plane (W_2i, W_3i, W_2k coplanar)
+  // and q_j p_j through p_i. Erratum: its four wrenches concurrent at p_i (W_1i, W_2i, W_3i,
+  // W_1j) are dependent by themselves, so the uncertainty is Case 3c (as 3.2.1's Case 3c
+  // says for 3-2-1); the five wrenches do lie in a 4d variety (rank 4).
+  const char* lay = "111/110/010";
+  sim::Random rng(59);
+  Joints<double> q;
+  ASSERT_TRUE(solve_on_example(rng, lay, [](const Joints<double>& q) {
+    const auto a = arm_points(q);
+    return stack({towards(a[1].q, a[1].p).cross(towards(a[1].p, a[0].p))}, {a[0].p.z(), a[2].p.z()});
+  }, q));
+  EXPECT_EQ(example_cases(lay, q), std::set<std::string>{"3c"});
+  {
+    const Data<double> d(example());
+    WrenchSystem<double> ws;
+    wrench_system(example(), d, q, layout(lay), ws);
+    detail::LineSet s;
+    detail::fill_line_set(ws, s);
+    EXPECT_EQ(detail::rank_of(s, 0b101111u, 1e-6), 4);  // W_1i W_2i W_3i W_1j W_2k
+  }
+  // Case 4d itself, 3.2.1 sub-case (2): the plane of branch j's wrenches passes through p_i
+  // (three lines through p_i, two in a plane through it).
+  const Data<double> d(example());
+  ASSERT_TRUE(solve_on_example(rng, lay, [&](const Joints<double>& q) {
+    const Pencils g = pencils(example(), d, q, {0, 2, 0});  // branch j: joint 3 passive
+    return stack({}, {g.n[1].dot(g.p[0] - g.p[1]) / g.L});
+  }, q));
+  EXPECT_EQ(example_cases(lay, q), std::set<std::string>{"4d"});
+}
+
+TEST(LineCases, ExampleCase5bOf332) {
+  // First and third joints of branch k actuated, q_k p_k in the platform plane and the
+  // platform parallel to S_1k: both lines of branch k lie in the platform plane, p_i p_j
+  // meets all six.
+  sim::Random rng(61);
+  Joints<double> q;
+  ASSERT_TRUE(solve_on_example(rng, "101/101/101", [](const Joints<double>& q) {
+    const auto a = arm_points(q);
+    const Vec3 n_P = (a[1].p - a[0].p).cross(a[2].p - a[0].p).normalized();
+    return stack({}, {n_P.dot(towards(a[2].q, a[2].p)), n_P.dot(a[2].s1)});
+  }, q));
+  EXPECT_EQ(example_cases("101/101/101", q), std::set<std::string>{"5b"});
 }
 
 /// Short Table 3.1 survey for the example (the full one: `parakin survey`, docs/screw-theory.md).
