@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "parakin/model/builtin.hpp"
 #include "parakin/screw/wrench_system.hpp"
@@ -181,6 +183,35 @@ TEST(ScrewThesis, DegenerateBranchKeepsItsConstraint) {
   EXPECT_EQ(dim, 2);  // joints 1, 2 passive but parallel: one structural wrench more
   constraint_directions(b, {true, false, false}, basis, dim, 1e-9);
   EXPECT_EQ(dim, 1);
+}
+
+// The closed-form projector of the real-time index equals basis * basis^T of
+// constraint_directions for every actuation pattern of a branch, on random designs with
+// prismatic joints and at the branch degeneracies of C.3 (the same rank decisions).
+TEST(ScrewProperties, ConstraintProjectorMatchesConstraintDirections) {
+  std::mt19937 rng(23);
+  std::vector<std::pair<Model<double>, Joints<double>>> cases;
+  for (int n = 0; n < 40; ++n) {
+    const test::DesignSample s = test::random_design_sample(rng);
+    cases.push_back({s.model, s.config.q});
+  }
+  const double t1 = 0.4;
+  cases.push_back({example(), {Vec3(t1, 0, kPi / 2), Vec3(t1, kPi, -kPi / 2), Vec3(t1, -1.1, 0)}});
+  for (const auto& [model, q] : cases) {
+    const Data<double> d(model);
+    for (int i = 0; i < 3; ++i) {
+      BranchScrews<double> b;
+      branch_screws(model, d, i, q[i], b);
+      for (int bits = 0; bits < 8; ++bits) {
+        const std::array<bool, 3> act{bool(bits & 1), bool(bits & 2), bool(bits & 4)};
+        Matrix3<double> basis;
+        int dim = 0;
+        constraint_directions(b, act, basis, dim, 1e-9);
+        const Matrix3<double> P = basis.leftCols(dim) * basis.leftCols(dim).transpose();
+        EXPECT_LT((constraint_projector(b, act, 1e-9) - P).norm(), 1e-9) << "branch " << i << " pattern " << bits;
+      }
+    }
+  }
 }
 
 Joints<double> joints_at(const Vec3& rpy, const Vec3& position) {

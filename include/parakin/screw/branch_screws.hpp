@@ -113,4 +113,34 @@ void constraint_directions(const BranchScrews<Scalar>& b, const std::array<bool,
   for (int k = 0; k < dim; ++k) basis.col(k) = svd.matrixU().col(3 - dim + k);
 }
 
+/// The orthogonal projector (3 x 3, dimensionless) onto the forces through p that branch b
+/// resists with the joints marked in `actuated` locked: basis * basis^T of
+/// constraint_directions, in closed form (same rank decisions), for the real-time index.
+template <class Scalar>
+Matrix3<Scalar> constraint_projector(const BranchScrews<Scalar>& b, const std::array<bool, 3>& actuated,
+                                     const Scalar& tolerance = Constants<Scalar>::tiny()) {
+  using std::abs;
+  using std::sqrt;
+  const Matrix3<Scalar> U = unit_columns(b.J_p_q);
+  std::array<Vector3<Scalar>, 3> u;
+  int n = 0;
+  for (int j = 0; j < 3; ++j)
+    if (!actuated[j] && value_of(U.col(j).squaredNorm()) > 0) u[n++] = U.col(j);
+  const Matrix3<Scalar> I = Matrix3<Scalar>::Identity();
+  if (n == 0) return I;
+  if (n == 1) return I - u[0] * u[0].transpose();
+  if (n == 2) {
+    // Singular values of [u_a u_b]: sqrt(1 +- |c|); the small one is |w| / sqrt(1 + |c|).
+    const Vector3<Scalar> w = u[0].cross(u[1]);
+    const Scalar c = u[0].dot(u[1]), w2 = w.squaredNorm();
+    if (value_of(sqrt(w2) / sqrt(Scalar(1) + abs(c))) > value_of(tolerance)) return w * w.transpose() / w2;
+    const Vector3<Scalar> e = (value_of(c) < 0 ? Vector3<Scalar>(u[0] - u[1]) : Vector3<Scalar>(u[0] + u[1])).normalized();
+    return I - e * e.transpose();
+  }
+  Matrix3<Scalar> basis;
+  int dim = 0;
+  constraint_directions(b, actuated, basis, dim, tolerance);
+  return basis.leftCols(dim) * basis.leftCols(dim).transpose();
+}
+
 }  // namespace parakin

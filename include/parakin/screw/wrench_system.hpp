@@ -76,6 +76,19 @@ bool accept_direction(Matrix3<Scalar>& ortho, int& n, const Vector3<Scalar>& f, 
   return true;
 }
 
+/// The branch screws at q, the centroid c of the branch ends and their RMS distance L.
+template <class Scalar>
+void branches_and_scale(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
+                        WrenchSystem<Scalar>& ws) {
+  using std::sqrt;
+  for (int i = 0; i < 3; ++i) branch_screws(model, data, i, q[i], ws.branches[i]);
+  ws.centre = (ws.branches[0].p + ws.branches[1].p + ws.branches[2].p) / Scalar(3);
+  Scalar ss(0);
+  for (int i = 0; i < 3; ++i) ss += (ws.branches[i].p - ws.centre).squaredNorm();
+  ws.length = sqrt(ss / Scalar(3));
+  if (!(value_of(ws.length) > 0)) ws.length = Scalar(1);
+}
+
 template <class Scalar>
 void add_line(WrenchSystem<Scalar>& ws, int i, const Vector3<Scalar>& f, WrenchKind kind, int joint) {
   ws.lines.col(ws.count) = line_screw(ws.branches[i].p, f);
@@ -87,18 +100,12 @@ void add_line(WrenchSystem<Scalar>& ws, int i, const Vector3<Scalar>& f, WrenchK
 
 /// The wrench system of layout `actuated` at joint values q (all nine, branch-major).
 /// `tolerance` is relative (sines of angles, singular values of unit-column Jacobians);
-/// with `with_lines` false only the scaled matrix is built (what the index needs).
+/// with `with_lines` false only the scaled matrix is built.
 template <class Scalar>
 void wrench_system(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
                    const Actuated& actuated, WrenchSystem<Scalar>& ws,
                    const Scalar& tolerance = Constants<Scalar>::tiny(), bool with_lines = true) {
-  using std::sqrt;
-  for (int i = 0; i < 3; ++i) branch_screws(model, data, i, q[i], ws.branches[i]);
-  ws.centre = (ws.branches[0].p + ws.branches[1].p + ws.branches[2].p) / Scalar(3);
-  Scalar ss(0);
-  for (int i = 0; i < 3; ++i) ss += (ws.branches[i].p - ws.centre).squaredNorm();
-  ws.length = sqrt(ss / Scalar(3));
-  if (!(value_of(ws.length) > 0)) ws.length = Scalar(1);
+  detail::branches_and_scale(model, data, q, ws);
   ws.count = ws.scaled_count = 0;
   ws.lines.setZero();
   ws.scaled.setZero();
@@ -172,16 +179,27 @@ void analyse(const WrenchSystem<Scalar>& ws, WrenchAnalysis<Scalar>& out,
 /// The conditioning index of layout `actuated` at joint values q: sigma_6 / sigma_1 of the
 /// scaled wrench matrix (1 for a perfectly conditioned system, 0 at an uncertainty
 /// configuration; dimensionless, independent of the length unit and the base frame).
-/// Computed from the eigenvalues of the 6 x 6 Gram matrix, accurate to about 1e-8 for
+/// Computed from the eigenvalues of the 6 x 6 Gram matrix, summed per branch from the
+/// projector onto its forces (the scaled matrix is not formed), accurate to about 1e-8 for
 /// double: use analyse() to decide rank at exact singularities. Real-time safe; `ws` is
-/// caller-owned scratch.
+/// caller-owned scratch (receives the branch screws, centre and length).
 template <class Scalar>
 Scalar conditioning_index(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
                           const Actuated& actuated, WrenchSystem<Scalar>& ws,
                           const Scalar& tolerance = Constants<Scalar>::tiny()) {
-  using std::sqrt;
-  wrench_system(model, data, q, actuated, ws, tolerance, false);
-  const Matrix6<Scalar> G = ws.scaled * ws.scaled.transpose();
+  detail::branches_and_scale(model, data, q, ws);
+  // Branch i adds sum_k {f_k; R f_k} {f_k; R f_k}^T = [P, -P R; R P, -R P R] (R = skew of
+  // (p_i - c) / L, P its force projector).
+  Matrix6<Scalar> G = Matrix6<Scalar>::Zero();
+  for (int i = 0; i < 3; ++i) {
+    const Matrix3<Scalar> P = constraint_projector(ws.branches[i], actuated[i], tolerance);
+    const Matrix3<Scalar> R = skew(Vector3<Scalar>((ws.branches[i].p - ws.centre) / ws.length));
+    const Matrix3<Scalar> RP = R * P;
+    G.template topLeftCorner<3, 3>() += P;
+    G.template bottomLeftCorner<3, 3>() += RP;
+    G.template bottomRightCorner<3, 3>() -= RP * R;
+  }
+  G.template topRightCorner<3, 3>() = G.template bottomLeftCorner<3, 3>().transpose();
   const Eigen::SelfAdjointEigenSolver<Matrix6<Scalar>> eig(G, Eigen::EigenvaluesOnly);
   const Scalar lo = eig.eigenvalues()[0], hi = eig.eigenvalues()[5];
   if (!(value_of(hi) > 0) || !(value_of(lo) > 0)) return Scalar(0);
