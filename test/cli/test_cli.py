@@ -328,6 +328,27 @@ def test_screws_case_2b():
     check(len(b["singular_values"]) == 6 and b["singular_values"] == sorted(b["singular_values"], reverse=True), "sv")
 
 
+def test_screws_cases_3b_and_5a():
+    """parakin screws: the 2-2-2 witnesses of docs/screw-theory.md (Erratum): the example
+    reaches Case 3b and Case 5a, against thesis 3.3.2 (joints 1 and 2 actuated)."""
+    witnesses = [
+        ("3b", [[-0.69094859466303293, -2.9382804515178527, -1.580862946154473],
+                [0.74093680458966005, 1.2734062625638125, -1.3577536691149059],
+                [-0.19466332987573856, 2.6821001832396005, -2.1543335345128489]], 0.346, -0.0159),
+        ("5a", [[-0.10230100240745935, -1.6178695559825078, -0.88690685581639483],
+                [1.6181810559198067, 2.193493870595943, -2.1091796698715508],
+                [0.21643627193455953, -2.2906597899636183, -1.5445289725934948]], 0.870, 0.357)]
+    rc, out, err = run(["screws", "--model", "example", "--actuated-joints", "110/110/110"],
+                       lines_in([{"joints": q} for _, q, _, _ in witnesses]))
+    check(rc == 0, f"exit {rc}: {err}")
+    for (name, _, sigma5, pitch), line in zip(witnesses, out.splitlines()):
+        r = json.loads(line)
+        sv = r["singular_values"]
+        check(r["rank"] == 5 and r["cases"] == [name], f"{name}: {r}")
+        check(sv[5] < 1e-9 and abs(sv[4] - sigma5) < 1e-3, f"{name} singular values: {sv}")
+        check(len(r["twists"]) == 1 and abs(r["twists"][0]["pitch"] - pitch) < 1e-3, f"{name} twist: {r['twists']}")
+
+
 def test_screws_bad_arguments():
     """parakin screws: layouts that are not three-branch actuations are refused (exit 2)."""
     one_line_error(["screws", "--model", "example"], expect="--actuated")
