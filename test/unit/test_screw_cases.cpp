@@ -11,8 +11,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <functional>
 #include <initializer_list>
 #include <set>
@@ -315,16 +313,9 @@ bool random_configuration(sim::Random& rng, Pose<double>& T, Joints<double>& q) 
 /// jumps to another mode).
 bool track(const Pose<double>& T, const Joints<double>& near, Joints<double>& q) {
   const Data<double> d(example());
-  for (int i = 0; i < 3; ++i) {
-    StaticVector<Vec3, 8> s;
-    branch_inverse(example(), d, i, Vec3(T * example().branches[i].attachment_P), s, false);
-    if (s.empty()) return false;
-    int best = 0;
-    for (int k = 1; k < int(s.size()); ++k)
-      if ((s[k] - near[i]).squaredNorm() < (s[best] - near[i]).squaredNorm()) best = k;
-    if ((s[best] - near[i]).norm() > 0.2) return false;
-    q[i] = s[best];
-  }
+  if (!sim::joints_at_pose(example(), d, T, q, &near)) return false;
+  for (int i = 0; i < 3; ++i)
+    if ((q[i] - near[i]).norm() > 0.2) return false;
   return true;
 }
 
