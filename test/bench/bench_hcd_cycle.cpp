@@ -1,7 +1,9 @@
 // The compute of one hcd cycle without waiting (Google Benchmark; results in
-// HCD_RESULTS.md): Pipeline::step on recorded simulator frames (filter, eq. D.1, FDP 3-3-3
-// and 3-3-2 with mode tracking, velocity), and a whole Loop::cycle on the sim backend
-// (which includes the simulator's own inverse kinematics and the UDP send).
+// HCD_RESULTS.md): Pipeline::step on recorded simulator frames (fault monitor, filter, eq.
+// D.1, FDP 3-3-3 and 3-3-2 with mode tracking, conditioning, velocity; also without the
+// monitor, and with a fixed layout's conditioning index every cycle), and a whole
+// Loop::cycle on the sim backend (which includes the simulator's own inverse kinematics and
+// the UDP send).
 
 #include <benchmark/benchmark.h>
 
@@ -34,11 +36,26 @@ void run_pipeline(benchmark::State& state, const Config& c) {
   for (auto _ : state) {
     benchmark::DoNotOptimize(p.step(f[k], out));
     k = (k + 1) % f.size();
+    if (k == 0) p.reset();  // the recording starts again: not a jump of every reading
   }
 }
 
 void BM_PipelineStep333(benchmark::State& state) { run_pipeline(state, Config{}); }
 BENCHMARK(BM_PipelineStep333);
+
+void BM_PipelineStep333NoMonitor(benchmark::State& state) {
+  Config c;
+  c.monitor = false;
+  run_pipeline(state, c);
+}
+BENCHMARK(BM_PipelineStep333NoMonitor);
+
+void BM_PipelineStep333Layout332(benchmark::State& state) {
+  Config c;
+  c.uncertainty_layout = "111/111/110";
+  run_pipeline(state, c);
+}
+BENCHMARK(BM_PipelineStep333Layout332);
 
 void BM_PipelineStep332(benchmark::State& state) {
   Config c;
