@@ -5,3 +5,10 @@ add_executable(eval_monitor eval_monitor.cpp)
 target_link_libraries(eval_monitor PRIVATE parakin::core parakin_warnings)
 add_test(NAME fault_eval_quick COMMAND eval_monitor --trials 2 --hours 0.02 --check)
 set_tests_properties(fault_eval_quick PROPERTIES TIMEOUT 300)
+
+# 2-2-2 designs with many real assembly modes (Table 2.4): the search that found the
+# fixtures of test/support/constructed_designs.hpp. By hand:
+#   build/test/eval/search_modes --kind RRR --seed 1 --seconds 600
+add_executable(search_modes search_modes.cpp)
+target_include_directories(search_modes PRIVATE ${PROJECT_SOURCE_DIR}/test)
+target_link_libraries(search_modes PRIVATE parakin::core parakin_warnings)
