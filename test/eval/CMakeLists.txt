@@ -12,3 +12,11 @@ set_tests_properties(fault_eval_quick PROPERTIES TIMEOUT 300)
 add_executable(search_modes search_modes.cpp)
 target_include_directories(search_modes PRIVATE ${PROJECT_SOURCE_DIR}/test)
 target_link_libraries(search_modes PRIVATE parakin::core parakin_warnings)
+
+# Warm-started Newton against the closed form with mode tracking near uncertainty
+# configurations (issue 7; table in test/bench/RESULTS.md). The full table by hand:
+#   build/test/eval/eval_mode_tracking --configurations 20 --trajectories 10
+add_executable(eval_mode_tracking eval_mode_tracking.cpp)
+target_link_libraries(eval_mode_tracking PRIVATE parakin::core parakin_warnings)
+add_test(NAME mode_tracking_eval_quick COMMAND eval_mode_tracking --configurations 3 --trajectories 3 --check)
+set_tests_properties(mode_tracking_eval_quick PROPERTIES TIMEOUT 300)

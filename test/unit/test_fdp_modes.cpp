@@ -1,7 +1,7 @@
 // Constructed 2-2-2 designs that reach the bounds of Table 2.4 (thesis 2.2.6): 16 real
 // assembly modes with revolute unsensed joints (and with two revolute and one prismatic),
 // 12 with one revolute and two prismatic, 8 with prismatic ones, and, with two circles in
-// parallel planes, 14 (the thesis's footnote 4 says 12). For each, fdp() returns exactly
+// parallel planes, 16 too (the thesis's footnote 4 says at most 12). For each, fdp() returns exactly
 // that many distinct modes, each closes every branch to 1e-9 by forward kinematics, and
 // neither a dense scan of the first branch's unsensed joint (solved independently of
 // three_curves.hpp: sphere-circle by atan2, sphere-line by the quadratic formula) nor
@@ -158,6 +158,9 @@ TEST_P(ConstructedDesign, FdpReturnsEveryModeAndNoOther) {
       }
     }
   EXPECT_NEAR((f.data.edge - g.edge).norm(), 0, 1e-12);
+  const bool parallel = std::string(e.name).rfind("Parallel", 0) == 0;
+  if (parallel)  // the unsensed axes of branches 0 and 1 (the base z axes) are parallel
+    EXPECT_LT(f.data.T_0B[0].R.col(2).cross(f.data.T_0B[1].R.col(2)).norm(), 1e-14);
 
   FdpResult<double> r;
   fdp(f.model, f.data, f.q, f.sensed, r);
@@ -219,7 +222,7 @@ TEST_P(ConstructedDesign, FdpReturnsEveryModeAndNoOther) {
 INSTANTIATE_TEST_SUITE_P(Table2_4, ConstructedDesign,
                          ::testing::Values(Expected{"RRR_16", rrr_16, 16}, Expected{"RRP_16", rrp_16, 16},
                                            Expected{"RPP_12", rpp_12, 12}, Expected{"PPP_8", ppp_8, 8},
-                                           Expected{"ParallelPlanes_14", parallel_planes_14, 14}),
+                                           Expected{"ParallelPlanes_16", parallel_planes_16, 16}),
                          [](const ::testing::TestParamInfo<Expected>& info) { return std::string(info.param.name); });
 
 }  // namespace

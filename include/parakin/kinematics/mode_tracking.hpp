@@ -1,0 +1,158 @@
+#pragma once
+/// Assembly-mode tracking for the closed-form FDP (thesis 1.3.2, 2.2.6, 4.2): of every mode
+/// fdp() returns, the one continuous with the previous cycle's pose, and a verdict that
+/// says when continuity cannot decide. Near an uncertainty configuration two modes meet;
+/// there the nearest mode may be the wrong one, and the tracker says `ambiguous` instead of
+/// silently switching (what a warm-started iteration does, test/eval/eval_mode_tracking.cpp).
+///
+/// Distances are between branch-end point sets: the largest |p_i - p_i'| over the branch
+/// ends (model length unit, frame F0), which is frame-free and has the units of the sensor
+/// errors. Works for any solution set whose elements have `points` (an array of branch ends
+/// in F0): FdpResult::solutions, FourBranchFdpResult::solutions.
+/// Real-time safe: no allocation, no exceptions, O(modes) work.
+
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+
+#include <array>
+
+#include "parakin/geometry/transform.hpp"
+
+namespace parakin {
+
+enum class ModeVerdict : std::uint8_t {
+  tracked,    ///< one mode is continuous with the previous pose, the others are far enough
+  ambiguous,  ///< another mode is within the ambiguity distance: continuity cannot decide
+  jumped,     ///< the nearest mode is farther from the previous pose than max_step
+  none,       ///< no mode to choose from
+};
+
+inline const char* to_string(ModeVerdict v) {
+  switch (v) {
+    case ModeVerdict::tracked: return "tracked";
+    case ModeVerdict::ambiguous: return "ambiguous";
+    case ModeVerdict::jumped: return "jumped";
+    case ModeVerdict::none: return "none";
+  }
+  return "none";
+}
+
+/// Options of track_mode (model length unit).
+struct ModeTrackingOptions {
+  /// Two modes whose branch ends come within this of each other are indistinguishable by
+  /// continuity: set it above the branch-end motion per cycle plus the sensor noise (the
+  /// miss tolerance). Also ambiguous: a second mode no farther than this beyond the nearest
+  /// one from the previous pose.
+  double ambiguity_distance = 0.05;
+  /// Largest plausible branch-end motion per cycle; <= 0: unlimited.
+  double max_step = 0;
+  /// ModeTracker: compare with the constant-velocity prediction 2 p_k - p_(k-1) instead of
+  /// the previous pose. Through an uncertainty configuration the true mode passes its
+  /// partner, which the previous pose alone then mistakes for the continuation
+  /// (test/bench/RESULTS.md: the previous pose was silently wrong on such crossings, the
+  /// prediction never).
+  bool extrapolate = true;
+};
+
+/// What track_mode chose.
+struct ModeTrack {
+  int index = -1;  ///< the chosen mode (nearest the previous pose), -1 if none
+  ModeVerdict verdict = ModeVerdict::none;
+  double step = std::numeric_limits<double>::infinity();  ///< its distance from the previous pose
+  /// Distance from the chosen mode to the nearest other mode (infinity if it is the only one).
+  double separation = std::numeric_limits<double>::infinity();
+  /// The nearest other mode's distance from the previous pose, minus `step` (infinity if none).
+  double margin = std::numeric_limits<double>::infinity();
+};
+
+/// Largest distance between corresponding points of two point sets.
+template <class Points>
+double point_set_distance(const Points& a, const Points& b) {
+  double d = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, double(value_of((a[i] - b[i]).norm())));
+  return d;
+}
+
+/// The mode of `solutions` continuous with `previous` (branch ends in F0 at the previous
+/// cycle), and whether continuity decides it (see ModeVerdict). Real-time safe.
+template <class Solutions, class Points>
+ModeTrack track_mode(const Solutions& solutions, const Points& previous, const ModeTrackingOptions& options = {}) {
+  ModeTrack t;
+  const int n = int(solutions.size());
+  double second = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < n; ++k) {
+    const double d = point_set_distance(solutions[k].points, previous);
+    if (d < t.step) {
+      second = t.step;
+      t.step = d;
+      t.index = k;
+    } else if (d < second) {
+      second = d;
+    }
+  }
+  if (t.index < 0) return t;
+  for (int k = 0; k < n; ++k)
+    if (k != t.index)
+      t.separation = std::min(t.separation, point_set_distance(solutions[k].points, solutions[t.index].points));
+  t.margin = second - t.step;
+  if (options.max_step > 0 && t.step > options.max_step) {
+    t.verdict = ModeVerdict::jumped;
+  } else if (t.separation <= options.ambiguity_distance || t.margin <= options.ambiguity_distance) {
+    t.verdict = ModeVerdict::ambiguous;
+  } else {
+    t.verdict = ModeVerdict::tracked;
+  }
+  return t;
+}
+
+/// The daemon's tracker: the last two chosen point sets (N branch ends, F0) and the options.
+/// reset() from a known pose (e.g. the rest pose at start-up or after a re-home); update()
+/// chooses from each cycle's solutions. Before the first reset, or after `none`, update()
+/// takes the only mode if there is one and says `ambiguous` if there are several (index 0).
+/// Real-time safe: fixed size, no allocation.
+template <class Scalar, int N>
+class ModeTracker {
+ public:
+  using Points = std::array<Vector3<Scalar>, N>;
+
+  explicit ModeTracker(const ModeTrackingOptions& options = {}) : options_(options) {}
+
+  void reset(const Points& points) {
+    last_ = before_ = points;
+    count_ = 1;
+  }
+  /// Forget the history (the next update starts afresh).
+  void clear() { count_ = 0; }
+  bool initialised() const { return count_ > 0; }
+  const Points& points() const { return last_; }
+  const ModeTrackingOptions& options() const { return options_; }
+
+  template <class Solutions>
+  ModeTrack update(const Solutions& solutions) {
+    ModeTrack t;
+    if (count_ == 0) {
+      if (solutions.size() == 0) return t;
+      t.index = 0;
+      t.verdict = solutions.size() == 1 ? ModeVerdict::tracked : ModeVerdict::ambiguous;
+      reset(solutions[0].points);
+      return t;
+    }
+    Points reference = last_;
+    if (options_.extrapolate && count_ > 1)
+      for (int i = 0; i < N; ++i) reference[i] = Scalar(2) * last_[i] - before_[i];
+    t = track_mode(solutions, reference, options_);
+    if (t.index < 0) return t;
+    before_ = last_;
+    last_ = solutions[t.index].points;
+    count_ = 2;
+    return t;
+  }
+
+ private:
+  ModeTrackingOptions options_;
+  Points last_{}, before_{};
+  int count_ = 0;
+};
+
+}  // namespace parakin
