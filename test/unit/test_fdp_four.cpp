@@ -6,6 +6,9 @@
 //            independent method).
 //   3-3-1-1: the same checks; the set equals the modes common to the two views' dense-scan
 //            solutions (test/support/scan.hpp, independent of fdp()).
+//   mirror designs: every locus symmetric about the plane y = 0 (circle axes in it, lines
+//            normal to it), so each mode's mirror image is a mode too: exactly two (four
+//            when branches 2 and 3 are parallel lines: a second symmetry).
 // And fdp_four is real-time safe (no allocation).
 
 #define EIGEN_RUNTIME_NO_MALLOC
@@ -15,6 +18,7 @@
 
 #include "parakin/kinematics/fdp_four.hpp"
 #include "support/allocation_counter.hpp"
+#include "support/curve_designs.hpp"
 #include "support/designs.hpp"
 #include "support/scan.hpp"
 
@@ -187,6 +191,92 @@ TEST(FdpFour, Sensing3311RandomDesignsAgainstDenseScan) {
   }
   std::printf("3-3-1-1: %d designs checked against the scan; most modes %d\n", designs, max_modes);
   EXPECT_GE(designs, 10);
+}
+
+/// The locus through p about the axis through o along n (revolute), or the line through p
+/// along n (prismatic).
+CurveSpec locus_through(const Vec3& p, const Vec3& o, const Vec3& n, bool revolute) {
+  const Vec3 u = n.normalized();
+  if (!revolute) return {false, p, u, 0};
+  const Vec3 c = o + u * u.dot(p - o);
+  return {true, c, u, (p - c).norm()};
+}
+
+/// A 3-4 design symmetric about y = 0 through the given branch ends (y > 0); branches 2 and
+/// 3 prismatic when `prismatic` (lines normal to the plane).
+FourSample mirror_design(bool prismatic) {
+  const Vec3 p01(0.4, 0.9, 0.2), p2(2.3, 0.7, -0.3), p3(1.1, 1.1, 1.9);
+  const Vec3 y = Vec3::UnitY();
+  const CurveSpec c0 = locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true);
+  const CurveSpec c1 = locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true);
+  const CurveSpec c2 = prismatic ? locus_through(p2, p2, y, false)
+                                 : locus_through(p2, Vec3(2, 0, 0), Vec3(0.3, 0, 1), true);
+  const CurveSpec c3 = prismatic ? locus_through(p3, p3, y, false) : locus_through(p3, Vec3(1, 0, 2), Vec3(1, 0, -0.4), true);
+  const Vec3 edge((p2 - p3).norm(), (p01 - p3).norm(), (p01 - p2).norm());
+  const std::array<Vec3, 3> q_sensed{Vec3(0, 0.7, -1.1), Vec3(0, -0.4, 0.9), Vec3(0, 1.3, 0.2)};
+  const std::array<std::array<double, 4>, 3> links{{{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
+  Joints<double> q0, q1;
+  const Model<double> m0 = model_from_curves({{{c0, c2, c3}}, edge}, q_sensed, links, q0);
+  const Model<double> m1 = model_from_curves({{{c1, c2, c3}}, edge}, q_sensed, links, q1);
+  FourSample s;
+  s.model.name = "mirror 3-4";
+  s.model.branches = {m0.branches[0], m1.branches[0], m0.branches[1], m0.branches[2]};
+  s.q = {q0[0], q1[0], q0[1], q0[2]};
+  // The unsensed joint (joint 1) at the truth: the angle, or the offset, of the target.
+  const FourBranchData<double> fd(s.model);
+  const std::array<Vec3, 4> target{p01, p01, p2, p3};
+  const std::array<CurveSpec, 4> spec{c0, c1, c2, c3};
+  for (int i = 0; i < 4; ++i) {
+    Vec3 q = s.q[i];
+    const auto end = [&](double x) {
+      q[0] = x;
+      FourJoints<double> all = s.q;
+      all[i] = q;
+      return branch_ends(s.model, fd, all)[i];
+    };
+    if (spec[i].revolute) {
+      const Vec3 u = end(0) - spec[i].point, v = end(kPi / 2) - spec[i].point, w = target[i] - spec[i].point;
+      s.q[i][0] = std::atan2(w.dot(v), w.dot(u));
+    } else {
+      s.q[i][0] = spec[i].axis.dot(target[i] - end(0));
+    }
+  }
+  s.p = branch_ends(s.model, fd, s.q);
+  return s;
+}
+
+TEST(FdpFour, MirrorDesignsHaveEachModesMirror) {
+  for (bool prismatic : {false, true}) {
+    const FourSample s = mirror_design(prismatic);
+    const FourBranchData<double> fd(s.model);
+    ASSERT_LT(distance4(s.p, {Vec3(0.4, 0.9, 0.2), Vec3(0.4, 0.9, 0.2), Vec3(2.3, 0.7, -0.3), Vec3(1.1, 1.1, 1.9)}), 1e-12);
+    FourSensed sensed;
+    for (int i = 0; i < 4; ++i) sensed[i] = {false, true, true};
+    FourBranchFdpResult<double> r;
+    fdp_four(s.model, fd, s.q, sensed, r);
+    const std::string what = prismatic ? "mirror, prismatic 2 and 3" : "mirror, revolute";
+    // Prismatic: the lines of branches 2 and 3 are also symmetric about y = 0.9, the plane
+    // through p_01 normal to them, which fixes p_01: that doubles the modes again.
+    const int expected_modes = prismatic ? 4 : 2;
+    EXPECT_EQ(check_modes(s, fd, sensed, r, what), expected_modes) << what;
+    const Eigen::Vector3d flip(1, -1, 1);
+    for (const FourBranchSolution<double>& m : r.solutions) {
+      std::array<Vec3, 4> mirrored;
+      for (int i = 0; i < 4; ++i) mirrored[i] = m.points[i].cwiseProduct(flip);
+      bool found = false;
+      for (const FourBranchSolution<double>& n : r.solutions) found = found || distance4(n.points, mirrored) < 1e-9;
+      EXPECT_TRUE(found) << what << ": a mode's mirror image is missing";
+    }
+    std::vector<Pts> v[2];
+    for (int c = 0; c < 2; ++c) {
+      FdpResult<double> rv;
+      fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv);
+      for (const auto& m : rv.solutions) v[c].push_back({m.points});
+    }
+    std::vector<std::array<Vec3, 4>> expected;
+    for (const auto& m : r.solutions) expected.push_back(m.points);
+    EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, what), expected_modes) << what;
+  }
 }
 
 TEST(FdpFour, NoAllocationAndInvalidSensing) {
