@@ -99,7 +99,7 @@ int common_modes(const A& view0, const B& view1, const std::vector<std::array<Ve
       seen.push_back(p);
       ++n;
       bool found = false;
-      for (const auto& e : expected) found = found || distance4(e, p) < 1e-6;
+      for (const auto& e : expected) found = found || distance4(e, p) < tol;
       EXPECT_TRUE(found) << what << ": a common mode of the two views that fdp_four missed";
     }
   return n;
@@ -202,36 +202,26 @@ CurveSpec locus_through(const Vec3& p, const Vec3& o, const Vec3& n, bool revolu
   return {true, c, u, (p - c).norm()};
 }
 
-/// A 3-4 design symmetric about y = 0 through the given branch ends (y > 0); branches 2 and
-/// 3 prismatic when `prismatic` (lines normal to the plane).
-FourSample mirror_design(bool prismatic) {
-  const Vec3 p01(0.4, 0.9, 0.2), p2(2.3, 0.7, -0.3), p3(1.1, 1.1, 1.9);
-  const Vec3 y = Vec3::UnitY();
-  const CurveSpec c0 = locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true);
-  const CurveSpec c1 = locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true);
-  const CurveSpec c2 = prismatic ? locus_through(p2, p2, y, false)
-                                 : locus_through(p2, Vec3(2, 0, 0), Vec3(0.3, 0, 1), true);
-  const CurveSpec c3 = prismatic ? locus_through(p3, p3, y, false) : locus_through(p3, Vec3(1, 0, 2), Vec3(1, 0, -0.4), true);
+/// A 3-4 design whose branch ends trace `spec` (branch order) through the truth p_01, p_2,
+/// p_3 (the unsensed joint is joint 1 of each branch, curve_designs.hpp).
+FourSample design_through(const std::array<CurveSpec, 4>& spec, const Vec3& p01, const Vec3& p2, const Vec3& p3) {
   const Vec3 edge((p2 - p3).norm(), (p01 - p3).norm(), (p01 - p2).norm());
   const std::array<Vec3, 3> q_sensed{Vec3(0, 0.7, -1.1), Vec3(0, -0.4, 0.9), Vec3(0, 1.3, 0.2)};
   const std::array<std::array<double, 4>, 3> links{{{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
   Joints<double> q0, q1;
-  const Model<double> m0 = model_from_curves({{{c0, c2, c3}}, edge}, q_sensed, links, q0);
-  const Model<double> m1 = model_from_curves({{{c1, c2, c3}}, edge}, q_sensed, links, q1);
+  const Model<double> m0 = model_from_curves({{{spec[0], spec[2], spec[3]}}, edge}, q_sensed, links, q0);
+  const Model<double> m1 = model_from_curves({{{spec[1], spec[2], spec[3]}}, edge}, q_sensed, links, q1);
   FourSample s;
-  s.model.name = "mirror 3-4";
+  s.model.name = "constructed 3-4";
   s.model.branches = {m0.branches[0], m1.branches[0], m0.branches[1], m0.branches[2]};
   s.q = {q0[0], q1[0], q0[1], q0[2]};
   // The unsensed joint (joint 1) at the truth: the angle, or the offset, of the target.
   const FourBranchData<double> fd(s.model);
   const std::array<Vec3, 4> target{p01, p01, p2, p3};
-  const std::array<CurveSpec, 4> spec{c0, c1, c2, c3};
   for (int i = 0; i < 4; ++i) {
-    Vec3 q = s.q[i];
     const auto end = [&](double x) {
-      q[0] = x;
       FourJoints<double> all = s.q;
-      all[i] = q;
+      all[i][0] = x;
       return branch_ends(s.model, fd, all)[i];
     };
     if (spec[i].revolute) {
@@ -242,7 +232,91 @@ FourSample mirror_design(bool prismatic) {
     }
   }
   s.p = branch_ends(s.model, fd, s.q);
+  EXPECT_LT(distance4(s.p, target), 1e-12);
   return s;
+}
+
+/// Symmetric about y = 0 (circle axes in the plane; lines of branches 2 and 3 normal to it
+/// when `prismatic`).
+FourSample mirror_design(bool prismatic) {
+  const Vec3 p01(0.4, 0.9, 0.2), p2(2.3, 0.7, -0.3), p3(1.1, 1.1, 1.9);
+  const Vec3 y = Vec3::UnitY();
+  return design_through({locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true),
+                         locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true),
+                         prismatic ? locus_through(p2, p2, y, false)
+                                   : locus_through(p2, Vec3(2, 0, 0), Vec3(0.3, 0, 1), true),
+                         prismatic ? locus_through(p3, p3, y, false)
+                                   : locus_through(p3, Vec3(1, 0, 2), Vec3(1, 0, -0.4), true)},
+                        p01, p2, p3);
+}
+
+/// Four modes with every unsensed joint prismatic, the bound of 4.2.2: the concurrent lines
+/// meet once; p_2 on line L_2 has two places at its distance from p_01 (mirror images across
+/// the plane through p_01 normal to L_2); p_3 lies in that plane, and L_3 along h x d_2 (h the
+/// part of p_2 - p_01 normal to L_2) lies in the planes of both circles p_3 can trace about
+/// the edge p_01 p_2, so it meets each twice.
+FourSample prismatic_four_design() {
+  const Vec3 p01(0.4, 0.9, 0.2), p2(2.3, 0.7, -0.3);
+  const Vec3 d2 = Vec3(0.3, -0.2, 1).normalized();
+  const Vec3 h = (p2 - p01) - d2 * d2.dot(p2 - p01);
+  const Vec3 p3 = p01 + 1.7 * d2.cross(Vec3(1, 1, 0)).normalized();
+  return design_through({locus_through(p01, p01, Vec3(1, 0.2, 0.3), false),
+                         locus_through(p01, p01, Vec3(0.1, 1, -0.5), false), locus_through(p2, p2, d2, false),
+                         locus_through(p3, p3, h.cross(d2), false)},
+                        p01, p2, p3);
+}
+
+/// Eight modes, the bound of 4.2.1-4.2.3 for revolute concurrent unsensed joints: the
+/// construction above with the symmetry plane y = 0 added. The concurrent circles (axes in
+/// the plane) meet at p_01 and its mirror image; L_2 and L_3 lie in the plane, L_2 through
+/// the foot f of p_01 and L_3 the plane's line through f normal to L_2, so both places of
+/// p_01 see the four placements of prismatic_four_design.
+FourSample revolute_eight_design() {
+  const Vec3 p01(0.4, 0.9, 0.2), f(0.4, 0, 0.2);
+  const Vec3 d2 = Vec3(1, 0, 0.4).normalized(), e = Vec3::UnitY().cross(d2);
+  const Vec3 p2 = f + 2.0 * d2, p3 = f + 1.6 * e;
+  return design_through({locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true),
+                         locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true), locus_through(p2, p2, d2, false),
+                         locus_through(p3, p3, e, false)},
+                        p01, p2, p3);
+}
+
+TEST(FdpFour, RevoluteConcurrentDesignReachesEight) {
+  const FourSample s = revolute_eight_design();
+  const FourBranchData<double> fd(s.model);
+  FourSensed sensed;
+  for (int i = 0; i < 4; ++i) sensed[i] = {false, true, true};
+  FourBranchFdpResult<double> r;
+  fdp_four(s.model, fd, s.q, sensed, r);
+  EXPECT_EQ(check_modes(s, fd, sensed, r, "revolute 8"), 8);
+  std::vector<Pts> v[2];
+  for (int c = 0; c < 2; ++c) {
+    FdpResult<double> rv;
+    fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv);
+    for (const auto& m : rv.solutions) v[c].push_back({m.points});
+  }
+  std::vector<std::array<Vec3, 4>> expected;
+  for (const auto& m : r.solutions) expected.push_back(m.points);
+  EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, "revolute 8"), 8);
+}
+
+TEST(FdpFour, PrismaticDesignReachesFour) {
+  const FourSample s = prismatic_four_design();
+  const FourBranchData<double> fd(s.model);
+  FourSensed sensed;
+  for (int i = 0; i < 4; ++i) sensed[i] = {false, true, true};
+  FourBranchFdpResult<double> r;
+  fdp_four(s.model, fd, s.q, sensed, r);
+  EXPECT_EQ(check_modes(s, fd, sensed, r, "prismatic 4"), 4);
+  std::vector<Pts> v[2];
+  for (int c = 0; c < 2; ++c) {
+    FdpResult<double> rv;
+    fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv);
+    for (const auto& m : rv.solutions) v[c].push_back({m.points});
+  }
+  std::vector<std::array<Vec3, 4>> expected;
+  for (const auto& m : r.solutions) expected.push_back(m.points);
+  EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, "prismatic 4"), 4);
 }
 
 TEST(FdpFour, MirrorDesignsHaveEachModesMirror) {
