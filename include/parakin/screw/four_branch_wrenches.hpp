@@ -1,0 +1,41 @@
+#pragma once
+/// The wrench system of the 3-4 form (thesis 4.3, Table 4.1's 3-4 column): the reciprocal
+/// screws of the actuated joints of all four branches (2-2-2-2 actuation: eight wrenches,
+/// four of them through the common point p_01), in the same two matrices as the
+/// three-branch system (wrench_system.hpp); analyse() gives its order, index and
+/// unconstrained twists. The centre c and radius L of the scaled matrix are over the four
+/// branch ends (p_01 counted twice). Real-time safe.
+
+#include "parakin/model/four_branch.hpp"
+#include "parakin/screw/wrench_system.hpp"
+
+namespace parakin {
+
+/// Which main-arm joints of the four branches are actuated.
+using FourActuated = FourSensed;
+
+/// The wrench system of the 3-4 form at joint values q (all twelve, branch-major).
+template <class Scalar>
+void wrench_system(const FourBranchModel<Scalar>& model, const FourBranchData<Scalar>& data,
+                   const FourJoints<Scalar>& q, const FourActuated& actuated, WrenchSystem<Scalar, 4>& ws,
+                   const Scalar& tolerance = Constants<Scalar>::tiny(), bool with_lines = true) {
+  (void)model;
+  // Branch i of the 3-4 form is branch `slot` of view `view`.
+  constexpr int view[4] = {0, 1, 0, 0}, slot[4] = {0, 0, 1, 2};
+  for (int i = 0; i < 4; ++i)
+    branch_screws(data.views[view[i]], data.data[view[i]], slot[i], q[i], ws.branches[i]);
+  detail::assemble(ws, actuated, tolerance, with_lines);
+}
+
+/// sigma_6 / sigma_1 of the scaled 6 x 12 matrix (0 at an uncertainty configuration).
+template <class Scalar>
+Scalar conditioning_index(const FourBranchModel<Scalar>& model, const FourBranchData<Scalar>& data,
+                          const FourJoints<Scalar>& q, const FourActuated& actuated, WrenchSystem<Scalar, 4>& ws,
+                          const Scalar& tolerance = Constants<Scalar>::tiny()) {
+  wrench_system(model, data, q, actuated, ws, tolerance, false);
+  WrenchAnalysis<Scalar> a;
+  analyse(ws, a, tolerance);
+  return a.index;
+}
+
+}  // namespace parakin

@@ -1,0 +1,93 @@
+#pragma once
+/// Seeded generators of 3-4 (four-branch) designs for the tests: random designs with an
+/// assembled configuration, and designs built from given loci through given branch ends
+/// (curve_designs.hpp). Not real-time code.
+
+#include <random>
+
+#include "curve_designs.hpp"
+#include "designs.hpp"
+#include "parakin/model/four_branch.hpp"
+
+namespace parakin {
+namespace test {
+
+struct FourSample {
+  FourBranchModel<double> model;
+  FourJoints<double> q;
+  std::array<Vec3, 4> p;
+};
+
+/// A random 3-4 design: a random three-branch design gives branches 0, 2, 3; branch 1 is
+/// another random branch whose base is placed so that its end meets branch 0's.
+inline FourSample random_four(std::mt19937& rng, const DesignOptions& opt0 = {}, const DesignOptions& opt1 = {}) {
+  const DesignSample a = random_design_sample(rng, opt0);
+  DesignSample b = random_design_sample(rng, opt1);
+  FourSample s;
+  s.model.name = "random 3-4";
+  s.model.branches = {a.model.branches[0], b.model.branches[0], a.model.branches[1], a.model.branches[2]};
+  Branch<double>& extra = s.model.branches[1];
+  extra.name = "D";
+  extra.attachment_P = a.model.branches[0].attachment_P;
+  Model<double> tmp = b.model;
+  tmp.branches[0].base = {0, 0, 0, 0};
+  const Data<double> d(tmp);
+  test::detail::place_base(extra, branch_end(tmp, d, 0, b.config.q[0]), a.config.p[0], rng);
+  s.q = {a.config.q[0], b.config.q[0], a.config.q[1], a.config.q[2]};
+  const FourBranchData<double> fd(s.model);
+  s.p = branch_ends(s.model, fd, s.q);
+  return s;
+}
+
+/// Largest distance between corresponding branch ends.
+inline double distance4(const std::array<Vec3, 4>& a, const std::array<Vec3, 4>& b) {
+  double d = 0;
+  for (int i = 0; i < 4; ++i) d = std::max(d, (a[i] - b[i]).norm());
+  return d;
+}
+
+/// The locus through p about the axis through o along n (revolute), or the line through p
+/// along n (prismatic).
+inline CurveSpec locus_through(const Vec3& p, const Vec3& o, const Vec3& n, bool revolute) {
+  const Vec3 u = n.normalized();
+  if (!revolute) return {false, p, u, 0};
+  const Vec3 c = o + u * u.dot(p - o);
+  return {true, c, u, (p - c).norm()};
+}
+
+/// A 3-4 design whose branch ends trace `spec` (branch order) through the truth p_01, p_2,
+/// p_3 (the unsensed joint is joint 1 of each branch, curve_designs.hpp).
+inline FourSample design_through(const std::array<CurveSpec, 4>& spec, const Vec3& p01, const Vec3& p2, const Vec3& p3) {
+  const Vec3 edge((p2 - p3).norm(), (p01 - p3).norm(), (p01 - p2).norm());
+  const std::array<Vec3, 3> q_sensed{Vec3(0, 0.7, -1.1), Vec3(0, -0.4, 0.9), Vec3(0, 1.3, 0.2)};
+  const std::array<std::array<double, 4>, 3> links{{{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
+  Joints<double> q0, q1;
+  const Model<double> m0 = model_from_curves({{{spec[0], spec[2], spec[3]}}, edge}, q_sensed, links, q0);
+  const Model<double> m1 = model_from_curves({{{spec[1], spec[2], spec[3]}}, edge}, q_sensed, links, q1);
+  FourSample s;
+  s.model.name = "constructed 3-4";
+  s.model.branches = {m0.branches[0], m1.branches[0], m0.branches[1], m0.branches[2]};
+  s.q = {q0[0], q1[0], q0[1], q0[2]};
+  // The unsensed joint (joint 1) at the truth: the angle, or the offset, of the target.
+  const FourBranchData<double> fd(s.model);
+  const std::array<Vec3, 4> target{p01, p01, p2, p3};
+  for (int i = 0; i < 4; ++i) {
+    const auto end = [&](double x) {
+      FourJoints<double> all = s.q;
+      all[i][0] = x;
+      return branch_ends(s.model, fd, all)[i];
+    };
+    if (spec[i].revolute) {
+      const Vec3 u = end(0) - spec[i].point, v = end(kPi / 2) - spec[i].point, w = target[i] - spec[i].point;
+      s.q[i][0] = std::atan2(w.dot(v), w.dot(u));
+    } else {
+      s.q[i][0] = spec[i].axis.dot(target[i] - end(0));
+    }
+  }
+  s.p = branch_ends(s.model, fd, s.q);
+  EXPECT_LT(distance4(s.p, target), 1e-12);
+  return s;
+}
+
+}  // namespace test
+}  // namespace parakin
