@@ -15,17 +15,21 @@
 #include "parakin/geometry/transform.hpp"
 
 #include "parakin/model/builtin.hpp"
+#include "parakin/model/four_branch.hpp"
 #include "parakin/model/model.hpp"
 
 #include "parakin/kinematics/fdp.hpp"
+#include "parakin/kinematics/fdp_four.hpp"
 #include "parakin/kinematics/forward.hpp"
 #include "parakin/kinematics/inverse.hpp"
 #include "parakin/kinematics/locus.hpp"
+#include "parakin/kinematics/mode_tracking.hpp"
 #include "parakin/kinematics/newton.hpp"
 #include "parakin/kinematics/solution.hpp"
 
 #include "parakin/screw/branch_screws.hpp"
 #include "parakin/screw/cases.hpp"
+#include "parakin/screw/four_branch_wrenches.hpp"
 #include "parakin/screw/screw.hpp"
 #include "parakin/screw/survey.hpp"
 #include "parakin/screw/velocity.hpp"

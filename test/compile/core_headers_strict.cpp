@@ -88,7 +88,22 @@ Scalar exercise() {
   inverse_statics(model, data, q, sensed, F, tau, ws);
   forward_statics(model, data, q, sensed, tau, F);
 
-  return index + V.sum() + F.sum() + Scalar(cases.size()) + analysis.index +
+  // The 3-4 form (branch 0 doubled as the concurrent pair), its wrenches, mode tracking.
+  FourBranchModel<Scalar> four;
+  four.branches = {model.branches[0], model.branches[0], model.branches[1], model.branches[2]};
+  const FourBranchData<Scalar> four_data(four);
+  const FourJoints<Scalar> q4{q[0], q[0], q[1], q[2]};
+  FourSensed sensed4;
+  for (auto& b : sensed4) b = {true, false, true};
+  FourBranchFdpResult<Scalar> four_result;
+  fdp_four(four, four_data, q4, sensed4, four_result);
+  WrenchSystem<Scalar, 4> ws4;
+  const Scalar index4 = conditioning_index(four, four_data, q4, sensed4, ws4);
+  ModeTracker<Scalar, 3> tracker;
+  tracker.reset(p);
+  const ModeTrack track = tracker.update(result.solutions);
+
+  return index4 + Scalar(track.index) + Scalar(four_result.solutions.size()) + index + V.sum() + F.sum() + Scalar(cases.size()) + analysis.index +
          Scalar(converged) + s.residual + Scalar(inverse.size()) + T_0E.p.sum() + wxyz.sum() +
          frames[3].p.sum() + Scalar(roots.size()) +
          Scalar(narrowed.branches[0].joints[0].a) + Scalar(to_string(result.status)[0]) +
