@@ -27,15 +27,14 @@ void wrench_system(const FourBranchModel<Scalar>& model, const FourBranchData<Sc
   detail::assemble(ws, actuated, tolerance, with_lines);
 }
 
-/// sigma_6 / sigma_1 of the scaled 6 x 12 matrix (0 at an uncertainty configuration).
+/// sigma_6 / sigma_1 of the scaled 6 x 12 matrix (0 at an uncertainty configuration), from
+/// the Gram matrix's eigenvalues as the three-branch index.
 template <class Scalar>
 Scalar conditioning_index(const FourBranchModel<Scalar>& model, const FourBranchData<Scalar>& data,
                           const FourJoints<Scalar>& q, const FourActuated& actuated, WrenchSystem<Scalar, 4>& ws,
                           const Scalar& tolerance = Constants<Scalar>::tiny()) {
   wrench_system(model, data, q, actuated, ws, tolerance, false);
-  WrenchAnalysis<Scalar> a;
-  analyse(ws, a, tolerance);
-  return a.index;
+  return detail::gram_index(ws);
 }
 
 }  // namespace parakin

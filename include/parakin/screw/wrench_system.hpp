@@ -180,6 +180,21 @@ void analyse(const WrenchSystem<Scalar, B>& ws, WrenchAnalysis<Scalar>& out,
   }
 }
 
+namespace detail {
+
+/// sigma_6 / sigma_1 of the scaled matrix from the eigenvalues of its 6 x 6 Gram matrix.
+template <class Scalar, int B>
+Scalar gram_index(const WrenchSystem<Scalar, B>& ws) {
+  using std::sqrt;
+  const Matrix6<Scalar> G = ws.scaled * ws.scaled.transpose();
+  const Eigen::SelfAdjointEigenSolver<Matrix6<Scalar>> eig(G, Eigen::EigenvaluesOnly);
+  const Scalar lo = eig.eigenvalues()[0], hi = eig.eigenvalues()[5];
+  if (!(value_of(hi) > 0) || !(value_of(lo) > 0)) return Scalar(0);
+  return sqrt(lo / hi);
+}
+
+}  // namespace detail
+
 /// The conditioning index of layout `actuated` at joint values q: sigma_6 / sigma_1 of the
 /// scaled wrench matrix (1 for a perfectly conditioned system, 0 at an uncertainty
 /// configuration; dimensionless, independent of the length unit and the base frame).
@@ -190,13 +205,8 @@ template <class Scalar>
 Scalar conditioning_index(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
                           const Actuated& actuated, WrenchSystem<Scalar>& ws,
                           const Scalar& tolerance = Constants<Scalar>::tiny()) {
-  using std::sqrt;
   wrench_system(model, data, q, actuated, ws, tolerance, false);
-  const Matrix6<Scalar> G = ws.scaled * ws.scaled.transpose();
-  const Eigen::SelfAdjointEigenSolver<Matrix6<Scalar>> eig(G, Eigen::EigenvaluesOnly);
-  const Scalar lo = eig.eigenvalues()[0], hi = eig.eigenvalues()[5];
-  if (!(value_of(hi) > 0) || !(value_of(lo) > 0)) return Scalar(0);
-  return sqrt(lo / hi);
+  return detail::gram_index(ws);
 }
 
 }  // namespace parakin
