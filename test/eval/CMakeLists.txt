@@ -5,3 +5,18 @@ add_executable(eval_monitor eval_monitor.cpp)
 target_link_libraries(eval_monitor PRIVATE parakin::core parakin_warnings)
 add_test(NAME fault_eval_quick COMMAND eval_monitor --trials 2 --hours 0.02 --check)
 set_tests_properties(fault_eval_quick PROPERTIES TIMEOUT 300)
+
+# 2-2-2 designs with many real assembly modes (Table 2.4): the search that found the
+# fixtures of test/support/constructed_designs.hpp. By hand:
+#   build/test/eval/search_modes --kind RRR --seed 1 --seconds 600
+add_executable(search_modes search_modes.cpp)
+target_include_directories(search_modes PRIVATE ${PROJECT_SOURCE_DIR}/test)
+target_link_libraries(search_modes PRIVATE parakin::core parakin_warnings)
+
+# Warm-started Newton against the closed form with mode tracking near uncertainty
+# configurations (issue 7; table in test/bench/RESULTS.md). The full table by hand:
+#   build/test/eval/eval_mode_tracking --configurations 20 --trajectories 10
+add_executable(eval_mode_tracking eval_mode_tracking.cpp)
+target_link_libraries(eval_mode_tracking PRIVATE parakin::core parakin_warnings)
+add_test(NAME mode_tracking_eval_quick COMMAND eval_mode_tracking --configurations 3 --trajectories 3 --check)
+set_tests_properties(mode_tracking_eval_quick PROPERTIES TIMEOUT 300)

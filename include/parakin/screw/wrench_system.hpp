@@ -36,9 +36,11 @@ struct WrenchLabel {
   WrenchKind kind = WrenchKind::actuated;
 };
 
-template <class Scalar>
+/// Branches: 3, or 4 for the 3-4 form (screw/four_branch_wrenches.hpp).
+template <class Scalar, int Branches = 3>
 struct WrenchSystem {
-  static constexpr int capacity = 9;
+  static constexpr int branch_count = Branches;
+  static constexpr int capacity = 3 * Branches;
   using Matrix = Eigen::Matrix<Scalar, 6, capacity>;
   /// Unit zero-pitch wrenches {f; p x f} in F0, columns [0, count), branch by branch.
   Matrix lines = Matrix::Zero();
@@ -47,15 +49,15 @@ struct WrenchSystem {
   /// The same system, orthonormal per branch, {f; (p - c) x f / L}; columns [0, scaled_count).
   Matrix scaled = Matrix::Zero();
   int scaled_count = 0;
-  std::array<BranchScrews<Scalar>, 3> branches;
-  std::array<int, 3> branch_dim{};     ///< forces each branch resists (3.4: may exceed n_i)
-  std::array<bool, 3> degenerate{};    ///< J_p_q rank deficient (3.4); set only with lines
+  std::array<BranchScrews<Scalar>, Branches> branches;
+  std::array<int, Branches> branch_dim{};   ///< forces each branch resists (3.4: may exceed n_i)
+  std::array<bool, Branches> degenerate{};  ///< J_p_q rank deficient (3.4); set only with lines
   Vector3<Scalar> centre = Vector3<Scalar>::Zero();  ///< c: centroid of the branch ends (F0)
   Scalar length{1};                                  ///< L: RMS distance of the ends from c
 };
 
-template <class Scalar>
-Screw<Scalar> scaled_wrench(const WrenchSystem<Scalar>& ws, const Vector3<Scalar>& p, const Vector3<Scalar>& f) {
+template <class Scalar, int B>
+Screw<Scalar> scaled_wrench(const WrenchSystem<Scalar, B>& ws, const Vector3<Scalar>& p, const Vector3<Scalar>& f) {
   Screw<Scalar> s;
   s.template head<3>() = f;
   s.template tail<3>() = (p - ws.centre).cross(f) / ws.length;
@@ -76,40 +78,35 @@ bool accept_direction(Matrix3<Scalar>& ortho, int& n, const Vector3<Scalar>& f, 
   return true;
 }
 
-/// The branch screws at q, the centroid c of the branch ends and their RMS distance L.
-template <class Scalar>
-void branches_and_scale(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
-                        WrenchSystem<Scalar>& ws) {
-  using std::sqrt;
-  for (int i = 0; i < 3; ++i) branch_screws(model, data, i, q[i], ws.branches[i]);
-  ws.centre = (ws.branches[0].p + ws.branches[1].p + ws.branches[2].p) / Scalar(3);
-  Scalar ss(0);
-  for (int i = 0; i < 3; ++i) ss += (ws.branches[i].p - ws.centre).squaredNorm();
-  ws.length = sqrt(ss / Scalar(3));
-  if (!(value_of(ws.length) > 0)) ws.length = Scalar(1);
-}
-
-template <class Scalar>
-void add_line(WrenchSystem<Scalar>& ws, int i, const Vector3<Scalar>& f, WrenchKind kind, int joint) {
+template <class Scalar, int B>
+void add_line(WrenchSystem<Scalar, B>& ws, int i, const Vector3<Scalar>& f, WrenchKind kind, int joint) {
   ws.lines.col(ws.count) = line_screw(ws.branches[i].p, f);
   ws.labels[ws.count] = {std::int8_t(i), std::int8_t(joint), kind};
   ++ws.count;
 }
 
-}  // namespace detail
+/// The centroid c of the branch ends (ws.branches, already filled) and their RMS distance L.
+template <class Scalar, int B>
+void centre_and_scale(WrenchSystem<Scalar, B>& ws) {
+  using std::sqrt;
+  ws.centre.setZero();
+  for (int i = 0; i < B; ++i) ws.centre += ws.branches[i].p / Scalar(B);
+  Scalar ss(0);
+  for (int i = 0; i < B; ++i) ss += (ws.branches[i].p - ws.centre).squaredNorm();
+  ws.length = sqrt(ss / Scalar(B));
+  if (!(value_of(ws.length) > 0)) ws.length = Scalar(1);
+}
 
-/// The wrench system of layout `actuated` at joint values q (all nine, branch-major).
-/// `tolerance` is relative (sines of angles, singular values of unit-column Jacobians);
-/// with `with_lines` false only the scaled matrix is built.
-template <class Scalar>
-void wrench_system(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
-                   const Actuated& actuated, WrenchSystem<Scalar>& ws,
-                   const Scalar& tolerance = Constants<Scalar>::tiny(), bool with_lines = true) {
-  detail::branches_and_scale(model, data, q, ws);
+/// The scaled and line matrices from ws.branches (already filled): c and L, then each
+/// branch's wrenches.
+template <class Scalar, int B>
+void assemble(WrenchSystem<Scalar, B>& ws, const std::array<std::array<bool, 3>, std::size_t(B)>& actuated,
+              const Scalar& tolerance, bool with_lines) {
+  centre_and_scale(ws);
   ws.count = ws.scaled_count = 0;
   ws.lines.setZero();
   ws.scaled.setZero();
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < B; ++i) {
     const BranchScrews<Scalar>& b = ws.branches[i];
     Matrix3<Scalar> basis;
     int dim = 0;
@@ -126,16 +123,29 @@ void wrench_system(const Model<Scalar>& model, const Data<Scalar>& data, const J
       Screw<Scalar> W;
       Scalar S_x_W;
       if (actuated[i][j] && reciprocal_wrench(b, j, W, S_x_W, tolerance) &&
-          detail::accept_direction(ortho, n, Vector3<Scalar>(W.template head<3>()), tolerance))
-        detail::add_line(ws, i, Vector3<Scalar>(W.template head<3>()), WrenchKind::actuated, j);
+          accept_direction(ortho, n, Vector3<Scalar>(W.template head<3>()), tolerance))
+        add_line(ws, i, Vector3<Scalar>(W.template head<3>()), WrenchKind::actuated, j);
     }
     for (const Screw<Scalar>& S : structural)
-      if (n < dim && detail::accept_direction(ortho, n, Vector3<Scalar>(S.template head<3>()), tolerance))
-        detail::add_line(ws, i, Vector3<Scalar>(S.template head<3>()), WrenchKind::structural, -1);
+      if (n < dim && accept_direction(ortho, n, Vector3<Scalar>(S.template head<3>()), tolerance))
+        add_line(ws, i, Vector3<Scalar>(S.template head<3>()), WrenchKind::structural, -1);
     for (int k = 0; k < dim && n < dim; ++k)
-      if (detail::accept_direction(ortho, n, Vector3<Scalar>(basis.col(k)), tolerance))
-        detail::add_line(ws, i, Vector3<Scalar>(ortho.col(n - 1)), WrenchKind::combined, -1);
+      if (accept_direction(ortho, n, Vector3<Scalar>(basis.col(k)), tolerance))
+        add_line(ws, i, Vector3<Scalar>(ortho.col(n - 1)), WrenchKind::combined, -1);
   }
+}
+
+}  // namespace detail
+
+/// The wrench system of layout `actuated` at joint values q (all nine, branch-major).
+/// `tolerance` is relative (sines of angles, singular values of unit-column Jacobians);
+/// with `with_lines` false only the scaled matrix is built (what the index needs).
+template <class Scalar>
+void wrench_system(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
+                   const Actuated& actuated, WrenchSystem<Scalar>& ws,
+                   const Scalar& tolerance = Constants<Scalar>::tiny(), bool with_lines = true) {
+  for (int i = 0; i < 3; ++i) branch_screws(model, data, i, q[i], ws.branches[i]);
+  detail::assemble(ws, actuated, tolerance, with_lines);
 }
 
 /// The wrench system's order, singular values and unconstrained twists.
@@ -154,11 +164,11 @@ struct WrenchAnalysis {
 
 /// Rank (singular values at most `tolerance` times the largest count as zero), singular
 /// values, index and unconstrained twists of a wrench system (JacobiSVD of the 6 x 9
-/// scaled matrix).
-template <class Scalar>
-void analyse(const WrenchSystem<Scalar>& ws, WrenchAnalysis<Scalar>& out,
+/// scaled matrix; 6 x 12 for four branches).
+template <class Scalar, int B>
+void analyse(const WrenchSystem<Scalar, B>& ws, WrenchAnalysis<Scalar>& out,
              const Scalar& tolerance = Constants<Scalar>::tiny()) {
-  const Eigen::JacobiSVD<typename WrenchSystem<Scalar>::Matrix> svd(ws.scaled, Eigen::ComputeFullU);
+  const Eigen::JacobiSVD<typename WrenchSystem<Scalar, B>::Matrix> svd(ws.scaled, Eigen::ComputeFullU);
   out.singular_values = svd.singularValues().template head<6>();
   const Scalar top = out.singular_values[0];
   out.index = value_of(top) > 0 ? Scalar(out.singular_values[5] / top) : Scalar(0);
@@ -176,22 +186,19 @@ void analyse(const WrenchSystem<Scalar>& ws, WrenchAnalysis<Scalar>& out,
   }
 }
 
-/// The conditioning index of layout `actuated` at joint values q: sigma_6 / sigma_1 of the
-/// scaled wrench matrix (1 for a perfectly conditioned system, 0 at an uncertainty
-/// configuration; dimensionless, independent of the length unit and the base frame).
-/// Computed from the eigenvalues of the 6 x 6 Gram matrix, summed per branch from the
-/// projector onto its forces (the scaled matrix is not formed), accurate to about 1e-8 for
-/// double: use analyse() to decide rank at exact singularities. Real-time safe; `ws` is
-/// caller-owned scratch (receives the branch screws, centre and length).
-template <class Scalar>
-Scalar conditioning_index(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
-                          const Actuated& actuated, WrenchSystem<Scalar>& ws,
-                          const Scalar& tolerance = Constants<Scalar>::tiny()) {
-  detail::branches_and_scale(model, data, q, ws);
-  // Branch i adds sum_k {f_k; R f_k} {f_k; R f_k}^T = [P, -P R; R P, -R P R] (R = skew of
-  // (p_i - c) / L, P its force projector).
+namespace detail {
+
+/// sigma_6 / sigma_1 of the scaled matrix from the eigenvalues of its 6 x 6 Gram matrix,
+/// built branch by branch from c, L and the branch screws (ws.branches, already filled):
+/// branch i adds sum_k {f_k; R f_k} {f_k; R f_k}^T = [P, -P R; R P, -R P R], with R the skew
+/// matrix of (p_i - c) / L and P the projector onto the forces the branch resists.
+template <class Scalar, int B>
+Scalar gram_index(WrenchSystem<Scalar, B>& ws, const std::array<std::array<bool, 3>, std::size_t(B)>& actuated,
+                  const Scalar& tolerance) {
+  using std::sqrt;
+  centre_and_scale(ws);
   Matrix6<Scalar> G = Matrix6<Scalar>::Zero();
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < B; ++i) {
     const Matrix3<Scalar> P = constraint_projector(ws.branches[i], actuated[i], tolerance);
     const Matrix3<Scalar> R = skew(Vector3<Scalar>((ws.branches[i].p - ws.centre) / ws.length));
     const Matrix3<Scalar> RP = R * P;
@@ -204,6 +211,22 @@ Scalar conditioning_index(const Model<Scalar>& model, const Data<Scalar>& data, 
   const Scalar lo = eig.eigenvalues()[0], hi = eig.eigenvalues()[5];
   if (!(value_of(hi) > 0) || !(value_of(lo) > 0)) return Scalar(0);
   return sqrt(lo / hi);
+}
+
+}  // namespace detail
+
+/// The conditioning index of layout `actuated` at joint values q: sigma_6 / sigma_1 of the
+/// scaled wrench matrix (1 for a perfectly conditioned system, 0 at an uncertainty
+/// configuration; dimensionless, independent of the length unit and the base frame).
+/// Computed from the eigenvalues of the 6 x 6 Gram matrix, accurate to about 1e-8 for
+/// double: use analyse() to decide rank at exact singularities. Real-time safe; `ws` is
+/// caller-owned scratch.
+template <class Scalar>
+Scalar conditioning_index(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
+                          const Actuated& actuated, WrenchSystem<Scalar>& ws,
+                          const Scalar& tolerance = Constants<Scalar>::tiny()) {
+  for (int i = 0; i < 3; ++i) branch_screws(model, data, i, q[i], ws.branches[i]);
+  return detail::gram_index(ws, actuated, tolerance);
 }
 
 }  // namespace parakin

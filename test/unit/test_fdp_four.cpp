@@ -1,0 +1,305 @@
+// Forward displacement of the 3-4 form (thesis 4.2, 7.2.1; kinematics/fdp_four.hpp) on
+// random four-branch designs with revolute and prismatic unsensed joints:
+//   2-2-2-2: every mode closes all four branches and meets at p_01; at most 8, at most 4
+//            with both concurrent unsensed joints prismatic (4.2); the same set as the
+//            modes common to the two views' 2-2-2 solutions (the degree-16 eliminant, an
+//            independent method).
+//   3-3-1-1: the same checks; the set equals the modes common to the two views' dense-scan
+//            solutions (test/support/scan.hpp, independent of fdp()).
+//   mirror designs: every locus symmetric about the plane y = 0 (circle axes in it, lines
+//            normal to it), so each mode's mirror image is a mode too: exactly two (four
+//            when branches 2 and 3 are parallel lines: a second symmetry).
+// And fdp_four is real-time safe (no allocation).
+
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "parakin/kinematics/fdp_four.hpp"
+#include "support/allocation_counter.hpp"
+#include "support/designs.hpp"
+#include "support/four_branch_designs.hpp"
+#include "support/scan.hpp"
+
+namespace parakin {
+namespace {
+
+using namespace parakin::test;
+
+/// Every mode is an assembly of all four branches with the sensed joints kept; the truth is
+/// among them. Returns the number of modes.
+int check_modes(const FourSample& s, const FourBranchData<double>& fd, const FourSensed& sensed,
+                const FourBranchFdpResult<double>& r, const std::string& what) {
+  const double scale = fd.length_scale;
+  bool truth = false;
+  for (const FourBranchSolution<double>& m : r.solutions) {
+    truth = truth || distance4(m.points, s.p) < 1e-7 * scale;
+    EXPECT_LT(m.residual, 1e-9 * scale) << what;
+    EXPECT_LT(distance4(branch_ends(s.model, fd, m.joints), m.points), 1e-9 * scale) << what;
+    EXPECT_LT((m.points[0] - m.points[1]).norm(), 1e-9 * scale) << what;
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_LT((m.pose * s.model.branches[i].attachment_P - m.points[i]).norm(), 1e-8 * scale) << what;
+      for (int j = 0; j < 3; ++j)
+        if (sensed[i][j]) EXPECT_EQ(m.joints[i][j], s.q[i][j]) << what;
+    }
+  }
+  EXPECT_TRUE(truth) << what << ": the true assembly is not among " << r.solutions.size() << " modes";
+  return int(r.solutions.size());
+}
+
+/// The modes common to two three-branch mode lists (branch ends of view 0 and view 1).
+template <class A, class B>
+int common_modes(const A& view0, const B& view1, const std::vector<std::array<Vec3, 4>>& expected, double tol,
+                 const std::string& what) {
+  int n = 0;
+  std::vector<std::array<Vec3, 4>> seen;
+  for (const auto& a : view0)
+    for (const auto& b : view1) {
+      double d = 0;
+      for (int i = 0; i < 3; ++i) d = std::max(d, (a.p_[i] - b.p_[i]).norm());
+      if (d > tol) continue;
+      const std::array<Vec3, 4> p{a.p_[0], b.p_[0], a.p_[1], a.p_[2]};
+      bool dup = false;
+      for (const auto& q : seen) dup = dup || distance4(p, q) < tol;
+      if (dup) continue;
+      seen.push_back(p);
+      ++n;
+      bool found = false;
+      for (const auto& e : expected) found = found || distance4(e, p) < tol;
+      EXPECT_TRUE(found) << what << ": a common mode of the two views that fdp_four missed";
+    }
+  return n;
+}
+
+struct Pts {
+  Points p_;
+};
+
+TEST(FdpFour, Sensing2222RandomDesigns) {
+  std::mt19937 rng(3434);
+  int max_modes[2] = {0, 0}, designs = 0, degenerate = 0;
+  for (int n = 0; n < 150; ++n) {
+    const FourSample s = random_four(rng);
+    const FourBranchData<double> fd(s.model);
+    FourSensed sensed;
+    for (int i = 0; i < 4; ++i) {
+      sensed[i] = {true, true, true};
+      sensed[i][std::uniform_int_distribution<int>(0, 2)(rng)] = false;
+    }
+    const std::string what = "design " + std::to_string(n);
+    ASSERT_EQ(four_branch_method(sensed), FourBranchMethod::concurrent);
+    FdpOptions<double> opt;
+    opt.apply_joint_limits = false;
+    FourBranchFdpResult<double> r;
+    fdp_four(s.model, fd, s.q, sensed, r, opt);
+    if (r.degenerate) {
+      ++degenerate;
+      continue;
+    }
+    ++designs;
+    const int modes = check_modes(s, fd, sensed, r, what);
+    bool both_prismatic = true;
+    for (int c = 0; c < 2; ++c)
+      for (int j = 0; j < 3; ++j)
+        if (!sensed[c][j]) both_prismatic = both_prismatic && s.model.branches[c].joints[j].type == JointType::prismatic;
+    EXPECT_LE(modes, both_prismatic ? 4 : 8) << what;
+    max_modes[both_prismatic] = std::max(max_modes[both_prismatic], modes);
+
+    // Independent: the two views' 2-2-2 mode sets (eliminant), intersected.
+    std::vector<Pts> v[2];
+    for (int c = 0; c < 2; ++c) {
+      FdpResult<double> rv;
+      fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv, opt);
+      for (const auto& m : rv.solutions) v[c].push_back({m.points});
+    }
+    std::vector<std::array<Vec3, 4>> expected;
+    for (const auto& m : r.solutions) expected.push_back(m.points);
+    EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, what), modes) << what;
+  }
+  std::printf("2-2-2-2: %d designs (%d degenerate): most modes %d (a revolute concurrent unsensed joint), %d (both "
+              "prismatic)\n",
+              designs, degenerate, max_modes[0], max_modes[1]);
+  EXPECT_GE(designs, 120);
+}
+
+TEST(FdpFour, Sensing3311RandomDesignsAgainstDenseScan) {
+  std::mt19937 rng(3311);
+  int max_modes = 0, designs = 0;
+  for (int n = 0; n < 40; ++n) {
+    const FourSample s = random_four(rng);
+    const FourBranchData<double> fd(s.model);
+    FourSensed sensed{};
+    for (int i = 0; i < 4; ++i) sensed[i] = {true, true, true};
+    for (int c = 0; c < 2; ++c) {
+      sensed[c] = {false, false, false};
+      sensed[c][std::uniform_int_distribution<int>(0, 2)(rng)] = true;
+    }
+    const std::string what = "design " + std::to_string(n);
+    ASSERT_EQ(four_branch_method(sensed), FourBranchMethod::two_views);
+    // Joint limits on both sides: the scan covers exactly the limits' ranges.
+    FourBranchFdpResult<double> r;
+    fdp_four(s.model, fd, s.q, sensed, r);
+    if (r.degenerate) continue;
+    const int modes = check_modes(s, fd, sensed, r, what);
+    max_modes = std::max(max_modes, modes);
+    std::vector<Pts> v[2];
+    bool separated = true;
+    for (int c = 0; c < 2; ++c) {
+      const ScanResult sr = scan_fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c));
+      separated = separated && sr.well_separated;
+      for (const ScanMode& sm : sr.modes) v[c].push_back({sm.p});
+    }
+    if (!separated) continue;  // the scan may miss tangential roots there
+    ++designs;
+    std::vector<std::array<Vec3, 4>> expected;
+    for (const auto& m : r.solutions) expected.push_back(m.points);
+    EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-4 * fd.length_scale, what), modes) << what << " (scan modes " << v[0].size() << ", " << v[1].size() << ")";
+  }
+  std::printf("3-3-1-1: %d designs checked against the scan; most modes %d\n", designs, max_modes);
+  EXPECT_GE(designs, 10);
+}
+
+/// Symmetric about y = 0 (circle axes in the plane; lines of branches 2 and 3 normal to it
+/// when `prismatic`).
+FourSample mirror_design(bool prismatic) {
+  const Vec3 p01(0.4, 0.9, 0.2), p2(2.3, 0.7, -0.3), p3(1.1, 1.1, 1.9);
+  const Vec3 y = Vec3::UnitY();
+  return design_through({locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true),
+                         locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true),
+                         prismatic ? locus_through(p2, p2, y, false)
+                                   : locus_through(p2, Vec3(2, 0, 0), Vec3(0.3, 0, 1), true),
+                         prismatic ? locus_through(p3, p3, y, false)
+                                   : locus_through(p3, Vec3(1, 0, 2), Vec3(1, 0, -0.4), true)},
+                        p01, p2, p3);
+}
+
+/// Four modes with every unsensed joint prismatic, the bound of 4.2.2: the concurrent lines
+/// meet once; p_2 on line L_2 has two places at its distance from p_01 (mirror images across
+/// the plane through p_01 normal to L_2); p_3 lies in that plane, and L_3 along h x d_2 (h the
+/// part of p_2 - p_01 normal to L_2) lies in the planes of both circles p_3 can trace about
+/// the edge p_01 p_2, so it meets each twice.
+FourSample prismatic_four_design() {
+  const Vec3 p01(0.4, 0.9, 0.2), p2(2.3, 0.7, -0.3);
+  const Vec3 d2 = Vec3(0.3, -0.2, 1).normalized();
+  const Vec3 h = (p2 - p01) - d2 * d2.dot(p2 - p01);
+  const Vec3 p3 = p01 + 1.7 * d2.cross(Vec3(1, 1, 0)).normalized();
+  return design_through({locus_through(p01, p01, Vec3(1, 0.2, 0.3), false),
+                         locus_through(p01, p01, Vec3(0.1, 1, -0.5), false), locus_through(p2, p2, d2, false),
+                         locus_through(p3, p3, h.cross(d2), false)},
+                        p01, p2, p3);
+}
+
+/// Eight modes, the bound of 4.2.1-4.2.3 for revolute concurrent unsensed joints: the
+/// construction above with the symmetry plane y = 0 added. The concurrent circles (axes in
+/// the plane) meet at p_01 and its mirror image; L_2 and L_3 lie in the plane, L_2 through
+/// the foot f of p_01 and L_3 the plane's line through f normal to L_2, so both places of
+/// p_01 see the four placements of prismatic_four_design.
+FourSample revolute_eight_design() {
+  const Vec3 p01(0.4, 0.9, 0.2), f(0.4, 0, 0.2);
+  const Vec3 d2 = Vec3(1, 0, 0.4).normalized(), e = Vec3::UnitY().cross(d2);
+  const Vec3 p2 = f + 2.0 * d2, p3 = f + 1.6 * e;
+  return design_through({locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true),
+                         locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true), locus_through(p2, p2, d2, false),
+                         locus_through(p3, p3, e, false)},
+                        p01, p2, p3);
+}
+
+TEST(FdpFour, RevoluteConcurrentDesignReachesEight) {
+  const FourSample s = revolute_eight_design();
+  const FourBranchData<double> fd(s.model);
+  FourSensed sensed;
+  for (int i = 0; i < 4; ++i) sensed[i] = {false, true, true};
+  FourBranchFdpResult<double> r;
+  fdp_four(s.model, fd, s.q, sensed, r);
+  EXPECT_EQ(check_modes(s, fd, sensed, r, "revolute 8"), 8);
+  std::vector<Pts> v[2];
+  for (int c = 0; c < 2; ++c) {
+    FdpResult<double> rv;
+    fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv);
+    for (const auto& m : rv.solutions) v[c].push_back({m.points});
+  }
+  std::vector<std::array<Vec3, 4>> expected;
+  for (const auto& m : r.solutions) expected.push_back(m.points);
+  EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, "revolute 8"), 8);
+}
+
+TEST(FdpFour, PrismaticDesignReachesFour) {
+  const FourSample s = prismatic_four_design();
+  const FourBranchData<double> fd(s.model);
+  FourSensed sensed;
+  for (int i = 0; i < 4; ++i) sensed[i] = {false, true, true};
+  FourBranchFdpResult<double> r;
+  fdp_four(s.model, fd, s.q, sensed, r);
+  EXPECT_EQ(check_modes(s, fd, sensed, r, "prismatic 4"), 4);
+  std::vector<Pts> v[2];
+  for (int c = 0; c < 2; ++c) {
+    FdpResult<double> rv;
+    fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv);
+    for (const auto& m : rv.solutions) v[c].push_back({m.points});
+  }
+  std::vector<std::array<Vec3, 4>> expected;
+  for (const auto& m : r.solutions) expected.push_back(m.points);
+  EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, "prismatic 4"), 4);
+}
+
+TEST(FdpFour, MirrorDesignsHaveEachModesMirror) {
+  for (bool prismatic : {false, true}) {
+    const FourSample s = mirror_design(prismatic);
+    const FourBranchData<double> fd(s.model);
+    ASSERT_LT(distance4(s.p, {Vec3(0.4, 0.9, 0.2), Vec3(0.4, 0.9, 0.2), Vec3(2.3, 0.7, -0.3), Vec3(1.1, 1.1, 1.9)}), 1e-12);
+    FourSensed sensed;
+    for (int i = 0; i < 4; ++i) sensed[i] = {false, true, true};
+    FourBranchFdpResult<double> r;
+    fdp_four(s.model, fd, s.q, sensed, r);
+    const std::string what = prismatic ? "mirror, prismatic 2 and 3" : "mirror, revolute";
+    // Prismatic: the lines of branches 2 and 3 are also symmetric about y = 0.9, the plane
+    // through p_01 normal to them, which fixes p_01: that doubles the modes again.
+    const int expected_modes = prismatic ? 4 : 2;
+    EXPECT_EQ(check_modes(s, fd, sensed, r, what), expected_modes) << what;
+    const Eigen::Vector3d flip(1, -1, 1);
+    for (const FourBranchSolution<double>& m : r.solutions) {
+      std::array<Vec3, 4> mirrored;
+      for (int i = 0; i < 4; ++i) mirrored[i] = m.points[i].cwiseProduct(flip);
+      bool found = false;
+      for (const FourBranchSolution<double>& n : r.solutions) found = found || distance4(n.points, mirrored) < 1e-9;
+      EXPECT_TRUE(found) << what << ": a mode's mirror image is missing";
+    }
+    std::vector<Pts> v[2];
+    for (int c = 0; c < 2; ++c) {
+      FdpResult<double> rv;
+      fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv);
+      for (const auto& m : rv.solutions) v[c].push_back({m.points});
+    }
+    std::vector<std::array<Vec3, 4>> expected;
+    for (const auto& m : r.solutions) expected.push_back(m.points);
+    EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, what), expected_modes) << what;
+  }
+}
+
+TEST(FdpFour, NoAllocationAndInvalidSensing) {
+  std::mt19937 rng(44);
+  const FourSample s = random_four(rng);
+  const FourBranchData<double> fd(s.model);
+  FourSensed sensed;
+  for (int i = 0; i < 4; ++i) sensed[i] = {true, false, true};
+  FourBranchFdpResult<double> r;
+  const long n = allocations_in([&] {
+    for (int k = 0; k < 5; ++k) fdp_four(s.model, fd, s.q, sensed, r);
+  });
+  EXPECT_EQ(n, 0);
+  FourSensed bad = sensed;
+  bad[2] = {false, false, false};
+  fdp_four(s.model, fd, s.q, bad, r);
+  EXPECT_EQ(r.status, FdpStatus::invalid_sensing);
+  FourJoints<double> q = s.q;
+  q[3][0] = std::nan("");
+  fdp_four(s.model, fd, q, sensed, r);
+  EXPECT_EQ(r.status, FdpStatus::invalid_input);
+  char name[8];
+  four_sensing_name(sensed, name);
+  EXPECT_STREQ(name, "2-2-2-2");
+}
+
+}  // namespace
+}  // namespace parakin
