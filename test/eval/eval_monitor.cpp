@@ -2,25 +2,44 @@
 // 1 kHz, 0.7-count noise, a smooth random trajectory over the workspace, faults of each kind
 // and size on each of the nine channels. Writes a Markdown table to stdout.
 //
-//   eval_monitor [--trials N] [--hours H] [--model-error S] [--seed K] [--check]
+//   eval_monitor [--trials N] [--hours H] [--seed K] [--check] [--no-jump-check]
+//                [--device-model FILE --calibrate LEVEL [--calibration-poses N]]
+//                [--model-error S] [--edge-sigma X]
 //
 // --trials: trials per kind and channel (default 30); --hours: fault-free run for the
-// false-alarm count (default 1); --model-error S: the device is simulated from the nominal
-// model with every length perturbed by N(0, S) (in) and every angle by N(0, S / 4 in/rad),
-// and the monitor is given the nominal model with an edge-closure sigma of 3 S, or of X with
-// --edge-sigma X (a synthetic stand-in for the Table 5.9 experiment). --check: exit 1 unless the quick targets hold
-// (used by ctest with small --trials and --hours).
+// false-alarm count (default 1); --no-jump-check: consistency alone (the hardware jump
+// check off). --check: exit 1 unless the quick targets hold (used by ctest with small
+// --trials and --hours).
+// Model error (issue 4, section 4, second run): --device-model FILE simulates the device
+// from that model (models/rsi-thesis-complete.yaml: Tables 5.9/5.10); --calibrate LEVEL
+// calibrates it first (parakin::calibration from rsi-nominal at that level on N simulated
+// poses of 20-sample averages, default 200) and gives the monitor the calibrated model and
+// the edge-closure model-error sigma estimated from the calibration's residuals (their
+// mean square less what the averaged readings' noise explains); pose errors are measured
+// after the one rigid alignment of the base that distance-only calibration leaves free.
+// --model-error S: the older synthetic stand-in (the nominal model with every length
+// perturbed by N(0, S) in and every angle by N(0, S / 4) rad; edge sigma 3 S).
+// --edge-sigma X overrides the edge sigma either way.
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "parakin/fault/monitor.hpp"
 #include "parakin/model/builtin.hpp"
 #include "parakin/sim/device.hpp"
+#ifdef PARAKIN_EVAL_CALIBRATION
+#include "parakin/calibration/calibrate.hpp"
+#include "parakin/calibration/experiment.hpp"
+#include "parakin/io/model_file.hpp"
+#endif
 
 using namespace parakin;
 
@@ -62,11 +81,113 @@ Model<double> perturbed(const Model<double>& m, double sigma, std::uint64_t seed
   return out;
 }
 
-double nees3(const fault::MonitorStatus<double>& s, const Pose<double>& truth) {
-  const Eigen::Vector3d e = s.T_0P.p - truth.p;
-  const Eigen::Matrix3d P = s.covariance.topLeftCorner<3, 3>();
-  return e.dot(P.ldlt().solve(e));
+/// The rigid motion from the monitor model's F0 to the device's (identity unless calibrated:
+/// distance-only calibration leaves the base's rigid motion undetermined).
+struct Gauge {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+};
+
+/// Position error of the monitor's pose against the truth, and its NEES (3 dof).
+struct PositionError {
+  double error2 = 0, nees = 0;
+};
+PositionError position_error(const fault::MonitorStatus<double>& s, const Pose<double>& truth, const Gauge& g) {
+  const Eigen::Vector3d e = g.R * s.T_0P.p + g.t - truth.p;
+  const Eigen::Matrix3d P = g.R * s.covariance.topLeftCorner<3, 3>() * g.R.transpose();
+  return {e.squaredNorm(), e.dot(P.ldlt().solve(e))};
 }
+
+#ifdef PARAKIN_EVAL_CALIBRATION
+/// The device calibrated as the calibration workflow does it (docs/calibration.md): random
+/// poses of 20-sample averages of 0.7-count noise, branch-end distances, from rsi-nominal.
+struct Calibrated {
+  Model<double> model;
+  double edge_sigma = 0;                      ///< model-error sigma of an edge closure (from residuals)
+  double residual_rms = 0, noise_rms = 0;     ///< per edge, at the calibration poses
+  int poses = 0, rank = 0, free = 0;
+  bool converged = false;
+  Gauge gauge;
+  double held_out_rms = 0, held_out_max = 0;  ///< true edge-closure error, noise-free held-out poses (truth: report only)
+  double branch_end_rms = 0;                  ///< branch ends vs the device's after the alignment (report only)
+};
+
+Calibrated calibrate_device(const Model<double>& truth, const std::string& level_name, int poses, std::uint64_t seed) {
+  calibration::Level level = calibration::Level::improved;
+  if (!calibration::level_from_string(level_name, level))
+    throw std::invalid_argument("--calibrate: unknown level \"" + level_name + "\" (original, improved, complete)");
+  sim::SensorOptions grade;  // the thesis's calibration data (D.3): 20-sample averages
+  grade.noise_counts = 0.7;
+  grade.samples_averaged = 20;
+  const auto simulated = calibration::simulate_random_poses(truth, poses, grade, seed);
+  const auto samples = calibration::pose_samples(truth, simulated);
+  const Model<double> start = rsi_nominal_model();
+  calibration::Options o;
+  o.free = calibration::free_parameters(start, level);
+  const calibration::Result r = calibration::calibrate(start, samples, o);
+  Calibrated out;
+  out.model = r.model;
+  out.poses = poses;
+  out.rank = r.identifiability.rank;
+  out.free = r.free_count;
+  out.converged = r.converged;
+
+  // Model error from the residuals: the edge closures at the calibration poses minus what the
+  // averaged readings' noise explains (propagated through the closure Jacobian at each pose),
+  // with the residual sum corrected for the rank fitted.
+  const Data<double> d(out.model), dt(truth);
+  fault::Closure<double> c;
+  double e2 = 0, n2 = 0;
+  const double avg_var = (square(grade.noise_counts) + 1.0 / 12.0) / grade.samples_averaged;
+  Eigen::Matrix3Xd pe(3, 3 * samples.size()), pt(3, 3 * samples.size());
+  for (std::size_t n = 0; n < samples.size(); ++n) {
+    Joints<double> q;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const Sensor<double>& sn = out.model.branches[i].sensors[j];
+        q[i][j] = sn.gain * samples[n].counts[i][j] + sn.offset;
+      }
+    fault::evaluate_closure(out.model, d, q, c);
+    e2 += c.e.squaredNorm();
+    for (int e = 0; e < 3; ++e)
+      for (int k = 0; k < fault::joint_count; ++k) {
+        const double g = out.model.branches[k / 3].sensors[k % 3].gain;
+        n2 += avg_var * g * g * square(c.J_e_q(e, k));
+      }
+    for (int i = 0; i < 3; ++i) {
+      pe.col(Eigen::Index(3 * n) + i) = c.p[i];
+      pt.col(Eigen::Index(3 * n) + i) = branch_end(truth, dt, i, simulated[n].q[i]);
+    }
+  }
+  const double m = 3.0 * double(samples.size());
+  out.residual_rms = std::sqrt(e2 / m);
+  out.noise_rms = std::sqrt(n2 / m);
+  out.edge_sigma = std::sqrt(std::max(0.0, e2 / (m - out.rank) - n2 / m));
+
+  const Eigen::Matrix4d T = Eigen::umeyama(pe, pt, false);
+  out.gauge.R = T.topLeftCorner<3, 3>();
+  out.gauge.t = T.topRightCorner<3, 1>();
+  out.branch_end_rms =
+      std::sqrt(((out.gauge.R * pe).colwise() + out.gauge.t - pt).colwise().squaredNorm().mean());
+
+  // What the monitor cannot know: the calibrated model's true closure error, noise-free poses.
+  sim::SensorOptions exact;
+  exact.noise_counts = 0;
+  exact.quantise = false;
+  const auto held_out = calibration::simulate_random_poses(truth, 1000, exact, seed + 1);
+  double h2 = 0;
+  for (const auto& h : held_out) {
+    Joints<double> q;
+    Sensed have;
+    device::joints_from_frame(out.model, h.frame, q, have);
+    fault::evaluate_closure(out.model, d, q, c);
+    h2 += c.e.squaredNorm();
+    out.held_out_max = std::max(out.held_out_max, c.e.cwiseAbs().maxCoeff());
+  }
+  out.held_out_rms = std::sqrt(h2 / (3.0 * double(held_out.size())));
+  return out;
+}
+#endif
 
 }  // namespace
 
@@ -74,7 +195,9 @@ int main(int argc, char** argv) {
   int trials = 30;
   double hours = 1, model_error = 0, edge_sigma = -1;
   std::uint64_t seed = 1;
-  bool check = false;
+  bool check = false, jump_check = true;
+  std::string device_model, calibrate_level;
+  int calibration_poses = 200;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     const bool has_value = a + 1 < argc;
@@ -83,19 +206,59 @@ int main(int argc, char** argv) {
     else if (arg == "--model-error" && has_value) model_error = std::atof(argv[++a]);
     else if (arg == "--edge-sigma" && has_value) edge_sigma = std::atof(argv[++a]);
     else if (arg == "--seed" && has_value) seed = std::strtoull(argv[++a], nullptr, 10);
+    else if (arg == "--device-model" && has_value) device_model = argv[++a];
+    else if (arg == "--calibrate" && has_value) calibrate_level = argv[++a];
+    else if (arg == "--calibration-poses" && has_value) calibration_poses = std::atoi(argv[++a]);
+    else if (arg == "--no-jump-check") jump_check = false;
     else if (arg == "--check") check = true;
     else {
       std::fprintf(stderr, "eval_monitor: unknown argument %s\n", arg.c_str());
       return 2;
     }
   }
-  const Model<double> nominal = rsi_nominal_model();
-  const Model<double> truth = model_error > 0 ? perturbed(nominal, model_error, seed + 77) : nominal;
-  const Data<double> truth_data(truth);
+  Model<double> nominal = rsi_nominal_model();  // the model the monitor is given
+  Model<double> truth = model_error > 0 ? perturbed(nominal, model_error, seed + 77) : nominal;
   fault::MonitorOptions options;
   options.has_rest = true;
   options.rest = sim::rsi_rest_pose();
-  options.edge_sigma = edge_sigma >= 0 ? edge_sigma : 3 * model_error;
+  options.edge_sigma = 3 * model_error;
+  if (!jump_check) options.checks.max_counts_per_s = std::numeric_limits<double>::infinity();
+  Gauge gauge;
+  std::string model_note;
+  if (!device_model.empty() || !calibrate_level.empty()) {
+#ifdef PARAKIN_EVAL_CALIBRATION
+    try {
+      if (!device_model.empty()) truth = load_model_file(device_model);
+      if (!calibrate_level.empty()) {
+        const Calibrated cal = calibrate_device(truth, calibrate_level, calibration_poses, seed + 91);
+        nominal = cal.model;
+        options.edge_sigma = cal.edge_sigma;
+        gauge = cal.gauge;
+        char buf[1200];
+        std::snprintf(buf, sizeof buf,
+                      "Device simulated from %s; monitor given its %s-level calibration from rsi-nominal (%d poses of\n"
+                      "20-sample averages, %d free parameters, rank %d, %s). Calibration residual RMS per edge %.5f in,\n"
+                      "of which the averaged readings' noise explains %.5f in: model-error edge sigma %.5f in (given to\n"
+                      "the monitor). Truth, for the report only: the calibrated model's edge-closure error on 1000\n"
+                      "noise-free poses RMS %.5f in, largest %.5f in; branch ends %.5f in RMS from the device's after one\n"
+                      "rigid alignment of the base (applied to every pose error below).",
+                      device_model.empty() ? "rsi-nominal" : device_model.c_str(), calibrate_level.c_str(),
+                      cal.poses, cal.free, cal.rank, cal.converged ? "converged" : "NOT converged", cal.residual_rms,
+                      cal.noise_rms, cal.edge_sigma, cal.held_out_rms, cal.held_out_max, cal.branch_end_rms);
+        model_note = buf;
+      } else {
+        model_note = "Device simulated from " + device_model + "; monitor given rsi-nominal.";
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "eval_monitor: %s\n", e.what());
+      return 2;
+    }
+#else
+    std::fprintf(stderr, "eval_monitor: built without parakin::calibration and parakin::io\n");
+    return 2;
+#endif
+  }
+  if (edge_sigma >= 0) options.edge_sigma = edge_sigma;
   sim::SensorOptions sensor_options;  // 0.7 counts, quantised
   const double rate = 1000, dt = 1 / rate;
 
@@ -125,16 +288,17 @@ int main(int argc, char** argv) {
       for (int k = 0; k < fault::joint_count; ++k) flagged[k] += fault::has(s.insensitive, k);
       flagged_any += s.insensitive != 0;
       if (s.pose_valid && s.covariance_valid && s.mode == fault::Mode::nominal) {
-        nees_sum += nees3(s, t.T_0P);
+        const PositionError pe = position_error(s, t.T_0P, gauge);
+        nees_sum += pe.nees;
         ++nees_n;
-        ml_error2 += (s.T_0P.p - t.T_0P.p).squaredNorm();
+        ml_error2 += pe.error2;
         predicted2 += s.covariance.topLeftCorner<3, 3>().trace();
         Joints<double> q;
         Sensed have;
         device::joints_from_frame(nominal, f, q, have);
         std::array<Vector3<double>, 3> p;
         for (int b = 0; b < 3; ++b) p[b] = branch_end(nominal, data, b, q[b]);
-        plain_error2 += (platform_from_points(data, p).p - t.T_0P.p).squaredNorm();
+        plain_error2 += (gauge.R * platform_from_points(data, p).p + gauge.t - t.T_0P.p).squaredNorm();
       }
     }
   }
@@ -205,8 +369,9 @@ int main(int argc, char** argv) {
           }
           if (isolated && s.latched == fault::bit(k) && s.pose_valid && s.covariance_valid) {
             ++r.ft_samples;
-            r.ft_error2 += (s.T_0P.p - truth_now.T_0P.p).squaredNorm();
-            r.ft_nees += nees3(s, truth_now.T_0P);
+            const PositionError pe = position_error(s, truth_now.T_0P, gauge);
+            r.ft_error2 += pe.error2;
+            r.ft_nees += pe.nees;
           }
         }
         if (kinds[ki].kind == sim::FaultKind::bias && kinds[ki].size == 20) ++bias20_channel[k][1];
@@ -217,7 +382,9 @@ int main(int argc, char** argv) {
   }
 
   // --- report ---
-  std::printf("## Fault monitor evaluation (%s)\n\n", model_error > 0 ? "model error" : "true model");
+  const bool with_model_error = model_error > 0 || !model_note.empty();
+  std::printf("## Fault monitor evaluation (%s%s)\n\n", with_model_error ? "model error" : "true model",
+              jump_check ? "" : ", jump check off");
   std::printf("Simulated RSI hand controller, 1 kHz, 0.7-count noise (quantised), trajectory over the\n"
               "workspace (+-1.5 in, +-0.6 rad about rest); %d trials per kind and channel (%d per kind);\n"
               "false-alarm probability 1e-7 per sample per test.",
@@ -226,6 +393,7 @@ int main(int argc, char** argv) {
     std::printf(" Device simulated from a perturbed model (lengths N(0, %.3g in), angles N(0, %.3g rad));\n"
                 "monitor given the nominal model and an edge sigma of %.3g in.",
                 model_error, model_error / 4, options.edge_sigma);
+  if (!model_note.empty()) std::printf("\n%s", model_note.c_str());
   std::printf("\n\n");
   std::printf("Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour), %ld latched isolations.\n",
               sim_hours, alarm_events, double(alarm_events) / sim_hours, latch_events);

@@ -43,7 +43,9 @@ struct MonitorOptions {
   double false_alarm = 1e-7;   ///< per-sample false-alarm probability of each test
   /// Probability that the true single-fault explanation fails its eight-reading test.
   double isolation_miss = 1e-3;
-  /// Model error: standard deviation of each platform edge closure, model length unit.
+  /// Model error: standard deviation of each platform edge closure, model length unit (e.g.
+  /// from a calibration's residuals). Enters the tests and, as independent branch-end errors
+  /// of edge_sigma / sqrt(2) per axis, the pose covariance.
   double edge_sigma = 0;
   bool sequential = true;        ///< CUSUM of the parity statistic for small faults
   double cusum_allowance = 9;    ///< subtracted from each statistic (chi-square(3) mean is 3)
@@ -533,6 +535,8 @@ class Monitor {
     s.T_0P = platform_from_points(data_, p);
     s.pose_valid = true;
     s.covariance_valid = pose_covariance(*lin, s.T_0P.p, variance_, free, s.covariance);
+    if (s.covariance_valid && value_of(edge_variance_) > 0)
+      s.covariance_valid = add_branch_end_covariance(p, s.T_0P.p, Scalar(edge_variance_ / Scalar(2)), s.covariance);
     if (s.covariance_valid && c.has_other_mode && double(value_of(c.other_mode.norm())) < options_.mode_ambiguity)
       s.covariance.template topLeftCorner<3, 3>() += c.other_mode * c.other_mode.transpose();
     if (!s.covariance_valid || double(value_of(s.position_sigma())) > options_.max_position_sigma) {

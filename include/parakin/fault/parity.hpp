@@ -213,4 +213,29 @@ bool pose_covariance(const Closure<Scalar>& c, const Vector3<Scalar>& t_0P, cons
   return true;
 }
 
+/// Adds to `covariance` (of (dt, dw), as pose_covariance) the pose error that independent
+/// isotropic branch-end errors of `point_variance` per axis (model unit^2: model error) give
+/// through the rigid fit of the platform to the three ends: point_variance (A^T A)^-1,
+/// A = [I, -[p_i - t]x] stacked. An edge closure then carries 2 point_variance of model
+/// error, so point_variance = edge_sigma^2 / 2. False (unchanged) for collinear ends.
+template <class Scalar>
+bool add_branch_end_covariance(const std::array<Vector3<Scalar>, 3>& p, const Vector3<Scalar>& t_0P,
+                               const typename parakin::detail::NonDeduced<Scalar>::type& point_variance,
+                               Matrix6<Scalar>& covariance) {
+  Matrix6<Scalar> AtA = Matrix6<Scalar>::Zero();
+  for (int i = 0; i < 3; ++i) {
+    const Vector3<Scalar> r = p[i] - t_0P;
+    Matrix3<Scalar> r_cross;
+    r_cross << Scalar(0), -r.z(), r.y(), r.z(), Scalar(0), -r.x(), -r.y(), r.x(), Scalar(0);
+    Eigen::Matrix<Scalar, 3, 6> A;
+    A.template leftCols<3>().setIdentity();
+    A.template rightCols<3>() = -r_cross;
+    AtA.noalias() += A.transpose() * A;
+  }
+  const Eigen::LLT<Matrix6<Scalar>> llt(AtA);
+  if (llt.info() != Eigen::Success) return false;
+  covariance += point_variance * llt.solve(Matrix6<Scalar>::Identity());
+  return true;
+}
+
 }  // namespace parakin::fault
