@@ -58,6 +58,8 @@ struct Row {
   double delay_sum = 0, isolation_delay_sum = 0;
   long pose_samples = 0, pose_valid = 0, ft_samples = 0;
   double ft_error2 = 0, ft_nees = 0;
+  long mix_samples = 0, mix_tail = 0;  // pose while geometrically insensitive (mixture of hypotheses)
+  double mix_error2 = 0, mix_nees = 0;
 };
 
 Model<double> perturbed(const Model<double>& m, double sigma, std::uint64_t seed) {
@@ -367,6 +369,13 @@ int main(int argc, char** argv) {
               ++r.isolated_wrong;
             }
           }
+          if (s.status == fault::Status::geometrically_insensitive && s.pose_valid && s.covariance_valid) {
+            const PositionError pe = position_error(s, truth_now.T_0P, gauge);
+            ++r.mix_samples;
+            r.mix_error2 += pe.error2;
+            r.mix_nees += pe.nees;
+            r.mix_tail += pe.nees > 7.815;  // chi-square(3) 95% quantile
+          }
           if (isolated && s.latched == fault::bit(k) && s.pose_valid && s.covariance_valid) {
             ++r.ft_samples;
             const PositionError pe = position_error(s, truth_now.T_0P, gauge);
@@ -408,12 +417,13 @@ int main(int argc, char** argv) {
 
   std::printf("| fault | trials | flagged at onset | detected <= 10 ms | <= 50 ms | ever | mean delay (ms) | "
               "isolated right | wrong | right, unflagged | mean isolation delay (ms) | pose returned | "
-              "FT RMS error (in) | FT NEES |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+              "FT RMS error (in) | FT NEES | insensitive: samples, RMS (in), NEES, > chi2_3(0.95) |\n"
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   bool ok = alarm_events <= std::max(1.0, sim_hours) * 1.0 + 1;
   for (std::size_t ki = 0; ki < kinds.size(); ++ki) {
     const Row& r = rows[ki];
     const auto pct = [](int a, int b) { return b > 0 ? 100.0 * a / b : 0.0; };
-    std::printf("| %s | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f | %.1f%% | %.1f%% | %.1f%% | %.1f | %.2f%% | %.4f | %.2f |\n",
+    std::printf("| %s | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f | %.1f%% | %.1f%% | %.1f%% | %.1f | %.2f%% | %.4f | %.2f | %ld, %.4f, %.2f, %.1f%% |\n",
                 kinds[ki].label, r.trials, pct(r.flagged, r.trials), pct(r.detected_10ms, r.trials),
                 pct(r.detected_50ms, r.trials), pct(r.detected, r.trials),
                 r.detected > 0 ? 1e3 * r.delay_sum / r.detected : 0.0, pct(r.isolated_right, r.trials),
@@ -421,7 +431,10 @@ int main(int argc, char** argv) {
                 r.isolated_right > 0 ? 1e3 * r.isolation_delay_sum / r.isolated_right : 0.0,
                 r.pose_samples > 0 ? 100.0 * double(r.pose_valid) / double(r.pose_samples) : 0.0,
                 r.ft_samples > 0 ? std::sqrt(r.ft_error2 / double(r.ft_samples)) : 0.0,
-                r.ft_samples > 0 ? r.ft_nees / double(r.ft_samples) : 0.0);
+                r.ft_samples > 0 ? r.ft_nees / double(r.ft_samples) : 0.0, r.mix_samples,
+                r.mix_samples > 0 ? std::sqrt(r.mix_error2 / double(r.mix_samples)) : 0.0,
+                r.mix_samples > 0 ? r.mix_nees / double(r.mix_samples) : 0.0,
+                r.mix_samples > 0 ? 100.0 * double(r.mix_tail) / double(r.mix_samples) : 0.0);
     if (kinds[ki].size >= 20 && kinds[ki].kind == sim::FaultKind::bias)
       ok = ok && r.detected_10ms == r.trials && r.isolated_wrong == 0;
   }

@@ -155,7 +155,8 @@ TEST(Monitor, OpenWiperAtMidScaleCaughtOnlyByConsistency) {
 
 // Thesis 6.3.1: at zero platform orientation the lines p_i p_j are parallel to joints 1 and
 // 2 of the third branch and a fault on either looks the same: a named status, the suspect
-// branch, and a pose from the readings that remain once both are set aside.
+// branch, no reading named, and the pose of both hypotheses combined, with a covariance that
+// covers the truth.
 TEST(Monitor, ZeroOrientationBlindSpotIsNamed) {
   Bench b({0.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
   b.options.checks.max_counts_per_s = 1e9;
@@ -170,8 +171,11 @@ TEST(Monitor, ZeroOrientationBlindSpotIsNamed) {
       named = true;
       EXPECT_EQ(s.suspect_branch, 0);
       EXPECT_TRUE(has(s.insensitive, 0));
-      EXPECT_EQ(s.mode, Mode::lost);  // no pose resting on the degenerate geometry
-      EXPECT_FALSE(s.pose_valid);
+      EXPECT_EQ(s.isolated, -1);
+      EXPECT_EQ(s.mode, Mode::degraded);
+      ASSERT_TRUE(s.pose_valid && s.covariance_valid);
+      const Eigen::Vector3d e = s.T_0P.p - b.T_0P.p;
+      EXPECT_LT(e.dot(s.covariance.topLeftCorner<3, 3>().ldlt().solve(e)), 16.27);  // chi-square(3) 0.999
     }
   }
   EXPECT_TRUE(named);

@@ -28,6 +28,8 @@
 #include <cstdint>
 #include <limits>
 
+#include <Eigen/Geometry>
+
 #include "parakin/device/frame.hpp"
 #include "parakin/fault/checks.hpp"
 #include "parakin/fault/chi_square.hpp"
@@ -513,9 +515,40 @@ class Monitor {
     return max_distance(p, r);
   }
 
+  /// A pose with its covariance and the branch ends and joints it rests on.
+  struct PoseEstimate {
+    Pose<Scalar> T_0P;
+    Matrix6<Scalar> covariance = Matrix6<Scalar>::Zero();
+    std::array<Vector3<Scalar>, 3> p;
+    Joints<Scalar> q;
+    bool valid = false;  ///< covariance valid and sqrt(trace) of its position part within max_position_sigma
+  };
+
   /// Maximum-likelihood pose from candidate c (Gauss-Newton on the constraint manifold,
   /// readings `free` solved as unknowns) with its covariance; updates the tracked pose.
   void pose_from(const Joints<Scalar>& z, JointMask free, const Candidate& c, MonitorStatus<Scalar>& s) {
+    estimate(z, free, c, estimate_);
+    s.T_0P = estimate_.T_0P;
+    s.covariance = estimate_.covariance;
+    s.pose_valid = true;
+    s.covariance_valid = estimate_.valid;
+    if (!estimate_.valid) {
+      // Nearly singular for these readings: no pose worth reporting.
+      s.pose_valid = false;
+      s.mode = Mode::lost;
+      return;
+    }
+    track(estimate_);
+  }
+
+  void track(const PoseEstimate& e) {
+    tracked_ = true;
+    tracked_points_ = e.p;
+    tracked_q_ = e.q;
+  }
+
+  /// The pose of pose_from, without touching the tracked pose.
+  void estimate(const Joints<Scalar>& z, JointMask free, const Candidate& c, PoseEstimate& out) {
     Vector9<Scalar> q = stack(c.q) + c.parity.step;
     const Vector9<Scalar> zs = stack(z);
     const Closure<Scalar>* lin = &c.closure;
@@ -529,25 +562,71 @@ class Monitor {
       q += work_parity_.step;
       lin = &work_closure_;
     }
-    const Joints<Scalar> qj = unstack(q);
-    std::array<Vector3<Scalar>, 3> p;
-    for (int i = 0; i < 3; ++i) p[i] = branch_end(model_, data_, i, qj[i]);
-    s.T_0P = platform_from_points(data_, p);
-    s.pose_valid = true;
-    s.covariance_valid = pose_covariance(*lin, s.T_0P.p, variance_, free, s.covariance);
-    if (s.covariance_valid && value_of(edge_variance_) > 0)
-      s.covariance_valid = add_branch_end_covariance(p, s.T_0P.p, Scalar(edge_variance_ / Scalar(2)), s.covariance);
-    if (s.covariance_valid && c.has_other_mode && double(value_of(c.other_mode.norm())) < options_.mode_ambiguity)
-      s.covariance.template topLeftCorner<3, 3>() += c.other_mode * c.other_mode.transpose();
-    if (!s.covariance_valid || double(value_of(s.position_sigma())) > options_.max_position_sigma) {
-      // Nearly singular for these readings: no pose worth reporting.
-      s.pose_valid = false;
-      s.mode = Mode::lost;
-      return;
+    out.q = unstack(q);
+    for (int i = 0; i < 3; ++i) out.p[i] = branch_end(model_, data_, i, out.q[i]);
+    out.T_0P = platform_from_points(data_, out.p);
+    out.valid = pose_covariance(*lin, out.T_0P.p, variance_, free, out.covariance);
+    if (out.valid && value_of(edge_variance_) > 0)
+      out.valid = add_branch_end_covariance(out.p, out.T_0P.p, Scalar(edge_variance_ / Scalar(2)), out.covariance);
+    if (out.valid && c.has_other_mode && double(value_of(c.other_mode.norm())) < options_.mode_ambiguity)
+      out.covariance.template topLeftCorner<3, 3>() += c.other_mode * c.other_mode.transpose();
+    out.valid = out.valid && position_sigma_ok(out.covariance);
+  }
+
+  bool position_sigma_ok(const Matrix6<Scalar>& covariance) const {
+    using std::sqrt;
+    return double(value_of(sqrt(covariance.template topLeftCorner<3, 3>().trace()))) <= options_.max_position_sigma;
+  }
+
+  /// Several single readings explain the alarm: the pose is the mixture of their
+  /// eight-reading poses, weighted by the posterior of each hypothesis given the episode's
+  /// evidence (exp(-sum / 2), equal priors), with the covariance of the mixture (theirs plus
+  /// the spread of the means). The tracked pose follows the most probable hypothesis.
+  void mixture_pose(const Joints<Scalar>& z, JointMask base, JointMask explains, MonitorStatus<Scalar>& s) {
+    double best_sum = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < joint_count; ++k)
+      if (has(explains, k)) best_sum = std::min(best_sum, episode_[k]);
+    double total = 0;
+    int best = -1, n = 0;
+    std::array<double, joint_count> weight{};
+    for (int k = 0; k < joint_count; ++k) {
+      if (!has(explains, k)) continue;
+      estimate(z, JointMask(base | bit(k)), hypotheses_[k], hypothesis_pose_[k]);
+      if (!hypothesis_pose_[k].valid) continue;
+      weight[k] = std::exp(-0.5 * (episode_[k] - best_sum));
+      total += weight[k];
+      if (best < 0 || weight[k] > weight[best]) best = k;
+      ++n;
     }
-    tracked_ = true;
-    tracked_points_ = p;
-    tracked_q_ = qj;
+    if (n == 0 || !(total > 0)) return;
+    const PoseEstimate& ref = hypothesis_pose_[best];
+    Vector6<Scalar> mean = Vector6<Scalar>::Zero();
+    std::array<Vector6<Scalar>, joint_count> x;
+    for (int k = 0; k < joint_count; ++k) {
+      if (!(weight[k] > 0)) continue;
+      const PoseEstimate& h = hypothesis_pose_[k];
+      x[k].template head<3>() = h.T_0P.p - ref.T_0P.p;
+      const Eigen::AngleAxis<Scalar> aa(Matrix3<Scalar>(h.T_0P.R * ref.T_0P.R.transpose()));
+      x[k].template tail<3>() = aa.axis() * aa.angle();
+      mean += Scalar(weight[k] / total) * x[k];
+    }
+    Matrix6<Scalar> covariance = Matrix6<Scalar>::Zero();
+    for (int k = 0; k < joint_count; ++k) {
+      if (!(weight[k] > 0)) continue;
+      const Vector6<Scalar> d = x[k] - mean;
+      covariance += Scalar(weight[k] / total) * (hypothesis_pose_[k].covariance + d * d.transpose());
+    }
+    if (!position_sigma_ok(covariance)) return;
+    s.T_0P.p = ref.T_0P.p + mean.template head<3>();
+    const Scalar angle = mean.template tail<3>().norm();
+    s.T_0P.R = value_of(angle) > 0
+                   ? Matrix3<Scalar>(Eigen::AngleAxis<Scalar>(angle, Vector3<Scalar>(mean.template tail<3>() / angle)).toRotationMatrix() * ref.T_0P.R)
+                   : ref.T_0P.R;
+    s.covariance = covariance;
+    s.pose_valid = true;
+    s.covariance_valid = true;
+    s.mode = Mode::degraded;
+    track(ref);
   }
 
   /// Readings whose bias of insensitive_bias_counts the geometry hides (single-sample
@@ -601,9 +680,10 @@ class Monitor {
     for (How how : {How::test, How::exact}) {
       for (int k = 0; k < joint_count; ++k) {
         if (has(base, k)) continue;
-        solve(z, JointMask(base | bit(k)), work_, how);
-        T[k] = work_.valid ? std::min(cap, double(value_of(work_.parity.statistic))) : cap;
-        if (work_.valid && T[k] < explain_[work_.parity.dof]) explains = JointMask(explains | bit(k));
+        Candidate& h = hypotheses_[k];
+        solve(z, JointMask(base | bit(k)), h, how);
+        T[k] = h.valid ? std::min(cap, double(value_of(h.parity.statistic))) : cap;
+        if (h.valid && T[k] < explain_[h.parity.dof]) explains = JointMask(explains | bit(k));
       }
       if (explains != 0) break;
     }
@@ -636,11 +716,13 @@ class Monitor {
       return;
     }
     if (n >= 1) {
+      // Several readings explain it (6.3.1: joints 1 and 2 of a branch alike): no reading
+      // is named; the pose is the mixture of the explaining hypotheses, its covariance
+      // their spread included.
       s.status = Status::geometrically_insensitive;
       s.suspect_branch = common_branch(explains);
-      // Several readings explain it: any pose from the rest would rest on a near-degenerate
-      // geometry (6.3.1, where the 3-3-1 loci coincide), so none is reported.
       s.mode = Mode::lost;
+      mixture_pose(z, base, explains, s);
       return;
     }
     // No single reading: two on one branch?
@@ -724,6 +806,9 @@ class Monitor {
   MonitorStatus<Scalar> status_;
   FdpResult<Scalar> fdp_;
   Candidate work_;
+  std::array<Candidate, joint_count> hypotheses_;  ///< the eight-reading solutions of the last isolation
+  std::array<PoseEstimate, joint_count> hypothesis_pose_;
+  PoseEstimate estimate_;
   Closure<Scalar> nominal_closure_, work_closure_;
   Parity<Scalar> work_parity_;
   bool nominal_valid_ = false;
