@@ -4,8 +4,11 @@
 //                   covariance and the sensitivity flags (the daemon's usual cycle)
 //   Latched       - a reading latched as failed: closed-form 3-3-2 (all modes), continuity
 //                   choice, polish, 8-reading parity and covariance
-//   Isolating     - a 40-count bias never allowed to latch: every cycle runs the nine
-//                   eight-reading closed-form solves of the isolation (the worst case)
+//   Isolating     - a 40-count bias never allowed to latch: every cycle runs the isolation
+//                   (linearised w-tests of the nine hypotheses, least-squares eight-reading
+//                   solves of those not clearly rejected, at least three), plus the pose
+//   IsolatingNine - the same with all nine eight-reading solves every cycle
+//                   (MonitorOptions::isolation_solves = 9)
 #include <benchmark/benchmark.h>
 
 #include <climits>
@@ -56,17 +59,21 @@ void Latched(benchmark::State& state) {
   run(state, fault::MonitorOptions{}, &fault, true);
 }
 
-void Isolating(benchmark::State& state) {
+void isolating(benchmark::State& state, int solves) {
   fault::MonitorOptions options;
   options.confirm_samples = INT_MAX;
   options.checks.max_counts_per_s = 1e9;
+  options.isolation_solves = solves;
   const sim::Fault fault{22, sim::FaultKind::bias, 40, 0.0};
   run(state, options, &fault, false);
 }
+void Isolating(benchmark::State& state) { isolating(state, fault::MonitorOptions{}.isolation_solves); }
+void IsolatingNine(benchmark::State& state) { isolating(state, 9); }
 
 BENCHMARK(AllAgree);
 BENCHMARK(Latched);
 BENCHMARK(Isolating);
+BENCHMARK(IsolatingNine);
 
 }  // namespace
 

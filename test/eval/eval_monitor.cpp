@@ -4,7 +4,7 @@
 //
 //   eval_monitor [--trials N] [--hours H] [--seed K] [--check] [--no-jump-check]
 //                [--device-model FILE --calibrate LEVEL [--calibration-poses N]]
-//                [--model-error S] [--edge-sigma X]
+//                [--model-error S] [--edge-sigma X] [--insensitive-window N]
 //
 // --trials: trials per kind and channel (default 30); --hours: fault-free run for the
 // false-alarm count (default 1); --no-jump-check: consistency alone (the hardware jump
@@ -19,7 +19,8 @@
 // after the one rigid alignment of the base that distance-only calibration leaves free.
 // --model-error S: the older synthetic stand-in (the nominal model with every length
 // perturbed by N(0, S) in and every angle by N(0, S / 4) rad; edge sigma 3 S).
-// --edge-sigma X overrides the edge sigma either way.
+// --edge-sigma X overrides the edge sigma either way; --insensitive-window N the cycles of
+// evidence the geometric-insensitivity flag allows for (MonitorOptions::insensitive_window).
 
 #include <cmath>
 #include <cstdio>
@@ -199,7 +200,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   bool check = false, jump_check = true;
   std::string device_model, calibrate_level;
-  int calibration_poses = 200;
+  int calibration_poses = 200, insensitive_window = -1;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     const bool has_value = a + 1 < argc;
@@ -212,6 +213,7 @@ int main(int argc, char** argv) {
     else if (arg == "--calibrate" && has_value) calibrate_level = argv[++a];
     else if (arg == "--calibration-poses" && has_value) calibration_poses = std::atoi(argv[++a]);
     else if (arg == "--no-jump-check") jump_check = false;
+    else if (arg == "--insensitive-window" && has_value) insensitive_window = std::atoi(argv[++a]);
     else if (arg == "--check") check = true;
     else {
       std::fprintf(stderr, "eval_monitor: unknown argument %s\n", arg.c_str());
@@ -261,6 +263,7 @@ int main(int argc, char** argv) {
 #endif
   }
   if (edge_sigma >= 0) options.edge_sigma = edge_sigma;
+  if (insensitive_window > 0) options.insensitive_window = insensitive_window;
   sim::SensorOptions sensor_options;  // 0.7 counts, quantised
   const double rate = 1000, dt = 1 / rate;
 
@@ -411,7 +414,7 @@ int main(int argc, char** argv) {
                 "predicted (Cramer-Rao) %.4f in; mean NEES (position, 3 dof) %.3f.\n",
                 std::sqrt(ml_error2 / nees_n), std::sqrt(plain_error2 / nees_n), std::sqrt(predicted2 / nees_n),
                 nees_sum / nees_n);
-  std::printf("Samples flagged geometrically insensitive (20-count bias, per reading):");
+  std::printf("Samples flagged geometrically insensitive (%.0f-count bias, %d cycles of evidence, per reading):", options.insensitive_bias_counts, options.insensitive_window);
   for (int k = 0; k < fault::joint_count; ++k) std::printf(" %s%d %.1f%%", nominal.branches[k / 3].name.c_str(), k % 3 + 1, 100.0 * flagged[k] / samples);
   std::printf("; any reading %.1f%%.\n\n", 100.0 * flagged_any / samples);
 

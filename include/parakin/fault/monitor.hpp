@@ -52,13 +52,20 @@ struct MonitorOptions {
   bool sequential = true;        ///< CUSUM of the parity statistic for small faults
   double cusum_allowance = 9;    ///< subtracted from each statistic (chi-square(3) mean is 3)
   int confirm_samples = 3;       ///< agreeing isolations before a consistency finding latches
+  /// Eight-reading least-squares solves per isolating cycle at least (the hypotheses the
+  /// linearised w-tests rank best; every hypothesis the linear test does not reject clearly
+  /// is solved too). 9: all.
+  int isolation_solves = 3;
   /// Bias (counts) for which the geometric sensitivity of each reading is judged: a reading
   /// is flagged insensitive where a bias this large could be missed or confused.
   double insensitive_bias_counts = 20;
-  int insensitive_window = 50;
+  /// Cycles of evidence the confusion flag allows for: a reading is flagged where, were the
+  /// platform held at this pose, this many cycles would not separate its fault from another
+  /// reading's (500 ms at 1 kHz).
+  int insensitive_window = 500;
   /// Cycles between closed-form refreshes of the assembly modes while a reading is set
   /// aside (in between, the tracked mode is continued by least squares).
-  int mode_refresh_cycles = 20;  ///< cycles of evidence the separation flag allows for (50 ms at 1 kHz)
+  int mode_refresh_cycles = 20;
   /// Gauss-Newton steps of the maximum-likelihood polish (one reaches the Cramer-Rao bound
   /// from the closed form: the second changes the pose by noise squared).
   int ml_iterations = 1;
@@ -176,6 +183,26 @@ class Monitor {
       if (-1.5 * std::log(1 - 2 * th) - th * options.cusum_allowance < 0) lo = th; else hi = th;
     }
     cusum_threshold_ = -std::log(options.false_alarm) / lo;
+    // Separating evidence x (the expected difference of two episode sums) that beats the
+    // isolation margin detect_[1] with 99% probability: x - 2.33 sqrt(4 x) = detect_[1]
+    // (the difference's variance is about 4 x).
+    const double z = 2 * 2.33;
+    separate_margin_ = square((z + std::sqrt(z * z + 4 * detect_[1])) / 2);
+    // Noncentrality detected within ten cycles with 99.9% probability: the single-sample
+    // test's power about 50% (lambda + 3 - 1 at its threshold: the mean of the statistic
+    // less the skew of its median), or the CUSUM's ten-cycle sum, noncentral chi-square
+    // (30, 10 lambda) less ten allowances, past its threshold at 3.09 sigma.
+    detect_margin_ = detect_[3] - 2;
+    if (options.sequential) {
+      lo = 0;
+      hi = detect_margin_;
+      for (int it = 0; it < 60; ++it) {
+        const double l = 0.5 * (lo + hi);
+        const double mean = 10 * (3 + l) - 10 * options.cusum_allowance, sd = std::sqrt(2 * (30 + 20 * l));
+        if (mean - 3.09 * sd < cusum_threshold_) lo = l; else hi = l;
+      }
+      detect_margin_ = hi;
+    }
   }
 
   /// One cycle from an A/D frame at time t (s). Real-time safe.
@@ -337,6 +364,15 @@ class Monitor {
     return cusum_ > cusum_threshold_;
   }
 
+  /// The closure at this cycle's readings (once per cycle).
+  const Closure<Scalar>& nominal_closure(const Joints<Scalar>& z) {
+    if (!nominal_valid_) {
+      evaluate_closure(model_, data_, z, nominal_closure_);
+      nominal_valid_ = true;
+    }
+    return nominal_closure_;
+  }
+
   /// Miss tolerance of the closed forms: five standard deviations of an edge closure (also
   /// the distance within which fdp merges two modes).
   Scalar miss_tolerance(const Closure<Scalar>& c) const {
@@ -372,11 +408,7 @@ class Monitor {
     Sensed sensed = all_sensed();
     for (int k = 0; k < joint_count; ++k) sensed[k / 3][k % 3] = !has(free, k);
     if (count(free) > 2 || sensing_case(sensed) == SensingCase::invalid) return;
-    if (!nominal_valid_) {
-      evaluate_closure(model_, data_, z, nominal_closure_);
-      nominal_valid_ = true;
-    }
-    const Scalar miss = miss_tolerance(nominal_closure_);
+    const Scalar miss = miss_tolerance(nominal_closure(z));
     if (how == How::test) {
       out.q = z;
       const Scalar residual = refine_unsensed(model_, data_, sensed, out.q, 8, Scalar(1e-10));
@@ -629,28 +661,32 @@ class Monitor {
     track(ref);
   }
 
-  /// Readings whose bias of insensitive_bias_counts the geometry hides (single-sample
-  /// detection power below 99.9%) or confuses with another reading: the separating
-  /// evidence lambda (1 - rho^2) summed over the last `insensitive_window` cycles (the
-  /// episode sums of isolate()) below what makes the wrong eight-reading explanation fail
-  /// 99% of the time.
-  JointMask insensitive(const Candidate& c) {
+  /// Readings whose bias of insensitive_bias_counts the geometry of this sample hides or
+  /// confuses with another reading l. Hidden: its noncentrality lambda below detect_margin_,
+  /// where ten cycles (10 ms at 1 kHz) could miss it more than 0.1% of the time. Confused: a
+  /// bias b on k moves the closures along b J_k; the isolation's episode sums then separate
+  /// k from l by lambda (1 - rho_kl^2) per cycle in expectation (lambda = b^2 J_k^T M J_k,
+  /// rho_kl the correlation of the two signatures in the metric M), and the flag says that
+  /// `insensitive_window` cycles of it at this pose would not reach the isolation margin
+  /// with 99% probability. rho_kl^2 = 1 exactly where isolation is impossible: on the RSI
+  /// geometry joints 1 and 2 of branch i where the platform plane contains their (parallel)
+  /// axis direction, z_i . n = 0 (the Binet-Cauchy determinant of their two signatures is
+  /// ((p - o_1) x (p - o_2)) . z_i times z_i . n; thesis 6.3.1's zero orientation), or
+  /// where the branch's links 1 and 2 are aligned.
+  JointMask insensitive(const Candidate& c) const {
     const Eigen::Matrix<Scalar, 9, 9> I = c.closure.J_e_q.transpose() * c.parity.M * c.closure.J_e_q;
-    const double detect_margin = square(std::sqrt(detect_[3]) + 3.09);
-    const double separate_margin = square(std::sqrt(explain_[2]) + 2.33);
+    const double detect_margin = detect_margin_;
+    const double window = std::max(1, options_.insensitive_window);
     JointMask out = 0;
     for (int k = 0; k < joint_count; ++k) {
       const double ck = double(value_of(I(k, k)));
       const double lambda = square(options_.insensitive_bias_counts * gain_[k]) * ck;
       bool bad = !(lambda >= detect_margin);
-      const double a = 1.0 / std::max(1, options_.insensitive_window);
-      for (int l = 0; l < joint_count; ++l) {
+      for (int l = 0; l < joint_count && !bad; ++l) {
         if (l == k) continue;
         const double cl = double(value_of(I(l, l)));
         const double rho2 = cl > 0 && ck > 0 ? square(double(value_of(I(k, l)))) / (ck * cl) : 1.0;
-        double& sum = separation_[k][l];
-        sum = (1 - a) * sum + lambda * (1 - rho2);
-        bad = bad || !(sum >= separate_margin);
+        bad = !(window * lambda * (1 - rho2) >= separate_margin_);
       }
       if (bad) out = JointMask(out | bit(k));
     }
@@ -674,12 +710,26 @@ class Monitor {
     // between the single-fault hypotheses (a fault of any time profile on reading k).
     // Least squares from the readings first; the closed forms (every mode) only when no
     // reading explains the alarm that way (a fault too large for the nearest assembly).
+    // The least-squares pass solves only the hypotheses the linearised test at the current
+    // point does not already reject: the `isolation_solves` smallest T - w_k^2 and any below
+    // twice the explanation threshold; the others keep that linear statistic.
     JointMask explains = 0;
     const double cap = 1e3;
     std::array<double, joint_count> T{};
+    const double linear_gate = current.parity.dof >= 2 ? 2 * explain_[current.parity.dof - 1] : cap;
+    for (int k = 0; k < joint_count; ++k)
+      T[k] = has(base, k) ? cap : std::min(cap, std::max(0.0, double(value_of(current.parity.statistic - current.parity.w2(k)))));
+    JointMask screened = 0;
+    for (int k = 0; k < joint_count; ++k) {
+      if (has(base, k)) continue;
+      int rank = 0;
+      for (int l = 0; l < joint_count; ++l) rank += !has(base, l) && (T[l] < T[k] || (T[l] == T[k] && l < k));
+      if (rank < options_.isolation_solves || T[k] < linear_gate) screened = JointMask(screened | bit(k));
+    }
+    nominal_closure(z);
     for (How how : {How::test, How::exact}) {
       for (int k = 0; k < joint_count; ++k) {
-        if (has(base, k)) continue;
+        if (has(base, k) || (how == How::test && !has(screened, k))) continue;
         Candidate& h = hypotheses_[k];
         solve(z, JointMask(base | bit(k)), h, how);
         T[k] = h.valid ? std::min(cap, double(value_of(h.parity.statistic))) : cap;
@@ -785,7 +835,7 @@ class Monitor {
   Vector9<Scalar> variance_ = Vector9<Scalar>::Zero(), zero_ = Vector9<Scalar>::Zero();
   Scalar edge_variance_{0};
   std::array<double, 4> detect_{}, explain_{};
-  double cusum_threshold_ = 0;
+  double cusum_threshold_ = 0, separate_margin_ = 0, detect_margin_ = 0;
 
   JointMask latched_ = 0;
   std::array<Reason, joint_count> latch_reason_{};
@@ -801,7 +851,6 @@ class Monitor {
   int fdp_age_ = 0, fdp_modes_ = 0;
   Vector3<Scalar> fdp_other_mode_ = Vector3<Scalar>::Zero();
   bool fdp_has_other_mode_ = false;
-  std::array<std::array<double, joint_count>, joint_count> separation_{};  ///< windowed lambda (1 - rho^2)
 
   MonitorStatus<Scalar> status_;
   FdpResult<Scalar> fdp_;
