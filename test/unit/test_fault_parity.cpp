@@ -139,5 +139,56 @@ TEST(MonitorPose, NineReadingPoseAtTheCramerRaoBound) {
   }
 }
 
+
+// Each branch's three signatures lie in the plane of its two edges; joints 1 and 2 (parallel
+// axes z) become indistinguishable (rho^2 = 1) exactly where the platform plane contains z:
+// the Binet-Cauchy determinant of the two signatures is ((p - o_1) x (p - o_2)) . z times
+// z . n (thesis 6.3.1). Level platform: n vertical, every branch's z horizontal.
+TEST(Parity, JointsOneAndTwoAlikeWhereThePlatformPlaneContainsTheirAxis) {
+  const Model<double> m = rsi_nominal_model();
+  const Data<double> d(m);
+  const Vector9<double> var = rsi_variance(m, 0.7);
+  const auto rho2 = [&](const Pose<double>& T, int i) {
+    Joints<double> q;
+    EXPECT_TRUE(sim::joints_at_pose(m, d, T, q));
+    Closure<double> c;
+    evaluate_closure(m, d, q, c);
+    Parity<double> p;
+    parity(c, Vector9<double>::Zero(), var, 0.0, 0, p);
+    EXPECT_NEAR(c.J_e_q.col(3 * i)[i], 0, 1e-12);  // the edge opposite branch i does not see it
+    const Eigen::Matrix<double, 9, 9> I = c.J_e_q.transpose() * p.M * c.J_e_q;
+    return square(I(3 * i, 3 * i + 1)) / (I(3 * i, 3 * i) * I(3 * i + 1, 3 * i + 1));
+  };
+  for (const auto& offset : {Vector3<double>(0, 0, 0), Vector3<double>(0.8, -0.5, 0.4)})
+    for (double yaw : {0.0, 0.4}) {
+      const Pose<double> level{rot_z(yaw), sim::rsi_rest_pose().p + offset};
+      for (int i = 0; i < 3; ++i) EXPECT_GT(rho2(level, i), 1 - 1e-9) << i;
+      const Pose<double> tilted{rot_x(0.3) * rot_y(-0.2) * rot_z(yaw), level.p};
+      for (int i = 0; i < 3; ++i) EXPECT_LT(rho2(tilted, i), 0.99) << i;
+    }
+}
+
+// The model-error term of the pose covariance: isotropic independent errors on the three
+// branch ends, through the platform fit, against Monte Carlo.
+TEST(Parity, BranchEndCovarianceMatchesMonteCarlo) {
+  const Model<double> m = rsi_nominal_model();
+  const Data<double> d(m);
+  const Pose<double> T{rot_x(0.2) * rot_z(0.5), Vector3<double>(0.3, -0.2, -2.5)};
+  std::array<Vector3<double>, 3> p;
+  for (int i = 0; i < 3; ++i) p[i] = T * m.branches[i].attachment_P;
+  Matrix6<double> P = Matrix6<double>::Zero();
+  const double sigma = 0.01;
+  ASSERT_TRUE(add_branch_end_covariance(p, T.p, sigma * sigma, P));
+  sim::Random rng(9);
+  Eigen::Matrix3d position = Eigen::Matrix3d::Zero();
+  const int n = 20000;
+  for (int t = 0; t < n; ++t) {
+    std::array<Vector3<double>, 3> pe = p;
+    for (auto& x : pe) x += sigma * Vector3<double>(rng.normal(), rng.normal(), rng.normal());
+    const Vector3<double> e = platform_from_points(d, pe).p - T.p;
+    position += e * e.transpose() / n;
+  }
+  for (int r = 0; r < 3; ++r) EXPECT_NEAR(position(r, r) / P(r, r), 1, 0.05) << r;
+}
 }  // namespace
 }  // namespace parakin::fault
