@@ -610,22 +610,24 @@ class Monitor {
     return double(value_of(sqrt(covariance.template topLeftCorner<3, 3>().trace()))) <= options_.max_position_sigma;
   }
 
-  /// Several single readings explain the alarm: the pose is the mixture of their
-  /// eight-reading poses, weighted by the posterior of each hypothesis given the episode's
-  /// evidence (exp(-sum / 2), equal priors), with the covariance of the mixture (theirs plus
-  /// the spread of the means). The tracked pose follows the most probable hypothesis.
-  void mixture_pose(const Joints<Scalar>& z, JointMask base, JointMask explains, MonitorStatus<Scalar>& s) {
+  /// Several single readings explain the alarm: the pose is the mixture of the eight-reading
+  /// poses of the hypotheses `solved`, each weighted by its likelihood in this cycle
+  /// (exp(-T_k / 2), equal priors; weights below 1e-6 of the largest dropped), with the
+  /// covariance of the mixture (theirs plus the spread of the means). The tracked pose
+  /// follows the most probable hypothesis.
+  void mixture_pose(const Joints<Scalar>& z, JointMask base, JointMask solved, const std::array<double, joint_count>& T,
+                    MonitorStatus<Scalar>& s) {
     double best_sum = std::numeric_limits<double>::infinity();
     for (int k = 0; k < joint_count; ++k)
-      if (has(explains, k)) best_sum = std::min(best_sum, episode_[k]);
+      if (has(solved, k)) best_sum = std::min(best_sum, T[k]);
     double total = 0;
     int best = -1, n = 0;
     std::array<double, joint_count> weight{};
     for (int k = 0; k < joint_count; ++k) {
-      if (!has(explains, k)) continue;
+      if (!has(solved, k) || !(T[k] - best_sum < 27.6)) continue;  // exp(-27.6 / 2) = 1e-6
       estimate(z, JointMask(base | bit(k)), hypotheses_[k], hypothesis_pose_[k]);
       if (!hypothesis_pose_[k].valid) continue;
-      weight[k] = std::exp(-0.5 * (episode_[k] - best_sum));
+      weight[k] = std::exp(-0.5 * (T[k] - best_sum));
       total += weight[k];
       if (best < 0 || weight[k] > weight[best]) best = k;
       ++n;
@@ -727,12 +729,15 @@ class Monitor {
       if (rank < options_.isolation_solves || T[k] < linear_gate) screened = JointMask(screened | bit(k));
     }
     nominal_closure(z);
+    JointMask solved = 0;  // hypotheses with a valid eight-reading solution in the last pass
     for (How how : {How::test, How::exact}) {
+      solved = 0;
       for (int k = 0; k < joint_count; ++k) {
         if (has(base, k) || (how == How::test && !has(screened, k))) continue;
         Candidate& h = hypotheses_[k];
         solve(z, JointMask(base | bit(k)), h, how);
         T[k] = h.valid ? std::min(cap, double(value_of(h.parity.statistic))) : cap;
+        if (h.valid) solved = JointMask(solved | bit(k));
         if (h.valid && T[k] < explain_[h.parity.dof]) explains = JointMask(explains | bit(k));
       }
       if (explains != 0) break;
@@ -772,7 +777,7 @@ class Monitor {
       s.status = Status::geometrically_insensitive;
       s.suspect_branch = common_branch(explains);
       s.mode = Mode::lost;
-      mixture_pose(z, base, explains, s);
+      mixture_pose(z, base, solved, T, s);
       return;
     }
     // No single reading: two on one branch?
