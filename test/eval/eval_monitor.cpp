@@ -418,16 +418,17 @@ int main(int argc, char** argv) {
   for (int k = 0; k < fault::joint_count; ++k) std::printf(" %s%d %.1f%%", nominal.branches[k / 3].name.c_str(), k % 3 + 1, 100.0 * flagged[k] / samples);
   std::printf("; any reading %.1f%%.\n\n", 100.0 * flagged_any / samples);
 
-  std::printf("| fault | trials | flagged at onset | detected <= 10 ms | <= 50 ms | ever | mean delay (ms) | "
+  std::printf("| fault | trials | flagged at onset | detected <= 10 ms | <= 10 ms, unflagged | <= 50 ms | ever | mean delay (ms) | "
               "isolated right | wrong | right, unflagged | mean isolation delay (ms) | pose returned | "
               "FT RMS error (in) | FT NEES | insensitive: samples, RMS (in), NEES, > chi2_3(0.95) |\n"
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   bool ok = alarm_events <= std::max(1.0, sim_hours) * 1.0 + 1;
   for (std::size_t ki = 0; ki < kinds.size(); ++ki) {
     const Row& r = rows[ki];
     const auto pct = [](int a, int b) { return b > 0 ? 100.0 * a / b : 0.0; };
-    std::printf("| %s | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f | %.1f%% | %.1f%% | %.1f%% | %.1f | %.2f%% | %.4f | %.2f | %ld, %.4f, %.2f, %.1f%% |\n",
+    std::printf("| %s | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f | %.1f%% | %.1f%% | %.1f%% | %.1f | %.2f%% | %.4f | %.2f | %ld, %.4f, %.2f, %.1f%% |\n",
                 kinds[ki].label, r.trials, pct(r.flagged, r.trials), pct(r.detected_10ms, r.trials),
+                pct(r.unflagged_detected_10ms, r.unflagged),
                 pct(r.detected_50ms, r.trials), pct(r.detected, r.trials),
                 r.detected > 0 ? 1e3 * r.delay_sum / r.detected : 0.0, pct(r.isolated_right, r.trials),
                 pct(r.isolated_wrong, r.trials), pct(r.unflagged_isolated, r.unflagged),
