@@ -95,7 +95,9 @@ enum class Status : std::uint8_t {
   consistent,                 ///< the readings used agree
   fault_detected,             ///< inconsistent, not yet attributed (sequential evidence building)
   fault_isolated,             ///< one reading (or a latched set) explains it; pose from the others
-  geometrically_insensitive,  ///< several single readings explain it equally (e.g. joints 1, 2 at rest)
+  /// Several single readings explain it equally (joints 1, 2 of a branch on a level
+  /// platform, 6.3.1): none named; the pose is the mixture of the hypotheses (mode degraded).
+  geometrically_insensitive,
   two_faults_one_branch,      ///< two readings of one branch are bad (suspect branch known)
   two_branches,               ///< no single reading explains it: faults on two branches at once
   too_many_faults,            ///< too few good readings remain for a pose
