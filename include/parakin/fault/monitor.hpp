@@ -28,6 +28,8 @@
 #include <cstdint>
 #include <limits>
 
+#include <Eigen/Geometry>
+
 #include "parakin/device/frame.hpp"
 #include "parakin/fault/checks.hpp"
 #include "parakin/fault/chi_square.hpp"
@@ -43,18 +45,27 @@ struct MonitorOptions {
   double false_alarm = 1e-7;   ///< per-sample false-alarm probability of each test
   /// Probability that the true single-fault explanation fails its eight-reading test.
   double isolation_miss = 1e-3;
-  /// Model error: standard deviation of each platform edge closure, model length unit.
+  /// Model error: standard deviation of each platform edge closure, model length unit (e.g.
+  /// from a calibration's residuals). Enters the tests and, as independent branch-end errors
+  /// of edge_sigma / sqrt(2) per axis, the pose covariance.
   double edge_sigma = 0;
   bool sequential = true;        ///< CUSUM of the parity statistic for small faults
   double cusum_allowance = 9;    ///< subtracted from each statistic (chi-square(3) mean is 3)
   int confirm_samples = 3;       ///< agreeing isolations before a consistency finding latches
+  /// Eight-reading least-squares solves per isolating cycle at least (the hypotheses the
+  /// linearised w-tests rank best; every hypothesis the linear test does not reject clearly
+  /// is solved too). 9: all.
+  int isolation_solves = 3;
   /// Bias (counts) for which the geometric sensitivity of each reading is judged: a reading
   /// is flagged insensitive where a bias this large could be missed or confused.
   double insensitive_bias_counts = 20;
-  int insensitive_window = 50;
+  /// Cycles of evidence the confusion flag allows for: a reading is flagged where, were the
+  /// platform held at this pose, this many cycles would not separate its fault from another
+  /// reading's (500 ms at 1 kHz).
+  int insensitive_window = 500;
   /// Cycles between closed-form refreshes of the assembly modes while a reading is set
   /// aside (in between, the tracked mode is continued by least squares).
-  int mode_refresh_cycles = 20;  ///< cycles of evidence the separation flag allows for (50 ms at 1 kHz)
+  int mode_refresh_cycles = 20;
   /// Gauss-Newton steps of the maximum-likelihood polish (one reaches the Cramer-Rao bound
   /// from the closed form: the second changes the pose by noise squared).
   int ml_iterations = 1;
@@ -84,7 +95,9 @@ enum class Status : std::uint8_t {
   consistent,                 ///< the readings used agree
   fault_detected,             ///< inconsistent, not yet attributed (sequential evidence building)
   fault_isolated,             ///< one reading (or a latched set) explains it; pose from the others
-  geometrically_insensitive,  ///< several single readings explain it equally (e.g. joints 1, 2 at rest)
+  /// Several single readings explain it equally (joints 1, 2 of a branch on a level
+  /// platform, 6.3.1): none named; the pose is the mixture of the hypotheses (mode degraded).
+  geometrically_insensitive,
   two_faults_one_branch,      ///< two readings of one branch are bad (suspect branch known)
   two_branches,               ///< no single reading explains it: faults on two branches at once
   too_many_faults,            ///< too few good readings remain for a pose
@@ -172,6 +185,26 @@ class Monitor {
       if (-1.5 * std::log(1 - 2 * th) - th * options.cusum_allowance < 0) lo = th; else hi = th;
     }
     cusum_threshold_ = -std::log(options.false_alarm) / lo;
+    // Separating evidence x (the expected difference of two episode sums) that beats the
+    // isolation margin detect_[1] with 99% probability: x - 2.33 sqrt(4 x) = detect_[1]
+    // (the difference's variance is about 4 x).
+    const double z = 2 * 2.33;
+    separate_margin_ = square((z + std::sqrt(z * z + 4 * detect_[1])) / 2);
+    // Noncentrality detected within ten cycles with 99.9% probability: the single-sample
+    // test's power about 50% (lambda + 3 - 1 at its threshold: the mean of the statistic
+    // less the skew of its median), or the CUSUM's ten-cycle sum, noncentral chi-square
+    // (30, 10 lambda) less ten allowances, past its threshold at 3.09 sigma.
+    detect_margin_ = detect_[3] - 2;
+    if (options.sequential) {
+      lo = 0;
+      hi = detect_margin_;
+      for (int it = 0; it < 60; ++it) {
+        const double l = 0.5 * (lo + hi);
+        const double mean = 10 * (3 + l) - 10 * options.cusum_allowance, sd = std::sqrt(2 * (30 + 20 * l));
+        if (mean - 3.09 * sd < cusum_threshold_) lo = l; else hi = l;
+      }
+      detect_margin_ = hi;
+    }
   }
 
   /// One cycle from an A/D frame at time t (s). Real-time safe.
@@ -333,6 +366,15 @@ class Monitor {
     return cusum_ > cusum_threshold_;
   }
 
+  /// The closure at this cycle's readings (once per cycle).
+  const Closure<Scalar>& nominal_closure(const Joints<Scalar>& z) {
+    if (!nominal_valid_) {
+      evaluate_closure(model_, data_, z, nominal_closure_);
+      nominal_valid_ = true;
+    }
+    return nominal_closure_;
+  }
+
   /// Miss tolerance of the closed forms: five standard deviations of an edge closure (also
   /// the distance within which fdp merges two modes).
   Scalar miss_tolerance(const Closure<Scalar>& c) const {
@@ -368,11 +410,7 @@ class Monitor {
     Sensed sensed = all_sensed();
     for (int k = 0; k < joint_count; ++k) sensed[k / 3][k % 3] = !has(free, k);
     if (count(free) > 2 || sensing_case(sensed) == SensingCase::invalid) return;
-    if (!nominal_valid_) {
-      evaluate_closure(model_, data_, z, nominal_closure_);
-      nominal_valid_ = true;
-    }
-    const Scalar miss = miss_tolerance(nominal_closure_);
+    const Scalar miss = miss_tolerance(nominal_closure(z));
     if (how == How::test) {
       out.q = z;
       const Scalar residual = refine_unsensed(model_, data_, sensed, out.q, 8, Scalar(1e-10));
@@ -511,9 +549,40 @@ class Monitor {
     return max_distance(p, r);
   }
 
+  /// A pose with its covariance and the branch ends and joints it rests on.
+  struct PoseEstimate {
+    Pose<Scalar> T_0P;
+    Matrix6<Scalar> covariance = Matrix6<Scalar>::Zero();
+    std::array<Vector3<Scalar>, 3> p;
+    Joints<Scalar> q;
+    bool valid = false;  ///< covariance valid and sqrt(trace) of its position part within max_position_sigma
+  };
+
   /// Maximum-likelihood pose from candidate c (Gauss-Newton on the constraint manifold,
   /// readings `free` solved as unknowns) with its covariance; updates the tracked pose.
   void pose_from(const Joints<Scalar>& z, JointMask free, const Candidate& c, MonitorStatus<Scalar>& s) {
+    estimate(z, free, c, estimate_);
+    s.T_0P = estimate_.T_0P;
+    s.covariance = estimate_.covariance;
+    s.pose_valid = true;
+    s.covariance_valid = estimate_.valid;
+    if (!estimate_.valid) {
+      // Nearly singular for these readings: no pose worth reporting.
+      s.pose_valid = false;
+      s.mode = Mode::lost;
+      return;
+    }
+    track(estimate_);
+  }
+
+  void track(const PoseEstimate& e) {
+    tracked_ = true;
+    tracked_points_ = e.p;
+    tracked_q_ = e.q;
+  }
+
+  /// The pose of pose_from, without touching the tracked pose.
+  void estimate(const Joints<Scalar>& z, JointMask free, const Candidate& c, PoseEstimate& out) {
     Vector9<Scalar> q = stack(c.q) + c.parity.step;
     const Vector9<Scalar> zs = stack(z);
     const Closure<Scalar>* lin = &c.closure;
@@ -527,47 +596,101 @@ class Monitor {
       q += work_parity_.step;
       lin = &work_closure_;
     }
-    const Joints<Scalar> qj = unstack(q);
-    std::array<Vector3<Scalar>, 3> p;
-    for (int i = 0; i < 3; ++i) p[i] = branch_end(model_, data_, i, qj[i]);
-    s.T_0P = platform_from_points(data_, p);
-    s.pose_valid = true;
-    s.covariance_valid = pose_covariance(*lin, s.T_0P.p, variance_, free, s.covariance);
-    if (s.covariance_valid && c.has_other_mode && double(value_of(c.other_mode.norm())) < options_.mode_ambiguity)
-      s.covariance.template topLeftCorner<3, 3>() += c.other_mode * c.other_mode.transpose();
-    if (!s.covariance_valid || double(value_of(s.position_sigma())) > options_.max_position_sigma) {
-      // Nearly singular for these readings: no pose worth reporting.
-      s.pose_valid = false;
-      s.mode = Mode::lost;
-      return;
-    }
-    tracked_ = true;
-    tracked_points_ = p;
-    tracked_q_ = qj;
+    out.q = unstack(q);
+    for (int i = 0; i < 3; ++i) out.p[i] = branch_end(model_, data_, i, out.q[i]);
+    out.T_0P = platform_from_points(data_, out.p);
+    out.valid = pose_covariance(*lin, out.T_0P.p, variance_, free, out.covariance);
+    if (out.valid && value_of(edge_variance_) > 0)
+      out.valid = add_branch_end_covariance(out.p, out.T_0P.p, Scalar(edge_variance_ / Scalar(2)), out.covariance);
+    if (out.valid && c.has_other_mode && double(value_of(c.other_mode.norm())) < options_.mode_ambiguity)
+      out.covariance.template topLeftCorner<3, 3>() += c.other_mode * c.other_mode.transpose();
+    out.valid = out.valid && position_sigma_ok(out.covariance);
   }
 
-  /// Readings whose bias of insensitive_bias_counts the geometry hides (single-sample
-  /// detection power below 99.9%) or confuses with another reading: the separating
-  /// evidence lambda (1 - rho^2) summed over the last `insensitive_window` cycles (the
-  /// episode sums of isolate()) below what makes the wrong eight-reading explanation fail
-  /// 99% of the time.
-  JointMask insensitive(const Candidate& c) {
+  bool position_sigma_ok(const Matrix6<Scalar>& covariance) const {
+    using std::sqrt;
+    return double(value_of(sqrt(covariance.template topLeftCorner<3, 3>().trace()))) <= options_.max_position_sigma;
+  }
+
+  /// Several single readings explain the alarm: the pose is the mixture of the eight-reading
+  /// poses of the hypotheses `solved`, each weighted by its likelihood in this cycle
+  /// (exp(-T_k / 2), equal priors; weights below 1e-6 of the largest dropped), with the
+  /// covariance of the mixture (theirs plus the spread of the means). The tracked pose
+  /// follows the most probable hypothesis.
+  void mixture_pose(const Joints<Scalar>& z, JointMask base, JointMask solved, const std::array<double, joint_count>& T,
+                    MonitorStatus<Scalar>& s) {
+    double best_sum = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < joint_count; ++k)
+      if (has(solved, k)) best_sum = std::min(best_sum, T[k]);
+    double total = 0;
+    int best = -1, n = 0;
+    std::array<double, joint_count> weight{};
+    for (int k = 0; k < joint_count; ++k) {
+      if (!has(solved, k) || !(T[k] - best_sum < 27.6)) continue;  // exp(-27.6 / 2) = 1e-6
+      estimate(z, JointMask(base | bit(k)), hypotheses_[k], hypothesis_pose_[k]);
+      if (!hypothesis_pose_[k].valid) continue;
+      weight[k] = std::exp(-0.5 * (T[k] - best_sum));
+      total += weight[k];
+      if (best < 0 || weight[k] > weight[best]) best = k;
+      ++n;
+    }
+    if (n == 0 || !(total > 0)) return;
+    const PoseEstimate& ref = hypothesis_pose_[best];
+    Vector6<Scalar> mean = Vector6<Scalar>::Zero();
+    std::array<Vector6<Scalar>, joint_count> x;
+    for (int k = 0; k < joint_count; ++k) {
+      if (!(weight[k] > 0)) continue;
+      const PoseEstimate& h = hypothesis_pose_[k];
+      x[k].template head<3>() = h.T_0P.p - ref.T_0P.p;
+      const Eigen::AngleAxis<Scalar> aa(Matrix3<Scalar>(h.T_0P.R * ref.T_0P.R.transpose()));
+      x[k].template tail<3>() = aa.axis() * aa.angle();
+      mean += Scalar(weight[k] / total) * x[k];
+    }
+    Matrix6<Scalar> covariance = Matrix6<Scalar>::Zero();
+    for (int k = 0; k < joint_count; ++k) {
+      if (!(weight[k] > 0)) continue;
+      const Vector6<Scalar> d = x[k] - mean;
+      covariance += Scalar(weight[k] / total) * (hypothesis_pose_[k].covariance + d * d.transpose());
+    }
+    if (!position_sigma_ok(covariance)) return;
+    s.T_0P.p = ref.T_0P.p + mean.template head<3>();
+    const Scalar angle = mean.template tail<3>().norm();
+    s.T_0P.R = value_of(angle) > 0
+                   ? Matrix3<Scalar>(Eigen::AngleAxis<Scalar>(angle, Vector3<Scalar>(mean.template tail<3>() / angle)).toRotationMatrix() * ref.T_0P.R)
+                   : ref.T_0P.R;
+    s.covariance = covariance;
+    s.pose_valid = true;
+    s.covariance_valid = true;
+    s.mode = Mode::degraded;
+    track(ref);
+  }
+
+  /// Readings whose bias of insensitive_bias_counts the geometry of this sample hides or
+  /// confuses with another reading l. Hidden: its noncentrality lambda below detect_margin_,
+  /// where ten cycles (10 ms at 1 kHz) could miss it more than 0.1% of the time. Confused: a
+  /// bias b on k moves the closures along b J_k; the isolation's episode sums then separate
+  /// k from l by lambda (1 - rho_kl^2) per cycle in expectation (lambda = b^2 J_k^T M J_k,
+  /// rho_kl the correlation of the two signatures in the metric M), and the flag says that
+  /// `insensitive_window` cycles of it at this pose would not reach the isolation margin
+  /// with 99% probability. rho_kl^2 = 1 exactly where isolation is impossible: on the RSI
+  /// geometry joints 1 and 2 of branch i where the platform plane contains their (parallel)
+  /// axis direction, z_i . n = 0 (the Binet-Cauchy determinant of their two signatures is
+  /// ((p - o_1) x (p - o_2)) . z_i times z_i . n; thesis 6.3.1's zero orientation), or
+  /// where the branch's links 1 and 2 are aligned.
+  JointMask insensitive(const Candidate& c) const {
     const Eigen::Matrix<Scalar, 9, 9> I = c.closure.J_e_q.transpose() * c.parity.M * c.closure.J_e_q;
-    const double detect_margin = square(std::sqrt(detect_[3]) + 3.09);
-    const double separate_margin = square(std::sqrt(explain_[2]) + 2.33);
+    const double detect_margin = detect_margin_;
+    const double window = std::max(1, options_.insensitive_window);
     JointMask out = 0;
     for (int k = 0; k < joint_count; ++k) {
       const double ck = double(value_of(I(k, k)));
       const double lambda = square(options_.insensitive_bias_counts * gain_[k]) * ck;
       bool bad = !(lambda >= detect_margin);
-      const double a = 1.0 / std::max(1, options_.insensitive_window);
-      for (int l = 0; l < joint_count; ++l) {
+      for (int l = 0; l < joint_count && !bad; ++l) {
         if (l == k) continue;
         const double cl = double(value_of(I(l, l)));
         const double rho2 = cl > 0 && ck > 0 ? square(double(value_of(I(k, l)))) / (ck * cl) : 1.0;
-        double& sum = separation_[k][l];
-        sum = (1 - a) * sum + lambda * (1 - rho2);
-        bad = bad || !(sum >= separate_margin);
+        bad = !(window * lambda * (1 - rho2) >= separate_margin_);
       }
       if (bad) out = JointMask(out | bit(k));
     }
@@ -591,15 +714,33 @@ class Monitor {
     // between the single-fault hypotheses (a fault of any time profile on reading k).
     // Least squares from the readings first; the closed forms (every mode) only when no
     // reading explains the alarm that way (a fault too large for the nearest assembly).
+    // The least-squares pass solves only the hypotheses the linearised test at the current
+    // point does not already reject: the `isolation_solves` smallest T - w_k^2 and any below
+    // twice the explanation threshold; the others keep that linear statistic.
     JointMask explains = 0;
     const double cap = 1e3;
     std::array<double, joint_count> T{};
+    const double linear_gate = current.parity.dof >= 2 ? 2 * explain_[current.parity.dof - 1] : cap;
+    for (int k = 0; k < joint_count; ++k)
+      T[k] = has(base, k) ? cap : std::min(cap, std::max(0.0, double(value_of(current.parity.statistic - current.parity.w2(k)))));
+    JointMask screened = 0;
+    for (int k = 0; k < joint_count; ++k) {
+      if (has(base, k)) continue;
+      int rank = 0;
+      for (int l = 0; l < joint_count; ++l) rank += !has(base, l) && (T[l] < T[k] || (T[l] == T[k] && l < k));
+      if (rank < options_.isolation_solves || T[k] < linear_gate) screened = JointMask(screened | bit(k));
+    }
+    nominal_closure(z);
+    JointMask solved = 0;  // hypotheses with a valid eight-reading solution in the last pass
     for (How how : {How::test, How::exact}) {
+      solved = 0;
       for (int k = 0; k < joint_count; ++k) {
-        if (has(base, k)) continue;
-        solve(z, JointMask(base | bit(k)), work_, how);
-        T[k] = work_.valid ? std::min(cap, double(value_of(work_.parity.statistic))) : cap;
-        if (work_.valid && T[k] < explain_[work_.parity.dof]) explains = JointMask(explains | bit(k));
+        if (has(base, k) || (how == How::test && !has(screened, k))) continue;
+        Candidate& h = hypotheses_[k];
+        solve(z, JointMask(base | bit(k)), h, how);
+        T[k] = h.valid ? std::min(cap, double(value_of(h.parity.statistic))) : cap;
+        if (h.valid) solved = JointMask(solved | bit(k));
+        if (h.valid && T[k] < explain_[h.parity.dof]) explains = JointMask(explains | bit(k));
       }
       if (explains != 0) break;
     }
@@ -632,11 +773,13 @@ class Monitor {
       return;
     }
     if (n >= 1) {
+      // Several readings explain it (6.3.1: joints 1 and 2 of a branch alike): no reading
+      // is named; the pose is the mixture of the explaining hypotheses, its covariance
+      // their spread included.
       s.status = Status::geometrically_insensitive;
       s.suspect_branch = common_branch(explains);
-      // Several readings explain it: any pose from the rest would rest on a near-degenerate
-      // geometry (6.3.1, where the 3-3-1 loci coincide), so none is reported.
       s.mode = Mode::lost;
+      mixture_pose(z, base, solved, T, s);
       return;
     }
     // No single reading: two on one branch?
@@ -699,7 +842,7 @@ class Monitor {
   Vector9<Scalar> variance_ = Vector9<Scalar>::Zero(), zero_ = Vector9<Scalar>::Zero();
   Scalar edge_variance_{0};
   std::array<double, 4> detect_{}, explain_{};
-  double cusum_threshold_ = 0;
+  double cusum_threshold_ = 0, separate_margin_ = 0, detect_margin_ = 0;
 
   JointMask latched_ = 0;
   std::array<Reason, joint_count> latch_reason_{};
@@ -715,11 +858,13 @@ class Monitor {
   int fdp_age_ = 0, fdp_modes_ = 0;
   Vector3<Scalar> fdp_other_mode_ = Vector3<Scalar>::Zero();
   bool fdp_has_other_mode_ = false;
-  std::array<std::array<double, joint_count>, joint_count> separation_{};  ///< windowed lambda (1 - rho^2)
 
   MonitorStatus<Scalar> status_;
   FdpResult<Scalar> fdp_;
   Candidate work_;
+  std::array<Candidate, joint_count> hypotheses_;  ///< the eight-reading solutions of the last isolation
+  std::array<PoseEstimate, joint_count> hypothesis_pose_;
+  PoseEstimate estimate_;
   Closure<Scalar> nominal_closure_, work_closure_;
   Parity<Scalar> work_parity_;
   bool nominal_valid_ = false;
