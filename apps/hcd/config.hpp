@@ -40,7 +40,7 @@ struct Config {
   std::string uncertainty_layout = "in-use";  ///< layout judged for near-uncertainty: in-use | 111/110/011
   double near_uncertainty = 0.05;       ///< flag below this conditioning index
   double near_uncertainty_clear = 0.08; ///< clear above this index
-  double mode_ambiguity = 0.005;        ///< m: another assembly mode this near sets the ambiguous flag
+  double mode_ambiguity = 0.002;        ///< m: another assembly mode this near sets the ambiguous flag
   bool realtime = true;
   int priority = 80;
   int cpu = -1;

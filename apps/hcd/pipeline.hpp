@@ -19,6 +19,7 @@
 #include "parakin/fault/monitor.hpp"
 #include "parakin/kinematics/fdp.hpp"
 #include "parakin/kinematics/forward.hpp"
+#include "parakin/kinematics/mode_tracking.hpp"
 #include "parakin/kinematics/newton.hpp"
 #include "parakin/screw/wrench_system.hpp"
 #include "parakin/stream/packet.hpp"
@@ -79,7 +80,7 @@ struct PipelineOptions {
   double near_uncertainty = 0.05;        ///< flag when the conditioning index falls below this
   double near_uncertainty_clear = 0.08;  ///< and clear it when it rises above this (hysteresis)
   /// Another assembly mode within this distance (m) of the tracked one: the ambiguous flag.
-  double mode_ambiguity = 0.005;
+  double mode_ambiguity = 0.002;
 };
 
 /// One A/D channel's moving average over the last `window` accepted samples.
@@ -137,8 +138,7 @@ class Pipeline {
   void reset() noexcept {
     for (auto& branch : filters_)
       for (ChannelFilter& f : branch) f.reset();
-    have_previous_ = false;
-    history_size_ = 0;
+    forget_pose();
     near_ = false;
     model_->monitor.reset();
   }
@@ -153,17 +153,12 @@ class Pipeline {
     std::uint16_t flags = 0;
     fault::JointMask excluded = 0;
     health_ = Health{};
-    if (options_.monitor && model_->monitored) {
-      const fault::MonitorStatus<double>& m = model_->monitor.update(frame, 1e-9 * double(frame.t_mono_ns));
-      excluded = m.excluded;
-      note_monitor(m, flags);
-      if (m.mode == fault::Mode::lost) {
-        // Two faults, an undecidable one or too few good readings: no pose rather than a guess.
-        forget_pose();
-        out.modes = 0;
-        out.flags = flags;
-        return false;
-      }
+    const bool monitored = options_.monitor && model_->monitored;
+    const fault::MonitorStatus<double>* verdict = nullptr;
+    if (monitored) {
+      verdict = &model_->monitor.update(frame, 1e-9 * double(frame.t_mono_ns));
+      excluded = verdict->excluded;
+      note_monitor(*verdict, flags);
     }
     Joints<double> q{};
     Sensed sensed{};
@@ -186,7 +181,7 @@ class Pipeline {
       }
     }
     if (rejected > 0) flags |= stream::flag::fault_detected | stream::flag::degraded;
-    if (!(options_.monitor && model_->monitored)) {
+    if (!monitored) {
       out.isolated_channel = rejected == 1 ? std::uint8_t(rejected_channel) : stream::no_channel;
       health_.isolated_channel = rejected == 1 ? rejected_channel : -1;
       health_.mode = rejected ? fault::Mode::degraded : fault::Mode::nominal;
@@ -194,9 +189,30 @@ class Pipeline {
     } else {
       out.isolated_channel = health_.isolated_channel >= 0 ? std::uint8_t(health_.isolated_channel) : stream::no_channel;
     }
+    if (verdict && verdict->mode == fault::Mode::lost) {
+      // Two faults, or too few good readings: no pose rather than a guess.
+      forget_pose();
+      out.modes = 0;
+      out.flags = flags;
+      return false;
+    }
+    if (verdict && verdict->status == fault::Status::geometrically_insensitive) {
+      // Several readings explain the fault equally: the monitor's mixture of their
+      // hypotheses, whose covariance covers the spread (no reading to leave out here).
+      Points p;
+      for (int i = 0; i < 3; ++i) p[i] = verdict->T_0P * model.branches[i].attachment_P;
+      track(p, false);
+      history_size_ = 0;
+      write_pose(verdict->T_0P, out);
+      out.linear_velocity = {};
+      out.angular_velocity = {};
+      out.modes = std::uint8_t(verdict->assembly_modes);
+      out.flags = std::uint16_t(flags | stream::flag::pose_valid);
+      return true;
+    }
 
     fdp(model, model_->data, q, sensed, result_, model_->fdp);
-    const bool continued = have_previous_ && result_.sensing_case != SensingCase::s333 &&
+    const bool continued = tracked_ > 0 && result_.sensing_case != SensingCase::s333 &&
                            result_.sensing_case != SensingCase::invalid &&
                            add_continued_mode(model, model_->data, sensed, q, previous_joints_,
                                               model_->fdp.miss_tolerance, result_);
@@ -217,10 +233,9 @@ class Pipeline {
     // uncertainty configuration (thesis 2.3), as are coincident loci (degenerate).
     const bool merged = continued && &chosen == &result_.solutions.back();
     if (near_uncertainty(chosen, sensed) || result_.degenerate || merged) flags |= stream::flag::near_uncertainty;
-    previous_ = chosen.pose;
+    track(chosen.points, true);
     previous_joints_ = chosen.joints;
-    have_previous_ = true;
-    write_pose(chosen, out);
+    write_pose(chosen.pose, out);
     update_velocity(chosen, frame.t_mono_ns, out);
     out.flags = std::uint16_t(flags | stream::flag::pose_valid);
     return true;
@@ -239,7 +254,7 @@ class Pipeline {
  private:
   void forget_pose() noexcept {
     history_size_ = 0;
-    have_previous_ = false;
+    tracked_ = 0;
   }
 
   void note_monitor(const fault::MonitorStatus<double>& m, std::uint16_t& flags) noexcept {
@@ -270,44 +285,46 @@ class Pipeline {
     return near_;
   }
 
-  /// The assembly mode continuous with the previous pose (the nearest), ambiguous when
-  /// another mode lies within mode_ambiguity of it. With no previous pose, the mode nearest
-  /// the rest pose if it is under half as far as the next; else none (the pose is unknown).
+  /// The assembly mode continuous with the tracked one (kinematics/mode_tracking.hpp): the
+  /// nearest to the constant-velocity prediction of the branch ends, ambiguous when another
+  /// mode is within mode_ambiguity of it or of the prediction. With no tracked mode, the
+  /// one nearest the rest pose if it is under half as far as the next; else none (the pose
+  /// is unknown, ambiguous).
   const FdpSolution<double>* choose_mode(std::uint16_t& flags) noexcept {
     const auto& sols = result_.solutions;
-    const Pose<double>& from = have_previous_ ? previous_ : model_->rest;
-    int best = 0;
-    double d_best = Constants<double>::infinity(), d_second = d_best;
-    for (int k = 0; k < int(sols.size()); ++k) {
-      const double d = pose_distance(sols[k].pose, from);
-      if (d < d_best) {
-        d_second = d_best;
-        d_best = d;
-        best = k;
-      } else if (d < d_second) {
-        d_second = d;
-      }
-    }
-    double nearest_other = Constants<double>::infinity();
-    for (int k = 0; k < int(sols.size()); ++k)
-      if (k != best) nearest_other = std::min(nearest_other, pose_distance(sols[k].pose, sols[best].pose));
-    if (model_->metres_per_unit * nearest_other < options_.mode_ambiguity) flags |= stream::flag::ambiguous_mode;
-    if (!have_previous_ && !(d_best < 0.5 * d_second)) {
+    ModeTrackingOptions o;
+    o.ambiguity_distance = options_.mode_ambiguity / model_->metres_per_unit;
+    Points reference = tracked_ > 0 ? points_ : rest_points();
+    if (tracked_ > 1)
+      for (int i = 0; i < 3; ++i) reference[i] = 2 * points_[i] - points_before_[i];
+    const ModeTrack t = track_mode(sols, reference, o);
+    if (t.index < 0) return nullptr;
+    if (tracked_ == 0 && !(t.step < 0.5 * (t.step + t.margin))) {
       flags |= stream::flag::ambiguous_mode;
       return nullptr;
     }
-    return &sols[best];
+    if (t.verdict != ModeVerdict::tracked) flags |= stream::flag::ambiguous_mode;
+    return &sols[t.index];
   }
 
-  /// Distance between two platform poses: position plus the orientation difference scaled by
-  /// the platform's size (model unit).
-  double pose_distance(const Pose<double>& a, const Pose<double>& b) const noexcept {
-    return (a.p - b.p).norm() + model_->data.length_scale * (a.R - b.R).norm();
+  using Points = std::array<Vector3<double>, 3>;
+
+  Points rest_points() const noexcept {
+    Points p;
+    for (int i = 0; i < 3; ++i) p[i] = model_->rest * model_->model.branches[i].attachment_P;
+    return p;
   }
 
-  void write_pose(const FdpSolution<double>& s, stream::PosePacket& out) const noexcept {
+  /// The branch ends of the pose just streamed become the tracked mode's.
+  void track(const Points& p, bool continuous) noexcept {
+    points_before_ = points_;
+    points_ = p;
+    tracked_ = continuous ? std::min(tracked_ + 1, 2) : 1;
+  }
+
+  void write_pose(const Pose<double>& T_0P, stream::PosePacket& out) const noexcept {
     const Transform<double>& T_W0 = options_.T_W0;
-    const Pose<double> T_0E = s.pose * model_->model.T_PE;
+    const Pose<double> T_0E = T_0P * model_->model.T_PE;
     const Vector3<double> p_W = T_W0.R * (model_->metres_per_unit * T_0E.p) + T_W0.p;
     const Eigen::Vector4d q_WE = quaternion_from_rotation<double>(T_W0.R * T_0E.R);
     for (int k = 0; k < 3; ++k) out.position[k] = p_W[k];
@@ -376,9 +393,9 @@ class Pipeline {
   std::array<std::array<ChannelFilter, 3>, 3> filters_;
   SensorCounts counts_{};
   FdpResult<double> result_;
-  Pose<double> previous_;
+  Points points_{}, points_before_{};  ///< branch ends of the tracked mode, this cycle and the one before
+  int tracked_ = 0;                    ///< cycles of tracking history (0: none; 2: enough to extrapolate)
   Joints<double> previous_joints_{};
-  bool have_previous_ = false;
   std::array<Sample, max_filter_window + 1> history_{};
   std::uint64_t history_count_ = 0;
   int history_size_ = 0;

@@ -34,6 +34,7 @@
 #include "parakin/fault/checks.hpp"
 #include "parakin/fault/chi_square.hpp"
 #include "parakin/fault/parity.hpp"
+#include "parakin/kinematics/newton.hpp"
 #include "parakin/kinematics/fdp.hpp"
 
 namespace parakin::fault {
@@ -451,7 +452,9 @@ class Monitor {
                                                  fdp_.solutions[m].joints[k / 3][k % 3], Scalar(options_.limit_tolerance)));
       if (!inside) fdp_.solutions.erase(std::size_t(m));
     }
-    if (choose && tracked_) add_tracked_mode(z, sensed, double(value_of(miss)));
+    // Near a tangency the closed form may return only one of two close modes, and not the
+    // one the device is in: the tracked one continued by least squares.
+    if (choose && tracked_) add_continued_mode(model_, data_, sensed, z, tracked_q_, double(value_of(miss)), fdp_);
     out.modes = int(fdp_.solutions.size());
     if (choose && fdp_.degenerate) {
       // A locus coincides with another (thesis 6.3.1): the pose is not determined.
@@ -512,28 +515,6 @@ class Monitor {
       fdp_has_other_mode_ = out.has_other_mode;
     }
     out.valid = out.parity.valid;
-  }
-
-  /// The tracked mode continued by least squares from the last cycle's joints: near a
-  /// tangency the closed form may return only one of two close modes, and not the one
-  /// the device is in.
-  void add_tracked_mode(const Joints<Scalar>& z, const Sensed& sensed, double miss) {
-    Joints<Scalar> q = tracked_q_;
-    for (int k = 0; k < joint_count; ++k)
-      if (sensed[k / 3][k % 3]) q[k / 3][k % 3] = z[k / 3][k % 3];
-    const Scalar residual = refine_unsensed(model_, data_, sensed, q, 10, Scalar(1e-12));
-    if (!(double(value_of(residual)) <= miss)) return;
-    std::array<Vector3<Scalar>, 3> p;
-    for (int i = 0; i < 3; ++i) p[i] = branch_end(model_, data_, i, q[i]);
-    for (const auto& sol : fdp_.solutions)
-      if (max_distance(sol.points, p) < 1e-3 * data_.length_scale) return;
-    if (!fdp_.solutions.grow()) return;
-    FdpSolution<Scalar>& sol = fdp_.solutions.back();
-    sol.points = p;
-    sol.joints = q;
-    sol.pose = platform_from_points(data_, p);
-    sol.residual = residual;
-    sol.approximate = true;
   }
 
   static double max_distance(const std::array<Vector3<Scalar>, 3>& a, const std::array<Vector3<Scalar>, 3>& b) {

@@ -132,10 +132,16 @@ ScrewStatus forward_velocity(const Model<Scalar>& model, const Data<Scalar>& dat
     for (int k = 0; k < 3; ++k)
       if (sensed[i][k]) b[l] += detail::line_rate(ws, l, k) * qdot[i][k];
   }
-  Eigen::JacobiSVD<decltype(A)> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  svd.setThreshold(value_of(tolerance));
-  if (svd.rank() < 6) return ScrewStatus::uncertain;
-  V = detail::twist_from_scaled(ws, Eigen::Matrix<Scalar, 6, 1>(svd.solve(b)));
+  // Least squares through the SVD of A^T = U S V^T (6 x 9, the shape inverse_statics
+  // decomposes; for the 9 x 6 one GCC 12 reports a false -Wmaybe-uninitialized):
+  // A = V S U^T, so x = U S^-1 V^T b, rank deficient when sigma_6 <= tolerance sigma_1.
+  const Eigen::JacobiSVD<Eigen::Matrix<Scalar, 6, WrenchSystem<Scalar>::capacity>> svd(
+      A.transpose(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix<Scalar, 6, 1> sigma = svd.singularValues();
+  if (!(value_of(sigma[5]) > value_of(tolerance * sigma[0]))) return ScrewStatus::uncertain;
+  const Eigen::Matrix<Scalar, 6, 1> x =
+      svd.matrixU() * (svd.matrixV().template leftCols<6>().transpose() * b).cwiseQuotient(sigma);
+  V = detail::twist_from_scaled(ws, x);
   return ScrewStatus::ok;
 }
 
