@@ -205,14 +205,15 @@ FourSample revolute_eight_design() {
                         p01, p2, p3);
 }
 
-TEST(FdpFour, RevoluteConcurrentDesignReachesEight) {
-  const FourSample s = revolute_eight_design();
+/// fdp_four with joint 1 of every branch unsensed finds `n` modes, each closing, and they
+/// are the modes the two views' closed forms have in common.
+void expect_design_modes(const FourSample& s, const char* label, int n) {
   const FourBranchData<double> fd(s.model);
   FourSensed sensed;
   for (int i = 0; i < 4; ++i) sensed[i] = {false, true, true};
   FourBranchFdpResult<double> r;
   fdp_four(s.model, fd, s.q, sensed, r);
-  EXPECT_EQ(check_modes(s, fd, sensed, r, "revolute 8"), 8);
+  EXPECT_EQ(check_modes(s, fd, sensed, r, label), n);
   std::vector<Pts> v[2];
   for (int c = 0; c < 2; ++c) {
     FdpResult<double> rv;
@@ -221,26 +222,15 @@ TEST(FdpFour, RevoluteConcurrentDesignReachesEight) {
   }
   std::vector<std::array<Vec3, 4>> expected;
   for (const auto& m : r.solutions) expected.push_back(m.points);
-  EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, "revolute 8"), 8);
+  EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, label), n);
+}
+
+TEST(FdpFour, RevoluteConcurrentDesignReachesEight) {
+  expect_design_modes(revolute_eight_design(), "revolute 8", 8);
 }
 
 TEST(FdpFour, PrismaticDesignReachesFour) {
-  const FourSample s = prismatic_four_design();
-  const FourBranchData<double> fd(s.model);
-  FourSensed sensed;
-  for (int i = 0; i < 4; ++i) sensed[i] = {false, true, true};
-  FourBranchFdpResult<double> r;
-  fdp_four(s.model, fd, s.q, sensed, r);
-  EXPECT_EQ(check_modes(s, fd, sensed, r, "prismatic 4"), 4);
-  std::vector<Pts> v[2];
-  for (int c = 0; c < 2; ++c) {
-    FdpResult<double> rv;
-    fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv);
-    for (const auto& m : rv.solutions) v[c].push_back({m.points});
-  }
-  std::vector<std::array<Vec3, 4>> expected;
-  for (const auto& m : r.solutions) expected.push_back(m.points);
-  EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, "prismatic 4"), 4);
+  expect_design_modes(prismatic_four_design(), "prismatic 4", 4);
 }
 
 TEST(FdpFour, MirrorDesignsHaveEachModesMirror) {

@@ -72,15 +72,20 @@ TEST(ModeTracker, ExtrapolatesAndStartsOnlyFromOneMode) {
   EXPECT_EQ(plain.update(modes_at({0.05, 0.21})).index, 0);
 }
 
+/// The constructed RRR design with 16 real modes, and its joint values there.
+Model<double> sixteen_mode_model(Joints<double>& q) {
+  const std::array<Vector3<double>, 3> q_sensed{Vector3<double>(0, 0.7, -1.1), Vector3<double>(0, -0.4, 0.9),
+                                                Vector3<double>(0, 1.3, 0.2)};
+  const std::array<std::array<double, 4>, 3> links{{{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
+  return model_from_curves(rrr_16(), q_sensed, links, q);
+}
+
 // Each of the 16 modes of the constructed RRR design, followed while the six sensed joints
 // move 1e-3 rad per cycle for 100 cycles: the tracker stays on the mode's continuation
 // (newton_fdp in ten sub-steps per cycle) and says `tracked` throughout.
 TEST(ModeTracker, FollowsEachOfSixteenModes) {
   Joints<double> q;
-  const std::array<Vector3<double>, 3> q_sensed{Vector3<double>(0, 0.7, -1.1), Vector3<double>(0, -0.4, 0.9),
-                                                Vector3<double>(0, 1.3, 0.2)};
-  const std::array<std::array<double, 4>, 3> links{{{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
-  const Model<double> m = model_from_curves(rrr_16(), q_sensed, links, q);
+  const Model<double> m = sixteen_mode_model(q);
   const Data<double> d(m);
   const Sensed s = sensed_from_name("1-1-1");
   FdpResult<double> r;
@@ -121,10 +126,7 @@ TEST(ModeTracker, FollowsEachOfSixteenModes) {
 
 TEST(ModeTracker, NoAllocation) {
   Joints<double> q;
-  const std::array<Vector3<double>, 3> q_sensed{Vector3<double>(0, 0.7, -1.1), Vector3<double>(0, -0.4, 0.9),
-                                                Vector3<double>(0, 1.3, 0.2)};
-  const std::array<std::array<double, 4>, 3> links{{{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
-  const Model<double> m = model_from_curves(rrr_16(), q_sensed, links, q);
+  const Model<double> m = sixteen_mode_model(q);
   const Data<double> d(m);
   const Sensed s = sensed_from_name("1-1-1");
   FdpResult<double> r;
