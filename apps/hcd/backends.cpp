@@ -64,7 +64,7 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
     for (const std::string& f : c.sim_fault) o.faults.push_back(parse_fault(f));
     for (const std::string& b : c.sim_button)
       for (const sim::ButtonEvent& e : parse_button(b)) o.buttons.push_back(e);
-    return std::make_unique<drivers::SimSource>(model.model, o);
+    return std::make_unique<drivers::SimSource>(model.model(), o);
   }
   if (c.backend == "replay") {
     drivers::ReplayLog replay = drivers::load_replay_log(c.replay);
@@ -86,9 +86,9 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
 
 std::unique_ptr<ModelState> tared_model(const Config& c, const ModelState& current, const SensorCounts& at_rest) {
   Joints<double> q;
-  if (!sim::joints_at_pose(current.model, current.data, rest_pose(c, current.metres_per_unit), q))
-    throw std::runtime_error("the rest pose (rest_pose) is out of reach of model " + current.model.name);
-  Model<double> m = current.model;
+  if (!sim::joints_at_pose(current.model(), current.data(), rest_pose(c, current.metres_per_unit), q))
+    throw std::runtime_error("the rest pose (rest_pose) is out of reach of model " + current.model().name);
+  Model<double> m = current.model();
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {
       Sensor<double>& s = m.branches[i].sensors[j];

@@ -171,7 +171,7 @@ void Loop::emit_stats(std::int64_t now_ns) noexcept {
   const ModelState* m = pipeline_.model();
   s.model_hash = m->hash;
   s.model_name.fill('\0');
-  std::memcpy(s.model_name.data(), m->model.name.data(), std::min<std::size_t>(m->model.name.size(), 64));
+  std::memcpy(s.model_name.data(), m->model().name.data(), std::min<std::size_t>(m->model().name.size(), 64));
   s.jitter_histogram = histogram_;
   std::uint8_t buffer[stream::stats_packet_size];
   stream::encode(s, buffer);

@@ -30,10 +30,8 @@ namespace parakin::hcd {
 /// latched faults belong to this calibration: a reload or a tare starts a fresh one); built
 /// off the loop, then handed over.
 struct ModelState {
-  Model<double> model;
-  Data<double> data;
+  fault::Monitor<double> monitor;  ///< owns the model and its Data, which the whole cycle uses
   FdpOptions<double> fdp;
-  fault::Monitor<double> monitor;
   bool monitored = false;  ///< every joint has a sensor: the monitor's redundancy is there
   Pose<double> rest;       ///< T_0P at rest (model unit): the start-up choice of assembly mode
   double metres_per_unit = 1;
@@ -43,9 +41,7 @@ struct ModelState {
   /// `filter_window`: the moving average the FDP's readings pass through (their noise).
   ModelState(const Model<double>& m, std::uint64_t model_hash, std::string from, const fault::MonitorOptions& monitor_options,
              int filter_window)
-      : model(m),
-        data(m),
-        monitor(m, monitor_options),
+      : monitor(m, monitor_options),
         rest(monitor_options.rest),
         metres_per_unit(metres_per(m.unit)),
         hash(model_hash),
@@ -56,8 +52,11 @@ struct ModelState {
     double sigma = 0;
     for (int k = 0; k < fault::joint_count; ++k)
       if (device::channel_valid(monitor.channel(k))) sigma = std::max(sigma, monitor.variance()[k]);
-    fdp.miss_tolerance = miss_tolerance_for_noise(data, std::max(1e-4, std::sqrt(sigma / filter_window)));
+    fdp.miss_tolerance = miss_tolerance_for_noise(data(), std::max(1e-4, std::sqrt(sigma / filter_window)));
   }
+
+  const Model<double>& model() const noexcept { return monitor.model(); }
+  const Data<double>& data() const noexcept { return monitor.data(); }
 };
 
 inline constexpr int max_filter_window = 32;
@@ -147,7 +146,7 @@ class Pipeline {
   /// the flags (only state_flags: valid, degraded, fault detected, ambiguous, near uncertainty);
   /// false (and `out`'s pose untouched) when no pose could be computed. Real-time safe.
   bool step(const device::Frame& frame, stream::PosePacket& out) noexcept {
-    const Model<double>& model = model_->model;
+    const Model<double>& model = model_->model();
     out.buttons = device::buttons(options_.buttons, frame);
     out.t_mono_ns = std::uint64_t(frame.t_mono_ns);
     std::uint16_t flags = 0;
@@ -211,10 +210,10 @@ class Pipeline {
       return true;
     }
 
-    fdp(model, model_->data, q, sensed, result_, model_->fdp);
+    fdp(model, model_->data(), q, sensed, result_, model_->fdp);
     const bool continued = tracked_ > 0 && result_.sensing_case != SensingCase::s333 &&
                            result_.sensing_case != SensingCase::invalid &&
-                           add_continued_mode(model, model_->data, sensed, q, previous_joints_,
+                           add_continued_mode(model, model_->data(), sensed, q, previous_joints_,
                                               model_->fdp.miss_tolerance, result_);
     out.modes = std::uint8_t(result_.solutions.size());
     if (result_.status != FdpStatus::ok || result_.solutions.empty()) {
@@ -279,7 +278,7 @@ class Pipeline {
       near_ = false;
       return false;
     }
-    health_.conditioning = conditioning_index(model_->model, model_->data, s.joints, layout, wrenches_);
+    health_.conditioning = conditioning_index(model_->model(), model_->data(), s.joints, layout, wrenches_);
     if (health_.conditioning < options_.near_uncertainty) near_ = true;
     if (health_.conditioning > options_.near_uncertainty_clear) near_ = false;
     return near_;
@@ -311,7 +310,7 @@ class Pipeline {
 
   Points rest_points() const noexcept {
     Points p;
-    for (int i = 0; i < 3; ++i) p[i] = model_->rest * model_->model.branches[i].attachment_P;
+    for (int i = 0; i < 3; ++i) p[i] = model_->rest * model_->model().branches[i].attachment_P;
     return p;
   }
 
@@ -324,7 +323,7 @@ class Pipeline {
 
   void write_pose(const Pose<double>& T_0P, stream::PosePacket& out) const noexcept {
     const Transform<double>& T_W0 = options_.T_W0;
-    const Pose<double> T_0E = T_0P * model_->model.T_PE;
+    const Pose<double> T_0E = T_0P * model_->model().T_PE;
     const Vector3<double> p_W = T_W0.R * (model_->metres_per_unit * T_0E.p) + T_W0.p;
     const Eigen::Vector4d q_WE = quaternion_from_rotation<double>(T_W0.R * T_0E.R);
     for (int k = 0; k < 3; ++k) out.position[k] = p_W[k];
@@ -346,12 +345,12 @@ class Pipeline {
     const Sample& old = history_[(slot + 1) % (window + 1)];
     const double dt = 1e-9 * double(t_ns - old.t_ns);
     if (!(dt > 0)) return;
-    const Model<double>& model = model_->model;
+    const Model<double>& model = model_->model();
     std::array<Vector3<double>, 3> v_points;
     Vector3<double> v_c = Vector3<double>::Zero(), c = Vector3<double>::Zero();
     for (int i = 0; i < 3; ++i) {
       std::array<Transform<double>, 4> frames;
-      branch_frames(model, model_->data, i, s.joints[i], frames);
+      branch_frames(model, model_->data(), i, s.joints[i], frames);
       v_points[i].setZero();
       for (int j = 0; j < 3; ++j) {
         const Vector3<double> z = frames[j].R.col(2);

@@ -7,6 +7,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <vector>
 
 #include "backends.hpp"
@@ -20,21 +21,29 @@ std::vector<device::Frame> frames(const Config& c, const ModelState& m, int n) {
   drivers::SimOptions o;
   o.seed = 2;
   for (const std::string& f : c.sim_fault) o.faults.push_back(parse_fault(f));
-  drivers::SimSource sim(m.model, o);
+  drivers::SimSource sim(m.model(), o);
   std::vector<device::Frame> out(static_cast<std::size_t>(n), device::Frame{});
   for (device::Frame& f : out) sim.read(0, f);
   return out;
 }
 
-void run_pipeline(benchmark::State& state, const Config& c) {
+// Cold: as in the loop, where the ~1 ms between cycles lets other work evict the caches,
+// each step is timed alone after 8 MiB (twice this machine's L2) have been streamed through.
+void run_pipeline(benchmark::State& state, const Config& c, bool cold = false) {
   const std::unique_ptr<ModelState> model = load_model_state(c);
   const std::vector<device::Frame> f = frames(c, *model, 2000);
   Pipeline p(pipeline_options(c));
   p.set_model(model.get());
   stream::PosePacket out;
+  std::vector<std::uint64_t> junk(cold ? std::size_t(1) << 20 : 0, 1);
   std::size_t k = 0;
   for (auto _ : state) {
+    std::uint64_t sum = 0;
+    for (std::uint64_t& x : junk) sum += x++;
+    benchmark::DoNotOptimize(sum);
+    const auto t0 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(p.step(f[k], out));
+    if (cold) state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     k = (k + 1) % f.size();
     if (k == 0) p.reset();  // the recording starts again: not a jump of every reading
   }
@@ -42,6 +51,16 @@ void run_pipeline(benchmark::State& state, const Config& c) {
 
 void BM_PipelineStep333(benchmark::State& state) { run_pipeline(state, Config{}); }
 BENCHMARK(BM_PipelineStep333);
+
+void BM_PipelineStep333Cold(benchmark::State& state) { run_pipeline(state, Config{}, true); }
+BENCHMARK(BM_PipelineStep333Cold)->UseManualTime();
+
+void BM_PipelineStep333NoMonitorCold(benchmark::State& state) {
+  Config c;
+  c.monitor = false;
+  run_pipeline(state, c, true);
+}
+BENCHMARK(BM_PipelineStep333NoMonitorCold)->UseManualTime();
 
 void BM_PipelineStep333NoMonitor(benchmark::State& state) {
   Config c;

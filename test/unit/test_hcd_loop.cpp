@@ -162,7 +162,7 @@ TEST(HcdLoop, PosesFollowTheSimulatorTruth) {
     rig.step();
     const PosePacket& p = rig.loop->last_packet();
     const sim::Truth& t = rig.sim().truth();
-    const Pose<double> T_0E = t.T_0P * rig.model->model.T_PE;
+    const Pose<double> T_0E = t.T_0P * rig.model->model().T_PE;
     const Vector3<double> p_true = 0.0254 * T_0E.p;
     const Eigen::Quaterniond q(p.quaternion[0], p.quaternion[1], p.quaternion[2], p.quaternion[3]);
     if (p.flags & stream::flag::pose_valid) ++valid;
@@ -197,14 +197,14 @@ TEST(HcdLoop, VelocityFromBranchJacobiansMatchesTheTruth) {
   o.seed = 3;
   o.sensors.noise_counts = 0;
   o.sensors.quantise = false;
-  drivers::SimSource sim(model->model, o);
+  drivers::SimSource sim(model->model(), o);
   Loop loop(sim, *model, pipeline_options(c), loop_options(c, 1000), sender);
   Pose<double> previous;
   double worst_v = 0, worst_w = 0, speed = 0;
   for (int k = 0; k < 2000; ++k) {
     loop.cycle(device::monotonic_ns(), 0);
     const PosePacket& p = loop.last_packet();
-    const Pose<double> T = sim.truth().T_0P * model->model.T_PE;
+    const Pose<double> T = sim.truth().T_0P * model->model().T_PE;
     if (k < 5) {
       EXPECT_EQ(p.linear_velocity[0], 0.0);
       EXPECT_EQ(p.angular_velocity[2], 0.0);
@@ -245,7 +245,7 @@ TEST(HcdLoop, OpenSensorIsIsolatedAndThePoseKept) {
     EXPECT_TRUE(p.flags & stream::flag::fault_detected) << k;
     EXPECT_EQ(p.isolated_channel, 22);
     if (p.flags & stream::flag::pose_valid) {
-      const Vector3<double> p_true = 0.0254 * (rig.sim().truth().T_0P * rig.model->model.T_PE).p;
+      const Vector3<double> p_true = 0.0254 * (rig.sim().truth().T_0P * rig.model->model().T_PE).p;
       worst = std::max(worst, (Vector3<double>(p.position[0], p.position[1], p.position[2]) - p_true).norm());
     }
   }
@@ -286,7 +286,7 @@ TEST(HcdLoop, ConsistencyFaultIsIsolatedLatchedAndCleared) {
       EXPECT_EQ(p.isolated_channel, 24) << k;
       EXPECT_TRUE(p.flags & stream::flag::degraded) << k;
       ASSERT_TRUE(p.flags & stream::flag::pose_valid) << k;
-      worst = std::max(worst, (position(p) - 0.0254 * (rig.sim().truth().T_0P * rig.model->model.T_PE).p).norm());
+      worst = std::max(worst, (position(p) - 0.0254 * (rig.sim().truth().T_0P * rig.model->model().T_PE).p).norm());
     }
     if (k >= 1710) {
       EXPECT_EQ(h.latched_channels, 0u) << k;
@@ -341,7 +341,7 @@ TEST(HcdLoop, NearUncertaintyFlagFollowsTheIndexWithHysteresis) {
     set += near && !was;
     cleared += was && !near;
     EXPECT_EQ(bool(rig.loop->last_packet().flags & stream::flag::near_uncertainty), near) << k;
-    const double truth = conditioning_index(m.model, m.data, rig.sim().truth().q, layout, ws);
+    const double truth = conditioning_index(m.model(), m.data(), rig.sim().truth().q, layout, ws);
     worst = std::max(worst, std::abs(truth - h.conditioning));
   }
   EXPECT_GE(set, 1);
@@ -357,12 +357,12 @@ TEST(HcdLoop, NearUncertaintyFlagFollowsTheIndexWithHysteresis) {
 TEST(HcdLoop, TwoTwoTwoSensingTracksTheTrueAssemblyMode) {
   Config c = sim_config();
   const std::unique_ptr<ModelState> truth = load_model_state(c);
-  Model<double> m = truth->model;
+  Model<double> m = truth->model();
   for (Branch<double>& b : m.branches) b.sensors[2].channel = -1;
   ModelState two(m, 2, "2-2-2", monitor_options(c, truth->metres_per_unit), c.filter_window);
   EXPECT_FALSE(two.monitored);
   drivers::SimOptions o;
-  drivers::SimSource sim(truth->model, o);
+  drivers::SimSource sim(truth->model(), o);
   Pipeline pipeline(pipeline_options(c));
   pipeline.set_model(&two);
   device::Frame f;
@@ -474,8 +474,8 @@ TEST(HcdLoop, TareAtTheRestPoseRemovesOffsetErrors) {
   const std::unique_ptr<ModelState> truth = load_model_state(c);
   drivers::SimOptions o;
   o.workspace = {sim::rsi_rest_pose(), Vector3<double>::Zero(), Vector3<double>::Zero()};  // resting
-  drivers::SimSource sim(truth->model, o);
-  Model<double> wrong = truth->model;
+  drivers::SimSource sim(truth->model(), o);
+  Model<double> wrong = truth->model();
   std::mt19937 rng(4);
   std::uniform_real_distribution<double> u(-0.03, 0.03);
   for (Branch<double>& b : wrong.branches)
@@ -503,7 +503,7 @@ TEST(HcdLoop, TareAtTheRestPoseRemovesOffsetErrors) {
   EXPECT_LT(error(), 0.2e-3);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
-      EXPECT_NEAR(tared->model.branches[i].sensors[j].offset, truth->model.branches[i].sensors[j].offset, 2e-3);
+      EXPECT_NEAR(tared->model().branches[i].sensors[j].offset, truth->model().branches[i].sensors[j].offset, 2e-3);
   SensorCounts missing = mean;
   missing[1][2] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(tared_model(c, miscalibrated, missing), std::runtime_error);

@@ -659,7 +659,7 @@ class Monitor {
   /// ((p - o_1) x (p - o_2)) . z_i times z_i . n; thesis 6.3.1's zero orientation), or
   /// where the branch's links 1 and 2 are aligned.
   JointMask insensitive(const Candidate& c) const {
-    const Eigen::Matrix<Scalar, 9, 9> I = c.closure.J_e_q.transpose() * c.parity.M * c.closure.J_e_q;
+    const Eigen::Matrix<Scalar, 9, 9> I = (c.closure.J_e_q.transpose() * c.parity.M).lazyProduct(c.closure.J_e_q);
     const double detect_margin = detect_margin_;
     const double window = std::max(1, options_.insensitive_window);
     JointMask out = 0;

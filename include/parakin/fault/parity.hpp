@@ -180,6 +180,17 @@ void parity(const Closure<Scalar>& c, const typename parakin::detail::NonDeduced
   out.valid = true;
 }
 
+/// The inverse of a symmetric positive definite 6 x 6 matrix by Cholesky, one column at a
+/// time (a matrix right-hand side would take Eigen's blocked triangular solver, several
+/// times the code and the cache lines); false when A is not positive definite.
+template <class Scalar>
+bool inverse_spd(const Matrix6<Scalar>& A, Matrix6<Scalar>& A_inv) {
+  const Eigen::LLT<Matrix6<Scalar>> llt(A);
+  if (llt.info() != Eigen::Success) return false;
+  for (int c = 0; c < 6; ++c) A_inv.col(c) = llt.solve(Vector6<Scalar>::Unit(c));
+  return true;
+}
+
 /// Covariance of the platform pose from the measured joints (not `free`), the Cramer-Rao
 /// bound (H^T Sigma^-1 H)^-1 with H = dq/dx: dq_i = J_p_q[i]^-1 (dt + dw x (p_i - t)).
 /// The pose error is x = (dt, dw) in F0: dt the displacement of the origin of F_P (model
@@ -207,10 +218,7 @@ bool pose_covariance(const Closure<Scalar>& c, const Vector3<Scalar>& t_0P, cons
       info.noalias() += H.row(j).transpose() * H.row(j) / variance[k];
     }
   }
-  const Eigen::LLT<Matrix6<Scalar>> llt(info);
-  if (llt.info() != Eigen::Success) return false;
-  covariance = llt.solve(Matrix6<Scalar>::Identity());
-  return true;
+  return inverse_spd(info, covariance);
 }
 
 /// Adds to `covariance` (of (dt, dw), as pose_covariance) the pose error that independent
@@ -232,9 +240,9 @@ bool add_branch_end_covariance(const std::array<Vector3<Scalar>, 3>& p, const Ve
     A.template rightCols<3>() = -r_cross;
     AtA.noalias() += A.transpose() * A;
   }
-  const Eigen::LLT<Matrix6<Scalar>> llt(AtA);
-  if (llt.info() != Eigen::Success) return false;
-  covariance += point_variance * llt.solve(Matrix6<Scalar>::Identity());
+  Matrix6<Scalar> AtA_inv;
+  if (!inverse_spd(AtA, AtA_inv)) return false;
+  covariance += point_variance * AtA_inv;
   return true;
 }
 
