@@ -254,7 +254,8 @@ class Reader {
     return v;
   }
 
-  Model<double> model(const YAML::Node& root) const {
+  /// A model of `count` branches (0: three or four, whichever the file has).
+  AnyModel model(const YAML::Node& root, std::size_t count) const {
     if (!root.IsDefined() || root.IsNull()) fail(root, 1, "", "empty document (expected a model mapping)");
     if (!root.IsMap()) fail(root, 1, "", std::string("expected a model mapping, got ") + kind_of(root));
     const int line = line_of(root, 1);
@@ -266,7 +267,8 @@ class Reader {
     if (v.Scalar() != "1") fail(v, line, "version", "unsupported version " + v.Scalar() + " (this build reads version 1)");
 
     check_map(root, line, "", {"version", "name", "unit", "angle_unit", "branches", "T_PE"});
-    Model<double> m;
+    AnyModel out;
+    Model<double>& m = out.model;
     m.name = string(require(root, line, "", "name"), line, "name");
 
     const YAML::Node u = require(root, line, "", "unit");
@@ -286,24 +288,53 @@ class Reader {
       fail(au, line, "angle_unit", "unsupported angle unit " + shown(angle_unit) + " (only radian)");
 
     const YAML::Node bs = require(root, line, "", "branches");
-    check_sequence(bs, line, "branches", 3, "branches");
-    for (std::size_t i = 0; i < 3; ++i) {
-      m.branches[i] = branch(bs[i], line_of(bs, line), at("branches", i));
-      for (std::size_t k = 0; k < i; ++k)
-        if (m.branches[k].name == m.branches[i].name)
-          fail(bs[i]["name"], line_of(bs[i], line), at(at("branches", i), "name"),
-               "duplicate branch " + shown(m.branches[i].name) + " (also branches[" + std::to_string(k) + "])");
+    if (count == 0 && bs.IsSequence() && (bs.size() == 3 || bs.size() == 4)) count = bs.size();
+    if (count == 0) {
+      if (!bs.IsSequence()) check_sequence(bs, line, "branches", 3, "branches");
+      fail(bs, line, "branches",
+           "wrong sequence length: expected 3 branches (or 4: the 3-4 form), got " + std::to_string(bs.size()));
     }
-    const auto& b = m.branches;
-    const double span = (b[1].attachment_P - b[0].attachment_P).cross(b[2].attachment_P - b[0].attachment_P).norm();
-    const double size = std::max({b[0].attachment_P.norm(), b[1].attachment_P.norm(), b[2].attachment_P.norm(), 1.0});
+    if (bs.IsSequence() && bs.size() != count && (bs.size() == 3 || bs.size() == 4))
+      fail(bs, line, "branches",
+           "wrong sequence length: expected " + std::to_string(count) + " branches, got " + std::to_string(bs.size()) +
+               (bs.size() == 4 ? " (a four-branch 3-4 model; this reader takes three)"
+                               : " (a three-branch model; this reader takes the four-branch 3-4 form)"));
+    check_sequence(bs, line, "branches", count, "branches");
+    std::vector<Branch<double>> b(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      b[i] = branch(bs[i], line_of(bs, line), at("branches", i));
+      for (std::size_t k = 0; k < i; ++k)
+        if (b[k].name == b[i].name)
+          fail(bs[i]["name"], line_of(bs[i], line), at(at("branches", i), "name"),
+               "duplicate branch " + shown(b[i].name) + " (also branches[" + std::to_string(k) + "])");
+    }
+    out.four_branch = count == 4;
+    // The platform triangle: branches 0, 1, 2, or for the 3-4 form 0 (= 1), 2, 3.
+    const std::size_t first = out.four_branch ? 2 : 1;
+    if (out.four_branch && b[1].attachment_P != b[0].attachment_P)
+      fail(bs[1]["attachment_P"], line, "branches[1].attachment_P",
+           "not equal to branches[0].attachment_P (the concurrent branches 0 and 1 of the 3-4 form meet at one "
+           "platform point)");
+    const Vector3<double>&a0 = b[0].attachment_P, &a1 = b[first].attachment_P, &a2 = b[first + 1].attachment_P;
+    const double span = (a1 - a0).cross(a2 - a0).norm();
+    const double size = std::max({a0.norm(), a1.norm(), a2.norm(), 1.0});
+    const std::string last = at(at("branches", first + 1), "attachment_P");
     if (!(span > 1e-9 * size * size))
-      fail(bs[2]["attachment_P"], line, "branches[2].attachment_P",
-           "the three attachment_P points are collinear (the platform frame is undefined)");
+      fail(bs[first + 1]["attachment_P"], line, last,
+           out.four_branch ? "the attachment_P points of branches 0, 2 and 3 are collinear (the platform frame is undefined)"
+                           : "the three attachment_P points are collinear (the platform frame is undefined)");
 
     const YAML::Node t = root["T_PE"];
     if (t.IsDefined()) m.T_PE = transform(t, line, "T_PE");
-    return m;
+    if (out.four_branch) {
+      out.four.name = m.name;
+      out.four.unit = m.unit;
+      out.four.T_PE = m.T_PE;
+      for (int i = 0; i < 4; ++i) out.four.branches[i] = b[i];
+    } else {
+      for (int i = 0; i < 3; ++i) m.branches[i] = b[i];
+    }
+    return out;
   }
 
   Branch<double> branch(const YAML::Node& n, int fallback_line, const std::string& path) const {
@@ -431,7 +462,9 @@ ModelFileError::ModelFileError(std::string source, int line, std::string key, st
       reason_(std::move(reason)),
       line_(line) {}
 
-Model<double> parse_model(const std::string& yaml_text, const std::string& source_name) {
+namespace {
+
+AnyModel parse_document(const std::string& yaml_text, const std::string& source_name, std::size_t count) {
   YAML::Node root;
   try {
     const std::vector<YAML::Node> docs = YAML::LoadAll(yaml_text);
@@ -445,22 +478,43 @@ Model<double> parse_model(const std::string& yaml_text, const std::string& sourc
     throw ModelFileError(source_name, e.mark.is_null() ? 0 : e.mark.line + 1, "", "YAML error: " + e.msg);
   }
   try {
-    return Reader(source_name).model(root);
+    return Reader(source_name).model(root, count);
   } catch (const YAML::Exception& e) {  // not expected: every access above is checked
     throw ModelFileError(source_name, e.mark.is_null() ? 0 : e.mark.line + 1, "", "YAML error: " + e.msg);
   }
 }
 
-Model<double> load_model_file(const std::string& path) {
+std::string read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelFileError(path, 0, "", std::string("cannot open: ") + std::strerror(errno));
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw ModelFileError(path, 0, "", std::string("cannot read: ") + std::strerror(errno));
-  return parse_model(text.str(), path);
+  return text.str();
 }
 
-std::string format_model(const Model<double>& model) {
+}  // namespace
+
+Model<double> parse_model(const std::string& yaml_text, const std::string& source_name) {
+  return parse_document(yaml_text, source_name, 3).model;
+}
+FourBranchModel<double> parse_four_branch_model(const std::string& yaml_text, const std::string& source_name) {
+  return parse_document(yaml_text, source_name, 4).four;
+}
+AnyModel parse_any_model(const std::string& yaml_text, const std::string& source_name) {
+  return parse_document(yaml_text, source_name, 0);
+}
+
+Model<double> load_model_file(const std::string& path) { return parse_model(read_text(path), path); }
+FourBranchModel<double> load_four_branch_model_file(const std::string& path) {
+  return parse_four_branch_model(read_text(path), path);
+}
+AnyModel load_any_model_file(const std::string& path) { return parse_any_model(read_text(path), path); }
+
+namespace {
+
+std::string format_parts(const std::string& name, LengthUnit unit, const Branch<double>* branches, int count,
+                         const Transform<double>& T_PE) {
   const auto num = [](double x) { return format_number(x); };
   const auto vec = [&](const Vector3<double>& v) {
     return "[" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + "]";
@@ -468,12 +522,14 @@ std::string format_model(const Model<double>& model) {
   std::ostringstream o;
   o << "# parakin model file (docs/model-file.md). Lengths in `unit`, angles in radians.\n"
     << "# T_0B = Rz(phi) Tz(z_b) Tx(-r_b) Rx(alpha_b); joint j: T = Rz(theta [+ q]) Tz(d [+ q]) Tx(a) Rx(alpha) Ry(beta).\n"
+    << (count == 4 ? "# The 3-4 form (thesis chapter 4): branches 0 and 1 are concurrent (equal attachment_P).\n" : "")
     << "version: 1\n"
-    << "name: " << quoted(model.name) << "\n"
-    << "unit: " << unit_name(model.unit) << "\n"
+    << "name: " << quoted(name) << "\n"
+    << "unit: " << unit_name(unit) << "\n"
     << "angle_unit: radian\n"
     << "branches:\n";
-  for (const Branch<double>& b : model.branches) {
+  for (int i = 0; i < count; ++i) {
+    const Branch<double>& b = branches[i];
     o << "  - name: " << quoted(b.name) << "\n"
       << "    base: {phi: " << num(b.base.phi) << ", r_b: " << num(b.base.r_b) << ", z_b: " << num(b.base.z_b)
       << ", alpha_b: " << num(b.base.alpha_b) << "}\n"
@@ -490,25 +546,21 @@ std::string format_model(const Model<double>& model) {
       o << "      - {channel: " << s.channel << ", gain: " << num(s.gain) << ", offset: " << num(s.offset) << "}\n";
   }
   o << "T_PE:\n"
-    << "  position: " << vec(model.T_PE.p) << "\n";
-  const Vector3<double> rpy = rpy_from_rotation(model.T_PE.R) + Vector3<double>::Zero();  // -0 -> 0
-  if (rotation_from_rpy(rpy) == model.T_PE.R) {
+    << "  position: " << vec(T_PE.p) << "\n";
+  const Vector3<double> rpy = rpy_from_rotation(T_PE.R) + Vector3<double>::Zero();  // -0 -> 0
+  if (rotation_from_rpy(rpy) == T_PE.R) {
     o << "  rpy: " << vec(rpy) << "\n";
   } else {
     o << "  rotation:\n";
-    for (int r = 0; r < 3; ++r) o << "    - " << vec(model.T_PE.R.row(r).transpose()) << "\n";
+    for (int r = 0; r < 3; ++r) o << "    - " << vec(T_PE.R.row(r).transpose()) << "\n";
   }
   return o.str();
 }
 
-namespace {
-
-}  // namespace
-
-void save_model_file(const Model<double>& model, const std::string& path) {
-  const std::string text = format_model(model);
+/// Writes `text` (a model file of `count` branches) atomically, once it reads back.
+void save_text(const std::string& text, std::size_t count, const std::string& path) {
   try {
-    parse_model(text, path);  // never write a file that would not read back
+    parse_document(text, path, count);  // never write a file that would not read back
   } catch (const ModelFileError& e) {
     throw ModelFileError(path, 0, e.key(), e.reason() + " (model not saved)");
   }
@@ -518,6 +570,20 @@ void save_model_file(const Model<double>& model, const std::string& path) {
   } catch (const std::runtime_error& e) {
     throw ModelFileError(path, 0, "", e.what());
   }
+}
+
+}  // namespace
+
+std::string format_model(const Model<double>& model) {
+  return format_parts(model.name, model.unit, model.branches.data(), 3, model.T_PE);
+}
+std::string format_model(const FourBranchModel<double>& model) {
+  return format_parts(model.name, model.unit, model.branches.data(), 4, model.T_PE);
+}
+
+void save_model_file(const Model<double>& model, const std::string& path) { save_text(format_model(model), 3, path); }
+void save_model_file(const FourBranchModel<double>& model, const std::string& path) {
+  save_text(format_model(model), 4, path);
 }
 
 }  // namespace parakin

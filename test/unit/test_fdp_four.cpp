@@ -160,51 +160,6 @@ TEST(FdpFour, Sensing3311RandomDesignsAgainstDenseScan) {
   EXPECT_GE(designs, 10);
 }
 
-/// Symmetric about y = 0 (circle axes in the plane; lines of branches 2 and 3 normal to it
-/// when `prismatic`).
-FourSample mirror_design(bool prismatic) {
-  const Vec3 p01(0.4, 0.9, 0.2), p2(2.3, 0.7, -0.3), p3(1.1, 1.1, 1.9);
-  const Vec3 y = Vec3::UnitY();
-  return design_through({locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true),
-                         locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true),
-                         prismatic ? locus_through(p2, p2, y, false)
-                                   : locus_through(p2, Vec3(2, 0, 0), Vec3(0.3, 0, 1), true),
-                         prismatic ? locus_through(p3, p3, y, false)
-                                   : locus_through(p3, Vec3(1, 0, 2), Vec3(1, 0, -0.4), true)},
-                        p01, p2, p3);
-}
-
-/// Four modes with every unsensed joint prismatic, the bound of 4.2.2: the concurrent lines
-/// meet once; p_2 on line L_2 has two places at its distance from p_01 (mirror images across
-/// the plane through p_01 normal to L_2); p_3 lies in that plane, and L_3 along h x d_2 (h the
-/// part of p_2 - p_01 normal to L_2) lies in the planes of both circles p_3 can trace about
-/// the edge p_01 p_2, so it meets each twice.
-FourSample prismatic_four_design() {
-  const Vec3 p01(0.4, 0.9, 0.2), p2(2.3, 0.7, -0.3);
-  const Vec3 d2 = Vec3(0.3, -0.2, 1).normalized();
-  const Vec3 h = (p2 - p01) - d2 * d2.dot(p2 - p01);
-  const Vec3 p3 = p01 + 1.7 * d2.cross(Vec3(1, 1, 0)).normalized();
-  return design_through({locus_through(p01, p01, Vec3(1, 0.2, 0.3), false),
-                         locus_through(p01, p01, Vec3(0.1, 1, -0.5), false), locus_through(p2, p2, d2, false),
-                         locus_through(p3, p3, h.cross(d2), false)},
-                        p01, p2, p3);
-}
-
-/// Eight modes, the bound of 4.2.1-4.2.3 for revolute concurrent unsensed joints: the
-/// construction above with the symmetry plane y = 0 added. The concurrent circles (axes in
-/// the plane) meet at p_01 and its mirror image; L_2 and L_3 lie in the plane, L_2 through
-/// the foot f of p_01 and L_3 the plane's line through f normal to L_2, so both places of
-/// p_01 see the four placements of prismatic_four_design.
-FourSample revolute_eight_design() {
-  const Vec3 p01(0.4, 0.9, 0.2), f(0.4, 0, 0.2);
-  const Vec3 d2 = Vec3(1, 0, 0.4).normalized(), e = Vec3::UnitY().cross(d2);
-  const Vec3 p2 = f + 2.0 * d2, p3 = f + 1.6 * e;
-  return design_through({locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true),
-                         locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true), locus_through(p2, p2, d2, false),
-                         locus_through(p3, p3, e, false)},
-                        p01, p2, p3);
-}
-
 /// fdp_four with joint 1 of every branch unsensed finds `n` modes, each closing, and they
 /// are the modes the two views' closed forms have in common.
 void expect_design_modes(const FourSample& s, const char* label, int n) {

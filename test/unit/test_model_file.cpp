@@ -13,6 +13,7 @@
 
 #include "parakin/io/model_file.hpp"
 #include "parakin/model/builtin.hpp"
+#include "support/four_branch_designs.hpp"
 
 namespace parakin {
 namespace {
@@ -298,6 +299,158 @@ TEST(ModelFile, BadDocuments) {
       << message(tagged);
   std::string no_T_PE = text.substr(0, text.find("T_PE:"));
   expect_same(parse_model(no_T_PE, "doc.yaml"), example_model());  // T_PE defaults to identity
+}
+
+// --- The four-branch (3-4) form --------------------------------------------------------
+
+/// Every field of both: the two views hold all four branches.
+void expect_same(const FourBranchModel<double>& a, const FourBranchModel<double>& b) {
+  for (int c = 0; c < 2; ++c) {
+    SCOPED_TRACE("view " + std::to_string(c));
+    expect_same(a.view(c), b.view(c));
+  }
+}
+
+/// The constructed design with eight 2-2-2-2 modes (test_fdp_four), its fourth branch made
+/// rich: a prismatic joint, limits, sensors, a non-identity T_PE.
+FourBranchModel<double> rich_four_branch_model() {
+  FourBranchModel<double> m = test::revolute_eight_design().model;
+  m.unit = LengthUnit::millimetre;
+  m.branches[3].joints[2].type = JointType::prismatic;
+  m.branches[3].joints[2].lower = -0.5;
+  m.branches[3].sensors[1] = {21, -0.002862, 6.137053};
+  m.T_PE.p = {0.25, -1.5, 3.0};
+  m.T_PE.R = rot_axis(Vector3<double>(1, 2, 3).normalized(), 0.7);
+  return m;
+}
+
+TEST(ModelFile, FourBranchRoundTrip) {
+  for (const FourBranchModel<double>& m : {test::revolute_eight_design().model, rich_four_branch_model()}) {
+    const std::string text = format_model(m);
+    const FourBranchModel<double> back = parse_four_branch_model(text, "four.yaml");
+    expect_same(back, m);
+    EXPECT_EQ(format_model(back), text);
+    const AnyModel any = parse_any_model(text, "four.yaml");
+    EXPECT_TRUE(any.four_branch);
+    expect_same(any.four, m);
+  }
+  const AnyModel three = parse_any_model(format_model(example_model()), "three.yaml");
+  EXPECT_FALSE(three.four_branch);
+  expect_same(three.model, example_model());
+
+  const std::string dir = temp_dir(), path = dir + "/four.yaml";
+  save_model_file(rich_four_branch_model(), path);
+  expect_same(load_four_branch_model_file(path), rich_four_branch_model());
+  expect_same(load_any_model_file(path).four, rich_four_branch_model());
+  FourBranchModel<double> bad = rich_four_branch_model();
+  bad.branches[3].joints[0].d = std::nan("");
+  try {
+    save_model_file(bad, path);
+    ADD_FAILURE() << "saved a NaN parameter";
+  } catch (const ModelFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("branches[3].joints[0].d: non-finite number"), std::string::npos) << e.what();
+  }
+  expect_same(load_four_branch_model_file(path), rich_four_branch_model());  // the old file stays
+  EXPECT_EQ(entries(dir), std::vector<std::string>{"four.yaml"});
+  ::unlink(path.c_str());
+  ::rmdir(dir.c_str());
+}
+
+// models/four-branch-eight-modes.yaml is the constructed eight-mode design, byte for byte
+// (regenerate: PARAKIN_WRITE_MODELS=1 test_model_file --gtest_filter='*ShippedFourBranch*').
+TEST(ModelFile, ShippedFourBranchModelIsTheEightModeDesign) {
+  FourBranchModel<double> m = test::revolute_eight_design().model;
+  m.name = "four-branch-eight-modes";
+  const std::string path = std::string(PARAKIN_MODELS_DIR) + "/four-branch-eight-modes.yaml";
+  if (std::getenv("PARAKIN_WRITE_MODELS")) save_model_file(m, path);
+  expect_same(load_four_branch_model_file(path), m);
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_EQ(text.str(), format_model(m));
+}
+
+/// The error of parsing `text` as `form` (3, 4 or 0 = either), "accepted" if none.
+std::string four_error(const std::string& text, int form) {
+  try {
+    if (form == 3) parse_model(text, "four.yaml");
+    if (form == 4) parse_four_branch_model(text, "four.yaml");
+    if (form == 0) parse_any_model(text, "four.yaml");
+  } catch (const ModelFileError& e) {
+    EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
+    return e.what();
+  }
+  return "accepted";
+}
+
+/// 1-based number of the line of `text` holding the n-th (0-based) occurrence of `key`.
+int line_of(const std::string& text, const std::string& key, int n) {
+  std::size_t at = 0;
+  for (int k = 0; k <= n; ++k) at = text.find(key, k ? at + 1 : 0);
+  return 1 + int(std::count(text.begin(), text.begin() + std::ptrdiff_t(at), '\n'));
+}
+
+TEST(ModelFile, FourBranchBadFiles) {
+  FourBranchModel<double> m = test::revolute_eight_design().model;
+  const std::string good = format_model(m);
+  EXPECT_EQ(four_error(good, 4), "accepted");
+  EXPECT_EQ(four_error(good, 0), "accepted");
+
+  // The concurrent branches must meet: branches[1].attachment_P differs from branches[0]'s.
+  FourBranchModel<double> apart = m;
+  apart.branches[1].attachment_P.x() += 1e-9;
+  const std::string apart_text = format_model(apart);
+  EXPECT_EQ(four_error(apart_text, 4),
+            "four.yaml:" + std::to_string(line_of(apart_text, "attachment_P:", 1)) +
+                ": branches[1].attachment_P: not equal to branches[0].attachment_P (the concurrent branches 0 and 1 "
+                "of the 3-4 form meet at one platform point)");
+  EXPECT_NE(four_error(apart_text, 0).find("branches[1].attachment_P: not equal"), std::string::npos);
+
+  // The platform triangle p_01 p_2 p_3 (branches 0, 2, 3) must not be collinear; branches
+  // 0, 1, 2 (two of them the same point) are not the triangle of this form.
+  FourBranchModel<double> flat = m;
+  flat.branches[3].attachment_P = 2.0 * flat.branches[2].attachment_P - flat.branches[0].attachment_P;
+  const std::string flat_text = format_model(flat);
+  EXPECT_EQ(four_error(flat_text, 4),
+            "four.yaml:" + std::to_string(line_of(flat_text, "attachment_P:", 3)) +
+                ": branches[3].attachment_P: the attachment_P points of branches 0, 2 and 3 are collinear (the "
+                "platform frame is undefined)");
+
+  // Four distinct branch names.
+  FourBranchModel<double> twice = m;
+  twice.branches[3].name = twice.branches[1].name;
+  const std::string twice_text = format_model(twice);
+  EXPECT_EQ(four_error(twice_text, 4), "four.yaml:" + std::to_string(line_of(twice_text, "- name:", 3)) +
+                                           ": branches[3].name: duplicate branch \"D\" (also branches[1])");
+
+  // The per-field checks apply to every branch, the fourth included.
+  std::string typo = good;
+  typo.replace(typo.rfind("alpha:"), 6, "alpah:");
+  EXPECT_NE(four_error(typo, 4).find(": branches[3].joints[2].alpah: unknown key"), std::string::npos)
+      << four_error(typo, 4);
+
+  // The wrong form for the reader, and branch counts of neither form.
+  const int branches_line = line_of(good, "branches:", 0) + 1;
+  EXPECT_EQ(four_error(good, 3), "four.yaml:" + std::to_string(branches_line) +
+                                     ": branches: wrong sequence length: expected 3 branches, got 4 (a four-branch "
+                                     "3-4 model; this reader takes three)");
+  EXPECT_NE(four_error(format_model(example_model()), 4)
+                .find(": branches: wrong sequence length: expected 4 branches, got 3 (a three-branch model; this "
+                      "reader takes the four-branch 3-4 form)"),
+            std::string::npos);
+  std::string five = good;
+  const std::size_t b3 = five.find("  - name:", five.find("  - name: \"C\""));
+  const std::size_t end = five.find("T_PE:");
+  std::string extra = five.substr(b3, end - b3);
+  extra.replace(extra.find("name: \""), 8, "name: \"E");
+  five.insert(end, extra);
+  EXPECT_NE(four_error(five, 0).find(": branches: wrong sequence length: expected 3 branches (or 4: the 3-4 form), "
+                                     "got 5"),
+            std::string::npos)
+      << four_error(five, 0);
+  EXPECT_NE(four_error(five, 4).find(": branches: wrong sequence length: expected 4 branches, got 5"),
+            std::string::npos)
+      << four_error(five, 4);
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #pragma once
-/// Model files: a `Model<double>` as YAML (format: docs/model-file.md, `version: 1`).
+/// Model files: a `Model<double>` as YAML (format: docs/model-file.md, `version: 1`), or,
+/// with four branches, a `FourBranchModel<double>` (the 3-4 form, thesis chapter 4:
+/// branches 0 and 1 concurrent, their attachment_P equal).
 ///
 /// Setup-time code (allocates, throws): never call it from the loop. Every failure is a
 /// `ModelFileError` whose message is one line, `FILE:LINE: KEY: REASON`, e.g.
@@ -16,6 +18,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "parakin/model/four_branch.hpp"
 #include "parakin/model/model.hpp"
 
 namespace parakin {
@@ -52,5 +55,28 @@ std::string format_model(const Model<double>& model);
 /// directory, flushed with fsync and renamed over `path`, so `path` is either the old file
 /// or the complete new one. An existing file's permissions are kept.
 void save_model_file(const Model<double>& model, const std::string& path);
+
+/// A model file of either form: four_branch says which member holds it.
+struct AnyModel {
+  bool four_branch = false;
+  Model<double> model;             ///< three branches (four_branch false)
+  FourBranchModel<double> four;    ///< the 3-4 form (four_branch true)
+};
+
+/// Reads and validates the four-branch (3-4 form) model file at `path`: four branches,
+/// branches[1].attachment_P equal to branches[0].attachment_P, and the platform triangle
+/// (attachment_P of branches 0, 2, 3) not collinear.
+FourBranchModel<double> load_four_branch_model_file(const std::string& path);
+FourBranchModel<double> parse_four_branch_model(const std::string& yaml_text, const std::string& source_name);
+
+/// Either form, by the number of branches in the file (3 or 4).
+AnyModel load_any_model_file(const std::string& path);
+AnyModel parse_any_model(const std::string& yaml_text, const std::string& source_name);
+
+/// The model-file text of a 3-4 form model (as format_model, with four branches).
+std::string format_model(const FourBranchModel<double>& model);
+
+/// Writes `format_model(model)` to `path` atomically (as for three branches).
+void save_model_file(const FourBranchModel<double>& model, const std::string& path);
 
 }  // namespace parakin
