@@ -24,20 +24,27 @@ void add_model_options(CLI::App* cmd, ModelChoice& c) {
   file->excludes(name);
 }
 
-Model<double> load_model(const ModelChoice& c, const std::string& command) {
+AnyModel load_any_model(const ModelChoice& c, const std::string& command) {
   if (c.name.empty() == c.file.empty())
     throw UsageError(command + ": give one of --model NAME or --model-file FILE");
+  AnyModel m;
   if (!c.file.empty()) {
     try {
-      return load_model_file(c.file);
+      return load_any_model_file(c.file);
     } catch (const ModelFileError& e) {
       throw UsageError(e.what());
     }
   }
-  Model<double> m;
-  if (!builtin_model(c.name, m))
+  if (!builtin_model(c.name, m.model))
     throw UsageError("unknown model \"" + c.name + "\" (built-in models: example, rsi-nominal)");
   return m;
+}
+
+Model<double> load_model(const ModelChoice& c, const std::string& command) {
+  const AnyModel m = load_any_model(c, command);
+  if (m.four_branch)
+    throw UsageError(c.file + ": a four-branch 3-4 model; " + command + " takes a three-branch model");
+  return m.model;
 }
 
 const CLI::Validator finite_non_negative(

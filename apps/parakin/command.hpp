@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "parakin/io/model_file.hpp"
 #include "parakin/model/model.hpp"
 
 namespace parakin::cli {
@@ -32,6 +33,8 @@ struct ModelChoice {
 void add_model_options(CLI::App* cmd, ModelChoice& c);
 /// The chosen model; UsageError naming `command` when none or both were given.
 Model<double> load_model(const ModelChoice& c, const std::string& command);
+/// The same, for commands that also take a four-branch (3-4 form) model file.
+AnyModel load_any_model(const ModelChoice& c, const std::string& command);
 
 /// A finite number >= 0 (CLI11's NonNegativeNumber prints DBL_MAX in its message).
 extern const CLI::Validator finite_non_negative;

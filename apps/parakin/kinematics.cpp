@@ -1,6 +1,7 @@
 // parakin fdp / ik / model (docs/cli.md).
 //
 //   parakin fdp   (--model NAME | --model-file FILE) [--miss-tolerance X] [--no-joint-limits]
+//                 (a four-branch, 3-4 form model file: joints and sensed 4 x 3)
 //   parakin ik    (--model NAME | --model-file FILE) [--no-joint-limits]
 //   parakin model (--model NAME | --model-file FILE) [--out FILE]
 //
@@ -21,6 +22,7 @@
 #include "json_lines.hpp"
 #include "parakin/io/model_file.hpp"
 #include "parakin/kinematics/fdp.hpp"
+#include "parakin/kinematics/fdp_four.hpp"
 #include "parakin/kinematics/forward.hpp"
 #include "parakin/kinematics/inverse.hpp"
 #include "parakin/kinematics/solution.hpp"
@@ -28,18 +30,22 @@
 namespace parakin::cli {
 namespace {
 
-using cli::to_json;  // json_lines.hpp's, beside the FdpSolution one below
 
 std::string index(const char* key, int i, int j) {
   return std::string(key) + "[" + std::to_string(i) + "][" + std::to_string(j) + "]";
 }
 
-Sensed read_sensed(const Json& in) {
+/// "sensed": N x 3 (N branches), default all sensed.
+template <std::size_t N>
+std::array<std::array<bool, 3>, N> read_sensed(const Json& in) {
+  std::array<std::array<bool, 3>, N> s{};
   const auto it = in.find("sensed");
-  if (it == in.end()) return all_sensed();
-  check_array(*it, 3, "sensed");
-  Sensed s{};
-  for (int i = 0; i < 3; ++i) {
+  if (it == in.end()) {
+    for (auto& b : s) b = {true, true, true};
+    return s;
+  }
+  check_array(*it, N, "sensed");
+  for (int i = 0; i < int(N); ++i) {
     check_array((*it)[i], 3, "sensed[" + std::to_string(i) + "]");
     for (int j = 0; j < 3; ++j) {
       const Json& v = (*it)[i][j];
@@ -57,11 +63,12 @@ Sensed read_sensed(const Json& in) {
 
 /// Branch-major joint values; an unsensed joint's value is ignored (null allowed), a
 /// sensed one must be a finite number.
-Joints<double> read_joints(const Json& in, const Sensed& s) {
+template <std::size_t N>
+std::array<Vector3<double>, N> read_joints(const Json& in, const std::array<std::array<bool, 3>, N>& s) {
   const Json& jq = require(in, "joints");
-  check_array(jq, 3, "joints");
-  Joints<double> q;
-  for (int i = 0; i < 3; ++i) {
+  check_array(jq, N, "joints");
+  std::array<Vector3<double>, N> q;
+  for (int i = 0; i < int(N); ++i) {
     check_array(jq[i], 3, "joints[" + std::to_string(i) + "]");
     for (int j = 0; j < 3; ++j) {
       const Json& v = jq[i][j];
@@ -80,17 +87,38 @@ Joints<double> read_joints(const Json& in, const Sensed& s) {
 // --- JSON out -----------------------------------------------------------------------
 
 
-Json to_json(const FdpSolution<double>& s) {
+/// An FdpSolution or a FourBranchSolution.
+template <class Solution>
+Json solution_json(const Solution& s) {
   const Eigen::Vector4d quat = quaternion_from_rotation(s.pose.R);
   Json out;
   out["rpy"] = to_json(rpy_from_rotation(s.pose.R));
   out["position"] = to_json(s.pose.p);
   out["quaternion"] = Json::array({quat[0], quat[1], quat[2], quat[3]});
-  out["points"] = Json::array({to_json(s.points[0]), to_json(s.points[1]), to_json(s.points[2])});
-  out["joints"] = Json::array({to_json(s.joints[0]), to_json(s.joints[1]), to_json(s.joints[2])});
+  Json points = Json::array(), joints = Json::array();
+  for (const Vector3<double>& p : s.points) points.push_back(to_json(p));
+  for (const Vector3<double>& q : s.joints) joints.push_back(to_json(q));
+  out["points"] = std::move(points);
+  out["joints"] = std::move(joints);
   out["residual"] = s.residual;
   out["approximate"] = s.approximate;
   return out;
+}
+
+/// The solutions, degenerate flag and status of a solve (FdpResult or FourBranchFdpResult).
+template <class Result>
+void add_result(const Result& result, Json& out) {
+  switch (result.status) {
+    case FdpStatus::ok:
+    case FdpStatus::no_solution: break;
+    case FdpStatus::invalid_sensing:
+    case FdpStatus::invalid_input: throw LineError(std::string("solver: ") + to_string(result.status));
+  }
+  Json solutions = Json::array();
+  for (const auto& sol : result.solutions) solutions.push_back(solution_json(sol));
+  out["solutions"] = std::move(solutions);
+  out["degenerate"] = result.degenerate;
+  out["status"] = to_string(result.status);
 }
 
 
@@ -101,40 +129,65 @@ struct FdpSettings {
   bool no_joint_limits = false;
 };
 
+FdpOptions<double> fdp_options(const FdpSettings& settings, double length_scale) {
+  FdpOptions<double> options;
+  // Typed-in or logged joint values carry a few significant digits, not double precision:
+  // by default accept a miss of 1e-6 of the device's size.
+  options.miss_tolerance = settings.miss_tolerance >= 0 ? settings.miss_tolerance : 1e-6 * length_scale;
+  options.apply_joint_limits = !settings.no_joint_limits;
+  return options;
+}
+
+/// A branch without a sensed joint: the error naming it.
+template <class Branches, class Sensing>
+void check_every_branch_sensed(const Branches& branches, const Sensing& s) {
+  for (int i = 0; i < int(s.size()); ++i)
+    if (!s[i][0] && !s[i][1] && !s[i][2])
+      throw LineError("branch " + branches[i].name + " (sensed[" + std::to_string(i) +
+                      "]) has no sensed joint; every branch needs one");
+}
+
 /// Answers one parsed fdp line.
 Json fdp_line(const Model<double>& model, const Data<double>& data, const FdpSettings& settings, const Json& in) {
   check_keys(in, {"joints", "sensed", "id"});
-  const Sensed s = read_sensed(in);
+  const Sensed s = read_sensed<3>(in);
   const Joints<double> q = read_joints(in, s);
   const SensingCase c = sensing_case(s);
   if (c == SensingCase::invalid) {
-    for (int i = 0; i < 3; ++i)
-      if (sensed_count(s, i) == 0)
-        throw LineError("branch " + model.branches[i].name + " (sensed[" + std::to_string(i) +
-                        "]) has no sensed joint; every branch needs one");
+    check_every_branch_sensed(model.branches, s);
     throw LineError("only " + std::to_string(sensed_count(s, 0) + sensed_count(s, 1) + sensed_count(s, 2)) +
                     " joints sensed; at least six are needed");
   }
   Json out;
   out["case"] = to_string(c);
-  FdpOptions<double> options;
-  // Typed-in or logged joint values carry a few significant digits, not double precision:
-  // by default accept a miss of 1e-6 of the device's size.
-  options.miss_tolerance = settings.miss_tolerance >= 0 ? settings.miss_tolerance : 1e-6 * data.length_scale;
-  options.apply_joint_limits = !settings.no_joint_limits;
   FdpResult<double> result;
-  fdp(model, data, q, s, result, options);
-  switch (result.status) {
-    case FdpStatus::ok:
-    case FdpStatus::no_solution: break;
-    case FdpStatus::invalid_sensing:
-    case FdpStatus::invalid_input: throw LineError(std::string("solver: ") + to_string(result.status));
+  fdp(model, data, q, s, result, fdp_options(settings, data.length_scale));
+  add_result(result, out);
+  return out;
+}
+
+/// Answers one parsed fdp line for a four-branch (3-4 form) model.
+Json fdp_four_line(const FourBranchModel<double>& model, const FourBranchData<double>& data,
+                   const FdpSettings& settings, const Json& in) {
+  check_keys(in, {"joints", "sensed", "id"});
+  const FourSensed s = read_sensed<4>(in);
+  const FourJoints<double> q = read_joints(in, s);
+  char name[8];
+  four_sensing_name(s, name);
+  const FourBranchMethod method = four_branch_method(s);
+  if (method == FourBranchMethod::invalid) {
+    check_every_branch_sensed(model.branches, s);
+    throw LineError(std::string("sensing ") + name +
+                    " has no closed form for the 3-4 form: both concurrent branches (0, 1) need two sensed joints "
+                    "with branches 2 and 3 as for 3-2-2 or better, or each view (branches c, 2, 3) a "
+                    "closed-form three-branch case");
   }
-  Json solutions = Json::array();
-  for (const FdpSolution<double>& sol : result.solutions) solutions.push_back(to_json(sol));
-  out["solutions"] = std::move(solutions);
-  out["degenerate"] = result.degenerate;
-  out["status"] = to_string(result.status);
+  Json out;
+  out["case"] = name;
+  out["method"] = to_string(method);
+  FourBranchFdpResult<double> result;
+  fdp_four(model, data, q, s, result, fdp_options(settings, data.length_scale));
+  add_result(result, out);
   return out;
 }
 
@@ -173,7 +226,9 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
   auto o = std::make_shared<Options>();
 
   CLI::App* fdp_cmd = app.add_subcommand(
-      "fdp", "Forward displacement (closed form, every assembly mode). In: {\"joints\": 3x3, \"sensed\": 3x3}");
+      "fdp",
+      "Forward displacement (closed form, every assembly mode). In: {\"joints\": 3x3, \"sensed\": 3x3}; "
+      "4x3 for a four-branch (3-4 form) model file");
   add_model_options(fdp_cmd, o->fdp_model);
   fdp_cmd->add_option("--miss-tolerance", o->fdp.miss_tolerance,
                       "Largest RMS platform edge-length error (model length unit) of an accepted assembly; "
@@ -182,10 +237,16 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
       ->check(finite_non_negative);
   fdp_cmd->add_flag("--no-joint-limits", o->fdp.no_joint_limits, "Keep solutions outside the joint limits");
   out.push_back({fdp_cmd, [o] {
-                   const Model<double> model = load_model(o->fdp_model, "fdp");
-                   const Data<double> data(model);
+                   const AnyModel any = load_any_model(o->fdp_model, "fdp");
+                   if (any.four_branch) {
+                     const FourBranchData<double> data(any.four);
+                     return run_lines(std::cin, std::cout, [&](const Json& in) {
+                       return fdp_four_line(any.four, data, o->fdp, in);
+                     });
+                   }
+                   const Data<double> data(any.model);
                    return run_lines(std::cin, std::cout, [&](const Json& in) {
-                     return fdp_line(model, data, o->fdp, in);
+                     return fdp_line(any.model, data, o->fdp, in);
                    });
                  }});
 
@@ -201,17 +262,20 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
                    });
                  }});
 
-  CLI::App* model_cmd = app.add_subcommand("model", "Write the model file of a built-in model or a model file");
+  CLI::App* model_cmd = app.add_subcommand(
+      "model", "Write the model file of a built-in model or a model file (three branches or the 3-4 form)");
   add_model_options(model_cmd, o->model_model);
   model_cmd->add_option("--out", o->model_out, "Write to FILE (atomically) instead of stdout")->type_name("FILE");
   out.push_back({model_cmd, [o] {
-                   const Model<double> model = load_model(o->model_model, "model");
+                   const AnyModel any = load_any_model(o->model_model, "model");
                    if (o->model_out.empty()) {
-                     std::cout << format_model(model);
+                     std::cout << (any.four_branch ? format_model(any.four) : format_model(any.model));
                      std::cout.flush();
                      if (!std::cout) throw UsageError("cannot write to stdout");
+                   } else if (any.four_branch) {
+                     save_model_file(any.four, o->model_out);
                    } else {
-                     save_model_file(model, o->model_out);
+                     save_model_file(any.model, o->model_out);
                    }
                    return 0;
                  }});

@@ -297,8 +297,8 @@ class Reader {
     if (bs.IsSequence() && bs.size() != count && (bs.size() == 3 || bs.size() == 4))
       fail(bs, line, "branches",
            "wrong sequence length: expected " + std::to_string(count) + " branches, got " + std::to_string(bs.size()) +
-               (bs.size() == 4 ? " (a four-branch 3-4 model; this reader takes three)"
-                               : " (a three-branch model; this reader takes the four-branch 3-4 form)"));
+               (bs.size() == 4 ? " (a four-branch 3-4 model, not accepted here)"
+                               : " (a three-branch model, not the four-branch 3-4 form)"));
     check_sequence(bs, line, "branches", count, "branches");
     std::vector<Branch<double>> b(count);
     for (std::size_t i = 0; i < count; ++i) {

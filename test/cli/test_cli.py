@@ -57,7 +57,7 @@ def has_pose(result, pose, tol):
     return any(close(pose_of(s), pose, tol) for s in result["solutions"])
 
 
-def check_solution(sol):
+def check_solution(sol, branches=3):
     """Every field present and consistent: quaternion = rpy, joints finite, unit quaternion."""
     for key in ("rpy", "position", "quaternion", "points", "joints", "residual", "approximate"):
         check(key in sol, f"solution lacks {key}: {sol}")
@@ -69,8 +69,8 @@ def check_solution(sol):
     if q[0] < 0:
         q = [-x for x in q]
     check(close(q, sol["quaternion"], 1e-9), f"quaternion {sol['quaternion']} is not rpy {sol['rpy']}")
-    check(len(sol["points"]) == 3 and all(len(p) == 3 for p in sol["points"]), "points shape")
-    check(len(sol["joints"]) == 3 and all(len(j) == 3 for j in sol["joints"]), "joints shape")
+    check(len(sol["points"]) == branches and all(len(p) == 3 for p in sol["points"]), "points shape")
+    check(len(sol["joints"]) == branches and all(len(j) == 3 for j in sol["joints"]), "joints shape")
 
 
 # --- tests ------------------------------------------------------------------------------
@@ -163,6 +163,90 @@ def test_fdp_222():
     check(rc == 0, f"exit {rc}, expected 0: {err}")
     check(out[0]["case"] == "2-2-2" and has_pose(out[0], POSE, 1e-6), out[0])
     check(has_pose(out[1], POSE, 1e-6), out[1])
+
+
+# models/four-branch-eight-modes.yaml (test/support/four_branch_designs.hpp, revolute_eight_design):
+# the constructed 3-4 design with eight 2-2-2-2 modes. Its truth: joint 1 of each branch
+# unsensed, joints 2 and 3 below; branch ends p_01, p_2, p_3.
+FOUR_SENSED_Q = [[None, 0.7, -1.1], [None, 0.7, -1.1], [None, -0.4, 0.9], [None, 1.3, 0.2]]
+_d2 = [1 / math.sqrt(1.16), 0, 0.4 / math.sqrt(1.16)]
+FOUR_TRUTH = [[0.4, 0.9, 0.2], [0.4, 0.9, 0.2], [0.4 + 2 * _d2[0], 0, 0.2 + 2 * _d2[2]],
+              [0.4 + 1.6 * _d2[2], 0, 0.2 - 1.6 * _d2[0]]]  # p_3 = f + 1.6 (y x d_2)
+
+
+def four_model():
+    return ("--model-file", os.path.join(MODELS, "four-branch-eight-modes.yaml"))
+
+
+def has_points(result, points, tol):
+    return any(all(close(a, b, tol) for a, b in zip(s["points"], points)) for s in result["solutions"])
+
+
+def test_fdp_four_branch_2222():
+    """A four-branch model file, 2-2-2-2 sensing: the eight modes of the constructed design."""
+    rc, out, err = fdp([{"joints": FOUR_SENSED_Q, "sensed": [[0, 1, 1]] * 4}], four_model())
+    check(rc == 0, f"exit {rc}: {err}")
+    r = out[0]
+    check(r["case"] == "2-2-2-2" and r["method"] == "concurrent" and r["status"] == "ok", r)
+    check(len(r["solutions"]) == 8 and r["degenerate"] is False, f"{len(r['solutions'])} modes")
+    check(has_points(r, FOUR_TRUTH, 1e-9), "the true assembly is not among the modes")
+    for s in r["solutions"]:
+        check_solution(s, 4)
+        check(close(s["points"][0], s["points"][1], 1e-9), "concurrent ends apart")
+        check(all(close(q[1:], g[1:], 1e-12) for q, g in zip(s["joints"], FOUR_SENSED_Q)), "sensed joints changed")
+
+
+def test_fdp_four_branch_3311():
+    """3-3-1-1 sensing of each 2-2-2-2 mode (its solved joints read back): that mode is among the answers."""
+    rc, out, err = fdp([{"joints": FOUR_SENSED_Q, "sensed": [[0, 1, 1]] * 4}], four_model())
+    modes = out[0]["solutions"]
+    sensed = [[0, 0, 1], [0, 0, 1], [1, 1, 1], [1, 1, 1]]
+    rc, res, err = fdp([{"joints": m["joints"], "sensed": sensed} for m in modes], four_model())
+    check(rc == 0 and len(res) == 8, f"exit {rc}: {err}")
+    for m, r in zip(modes, res):
+        check(r["case"] == "1-1-3-3" and r["method"] == "two views", r)
+        check(has_points(r, m["points"], 1e-6), f"mode {m['points']} not among {[s['points'] for s in r['solutions']]}")
+
+
+def test_fdp_four_branch_bad_lines():
+    """Four-branch sensing of the wrong length, bad sensings: one error line each, exit 2."""
+    requests = [
+        {"joints": FOUR_SENSED_Q, "sensed": [[0, 1, 1]] * 3},                  # 1 three rows
+        {"joints": FOUR_SENSED_Q[:3], "sensed": [[0, 1, 1]] * 4},              # 2 three rows of joints
+        {"joints": FOUR_SENSED_Q, "sensed": [[0, 1, 1]] * 2 + [[0, 0, 1]] * 2},  # 3 2-2-1-1: no closed form
+        {"joints": FOUR_SENSED_Q, "sensed": [[0, 1, 1]] * 3 + [[0, 0, 0]]},    # 4 branch with none
+        {"joints": Q, "sensed": [[1, 1, 1]] * 3},                              # 5 a three-branch line
+        {"joints": FOUR_SENSED_Q, "sensed": [[0, 1, 1]] * 4, "id": 7},         # 6 good
+    ]
+    rc, out, err = fdp(requests, four_model())
+    check(rc == 2 and err == "" and len(out) == 6, f"exit {rc}, {len(out)} lines, stderr {err!r}")
+    expected = {1: "sensed: expected 4 elements, got 3", 2: "joints: expected 4 elements, got 3",
+                3: "sensing 2-2-1-1 has no closed form for the 3-4 form",
+                4: "branch C (sensed[3]) has no sensed joint", 5: "expected 4 elements, got 3"}
+    for line, message in expected.items():
+        r = out[line - 1]
+        check(list(r) == ["error"] and r["error"].startswith(f"line {line}: ") and message in r["error"],
+              f"line {line}: {r} lacks {message!r}")
+    check(out[5]["id"] == 7 and len(out[5]["solutions"]) == 8, out[5])
+
+
+def test_four_branch_model_file_errors():
+    """A four-branch file whose concurrent branches do not meet, or one given to a three-branch command."""
+    path = four_model()[1]
+    rc, out, err = run(["model", "--model-file", path])
+    with open(path) as f:
+        text = f.read()
+    check(rc == 0 and out == text, "re-formatting the four-branch model file changed it")
+    with tempfile.TemporaryDirectory() as d:
+        bad = os.path.join(d, "apart.yaml")
+        lines = text.splitlines(keepends=True)
+        k = [i for i, l in enumerate(lines) if "attachment_P:" in l][1]  # branches[1]
+        lines[k] = lines[k].replace("attachment_P: [0,", "attachment_P: [0.001,")
+        with open(bad, "w") as f:
+            f.write("".join(lines))
+        one_line_error(["fdp", "--model-file", bad], stdin=lines_in([{"joints": FOUR_SENSED_Q}]),
+                       expect=f"{bad}:{k + 1}: branches[1].attachment_P: not equal to branches[0].attachment_P")
+    one_line_error(["ik", "--model-file", path], expect="a four-branch 3-4 model; ik takes a three-branch model")
 
 
 def test_fdp_flushes_each_line():

@@ -433,10 +433,10 @@ TEST(ModelFile, FourBranchBadFiles) {
   const int branches_line = line_of(good, "branches:", 0) + 1;
   EXPECT_EQ(four_error(good, 3), "four.yaml:" + std::to_string(branches_line) +
                                      ": branches: wrong sequence length: expected 3 branches, got 4 (a four-branch "
-                                     "3-4 model; this reader takes three)");
+                                     "3-4 model, not accepted here)");
   EXPECT_NE(four_error(format_model(example_model()), 4)
-                .find(": branches: wrong sequence length: expected 4 branches, got 3 (a three-branch model; this "
-                      "reader takes the four-branch 3-4 form)"),
+                .find(": branches: wrong sequence length: expected 4 branches, got 3 (a three-branch model, not "
+                      "the four-branch 3-4 form)"),
             std::string::npos);
   std::string five = good;
   const std::size_t b3 = five.find("  - name:", five.find("  - name: \"C\""));
