@@ -41,7 +41,9 @@ int check_modes(const FourSample& s, const FourBranchData<double>& fd, const Fou
     for (int i = 0; i < 4; ++i) {
       EXPECT_LT((m.pose * s.model.branches[i].attachment_P - m.points[i]).norm(), 1e-8 * scale) << what;
       for (int j = 0; j < 3; ++j)
-        if (sensed[i][j]) EXPECT_EQ(m.joints[i][j], s.q[i][j]) << what;
+        if (sensed[i][j]) {
+          EXPECT_EQ(m.joints[i][j], s.q[i][j]) << what;
+        }
     }
   }
   EXPECT_TRUE(truth) << what << ": the true assembly is not among " << r.solutions.size() << " modes";
@@ -186,6 +188,50 @@ TEST(FdpFour, RevoluteConcurrentDesignReachesEight) {
 
 TEST(FdpFour, PrismaticDesignReachesFour) {
   expect_design_modes(prismatic_four_design(), "prismatic 4", 4);
+}
+
+/// fdp_four with 3-3-1-1 sensing finds `n` modes, each closing, and they are the modes the
+/// two views' dense scans (test/support/scan.hpp, independent of fdp()) have in common.
+void expect_3311_modes(const FourSample& s, const char* label, int n) {
+  const FourBranchData<double> fd(s.model);
+  const FourSensed sensed = sensing_3311();
+  FourBranchFdpResult<double> r;
+  fdp_four(s.model, fd, s.q, sensed, r);
+  EXPECT_EQ(r.method, FourBranchMethod::two_views);
+  EXPECT_FALSE(r.degenerate);
+  EXPECT_EQ(check_modes(s, fd, sensed, r, label), n);
+  std::vector<Pts> v[2];
+  for (int c = 0; c < 2; ++c) {
+    const ScanResult sr = scan_fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c));
+    EXPECT_TRUE(sr.well_separated) << label << ": " << sr.note;
+    for (const ScanMode& sm : sr.modes) v[c].push_back({sm.p});
+  }
+  std::vector<std::array<Vec3, 4>> expected;
+  for (const auto& m : r.solutions) expected.push_back(m.points);
+  EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-4 * fd.length_scale, label), n)
+      << label << " (scan modes " << v[0].size() << ", " << v[1].size() << ")";
+}
+
+// The 3-3-1-1 bound of 7.2.1 (2), reached by symmetry; random designs have one mode.
+TEST(FdpFour, Sensing3311MirrorDesignReachesTwo) { expect_3311_modes(mirror_3311_design(), "3-3-1-1 mirror", 2); }
+
+// ... and exceeded: coaxial concurrent joint-1 axes give four 3-3-1-1 modes, on one sphere.
+TEST(FdpFour, Sensing3311CoaxialDesignHasFour) {
+  Vec3 O, u;
+  const FourSample s = coaxial_3311_design(&O, &u);
+  expect_3311_modes(s, "3-3-1-1 coaxial", 4);
+  const FourBranchData<double> fd(s.model);
+  FourBranchFdpResult<double> r;
+  fdp_four(s.model, fd, s.q, sensing_3311(), r);
+  double separation = 1e9;
+  for (const FourBranchSolution<double>& m : r.solutions) {
+    EXPECT_NEAR((m.points[0] - O).norm(), (s.p[0] - O).norm(), 1e-9);
+    EXPECT_LT((m.points[2] - s.p[2]).norm() + (m.points[3] - s.p[3]).norm(), 1e-9);
+    for (const FourBranchSolution<double>& k : r.solutions)
+      if (&k != &m) separation = std::min(separation, (k.points[0] - m.points[0]).norm());
+  }
+  std::printf("3-3-1-1 coaxial: sphere radius %.4f in about O, smallest p_01 separation %.4f in\n",
+              (s.p[0] - O).norm(), separation);
 }
 
 TEST(FdpFour, MirrorDesignsHaveEachModesMirror) {
