@@ -1,16 +1,21 @@
 // Assembly-mode tracking (kinematics/mode_tracking.hpp): the verdicts on hand-made solution
 // sets, every one of the 16 modes of a constructed 2-2-2 design followed along a sensor
-// path (checked against a fine continuation by newton_fdp), and no allocation.
+// path (checked against a fine continuation by newton_fdp), the eight-mode 3-4 design
+// followed with fdp_four past the place where its true mode meets its mirror image, and no
+// allocation.
 
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <gtest/gtest.h>
 
 #include "parakin/kinematics/fdp.hpp"
+#include "parakin/kinematics/fdp_four.hpp"
+#include "parakin/kinematics/inverse.hpp"
 #include "parakin/kinematics/mode_tracking.hpp"
 #include "parakin/kinematics/newton.hpp"
 #include "support/allocation_counter.hpp"
 #include "support/constructed_designs.hpp"
 #include "support/designs.hpp"
+#include "support/four_branch_designs.hpp"
 
 namespace parakin {
 namespace {
@@ -143,6 +148,85 @@ TEST(ModeTracker, NoAllocation) {
   EXPECT_EQ(n, 0);
   EXPECT_EQ(t.index, 3);
   EXPECT_GT(allocations_in([] { delete new int(1); }), 0);  // the counter sees allocations
+}
+
+// The eight-mode 3-4 design (2-2-2-2 sensing, test_fdp_four) is symmetric about y = 0, so
+// every mode has its mirror image as a mode, |2 y_01| away. The platform turns about the
+// line p_2 p_3 (in that plane; branches 2 and 3 stay still), which carries p_01 towards the
+// plane until y_01 = 0.01 in and back: the true mode passes within 0.02 in of its partner.
+// The truth comes from the pose (branch inverse nearest the previous sample), independent
+// of fdp_four. The tracker stays on the truth at every sample, says `ambiguous` whenever
+// another mode is within the ambiguity distance, and `tracked` when every other is far.
+TEST(ModeTracker, FollowsTheEightModeDesignPastMeetingModes) {
+  const FourSample s = revolute_eight_design();
+  const FourBranchData<double> fd(s.model);
+  FourSensed sensed;
+  for (auto& b : sensed) b = {false, true, true};
+  const Vec3 p2 = s.p[2], axis = (s.p[3] - s.p[2]).normalized();
+  const auto p01_at = [&](double theta) -> Vec3 { return rot_axis(axis, theta) * (s.p[0] - p2) + p2; };
+  const double sign = p01_at(1e-3).y() < s.p[0].y() ? 1.0 : -1.0;
+  double lo = 0, hi = sign * 3.0;  // p_01.y = 0.01 between: bisection
+  ASSERT_LT(p01_at(hi).y(), 0.01);
+  for (int k = 0; k < 60; ++k) {
+    const double mid = (lo + hi) / 2;
+    (p01_at(mid).y() > 0.01 ? lo : hi) = mid;
+  }
+  const double theta_near = lo;
+  constexpr int K = 300;  // samples to the nearest point, then as many back
+  ModeTrackingOptions opt;
+  opt.ambiguity_distance = 0.05;
+  ModeTracker<double, 4> tracker(opt);
+  tracker.reset(s.p);
+  FourJoints<double> q = s.q;
+  FourBranchFdpResult<double> r;
+  int ambiguous = 0, tracked = 0;
+  double closest = 1e9;
+  for (int k = 1; k <= 2 * K; ++k) {
+    const Vec3 p01 = p01_at(theta_near * (1 - std::cos(kPi * k / K)) / 2);
+    for (int c = 0; c < 2; ++c) {
+      StaticVector<Vector3<double>, 8> sol;
+      branch_inverse(fd.views[c], fd.data[c], 0, p01, sol, false);
+      ASSERT_FALSE(sol.empty()) << "sample " << k;
+      int best = 0;
+      for (int m = 1; m < int(sol.size()); ++m)
+        if ((sol[m] - q[c]).norm() < (sol[best] - q[c]).norm()) best = m;
+      q[c] = sol[best];
+    }
+    const std::array<Vec3, 4> truth{p01, p01, s.p[2], s.p[3]};
+    ASSERT_LT(distance4(branch_ends(s.model, fd, q), truth), 1e-9) << "sample " << k;
+    fdp_four(s.model, fd, q, sensed, r);
+    ASSERT_EQ(r.status, FdpStatus::ok) << "sample " << k;
+    const ModeTrack t = tracker.update(r.solutions);
+    ASSERT_GE(t.index, 0) << "sample " << k;
+    EXPECT_LT(distance4(r.solutions[t.index].points, truth), 1e-8) << "sample " << k << ": left the true mode";
+    double nearest = 1e9;  // the nearest other mode to the truth
+    for (const FourBranchSolution<double>& m : r.solutions) {
+      const double d = distance4(m.points, truth);
+      if (d > 1e-6) nearest = std::min(nearest, d);
+    }
+    closest = std::min(closest, nearest);
+    if (nearest <= opt.ambiguity_distance) {
+      EXPECT_EQ(t.verdict, ModeVerdict::ambiguous) << "sample " << k << ": a mode " << nearest << " away";
+      ++ambiguous;
+    } else if (nearest > 3 * opt.ambiguity_distance) {
+      EXPECT_EQ(t.verdict, ModeVerdict::tracked) << "sample " << k;
+      tracked += t.verdict == ModeVerdict::tracked;
+    }
+  }
+  EXPECT_NEAR(closest, 0.02, 1e-6);  // the mirror partner at the nearest point
+  EXPECT_GT(ambiguous, 10);
+  EXPECT_GT(tracked, K);
+  std::printf("eight-mode 3-4 design: %d of %d samples ambiguous, %d tracked far from other modes\n", ambiguous,
+              2 * K, tracked);
+
+  // Real-time safe with fdp_four: no allocation in the solve-and-track cycle.
+  EXPECT_EQ(allocations_in([&] {
+              for (int k = 0; k < 5; ++k) {
+                fdp_four(s.model, fd, s.q, sensed, r);
+                tracker.update(r.solutions);
+              }
+            }),
+            0);
 }
 
 }  // namespace
