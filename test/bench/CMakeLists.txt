@@ -2,6 +2,7 @@
 # time. Run a Release build: build/test/bench/bench_fdp (results: RESULTS.md beside this).
 find_package(benchmark REQUIRED)
 add_executable(bench_fdp bench_fdp.cpp)
+target_include_directories(bench_fdp PRIVATE ${PROJECT_SOURCE_DIR}/test)  # support/: the 3-4 designs
 target_link_libraries(bench_fdp PRIVATE parakin::core parakin_warnings benchmark::benchmark)
 if(TARGET parakin::driver_socketcan)
   add_executable(bench_can_codec bench_can_codec.cpp)

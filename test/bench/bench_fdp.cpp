@@ -1,6 +1,9 @@
 // Forward displacement timings on the example manipulator (thesis 2.4): the closed forms of
 // fdp.hpp against newton_fdp warm-started from the previous sample and cold-started from
-// the nominal pose, for each sensing case of thesis 2.1.1.
+// the nominal pose, for each sensing case of thesis 2.1.1. And fdp_four (the 3-4 form,
+// thesis chapter 4) for 2-2-2-2 and 3-3-1-1 sensing on 200 seeded random designs at their
+// assembled configuration (test/support/four_branch_designs.hpp) and on the constructed
+// designs with 8 (2-2-2-2) and 4 (3-3-1-1) modes; counter `modes` as below.
 //
 // Workload: a fixed seeded closed trajectory of 1000 samples about the Table 2.6/2.7 pose,
 // rpy within +-0.3 rad and position within +-0.5 in of it (sums of three seeded sinusoids per
@@ -31,6 +34,8 @@
 
 #if __has_include("parakin/kinematics/fdp.hpp")
 #include "parakin/kinematics/fdp.hpp"
+#include "parakin/kinematics/fdp_four.hpp"
+#include "support/four_branch_designs.hpp"
 #define PARAKIN_BENCH_HAS_FDP 1
 #endif
 
@@ -251,6 +256,64 @@ void BM_NewtonCold(benchmark::State& state, const Case* c) {
   tally.report(state, n);
 }
 
+#ifdef PARAKIN_BENCH_HAS_FDP
+struct FourInput {
+  parakin::test::FourSample sample;
+  FourBranchData<double> data;
+  FourSensed sensed;
+};
+
+/// 2-2-2-2: one random unsensed joint per branch; 3-3-1-1: one random sensed joint on each
+/// concurrent branch. Seeded.
+std::vector<FourInput> random_four_inputs(bool s3311) {
+  std::mt19937 rng(s3311 ? 3311 : 2222);
+  std::vector<FourInput> out;
+  for (int n = 0; n < 200; ++n) {
+    FourInput in{parakin::test::random_four(rng), {}, {}};
+    in.data = FourBranchData<double>(in.sample.model);
+    for (int i = 0; i < 4; ++i) {
+      const int j = std::uniform_int_distribution<int>(0, 2)(rng);
+      in.sensed[i] = {true, true, true};
+      if (!s3311) in.sensed[i][j] = false;
+      if (s3311 && i < 2) in.sensed[i] = {j == 0, j == 1, j == 2};
+    }
+    out.push_back(std::move(in));
+  }
+  return out;
+}
+
+std::vector<FourInput> constructed_four_input(bool s3311) {
+  FourInput in{s3311 ? parakin::test::coaxial_3311_design() : parakin::test::revolute_eight_design(), {}, {}};
+  in.data = FourBranchData<double>(in.sample.model);
+  if (s3311) {
+    in.sensed = parakin::test::sensing_3311();
+  } else {
+    for (auto& b : in.sensed) b = {false, true, true};
+  }
+  return {in};
+}
+
+void BM_FdpFour(benchmark::State& state, const std::vector<FourInput>* inputs) {
+  const int n = int(inputs->size());
+  FourBranchFdpResult<double> result;
+  FdpOptions<double> options;
+  options.apply_joint_limits = false;
+  long modes = 0;
+  for (const FourInput& in : *inputs) {
+    fdp_four(in.sample.model, in.data, in.sample.q, in.sensed, result, options);
+    modes += long(result.solutions.size());
+  }
+  int k = 0;
+  for (auto _ : state) {
+    const FourInput& in = (*inputs)[k];
+    fdp_four(in.sample.model, in.data, in.sample.q, in.sensed, result, options);
+    benchmark::DoNotOptimize(result);
+    k = k + 1 == n ? 0 : k + 1;
+  }
+  state.counters["modes"] = double(modes) / n;
+}
+#endif
+
 const bool kRegistered = [] {
   for (const Case& c : kCases) {
 #ifdef PARAKIN_BENCH_HAS_FDP
@@ -259,6 +322,14 @@ const bool kRegistered = [] {
     benchmark::RegisterBenchmark((std::string("NewtonWarm/") + c.name).c_str(), BM_NewtonWarm, &c);
     benchmark::RegisterBenchmark((std::string("NewtonCold/") + c.name).c_str(), BM_NewtonCold, &c);
   }
+#ifdef PARAKIN_BENCH_HAS_FDP
+  static const std::vector<FourInput> random2222 = random_four_inputs(false), random3311 = random_four_inputs(true),
+                                      eight = constructed_four_input(false), coaxial = constructed_four_input(true);
+  benchmark::RegisterBenchmark("FdpFour/2-2-2-2/random", BM_FdpFour, &random2222);
+  benchmark::RegisterBenchmark("FdpFour/2-2-2-2/eight-mode", BM_FdpFour, &eight);
+  benchmark::RegisterBenchmark("FdpFour/3-3-1-1/random", BM_FdpFour, &random3311);
+  benchmark::RegisterBenchmark("FdpFour/3-3-1-1/four-mode", BM_FdpFour, &coaxial);
+#endif
   return true;
 }();
 
