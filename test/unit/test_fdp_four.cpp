@@ -234,6 +234,26 @@ TEST(FdpFour, Sensing3311CoaxialDesignHasFour) {
               (s.p[0] - O).norm(), separation);
 }
 
+// The counting bound: a concurrent branch that repeats the other (same axes, links and sensed
+// value) adds no information, and every mode of view 0 (3-3-1: circle against surface, up
+// to 8) is a 3-3-1-1 mode. Degenerate as a design, it shows that only the views' own
+// counts bound 3-3-1-1.
+TEST(FdpFour, Sensing3311RepeatedBranchHasEveryModeOfTheView) {
+  FourSample s = coaxial_3311_design();
+  s.model.branches[1] = s.model.branches[0];
+  s.model.branches[1].name = "D";
+  s.q[1] = s.q[0];
+  const FourBranchData<double> fd(s.model);
+  FourBranchFdpResult<double> r;
+  fdp_four(s.model, fd, s.q, sensing_3311(), r);
+  FdpResult<double> view;
+  fdp(fd.views[0], fd.data[0], view_joints(s.q, 0), view_sensed(sensing_3311(), 0), view);
+  EXPECT_GE(view.solutions.size(), 4u);
+  EXPECT_EQ(check_modes(s, fd, sensing_3311(), r, "repeated branch"), int(view.solutions.size()));
+  std::printf("3-3-1-1 with a repeated concurrent branch: %d modes (view 0 alone: %d)\n", int(r.solutions.size()),
+              int(view.solutions.size()));
+}
+
 TEST(FdpFour, MirrorDesignsHaveEachModesMirror) {
   for (bool prismatic : {false, true}) {
     const FourSample s = mirror_design(prismatic);

@@ -144,6 +144,17 @@ std::vector<std::string> entries(const std::string& dir) {
   return out;
 }
 
+/// save_model_file refuses `bad` (a model that would not read back) with `message`.
+template <class M>
+void expect_save_refused(const M& bad, const std::string& path, const std::string& message) {
+  try {
+    save_model_file(bad, path);
+    ADD_FAILURE() << "saved a NaN parameter";
+  } catch (const ModelFileError& e) {
+    EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+  }
+}
+
 TEST(ModelFile, SaveIsAtomicAndLoads) {
   const std::string dir = temp_dir(), path = dir + "/m.yaml";
   save_model_file(rich_model(), path);
@@ -161,12 +172,7 @@ TEST(ModelFile, SaveIsAtomicAndLoads) {
   // A model that would not read back is refused and the old file stays.
   Model<double> bad = example_model();
   bad.branches[1].joints[2].a = std::nan("");
-  try {
-    save_model_file(bad, path);
-    ADD_FAILURE() << "saved a NaN parameter";
-  } catch (const ModelFileError& e) {
-    EXPECT_NE(std::string(e.what()).find("branches[1].joints[2].a: non-finite number"), std::string::npos) << e.what();
-  }
+  expect_save_refused(bad, path, "branches[1].joints[2].a: non-finite number");
   expect_same(load_model_file(path), example_model());
   EXPECT_EQ(entries(dir), std::vector<std::string>{"m.yaml"});
 
@@ -344,12 +350,7 @@ TEST(ModelFile, FourBranchRoundTrip) {
   expect_same(load_any_model_file(path).four, rich_four_branch_model());
   FourBranchModel<double> bad = rich_four_branch_model();
   bad.branches[3].joints[0].d = std::nan("");
-  try {
-    save_model_file(bad, path);
-    ADD_FAILURE() << "saved a NaN parameter";
-  } catch (const ModelFileError& e) {
-    EXPECT_NE(std::string(e.what()).find("branches[3].joints[0].d: non-finite number"), std::string::npos) << e.what();
-  }
+  expect_save_refused(bad, path, "branches[3].joints[0].d: non-finite number");
   expect_same(load_four_branch_model_file(path), rich_four_branch_model());  // the old file stays
   EXPECT_EQ(entries(dir), std::vector<std::string>{"four.yaml"});
   ::unlink(path.c_str());
