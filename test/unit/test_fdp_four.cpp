@@ -41,7 +41,9 @@ int check_modes(const FourSample& s, const FourBranchData<double>& fd, const Fou
     for (int i = 0; i < 4; ++i) {
       EXPECT_LT((m.pose * s.model.branches[i].attachment_P - m.points[i]).norm(), 1e-8 * scale) << what;
       for (int j = 0; j < 3; ++j)
-        if (sensed[i][j]) EXPECT_EQ(m.joints[i][j], s.q[i][j]) << what;
+        if (sensed[i][j]) {
+          EXPECT_EQ(m.joints[i][j], s.q[i][j]) << what;
+        }
     }
   }
   EXPECT_TRUE(truth) << what << ": the true assembly is not among " << r.solutions.size() << " modes";
@@ -160,51 +162,6 @@ TEST(FdpFour, Sensing3311RandomDesignsAgainstDenseScan) {
   EXPECT_GE(designs, 10);
 }
 
-/// Symmetric about y = 0 (circle axes in the plane; lines of branches 2 and 3 normal to it
-/// when `prismatic`).
-FourSample mirror_design(bool prismatic) {
-  const Vec3 p01(0.4, 0.9, 0.2), p2(2.3, 0.7, -0.3), p3(1.1, 1.1, 1.9);
-  const Vec3 y = Vec3::UnitY();
-  return design_through({locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true),
-                         locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true),
-                         prismatic ? locus_through(p2, p2, y, false)
-                                   : locus_through(p2, Vec3(2, 0, 0), Vec3(0.3, 0, 1), true),
-                         prismatic ? locus_through(p3, p3, y, false)
-                                   : locus_through(p3, Vec3(1, 0, 2), Vec3(1, 0, -0.4), true)},
-                        p01, p2, p3);
-}
-
-/// Four modes with every unsensed joint prismatic, the bound of 4.2.2: the concurrent lines
-/// meet once; p_2 on line L_2 has two places at its distance from p_01 (mirror images across
-/// the plane through p_01 normal to L_2); p_3 lies in that plane, and L_3 along h x d_2 (h the
-/// part of p_2 - p_01 normal to L_2) lies in the planes of both circles p_3 can trace about
-/// the edge p_01 p_2, so it meets each twice.
-FourSample prismatic_four_design() {
-  const Vec3 p01(0.4, 0.9, 0.2), p2(2.3, 0.7, -0.3);
-  const Vec3 d2 = Vec3(0.3, -0.2, 1).normalized();
-  const Vec3 h = (p2 - p01) - d2 * d2.dot(p2 - p01);
-  const Vec3 p3 = p01 + 1.7 * d2.cross(Vec3(1, 1, 0)).normalized();
-  return design_through({locus_through(p01, p01, Vec3(1, 0.2, 0.3), false),
-                         locus_through(p01, p01, Vec3(0.1, 1, -0.5), false), locus_through(p2, p2, d2, false),
-                         locus_through(p3, p3, h.cross(d2), false)},
-                        p01, p2, p3);
-}
-
-/// Eight modes, the bound of 4.2.1-4.2.3 for revolute concurrent unsensed joints: the
-/// construction above with the symmetry plane y = 0 added. The concurrent circles (axes in
-/// the plane) meet at p_01 and its mirror image; L_2 and L_3 lie in the plane, L_2 through
-/// the foot f of p_01 and L_3 the plane's line through f normal to L_2, so both places of
-/// p_01 see the four placements of prismatic_four_design.
-FourSample revolute_eight_design() {
-  const Vec3 p01(0.4, 0.9, 0.2), f(0.4, 0, 0.2);
-  const Vec3 d2 = Vec3(1, 0, 0.4).normalized(), e = Vec3::UnitY().cross(d2);
-  const Vec3 p2 = f + 2.0 * d2, p3 = f + 1.6 * e;
-  return design_through({locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true),
-                         locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true), locus_through(p2, p2, d2, false),
-                         locus_through(p3, p3, e, false)},
-                        p01, p2, p3);
-}
-
 /// fdp_four with joint 1 of every branch unsensed finds `n` modes, each closing, and they
 /// are the modes the two views' closed forms have in common.
 void expect_design_modes(const FourSample& s, const char* label, int n) {
@@ -231,6 +188,70 @@ TEST(FdpFour, RevoluteConcurrentDesignReachesEight) {
 
 TEST(FdpFour, PrismaticDesignReachesFour) {
   expect_design_modes(prismatic_four_design(), "prismatic 4", 4);
+}
+
+/// fdp_four with 3-3-1-1 sensing finds `n` modes, each closing, and they are the modes the
+/// two views' dense scans (test/support/scan.hpp, independent of fdp()) have in common.
+void expect_3311_modes(const FourSample& s, const char* label, int n) {
+  const FourBranchData<double> fd(s.model);
+  const FourSensed sensed = sensing_3311();
+  FourBranchFdpResult<double> r;
+  fdp_four(s.model, fd, s.q, sensed, r);
+  EXPECT_EQ(r.method, FourBranchMethod::two_views);
+  EXPECT_FALSE(r.degenerate);
+  EXPECT_EQ(check_modes(s, fd, sensed, r, label), n);
+  std::vector<Pts> v[2];
+  for (int c = 0; c < 2; ++c) {
+    const ScanResult sr = scan_fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c));
+    EXPECT_TRUE(sr.well_separated) << label << ": " << sr.note;
+    for (const ScanMode& sm : sr.modes) v[c].push_back({sm.p});
+  }
+  std::vector<std::array<Vec3, 4>> expected;
+  for (const auto& m : r.solutions) expected.push_back(m.points);
+  EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-4 * fd.length_scale, label), n)
+      << label << " (scan modes " << v[0].size() << ", " << v[1].size() << ")";
+}
+
+// The 3-3-1-1 bound of 7.2.1 (2), reached by symmetry; random designs have one mode.
+TEST(FdpFour, Sensing3311MirrorDesignReachesTwo) { expect_3311_modes(mirror_3311_design(), "3-3-1-1 mirror", 2); }
+
+// ... and exceeded: coaxial concurrent joint-1 axes give four 3-3-1-1 modes, on one sphere.
+TEST(FdpFour, Sensing3311CoaxialDesignHasFour) {
+  Vec3 O, u;
+  const FourSample s = coaxial_3311_design(&O, &u);
+  expect_3311_modes(s, "3-3-1-1 coaxial", 4);
+  const FourBranchData<double> fd(s.model);
+  FourBranchFdpResult<double> r;
+  fdp_four(s.model, fd, s.q, sensing_3311(), r);
+  double separation = 1e9;
+  for (const FourBranchSolution<double>& m : r.solutions) {
+    EXPECT_NEAR((m.points[0] - O).norm(), (s.p[0] - O).norm(), 1e-9);
+    EXPECT_LT((m.points[2] - s.p[2]).norm() + (m.points[3] - s.p[3]).norm(), 1e-9);
+    for (const FourBranchSolution<double>& k : r.solutions)
+      if (&k != &m) separation = std::min(separation, (k.points[0] - m.points[0]).norm());
+  }
+  std::printf("3-3-1-1 coaxial: sphere radius %.4f in about O, smallest p_01 separation %.4f in\n",
+              (s.p[0] - O).norm(), separation);
+}
+
+// The counting bound: a concurrent branch that repeats the other (same axes, links and sensed
+// value) adds no information, and every mode of view 0 (3-3-1: circle against surface, up
+// to 8) is a 3-3-1-1 mode. Degenerate as a design, it shows that only the views' own
+// counts bound 3-3-1-1.
+TEST(FdpFour, Sensing3311RepeatedBranchHasEveryModeOfTheView) {
+  FourSample s = coaxial_3311_design();
+  s.model.branches[1] = s.model.branches[0];
+  s.model.branches[1].name = "D";
+  s.q[1] = s.q[0];
+  const FourBranchData<double> fd(s.model);
+  FourBranchFdpResult<double> r;
+  fdp_four(s.model, fd, s.q, sensing_3311(), r);
+  FdpResult<double> view;
+  fdp(fd.views[0], fd.data[0], view_joints(s.q, 0), view_sensed(sensing_3311(), 0), view);
+  EXPECT_GE(view.solutions.size(), 4u);
+  EXPECT_EQ(check_modes(s, fd, sensing_3311(), r, "repeated branch"), int(view.solutions.size()));
+  std::printf("3-3-1-1 with a repeated concurrent branch: %d modes (view 0 alone: %d)\n", int(r.solutions.size()),
+              int(view.solutions.size()));
 }
 
 TEST(FdpFour, MirrorDesignsHaveEachModesMirror) {
