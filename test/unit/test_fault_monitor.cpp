@@ -153,6 +153,63 @@ TEST(Monitor, OpenWiperAtMidScaleCaughtOnlyByConsistency) {
   EXPECT_TRUE(s.reason == Reason::consistency || s.reason == Reason::sequential);
 }
 
+// The sensitivity flag's "hidden" margin: a parity noncentrality of detection_margin() is
+// detected within ten cycles, by the single-sample test or the CUSUM, 99.9% of the time
+// (Monte Carlo of both tests with the monitor's thresholds), and 10% less is not.
+TEST(Monitor, DetectionMarginIsMetWithinTenCycles) {
+  const MonitorOptions o;
+  const Monitor<double> m(rsi_nominal_model(), o);
+  sim::Random rng(5);
+  const auto miss_rate = [&](double lambda) {
+    const long trials = 200000;
+    long missed = 0;
+    for (long t = 0; t < trials; ++t) {
+      double cusum = 0;
+      bool alarm = false;
+      for (int c = 0; c < 10; ++c) {
+        const double x = rng.normal() + std::sqrt(lambda), y = rng.normal(), z = rng.normal();
+        const double T = x * x + y * y + z * z;
+        cusum = std::max(0.0, cusum + T - o.cusum_allowance);
+        alarm = alarm || cusum > m.cusum_threshold() || T > m.detection_threshold(3);
+      }
+      missed += !alarm;
+    }
+    return double(missed) / double(trials);
+  };
+  const double at_margin = miss_rate(m.detection_margin());
+  EXPECT_GT(at_margin, 0.0005);
+  EXPECT_LT(at_margin, 0.002);
+  EXPECT_GT(miss_rate(0.9 * m.detection_margin()), 0.002);
+}
+
+// Joints 1 and 2 of a branch cannot be told apart on a level platform (thesis 6.3.1). Held
+// level, both are flagged; rocked through level about a turning axis, the motion separates them, and the flag,
+// which judges the separation of the last insensitive_window cycles, is off even at the
+// level crossings, where a judgement of the pose alone would set it.
+TEST(Monitor, InsensitivityFlagJudgesTheRecentMotion) {
+  Bench b({0.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
+  Monitor<double> m(b.model, b.options);
+  MonitorStatus<double> s = b.run(m, 600);
+  for (int k = 0; k < joint_count; ++k)
+    EXPECT_EQ(has(s.insensitive, k), k % 3 != 2) << "held level, reading " << k;
+
+  int crossings = 0, flagged_at_crossings = 0;
+  for (int i = 0; i < 2000; ++i) {
+    // Rocking 0.3 rad each way about a horizontal axis that turns about the vertical.
+    const double t = double(i) * kDt, two_pi = 2 * Constants<double>::pi();
+    const double tilt = 0.3 * std::sin(two_pi * t / 0.4), axis = two_pi * t / 1.3;
+    b.T_0P = sim::rsi_workspace().at({0.0, 0.0, 0.0}, {0.0, tilt * std::sin(axis), tilt * std::cos(axis)});
+    const Joints<double> near = b.q;
+    ASSERT_TRUE(sim::joints_at_pose(b.model, b.data, b.T_0P, b.q, &near));
+    s = b.run(m, 1);
+    if (i < 1000 || std::abs(tilt) > 0.02) continue;
+    ++crossings;
+    for (int k = 0; k < joint_count; k += 3) flagged_at_crossings += has(s.insensitive, k + 1);
+  }
+  EXPECT_GT(crossings, 20);
+  EXPECT_EQ(flagged_at_crossings, 0);
+}
+
 // Thesis 6.3.1: at zero platform orientation the lines p_i p_j are parallel to joints 1 and
 // 2 of the third branch and a fault on either looks the same: a named status, the suspect
 // branch, no reading named, and the pose of both hypotheses combined, with a covariance that

@@ -60,9 +60,10 @@ struct MonitorOptions {
   /// Bias (counts) for which the geometric sensitivity of each reading is judged: a reading
   /// is flagged insensitive where a bias this large could be missed or confused.
   double insensitive_bias_counts = 20;
-  /// Cycles of evidence the confusion flag allows for: a reading is flagged where, were the
-  /// platform held at this pose, this many cycles would not separate its fault from another
-  /// reading's (500 ms at 1 kHz).
+  /// Cycles of evidence the confusion flag allows for: a reading is flagged where the
+  /// platform's motion over about this many cycles (the separation each cycle gives,
+  /// averaged with exponential weights over the window) would not separate its fault from
+  /// another reading's (500 ms at 1 kHz). A platform held still is judged by its pose alone.
   int insensitive_window = 500;
   /// Cycles between closed-form refreshes of the assembly modes while a reading is set
   /// aside (in between, the tracked mode is continued by least squares).
@@ -194,15 +195,17 @@ class Monitor {
     // Noncentrality detected within ten cycles with 99.9% probability: the single-sample
     // test's power about 50% (lambda + 3 - 1 at its threshold: the mean of the statistic
     // less the skew of its median), or the CUSUM's ten-cycle sum, noncentral chi-square
-    // (30, 10 lambda) less ten allowances, past its threshold at 3.09 sigma.
+    // (30, 10 lambda) less ten allowances, past its threshold at its 0.1% quantile
+    // (Patnaik's central approximation c chi-square(nu), its quantile by Wilson-Hilferty).
     detect_margin_ = detect_[3] - 2;
     if (options.sequential) {
       lo = 0;
       hi = detect_margin_;
       for (int it = 0; it < 60; ++it) {
-        const double l = 0.5 * (lo + hi);
-        const double mean = 10 * (3 + l) - 10 * options.cusum_allowance, sd = std::sqrt(2 * (30 + 20 * l));
-        if (mean - 3.09 * sd < cusum_threshold_) lo = l; else hi = l;
+        const double l = 0.5 * (lo + hi), k = 30, L = 10 * l;
+        const double c = (k + 2 * L) / (k + L), nu = square(k + L) / (k + 2 * L);
+        const double low = c * nu * std::pow(1 - 2 / (9 * nu) - 3.09 * std::sqrt(2 / (9 * nu)), 3);
+        if (low - 10 * options.cusum_allowance < cusum_threshold_) lo = l; else hi = l;
       }
       detect_margin_ = hi;
     }
@@ -245,6 +248,8 @@ class Monitor {
     clear();
     tracked_ = false;
     checks_.reset();
+    separation_ = {};
+    separation_weight_ = 0;
   }
 
   const MonitorStatus<Scalar>& status() const noexcept { return status_; }
@@ -256,6 +261,9 @@ class Monitor {
   int channel(int k) const noexcept { return channel_[k]; }
   double detection_threshold(int dof) const noexcept { return detect_[dof]; }
   double cusum_threshold() const noexcept { return cusum_threshold_; }
+  /// The parity noncentrality a fault needs to be detected within ten cycles with 99.9%
+  /// probability (the sensitivity flag's "hidden").
+  double detection_margin() const noexcept { return detect_margin_; }
 
  private:
   /// One candidate solution with a set of readings set aside.
@@ -646,39 +654,42 @@ class Monitor {
     track(ref);
   }
 
-  /// Readings whose bias of insensitive_bias_counts the geometry of this sample hides or
-  /// confuses with another reading l. Hidden: its noncentrality lambda below detect_margin_,
-  /// where ten cycles (10 ms at 1 kHz) could miss it more than 0.1% of the time. Confused: a
-  /// bias b on k moves the closures along b J_k; the isolation's episode sums then separate
-  /// k from l by lambda (1 - rho_kl^2) per cycle in expectation (lambda = b^2 J_k^T M J_k,
-  /// rho_kl the correlation of the two signatures in the metric M), and the flag says that
-  /// `insensitive_window` cycles of it at this pose would not reach the isolation margin
-  /// with 99% probability. rho_kl^2 = 1 exactly where isolation is impossible: on the RSI
-  /// geometry joints 1 and 2 of branch i where the platform plane contains their (parallel)
-  /// axis direction, z_i . n = 0 (the Binet-Cauchy determinant of their two signatures is
-  /// ((p - o_1) x (p - o_2)) . z_i times z_i . n; thesis 6.3.1's zero orientation), or
-  /// where the branch's links 1 and 2 are aligned.
-  JointMask insensitive(const Candidate& c) const {
+  /// Readings whose bias of insensitive_bias_counts the geometry hides or confuses with
+  /// another reading l. Hidden: at this sample, its noncentrality lambda below
+  /// detect_margin_, where ten cycles (10 ms at 1 kHz) could miss it more than 0.1% of the
+  /// time. Confused: a bias b on k moves the closures along b J_k; the isolation's episode
+  /// sums then separate k from l by lambda (1 - rho_kl^2) per cycle in expectation
+  /// (lambda = b^2 J_k^T M J_k, rho_kl the correlation of the two signatures in the metric
+  /// M), and the flag says that `insensitive_window` cycles at the separation rate of the
+  /// recent motion (its exponentially weighted mean over the window) would not reach the
+  /// isolation margin with 99% probability. rho_kl^2 = 1 exactly where isolation is
+  /// impossible: on the RSI geometry joints 1 and 2 of branch i where the platform plane
+  /// contains their (parallel) axis direction, z_i . n = 0 (the Binet-Cauchy determinant of
+  /// their two signatures is ((p - o_1) x (p - o_2)) . z_i times z_i . n; thesis 6.3.1's
+  /// zero orientation), or where the branch's links 1 and 2 are aligned.
+  JointMask insensitive(const Candidate& c) {
     const Eigen::Matrix<Scalar, 9, 9> I = (c.closure.J_e_q.transpose() * c.parity.M).lazyProduct(c.closure.J_e_q);
-    const double detect_margin = detect_margin_;
     const double window = std::max(1, options_.insensitive_window);
+    const double keep = 1 - 1 / window;
+    separation_weight_ = keep * separation_weight_ + 1;
     JointMask out = 0;
     for (int k = 0; k < joint_count; ++k) {
       const double ck = double(value_of(I(k, k)));
       const double lambda = square(options_.insensitive_bias_counts * gain_[k]) * ck;
-      bool bad = !(lambda >= detect_margin);
-      for (int l = 0; l < joint_count && !bad; ++l) {
+      bool bad = !(lambda >= detect_margin_);
+      for (int l = 0; l < joint_count; ++l) {
         if (l == k) continue;
         const double cl = double(value_of(I(l, l)));
         const double rho2 = cl > 0 && ck > 0 ? square(double(value_of(I(k, l)))) / (ck * cl) : 1.0;
-        bad = !(window * lambda * (1 - rho2) >= separate_margin_);
+        double& rate = separation_[std::size_t(k)][std::size_t(l)];
+        rate = keep * rate + (std::isfinite(lambda) ? lambda * (1 - rho2) : 0.0);
+        bad = bad || !(window * rate / separation_weight_ >= separate_margin_);
       }
       if (bad) out = JointMask(out | bit(k));
     }
     return out;
   }
 
-  /// Isolation after an alarm with the readings `base` already set aside.
   void isolate(const Joints<Scalar>& z, JointMask base, bool sample_alarm, MonitorStatus<Scalar>& s,
                const Candidate& current) {
     s.mode = Mode::degraded;
@@ -832,6 +843,10 @@ class Monitor {
   std::array<double, joint_count> episode_{};  ///< sums of the eight-reading statistics over the alarm
   int episode_length_ = 0;
   double cusum_ = 0;
+  /// Per pair (k, l): exponentially weighted sum of the separation per cycle, and the sum
+  /// of the weights (insensitive()).
+  std::array<std::array<double, joint_count>, joint_count> separation_{};
+  double separation_weight_ = 0;
   bool tracked_ = false;
   std::array<Vector3<Scalar>, 3> tracked_points_{};
   Joints<Scalar> tracked_q_{};
