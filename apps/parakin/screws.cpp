@@ -2,13 +2,15 @@
 //
 //   parakin screws (--model NAME | --model-file FILE) (--actuated 3-3-2 | --actuated-joints 111/110/011)
 //                  [--tolerance X]
-//   parakin survey (--model NAME | --model-file FILE) [--quick] [--symmetric] [--starts N] [--seed S]
+//   parakin survey (--model NAME | --model-file FILE) [--quick] [--symmetric] [--form 3-4] [--starts N] [--seed S]
 //
 // screws reads one JSON object per line, {"rpy": [phi_z, theta_y, psi_x], "position": [x, y, z]}
 // (the platform pose; each branch takes its first inverse solution inside the joint limits)
 // or {"joints": 3x3}, and writes {"rank", "singular_values", "index", "cases", "twists",
 // "degenerate"}. survey searches the workspace for the dependency cases of every actuation
-// layout and prints the result beside the thesis's Table 3.1.
+// layout and prints the result beside the thesis's Table 3.1, named as the thesis does and
+// by the minimal sets; --form 3-4 surveys the 3-4 form built from the model (a fourth branch
+// concurrent with the first) beside Table 4.1's 3-4 column.
 
 #include <algorithm>
 #include <array>
@@ -151,11 +153,115 @@ int column_of(const Actuated& a) {
 struct SurveySettings {
   bool quick = false;
   bool symmetric = false;
+  std::string form = "3";
   int starts = 2;
   unsigned long long seed = 1;
 };
 
+/// One table of found cases: rows the cases, columns the layout classes; each cell "found
+/// here / thesis". Returns the cells found where the thesis says impossible.
+int print_table(const char* title, const std::vector<std::string>& columns, const std::vector<std::string>& thesis,
+                const std::vector<std::array<bool, kCases>>& found, const std::vector<bool>& surveyed) {
+  std::printf("%s\n%-8s", title, "Case");
+  for (const std::string& c : columns) std::printf(" | %-7s", c.c_str());
+  std::printf("\n");
+  int contradictions = 0;
+  for (int r = 0; r < kCases; ++r) {
+    std::printf("%-8s", (std::string("Case ") + to_string(LineCase(r))).c_str());
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      const char t = thesis[r][c];
+      const char here = !surveyed[c] ? '.' : found[c][r] ? 'x' : '-';
+      contradictions += here == 'x' && t == '-';
+      std::printf(" | %c / %c  ", here, t == 'x' ? 'x' : '-');
+    }
+    std::printf("\n");
+  }
+  return contradictions;
+}
+
+struct Tally {
+  std::vector<std::array<bool, kCases>> found, thesis_found;
+  std::vector<std::vector<std::string>> witnesses;  // per column, thesis names then minimal
+  std::vector<double> min_index;
+  std::vector<bool> surveyed;
+  int ambiguous = 0;
+  explicit Tally(std::size_t columns)
+      : found(columns), thesis_found(columns), witnesses(columns), min_index(columns, 1.0), surveyed(columns, false) {}
+
+  template <int B>
+  void add(std::size_t col, const std::string& layout, const SurveyResultOf<B>& r) {
+    surveyed[col] = true;
+    ambiguous += r.ambiguous;
+    min_index[col] = std::min(min_index[col], r.min_index);
+    for (const bool thesis : {true, false})
+      for (const SurveyFindingOf<B>& f : thesis ? r.thesis_findings : r.findings) {
+        (thesis ? thesis_found : found)[col][int(f.kind)] = true;
+        const Vector3<double> rpy = rpy_from_rotation(f.T_0P.R);
+        char buf[200];
+        std::snprintf(buf, sizeof buf, "%-7s Case %-3s %s at rpy (%.4f, %.4f, %.4f) position (%.4f, %.4f, %.4f)",
+                      thesis ? "thesis" : "minimal", to_string(f.kind), layout.c_str(), rpy[0], rpy[1], rpy[2],
+                      f.T_0P.p[0], f.T_0P.p[1], f.T_0P.p[2]);
+        witnesses[col].push_back(buf);
+      }
+  }
+
+  void print(const std::vector<std::string>& columns, const std::vector<std::string>& thesis, const char* table) {
+    const std::string a = std::string("Named as the thesis names them; each cell: found here / ") + table;
+    const std::string b = std::string("Named by the minimal dependent sets; each cell: found here / ") + table;
+    const int ct = print_table(a.c_str(), columns, thesis, thesis_found, surveyed);
+    std::printf("%-8s", "min idx");
+    for (std::size_t c = 0; c < columns.size(); ++c) std::printf(" | %-7.1e", surveyed[c] ? min_index[c] : 1.0);
+    std::printf("\n\n");
+    const int cm = print_table(b.c_str(), columns, thesis, found, surveyed);
+    std::printf("\nFound where %s says impossible: %d cell(s) named as the thesis does, %d by minimal sets. "
+                "Dependencies reached but named differently at tolerances 1e-6 and 1e-3 (not counted): %d.\n\n"
+                "Witnesses (first per layout):\n",
+                table, ct, cm, ambiguous);
+    for (std::size_t c = 0; c < columns.size(); ++c)
+      for (const std::string& w : witnesses[c]) std::printf("  %s: %s\n", columns[c].c_str(), w.c_str());
+    std::fflush(stdout);
+  }
+};
+
+/// Table 4.1's 3-4 column, rows as kThesisTable.
+const char* const kThesisTable34[kCases] = {"-", "-", "-", "-", "x", "x", "-", "x", "-", "x", "x", "x"};
+
+int run_survey_34(const Model<double>& model, const SurveySettings& settings) {
+  const FourBranchModel<double> four = concurrent_fourth_branch(model, Constants<double>::pi());
+  const FourBranchData<double> data(four);
+  SurveyOptions opt;
+  opt.starts = settings.starts;
+  opt.seed = settings.seed;
+  Tally tally(1);
+  std::vector<FourActuated> layouts;
+  for (int bits = 0; bits < 81; ++bits) {
+    FourActuated a;
+    for (int i = 0, b = bits; i < 4; ++i, b /= 3) {
+      a[i] = {true, true, true};
+      a[i][b % 3] = false;
+    }
+    // --quick: the second joints passive everywhere (bits 40) or the third (bits 80).
+    if (!settings.quick || bits == 40 || bits == 80) layouts.push_back(a);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const FourActuated& a : layouts) {
+    std::string name;
+    for (int i = 0; i < 4; ++i) {
+      if (i) name += '/';
+      for (int j = 0; j < 3; ++j) name += a[i][j] ? '1' : '0';
+    }
+    tally.add(0, name, survey_four_layout(four, data, a, opt));
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("Survey of the 3-4 form of model \"%s\" (a fourth branch concurrent with branch %s, its base turned by "
+              "pi): %zu layouts of 2-2-2-2 actuation, %d starts per search, seed %llu, %.0f s\n\n",
+              model.name.c_str(), model.branches[0].name.c_str(), layouts.size(), settings.starts, settings.seed, seconds);
+  tally.print({"3-4"}, {kThesisTable34, kThesisTable34 + kCases}, "Table 4.1");
+  return 0;
+}
+
 int run_survey(const Model<double>& model, const SurveySettings& settings) {
+  if (settings.form == "3-4") return run_survey_34(model, settings);
   const Data<double> data(model);
   std::vector<Actuated> layouts;
   if (settings.quick) {
@@ -177,54 +283,14 @@ int run_survey(const Model<double>& model, const SurveySettings& settings) {
   SurveyOptions opt;
   opt.starts = settings.starts;
   opt.seed = settings.seed;
-  bool found[kCases][kColumns] = {};
-  std::vector<std::string> witnesses[kCases][kColumns];
-  double min_index[kColumns] = {1, 1, 1, 1, 1, 1};
-  bool surveyed[kColumns] = {};
+  Tally tally(kColumns);
   const auto t0 = std::chrono::steady_clock::now();
-  int ambiguous = 0;
-  for (const Actuated& a : layouts) {
-    const int col = column_of(a);
-    surveyed[col] = true;
-    const SurveyResult r = survey_layout(model, data, a, opt);
-    ambiguous += r.ambiguous;
-    min_index[col] = std::min(min_index[col], r.min_index);
-    for (const SurveyFinding& f : r.findings) {
-      found[int(f.kind)][col] = true;
-      const Vector3<double> rpy = rpy_from_rotation(f.T_0P.R);
-      char buf[160];
-      std::snprintf(buf, sizeof buf, "%s at rpy (%.4f, %.4f, %.4f) position (%.4f, %.4f, %.4f)", layout_name(a).c_str(),
-                    rpy[0], rpy[1], rpy[2], f.T_0P.p[0], f.T_0P.p[1], f.T_0P.p[2]);
-      witnesses[int(f.kind)][col].push_back(buf);
-    }
-  }
+  for (const Actuated& a : layouts) tally.add(std::size_t(column_of(a)), layout_name(a), survey_layout(model, data, a, opt));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("Survey of model \"%s\": %zu actuation layouts, %d starts per search, seed %llu, %.0f s\n",
+  std::printf("Survey of model \"%s\": %zu actuation layouts, %d starts per search, seed %llu, %.0f s\n"
+              "(x possible, - impossible, . not surveyed)\n\n",
               model.name.c_str(), layouts.size(), settings.starts, settings.seed, seconds);
-  std::printf("Each cell: found here / Table 3.1 (x possible, - impossible, . not surveyed)\n\n");
-  std::printf("%-8s", "Case");
-  for (const char* c : kColumnNames) std::printf(" | %-7s", c);
-  std::printf("\n");
-  int contradictions = 0;
-  for (int r = 0; r < kCases; ++r) {
-    std::printf("%-8s", (std::string("Case ") + to_string(LineCase(r))).c_str());
-    for (int c = 0; c < kColumns; ++c) {
-      const char thesis = kThesisTable[r][c];
-      const char here = !surveyed[c] ? '.' : found[r][c] ? 'x' : '-';
-      contradictions += here == 'x' && thesis == '-';
-      std::printf(" | %c / %c  ", here, thesis == 'x' ? 'x' : '-');
-    }
-    std::printf("\n");
-  }
-  std::printf("%-8s", "min idx");
-  for (int c = 0; c < kColumns; ++c) std::printf(" | %-7.1e", surveyed[c] ? min_index[c] : 1.0);
-  std::printf("\n\nFound where Table 3.1 says impossible: %d cell(s). Dependencies reached but named differently "
-              "at tolerances 1e-6 and 1e-3 (not counted): %d.\n\nWitnesses (first per layout):\n", contradictions, ambiguous);
-  for (int r = 0; r < kCases; ++r)
-    for (int c = 0; c < kColumns; ++c)
-      for (const std::string& w : witnesses[r][c])
-        std::printf("  Case %-3s %s: %s\n", to_string(LineCase(r)), kColumnNames[c], w.c_str());
-  std::fflush(stdout);
+  tally.print({kColumnNames, kColumnNames + kColumns}, {kThesisTable, kThesisTable + kCases}, "Table 3.1");
   return 0;
 }
 
@@ -264,7 +330,14 @@ void add_screw_commands(CLI::App& app, Subcommands& out) {
   CLI::App* survey = app.add_subcommand(
       "survey", "Search the workspace for the line-dependency cases of every actuation layout (thesis Table 3.1)");
   add_model_options(survey, o->survey_model);
-  survey->add_flag("--quick", o->survey.quick, "Only the layouts of the examples of thesis 3.3.2");
+  survey->add_flag("--quick", o->survey.quick,
+                   "Only the layouts of the examples of thesis 3.3.2 (with --form 3-4: two layouts)");
+  survey->add_option("--form", o->survey.form,
+                     "3 (default): the three-branch layouts, Table 3.1; 3-4: the 3-4 form built from the model "
+                     "(a fourth branch sharing branch 1's spherical joint, its base turned by pi), 2-2-2-2 actuation, "
+                     "Table 4.1")
+      ->type_name("FORM")
+      ->check(CLI::IsMember({"3", "3-4"}));
   survey->add_flag("--symmetric", o->survey.symmetric,
                    "The model is three-fold symmetric (the example): one layout of each cyclic class of branch "
                    "rotations");

@@ -16,7 +16,13 @@
 ///           infinity): special complex 5b; otherwise general complex 5a.
 /// With redundant actuation, when the whole system has order 5, its complex (5a or 5b) is
 /// reported as well.
-/// Not real-time code (bounded, allocation-free, about 1 ms).
+///
+/// classify_thesis() names the same configuration as the thesis does for redundantly
+/// actuated three-branch layouts (docs/screw-theory.md, "Thesis naming"): a minimal set that
+/// combines dependencies of a smaller variety, and any uncertainty of 3-3-2, is named by the
+/// whole system's complex. The four-branch 3-4 form (WrenchSystem<Scalar, 4>) is named by the
+/// minimal sets, which is how thesis 4.3 names its eight lines.
+/// Not real-time code (bounded, allocation-free, about 1 ms for three branches).
 
 #include <Eigen/SVD>
 #include <algorithm>
@@ -44,19 +50,20 @@ struct CaseReport {
 
 namespace detail {
 
-using Lines9 = Eigen::Matrix<double, 6, 9>;
+/// Up to twelve lines: three per branch, three or four branches.
+using Lines = Eigen::Matrix<double, 6, 12>;
 
 struct LineSet {
-  Eigen::Matrix<double, 3, 9> point, dir;  ///< point (divided by L) and unit direction
-  Lines9 scaled;                           ///< {f; (p - c) x f / L}
-  std::array<int, 9> branch{};
+  Eigen::Matrix<double, 3, 12> point, dir;  ///< point (divided by L) and unit direction
+  Lines scaled;                             ///< {f; (p - c) x f / L}
+  std::array<int, 12> branch{};
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< c / L
   int n = 0;
 };
 
 /// The lines of a wrench system in units of L, moments about the centre.
-template <class Scalar>
-void fill_line_set(const WrenchSystem<Scalar>& ws, LineSet& s) {
+template <class Scalar, int B>
+void fill_line_set(const WrenchSystem<Scalar, B>& ws, LineSet& s) {
   s.n = ws.count;
   s.scaled.setZero();
   s.point.setZero();
@@ -86,7 +93,7 @@ inline LineSet subset(const LineSet& s, unsigned mask) {
   out.scaled.setZero();
   out.point.setZero();
   out.dir.setZero();
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < 4; ++i) {
     const int first = out.n;
     for (int l = 0; l < s.n; ++l) {
       if (!(mask >> l & 1u) || s.branch[l] != i) continue;
@@ -110,10 +117,10 @@ inline int popcount(unsigned m) {
   return k;
 }
 
-inline Lines9 columns(const LineSet& s, unsigned mask) { return subset(s, mask).scaled; }
+inline Lines columns(const LineSet& s, unsigned mask) { return subset(s, mask).scaled; }
 
 inline int rank_of(const LineSet& s, unsigned mask, double tol) {
-  const Eigen::JacobiSVD<Lines9> svd(columns(s, mask));
+  const Eigen::JacobiSVD<Lines> svd(columns(s, mask));
   int r = 0;
   for (int k = 0; k < 6; ++k) r += svd.singularValues()[k] > tol ? 1 : 0;
   return r;
@@ -173,7 +180,7 @@ inline bool coplanar(const LineSet& s, unsigned mask, double tol) { return copla
 
 /// `mask` splits into two flat pencils (each at least two lines, concurrent and coplanar).
 inline bool two_pencils(const LineSet& s, unsigned mask, double tol) {
-  int idx[9], k = 0;
+  int idx[12], k = 0;
   for (int l = 0; l < s.n; ++l)
     if (mask >> l & 1u) idx[k++] = l;
   for (unsigned colour = 1; colour < (1u << (k - 1)); ++colour) {
@@ -209,7 +216,7 @@ inline LineCase name_set(const LineSet& s, unsigned mask, int rank, double tol) 
   }
   // Twists reciprocal to the set, in scaled coordinates {v_c; L omega}: the left singular
   // vectors of {f; m/L} with zero singular value (u . W = u_f . f + u_m . m / L = 0).
-  const Eigen::JacobiSVD<Lines9> svd(columns(s, mask), Eigen::ComputeFullU);
+  const Eigen::JacobiSVD<Lines> svd(columns(s, mask), Eigen::ComputeFullU);
   const Eigen::Matrix<double, 6, 6> U = svd.matrixU();
   if (rank == 4) {
     const Eigen::Vector2d e =
@@ -226,41 +233,89 @@ inline LineCase name_set(const LineSet& s, unsigned mask, int rank, double tol) 
   return std::abs(x.head<3>().dot(x.tail<3>())) / (w * w) < tol ? LineCase::c5b : LineCase::c5a;
 }
 
+/// The minimal sets S with |S| - rank(S) >= n - 5 (cases.hpp file comment), in order of size.
+inline void cause_sets(const LineSet& s, double tol, StaticVector<CaseReport, 16>& out) {
+  out.clear();
+  const unsigned all = (1u << s.n) - 1;
+  const int need = s.n - 5;  // the deficiency that takes the system below order six
+  for (int size = need + 1; size <= s.n; ++size) {
+    for (unsigned mask = 1; mask <= all; ++mask) {
+      if (popcount(mask) != size) continue;
+      bool super = false;
+      for (const CaseReport& f : out) super = super || (mask & f.lines) == f.lines;
+      if (super) continue;
+      const int r = rank_of(s, mask, tol);
+      if (size - r < need) continue;
+      if (!out.push_back({name_set(s, mask, r, tol), std::uint16_t(mask), r})) return;
+    }
+  }
+}
+
+/// True if set `mask` (of rank `rank`) contains a dependent subset of smaller rank: it
+/// combines dependencies of a smaller variety (a 2b triple in a 3b set, two 3b sets making
+/// a 4b one, a bundle of four in a 4d set) rather than being one dependency of its own.
+inline bool combines_smaller(const LineSet& s, unsigned mask, int rank, double tol) {
+  for (unsigned sub = (mask - 1) & mask; sub; sub = (sub - 1) & mask) {
+    const int k = popcount(sub);
+    if (k < 2 || k > rank) continue;  // a dependent subset of rank < rank has at most rank lines
+    if (rank_of(s, sub, tol) < std::min(k, rank)) return true;
+  }
+  return false;
+}
+
+template <class Scalar, int B>
+bool fill_if_uncertain(const WrenchSystem<Scalar, B>& ws, LineSet& s, double tol) {
+  fill_line_set(ws, s);
+  return s.n > 0 && rank_of(s, (1u << s.n) - 1, tol) < 6;
+}
+
+inline void add_kind(StaticVector<CaseReport, 16>& out, const CaseReport& c) {
+  bool known = false;
+  for (const CaseReport& x : out) known = known || x.kind == c.kind;
+  if (!known) out.push_back(c);
+}
+
 }  // namespace detail
 
 /// The dependency cases of the wrench system at an uncertainty configuration (empty if the
 /// system has order six); `tolerance` is relative (singular values of the scaled lines,
-/// distances over the platform radius L, dimensionless pitch).
-template <class Scalar>
-void classify_uncertainty(const WrenchSystem<Scalar>& ws, StaticVector<CaseReport, 16>& out, double tolerance = 1e-7) {
+/// distances over the platform radius L, dimensionless pitch). Three or four branches.
+template <class Scalar, int B>
+void classify_uncertainty(const WrenchSystem<Scalar, B>& ws, StaticVector<CaseReport, 16>& out,
+                          double tolerance = 1e-7) {
   out.clear();
   detail::LineSet s;
-  detail::fill_line_set(ws, s);
-  const unsigned all = (1u << s.n) - 1;
-  if (s.n == 0 || detail::rank_of(s, all, tolerance) == 6) return;
-  const int need = s.n - 5;  // the deficiency that takes the system below order six
-  StaticVector<unsigned, 16> found;
-  for (int size = need + 1; size <= s.n; ++size) {
-    for (unsigned mask = 1; mask <= all; ++mask) {
-      if (detail::popcount(mask) != size) continue;
-      bool super = false;
-      for (unsigned f : found) super = super || (mask & f) == f;
-      if (super) continue;
-      const int r = detail::rank_of(s, mask, tolerance);
-      if (size - r < need) continue;
-      if (!found.push_back(mask)) return;
-      out.push_back({detail::name_set(s, mask, r, tolerance), std::uint16_t(mask), r});
-    }
-  }
+  if (!detail::fill_if_uncertain(ws, s, tolerance)) return;
+  detail::cause_sets(s, tolerance, out);
   // The complex of the whole system (the thesis names a redundant layout's uncertainty by
   // it, e.g. 3-3-2's Case 5b, even where a smaller set, here a 4d one, already causes it).
+  const unsigned all = (1u << s.n) - 1;
   const int r = detail::rank_of(s, all, tolerance);
-  if (r == 5 && s.n > 6) {
-    const LineCase whole = detail::name_set(s, all, r, tolerance);
-    bool known = false;
-    for (const CaseReport& c : out) known = known || c.kind == whole;
-    if (!known) out.push_back({whole, std::uint16_t(all), r});
+  if (r == 5 && s.n > 6) detail::add_kind(out, {detail::name_set(s, all, r, tolerance), std::uint16_t(all), r});
+}
+
+/// The cases as the thesis names them (3.2.1, 7.1.3-7.1.4, Table 3.1; docs/screw-theory.md,
+/// "Thesis naming"): six lines (2-2-2, 3-2-1) by the minimal sets, as classify_uncertainty;
+/// seven lines (3-2-2, 3-3-1) by each minimal set that is one dependency of its variety,
+/// and by the whole system's complex where a minimal set combines dependencies of a smaller
+/// variety; eight lines of three branches (3-3-2) by the whole system's complex only. The
+/// 3-4 form (four branches) by its minimal sets (thesis 4.3). Each kind reported once.
+template <class Scalar, int B>
+void classify_thesis(const WrenchSystem<Scalar, B>& ws, StaticVector<CaseReport, 16>& out, double tolerance = 1e-7) {
+  out.clear();
+  detail::LineSet s;
+  if (!detail::fill_if_uncertain(ws, s, tolerance)) return;
+  StaticVector<CaseReport, 16> sets;
+  detail::cause_sets(s, tolerance, sets);
+  const unsigned all = (1u << s.n) - 1;
+  const int r = detail::rank_of(s, all, tolerance);
+  const CaseReport whole{detail::name_set(s, all, r, tolerance), std::uint16_t(all), r};
+  if (B == 3 && s.n >= 8) {
+    out.push_back(whole);
+    return;
   }
+  for (const CaseReport& c : sets)
+    detail::add_kind(out, B == 3 && s.n == 7 && detail::combines_smaller(s, c.lines, c.rank, tolerance) ? whole : c);
 }
 
 }  // namespace parakin
