@@ -53,12 +53,23 @@ WrenchSystem<double> lines(const std::array<std::vector<Vec3>, 3>& dirs) {
   return ws;
 }
 
-std::set<std::string> cases_of(const WrenchSystem<double>& ws, double tol = 1e-9) {
-  StaticVector<CaseReport, 16> out;
-  classify_uncertainty(ws, out, tol);
+std::set<std::string> names_of(const StaticVector<CaseReport, 16>& out) {
   std::set<std::string> names;
   for (const CaseReport& c : out) names.insert(to_string(c.kind));
   return names;
+}
+
+std::set<std::string> cases_of(const WrenchSystem<double>& ws, double tol = 1e-9) {
+  StaticVector<CaseReport, 16> out;
+  classify_uncertainty(ws, out, tol);
+  return names_of(out);
+}
+
+/// The cases as the thesis names them (classify_thesis).
+std::set<std::string> thesis_of(const WrenchSystem<double>& ws, double tol = 1e-9) {
+  StaticVector<CaseReport, 16> out;
+  classify_thesis(ws, out, tol);
+  return names_of(out);
 }
 
 const Vec3 kGeneric1(0.3, 0.5, 1.0), kGeneric2(-0.7, 0.2, 0.6), kGeneric3(0.1, -0.9, 0.4);
@@ -161,6 +172,7 @@ TEST(LineCases, ExampleCase2bOf332) {
     WrenchSystem<double> ws;
     wrench_system(example(), d, q, layout(lay), ws);
     EXPECT_EQ(cases_of(ws, 1e-7), std::set<std::string>{"2b"}) << lay;
+    EXPECT_EQ(thesis_of(ws, 1e-7), std::set<std::string>{"2b"}) << lay;
   }
 }
 
@@ -453,11 +465,15 @@ bool solve_on_example(sim::Random& rng, const char* lay, const Residual& residua
   return false;
 }
 
+/// The minimal-set names of the example's configuration q in layout `lay`; for these
+/// six-line layouts the thesis names them the same (classify_thesis).
 std::set<std::string> example_cases(const char* lay, const Joints<double>& q) {
   const Data<double> d(example());
   WrenchSystem<double> ws;
   wrench_system(example(), d, q, layout(lay), ws);
-  return cases_of(ws, 1e-6);
+  const std::set<std::string> names = cases_of(ws, 1e-6);
+  EXPECT_EQ(thesis_of(ws, 1e-6), names) << lay;
+  return names;
 }
 
 /// Unit direction from a to b.
@@ -689,6 +705,49 @@ TEST(SurveyShort, Example332OnlySpecialComplexAnd333Never) {
   double min_index = 0;
   EXPECT_TRUE(surveyed("111/111/111", 2, &min_index).empty());
   EXPECT_GT(min_index, 1e-2);
+}
+
+// Thesis naming of the redundant layouts (docs/screw-theory.md, "Thesis naming"): a short
+// seeded survey of one 3-2-2 and one 3-3-1 layout, and the 3-3-2 of the test above. Named as
+// the thesis names them, no case Table 3.1 marks impossible; named by minimal sets, the
+// disputed cells (3b, 4b for 3-2-2; 3b for 3-3-1; 4d for 3-3-2) are found, and their witnesses
+// are real uncertainty configurations (rank 5) that the thesis names by the whole system's
+// complex, Case 5b: checked independently, the one unconstrained twist has zero pitch (a line
+// meets every wrench).
+TEST(SurveyShort, RedundantLayoutsNamedAsTheThesisDoes) {
+  const Data<double> d(example());
+  const struct {
+    const char* lay;
+    std::set<std::string> allowed, disputed;  // Table 3.1's column; found with minimal sets
+  } runs[] = {{"111/110/110", {"2b", "3c", "3d", "4d", "5b"}, {"3b", "4b"}},
+              {"111/111/100", {"2b", "3c", "3d", "4d", "5b"}, {"3b"}},
+              {"111/111/101", {"5b"}, {"4d"}}};
+  for (const auto& run : runs) {
+    SCOPED_TRACE(run.lay);
+    SurveyOptions o;
+    o.starts = 1;
+    o.seed = 3;
+    const SurveyResult r = survey_layout(example(), d, layout(run.lay), o);
+    std::set<std::string> thesis, minimal;
+    for (const SurveyFinding& f : r.thesis_findings) thesis.insert(to_string(f.kind));
+    for (const SurveyFinding& f : r.findings) minimal.insert(to_string(f.kind));
+    EXPECT_TRUE(thesis.count("5b"));
+    for (const std::string& c : thesis) EXPECT_TRUE(run.allowed.count(c)) << "thesis-named case " << c;
+    for (const std::string& c : run.disputed) EXPECT_TRUE(minimal.count(c)) << "minimal-set case " << c;
+    for (const SurveyFinding& f : r.findings) {
+      if (run.allowed.count(to_string(f.kind))) continue;
+      SCOPED_TRACE(to_string(f.kind));
+      WrenchSystem<double> ws;
+      wrench_system(example(), d, f.q, layout(run.lay), ws);
+      WrenchAnalysis<double> a;
+      analyse(ws, a, 1e-6);
+      EXPECT_EQ(a.rank, 5);
+      ASSERT_EQ(a.twists.size(), 1u);
+      EXPECT_LT(std::abs(screw_axis(a.twists[0]).pitch) / value_of(ws.length), 1e-5);
+      EXPECT_EQ(thesis_of(ws, 1e-6), std::set<std::string>{"5b"});
+      EXPECT_EQ(cases_of(ws, 1e-6).count(to_string(f.kind)), 1u);
+    }
+  }
 }
 
 }  // namespace

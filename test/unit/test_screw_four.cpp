@@ -112,18 +112,22 @@ WrenchSystem<double, 4> lines4(const std::array<std::vector<Vec3>, 4>& dirs) {
   return ws;
 }
 
-std::set<std::string> cases4(const WrenchSystem<double, 4>& ws, bool thesis = false) {
-  StaticVector<CaseReport, 16> out;
-  (thesis ? classify_thesis<double, 4> : classify_uncertainty<double, 4>)(ws, out, 1e-9);
-  std::set<std::string> names;
+/// The minimal-set names (the thesis names the 3-4 form the same way: classify_thesis agrees).
+std::set<std::string> cases4(const WrenchSystem<double, 4>& ws) {
+  StaticVector<CaseReport, 16> out, thesis;
+  classify_uncertainty(ws, out, 1e-9);
+  classify_thesis(ws, thesis, 1e-9);
+  std::set<std::string> names, thesis_names;
   for (const CaseReport& c : out) names.insert(to_string(c.kind));
+  for (const CaseReport& c : thesis) thesis_names.insert(to_string(c.kind));
+  EXPECT_EQ(names, thesis_names);
   return names;
 }
 
 int rank4(const WrenchSystem<double, 4>& ws) {
-  detail::LineSet s;
-  detail::fill_line_set(ws, s);
-  return detail::rank_of(s, (1u << s.n) - 1, 1e-9);
+  parakin::detail::LineSet s;
+  parakin::detail::fill_line_set(ws, s);
+  return parakin::detail::rank_of(s, (1u << s.n) - 1, 1e-9);
 }
 
 const Vec3 kG1(0.3, 0.5, 1.0), kG2(-0.7, 0.2, 0.6), kG3(0.1, -0.9, 0.4), kG4(0.8, 0.3, -0.5), kG5(-0.2, 0.6, 0.9);
@@ -139,8 +143,9 @@ TEST(FourBranchCases, Case3cSixLinesThroughTheConcurrentEnd) {
   const WrenchSystem<double, 4> ws =
       lines4({{{kG1, kG2}, {kG3, kG4}, {kEnds4[0] - kEnds4[2], kG5}, {kEnds4[0] - kEnds4[3], kG2}}});
   EXPECT_EQ(rank4(ws), 5);
+  // The six concurrent lines, and the whole system's complex: the remaining two lines meet the
+  // line through p_01 reciprocal to them (5b).
   EXPECT_EQ(cases4(ws), (std::set<std::string>{"3c", "5b"}));
-  EXPECT_EQ(cases4(ws, true), std::set<std::string>{"3c"});
 }
 
 TEST(FourBranchCases, Case3dSixCoplanarLines) {
@@ -151,7 +156,7 @@ TEST(FourBranchCases, Case3dSixCoplanarLines) {
   const WrenchSystem<double, 4> ws =
       lines4({{{t, e + t}, {e - 0.4 * t, e + 2.0 * t}, {t - 0.2 * e, t + 0.6 * e}, {kG1, kG2}}});
   EXPECT_EQ(rank4(ws), 5);
-  EXPECT_EQ(cases4(ws, true), std::set<std::string>{"3d"});
+  EXPECT_EQ(cases4(ws), (std::set<std::string>{"3d", "5b"}));
 }
 
 TEST(FourBranchCases, Case4dPlaneOfBranch2ThroughTheConcurrentEnd) {
@@ -161,7 +166,7 @@ TEST(FourBranchCases, Case4dPlaneOfBranch2ThroughTheConcurrentEnd) {
   const WrenchSystem<double, 4> ws =
       lines4({{{kG1, kG2}, {kG3, kG4}, {e + t, e - 2.0 * t}, {kEnds4[0] - kEnds4[3], kG5}}});
   EXPECT_EQ(rank4(ws), 5);
-  EXPECT_EQ(cases4(ws, true), std::set<std::string>{"4d"});
+  EXPECT_EQ(cases4(ws), (std::set<std::string>{"4d", "5b"}));
 }
 
 TEST(FourBranchCases, Case4bSevenLinesMeetTwoSkewLines) {
@@ -175,7 +180,7 @@ TEST(FourBranchCases, Case4bSevenLinesMeetTwoSkewLines) {
       lines4({{{a - p0, a + u - p0}, {a - 0.6 * u - p0, a + 1.7 * u - p0}, {a - 2.0 * u - p2, a + 0.7 * u - p2},
                {n1.cross(n2), kG1}}});
   EXPECT_EQ(rank4(ws), 5);
-  EXPECT_EQ(cases4(ws, true), std::set<std::string>{"4b"});
+  EXPECT_EQ(cases4(ws), (std::set<std::string>{"4b", "5a"}));
 }
 
 TEST(FourBranchCases, Case5aFourPencilsMeetThePlatformPlaneInOnePoint) {
@@ -218,6 +223,146 @@ TEST(FourBranchCases, ClassifiersAllocateNothing) {
             0);
   EXPECT_FALSE(out4.empty());
   EXPECT_FALSE(thesis4.empty());
+}
+
+// --- The 3-4 form built from the thesis example (Table 4.1's 3-4 column) -------------------
+
+/// The example with a fourth branch sharing branch 1's spherical joint, its base turned by pi.
+const FourBranchModel<double>& example34() {
+  static const FourBranchModel<double> m = concurrent_fourth_branch(example_model(), kPi);
+  return m;
+}
+
+/// The 3-4 example's lines by the thesis's own definition (3.3.1), not reciprocal_wrench: the
+/// line of actuated joint j through p_i meets the other two joint axes, so it is the common
+/// line of the planes through p_i and each of them. Joint `passive` of every branch passive.
+struct Lines34 {
+  std::array<Vec3, 4> p;
+  std::array<std::array<Vec3, 2>, 4> d;  ///< unit directions, actuated joints in order
+  Eigen::Matrix<double, 6, 8> A;        ///< {d; (p - c) x d / L}
+  double L = 1;
+};
+
+Lines34 lines34(const FourJoints<double>& q, int passive) {
+  const FourBranchData<double> fd(example34());
+  constexpr int view[4] = {0, 1, 0, 0}, slot[4] = {0, 0, 1, 2};
+  Lines34 g;
+  for (int i = 0; i < 4; ++i) {
+    std::array<Transform<double>, 4> F;
+    branch_frames(fd.views[view[i]], fd.data[view[i]], slot[i], q[i], F);
+    g.p[i] = F[3] * fd.views[view[i]].branches[slot[i]].centre_3;
+    std::array<Vec3, 3> n;
+    for (int j = 0; j < 3; ++j) n[j] = F[j].R.col(2).cross(g.p[i] - F[j].p).normalized();
+    for (int j = 0, k = 0; j < 3; ++j)
+      if (j != passive) g.d[i][k++] = n[passive].cross(n[3 - passive - j]).normalized();
+  }
+  const Vec3 c = (g.p[0] + g.p[1] + g.p[2] + g.p[3]) / 4;
+  double ss = 0;
+  for (const Vec3& x : g.p) ss += (x - c).squaredNorm();
+  g.L = std::sqrt(ss / 4);
+  for (int i = 0; i < 4; ++i)
+    for (int k = 0; k < 2; ++k) g.A.col(2 * i + k) << g.d[i][k], ((g.p[i] - c) / g.L).cross(g.d[i][k]);
+  return g;
+}
+
+Eigen::VectorXd singular_values(const Lines34& g, std::initializer_list<int> cols) {
+  Eigen::MatrixXd M(6, cols.size());
+  int k = 0;
+  for (int c : cols) M.col(k++) = g.A.col(c);
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(M).singularValues();
+}
+
+/// Distance (over L) of point x from the line through p along unit d.
+double off_line(const Vec3& x, const Vec3& p, const Vec3& d, double L) { return d.cross(x - p).norm() / L; }
+
+// Erratum to Table 4.1 (docs/screw-theory.md): the 3-4 example reaches Cases 2b and 3b, which
+// 4.3 says cannot cause an uncertainty. Witnesses found by `parakin survey --form 3-4`
+// (second joints passive), checked here from lines built without the library's screws.
+// 2b: five wrenches in one flat pencil at p_01 (both of branch 1', W_3 of branch 1, W_1 of
+// branches 2 and 3: the upper arms of 2 and 3 aim at p_01), rank 2, so eight lines of order
+// 5. 3b: the four wrenches of the concurrent pair in one plane Pi_1 through p_01, the W_3 of
+// branches 2 and 3 meeting at a point X of Pi_1 in a plane Pi_2 through p_01 (two flat pencils
+// sharing the line p_01 X), rank 3.
+TEST(FourBranchCases, Example34ReachesCases2bAnd3b) {
+  const FourBranchData<double> fd(example34());
+  FourActuated act;
+  for (auto& b : act) b = {true, false, true};
+  const FourJoints<double> q2b{Vec3(-0.21649393585415044, 1.1468324391610862, 1.5707963241445055),
+                               Vec3(-0.46374743413534036, 1.8783027564104144, 1.5707963294452876),
+                               Vec3(-1.3532728113941828, 2.3948057480234826, 1.4371029933053348),
+                               Vec3(-1.3532728064730926, 2.3948057419092548, 1.7044896624982147)};
+  const FourJoints<double> q3b{Vec3(1.0638780082129318, 2.1227841552978957, -1.4955897089910051),
+                               Vec3(1.7349193783259307, 1.3616037647705879, -1.646002944598788),
+                               Vec3(0.59081208239657657, -0.1225260318106243, 0.7231752925371373),
+                               Vec3(1.8468082269337931, 1.2681563815817605, -1.2659400795661586)};
+  for (const auto& [name, q] : {std::pair<const char*, FourJoints<double>>{"2b", q2b}, {"3b", q3b}}) {
+    SCOPED_TRACE(name);
+    const Lines34 g = lines34(q, 1);
+    EXPECT_LT((g.p[0] - g.p[1]).norm() / g.L, 1e-12);  // one spherical joint
+    const Eigen::VectorXd all = singular_values(g, {0, 1, 2, 3, 4, 5, 6, 7});
+    EXPECT_LT(all[5], 1e-8);
+    EXPECT_GT(all[4], 0.05);
+    WrenchSystem<double, 4> ws;
+    wrench_system(example34(), fd, q, act, ws);
+    for (int l = 0; l < 8; ++l) EXPECT_LT(Vec3(ws.lines.col(l).head<3>()).cross(g.d[l / 2][l % 2]).norm(), 1e-9);
+    WrenchAnalysis<double> a;
+    analyse(ws, a, 1e-6);
+    EXPECT_EQ(a.rank, 5);
+    StaticVector<CaseReport, 16> cases;
+    classify_uncertainty(ws, cases, 1e-6);
+    bool named = false;
+    for (const CaseReport& c : cases) named = named || std::string(to_string(c.kind)) == name;
+    EXPECT_TRUE(named);
+    const Vec3 n1 = g.d[1][0].cross(g.d[1][1]).normalized();  // the plane of branch 1'
+    if (std::string(name) == "2b") {
+      // W_3 of branch 1 lies in that plane; W_1 of branches 2 and 3 pass through p_01 in it.
+      EXPECT_LT(std::abs(n1.dot(g.d[0][1])), 1e-7);
+      for (int k : {2, 3}) {
+        EXPECT_LT(off_line(g.p[0], g.p[k], g.d[k][0], g.L), 1e-7);
+        EXPECT_LT(std::abs(n1.dot(g.d[k][0])), 1e-7);
+      }
+      EXPECT_LT(singular_values(g, {1, 2, 3, 4, 6})[2], 1e-7);  // rank 2
+    } else {
+      EXPECT_LT(std::abs(n1.dot(g.d[0][0])), 1e-7);  // four coplanar wrenches at p_01
+      EXPECT_LT(std::abs(n1.dot(g.d[0][1])), 1e-7);
+      // W_3 of branches 2 and 3 meet at X (coplanar lines: zero reciprocal product).
+      const Vec3 u = g.d[2][1], v = g.d[3][1];
+      EXPECT_LT(std::abs(u.cross(v).normalized().dot(g.p[3] - g.p[2])) / g.L, 1e-7);
+      const Vec3 n2 = u.cross(v).normalized();
+      EXPECT_LT(std::abs(n2.dot(g.p[0] - g.p[2])) / g.L, 1e-7);  // Pi_2 contains p_01
+      // X = p_2 + s u on v's line; X lies in Pi_1.
+      const double s = (g.p[3] - g.p[2]).cross(v).dot(u.cross(v)) / u.cross(v).squaredNorm();
+      const Vec3 X = g.p[2] + s * u;
+      EXPECT_LT(std::abs(n1.dot(X - g.p[0])) / g.L, 1e-6);
+      EXPECT_GT(n1.cross(n2).norm(), 0.1);  // two planes: not coplanar (3d)
+      EXPECT_LT(singular_values(g, {0, 1, 2, 3, 5, 7})[3], 1e-7);  // rank 3
+    }
+  }
+}
+
+// Short survey of the 3-4 example (second joints passive; the full one: `parakin survey
+// --form 3-4`, docs/screw-theory.md): the cases Table 4.1 marks possible are found, and of
+// those it rules out only 2b and 3b (the erratum above); 1, 3a, 4a, 4c never.
+TEST(SurveyShort, Example34SecondJointsPassive) {
+  const FourBranchData<double> fd(example34());
+  FourActuated act;
+  for (auto& b : act) b = {true, false, true};
+  SurveyOptions o;
+  o.starts = 1;
+  o.seed = 1;
+  const SurveyResultOf<4> r = survey_four_layout(example34(), fd, act, o);
+  std::set<std::string> names;
+  for (const SurveyFindingOf<4>& f : r.findings) {
+    names.insert(to_string(f.kind));
+    WrenchSystem<double, 4> ws;
+    wrench_system(example34(), fd, f.q, act, ws);
+    WrenchAnalysis<double> a;
+    analyse(ws, a, 1e-6);
+    EXPECT_LT(a.rank, 6) << to_string(f.kind);
+  }
+  for (const char* c : {"3c", "3d", "4b", "4d", "5b"}) EXPECT_TRUE(names.count(c)) << c;
+  for (const char* c : {"1", "3a", "4a", "4c"}) EXPECT_FALSE(names.count(c)) << c;
+  EXPECT_GT(r.min_index, 0);
 }
 
 }  // namespace

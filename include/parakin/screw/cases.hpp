@@ -299,9 +299,11 @@ void classify_uncertainty(const WrenchSystem<Scalar, B>& ws, StaticVector<CaseRe
 /// seven lines (3-2-2, 3-3-1) by each minimal set that is one dependency of its variety,
 /// and by the whole system's complex where a minimal set combines dependencies of a smaller
 /// variety; eight lines of three branches (3-3-2) by the whole system's complex only. The
-/// 3-4 form (four branches) by its minimal sets (thesis 4.3). Each kind reported once.
+/// 3-4 form (four branches) as classify_uncertainty: thesis 4.3 names its eight lines by the
+/// minimal sets (six coplanar lines Case 3d, six concurrent 3c) and by their complex (5a, 5b).
 template <class Scalar, int B>
 void classify_thesis(const WrenchSystem<Scalar, B>& ws, StaticVector<CaseReport, 16>& out, double tolerance = 1e-7) {
+  if (B != 3) return classify_uncertainty(ws, out, tolerance);
   out.clear();
   detail::LineSet s;
   if (!detail::fill_if_uncertain(ws, s, tolerance)) return;
@@ -310,12 +312,12 @@ void classify_thesis(const WrenchSystem<Scalar, B>& ws, StaticVector<CaseReport,
   const unsigned all = (1u << s.n) - 1;
   const int r = detail::rank_of(s, all, tolerance);
   const CaseReport whole{detail::name_set(s, all, r, tolerance), std::uint16_t(all), r};
-  if (B == 3 && s.n >= 8) {
+  if (s.n >= 8) {
     out.push_back(whole);
     return;
   }
   for (const CaseReport& c : sets)
-    detail::add_kind(out, B == 3 && s.n == 7 && detail::combines_smaller(s, c.lines, c.rank, tolerance) ? whole : c);
+    detail::add_kind(out, s.n == 7 && detail::combines_smaller(s, c.lines, c.rank, tolerance) ? whole : c);
 }
 
 }  // namespace parakin
