@@ -363,6 +363,8 @@ def test_screws_bad_arguments():
     far, bad = [json.loads(l) for l in out.splitlines()]
     check("cannot reach" in far["error"] and bad["error"].startswith("line 2: rpy"), f"{far} {bad}")
 
+    one_line_error(["survey", "--model", "example", "--form", "4-4"], expect="--form")
+
 
 TESTS = {name[5:]: f for name, f in sorted(globals().items()) if name.startswith("test_")}
 

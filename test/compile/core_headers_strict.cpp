@@ -99,11 +99,15 @@ Scalar exercise() {
   fdp_four(four, four_data, q4, sensed4, four_result);
   WrenchSystem<Scalar, 4> ws4;
   const Scalar index4 = conditioning_index(four, four_data, q4, sensed4, ws4);
+  wrench_system(four, four_data, q4, sensed4, ws4);
+  StaticVector<CaseReport, 16> cases4, thesis;
+  classify_uncertainty(ws4, cases4);
+  classify_thesis(ws, thesis);
   ModeTracker<Scalar, 3> tracker;
   tracker.reset(p);
   const ModeTrack track = tracker.update(result.solutions);
 
-  return index4 + Scalar(track.index) + Scalar(four_result.solutions.size()) + index + V.sum() + F.sum() + Scalar(cases.size()) + analysis.index +
+  return index4 + Scalar(track.index) + Scalar(four_result.solutions.size()) + index + V.sum() + F.sum() + Scalar(cases.size()) + Scalar(cases4.size()) + Scalar(thesis.size()) + analysis.index +
          Scalar(converged) + s.residual + Scalar(inverse.size()) + T_0E.p.sum() + wxyz.sum() +
          frames[3].p.sum() + Scalar(roots.size()) +
          Scalar(narrowed.branches[0].joints[0].a) + Scalar(to_string(result.status)[0]) +
