@@ -283,9 +283,9 @@ double off_line(const Vec3& x, const Vec3& p, const Vec3& d, double L) { return 
 // (second joints passive), checked here from lines built without the library's screws.
 // 2b: five wrenches in one flat pencil at p_01 (both of branch 1', W_3 of branch 1, W_1 of
 // branches 2 and 3: the upper arms of 2 and 3 aim at p_01), rank 2, so eight lines of order
-// 5. 3b: the four wrenches of the concurrent pair in one plane Pi_1 through p_01, the W_3 of
-// branches 2 and 3 meeting at a point X of Pi_1 in a plane Pi_2 through p_01 (two flat pencils
-// sharing the line p_01 X), rank 3.
+// 5. 3b: the four wrenches of the concurrent pair in one plane Pi_1 through p_01 and p_2, the
+// plane Pi_2 of branch 2's wrenches through p_01 (two flat pencils sharing the line p_01 p_2),
+// rank 3: 4.3's own 3b condition, with the concurrent pair's pencils made one.
 TEST(FourBranchCases, Example34ReachesCases2bAnd3b) {
   const FourBranchData<double> fd(example34());
   FourActuated act;
@@ -294,10 +294,10 @@ TEST(FourBranchCases, Example34ReachesCases2bAnd3b) {
                                Vec3(-0.46374743413534036, 1.8783027564104144, 1.5707963294452876),
                                Vec3(-1.3532728113941828, 2.3948057480234826, 1.4371029933053348),
                                Vec3(-1.3532728064730926, 2.3948057419092548, 1.7044896624982147)};
-  const FourJoints<double> q3b{Vec3(1.0638780082129318, 2.1227841552978957, -1.4955897089910051),
-                               Vec3(1.7349193783259307, 1.3616037647705879, -1.646002944598788),
-                               Vec3(0.59081208239657657, -0.1225260318106243, 0.7231752925371373),
-                               Vec3(1.8468082269337931, 1.2681563815817605, -1.2659400795661586)};
+  const FourJoints<double> q3b{Vec3(1.9279381401164957, 0.74074329734556266, -1.3634904242283832),
+                               Vec3(-0.17836340600813022, -2.4903180326844323, -1.7781022293614102),
+                               Vec3(0.57398487631987904, 2.3310415266779181, -1.6571794856842945),
+                               Vec3(0.39920027715323969, -1.1715564157361826, 1.0550610151440105)};
   for (const auto& [name, q] : {std::pair<const char*, FourJoints<double>>{"2b", q2b}, {"3b", q3b}}) {
     SCOPED_TRACE(name);
     const Lines34 g = lines34(q, 1);
@@ -305,7 +305,7 @@ TEST(FourBranchCases, Example34ReachesCases2bAnd3b) {
     const Eigen::VectorXd all = singular_values(g, {0, 1, 2, 3, 4, 5, 6, 7});
     std::printf("%s: sigma_5 %.3g, sigma_6 %.2g\n", name, all[4], all[5]);
     EXPECT_LT(all[5], 1e-8);
-    EXPECT_GT(all[4], 0.02);
+    EXPECT_GT(all[4], 0.5);
     WrenchSystem<double, 4> ws;
     wrench_system(example34(), fd, q, act, ws);
     for (int l = 0; l < 8; ++l) EXPECT_LT(Vec3(ws.lines.col(l).head<3>()).cross(g.d[l / 2][l % 2]).norm(), 1e-9);
@@ -329,18 +329,12 @@ TEST(FourBranchCases, Example34ReachesCases2bAnd3b) {
     } else {
       EXPECT_LT(std::abs(n1.dot(g.d[0][0])), 1e-7);  // four coplanar wrenches at p_01
       EXPECT_LT(std::abs(n1.dot(g.d[0][1])), 1e-7);
-      // W_3 of branches 2 and 3 meet at X (coplanar lines: zero reciprocal product).
-      const Vec3 u = g.d[2][1], v = g.d[3][1];
-      EXPECT_LT(std::abs(u.cross(v).normalized().dot(g.p[3] - g.p[2])) / g.L, 1e-7);
-      const Vec3 n2 = u.cross(v).normalized();
+      const Vec3 n2 = g.d[2][0].cross(g.d[2][1]).normalized();  // the plane of branch 2
+      EXPECT_LT(std::abs(n1.dot(g.p[2] - g.p[0])) / g.L, 1e-7);  // Pi_1 contains p_2
       EXPECT_LT(std::abs(n2.dot(g.p[0] - g.p[2])) / g.L, 1e-7);  // Pi_2 contains p_01
-      // X = p_2 + s u on v's line; X lies in Pi_1.
-      const double s = (g.p[3] - g.p[2]).cross(v).dot(u.cross(v)) / u.cross(v).squaredNorm();
-      const Vec3 X = g.p[2] + s * u;
-      EXPECT_LT(std::abs(n1.dot(X - g.p[0])) / g.L, 1e-6);
       std::printf("3b: planes Pi_1, Pi_2 at sine %.3g\n", n1.cross(n2).norm());
-      EXPECT_GT(n1.cross(n2).norm(), 0.03);  // two planes: not coplanar (3d)
-      EXPECT_LT(singular_values(g, {0, 1, 2, 3, 5, 7})[3], 1e-7);  // rank 3
+      EXPECT_GT(n1.cross(n2).norm(), 0.1);  // two planes: not coplanar (3d)
+      EXPECT_LT(singular_values(g, {0, 1, 2, 3, 4, 5})[3], 1e-7);  // rank 3
     }
   }
 }
