@@ -6,7 +6,7 @@
 //
 // screws reads one JSON object per line, {"rpy": [phi_z, theta_y, psi_x], "position": [x, y, z]}
 // (the platform pose; each branch takes its first inverse solution inside the joint limits)
-// or {"joints": 3x3}, and writes {"rank", "singular_values", "index", "cases", "twists",
+// or {"joints": 3x3}, and writes {"rank", "singular_values", "index", "cases", "thesis_cases", "twists",
 // "degenerate"}. survey searches the workspace for the dependency cases of every actuation
 // layout and prints the result beside the thesis's Table 3.1, named as the thesis does and
 // by the minimal sets; --form 3-4 surveys the 3-4 form built from the model (a fourth branch
@@ -97,21 +97,25 @@ Json screws_line(const Model<double>& model, const Data<double>& data, const Act
   wrench_system(model, data, q, layout, ws, tolerance);
   WrenchAnalysis<double> a;
   analyse(ws, a, tolerance);
-  StaticVector<CaseReport, 16> cases;
+  StaticVector<CaseReport, 16> cases, thesis_cases;
   classify_uncertainty(ws, cases, tolerance);
+  classify_thesis(ws, thesis_cases, tolerance);
+  const auto case_names = [](const StaticVector<CaseReport, 16>& found) {
+    Json names = Json::array();
+    for (const CaseReport& c : found) {
+      const Json name = to_string(c.kind);
+      if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+    }
+    return names;
+  };
   Json out;
   out["rank"] = a.rank;
   Json sv = Json::array();
   for (int k = 0; k < 6; ++k) sv.push_back(a.singular_values[k]);
   out["singular_values"] = std::move(sv);
   out["index"] = a.index;
-  Json cj = Json::array();
-  for (const CaseReport& c : cases) {
-    bool seen = false;
-    for (const auto& x : cj) seen = seen || x.get<std::string>() == to_string(c.kind);
-    if (!seen) cj.push_back(to_string(c.kind));
-  }
-  out["cases"] = std::move(cj);
+  out["cases"] = case_names(cases);
+  out["thesis_cases"] = case_names(thesis_cases);
   Json tw = Json::array();
   for (const Screw<double>& t : a.twists) {
     const ScrewAxis<double> ax = screw_axis(t, tolerance);

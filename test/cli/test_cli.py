@@ -407,6 +407,7 @@ def test_screws_case_2b():
     check(rc == 0, f"exit {rc}: {err}")
     a, b = [json.loads(l) for l in out.splitlines()]
     check(a["rank"] == 5 and a["cases"] == ["2b"] and a["index"] < 1e-9, f"case 2b: {a}")
+    check(a["thesis_cases"] == ["2b"] and b["thesis_cases"] == [], "six lines: both namings agree")
     check(len(a["twists"]) == 1 and abs(abs(a["twists"][0]["axis"][2]) - 1) < 1e-9, f"twist: {a['twists']}")
     check(b["id"] == 7 and b["rank"] == 6 and b["cases"] == [] and b["twists"] == [] and b["index"] > 0.1, f"general: {b}")
     check(len(b["singular_values"]) == 6 and b["singular_values"] == sorted(b["singular_values"], reverse=True), "sv")
