@@ -78,6 +78,21 @@ struct Pts {
   Points p_;
 };
 
+/// The modes the two views' closed forms (fdp) have in common, each checked to be one of r's.
+int modes_common_to_views(const FourSample& s, const FourBranchData<double>& fd, const FourSensed& sensed,
+                          const FourBranchFdpResult<double>& r, const std::string& what,
+                          const FdpOptions<double>& options = {}) {
+  std::vector<Pts> v[2];
+  for (int c = 0; c < 2; ++c) {
+    FdpResult<double> rv;
+    fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv, options);
+    for (const auto& m : rv.solutions) v[c].push_back({m.points});
+  }
+  std::vector<std::array<Vec3, 4>> expected;
+  for (const auto& m : r.solutions) expected.push_back(m.points);
+  return common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, what);
+}
+
 TEST(FdpFour, Sensing2222RandomDesigns) {
   std::mt19937 rng(3434);
   int max_modes[2] = {0, 0}, designs = 0, degenerate = 0;
@@ -109,15 +124,7 @@ TEST(FdpFour, Sensing2222RandomDesigns) {
     max_modes[both_prismatic] = std::max(max_modes[both_prismatic], modes);
 
     // Independent: the two views' 2-2-2 mode sets (eliminant), intersected.
-    std::vector<Pts> v[2];
-    for (int c = 0; c < 2; ++c) {
-      FdpResult<double> rv;
-      fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv, opt);
-      for (const auto& m : rv.solutions) v[c].push_back({m.points});
-    }
-    std::vector<std::array<Vec3, 4>> expected;
-    for (const auto& m : r.solutions) expected.push_back(m.points);
-    EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, what), modes) << what;
+    EXPECT_EQ(modes_common_to_views(s, fd, sensed, r, what, opt), modes) << what;
   }
   std::printf("2-2-2-2: %d designs (%d degenerate): most modes %d (a revolute concurrent unsensed joint), %d (both "
               "prismatic)\n",
@@ -171,15 +178,7 @@ void expect_design_modes(const FourSample& s, const char* label, int n) {
   FourBranchFdpResult<double> r;
   fdp_four(s.model, fd, s.q, sensed, r);
   EXPECT_EQ(check_modes(s, fd, sensed, r, label), n);
-  std::vector<Pts> v[2];
-  for (int c = 0; c < 2; ++c) {
-    FdpResult<double> rv;
-    fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv);
-    for (const auto& m : rv.solutions) v[c].push_back({m.points});
-  }
-  std::vector<std::array<Vec3, 4>> expected;
-  for (const auto& m : r.solutions) expected.push_back(m.points);
-  EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, label), n);
+  EXPECT_EQ(modes_common_to_views(s, fd, sensed, r, label), n);
 }
 
 TEST(FdpFour, RevoluteConcurrentDesignReachesEight) {
@@ -276,15 +275,7 @@ TEST(FdpFour, MirrorDesignsHaveEachModesMirror) {
       for (const FourBranchSolution<double>& n : r.solutions) found = found || distance4(n.points, mirrored) < 1e-9;
       EXPECT_TRUE(found) << what << ": a mode's mirror image is missing";
     }
-    std::vector<Pts> v[2];
-    for (int c = 0; c < 2; ++c) {
-      FdpResult<double> rv;
-      fdp(fd.views[c], fd.data[c], view_joints(s.q, c), view_sensed(sensed, c), rv);
-      for (const auto& m : rv.solutions) v[c].push_back({m.points});
-    }
-    std::vector<std::array<Vec3, 4>> expected;
-    for (const auto& m : r.solutions) expected.push_back(m.points);
-    EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-6 * fd.length_scale, what), expected_modes) << what;
+    EXPECT_EQ(modes_common_to_views(s, fd, sensed, r, what), expected_modes) << what;
   }
 }
 
