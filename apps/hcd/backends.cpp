@@ -14,26 +14,56 @@
 
 namespace parakin::hcd {
 
+namespace {
+
+std::uint64_t model_hash(const std::string& text) { return stream::fnv1a64(text.data(), text.size()); }
+
+/// Which joints of `branches` have a sensor.
+template <std::size_t N>
+std::array<std::array<bool, 3>, N> wired(const std::array<Branch<double>, N>& branches) {
+  std::array<std::array<bool, 3>, N> s{};
+  for (std::size_t i = 0; i < N; ++i)
+    for (int j = 0; j < 3; ++j) s[i][j] = device::channel_valid(branches[i].sensors[j].channel);
+  return s;
+}
+
+std::unique_ptr<ModelState> four_branch_state(const Config& c, const FourBranchModel<double>& m, const std::string& from) {
+  const FourSensed sensors = wired(m.branches);
+  if (four_branch_method(sensors) == FourBranchMethod::invalid) {
+    char name[8];
+    four_sensing_name(sensors, name);
+    throw ConfigError("model: four-branch sensors " + std::string(name) +
+                      " are not a sensing fdp_four solves (both concurrent branches with two sensors, or each "
+                      "view a closed-form case: 2-2-2-2, 3-3-1-1 and more)");
+  }
+  if (c.uncertainty_layout != "in-use")
+    throw ConfigError("uncertainty_layout: a fixed layout is for three-branch models; a four-branch model is judged "
+                      "by the readings in use");
+  return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, monitor_options(c, metres_per(m.unit)),
+                                      c.filter_window);
+}
+
+}  // namespace
+
 std::unique_ptr<ModelState> load_model_state(const Config& c) {
   Model<double> m;
   std::string from;
   if (!c.model_file.empty()) {
-    m = load_model_file(c.model_file);  // io::ModelFileError: FILE:LINE: KEY: REASON
+    AnyModel any = load_any_model_file(c.model_file);  // io::ModelFileError: FILE:LINE: KEY: REASON
+    if (any.four_branch) return four_branch_state(c, any.four, c.model_file);
+    m = std::move(any.model);
     from = c.model_file;
   } else if (builtin_model(c.model, m)) {
     from = c.model;
   } else {
     throw ConfigError("model: unknown built-in model \"" + c.model + "\" (example, rsi-nominal)");
   }
-  Sensed sensors{};
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) sensors[i][j] = device::channel_valid(m.branches[i].sensors[j].channel);
+  const Sensed sensors = wired(m.branches);
   if (sensing_case(sensors) == SensingCase::invalid)
     throw ConfigError("model: sensors " + sensed_pattern(sensors) +
                       " are not a sensing case the FDP solves (3-3-3, 3-3-2, 3-3-1, 3-2-2, 3-2-1 or 2-2-2)");
-  const std::string text = format_model(m);
-  return std::make_unique<ModelState>(m, stream::fnv1a64(text.data(), text.size()), from,
-                                      monitor_options(c, metres_per(m.unit)), c.filter_window);
+  return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, monitor_options(c, metres_per(m.unit)),
+                                      c.filter_window);
 }
 
 Pose<double> rest_pose(const Config& c, double metres_per_unit) {
@@ -64,6 +94,10 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
     for (const std::string& f : c.sim_fault) o.faults.push_back(parse_fault(f));
     for (const std::string& b : c.sim_button)
       for (const sim::ButtonEvent& e : parse_button(b)) o.buttons.push_back(e);
+    // The trajectory moves about the configured rest pose.
+    o.workspace.centre = rest_pose(c, model.metres_per_unit);
+    o.workspace.half_position *= metres_per(LengthUnit::inch) / model.metres_per_unit;
+    if (model.four) return std::make_unique<drivers::FourBranchSimSource>(model.four->model, o);
     return std::make_unique<drivers::SimSource>(model.model(), o);
   }
   if (c.backend == "replay") {
@@ -84,21 +118,40 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
 #endif
 }
 
-std::unique_ptr<ModelState> tared_model(const Config& c, const ModelState& current, const SensorCounts& at_rest) {
-  Joints<double> q;
-  if (!sim::joints_at_pose(current.model(), current.data(), rest_pose(c, current.metres_per_unit), q))
-    throw std::runtime_error("the rest pose (rest_pose) is out of reach of model " + current.model().name);
-  Model<double> m = current.model();
-  for (int i = 0; i < 3; ++i)
+namespace {
+
+/// `m` with each sensor's offset re-homed so that its reading `at_rest` gives the joint
+/// value at the rest pose.
+template <class DeviceModel, class DeviceData, class JointValues>
+DeviceModel tared(DeviceModel m, const DeviceData& data, const Pose<double>& rest, const SensorCounts& at_rest) {
+  JointValues q;
+  if (!sim::joints_at_pose(m, data, rest, q))
+    throw std::runtime_error("the rest pose (rest_pose) is out of reach of model " + m.name);
+  for (std::size_t i = 0; i < m.branches.size(); ++i)
     for (int j = 0; j < 3; ++j) {
       Sensor<double>& s = m.branches[i].sensors[j];
-      if (!std::isfinite(at_rest[i][j]))
-        throw std::runtime_error("no reading on channel " + std::to_string(s.channel));
+      if (!device::channel_valid(s.channel)) continue;
+      if (!std::isfinite(at_rest[i][j])) throw std::runtime_error("no reading on channel " + std::to_string(s.channel));
       s.offset = q[i][j] - s.gain * at_rest[i][j];
     }
-  const std::string text = format_model(m);
-  return std::make_unique<ModelState>(m, stream::fnv1a64(text.data(), text.size()), current.source + " (tared)",
-                                      monitor_options(c, current.metres_per_unit), c.filter_window);
+  return m;
+}
+
+}  // namespace
+
+std::unique_ptr<ModelState> tared_model(const Config& c, const ModelState& current, const SensorCounts& at_rest) {
+  const Pose<double> rest = rest_pose(c, current.metres_per_unit);
+  const fault::MonitorOptions o = monitor_options(c, current.metres_per_unit);
+  const std::string from = current.source + " (tared)";
+  if (current.four) {
+    const FourBranchModel<double> m =
+        tared<FourBranchModel<double>, FourBranchData<double>, FourJoints<double>>(current.four->model,
+                                                                                  current.four->data, rest, at_rest);
+    return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, o, c.filter_window);
+  }
+  const Model<double> m =
+      tared<Model<double>, Data<double>, Joints<double>>(current.model(), current.data(), rest, at_rest);
+  return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, o, c.filter_window);
 }
 
 PipelineOptions pipeline_options(const Config& c) {
@@ -126,6 +179,7 @@ LoopOptions loop_options(const Config& c, double rate_hz) {
   o.realtime = c.realtime;
   o.priority = c.priority;
   o.cpu = c.cpu;
+  o.spin = c.spin;
   return o;
 }
 

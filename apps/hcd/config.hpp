@@ -43,6 +43,7 @@ struct Config {
   double mode_ambiguity = 0.002;        ///< m: another assembly mode this near sets the ambiguous flag
   bool realtime = true;
   int priority = 80;
+  bool spin = false;
   int cpu = -1;
   std::string control_socket;           ///< Unix socket path; "" = $XDG_RUNTIME_DIR/hcd.sock (or /tmp/hcd-UID.sock); "none": off
   std::uint64_t sim_seed = 1;

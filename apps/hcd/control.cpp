@@ -108,7 +108,7 @@ std::string status_line(const Loop& loop, const drivers::RecordingWriter* record
   std::snprintf(b, sizeof b,
                 "ok model %s hash %016" PRIx64 " cycles %" PRIu64 " overruns %" PRIu64 " flags 0x%04x invalid %" PRIu64
                 " compute_p99_us %.1f jitter_p99_us %.1f recording %s",
-                m->model().name.c_str(), m->hash, loop.cycles(), have ? s.overruns : 0, have ? s.flags : 0,
+                m->name().c_str(), m->hash, loop.cycles(), have ? s.overruns : 0, have ? s.flags : 0,
                 have ? s.invalid_cycles : 0, have ? s.compute_p99_ns / 1e3 : 0.0, have ? s.jitter_p99_ns / 1e3 : 0.0,
                 recorder ? recorder->path().c_str() : "off");
   Health h;
@@ -125,7 +125,7 @@ std::string reload_model(const Config& c, Loop& loop, std::vector<std::unique_pt
   loop.offer_model(models.back().get());
   char b[64];
   std::snprintf(b, sizeof b, "%016" PRIx64, models.back()->hash);
-  return "ok reload: model " + models.back()->model().name + " from " + c.model_file + " (hash " + b +
+  return "ok reload: model " + models.back()->name() + " from " + c.model_file + " (hash " + b +
          ") from the next cycle";
 }
 
@@ -144,7 +144,7 @@ std::string Control::handle(const std::string& request, Loop& loop, const Config
     for (int k = 0; k < 20; ++k) {
       SensorCounts now;
       if (!loop.latest_counts(now)) return "error tare: no frame yet";
-      for (int i = 0; i < 3; ++i)
+      for (std::size_t i = 0; i < mean.size(); ++i)
         for (int j = 0; j < 3; ++j) mean[i][j] += now[i][j] / 20;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }

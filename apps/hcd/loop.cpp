@@ -22,6 +22,16 @@ void sleep_until(std::int64_t t_ns) noexcept {
   }
 }
 
+/// Busy-waits to t_ns: the core never idles, so it wakes with no exit from an idle state
+/// (or, in a VM, no halt of the vCPU) and with its caches and predictors as it left them.
+void spin_until(std::int64_t t_ns) noexcept {
+  while (device::monotonic_ns() < t_ns) {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+}
+
 std::uint32_t saturate_u32(std::int64_t x) noexcept {
   return x < 0 ? 0u : x > std::int64_t(UINT32_MAX) ? UINT32_MAX : std::uint32_t(x);
 }
@@ -171,7 +181,7 @@ void Loop::emit_stats(std::int64_t now_ns) noexcept {
   const ModelState* m = pipeline_.model();
   s.model_hash = m->hash;
   s.model_name.fill('\0');
-  std::memcpy(s.model_name.data(), m->model().name.data(), std::min<std::size_t>(m->model().name.size(), 64));
+  std::memcpy(s.model_name.data(), m->name().data(), std::min<std::size_t>(m->name().size(), 64));
   s.jitter_histogram = histogram_;
   std::uint8_t buffer[stream::stats_packet_size];
   stream::encode(s, buffer);
@@ -196,7 +206,7 @@ void Loop::run() {
   interval_start_ns_ = device::monotonic_ns();
   std::int64_t next = interval_start_ns_ + period_ns_;
   while (!stop_.load(std::memory_order_relaxed)) {
-    if (loop_paced) sleep_until(next);
+    if (loop_paced) options_.spin ? spin_until(next) : sleep_until(next);
     const std::int64_t wake = device::monotonic_ns();
     if (!cycle(wake, next + period_ns_ / 2)) break;
     next = !loop_paced && last_fresh_ ? last_start_ns_ + period_ns_ : next + period_ns_;

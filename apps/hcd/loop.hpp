@@ -63,6 +63,9 @@ struct LoopOptions {
   bool realtime = true;     ///< try SCHED_FIFO (and the CPU below) in run()
   int priority = 80;        ///< SCHED_FIFO priority
   int cpu = -1;             ///< pin the loop thread to this CPU; -1: no affinity
+  /// Busy-wait to each deadline instead of sleeping: for a core given to hcd alone (`cpu`,
+  /// isolcpus), which it then keeps 100% busy. Loop-paced sources only.
+  bool spin = false;
 };
 
 /// What the loop reports to the thread that logs (monotonic counters and the latest values).

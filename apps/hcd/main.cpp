@@ -87,11 +87,12 @@ int run(const Invocation& inv) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   if (c.realtime) lock_memory(log);
   if (c.monitor && !models.back()->monitored)
-    log += "hcd: warning: monitor off: model " + models.back()->model().name +
-           " has fewer than nine sensors, no redundancy to test (plain checks only)\n";
+    log += "hcd: warning: monitor off: model " + models.back()->name() +
+           (models.back()->four ? " is a four-branch (3-4 form) model" : " has fewer than nine sensors") +
+           ", no redundancy to test (plain checks only)\n";
   std::fputs(log.c_str(), stderr);
   std::fprintf(stderr, "hcd: %s, model %s (%s, hash %016" PRIx64 "), %.0f Hz, %zu destination(s) from %s%s%s\n",
-               source->name(), models.back()->model().name.c_str(), models.back()->source.c_str(), models.back()->hash,
+               source->name(), models.back()->name().c_str(), models.back()->source.c_str(), models.back()->hash,
                rate_hz, c.dest.size(), c.dest.front().c_str(), control.path().empty() ? "" : ", control ",
                control.path().c_str());
 

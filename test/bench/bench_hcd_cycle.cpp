@@ -1,7 +1,8 @@
 // The compute of one hcd cycle without waiting (Google Benchmark; results in
 // HCD_RESULTS.md): Pipeline::step on recorded simulator frames (fault monitor, filter, eq.
 // D.1, FDP 3-3-3 and 3-3-2 with mode tracking, conditioning, velocity; also without the
-// monitor, and with a fixed layout's conditioning index every cycle), and a whole
+// monitor, with a fixed layout's conditioning index every cycle, and a four-branch model's
+// 2-2-2-2), and a whole
 // Loop::cycle on the sim backend (which includes the simulator's own inverse kinematics and
 // the UDP send).
 
@@ -17,13 +18,14 @@
 namespace parakin::hcd {
 namespace {
 
-std::vector<device::Frame> frames(const Config& c, const ModelState& m, int n) {
-  drivers::SimOptions o;
-  o.seed = 2;
-  for (const std::string& f : c.sim_fault) o.faults.push_back(parse_fault(f));
-  drivers::SimSource sim(m.model(), o);
+std::vector<device::Frame> frames(Config c, const ModelState& m, int n) {
+  c.backend = "sim";
+  c.sim_seed = 2;
+  double rate = 0;
+  std::string log;
+  const std::unique_ptr<device::Source> sim = make_source(c, m, rate, log);
   std::vector<device::Frame> out(static_cast<std::size_t>(n), device::Frame{});
-  for (device::Frame& f : out) sim.read(0, f);
+  for (device::Frame& f : out) sim->read(0, f);
   return out;
 }
 
@@ -82,6 +84,15 @@ void BM_PipelineStep332(benchmark::State& state) {
   run_pipeline(state, c);
 }
 BENCHMARK(BM_PipelineStep332);
+
+// The 3-4 form (models/rsi-four-branch.yaml, 2-2-2-2): fdp_four, tracking, the 3-4
+// conditioning index and velocity over four branches; no monitor.
+void BM_PipelineStepFour2222(benchmark::State& state) {
+  Config c;
+  c.model_file = PARAKIN_MODELS_DIR "/rsi-four-branch.yaml";
+  run_pipeline(state, c);
+}
+BENCHMARK(BM_PipelineStepFour2222);
 
 void BM_LoopCycleSim(benchmark::State& state) {
   Config c;

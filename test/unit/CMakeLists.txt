@@ -38,6 +38,7 @@ endif()
 parakin_add_test(test_stream_packet)
 if(TARGET parakin_hcd)
   parakin_add_test(test_hcd_loop LIBS parakin_hcd)
+  target_compile_definitions(test_hcd_loop PRIVATE PARAKIN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 endif()
 if(TARGET hcd)
   # Runs the hcd executable (end to end over loopback UDP).

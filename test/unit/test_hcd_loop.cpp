@@ -183,6 +183,23 @@ TEST(HcdLoop, PosesFollowTheSimulatorTruth) {
               1e3 * worst_p, worst_R);
 }
 
+/// The largest errors of streamed velocities against the truth's finite difference between
+/// consecutive samples (end-effector poses T and previous, inches at 1 kHz), and the
+/// largest true speed.
+struct VelocityErrors {
+  double v = 0, w = 0, speed = 0;  ///< m/s, rad/s, m/s
+  void add(const PosePacket& p, const Pose<double>& T, const Pose<double>& previous) {
+    const Vector3<double> v_true = 0.0254 * (T.p - previous.p) * 1000;
+    const Eigen::AngleAxisd d(T.R * previous.R.transpose());
+    const Vector3<double> w_true = d.angle() * d.axis() * 1000;
+    const Vector3<double> v_p(p.linear_velocity[0], p.linear_velocity[1], p.linear_velocity[2]);
+    const Vector3<double> w_p(p.angular_velocity[0], p.angular_velocity[1], p.angular_velocity[2]);
+    v = std::max(v, (v_p - v_true).norm());
+    w = std::max(w, (w_p - w_true).norm());
+    speed = std::max(speed, v_true.norm());
+  }
+};
+
 // Velocity through the branch Jacobians (thesis C.19-C.22) against the truth's finite
 // difference: zero until the filter window is full, then within 2 mm/s and 0.02 rad/s.
 TEST(HcdLoop, VelocityFromBranchJacobiansMatchesTheTruth) {
@@ -200,7 +217,7 @@ TEST(HcdLoop, VelocityFromBranchJacobiansMatchesTheTruth) {
   drivers::SimSource sim(model->model(), o);
   Loop loop(sim, *model, pipeline_options(c), loop_options(c, 1000), sender);
   Pose<double> previous;
-  double worst_v = 0, worst_w = 0, speed = 0;
+  VelocityErrors worst;
   for (int k = 0; k < 2000; ++k) {
     loop.cycle(device::monotonic_ns(), 0);
     const PosePacket& p = loop.last_packet();
@@ -211,21 +228,14 @@ TEST(HcdLoop, VelocityFromBranchJacobiansMatchesTheTruth) {
     }
     if (k > 10) {
       // The window's rate is the rate at its midpoint, 2.5 samples back: compare there.
-      const Vector3<double> v_true = 0.0254 * (T.p - previous.p) * 1000;
-      const Eigen::AngleAxisd d(T.R * previous.R.transpose());
-      const Vector3<double> w_true = d.angle() * d.axis() * 1000;
-      const Vector3<double> v(p.linear_velocity[0], p.linear_velocity[1], p.linear_velocity[2]);
-      const Vector3<double> w(p.angular_velocity[0], p.angular_velocity[1], p.angular_velocity[2]);
-      worst_v = std::max(worst_v, (v - v_true).norm());
-      worst_w = std::max(worst_w, (w - w_true).norm());
-      speed = std::max(speed, v_true.norm());
+      worst.add(p, T, previous);
     }
     previous = T;
   }
-  EXPECT_GT(speed, 0.01);  // the trajectory moves
-  EXPECT_LT(worst_v, 0.002);
-  EXPECT_LT(worst_w, 0.02);
-  std::printf("velocity: max speed %.3f m/s, max error %.4f m/s, %.4f rad/s\n", speed, worst_v, worst_w);
+  EXPECT_GT(worst.speed, 0.01);  // the trajectory moves
+  EXPECT_LT(worst.v, 0.002);
+  EXPECT_LT(worst.w, 0.02);
+  std::printf("velocity: max speed %.3f m/s, max error %.4f m/s, %.4f rad/s\n", worst.speed, worst.v, worst.w);
 }
 
 TEST(HcdLoop, OpenSensorIsIsolatedAndThePoseKept) {
@@ -389,6 +399,128 @@ TEST(HcdLoop, TwoTwoTwoSensingTracksTheTrueAssemblyMode) {
               first, 1e3 * worst);
 }
 
+Config four_branch_config() {
+  Config c = sim_config();
+  c.model_file = PARAKIN_MODELS_DIR "/rsi-four-branch.yaml";
+  return c;
+}
+
+// The 3-4 form (models/rsi-four-branch.yaml, 2-2-2-2: eight pots, joint 1 of every branch
+// unsensed) in the daemon: fdp_four on the simulated device, the mode continuous with the
+// tracked one, within the three-branch device's stated error. A pot on the rail (ch22) is
+// named, and no pose is computed while it is out (the fallback to 2-2-1-2 is not
+// trusted); after it the mode is chosen afresh. Where the closed form loses the tracked
+// mode the pose is withheld, never another mode's: every fresh pose is within the bound.
+// The loop body allocates nothing.
+TEST(HcdLoop, FourBranchModelTracksItsModeAndWithholdsThePoseWithAPotLost) {
+  Config c = four_branch_config();
+  c.sim_fault = {"22:open:1:1.0:0.5"};
+  Receiver rx;
+  Rig rig(c, rx.dest());
+  ASSERT_TRUE(rig.model->four);
+  EXPECT_FALSE(rig.model->monitored);
+  auto& sim = static_cast<drivers::FourBranchSimSource&>(*rig.source);
+  double worst_p = 0, worst_R = 0;
+  int most_modes = 0, withheld = 0, first = -1;
+  long allocations = 0;
+  for (int k = 0; k < 6000; ++k) {
+    allocations += test::allocations_in([&] { rig.step(); });
+    const PosePacket& p = rig.loop->last_packet();
+    const Pose<double> T_0E = sim.truth().T_0P * rig.model->T_PE();
+    const bool fresh = (p.flags & stream::flag::pose_valid) && !(p.flags & stream::flag::stale_input);
+    const double t = k / 1000.0;
+    if (t > 1.001 && t < 1.5) {
+      EXPECT_FALSE(fresh) << k;
+      EXPECT_TRUE(p.flags & stream::flag::fault_detected) << k;
+      EXPECT_EQ(p.isolated_channel, 22) << k;
+      continue;
+    }
+    if (first < 0 && fresh) first = k;
+    if (first < 0 || t > 1.0 && t < 1.51) continue;
+    if (!fresh) {
+      ++withheld;
+      continue;
+    }
+    EXPECT_FALSE(p.flags & (stream::flag::degraded | stream::flag::fault_detected)) << k;
+    EXPECT_EQ(p.isolated_channel, stream::no_channel) << k;
+    most_modes = std::max(most_modes, int(p.modes));
+    const Eigen::Quaterniond q(p.quaternion[0], p.quaternion[1], p.quaternion[2], p.quaternion[3]);
+    worst_R = std::max(worst_R, q.angularDistance(Eigen::Quaterniond(T_0E.R)));
+    worst_p = std::max(worst_p, (position(p) - 0.0254 * T_0E.p).norm());
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GE(first, 0);
+  EXPECT_LT(first, 10);
+  EXPECT_GE(most_modes, 2);  // tracking had a choice to make
+  EXPECT_LT(withheld, 100);
+  EXPECT_LT(worst_p, 2e-3);
+  EXPECT_LT(worst_R, 0.02);
+  std::printf("3-4 form: first pose at cycle %d, up to %d modes, %d cycles withheld; error max %.2f mm, %.4f rad\n",
+              first, most_modes, withheld, 1e3 * worst_p, worst_R);
+}
+
+TEST(HcdLoop, FourBranchModelRefusesAFixedUncertaintyLayout) {
+  Config c = four_branch_config();
+  c.uncertainty_layout = "111/111/110";
+  try {
+    load_model_state(c);
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("uncertainty_layout"), std::string::npos) << e.what();
+  }
+}
+
+// With the ambiguity distance above every mode separation, exactly the cycles with another
+// mode are flagged ambiguous (what the flag says is continuity cannot vouch for the
+// choice); the 3-4 velocity over four branches matches the truth's finite difference away
+// from uncertainty configurations (flagged: there the unsensed joints of merging modes are
+// ill-determined, and so are their rates).
+TEST(HcdLoop, FourBranchAmbiguityFlagAndVelocity) {
+  Config c = four_branch_config();
+  c.mode_ambiguity = 10;  // m
+  c.noise_counts = 0;     // exact counts: the miss tolerance at its floor
+  const std::unique_ptr<ModelState> model = load_model_state(c);
+  drivers::SimOptions o;
+  o.seed = 3;
+  o.sensors.noise_counts = 0;
+  o.sensors.quantise = false;
+  o.workspace.centre = rest_pose(c, model->metres_per_unit);
+  drivers::FourBranchSimSource sim(model->four->model, o);
+  Pipeline pipeline(pipeline_options(c));
+  pipeline.set_model(model.get());
+  device::Frame f;
+  PosePacket p;
+  Pose<double> previous;
+  int several = 0, flagged = 0;
+  VelocityErrors worst;
+  for (int k = 0; k < 4000; ++k) {
+    ASSERT_EQ(sim.read(0, f), device::ReadStatus::frame);
+    const bool ok = pipeline.step(f, p);
+    const Pose<double> T = sim.truth().T_0P * model->T_PE();
+    if (k == 0) {
+      // At start-up the rest pose must pick the mode: with this ambiguity distance only a
+      // single mode is accepted.
+      EXPECT_EQ(ok, p.modes == 1);
+    }
+    if (ok && k > 0) {
+      several += p.modes > 1;
+      flagged += (p.flags & stream::flag::ambiguous_mode) != 0;
+      EXPECT_EQ(p.modes > 1, (p.flags & stream::flag::ambiguous_mode) != 0) << k;
+    }
+    if (ok && k > 10 && !(p.flags & stream::flag::near_uncertainty)) {
+      worst.add(p, T, previous);
+    }
+    previous = T;
+  }
+  EXPECT_GT(several, 100);
+  EXPECT_EQ(flagged, several);
+  EXPECT_GT(worst.speed, 0.01);
+  EXPECT_LT(worst.v, 0.002);
+  EXPECT_LT(worst.w, 0.02);
+  std::printf("3-4 form: %d cycles with several modes, all flagged; velocity max error %.4f m/s, %.4f rad/s\n",
+              several, worst.v, worst.w);
+}
+
 TEST(HcdLoop, LostInputHoldsThenClearsValidThenRecovers) {
   Config c = sim_config();
   c.invalid_limit = 20;
@@ -545,6 +677,23 @@ class PacingSource final : public device::Source {
   std::int64_t period_ns_, next_ns_ = 0;
   int silent_after_, silence_, sent_ = 0;
 };
+
+// `spin`: busy-waiting to the deadlines keeps the same grid as sleeping (neither early nor
+// late overall) and sends every cycle.
+TEST(HcdLoop, SpinningLoopKeepsTheDeadlineGrid) {
+  Config c = sim_config();
+  c.duration = 0.3;
+  c.spin = true;
+  Receiver rx;
+  Rig rig(c, rx.dest());
+  const std::int64_t t0 = device::monotonic_ns();
+  rig.loop->run();
+  const double elapsed = 1e-9 * double(device::monotonic_ns() - t0);
+  EXPECT_EQ(rig.loop->cycles(), 300u);
+  EXPECT_GT(elapsed, 0.299);
+  EXPECT_LT(elapsed, 1.0);
+  EXPECT_EQ(rx.poses().size(), 300u);
+}
 
 // Source pacing (the socketcan case): the loop follows the frames; when they stop, each
 // period without one is a stale cycle, and the loop carries on when they return.

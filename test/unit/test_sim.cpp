@@ -1,7 +1,8 @@
 // The simulated device (include/parakin/sim) and the A/D frame helpers
 // (include/parakin/device/frame.hpp): counts round-trip eq. D.1, the trajectory stays
 // reachable and smooth, the noise has the configured statistics, each fault kind does
-// what it says, the same seed gives the same frames, and sampling allocates nothing.
+// what it says, the same seed gives the same frames, and sampling allocates nothing; the
+// 3-4 form's simulator keeps the concurrent branch ends together.
 
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <gtest/gtest.h>
@@ -10,6 +11,7 @@
 
 #include "parakin/kinematics/forward.hpp"
 #include "parakin/model/builtin.hpp"
+#include "parakin/model/four_branch.hpp"
 #include "parakin/sim/device.hpp"
 #include "support/allocation_counter.hpp"
 
@@ -232,6 +234,45 @@ TEST(DeviceSimulator, SamplingAllocatesNothing) {
     for (int k = 0; k < 2000; ++k) d.sample(k * 1e-3, k, f);
   });
   EXPECT_EQ(n, 0);
+}
+
+// A 3-4 form: the RSI with a fourth branch D at -150 deg meeting A's end (as
+// models/rsi-four-branch.yaml), D's pots on channels 10..12.
+FourBranchModel<double> rsi_four_branch() {
+  const Model<double> m = rsi();
+  FourBranchModel<double> f;
+  f.unit = m.unit;
+  f.branches = {m.branches[0], m.branches[0], m.branches[1], m.branches[2]};
+  f.branches[1].name = "D";
+  f.branches[1].base.phi = -5 * Constants<double>::pi() / 6;
+  for (int j = 0; j < 3; ++j) f.branches[1].sensors[j].channel = 10 + j;
+  return f;
+}
+
+// Every frame: the concurrent ends meet at the platform point, each branch reaches its
+// attachment, and the counts are eq. D.1 of the true joints for all twelve channels.
+TEST(DeviceSimulator, FourBranchTruthIsAssembledAndReadByItsTwelveSensors) {
+  const FourBranchModel<double> m = rsi_four_branch();
+  const FourBranchData<double> data(m);
+  sim::FourBranchDeviceSimulator d(m, sim::Trajectory(sim::rsi_workspace(), 5), quiet(), 2);
+  double moved = 0;
+  Vector3<double> first;
+  for (int k = 0; k < 2000; ++k) {
+    Frame f;
+    sim::BasicTruth<FourJoints<double>> truth;
+    d.sample(k * 1e-3, k, f, &truth);
+    const std::array<Vector3<double>, 4> p = branch_ends(m, data, truth.q);
+    for (int i = 0; i < 4; ++i) ASSERT_LT((p[i] - truth.T_0P * m.branches[i].attachment_P).norm(), 1e-9) << k;
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const Sensor<double>& s = m.branches[i].sensors[j];
+        ASSERT_EQ(f.status[s.channel], ChannelStatus::ok);
+        ASSERT_NEAR(s.gain * f.counts[s.channel] + s.offset, truth.q[i][j], 1e-9);
+      }
+    if (k == 0) first = truth.T_0P.p;
+    moved = std::max(moved, (truth.T_0P.p - first).norm());
+  }
+  EXPECT_GT(moved, 0.5);
 }
 
 }  // namespace

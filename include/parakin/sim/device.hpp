@@ -82,24 +82,33 @@ struct SensorOptions {
 /// before the loop starts.
 class SensorSimulator {
  public:
+  /// `branches`: the true device's, three or the 3-4 form's four (their sensors are read).
+  template <std::size_t N>
+  SensorSimulator(const std::array<Branch<double>, N>& branches, SensorOptions options, std::uint64_t seed)
+      : branch_count_(int(N)), options_(std::move(options)), rng_(seed) {
+    static_assert(N <= max_branches, "three or four branches");
+    for (std::size_t i = 0; i < N; ++i)
+      for (int j = 0; j < 3; ++j) sensors_[i][j] = branches[i].sensors[j];
+  }
   SensorSimulator(const Model<double>& truth, SensorOptions options, std::uint64_t seed)
-      : model_(truth), options_(std::move(options)), rng_(seed) {}
+      : SensorSimulator(truth.branches, std::move(options), seed) {}
 
   void add_fault(const Fault& f) { faults_.push_back({f, 0.0, false}); }
   void add_button_event(const ButtonEvent& e) { buttons_.push_back(e); }
   const SensorOptions& options() const { return options_; }
 
-  /// Fills `out` (counts, status, t_mono_ns, seq) for joint values q at time t. Real-time safe.
-  void sample(const Joints<double>& q, double t, std::uint64_t seq, device::Frame& out) noexcept {
-    std::array<double, device::max_channels> exact{};
-    device::counts_from_joints(model_, q, exact);
+  /// Fills `out` (counts, status, t_mono_ns, seq) for joint values q (one per branch) at
+  /// time t. Real-time safe.
+  template <std::size_t N>
+  void sample(const std::array<Vector3<double>, N>& q, double t, std::uint64_t seq, device::Frame& out) noexcept {
+    PARAKIN_ASSERT(int(N) == branch_count_, "joint values for every branch the simulator was built with");
     out = device::Frame{};
     out.seq = seq;
     out.t_mono_ns = std::int64_t(std::llround(t * 1e9));
-    for (int i = 0; i < 3; ++i)
+    for (std::size_t i = 0; i < N; ++i)
       for (int j = 0; j < 3; ++j) {
-        const int ch = model_.branches[i].sensors[j].channel;
-        if (device::channel_valid(ch)) read(ch, exact[ch], t, out);
+        const Sensor<double>& s = sensors_[i][j];  // eq. D.1 inverted
+        if (device::channel_valid(s.channel) && s.gain != 0) read(s.channel, (q[i][j] - s.offset) / s.gain, t, out);
       }
     for (int b = 0; b < device::ButtonMap::count; ++b) {
       const int ch = options_.buttons.channel[b];
@@ -171,7 +180,9 @@ class SensorSimulator {
     out.status[ch] = in_span ? device::ChannelStatus::ok : device::ChannelStatus::out_of_range;
   }
 
-  Model<double> model_;
+  static constexpr std::size_t max_branches = 4;
+  std::array<std::array<Sensor<double>, 3>, max_branches> sensors_{};
+  int branch_count_;
   SensorOptions options_;
   Random rng_;
   std::vector<ActiveFault> faults_;
@@ -179,20 +190,26 @@ class SensorSimulator {
 };
 
 /// Ground truth of one simulated sample (for tests and evaluation).
-struct Truth {
+template <class JointValues>
+struct BasicTruth {
   Pose<double> T_0P;
-  Joints<double> q;
+  JointValues q;  ///< exact joint values of every branch
 };
 
-/// The whole simulated device: a trajectory, the true model, and its electronics.
-class DeviceSimulator {
+/// The whole simulated device: a trajectory, the true model (three branches, or the 3-4
+/// form's four) and its electronics.
+template <class DeviceModel, class DeviceData, class JointValues>
+class BasicDeviceSimulator {
  public:
-  DeviceSimulator(const Model<double>& truth, const Trajectory& trajectory, SensorOptions options,
-                  std::uint64_t seed)
-      : model_(truth), data_(truth), trajectory_(trajectory), sensors_(truth, std::move(options), seed) {}
+  using Model = DeviceModel;
+  using Truth = BasicTruth<JointValues>;
+
+  BasicDeviceSimulator(const DeviceModel& truth, const Trajectory& trajectory, SensorOptions options,
+                       std::uint64_t seed)
+      : model_(truth), data_(truth), trajectory_(trajectory), sensors_(truth.branches, std::move(options), seed) {}
 
   SensorSimulator& sensors() { return sensors_; }
-  const Model<double>& model() const { return model_; }
+  const DeviceModel& model() const { return model_; }
 
   /// The frame at t seconds (seq = sample number). Real-time safe.
   void sample(double t, std::uint64_t seq, device::Frame& out, Truth* truth = nullptr) noexcept {
@@ -205,12 +222,16 @@ class DeviceSimulator {
   }
 
  private:
-  Model<double> model_;
-  Data<double> data_;
+  DeviceModel model_;
+  DeviceData data_;
   Trajectory trajectory_;
   SensorSimulator sensors_;
-  Joints<double> previous_{};
+  JointValues previous_{};
   bool have_previous_ = false;
 };
+
+using Truth = BasicTruth<Joints<double>>;
+using DeviceSimulator = BasicDeviceSimulator<parakin::Model<double>, Data<double>, Joints<double>>;
+using FourBranchDeviceSimulator = BasicDeviceSimulator<FourBranchModel<double>, FourBranchData<double>, FourJoints<double>>;
 
 }  // namespace parakin::sim

@@ -9,6 +9,7 @@
 
 #include "parakin/kinematics/forward.hpp"
 #include "parakin/kinematics/inverse.hpp"
+#include "parakin/model/four_branch.hpp"
 #include "parakin/sim/random.hpp"
 
 namespace parakin::sim {
@@ -57,6 +58,23 @@ inline bool joints_at_pose(const Model<double>& model, const Data<double>& data,
   return true;
 }
 
+/// The same for the 3-4 form: branches 0, 2, 3 by view 0, branch 1 by view 1.
+inline bool joints_at_pose(const FourBranchModel<double>& model, const FourBranchData<double>& data,
+                           const Pose<double>& T_0P, FourJoints<double>& q, const FourJoints<double>* near = nullptr) noexcept {
+  (void)model;
+  Joints<double> q0, q1;
+  Joints<double> near0, near1;
+  if (near) {
+    near0 = view_joints(*near, 0);
+    near1 = view_joints(*near, 1);
+  }
+  if (!joints_at_pose(data.views[0], data.data[0], T_0P, q0, near ? &near0 : nullptr) ||
+      !joints_at_pose(data.views[1], data.data[1], T_0P, q1, near ? &near1 : nullptr))
+    return false;
+  q = {q0[0], q1[0], q0[1], q0[2]};
+  return true;
+}
+
 /// A uniformly random reachable pose of the workspace (rejection sampling, at most
 /// `tries` draws). False if none was found.
 inline bool random_reachable_pose(const Model<double>& model, const Data<double>& data, const Workspace& ws,
@@ -101,8 +119,10 @@ class Trajectory {
 
   /// The reachable pose at t and its joint values (nearest `near` when given). False only
   /// if even the centre is unreachable. Real-time safe.
-  bool sample(const Model<double>& model, const Data<double>& data, double t, Pose<double>& T_0P,
-              Joints<double>& q, const Joints<double>* near = nullptr) const noexcept {
+  /// Any model joints_at_pose takes (three branches or the 3-4 form).
+  template <class DeviceModel, class DeviceData, class JointValues>
+  bool sample(const DeviceModel& model, const DeviceData& data, double t, Pose<double>& T_0P, JointValues& q,
+              const JointValues* near = nullptr) const noexcept {
     Vector3<double> dp, rpy;
     offsets(t, dp, rpy);
     T_0P = ws_.at(dp, rpy);
@@ -110,7 +130,7 @@ class Trajectory {
     double lo = 0, hi = 1;
     for (int n = 0; n < 20; ++n) {
       const double mid = 0.5 * (lo + hi);
-      Joints<double> qm;
+      JointValues qm;
       if (joints_at_pose(model, data, ws_.at(mid * dp, mid * rpy), qm, near)) lo = mid; else hi = mid;
     }
     T_0P = ws_.at(lo * dp, lo * rpy);

@@ -23,11 +23,13 @@ struct SimOptions {
   std::vector<sim::ButtonEvent> buttons;
 };
 
-class SimSource final : public device::Source {
+/// `Device`: sim::DeviceSimulator (three branches) or sim::FourBranchDeviceSimulator.
+template <class Device>
+class BasicSimSource final : public device::Source {
  public:
   /// `truth`: the device as it really is (the model the daemon loads, unless a test wants
   /// a mismatch).
-  SimSource(const Model<double>& truth, const SimOptions& options)
+  BasicSimSource(const typename Device::Model& truth, const SimOptions& options)
       : options_(options),
         device_(truth, sim::Trajectory(options.workspace, options.seed), options.sensors,
                 options.seed ^ 0x9e3779b97f4a7c15ull) {
@@ -51,16 +53,19 @@ class SimSource final : public device::Source {
   const char* name() const noexcept override { return "sim"; }
 
   /// Ground truth (platform pose T_0P in the model unit, exact joints) of the latest frame.
-  const sim::Truth& truth() const noexcept { return truth_; }
+  const typename Device::Truth& truth() const noexcept { return truth_; }
   const SimOptions& options() const noexcept { return options_; }
 
  private:
   SimOptions options_;
-  sim::DeviceSimulator device_;
-  sim::Truth truth_;
+  Device device_;
+  typename Device::Truth truth_;
   std::uint64_t next_ = 0;
   std::int64_t start_ns_ = 0;
   device::SourceCounters counters_;
 };
+
+using SimSource = BasicSimSource<sim::DeviceSimulator>;
+using FourBranchSimSource = BasicSimSource<sim::FourBranchDeviceSimulator>;
 
 }  // namespace parakin::drivers
