@@ -197,6 +197,7 @@ void Loop::run() {
   if (options_.realtime) {
     std::string warnings;
     apply_realtime(options_.priority, options_.cpu, warnings);
+    if (options_.spin) warn_if_rt_throttled(warnings);
     if (!warnings.empty()) std::fputs(warnings.c_str(), stderr);
   }
   // Loop pacing: sleep to each deadline, then take the source's newest frame. Source
@@ -233,6 +234,18 @@ void apply_realtime(int priority, int cpu, std::string& warnings) {
     if (const int rc = pthread_setaffinity_np(pthread_self(), sizeof set, &set); rc != 0)
       warnings += "hcd: warning: cannot pin the loop to CPU " + std::to_string(cpu) + " (" + std::strerror(rc) + ")\n";
   }
+}
+
+void warn_if_rt_throttled(std::string& warnings) {
+  std::FILE* f = std::fopen("/proc/sys/kernel/sched_rt_runtime_us", "r");
+  long runtime = -1;
+  if (f) {
+    if (std::fscanf(f, "%ld", &runtime) != 1) runtime = -1;
+    std::fclose(f);
+  }
+  if (runtime >= 0)
+    warnings += "hcd: warning: spin under SCHED_FIFO with RT throttling on (kernel.sched_rt_runtime_us " +
+                std::to_string(runtime) + "): the loop will be stopped for tens of ms every second; set it to -1\n";
 }
 
 void lock_memory(std::string& warnings) {

@@ -172,6 +172,10 @@ class Loop {
 /// warning line per failure in `warnings` (nothing if all were applied).
 void apply_realtime(int priority, int cpu, std::string& warnings);
 
+/// A warning line in `warnings` if the kernel throttles real-time threads
+/// (kernel.sched_rt_runtime_us not -1), which stops a spinning SCHED_FIFO loop every second.
+void warn_if_rt_throttled(std::string& warnings);
+
 /// Locks the process's memory, present and future (mlockall); a warning line in `warnings`
 /// if not permitted. Call before the loop thread starts.
 void lock_memory(std::string& warnings);

@@ -459,6 +459,39 @@ TEST(HcdLoop, FourBranchModelTracksItsModeAndWithholdsThePoseWithAPotLost) {
               first, most_modes, withheld, 1e3 * worst_p, worst_R);
 }
 
+// 3-3-1-1 sensing of the same device (one pot on each concurrent branch, joint 1; all
+// three on B and C): fdp_four's two views, within the same error bound.
+TEST(HcdLoop, FourBranchThreeThreeOneOneSensingFollowsTheTruth) {
+  Config c = four_branch_config();
+  FourBranchModel<double> m = load_model_state(c)->four->model;
+  const Model<double> rsi = rsi_nominal_model();
+  for (int i : {0, 1}) m.branches[i].sensors[2].channel = -1;
+  for (int i : {2, 3}) {
+    m.branches[i].sensors[1] = rsi.branches[i - 1].sensors[1];
+    m.branches[i].sensors[1].channel = 14 + i;  // ch16, ch17
+  }
+  ModelState model(m, 3, "3-3-1-1", monitor_options(c, metres_per(m.unit)), c.filter_window);
+  drivers::SimOptions o;
+  o.workspace.centre = rest_pose(c, model.metres_per_unit);
+  drivers::FourBranchSimSource sim(m, o);
+  Pipeline pipeline(pipeline_options(c));
+  pipeline.set_model(&model);
+  device::Frame f;
+  PosePacket p;
+  double worst = 0;
+  int valid = 0;
+  for (int k = 0; k < 3000; ++k) {
+    ASSERT_EQ(sim.read(0, f), device::ReadStatus::frame);
+    if (!pipeline.step(f, p)) continue;
+    ++valid;
+    EXPECT_FALSE(p.flags & (stream::flag::degraded | stream::flag::fault_detected)) << k;
+    worst = std::max(worst, (position(p) - 0.0254 * (sim.truth().T_0P * m.T_PE).p).norm());
+  }
+  EXPECT_GT(valid, 2950);
+  EXPECT_LT(worst, 2e-3);
+  std::printf("3-3-1-1: %d of 3000 cycles with a pose, error max %.2f mm\n", valid, 1e3 * worst);
+}
+
 TEST(HcdLoop, FourBranchModelRefusesAFixedUncertaintyLayout) {
   Config c = four_branch_config();
   c.uncertainty_layout = "111/111/110";
