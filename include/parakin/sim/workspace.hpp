@@ -62,8 +62,7 @@ inline bool joints_at_pose(const Model<double>& model, const Data<double>& data,
 inline bool joints_at_pose(const FourBranchModel<double>& model, const FourBranchData<double>& data,
                            const Pose<double>& T_0P, FourJoints<double>& q, const FourJoints<double>* near = nullptr) noexcept {
   (void)model;
-  Joints<double> q0, q1;
-  Joints<double> near0, near1;
+  Joints<double> q0, q1, near0, near1;
   if (near) {
     near0 = view_joints(*near, 0);
     near1 = view_joints(*near, 1);
@@ -117,9 +116,9 @@ class Trajectory {
     return ws_.at(dp, rpy);
   }
 
-  /// The reachable pose at t and its joint values (nearest `near` when given). False only
-  /// if even the centre is unreachable. Real-time safe.
-  /// Any model joints_at_pose takes (three branches or the 3-4 form).
+  /// The reachable pose at t and its joint values (nearest `near` when given), for any
+  /// model joints_at_pose takes (three branches or the 3-4 form). False only if even the
+  /// centre is unreachable. Real-time safe.
   template <class DeviceModel, class DeviceData, class JointValues>
   bool sample(const DeviceModel& model, const DeviceData& data, double t, Pose<double>& T_0P, JointValues& q,
               const JointValues* near = nullptr) const noexcept {
