@@ -4,7 +4,7 @@
 //
 //   eval_monitor [--trials N] [--hours H] [--seed K] [--check] [--no-jump-check]
 //                [--device-model FILE --calibrate LEVEL [--calibration-poses N]]
-//                [--model-error S] [--edge-sigma X] [--insensitive-window N]
+//                [--model-error S] [--edge-sigma X] [--insensitive-window N] [--window N]
 //
 // --trials: trials per kind and channel (default 30); --hours: fault-free run for the
 // false-alarm count (default 1); --no-jump-check: consistency alone (the hardware jump
@@ -20,7 +20,8 @@
 // --model-error S: the older synthetic stand-in (the nominal model with every length
 // perturbed by N(0, S) in and every angle by N(0, S / 4) rad; edge sigma 3 S).
 // --edge-sigma X overrides the edge sigma either way; --insensitive-window N the cycles of
-// evidence the geometric-insensitivity flag allows for (MonitorOptions::insensitive_window).
+// evidence the geometric-insensitivity flag allows for (MonitorOptions::insensitive_window);
+// --window N the cycles of the windowed bias test (MonitorOptions::window_cycles; 0: off).
 
 #include <cmath>
 #include <cstdio>
@@ -200,7 +201,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   bool check = false, jump_check = true;
   std::string device_model, calibrate_level;
-  int calibration_poses = 200, insensitive_window = -1;
+  int calibration_poses = 200, insensitive_window = -1, window = -1;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     const bool has_value = a + 1 < argc;
@@ -214,6 +215,7 @@ int main(int argc, char** argv) {
     else if (arg == "--calibration-poses" && has_value) calibration_poses = std::atoi(argv[++a]);
     else if (arg == "--no-jump-check") jump_check = false;
     else if (arg == "--insensitive-window" && has_value) insensitive_window = std::atoi(argv[++a]);
+    else if (arg == "--window" && has_value) window = std::atoi(argv[++a]);
     else if (arg == "--check") check = true;
     else {
       std::fprintf(stderr, "eval_monitor: unknown argument %s\n", arg.c_str());
@@ -264,12 +266,18 @@ int main(int argc, char** argv) {
   }
   if (edge_sigma >= 0) options.edge_sigma = edge_sigma;
   if (insensitive_window > 0) options.insensitive_window = insensitive_window;
+  if (window == 0) options.windowed = false;
+  if (window > 0) options.window_cycles = window;
   sim::SensorOptions sensor_options;  // 0.7 counts, quantised
   const double rate = 1000, dt = 1 / rate;
 
   // --- fault-free run: false alarms (events = rising edges), ML pose error and NEES ---
   long samples = 0, alarm_events = 0, latch_events = 0, nees_n = 0, flagged_any = 0;
-  std::array<long, fault::joint_count> flagged{};
+  std::array<long, fault::joint_count> flagged{}, missed{};
+  // Calibration of the windowed statistic: samples beyond the Bonferroni thresholds of these
+  // per-sample probabilities (at most that fraction if it is chi-square(1) per reading).
+  const std::array<double, 3> window_levels = {1e-2, 1e-3, 1e-4};
+  std::array<long, 3> window_beyond{};
   double nees_sum = 0, ml_error2 = 0, plain_error2 = 0, predicted2 = 0;
   {
     const long n = long(hours * 3600 * rate);
@@ -290,7 +298,12 @@ int main(int argc, char** argv) {
         ++latch_events;
         monitor.clear();
       }
-      for (int k = 0; k < fault::joint_count; ++k) flagged[k] += fault::has(s.insensitive, k);
+      for (int k = 0; k < fault::joint_count; ++k) {
+        flagged[k] += fault::has(s.insensitive, k);
+        missed[k] += fault::has(s.undetectable, k);
+      }
+      for (std::size_t l = 0; l < window_levels.size(); ++l)
+        window_beyond[l] += s.window_statistic > fault::chi_square_threshold(window_levels[l] / fault::joint_count, 1);
       flagged_any += s.insensitive != 0;
       if (s.pose_valid && s.covariance_valid && s.mode == fault::Mode::nominal) {
         const PositionError pe = position_error(s, t.T_0P, gauge);
@@ -416,7 +429,18 @@ int main(int argc, char** argv) {
                 nees_sum / nees_n);
   std::printf("Samples flagged geometrically insensitive (%.0f-count bias, %d cycles of evidence, per reading):", options.insensitive_bias_counts, options.insensitive_window);
   for (int k = 0; k < fault::joint_count; ++k) std::printf(" %s%d %.1f%%", nominal.branches[k / 3].name.c_str(), k % 3 + 1, 100.0 * flagged[k] / samples);
-  std::printf("; any reading %.1f%%.\n\n", 100.0 * flagged_any / samples);
+  std::printf("; any reading %.1f%%.\nOf which a bias could be missed within 10 ms:", 100.0 * flagged_any / samples);
+  for (int k = 0; k < fault::joint_count; ++k) std::printf(" %s%d %.1f%%", nominal.branches[k / 3].name.c_str(), k % 3 + 1, 100.0 * missed[k] / samples);
+  std::printf(".\n");
+  if (options.windowed) {
+    std::printf("Windowed bias statistic (%d cycles) beyond its per-sample", options.window_cycles);
+    for (std::size_t l = 0; l < window_levels.size(); ++l)
+      std::printf("%s %.0e threshold in %.2e", l == 0 ? "" : ",", window_levels[l], double(window_beyond[l]) / double(samples));
+    std::printf(" of the samples (at most the level if honest).\n");
+  } else {
+    std::printf("Windowed bias test off.\n");
+  }
+  std::printf("\n");
 
   std::printf("| fault | trials | flagged at onset | detected <= 10 ms | <= 10 ms, unflagged | <= 50 ms | ever | mean delay (ms) | "
               "isolated right | wrong | right, unflagged | mean isolation delay (ms) | pose returned | "

@@ -38,11 +38,30 @@ struct Bench {
   void fault(int k, sim::FaultKind kind, double size, double at_s = 0.05) {
     sensors.add_fault({channel(k), kind, size, at_s});
   }
-  device::Frame frame() {
+  device::Frame frame() { return frame(q); }
+  /// A frame of readings of joints q_now (e.g. q with a bias added before quantisation).
+  device::Frame frame(const Joints<double>& q_now) {
     device::Frame f;
-    sensors.sample(q, double(seq) * kDt, seq, f);
+    sensors.sample(q_now, double(seq) * kDt, seq, f);
     ++seq;
     return f;
+  }
+  /// q with a bias of `counts` on reading k.
+  Joints<double> biased(int k, double counts) const {
+    Joints<double> out = q;
+    out[k / 3][k % 3] += counts * model.branches[k / 3].sensors[k % 3].gain;
+    return out;
+  }
+  /// Closure and parity (nothing set aside) of one noisy sample of joints q_now, its edge
+  /// closures offset by `edge_error` (a model error).
+  void sample_parity(const Joints<double>& q_now, const Vector9<double>& variance, double edge_variance,
+                     const Vector3<double>& edge_error, Closure<double>& c, Parity<double>& p) {
+    Joints<double> z;
+    Sensed have;
+    device::joints_from_frame(model, frame(q_now), z, have);
+    evaluate_closure(model, data, z, c);
+    c.e += edge_error;
+    parity(c, Vector9<double>::Zero(), variance, edge_variance, 0, p);
   }
   /// Runs `n` cycles; returns the last status.
   MonitorStatus<double> run(Monitor<double>& m, int n) {
@@ -153,6 +172,167 @@ TEST(Monitor, OpenWiperAtMidScaleCaughtOnlyByConsistency) {
   EXPECT_TRUE(s.reason == Reason::consistency || s.reason == Reason::sequential);
 }
 
+/// Fractions of windowed statistics over non-overlapping windows: mean, and beyond the
+/// chi-square(1) 95% and 99% quantiles.
+struct Tally {
+  double sum = 0;
+  long n = 0, beyond_95 = 0, beyond_99 = 0;
+  void add(double g) {
+    sum += g;
+    ++n;
+    beyond_95 += g > 3.841;
+    beyond_99 += g > 6.635;
+  }
+  double mean() const { return sum / double(n); }
+  double p95() const { return double(beyond_95) / double(n); }
+  double p99() const { return double(beyond_99) / double(n); }
+};
+
+// Without a fault each reading's windowed statistic is chi-square(1), held still and along
+// a trajectory (the pose, M and J change from cycle to cycle; the sums live in reading space).
+TEST(WindowedBiasTest, IsChiSquareOneWithoutAFault) {
+  for (const bool moving : {false, true}) {
+    Bench b;
+    const Monitor<double> m(b.model, b.options);
+    sim::Trajectory trajectory(sim::rsi_workspace(), 8);
+    WindowedBiasTest w(10);
+    Tally tally;
+    Closure<double> c;
+    Parity<double> p;
+    for (int i = 0; i < 60000; ++i) {
+      if (moving) {
+        const Joints<double> near = b.q;
+        ASSERT_TRUE(trajectory.sample(b.model, b.data, double(i) * kDt, b.T_0P, b.q, &near));
+      }
+      b.sample_parity(b.q, m.variance(), 0, Vector3<double>::Zero(), c, p);
+      w.push(c, p);
+      if (w.size() < 10) continue;
+      for (int k = 0; k < joint_count; ++k) tally.add(w.statistic(k));
+      w.reset();  // non-overlapping windows: independent samples
+    }
+    EXPECT_NEAR(tally.mean(), 1.0, 0.05) << "moving " << moving;
+    EXPECT_NEAR(tally.p95(), 0.05, 0.007) << "moving " << moving;
+    EXPECT_NEAR(tally.p99(), 0.01, 0.003) << "moving " << moving;
+  }
+}
+
+// A model error persists over the window: its variance counts N^2 times, not N. With a
+// closure error drawn from N(0, s^2 I) for each window the statistic stays chi-square(1);
+// counted as independent from cycle to cycle it would be inflated several times.
+TEST(WindowedBiasTest, PersistentModelErrorIsFullyCorrelated) {
+  Bench b;
+  const Monitor<double> m(b.model, b.options);
+  const double s = 0.01, s2 = s * s;  // about the noise of one edge closure (in)
+  WindowedBiasTest correlated(10, s2), independent(10, 0);
+  Tally tally, naive;
+  sim::Random rng(3);
+  Vector3<double> delta(s * rng.normal(), s * rng.normal(), s * rng.normal());
+  Closure<double> c;
+  Parity<double> p;
+  for (int i = 0; i < 60000; ++i) {
+    b.sample_parity(b.q, m.variance(), s2, delta, c, p);
+    correlated.push(c, p);
+    independent.push(c, p);
+    if (correlated.size() < 10) continue;
+    for (int k = 0; k < joint_count; ++k) {
+      tally.add(correlated.statistic(k));
+      naive.add(independent.statistic(k));
+    }
+    correlated.reset();
+    independent.reset();
+    delta = Vector3<double>(s * rng.normal(), s * rng.normal(), s * rng.normal());
+  }
+  EXPECT_NEAR(tally.mean(), 1.0, 0.06);
+  EXPECT_NEAR(tally.p95(), 0.05, 0.008);
+  EXPECT_NEAR(tally.p99(), 0.01, 0.004);
+  EXPECT_GT(naive.mean(), 2.0);
+}
+
+// The device simulated from a model whose branch B base is 0.1 in further out: the
+// monitor's closures carry that error (ten times the noise of an edge closure) in every
+// cycle. Given it as edge_sigma, the windowed statistic stays near its no-fault level (its
+// model-error part, fully correlated over the window, is bounded by |e|^2 / edge_sigma^2 <=
+// 3; counted as independent from cycle to cycle it reaches about 18 here) and nothing alarms;
+// not given it, the coherent sum alarms.
+TEST(Monitor, PersistentModelErrorDoesNotAlarmTheWindowedTest) {
+  Bench b;
+  const Model<double> nominal = b.model;
+  b.model.branches[1].base.r_b += 0.1;
+  b.data = Data<double>(b.model);
+  ASSERT_TRUE(sim::joints_at_pose(b.model, b.data, b.T_0P, b.q));
+  b.sensors = sim::SensorSimulator(b.model, sim::SensorOptions{}, 21);
+  Closure<double> c;
+  evaluate_closure(nominal, Data<double>(nominal), b.q, c);
+  const double error = c.e.cwiseAbs().maxCoeff();
+  ASSERT_GT(error, 0.05);
+  for (const bool given : {true, false}) {
+    b.options.edge_sigma = given ? error : 0.0;
+    Monitor<double> m(nominal, b.options);
+    int alarms = 0;
+    double largest = 0;
+    for (int i = 0; i < 3000; ++i) {
+      const device::Frame f = b.frame();
+      const auto& s = m.update(f, double(f.seq) * kDt);
+      alarms += s.detected;
+      largest = std::max(largest, s.window_statistic);
+    }
+    if (given) {
+      EXPECT_EQ(alarms, 0);
+      EXPECT_LT(largest, 8.0);
+    } else {
+      EXPECT_GT(largest, m.window_threshold());
+    }
+  }
+}
+
+/// Trials (fresh monitor state each) of `bias` counts on reading k after 20 clean cycles:
+/// how many are not detected within ten cycles.
+int missed_within_ten(Bench& b, Monitor<double>& m, int k, double bias, int trials) {
+  int missed = 0;
+  for (int t = 0; t < trials; ++t) {
+    m.reset();
+    b.run(m, 20);
+    bool detected = false;
+    for (int i = 0; i < 10; ++i) {
+      const device::Frame f = b.frame(b.biased(k, bias));
+      detected = detected || m.update(f, double(f.seq) * kDt).detected;
+    }
+    missed += !detected;
+  }
+  return missed;
+}
+
+// A bias whose single-sample noncentrality is 9.5 (below the single-sample and CUSUM margin
+// of 16.7): those tests miss it within ten cycles in a large share of the trials; the
+// windowed test (ten cycles of information, 95 against its margin of 77.5) almost never,
+// and the sensitivity flag, judged for that bias, says so either way. reset() clears the
+// window.
+TEST(Monitor, WindowedTestDetectsABiasThePerSampleTestsMiss) {
+  Bench b;
+  b.options.checks.max_counts_per_s = 1e9;
+  const int k = 0;
+  Closure<double> c;
+  Parity<double> p;
+  {
+    const Monitor<double> probe(b.model, b.options);
+    evaluate_closure(b.model, b.data, b.q, c);
+    parity(c, Vector9<double>::Zero(), probe.variance(), 0, 0, p);
+  }
+  const double bias = std::sqrt(9.5 / p.w_information[k]) / std::abs(b.model.branches[0].sensors[0].gain);
+  b.options.insensitive_bias_counts = bias;
+  Monitor<double> with(b.model, b.options);
+  EXPECT_FALSE(has(b.run(with, 20).undetectable, k));
+  EXPECT_GE(with.window_noncentrality(k, bias), with.window_margin());
+  EXPECT_LE(missed_within_ten(b, with, k, bias, 300), 2);
+  with.reset();
+  EXPECT_EQ(with.window_noncentrality(k, bias), 0.0);
+
+  b.options.windowed = false;
+  Monitor<double> without(b.model, b.options);
+  EXPECT_TRUE(has(b.run(without, 20).undetectable, k));
+  EXPECT_GT(missed_within_ten(b, without, k, bias, 300), 60);
+}
+
 // The sensitivity flag's "hidden" margin: a parity noncentrality of detection_margin() is
 // detected within ten cycles, by the single-sample test or the CUSUM, 99.9% of the time
 // (Monte Carlo of both tests with the monitor's thresholds), and 10% less is not.
@@ -180,6 +360,25 @@ TEST(Monitor, DetectionMarginIsMetWithinTenCycles) {
   EXPECT_GT(at_margin, 0.0005);
   EXPECT_LT(at_margin, 0.002);
   EXPECT_GT(miss_rate(0.9 * m.detection_margin()), 0.002);
+}
+
+// The windowed test's margin: a bias whose windowed noncentrality over ten cycles is
+// window_margin() is detected within ten cycles 99.9% of the time by the monitor (the CUSUM
+// off; the single-sample test has about 0.01% power per cycle there), and 0.8 of it is not.
+TEST(Monitor, WindowMarginIsMetWithinTenCycles) {
+  Bench b;
+  b.options.checks.max_counts_per_s = 1e9;
+  b.options.sequential = false;
+  Monitor<double> m(b.model, b.options);
+  const int k = 0;
+  b.run(m, 20);
+  const double per_count2 = m.window_noncentrality(k, 1.0);
+  ASSERT_GT(per_count2, 0);
+  const double bias = std::sqrt(m.window_margin() / per_count2);
+  const int trials = 4000;
+  const double at_margin = double(missed_within_ten(b, m, k, bias, trials)) / trials;
+  EXPECT_LT(at_margin, 0.0025);
+  EXPECT_GT(double(missed_within_ten(b, m, k, bias * std::sqrt(0.8), trials)) / trials, 0.003);
 }
 
 // Joints 1 and 2 of a branch cannot be told apart on a level platform (thesis 6.3.1). Held
@@ -295,13 +494,17 @@ TEST(Monitor, CycleDoesNotAllocate) {
   int i = 0;
   long worst = 0;
   bool isolated = false;
+  double window = 0;
   for (const device::Frame& f : frames) {
     const long n = test::allocations_in([&] { m.update(f, double(i++) * kDt); });
     worst = std::max(worst, n);
     isolated = isolated || m.status().latched != 0;
+    window = std::max(window, m.status().window_statistic);
   }
   EXPECT_EQ(worst, 0);
   EXPECT_TRUE(isolated);  // the isolation path (nine closed-form solves) ran too
+  EXPECT_GT(window, m.window_threshold());  // and the windowed test's ring, to an alarm
+  EXPECT_EQ(test::allocations_in([&] { m.reset(); }), 0);
 }
 
 }  // namespace

@@ -6,7 +6,8 @@
 ///  1. hardware checks per channel (checks.hpp);
 ///  2. the parity test of the readings not set aside (parity.hpp): chi-square with 3 degrees
 ///     of freedom for nine readings, threshold from the per-sample false-alarm probability,
-///     plus a CUSUM of the statistic for small persistent faults;
+///     plus a CUSUM of the statistic for small persistent faults and the windowed bias test
+///     (window.hpp: a constant bias on one reading, ten cycles of evidence summed coherently);
 ///  3. on an alarm, isolation: for each reading, the closed-form eight-reading solutions
 ///     without it (fdp, every assembly mode, closest points for near misses) and the parity
 ///     of the other eight there (the generalised likelihood ratio with that reading free);
@@ -34,6 +35,7 @@
 #include "parakin/fault/checks.hpp"
 #include "parakin/fault/chi_square.hpp"
 #include "parakin/fault/parity.hpp"
+#include "parakin/fault/window.hpp"
 #include "parakin/kinematics/newton.hpp"
 #include "parakin/kinematics/fdp.hpp"
 
@@ -52,6 +54,14 @@ struct MonitorOptions {
   double edge_sigma = 0;
   bool sequential = true;        ///< CUSUM of the parity statistic for small faults
   double cusum_allowance = 9;    ///< subtracted from each statistic (chi-square(3) mean is 3)
+  /// Windowed bias test (window.hpp): the generalised likelihood ratio of a constant bias on
+  /// each reading from the evidence of the last `window_cycles` cycles summed coherently,
+  /// the largest of the nine tested at false_alarm / 9 per sample (chi-square 1). Needs
+  /// about a tenth of the per-cycle noncentrality of the single-sample test over ten
+  /// cycles; the model error (edge_sigma) counts as the same in every cycle of the window.
+  bool windowed = true;
+  /// Cycles of the windowed bias test (1..window_capacity; 10 = the 10 ms at 1 kHz).
+  int window_cycles = 10;
   int confirm_samples = 3;       ///< agreeing isolations before a consistency finding latches
   /// Eight-reading least-squares solves per isolating cycle at least (the hypotheses the
   /// linearised w-tests rank best; every hypothesis the linear test does not reject clearly
@@ -152,6 +162,12 @@ struct MonitorStatus {
   int dof = 0;               ///< its degrees of freedom
   Scalar threshold{0};       ///< its alarm threshold
   Scalar cusum{0};           ///< CUSUM of the nine-reading statistic
+  /// Largest windowed bias statistic over the readings (chi-square 1 each without a fault;
+  /// alarm above Monitor::window_threshold()); 0 with the windowed test off or a reading set aside.
+  Scalar window_statistic{0};
+  /// The part of `insensitive` where the bias could be missed within ten cycles (the
+  /// rest of it: confused with another reading).
+  JointMask undetectable = 0;
 
   /// sqrt(trace) of the position covariance (model unit).
   Scalar position_sigma() const {
@@ -165,7 +181,8 @@ class Monitor {
  public:
   /// Builds the monitor for `model` (its sensors' gains and channels). Not real-time.
   Monitor(const Model<Scalar>& model, const MonitorOptions& options)
-      : model_(model), data_(model), options_(options), checks_(options.checks) {
+      : model_(model), data_(model), options_(options), checks_(options.checks),
+        window_(options.window_cycles, square(options.edge_sigma)) {
     for (int k = 0; k < joint_count; ++k) {
       const Sensor<Scalar>& s = model.branches[k / 3].sensors[k % 3];
       channel_[k] = s.channel;
@@ -209,6 +226,19 @@ class Monitor {
       }
       detect_margin_ = hi;
     }
+    // The windowed test: the largest of nine chi-square(1) statistics, Bonferroni for the
+    // per-sample false-alarm probability. Its 99.9% detection noncentrality L solves
+    // P(|Z + sqrt(L)| < sqrt(h)) = 1e-3.
+    window_threshold_ = chi_square_threshold(options.false_alarm / joint_count, 1);
+    const double root_h = std::sqrt(window_threshold_);
+    const auto normal_cdf = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+    lo = 0;
+    hi = 4 * window_threshold_ + 100;
+    for (int it = 0; it < 100; ++it) {
+      const double r = std::sqrt(0.5 * (lo + hi));
+      if (normal_cdf(root_h - r) - normal_cdf(-root_h - r) > 1e-3) lo = 0.5 * (lo + hi); else hi = 0.5 * (lo + hi);
+    }
+    window_margin_ = hi;
   }
 
   /// One cycle from an A/D frame at time t (s). Real-time safe.
@@ -238,7 +268,7 @@ class Monitor {
     latch_reason_ = {};
     pending_ = -1;
     pending_count_ = 0;
-    reset_cusum();
+    reset_sequential();
     end_episode();
     missing_run_ = {};
   }
@@ -262,8 +292,18 @@ class Monitor {
   double detection_threshold(int dof) const noexcept { return detect_[dof]; }
   double cusum_threshold() const noexcept { return cusum_threshold_; }
   /// The parity noncentrality a fault needs to be detected within ten cycles with 99.9%
-  /// probability (the sensitivity flag's "hidden").
+  /// probability by the single-sample test or the CUSUM (the sensitivity flag's "missed").
   double detection_margin() const noexcept { return detect_margin_; }
+  /// Alarm threshold of the windowed bias test (chi-square 1 at false_alarm / 9).
+  double window_threshold() const noexcept { return window_threshold_; }
+  /// The windowed statistic's noncentrality detected with 99.9% probability.
+  double window_margin() const noexcept { return window_margin_; }
+  /// Noncentrality of the windowed test for a bias of `bias_counts` on reading k present
+  /// for the newest min(10, window_cycles) cycles of the current window (the recent
+  /// motion; the flag compares it with window_margin()).
+  double window_noncentrality(int k, double bias_counts) const noexcept {
+    return window_.noncentrality(k, bias_counts * gain_[k], flag_cycles);
+  }
 
  private:
   /// One candidate solution with a set of readings set aside.
@@ -315,13 +355,20 @@ class Monitor {
     s.threshold = Scalar(detect_[c.parity.dof]);
     s.assembly_modes = c.modes;
     const double T = double(value_of(c.parity.statistic));
-    bool cusum_alarm = false;
+    bool cusum_alarm = false, window_alarm = false;
     if (excluded == 0) {
-      s.insensitive = insensitive(c);
+      if (options_.windowed) {
+        window_.push(c.closure, c.parity);
+        int reading = -1;
+        const double g = window_.largest(reading);
+        s.window_statistic = Scalar(g);
+        window_alarm = g > window_threshold_;
+      }
+      s.insensitive = insensitive(c, s.undetectable);
       if (options_.sequential) cusum_alarm = update_cusum(c.parity);
       s.cusum = Scalar(cusum_);
     }
-    s.detected = T > detect_[c.parity.dof] || cusum_alarm;
+    s.detected = T > detect_[c.parity.dof] || cusum_alarm || window_alarm;
     if (!s.detected) {
       s.status = excluded == 0 ? Status::consistent : excluded_status(excluded);
       s.mode = excluded == 0 ? Mode::nominal : Mode::degraded;
@@ -358,7 +405,7 @@ class Monitor {
     if (has(latched_, k)) return;
     latched_ = JointMask(latched_ | bit(k));
     latch_reason_[k] = r;
-    reset_cusum();
+    reset_sequential();
     end_episode();
   }
 
@@ -367,7 +414,11 @@ class Monitor {
     episode_length_ = 0;
   }
 
-  void reset_cusum() { cusum_ = 0; }
+  /// The sequential tests (CUSUM and window) start afresh.
+  void reset_sequential() {
+    cusum_ = 0;
+    window_.reset();
+  }
 
   /// CUSUM of the statistic; true on an alarm.
   bool update_cusum(const Parity<Scalar>& p) {
@@ -655,9 +706,11 @@ class Monitor {
   }
 
   /// Readings whose bias of insensitive_bias_counts the geometry hides or confuses with
-  /// another reading l. Hidden: at this sample, its noncentrality lambda below
-  /// detect_margin_, where ten cycles (10 ms at 1 kHz) could miss it more than 0.1% of the
-  /// time. Confused: a bias b on k moves the closures along b J_k; the isolation's episode
+  /// another reading l (the hidden ones also in `undetectable`). Hidden: ten cycles (10 ms
+  /// at 1 kHz) could miss it more than 0.1% of the time, by every test: this sample's
+  /// noncentrality lambda below detect_margin_ (single-sample test and CUSUM), and the
+  /// windowed test's noncentrality over the newest ten cycles of its window (the recent
+  /// motion) below window_margin_. Confused: a bias b on k moves the closures along b J_k; the isolation's episode
   /// sums then separate k from l by lambda (1 - rho_kl^2) per cycle in expectation
   /// (lambda = b^2 J_k^T M J_k, rho_kl the correlation of the two signatures in the metric
   /// M), and the flag says that `insensitive_window` cycles at the separation rate of the
@@ -667,16 +720,19 @@ class Monitor {
   /// contains their (parallel) axis direction, z_i . n = 0 (the Binet-Cauchy determinant of
   /// their two signatures is ((p - o_1) x (p - o_2)) . z_i times z_i . n; thesis 6.3.1's
   /// zero orientation), or where the branch's links 1 and 2 are aligned.
-  JointMask insensitive(const Candidate& c) {
+  JointMask insensitive(const Candidate& c, JointMask& undetectable) {
     const Eigen::Matrix<Scalar, 9, 9> I = (c.closure.J_e_q.transpose() * c.parity.M).lazyProduct(c.closure.J_e_q);
     const double window = std::max(1, options_.insensitive_window);
     const double keep = 1 - 1 / window;
     separation_weight_ = keep * separation_weight_ + 1;
     JointMask out = 0;
+    undetectable = 0;
     for (int k = 0; k < joint_count; ++k) {
       const double ck = double(value_of(I(k, k)));
       const double lambda = square(options_.insensitive_bias_counts * gain_[k]) * ck;
-      bool bad = !(lambda >= detect_margin_);
+      bool bad = !(lambda >= detect_margin_) &&
+                 !(options_.windowed && window_noncentrality(k, options_.insensitive_bias_counts) >= window_margin_);
+      if (bad) undetectable = JointMask(undetectable | bit(k));
       for (int l = 0; l < joint_count; ++l) {
         if (l == k) continue;
         const double cl = double(value_of(I(l, l)));
@@ -835,6 +891,9 @@ class Monitor {
   Scalar edge_variance_{0};
   std::array<double, 4> detect_{}, explain_{};
   double cusum_threshold_ = 0, separate_margin_ = 0, detect_margin_ = 0;
+  double window_threshold_ = 0, window_margin_ = 0;
+  /// Cycles within which the sensitivity flag asks for detection (10 ms at 1 kHz).
+  static constexpr int flag_cycles = 10;
 
   JointMask latched_ = 0;
   std::array<Reason, joint_count> latch_reason_{};
@@ -843,6 +902,7 @@ class Monitor {
   std::array<double, joint_count> episode_{};  ///< sums of the eight-reading statistics over the alarm
   int episode_length_ = 0;
   double cusum_ = 0;
+  WindowedBiasTest window_;
   /// Per pair (k, l): exponentially weighted sum of the separation per cycle, and the sum
   /// of the weights (insensitive()).
   std::array<std::array<double, joint_count>, joint_count> separation_{};
