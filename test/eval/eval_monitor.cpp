@@ -21,7 +21,8 @@
 // perturbed by N(0, S) in and every angle by N(0, S / 4) rad; edge sigma 3 S).
 // --edge-sigma X overrides the edge sigma either way; --insensitive-window N the cycles of
 // evidence the geometric-insensitivity flag allows for (MonitorOptions::insensitive_window);
-// --window N the cycles of the windowed bias test (MonitorOptions::window_cycles; 0: off).
+// --window N the cycles of the windowed bias test (MonitorOptions::window_cycles; 0: off);
+// --window-edge-sigma X the model error it allows for (MonitorOptions::window_edge_sigma).
 
 #include <cmath>
 #include <cstdio>
@@ -109,6 +110,10 @@ struct Calibrated {
   Model<double> model;
   double edge_sigma = 0;                      ///< model-error sigma of an edge closure (from residuals)
   double residual_rms = 0, noise_rms = 0;     ///< per edge, at the calibration poses
+  double residual_max = 0;                    ///< largest edge-closure residual at the calibration poses
+  /// Model error for the windowed test: the sigma for which the largest residual is a
+  /// 3-sigma value (about sigma for Gaussian errors; larger for heavy tails), at least edge_sigma.
+  double window_edge_sigma = 0;
   int poses = 0, rank = 0, free = 0;
   bool converged = false;
   Gauge gauge;
@@ -153,6 +158,7 @@ Calibrated calibrate_device(const Model<double>& truth, const std::string& level
       }
     fault::evaluate_closure(out.model, d, q, c);
     e2 += c.e.squaredNorm();
+    out.residual_max = std::max(out.residual_max, c.e.cwiseAbs().maxCoeff());
     for (int e = 0; e < 3; ++e)
       for (int k = 0; k < fault::joint_count; ++k) {
         const double g = out.model.branches[k / 3].sensors[k % 3].gain;
@@ -167,6 +173,7 @@ Calibrated calibrate_device(const Model<double>& truth, const std::string& level
   out.residual_rms = std::sqrt(e2 / m);
   out.noise_rms = std::sqrt(n2 / m);
   out.edge_sigma = std::sqrt(std::max(0.0, e2 / (m - out.rank) - n2 / m));
+  out.window_edge_sigma = std::max(out.edge_sigma, out.residual_max / 3);
 
   const Eigen::Matrix4d T = Eigen::umeyama(pe, pt, false);
   out.gauge.R = T.topLeftCorner<3, 3>();
@@ -197,7 +204,7 @@ Calibrated calibrate_device(const Model<double>& truth, const std::string& level
 
 int main(int argc, char** argv) {
   int trials = 30;
-  double hours = 1, model_error = 0, edge_sigma = -1;
+  double hours = 1, model_error = 0, edge_sigma = -1, window_edge_sigma = -1;
   std::uint64_t seed = 1;
   bool check = false, jump_check = true;
   std::string device_model, calibrate_level;
@@ -216,6 +223,7 @@ int main(int argc, char** argv) {
     else if (arg == "--no-jump-check") jump_check = false;
     else if (arg == "--insensitive-window" && has_value) insensitive_window = std::atoi(argv[++a]);
     else if (arg == "--window" && has_value) window = std::atoi(argv[++a]);
+    else if (arg == "--window-edge-sigma" && has_value) window_edge_sigma = std::atof(argv[++a]);
     else if (arg == "--check") check = true;
     else {
       std::fprintf(stderr, "eval_monitor: unknown argument %s\n", arg.c_str());
@@ -239,18 +247,20 @@ int main(int argc, char** argv) {
         const Calibrated cal = calibrate_device(truth, calibrate_level, calibration_poses, seed + 91);
         nominal = cal.model;
         options.edge_sigma = cal.edge_sigma;
+        options.window_edge_sigma = cal.window_edge_sigma;
         gauge = cal.gauge;
-        char buf[1200];
+        char buf[1600];
         std::snprintf(buf, sizeof buf,
                       "Device simulated from %s; monitor given its %s-level calibration from rsi-nominal (%d poses of\n"
                       "20-sample averages, %d free parameters, rank %d, %s). Calibration residual RMS per edge %.5f in,\n"
                       "of which the averaged readings' noise explains %.5f in: model-error edge sigma %.5f in (given to\n"
-                      "the monitor). Truth, for the report only: the calibrated model's edge-closure error on 1000\n"
+                      "the monitor); largest residual %.5f in, a third of it %.5f in the model error the windowed test\n"
+                      "allows for (fully correlated over its window). Truth, for the report only: the calibrated model's edge-closure error on 1000\n"
                       "noise-free poses RMS %.5f in, largest %.5f in; branch ends %.5f in RMS from the device's after one\n"
                       "rigid alignment of the base (applied to every pose error below).",
                       device_model.empty() ? "rsi-nominal" : device_model.c_str(), calibrate_level.c_str(),
                       cal.poses, cal.free, cal.rank, cal.converged ? "converged" : "NOT converged", cal.residual_rms,
-                      cal.noise_rms, cal.edge_sigma, cal.held_out_rms, cal.held_out_max, cal.branch_end_rms);
+                      cal.noise_rms, cal.edge_sigma, cal.residual_max, cal.window_edge_sigma, cal.held_out_rms, cal.held_out_max, cal.branch_end_rms);
         model_note = buf;
       } else {
         model_note = "Device simulated from " + device_model + "; monitor given rsi-nominal.";
@@ -268,11 +278,12 @@ int main(int argc, char** argv) {
   if (insensitive_window > 0) options.insensitive_window = insensitive_window;
   if (window == 0) options.windowed = false;
   if (window > 0) options.window_cycles = window;
+  if (window_edge_sigma >= 0) options.window_edge_sigma = window_edge_sigma;
   sim::SensorOptions sensor_options;  // 0.7 counts, quantised
   const double rate = 1000, dt = 1 / rate;
 
   // --- fault-free run: false alarms (events = rising edges), ML pose error and NEES ---
-  long samples = 0, alarm_events = 0, latch_events = 0, nees_n = 0, flagged_any = 0;
+  long samples = 0, alarm_events = 0, window_events = 0, latch_events = 0, nees_n = 0, flagged_any = 0;
   std::array<long, fault::joint_count> flagged{}, missed{};
   // Calibration of the windowed statistic: samples beyond the Bonferroni thresholds of these
   // per-sample probabilities (at most that fraction if it is chi-square(1) per reading).
@@ -292,7 +303,10 @@ int main(int argc, char** argv) {
       device.sample(double(i) * dt, std::uint64_t(i), f, &t);
       const auto& s = monitor.update(f, double(i) * dt);
       ++samples;
-      if (s.detected && !was_detected) ++alarm_events;
+      if (s.detected && !was_detected) {
+        ++alarm_events;
+        window_events += s.window_statistic > monitor.window_threshold();
+      }
       was_detected = s.detected;
       if (s.latched != 0) {
         ++latch_events;
@@ -420,8 +434,8 @@ int main(int argc, char** argv) {
                 model_error, model_error / 4, options.edge_sigma);
   if (!model_note.empty()) std::printf("\n%s", model_note.c_str());
   std::printf("\n\n");
-  std::printf("Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour), %ld latched isolations.\n",
-              sim_hours, alarm_events, double(alarm_events) / sim_hours, latch_events);
+  std::printf("Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour; %ld raised by the windowed test), %ld latched isolations.\n",
+              sim_hours, alarm_events, double(alarm_events) / sim_hours, window_events, latch_events);
   if (nees_n > 0)
     std::printf("Nominal pose: RMS position error %.4f in (maximum likelihood) vs %.4f in (3-3-3 construction);\n"
                 "predicted (Cramer-Rao) %.4f in; mean NEES (position, 3 dof) %.3f.\n",

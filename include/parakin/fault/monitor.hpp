@@ -62,6 +62,10 @@ struct MonitorOptions {
   bool windowed = true;
   /// Cycles of the windowed bias test (1..window_capacity; 10 = the 10 ms at 1 kHz).
   int window_cycles = 10;
+  /// Model error the windowed test allows for, as the standard deviation of each edge
+  /// closure (model unit), counted as the same in every cycle of the window; negative: use
+  /// edge_sigma. A coherent sum is hurt by the model error's largest values, not its RMS.
+  double window_edge_sigma = -1;
   int confirm_samples = 3;       ///< agreeing isolations before a consistency finding latches
   /// Eight-reading least-squares solves per isolating cycle at least (the hypotheses the
   /// linearised w-tests rank best; every hypothesis the linear test does not reject clearly
@@ -182,7 +186,7 @@ class Monitor {
   /// Builds the monitor for `model` (its sensors' gains and channels). Not real-time.
   Monitor(const Model<Scalar>& model, const MonitorOptions& options)
       : model_(model), data_(model), options_(options), checks_(options.checks),
-        window_(options.window_cycles, square(options.edge_sigma)) {
+        window_(options.window_cycles, square(options.window_edge_sigma >= 0 ? options.window_edge_sigma : options.edge_sigma)) {
     for (int k = 0; k < joint_count; ++k) {
       const Sensor<Scalar>& s = model.branches[k / 3].sensors[k % 3];
       channel_[k] = s.channel;

@@ -60,20 +60,19 @@ class WindowedBiasTest {
       for (int s = 0; s < 3; ++s) M(r, s) = double(value_of(p.M(r, s)));
       for (int k = 0; k < joint_count; ++k) J(r, k) = double(value_of(c.J_e_q(r, k)));
     }
+    if (size_ == length_) sums_.add(x, -1);  // the oldest cycle leaves
     x.MJ.noalias() = M * J;
+    x.MJ2 = x.MJ.colwise().squaredNorm().transpose();
     for (int k = 0; k < joint_count; ++k) {
       x.a[k] = double(value_of(p.w_numerator[k]));
       x.c[k] = double(value_of(p.w_information[k]));
     }
+    sums_.add(x, 1);
     next_ = (next_ + 1) % length_;
     size_ = std::min(size_ + 1, length_);
-    sums_ = Sums{};
-    for (int n = 0; n < size_; ++n) {
-      const Cycle& y = ring_[std::size_t(n)];
-      sums_.a += y.a;
-      sums_.c += y.c;
-      sums_.MJ += y.MJ;
-      sums_.MJ2 += y.MJ.colwise().squaredNorm().transpose();
+    if (next_ == 0) {  // once per turn of the ring: the sums afresh (no drift from the updates)
+      sums_ = Sums{};
+      for (int n = 0; n < size_; ++n) sums_.add(ring_[std::size_t(n)], 1);
     }
   }
 
@@ -115,13 +114,19 @@ class WindowedBiasTest {
   }
 
  private:
+  /// One cycle's terms, or their sums over the window.
   struct Cycle {
     Vector9<double> a = Vector9<double>::Zero(), c = Vector9<double>::Zero();
+    Vector9<double> MJ2 = Vector9<double>::Zero();                         ///< |M J_k|^2
     Eigen::Matrix<double, 3, 9> MJ = Eigen::Matrix<double, 3, 9>::Zero();  ///< columns M J_k
   };
-  struct Sums {
-    Vector9<double> a = Vector9<double>::Zero(), c = Vector9<double>::Zero(), MJ2 = Vector9<double>::Zero();
-    Eigen::Matrix<double, 3, 9> MJ = Eigen::Matrix<double, 3, 9>::Zero();
+  struct Sums : Cycle {
+    void add(const Cycle& x, double sign) {
+      this->a += sign * x.a;
+      this->c += sign * x.c;
+      this->MJ2 += sign * x.MJ2;
+      this->MJ += sign * x.MJ;
+    }
   };
   int length_ = 10;
   double edge_variance_ = 0;
