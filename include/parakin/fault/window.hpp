@@ -54,30 +54,34 @@ class WindowedBiasTest {
   void push(const Closure<Scalar>& c, const Parity<Scalar>& p) noexcept {
     if (!p.valid || p.dof != 3) return;
     Cycle& x = ring_[std::size_t(next_)];
-    Eigen::Matrix3d M;
-    Eigen::Matrix<double, 3, 9> J;
-    for (int r = 0; r < 3; ++r) {
-      for (int s = 0; s < 3; ++s) M(r, s) = double(value_of(p.M(r, s)));
-      for (int k = 0; k < joint_count; ++k) J(r, k) = double(value_of(c.J_e_q(r, k)));
+    const bool model_error = edge_variance_ > 0;
+    if (size_ == length_) sums_.add(x, -1, model_error);  // the oldest cycle leaves
+    if (model_error) {  // the M J_k columns only enter the model-error term
+      Eigen::Matrix3d M;
+      Eigen::Matrix<double, 3, 9> J;
+      for (int r = 0; r < 3; ++r) {
+        for (int s = 0; s < 3; ++s) M(r, s) = double(value_of(p.M(r, s)));
+        for (int k = 0; k < joint_count; ++k) J(r, k) = double(value_of(c.J_e_q(r, k)));
+      }
+      x.MJ.noalias() = M * J;
+      x.MJ2 = x.MJ.colwise().squaredNorm().transpose();
     }
-    if (size_ == length_) sums_.add(x, -1);  // the oldest cycle leaves
-    x.MJ.noalias() = M * J;
-    x.MJ2 = x.MJ.colwise().squaredNorm().transpose();
     for (int k = 0; k < joint_count; ++k) {
       x.a[k] = double(value_of(p.w_numerator[k]));
       x.c[k] = double(value_of(p.w_information[k]));
     }
-    sums_.add(x, 1);
+    sums_.add(x, 1, model_error);
     next_ = (next_ + 1) % length_;
     size_ = std::min(size_ + 1, length_);
     if (next_ == 0) {  // once per turn of the ring: the sums afresh (no drift from the updates)
       sums_ = Sums{};
-      for (int n = 0; n < size_; ++n) sums_.add(ring_[std::size_t(n)], 1);
+      for (int n = 0; n < size_; ++n) sums_.add(ring_[std::size_t(n)], 1, model_error);
     }
   }
 
   /// Variance of the window's summed score of reading k (V_k above).
   double variance(int k) const noexcept {
+    if (!(edge_variance_ > 0)) return sums_.c[k];
     return sums_.c[k] + edge_variance_ * (sums_.MJ.col(k).squaredNorm() - sums_.MJ2[k]);
   }
 
@@ -121,9 +125,10 @@ class WindowedBiasTest {
     Eigen::Matrix<double, 3, 9> MJ = Eigen::Matrix<double, 3, 9>::Zero();  ///< columns M J_k
   };
   struct Sums : Cycle {
-    void add(const Cycle& x, double sign) {
+    void add(const Cycle& x, double sign, bool model_error) {
       this->a += sign * x.a;
       this->c += sign * x.c;
+      if (!model_error) return;
       this->MJ2 += sign * x.MJ2;
       this->MJ += sign * x.MJ;
     }
