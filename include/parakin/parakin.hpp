@@ -50,3 +50,4 @@
 #include "parakin/fault/chi_square.hpp"
 #include "parakin/fault/monitor.hpp"
 #include "parakin/fault/parity.hpp"
+#include "parakin/fault/window.hpp"
