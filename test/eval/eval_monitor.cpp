@@ -5,6 +5,7 @@
 //   eval_monitor [--trials N] [--hours H] [--seed K] [--check] [--no-jump-check]
 //                [--device-model FILE --calibrate LEVEL [--calibration-poses N]]
 //                [--model-error S] [--edge-sigma X] [--insensitive-window N] [--window N]
+//                [--window-edge-sigma X] [--no-cusum]
 //
 // --trials: trials per kind and channel (default 30); --hours: fault-free run for the
 // false-alarm count (default 1); --no-jump-check: consistency alone (the hardware jump
@@ -15,14 +16,16 @@
 // calibrates it first (parakin::calibration from rsi-nominal at that level on N simulated
 // poses of 20-sample averages, default 200) and gives the monitor the calibrated model and
 // the edge-closure model-error sigma estimated from the calibration's residuals (their
-// mean square less what the averaged readings' noise explains); pose errors are measured
+// mean square less what the averaged readings' noise explains), and for the windowed test
+// a third of the largest residual (at least that sigma); pose errors are measured
 // after the one rigid alignment of the base that distance-only calibration leaves free.
 // --model-error S: the older synthetic stand-in (the nominal model with every length
 // perturbed by N(0, S) in and every angle by N(0, S / 4) rad; edge sigma 3 S).
 // --edge-sigma X overrides the edge sigma either way; --insensitive-window N the cycles of
 // evidence the geometric-insensitivity flag allows for (MonitorOptions::insensitive_window);
 // --window N the cycles of the windowed bias test (MonitorOptions::window_cycles; 0: off);
-// --window-edge-sigma X the model error it allows for (MonitorOptions::window_edge_sigma).
+// --window-edge-sigma X the model error it allows for (MonitorOptions::window_edge_sigma);
+// --no-cusum turns the CUSUM off (MonitorOptions::sequential).
 
 #include <cmath>
 #include <cstdio>
@@ -206,7 +209,7 @@ int main(int argc, char** argv) {
   int trials = 30;
   double hours = 1, model_error = 0, edge_sigma = -1, window_edge_sigma = -1;
   std::uint64_t seed = 1;
-  bool check = false, jump_check = true;
+  bool check = false, jump_check = true, cusum = true;
   std::string device_model, calibrate_level;
   int calibration_poses = 200, insensitive_window = -1, window = -1;
   for (int a = 1; a < argc; ++a) {
@@ -221,6 +224,7 @@ int main(int argc, char** argv) {
     else if (arg == "--calibrate" && has_value) calibrate_level = argv[++a];
     else if (arg == "--calibration-poses" && has_value) calibration_poses = std::atoi(argv[++a]);
     else if (arg == "--no-jump-check") jump_check = false;
+    else if (arg == "--no-cusum") cusum = false;
     else if (arg == "--insensitive-window" && has_value) insensitive_window = std::atoi(argv[++a]);
     else if (arg == "--window" && has_value) window = std::atoi(argv[++a]);
     else if (arg == "--window-edge-sigma" && has_value) window_edge_sigma = std::atof(argv[++a]);
@@ -237,6 +241,7 @@ int main(int argc, char** argv) {
   options.rest = sim::rsi_rest_pose();
   options.edge_sigma = 3 * model_error;
   if (!jump_check) options.checks.max_counts_per_s = std::numeric_limits<double>::infinity();
+  options.sequential = cusum;
   Gauge gauge;
   std::string model_note;
   if (!device_model.empty() || !calibrate_level.empty()) {
@@ -283,7 +288,8 @@ int main(int argc, char** argv) {
   const double rate = 1000, dt = 1 / rate;
 
   // --- fault-free run: false alarms (events = rising edges), ML pose error and NEES ---
-  long samples = 0, alarm_events = 0, window_events = 0, latch_events = 0, nees_n = 0, flagged_any = 0;
+  long samples = 0, alarm_events = 0, latch_events = 0, nees_n = 0, flagged_any = 0;
+  long sample_events = 0, cusum_events = 0, window_events = 0;  // which test fired at the rising edge
   std::array<long, fault::joint_count> flagged{}, missed{};
   // Calibration of the windowed statistic: samples beyond the Bonferroni thresholds of these
   // per-sample probabilities (at most that fraction if it is chi-square(1) per reading).
@@ -305,6 +311,8 @@ int main(int argc, char** argv) {
       ++samples;
       if (s.detected && !was_detected) {
         ++alarm_events;
+        sample_events += s.statistic > s.threshold;
+        cusum_events += s.cusum > monitor.cusum_threshold();
         window_events += s.window_statistic > monitor.window_threshold();
       }
       was_detected = s.detected;
@@ -422,8 +430,8 @@ int main(int argc, char** argv) {
 
   // --- report ---
   const bool with_model_error = model_error > 0 || !model_note.empty();
-  std::printf("## Fault monitor evaluation (%s%s)\n\n", with_model_error ? "model error" : "true model",
-              jump_check ? "" : ", jump check off");
+  std::printf("## Fault monitor evaluation (%s%s%s)\n\n", with_model_error ? "model error" : "true model",
+              jump_check ? "" : ", jump check off", cusum ? "" : ", CUSUM off");
   std::printf("Simulated RSI hand controller, 1 kHz, 0.7-count noise (quantised), trajectory over the\n"
               "workspace (+-1.5 in, +-0.6 rad about rest); %d trials per kind and channel (%d per kind);\n"
               "false-alarm probability 1e-7 per sample per test.",
@@ -434,8 +442,9 @@ int main(int argc, char** argv) {
                 model_error, model_error / 4, options.edge_sigma);
   if (!model_note.empty()) std::printf("\n%s", model_note.c_str());
   std::printf("\n\n");
-  std::printf("Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour; %ld raised by the windowed test), %ld latched isolations.\n",
-              sim_hours, alarm_events, double(alarm_events) / sim_hours, window_events, latch_events);
+  std::printf("Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour; raised by the single-sample test %ld,\n"
+              "the CUSUM %ld, the windowed test %ld), %ld latched isolations.\n",
+              sim_hours, alarm_events, double(alarm_events) / sim_hours, sample_events, cusum_events, window_events, latch_events);
   if (nees_n > 0)
     std::printf("Nominal pose: RMS position error %.4f in (maximum likelihood) vs %.4f in (3-3-3 construction);\n"
                 "predicted (Cramer-Rao) %.4f in; mean NEES (position, 3 dof) %.3f.\n",
