@@ -56,9 +56,10 @@ struct MonitorOptions {
   double cusum_allowance = 9;    ///< subtracted from each statistic (chi-square(3) mean is 3)
   /// Windowed bias test (window.hpp): the generalised likelihood ratio of a constant bias on
   /// each reading from the evidence of the last `window_cycles` cycles summed coherently,
-  /// the largest of the nine tested at false_alarm / 9 per sample (chi-square 1). Needs
-  /// about a tenth of the per-cycle noncentrality of the single-sample test over ten
-  /// cycles; the model error (edge_sigma) counts as the same in every cycle of the window.
+  /// the largest of the nine tested at false_alarm / 9 per sample (chi-square 1). Detects a
+  /// bias within ten cycles with 99.9% probability from a noncentrality of 7.75 per cycle
+  /// (held still), against 16.7 for the single-sample test and the CUSUM; the model error
+  /// (window_edge_sigma) counts as the same in every cycle of the window. Off: the single-sample test and the CUSUM alone (and the flag without it).
   bool windowed = true;
   /// Cycles of the windowed bias test (1..window_capacity; 10 = the 10 ms at 1 kHz).
   int window_cycles = 10;
