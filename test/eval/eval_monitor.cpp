@@ -4,7 +4,8 @@
 //
 //   eval_monitor [--trials N] [--hours H] [--seed K] [--check] [--no-jump-check]
 //                [--device-model FILE --calibrate LEVEL [--calibration-poses N]]
-//                [--model-error S] [--edge-sigma X] [--insensitive-window N]
+//                [--model-error S] [--edge-sigma X] [--insensitive-window N] [--window N]
+//                [--window-edge-sigma X] [--no-cusum]
 //
 // --trials: trials per kind and channel (default 30); --hours: fault-free run for the
 // false-alarm count (default 1); --no-jump-check: consistency alone (the hardware jump
@@ -15,12 +16,16 @@
 // calibrates it first (parakin::calibration from rsi-nominal at that level on N simulated
 // poses of 20-sample averages, default 200) and gives the monitor the calibrated model and
 // the edge-closure model-error sigma estimated from the calibration's residuals (their
-// mean square less what the averaged readings' noise explains); pose errors are measured
+// mean square less what the averaged readings' noise explains), and for the windowed test
+// a third of the largest residual (at least that sigma); pose errors are measured
 // after the one rigid alignment of the base that distance-only calibration leaves free.
 // --model-error S: the older synthetic stand-in (the nominal model with every length
 // perturbed by N(0, S) in and every angle by N(0, S / 4) rad; edge sigma 3 S).
 // --edge-sigma X overrides the edge sigma either way; --insensitive-window N the cycles of
-// evidence the geometric-insensitivity flag allows for (MonitorOptions::insensitive_window).
+// evidence the geometric-insensitivity flag allows for (MonitorOptions::insensitive_window);
+// --window N the cycles of the windowed bias test (MonitorOptions::window_cycles; 0: off);
+// --window-edge-sigma X the model error it allows for (MonitorOptions::window_edge_sigma);
+// --no-cusum turns the CUSUM off (MonitorOptions::sequential).
 
 #include <cmath>
 #include <cstdio>
@@ -108,6 +113,10 @@ struct Calibrated {
   Model<double> model;
   double edge_sigma = 0;                      ///< model-error sigma of an edge closure (from residuals)
   double residual_rms = 0, noise_rms = 0;     ///< per edge, at the calibration poses
+  double residual_max = 0;                    ///< largest edge-closure residual at the calibration poses
+  /// Model error for the windowed test: the sigma for which the largest residual is a
+  /// 3-sigma value (about sigma for Gaussian errors; larger for heavy tails), at least edge_sigma.
+  double window_edge_sigma = 0;
   int poses = 0, rank = 0, free = 0;
   bool converged = false;
   Gauge gauge;
@@ -152,6 +161,7 @@ Calibrated calibrate_device(const Model<double>& truth, const std::string& level
       }
     fault::evaluate_closure(out.model, d, q, c);
     e2 += c.e.squaredNorm();
+    out.residual_max = std::max(out.residual_max, c.e.cwiseAbs().maxCoeff());
     for (int e = 0; e < 3; ++e)
       for (int k = 0; k < fault::joint_count; ++k) {
         const double g = out.model.branches[k / 3].sensors[k % 3].gain;
@@ -166,6 +176,7 @@ Calibrated calibrate_device(const Model<double>& truth, const std::string& level
   out.residual_rms = std::sqrt(e2 / m);
   out.noise_rms = std::sqrt(n2 / m);
   out.edge_sigma = std::sqrt(std::max(0.0, e2 / (m - out.rank) - n2 / m));
+  out.window_edge_sigma = std::max(out.edge_sigma, out.residual_max / 3);
 
   const Eigen::Matrix4d T = Eigen::umeyama(pe, pt, false);
   out.gauge.R = T.topLeftCorner<3, 3>();
@@ -196,11 +207,11 @@ Calibrated calibrate_device(const Model<double>& truth, const std::string& level
 
 int main(int argc, char** argv) {
   int trials = 30;
-  double hours = 1, model_error = 0, edge_sigma = -1;
+  double hours = 1, model_error = 0, edge_sigma = -1, window_edge_sigma = -1;
   std::uint64_t seed = 1;
-  bool check = false, jump_check = true;
+  bool check = false, jump_check = true, cusum = true;
   std::string device_model, calibrate_level;
-  int calibration_poses = 200, insensitive_window = -1;
+  int calibration_poses = 200, insensitive_window = -1, window = -1;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     const bool has_value = a + 1 < argc;
@@ -213,7 +224,10 @@ int main(int argc, char** argv) {
     else if (arg == "--calibrate" && has_value) calibrate_level = argv[++a];
     else if (arg == "--calibration-poses" && has_value) calibration_poses = std::atoi(argv[++a]);
     else if (arg == "--no-jump-check") jump_check = false;
+    else if (arg == "--no-cusum") cusum = false;
     else if (arg == "--insensitive-window" && has_value) insensitive_window = std::atoi(argv[++a]);
+    else if (arg == "--window" && has_value) window = std::atoi(argv[++a]);
+    else if (arg == "--window-edge-sigma" && has_value) window_edge_sigma = std::atof(argv[++a]);
     else if (arg == "--check") check = true;
     else {
       std::fprintf(stderr, "eval_monitor: unknown argument %s\n", arg.c_str());
@@ -227,6 +241,7 @@ int main(int argc, char** argv) {
   options.rest = sim::rsi_rest_pose();
   options.edge_sigma = 3 * model_error;
   if (!jump_check) options.checks.max_counts_per_s = std::numeric_limits<double>::infinity();
+  options.sequential = cusum;
   Gauge gauge;
   std::string model_note;
   if (!device_model.empty() || !calibrate_level.empty()) {
@@ -237,18 +252,20 @@ int main(int argc, char** argv) {
         const Calibrated cal = calibrate_device(truth, calibrate_level, calibration_poses, seed + 91);
         nominal = cal.model;
         options.edge_sigma = cal.edge_sigma;
+        options.window_edge_sigma = cal.window_edge_sigma;
         gauge = cal.gauge;
-        char buf[1200];
+        char buf[1600];
         std::snprintf(buf, sizeof buf,
                       "Device simulated from %s; monitor given its %s-level calibration from rsi-nominal (%d poses of\n"
                       "20-sample averages, %d free parameters, rank %d, %s). Calibration residual RMS per edge %.5f in,\n"
                       "of which the averaged readings' noise explains %.5f in: model-error edge sigma %.5f in (given to\n"
-                      "the monitor). Truth, for the report only: the calibrated model's edge-closure error on 1000\n"
+                      "the monitor); largest residual %.5f in, a third of it %.5f in the model error the windowed test\n"
+                      "allows for (fully correlated over its window). Truth, for the report only: the calibrated model's edge-closure error on 1000\n"
                       "noise-free poses RMS %.5f in, largest %.5f in; branch ends %.5f in RMS from the device's after one\n"
                       "rigid alignment of the base (applied to every pose error below).",
                       device_model.empty() ? "rsi-nominal" : device_model.c_str(), calibrate_level.c_str(),
                       cal.poses, cal.free, cal.rank, cal.converged ? "converged" : "NOT converged", cal.residual_rms,
-                      cal.noise_rms, cal.edge_sigma, cal.held_out_rms, cal.held_out_max, cal.branch_end_rms);
+                      cal.noise_rms, cal.edge_sigma, cal.residual_max, cal.window_edge_sigma, cal.held_out_rms, cal.held_out_max, cal.branch_end_rms);
         model_note = buf;
       } else {
         model_note = "Device simulated from " + device_model + "; monitor given rsi-nominal.";
@@ -264,12 +281,20 @@ int main(int argc, char** argv) {
   }
   if (edge_sigma >= 0) options.edge_sigma = edge_sigma;
   if (insensitive_window > 0) options.insensitive_window = insensitive_window;
+  if (window == 0) options.windowed = false;
+  if (window > 0) options.window_cycles = window;
+  if (window_edge_sigma >= 0) options.window_edge_sigma = window_edge_sigma;
   sim::SensorOptions sensor_options;  // 0.7 counts, quantised
   const double rate = 1000, dt = 1 / rate;
 
   // --- fault-free run: false alarms (events = rising edges), ML pose error and NEES ---
   long samples = 0, alarm_events = 0, latch_events = 0, nees_n = 0, flagged_any = 0;
-  std::array<long, fault::joint_count> flagged{};
+  long sample_events = 0, cusum_events = 0, window_events = 0;  // which test fired at the rising edge
+  std::array<long, fault::joint_count> flagged{}, missed{};
+  // Calibration of the windowed statistic: samples beyond the Bonferroni thresholds of these
+  // per-sample probabilities (at most that fraction if it is chi-square(1) per reading).
+  const std::array<double, 3> window_levels = {1e-2, 1e-3, 1e-4};
+  std::array<long, 3> window_beyond{};
   double nees_sum = 0, ml_error2 = 0, plain_error2 = 0, predicted2 = 0;
   {
     const long n = long(hours * 3600 * rate);
@@ -284,13 +309,23 @@ int main(int argc, char** argv) {
       device.sample(double(i) * dt, std::uint64_t(i), f, &t);
       const auto& s = monitor.update(f, double(i) * dt);
       ++samples;
-      if (s.detected && !was_detected) ++alarm_events;
+      if (s.detected && !was_detected) {
+        ++alarm_events;
+        sample_events += s.statistic > s.threshold;
+        cusum_events += s.cusum > monitor.cusum_threshold();
+        window_events += s.window_statistic > monitor.window_threshold();
+      }
       was_detected = s.detected;
       if (s.latched != 0) {
         ++latch_events;
         monitor.clear();
       }
-      for (int k = 0; k < fault::joint_count; ++k) flagged[k] += fault::has(s.insensitive, k);
+      for (int k = 0; k < fault::joint_count; ++k) {
+        flagged[k] += fault::has(s.insensitive, k);
+        missed[k] += fault::has(s.undetectable, k);
+      }
+      for (std::size_t l = 0; l < window_levels.size(); ++l)
+        window_beyond[l] += s.window_statistic > fault::chi_square_threshold(window_levels[l] / fault::joint_count, 1);
       flagged_any += s.insensitive != 0;
       if (s.pose_valid && s.covariance_valid && s.mode == fault::Mode::nominal) {
         const PositionError pe = position_error(s, t.T_0P, gauge);
@@ -395,8 +430,8 @@ int main(int argc, char** argv) {
 
   // --- report ---
   const bool with_model_error = model_error > 0 || !model_note.empty();
-  std::printf("## Fault monitor evaluation (%s%s)\n\n", with_model_error ? "model error" : "true model",
-              jump_check ? "" : ", jump check off");
+  std::printf("## Fault monitor evaluation (%s%s%s)\n\n", with_model_error ? "model error" : "true model",
+              jump_check ? "" : ", jump check off", cusum ? "" : ", CUSUM off");
   std::printf("Simulated RSI hand controller, 1 kHz, 0.7-count noise (quantised), trajectory over the\n"
               "workspace (+-1.5 in, +-0.6 rad about rest); %d trials per kind and channel (%d per kind);\n"
               "false-alarm probability 1e-7 per sample per test.",
@@ -407,8 +442,9 @@ int main(int argc, char** argv) {
                 model_error, model_error / 4, options.edge_sigma);
   if (!model_note.empty()) std::printf("\n%s", model_note.c_str());
   std::printf("\n\n");
-  std::printf("Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour), %ld latched isolations.\n",
-              sim_hours, alarm_events, double(alarm_events) / sim_hours, latch_events);
+  std::printf("Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour; raised by the single-sample test %ld,\n"
+              "the CUSUM %ld, the windowed test %ld), %ld latched isolations.\n",
+              sim_hours, alarm_events, double(alarm_events) / sim_hours, sample_events, cusum_events, window_events, latch_events);
   if (nees_n > 0)
     std::printf("Nominal pose: RMS position error %.4f in (maximum likelihood) vs %.4f in (3-3-3 construction);\n"
                 "predicted (Cramer-Rao) %.4f in; mean NEES (position, 3 dof) %.3f.\n",
@@ -416,7 +452,18 @@ int main(int argc, char** argv) {
                 nees_sum / nees_n);
   std::printf("Samples flagged geometrically insensitive (%.0f-count bias, %d cycles of evidence, per reading):", options.insensitive_bias_counts, options.insensitive_window);
   for (int k = 0; k < fault::joint_count; ++k) std::printf(" %s%d %.1f%%", nominal.branches[k / 3].name.c_str(), k % 3 + 1, 100.0 * flagged[k] / samples);
-  std::printf("; any reading %.1f%%.\n\n", 100.0 * flagged_any / samples);
+  std::printf("; any reading %.1f%%.\nOf which a bias could be missed within 10 ms:", 100.0 * flagged_any / samples);
+  for (int k = 0; k < fault::joint_count; ++k) std::printf(" %s%d %.1f%%", nominal.branches[k / 3].name.c_str(), k % 3 + 1, 100.0 * missed[k] / samples);
+  std::printf(".\n");
+  if (options.windowed) {
+    std::printf("Windowed bias statistic (%d cycles) beyond its per-sample", options.window_cycles);
+    for (std::size_t l = 0; l < window_levels.size(); ++l)
+      std::printf("%s %.0e threshold in %.2e", l == 0 ? "" : ",", window_levels[l], double(window_beyond[l]) / double(samples));
+    std::printf(" of the samples (at most the level if honest).\n");
+  } else {
+    std::printf("Windowed bias test off.\n");
+  }
+  std::printf("\n");
 
   std::printf("| fault | trials | flagged at onset | detected <= 10 ms | <= 10 ms, unflagged | <= 50 ms | ever | mean delay (ms) | "
               "isolated right | wrong | right, unflagged | mean isolation delay (ms) | pose returned | "
