@@ -5,7 +5,7 @@
 //   eval_monitor [--trials N] [--hours H] [--seed K] [--check] [--no-jump-check]
 //                [--device-model FILE --calibrate LEVEL [--calibration-poses N]]
 //                [--model-error S] [--edge-sigma X] [--insensitive-window N] [--window N]
-//                [--window-edge-sigma X] [--no-cusum]
+//                [--window-edge-sigma X] [--cusum]
 //
 // --trials: trials per kind and channel (default 30); --hours: fault-free run for the
 // false-alarm count (default 1); --no-jump-check: consistency alone (the hardware jump
@@ -25,7 +25,7 @@
 // evidence the geometric-insensitivity flag allows for (MonitorOptions::insensitive_window);
 // --window N the cycles of the windowed bias test (MonitorOptions::window_cycles; 0: off);
 // --window-edge-sigma X the model error it allows for (MonitorOptions::window_edge_sigma);
-// --no-cusum turns the CUSUM off (MonitorOptions::sequential).
+// --cusum turns the CUSUM on (MonitorOptions::sequential, off by default).
 
 #include <cmath>
 #include <cstdio>
@@ -209,7 +209,7 @@ int main(int argc, char** argv) {
   int trials = 30;
   double hours = 1, model_error = 0, edge_sigma = -1, window_edge_sigma = -1;
   std::uint64_t seed = 1;
-  bool check = false, jump_check = true, cusum = true;
+  bool check = false, jump_check = true, cusum = false;
   std::string device_model, calibrate_level;
   int calibration_poses = 200, insensitive_window = -1, window = -1;
   for (int a = 1; a < argc; ++a) {
@@ -224,7 +224,7 @@ int main(int argc, char** argv) {
     else if (arg == "--calibrate" && has_value) calibrate_level = argv[++a];
     else if (arg == "--calibration-poses" && has_value) calibration_poses = std::atoi(argv[++a]);
     else if (arg == "--no-jump-check") jump_check = false;
-    else if (arg == "--no-cusum") cusum = false;
+    else if (arg == "--cusum") cusum = true;
     else if (arg == "--insensitive-window" && has_value) insensitive_window = std::atoi(argv[++a]);
     else if (arg == "--window" && has_value) window = std::atoi(argv[++a]);
     else if (arg == "--window-edge-sigma" && has_value) window_edge_sigma = std::atof(argv[++a]);
@@ -431,7 +431,7 @@ int main(int argc, char** argv) {
   // --- report ---
   const bool with_model_error = model_error > 0 || !model_note.empty();
   std::printf("## Fault monitor evaluation (%s%s%s)\n\n", with_model_error ? "model error" : "true model",
-              jump_check ? "" : ", jump check off", cusum ? "" : ", CUSUM off");
+              jump_check ? "" : ", jump check off", cusum ? ", CUSUM on" : "");
   std::printf("Simulated RSI hand controller, 1 kHz, 0.7-count noise (quantised), trajectory over the\n"
               "workspace (+-1.5 in, +-0.6 rad about rest); %d trials per kind and channel (%d per kind);\n"
               "false-alarm probability 1e-7 per sample per test.",

@@ -337,7 +337,8 @@ TEST(Monitor, WindowedTestDetectsABiasThePerSampleTestsMiss) {
 // detected within ten cycles, by the single-sample test or the CUSUM, 99.9% of the time
 // (Monte Carlo of both tests with the monitor's thresholds), and 10% less is not.
 TEST(Monitor, DetectionMarginIsMetWithinTenCycles) {
-  const MonitorOptions o;
+  MonitorOptions o;
+  o.sequential = true;
   const Monitor<double> m(rsi_nominal_model(), o);
   sim::Random rng(5);
   const auto miss_rate = [&](double lambda) {

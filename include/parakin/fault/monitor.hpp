@@ -52,7 +52,11 @@ struct MonitorOptions {
   /// from a calibration's residuals). Enters the tests and, as independent branch-end errors
   /// of edge_sigma / sqrt(2) per axis, the pose covariance.
   double edge_sigma = 0;
-  bool sequential = true;        ///< CUSUM of the parity statistic for small faults
+  /// CUSUM of the parity statistic for small faults. Off by default: under a calibrated
+  /// model's pose-dependent closure error it sums that error itself (12.5 alarm events per
+  /// hour in a 2 h fault-free run, docs/fault-monitor.md), and the windowed test covers the
+  /// small faults with the true model.
+  bool sequential = false;
   double cusum_allowance = 9;    ///< subtracted from each statistic (chi-square(3) mean is 3)
   /// Windowed bias test (window.hpp): the generalised likelihood ratio of a constant bias on
   /// each reading from the evidence of the last `window_cycles` cycles summed coherently,
