@@ -309,8 +309,8 @@ class Pipeline {
     write_pose(chosen.pose, out);
     update_velocity(chosen.pose, chosen.points, chosen.joints, k.model.branches, frame.t_mono_ns, out,
                     [&](int i, const Vector3<double>& q_i, std::array<Transform<double>, 4>& frames) {
-                      constexpr int view[4] = {0, 1, 0, 0}, slot[4] = {0, 0, 1, 2};
-                      branch_frames(k.data.views[view[i]], k.data.data[view[i]], slot[i], q_i, frames);
+                      const int v = view_of_branch[i];
+                      branch_frames(k.data.views[v], k.data.data[v], slot_in_view[i], q_i, frames);
                     });
     out.flags = std::uint16_t(flags | stream::flag::pose_valid);
     return true;

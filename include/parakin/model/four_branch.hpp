@@ -71,6 +71,9 @@ struct FourBranchData {
   }
 };
 
+/// Branch i of the 3-4 form is branch `slot_in_view[i]` of view `view_of_branch[i]`.
+inline constexpr int view_of_branch[4] = {0, 1, 0, 0}, slot_in_view[4] = {0, 0, 1, 2};
+
 /// The joints of view c (branches c, 2, 3) from the four branches' joints.
 template <class Scalar>
 Joints<Scalar> view_joints(const FourJoints<Scalar>& q, int c) {
@@ -83,8 +86,12 @@ template <class Scalar>
 std::array<Vector3<Scalar>, 4> branch_ends(const FourBranchModel<Scalar>& model, const FourBranchData<Scalar>& data,
                                            const FourJoints<Scalar>& q) {
   (void)model;
-  return {branch_end(data.views[0], data.data[0], 0, q[0]), branch_end(data.views[1], data.data[1], 0, q[1]),
-          branch_end(data.views[0], data.data[0], 1, q[2]), branch_end(data.views[0], data.data[0], 2, q[3])};
+  std::array<Vector3<Scalar>, 4> p;
+  for (int i = 0; i < 4; ++i) {
+    const int v = view_of_branch[i];
+    p[i] = branch_end(data.views[v], data.data[v], slot_in_view[i], q[i]);
+  }
+  return p;
 }
 
 }  // namespace parakin

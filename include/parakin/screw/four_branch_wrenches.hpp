@@ -16,12 +16,13 @@ using FourActuated = FourSensed;
 
 namespace detail {
 
-/// The screws of the four branches at q: branch i of the 3-4 form is branch `slot` of view `view`.
+/// The screws of the four branches at q (each from its view, model/four_branch.hpp).
 template <class Scalar>
 void four_branch_screws(const FourBranchData<Scalar>& data, const FourJoints<Scalar>& q, WrenchSystem<Scalar, 4>& ws) {
-  constexpr int view[4] = {0, 1, 0, 0}, slot[4] = {0, 0, 1, 2};
-  for (int i = 0; i < 4; ++i)
-    branch_screws(data.views[view[i]], data.data[view[i]], slot[i], q[i], ws.branches[i]);
+  for (int i = 0; i < 4; ++i) {
+    const int v = view_of_branch[i];
+    branch_screws(data.views[v], data.data[v], slot_in_view[i], q[i], ws.branches[i]);
+  }
 }
 
 }  // namespace detail

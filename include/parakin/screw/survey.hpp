@@ -329,9 +329,11 @@ inline SurveyResultOf<4> survey_four_layout(const FourBranchModel<double>& model
                                             const FourActuated& actuated, const SurveyOptions& opt = {}) {
   (void)model;
   detail::SurveyMechanism<4> m;
-  constexpr int view[4] = {0, 1, 0, 0}, slot[4] = {0, 0, 1, 2}, point[4] = {0, 0, 1, 2};
-  for (int i = 0; i < 4; ++i)
-    m.model[i] = &data.views[view[i]], m.data[i] = &data.data[view[i]], m.slot[i] = slot[i], m.point[i] = point[i];
+  constexpr int point[4] = {0, 0, 1, 2};
+  for (int i = 0; i < 4; ++i) {
+    const int v = view_of_branch[i];
+    m.model[i] = &data.views[v], m.data[i] = &data.data[v], m.slot[i] = slot_in_view[i], m.point[i] = point[i];
+  }
   m.actuated = actuated;
   return detail::survey(m, opt);
 }
