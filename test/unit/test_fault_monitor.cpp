@@ -438,6 +438,28 @@ TEST(Monitor, ZeroOrientationBlindSpotIsNamed) {
   EXPECT_TRUE(named);
 }
 
+// A long episode at the blind spot: the pair's per-cycle explanation test (at
+// isolation_miss) rejects the true reading now and then, yet a single fault is never called
+// two faults, and every cycle has a pose.
+TEST(Monitor, ALongBlindSpotEpisodeKeepsItsPoseAndNeverClaimsTwoFaults) {
+  for (const double bias : {8.0, 12.0, 16.0}) {
+    Bench b({0.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
+    b.options.checks.max_counts_per_s = 1e9;
+    b.fault(0, sim::FaultKind::bias, bias);
+    Monitor<double> m(b.model, b.options);
+    b.run(m, 50);
+    int alarms = 0;
+    for (int i = 0; i < 3000; ++i) {
+      const MonitorStatus<double> s = b.run(m, 1);
+      alarms += s.detected;
+      ASSERT_NE(s.status, Status::two_branches) << bias << " at " << i;
+      ASSERT_NE(s.status, Status::two_faults_one_branch) << bias << " at " << i;
+      ASSERT_TRUE(s.pose_valid && s.covariance_valid) << bias << " at " << i << ": " << to_string(s.status);
+    }
+    EXPECT_GT(alarms, 100) << bias;
+  }
+}
+
 TEST(Monitor, TwoFaultsOnOneBranchAndOnTwoBranches) {
   {
     Bench b;

@@ -273,7 +273,9 @@ TEST(HcdEndToEnd, ConsistencyFaultSetsTheFlagsWithinTheDetectionDelay) {
     sim.read(0, f);
     if (next >= rx.poses.size() || rx.poses[next].seq != k) continue;
     const PosePacket& p = rx.poses[next++];
-    if (k < 1000) EXPECT_EQ(p.flags & (stream::flag::fault_detected | stream::flag::degraded), 0) << k;
+    if (k < 1000) {
+      EXPECT_EQ(p.flags & (stream::flag::fault_detected | stream::flag::degraded), 0) << k;
+    }
     if (!flagged && (p.flags & stream::flag::fault_detected)) flagged = k;
     if (!isolated && p.isolated_channel == 19) isolated = k;
     if (p.flags & stream::flag::pose_valid)

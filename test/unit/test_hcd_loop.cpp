@@ -436,7 +436,7 @@ TEST(HcdLoop, FourBranchModelTracksItsModeAndWithholdsThePoseWithAPotLost) {
       continue;
     }
     if (first < 0 && fresh) first = k;
-    if (first < 0 || t > 1.0 && t < 1.51) continue;
+    if (first < 0 || (t > 1.0 && t < 1.51)) continue;
     if (!fresh) {
       ++withheld;
       continue;

@@ -31,4 +31,12 @@ inline double chi_square_threshold(double p, int dof) {
   return std::sqrt(lo * hi);
 }
 
+/// The chi-square(dof) quantile at the standard normal quantile z, for any dof
+/// (Wilson-Hilferty; the episode sums of the isolation test, many cycles of 1 to 3 each).
+inline double chi_square_quantile_wh(double z, double dof) {
+  const double c = 2 / (9 * dof);
+  const double root = 1 - c + z * std::sqrt(c);
+  return dof * root * root * root;
+}
+
 }  // namespace parakin::fault

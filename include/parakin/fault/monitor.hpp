@@ -90,9 +90,13 @@ struct MonitorOptions {
   /// Gauss-Newton steps of the maximum-likelihood polish (one reaches the Cramer-Rao bound
   /// from the closed form: the second changes the pose by noise squared).
   int ml_iterations = 1;
+  /// The same with readings set aside: the closed form of fewer readings starts farther
+  /// from the maximum-likelihood pose (one step: FT NEES 4.3 after a stuck pot; three: 3.05).
+  int degraded_ml_iterations = 3;
   /// Largest sqrt(trace) of the position covariance (model unit) of a pose still reported;
-  /// beyond it (near a singularity of the readings in use) the mode is lost.
-  double max_position_sigma = 1.0;
+  /// beyond it the mode is lost. None by default: near a singularity of the readings in use
+  /// the pose comes with the large covariance that says so.
+  double max_position_sigma = std::numeric_limits<double>::infinity();
   /// Another assembly mode closer than this (model unit) may be the true one (near a
   /// tangency continuity cannot tell): its offset is added to the position covariance.
   double mode_ambiguity = 0.5;
@@ -248,6 +252,11 @@ class Monitor {
       if (normal_cdf(root_h - r) - normal_cdf(-root_h - r) > 1e-3) lo = 0.5 * (lo + hi); else hi = 0.5 * (lo + hi);
     }
     window_margin_ = hi;
+    lo = 0;
+    hi = 10;
+    for (int it = 0; it < 100; ++it)
+      if (1 - normal_cdf(0.5 * (lo + hi)) > options.isolation_miss) lo = 0.5 * (lo + hi); else hi = 0.5 * (lo + hi);
+    episode_z_ = hi;
   }
 
   /// One cycle from an A/D frame at time t (s). Real-time safe.
@@ -635,7 +644,8 @@ class Monitor {
     Vector9<Scalar> q = stack(c.q) + c.parity.step;
     const Vector9<Scalar> zs = stack(z);
     const Closure<Scalar>* lin = &c.closure;
-    for (int it = 1; it < options_.ml_iterations; ++it) {
+    const int iterations = free == 0 ? options_.ml_iterations : options_.degraded_ml_iterations;
+    for (int it = 1; it < iterations; ++it) {
       evaluate_closure(model_, data_, unstack(q), work_closure_);
       Vector9<Scalar> offset = zs - q;
       for (int k = 0; k < joint_count; ++k)
@@ -801,6 +811,18 @@ class Monitor {
       }
       if (explains != 0) break;
     }
+    if (explains == 0 && sample_alarm && episode_length_ > 0) {
+      // The per-cycle test at isolation_miss rejects the true reading in a thousandth of the
+      // cycles of a long episode (6.3.1's confusable pairs); its episode sum, chi-square of
+      // dof times the cycles, fails the same test once per episode at that rate. Two faults
+      // are claimed only where no single reading's sum is consistent.
+      const double cycles = episode_length_ + 1;
+      for (int k = 0; k < joint_count; ++k) {
+        const int dof = hypotheses_[k].parity.dof;
+        if (has(solved, k) && T[k] < detect_[dof] && episode_[k] + T[k] < chi_square_quantile_wh(episode_z_, dof * cycles))
+          explains = JointMask(explains | bit(k));
+      }
+    }
     for (int k = 0; k < joint_count; ++k) episode_[k] += T[k];
     ++episode_length_;
     const int n = count(explains);
@@ -901,6 +923,7 @@ class Monitor {
   std::array<double, 4> detect_{}, explain_{};
   double cusum_threshold_ = 0, separate_margin_ = 0, detect_margin_ = 0;
   double window_threshold_ = 0, window_margin_ = 0;
+  double episode_z_ = 0;  ///< standard normal quantile of isolation_miss (episode sums)
   /// Cycles within which the sensitivity flag asks for detection (10 ms at 1 kHz).
   static constexpr int flag_cycles = 10;
 
