@@ -90,8 +90,9 @@ struct MonitorOptions {
   /// Gauss-Newton steps of the maximum-likelihood polish (one reaches the Cramer-Rao bound
   /// from the closed form: the second changes the pose by noise squared).
   int ml_iterations = 1;
-  /// The same with readings set aside: the closed form of fewer readings starts farther
-  /// from the maximum-likelihood pose (one step: FT NEES 4.3 after a stuck pot; three: 3.05).
+  /// The same with readings latched: the closed form of fewer readings starts farther from
+  /// the maximum-likelihood pose (one step: FT NEES 4.3 after a stuck pot; three: 3.05).
+  /// Isolating cycles keep ml_iterations, within their time budget.
   int degraded_ml_iterations = 3;
   /// Largest sqrt(trace) of the position covariance (model unit) of a pose still reported;
   /// beyond it the mode is lost. None by default: near a singularity of the readings in use
@@ -644,7 +645,7 @@ class Monitor {
     Vector9<Scalar> q = stack(c.q) + c.parity.step;
     const Vector9<Scalar> zs = stack(z);
     const Closure<Scalar>* lin = &c.closure;
-    const int iterations = free == 0 ? options_.ml_iterations : options_.degraded_ml_iterations;
+    const int iterations = free != 0 && free == latched_ ? options_.degraded_ml_iterations : options_.ml_iterations;
     for (int it = 1; it < iterations; ++it) {
       evaluate_closure(model_, data_, unstack(q), work_closure_);
       Vector9<Scalar> offset = zs - q;
