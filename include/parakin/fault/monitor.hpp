@@ -253,11 +253,7 @@ class Monitor {
       if (normal_cdf(root_h - r) - normal_cdf(-root_h - r) > 1e-3) lo = 0.5 * (lo + hi); else hi = 0.5 * (lo + hi);
     }
     window_margin_ = hi;
-    lo = 0;
-    hi = 10;
-    for (int it = 0; it < 100; ++it)
-      if (1 - normal_cdf(0.5 * (lo + hi)) > options.isolation_miss) lo = 0.5 * (lo + hi); else hi = 0.5 * (lo + hi);
-    episode_z_ = hi;
+    episode_z_ = std::sqrt(chi_square_threshold(2 * options.isolation_miss, 1));  // z^2 ~ chi-square(1)
   }
 
   /// One cycle from an A/D frame at time t (s). Real-time safe.
