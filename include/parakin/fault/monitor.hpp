@@ -444,7 +444,8 @@ class Monitor {
   /// The closure at this cycle's readings (once per cycle).
   const Closure<Scalar>& nominal_closure(const Joints<Scalar>& z) {
     if (!nominal_valid_) {
-      evaluate_closure(model_, data_, z, nominal_closure_);
+      evaluate(model_, data_, z, nominal_branches_);
+      evaluate_closure(model_, data_, nominal_branches_, nominal_closure_);
       nominal_valid_ = true;
     }
     return nominal_closure_;
@@ -487,8 +488,17 @@ class Monitor {
     if (count(free) > 2 || sensing_case(sensed) == SensingCase::invalid) return;
     const Scalar miss = miss_tolerance(nominal_closure(z));
     if (how == How::test) {
+      // The parity at out.q tests the readings kept: an error d in the free ones moves it
+      // by O(d^2), so a thousandth of their noise is converged. A fit that stays beyond
+      // twice the miss tolerance is given up (the hypothesis fails below).
+      NewtonOptions no;
+      no.max_iterations = 8;
+      no.step_tolerance = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < joint_count; ++k)
+        if (has(free, k)) no.step_tolerance = std::min(no.step_tolerance, 1e-3 * std::sqrt(double(value_of(variance_[k]))));
+      no.give_up_residual = 2 * double(value_of(miss));
       out.q = z;
-      const Scalar residual = refine_unsensed(model_, data_, sensed, out.q, 8, Scalar(1e-10));
+      const Scalar residual = refine_unsensed(model_, data_, sensed, out.q, no, nominal_branches_).residual;
       if (!(value_of(residual) <= value_of(miss))) return;
       evaluate_closure(model_, data_, out.q, out.closure);
       parity(out.closure, zero_, variance_, edge_variance_, free, out.parity);
@@ -951,6 +961,7 @@ class Monitor {
   std::array<PoseEstimate, joint_count> hypothesis_pose_;
   PoseEstimate estimate_;
   Closure<Scalar> nominal_closure_, work_closure_;
+  Evaluation<Scalar> nominal_branches_;  ///< branch frames at this cycle's readings
   Parity<Scalar> work_parity_;
   bool nominal_valid_ = false;
 };

@@ -73,13 +73,13 @@ struct Closure {
   std::array<Matrix3<Scalar>, 3> J_p_q;
 };
 
+/// The closures from the branches' evaluation at q (evaluate(model, data, q, branches)).
 template <class Scalar>
-void evaluate_closure(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
+void evaluate_closure(const Model<Scalar>& model, const Data<Scalar>& data, const Evaluation<Scalar>& branches,
                       Closure<Scalar>& c) {
-  std::array<Transform<Scalar>, 4> F;
   for (int i = 0; i < 3; ++i) {
-    branch_frames(model, data, i, q[i], F);
-    c.p[i] = F[3] * model.branches[i].centre_3;
+    const std::array<Transform<Scalar>, 4>& F = branches.frames[i];
+    c.p[i] = branches.p[i];
     for (int j = 0; j < 3; ++j) {
       const Vector3<Scalar> z = F[j].R.col(2);
       c.J_p_q[i].col(j) =
@@ -97,6 +97,14 @@ void evaluate_closure(const Model<Scalar>& model, const Data<Scalar>& data, cons
     c.J_e_q.template block<1, 3>(k, 3 * a) = u.transpose() * c.J_p_q[a];
     c.J_e_q.template block<1, 3>(k, 3 * b) = -(u.transpose() * c.J_p_q[b]);
   }
+}
+
+template <class Scalar>
+void evaluate_closure(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
+                      Closure<Scalar>& c) {
+  Evaluation<Scalar> branches;
+  evaluate(model, data, q, branches);
+  evaluate_closure(model, data, branches, c);
 }
 
 /// The parity test at one linearisation point.

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "parakin/kinematics/forward.hpp"
 #include "parakin/kinematics/inverse.hpp"
@@ -35,6 +36,10 @@ struct NewtonOptions {
   /// sensing (e.g. 3-3-3), whose least-squares fit keeps a residual.
   double residual_tolerance = 1e-6;
   double approximate_tolerance = 1e-9;  ///< FdpSolution::approximate when the residual is above this
+  /// Stop, unconverged, once a step lowers e.e by less than a tenth while the RMS edge error
+  /// stays above this: a least-squares fit that keeps a large residual converges slowly and
+  /// will not come below it (a hypothesis the caller rejects anyway).
+  double give_up_residual = std::numeric_limits<double>::infinity();
   /// Reject a solution whose solved joints are outside the joint limits (a revolute joint
   /// is first moved by +-2 pi into them when that suffices).
   bool apply_limits = true;
@@ -199,7 +204,9 @@ constexpr double kInitialRadius = 1e8;
 template <class Scalar>
 NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed,
                              Joints<Scalar>& q, int max_iterations, double step_tolerance,
-                             std::array<Vector3<Scalar>, 3>* points = nullptr) {
+                             double give_up_residual = std::numeric_limits<double>::infinity(),
+                             std::array<Vector3<Scalar>, 3>* points = nullptr,
+                             const EdgeEval<Scalar>* at_q = nullptr) {
   using std::abs;
   const Unknowns u = unknowns_of(sensed);
   PARAKIN_ASSERT(u.n <= 3, "refine_unsensed: at most three unsensed joints (six sensed)");
@@ -208,11 +215,12 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
 
   EdgeEval<Scalar> ev[2];
   int cur = 0;
-  for (int i = 0; i < 3; ++i) {
-    eval_branch(model, data, i, q[i], ev[0]);
-    ev[1].frames[i] = ev[0].frames[i];  // fixed branches are never re-evaluated
-    ev[1].p[i] = ev[0].p[i];
+  if (at_q != nullptr) {
+    ev[0] = *at_q;
+  } else {
+    for (int i = 0; i < 3; ++i) eval_branch(model, data, i, q[i], ev[0]);
   }
+  ev[1] = ev[0];  // fixed branches are never re-evaluated
   eval_edges(data, ev[0]);
   if (u.n == 0) {
     s.residual = rms_of(ev[0].cost);
@@ -288,6 +296,7 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
       ++s.iterations;
       radius /= std::max(1.0 / 3.0, 1.0 - (2 * rho - 1) * (2 * rho - 1) * (2 * rho - 1));
       nu = 2;
+      if (actual < 0.1 * double(value_of(c.cost)) && double(value_of(rms_of(t.cost))) > give_up_residual) break;
     } else if (double(value_of(c.cost)) <= floor_cost) {
       // No step improves an assembly exact to round-off; near a tangency (a nearly singular
       // J) the step itself is round-off amplified by 1/sigma_min and need not get smaller.
@@ -372,7 +381,27 @@ template <class Scalar>
 NewtonSummary<Scalar> refine_unsensed(const Model<Scalar>& model, const Data<Scalar>& data,
                                       const Sensed& sensed, Joints<Scalar>& q,
                                       const NewtonOptions& options) {
-  return detail::refine(model, data, sensed, q, options.max_iterations, options.step_tolerance);
+  return detail::refine(model, data, sensed, q, options.max_iterations, options.step_tolerance,
+                        options.give_up_residual);
+}
+
+/// Branch frames and ends at joints q, for the refine_unsensed below.
+template <class Scalar>
+using Evaluation = detail::EdgeEval<Scalar>;
+
+template <class Scalar>
+void evaluate(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q, Evaluation<Scalar>& out) {
+  for (int i = 0; i < 3; ++i) detail::eval_branch(model, data, i, q[i], out);
+}
+
+/// As above from `at_q`, evaluate(model, data, q) done by the caller: several sensings
+/// solved from the same q share it.
+template <class Scalar>
+NewtonSummary<Scalar> refine_unsensed(const Model<Scalar>& model, const Data<Scalar>& data,
+                                      const Sensed& sensed, Joints<Scalar>& q,
+                                      const NewtonOptions& options, const Evaluation<Scalar>& at_q) {
+  return detail::refine<Scalar>(model, data, sensed, q, options.max_iterations, options.step_tolerance,
+                                options.give_up_residual, nullptr, &at_q);
 }
 
 /// Iterative FDP from any sensing with >= 6 sensed joints and every branch sensed (2-2-2
@@ -392,7 +421,7 @@ bool newton_fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Join
   Joints<Scalar> q = q_start;
   std::array<Vector3<Scalar>, 3> p;
   const NewtonSummary<Scalar> s = detail::refine(model, data, sensed, q, std::max(options.max_iterations, 0),
-                                                 options.step_tolerance, &p);
+                                                 options.step_tolerance, options.give_up_residual, &p);
   if (summary != nullptr) *summary = s;
   const double floor = detail::residual_floor(data);
   const double residual = double(value_of(s.residual));
