@@ -329,6 +329,58 @@ TEST(Newton, RefineUnsensedNeverIncreasesTheError) {
   }
 }
 
+// A fit from a shared evaluation of the start is the same fit, bit for bit.
+TEST(Newton, RefineFromASharedEvaluationIsTheSameFit) {
+  const Truth t = rsi_truth();
+  std::mt19937 rng(5);
+  for (const Sensed& s : valid_patterns()) {
+    const Joints<double> start = perturbed_start(t.q, s, rng, 0.3);
+    Evaluation<double> at_start;
+    evaluate(t.model, t.data, start, at_start);
+    Joints<double> a = start, b = start;
+    const NewtonOptions options;
+    const NewtonSummary<double> sa = refine_unsensed(t.model, t.data, s, a, options);
+    const NewtonSummary<double> sb = refine_unsensed(t.model, t.data, s, b, options, at_start);
+    EXPECT_EQ(a, b) << describe(s);
+    EXPECT_EQ(sa.residual, sb.residual) << describe(s);
+    EXPECT_EQ(sa.iterations, sb.iterations) << describe(s);
+  }
+}
+
+// give_up_residual: a 3-3-2 fit left with a large residual (a reading 0.2 rad off) stops
+// within a few steps, unconverged and no worse than it started; a consistent one (1.5
+// counts of noise) still converges to the same fit as without it.
+TEST(Newton, GivesUpOnlyAFitThatStaysOff) {
+  const Truth t = rsi_truth();
+  const Sensed s332{{{true, true, true}, {true, true, true}, {true, true, false}}};
+  NewtonOptions plain;
+  plain.max_iterations = 30;
+  plain.step_tolerance = 1e-14;
+  NewtonOptions giving_up = plain;
+  giving_up.give_up_residual = 0.02;
+
+  Joints<double> off = t.q;
+  off[0][1] += 0.2;
+  Joints<double> a = off, b = off;
+  const NewtonSummary<double> full = refine_unsensed(t.model, t.data, s332, a, plain);
+  const NewtonSummary<double> early = refine_unsensed(t.model, t.data, s332, b, giving_up);
+  ASSERT_GT(double(full.residual), 2 * giving_up.give_up_residual);
+  EXPECT_FALSE(early.step_converged);
+  EXPECT_LT(early.iterations, full.iterations);
+  EXPECT_LE(early.iterations, 3);
+  EXPECT_GT(double(early.residual), giving_up.give_up_residual);
+  EXPECT_LT(double(early.residual), 1.01 * double(full.residual));
+
+  Joints<double> noisy = t.q;
+  noisy[0][1] += 0.0045;
+  Joints<double> c = noisy, d = noisy;
+  const NewtonSummary<double> sc = refine_unsensed(t.model, t.data, s332, c, plain);
+  const NewtonSummary<double> sd = refine_unsensed(t.model, t.data, s332, d, giving_up);
+  ASSERT_LT(double(sc.residual), giving_up.give_up_residual);
+  EXPECT_TRUE(sd.step_converged);
+  EXPECT_EQ(c, d);
+}
+
 // Far from the truth with only two iterations: never a (wrong) pose, out untouched.
 TEST(Newton, FalseWhenCappedFarAway) {
   const Truth t = example_truth();
