@@ -62,7 +62,7 @@ struct Row {
   int trials = 0, detected_10ms = 0, detected_50ms = 0, detected = 0, isolated_right = 0, isolated_wrong = 0;
   int flagged = 0, unflagged = 0, unflagged_detected_10ms = 0, unflagged_isolated = 0, early_latch = 0;
   double delay_sum = 0, isolation_delay_sum = 0;
-  long pose_samples = 0, pose_valid = 0, ft_samples = 0, ft_tail = 0;
+  long pose_samples = 0, pose_valid = 0, ft_samples = 0, ft_tail = 0, ft_far_tail = 0;
   double ft_error2 = 0, ft_nees = 0;
   long mix_samples = 0, mix_tail = 0;  // pose while geometrically insensitive (mixture of hypotheses)
   double mix_error2 = 0, mix_nees = 0;
@@ -420,6 +420,7 @@ int main(int argc, char** argv) {
             r.ft_error2 += pe.error2;
             r.ft_nees += pe.nees;
             r.ft_tail += pe.nees > 7.815;
+            r.ft_far_tail += pe.nees > 16.27;  // 99.9% quantile
           }
         }
         if (kinds[ki].kind == sim::FaultKind::bias && kinds[ki].size == 20) ++bias20_channel[k][1];
@@ -468,13 +469,13 @@ int main(int argc, char** argv) {
 
   std::printf("| fault | trials | flagged at onset | detected <= 10 ms | <= 10 ms, unflagged | <= 50 ms | ever | mean delay (ms) | "
               "isolated right | wrong | right, unflagged | mean isolation delay (ms) | pose returned | "
-              "FT RMS error (in) | FT NEES, > chi2_3(0.95) | insensitive: samples, RMS (in), NEES, > chi2_3(0.95) |\n"
+              "FT RMS error (in) | FT NEES, > chi2_3(0.95), > chi2_3(0.999) | insensitive: samples, RMS (in), NEES, > chi2_3(0.95) |\n"
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   bool ok = alarm_events <= std::max(1.0, sim_hours) * 1.0 + 1;
   for (std::size_t ki = 0; ki < kinds.size(); ++ki) {
     const Row& r = rows[ki];
     const auto pct = [](int a, int b) { return b > 0 ? 100.0 * a / b : 0.0; };
-    std::printf("| %s | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f | %.1f%% | %.1f%% | %.1f%% | %.1f | %.3f%% (%ld missing) | %.4f | %.2f, %.1f%% | %ld, %.4f, %.2f, %.1f%% |\n",
+    std::printf("| %s | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f | %.1f%% | %.1f%% | %.1f%% | %.1f | %.3f%% (%ld missing) | %.4f | %.2f, %.1f%%, %.2f%% | %ld, %.4f, %.2f, %.1f%% |\n",
                 kinds[ki].label, r.trials, pct(r.flagged, r.trials), pct(r.detected_10ms, r.trials),
                 pct(r.unflagged_detected_10ms, r.unflagged),
                 pct(r.detected_50ms, r.trials), pct(r.detected, r.trials),
@@ -484,7 +485,8 @@ int main(int argc, char** argv) {
                 r.pose_samples > 0 ? 100.0 * double(r.pose_valid) / double(r.pose_samples) : 0.0, r.pose_samples - r.pose_valid,
                 r.ft_samples > 0 ? std::sqrt(r.ft_error2 / double(r.ft_samples)) : 0.0,
                 r.ft_samples > 0 ? r.ft_nees / double(r.ft_samples) : 0.0,
-                r.ft_samples > 0 ? 100.0 * double(r.ft_tail) / double(r.ft_samples) : 0.0, r.mix_samples,
+                r.ft_samples > 0 ? 100.0 * double(r.ft_tail) / double(r.ft_samples) : 0.0,
+                r.ft_samples > 0 ? 100.0 * double(r.ft_far_tail) / double(r.ft_samples) : 0.0, r.mix_samples,
                 r.mix_samples > 0 ? std::sqrt(r.mix_error2 / double(r.mix_samples)) : 0.0,
                 r.mix_samples > 0 ? r.mix_nees / double(r.mix_samples) : 0.0,
                 r.mix_samples > 0 ? 100.0 * double(r.mix_tail) / double(r.mix_samples) : 0.0);

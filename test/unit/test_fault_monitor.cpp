@@ -460,6 +460,37 @@ TEST(Monitor, ALongBlindSpotEpisodeKeepsItsPoseAndNeverClaimsTwoFaults) {
   }
 }
 
+// C1 set aside at a fold of the eight-reading loci (a pose seen in eval_monitor, stuck C1),
+// the device held still: the noisy readings give two modes 0.03-0.18 in apart, one, or one
+// near miss between them, and the tracked mode hops. The covariance must cover the spread.
+TEST(Monitor, AtAFoldOfTheEightReadingLociTheCovarianceCoversBothModes) {
+  Bench b;
+  b.q = {Vector3<double>(0.26371717848324328, -2.0059874079418192, 1.7990790425512238),
+         Vector3<double>(0.38509897405217558, -2.0063048395305927, 1.4213209607311268),
+         Vector3<double>(0.5539381413176655, -1.781565067224677, 1.6977640131828353)};
+  std::array<Vector3<double>, 3> p;
+  for (int i = 0; i < 3; ++i) p[i] = branch_end(b.model, b.data, i, b.q[i]);
+  b.T_0P = platform_from_points(b.data, p);
+  b.fault(6, sim::FaultKind::bias, 300, 0.0);
+  Monitor<double> m(b.model, b.options);
+  b.run(m, 20);
+  int samples = 0, beyond_999 = 0, beyond_30 = 0;
+  for (int i = 0; i < 4000; ++i) {
+    const MonitorStatus<double> s = b.run(m, 1);
+    ASSERT_EQ(s.latched, bit(6)) << i;
+    ASSERT_TRUE(s.pose_valid && s.covariance_valid) << i;
+    const Vector3<double> e = s.T_0P.p - b.T_0P.p;
+    const double nees = e.dot(s.covariance.topLeftCorner<3, 3>().ldlt().solve(e));
+    ++samples;
+    beyond_999 += nees > 16.27;  // chi-square(3) 99.9% quantile
+    beyond_30 += nees > 30;
+  }
+  // Without the remembered close mode: 408 and 232 of the 4000; with it 3 and 2 (the
+  // tracked mode hopping to a third mode 0.4-0.7 in away).
+  EXPECT_LT(beyond_999, samples / 100);
+  EXPECT_LT(beyond_30, samples / 1000);
+}
+
 TEST(Monitor, TwoFaultsOnOneBranchAndOnTwoBranches) {
   {
     Bench b;

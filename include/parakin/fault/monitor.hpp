@@ -292,6 +292,7 @@ class Monitor {
   void reset() noexcept {
     clear();
     tracked_ = false;
+    has_close_mode_ = false;
     checks_.reset();
     separation_ = {};
     separation_weight_ = 0;
@@ -590,6 +591,7 @@ class Monitor {
         if (!out.has_other_mode || value_of(d.norm()) < value_of(out.other_mode.norm())) out.other_mode = d;
         out.has_other_mode = true;
       }
+      remember_close_mode(free, fdp_.solutions[best].pose.p, out);
       evaluate_closure(model_, data_, out.q, out.closure);
       parity(out.closure, zero_, variance_, edge_variance_, free, out.parity);
       fdp_free_ = free;
@@ -599,6 +601,29 @@ class Monitor {
       fdp_has_other_mode_ = out.has_other_mode;
     }
     out.valid = out.parity.valid;
+  }
+
+  /// At a fold of the loci two modes merge. Near it, noise moves them by more than their
+  /// separation: the closed form finds both, one, or one near miss between them, the
+  /// tracked mode may hop, and a single refresh's separation understates the spread (errors
+  /// of 0.1 in at a sigma of 0.01 in were seen). So the largest close-mode offset found
+  /// near here (within twice its length of where it was found, the same readings set
+  /// aside) stays in the covariance.
+  void remember_close_mode(JointMask free, const Vector3<Scalar>& p, Candidate& out) {
+    const bool near = has_close_mode_ && free == close_mode_free_ &&
+                      value_of((p - close_mode_at_).norm()) < 2 * value_of(close_mode_.norm());
+    const bool close = out.has_other_mode && double(value_of(out.other_mode.norm())) < options_.mode_ambiguity;
+    if (close && !(near && value_of(out.other_mode.norm()) <= value_of(close_mode_.norm()))) {
+      close_mode_ = out.other_mode;
+      close_mode_at_ = p;
+      close_mode_free_ = free;
+      has_close_mode_ = true;
+    } else if (near) {
+      out.other_mode = close_mode_;
+      out.has_other_mode = true;
+    } else {
+      has_close_mode_ = false;
+    }
   }
 
   static double max_distance(const std::array<Vector3<Scalar>, 3>& a, const std::array<Vector3<Scalar>, 3>& b) {
@@ -950,6 +975,9 @@ class Monitor {
   std::array<Vector3<Scalar>, 3> tracked_points_{};
   Joints<Scalar> tracked_q_{};
   JointMask fdp_free_ = 0;  ///< readings set aside at the last closed-form refresh
+  Vector3<Scalar> close_mode_ = Vector3<Scalar>::Zero(), close_mode_at_ = Vector3<Scalar>::Zero();
+  JointMask close_mode_free_ = 0;
+  bool has_close_mode_ = false;  ///< remember_close_mode's
   int fdp_age_ = 0, fdp_modes_ = 0;
   Vector3<Scalar> fdp_other_mode_ = Vector3<Scalar>::Zero();
   bool fdp_has_other_mode_ = false;
