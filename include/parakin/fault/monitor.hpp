@@ -977,7 +977,7 @@ class Monitor {
   JointMask fdp_free_ = 0;  ///< readings set aside at the last closed-form refresh
   Vector3<Scalar> close_mode_ = Vector3<Scalar>::Zero(), close_mode_at_ = Vector3<Scalar>::Zero();
   JointMask close_mode_free_ = 0;
-  bool has_close_mode_ = false;  ///< remember_close_mode's
+  bool has_close_mode_ = false;  ///< a close mode remembered (remember_close_mode)
   int fdp_age_ = 0, fdp_modes_ = 0;
   Vector3<Scalar> fdp_other_mode_ = Vector3<Scalar>::Zero();
   bool fdp_has_other_mode_ = false;
