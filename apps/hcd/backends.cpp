@@ -1,6 +1,13 @@
 #include "backends.hpp"
 
+#include <algorithm>
+#include <array>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
 
 #include "parakin/drivers/recording.hpp"
 #include "parakin/drivers/replay.hpp"
@@ -43,21 +50,85 @@ std::unique_ptr<ModelState> four_branch_state(const Config& c, const FourBranchM
                                       c.filter_window);
 }
 
+/// No switch on a potentiometer's channel.
+template <class Branches>
+void check_button_channels(const Config& c, const Branches& branches) {
+  for (std::size_t i = 0; i < branches.size(); ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int ch : c.button_channels)
+        if (ch >= 0 && branches[i].sensors[j].channel == ch)
+          throw ConfigError("button_channels: channel " + std::to_string(ch) + " is also branch " +
+                            branches[i].name + "'s joint " + std::to_string(j + 1) + " sensor in the model");
+}
+
+/// `--sim-trajectory FILE`: waypoints t_s,x,y,z,roll,pitch,yaw (m, rad; offsets from the
+/// rest pose), times rising; blank lines, '#' comments and a header line are skipped.
+std::vector<sim::Trajectory::Waypoint> load_waypoints(const std::string& path, double metres_per_unit) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError("sim_trajectory: " + path + ": cannot open (" + std::strerror(errno) + ")");
+  std::vector<sim::Trajectory::Waypoint> script;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    const std::string where = "sim_trajectory: " + path + ":" + std::to_string(n) + ": ";
+    if (line.empty() || line[0] == '#' || (script.empty() && std::isalpha(static_cast<unsigned char>(line[0]))))
+      continue;
+    std::array<double, 7> v{};
+    std::istringstream fields(line);
+    std::string field;
+    std::size_t k = 0;
+    for (; std::getline(fields, field, ','); ++k) {
+      char* end = nullptr;
+      const double x = k < v.size() ? std::strtod(field.c_str(), &end) : 0;
+      if (k >= v.size() || end == field.c_str() || *end != '\0' || !std::isfinite(x))
+        throw ConfigError(where + (k >= v.size() ? "more than 7 fields" : "not a number \"" + field + "\""));
+      v[k] = x;
+    }
+    if (k != v.size()) throw ConfigError(where + "needs 7 fields t_s,x,y,z,roll,pitch,yaw, got " + std::to_string(k));
+    if (!script.empty() && !(v[0] > script.back().t)) throw ConfigError(where + "time not after the previous row's");
+    script.push_back({v[0], Vector3<double>(v[1], v[2], v[3]) / metres_per_unit, Vector3<double>(v[6], v[5], v[4])});
+  }
+  if (script.empty()) throw ConfigError("sim_trajectory: " + path + ": no waypoints");
+  return script;
+}
+
+/// `channel` carries a potentiometer of the model or a switch.
+bool wired_channel(const Config& c, const ModelState& model, int channel) {
+  if (std::count(c.button_channels.begin(), c.button_channels.end(), channel) > 0) return true;
+  const auto has = [&](const auto& branches) {
+    for (const auto& b : branches)
+      for (const Sensor<double>& s : b.sensors)
+        if (s.channel == channel) return true;
+    return false;
+  };
+  return model.four ? has(model.four->model.branches) : has(model.model().branches);
+}
+
 }  // namespace
+
+device::ButtonMap button_map(const Config& c) {
+  device::ButtonMap map;
+  std::copy(c.button_channels.begin(), c.button_channels.end(), map.channel.begin());
+  map.threshold = c.button_threshold;
+  return map;
+}
 
 std::unique_ptr<ModelState> load_model_state(const Config& c) {
   Model<double> m;
   std::string from;
   if (!c.model_file.empty()) {
     AnyModel any = load_any_model_file(c.model_file);  // io::ModelFileError: FILE:LINE: KEY: REASON
-    if (any.four_branch) return four_branch_state(c, any.four, c.model_file);
+    if (any.four_branch) {
+      check_button_channels(c, any.four.branches);
+      return four_branch_state(c, any.four, c.model_file);
+    }
     m = std::move(any.model);
     from = c.model_file;
   } else if (builtin_model(c.model, m)) {
     from = c.model;
   } else {
-    throw ConfigError("model: unknown built-in model \"" + c.model + "\" (example, rsi-nominal)");
+    throw ConfigError("model: unknown built-in model \"" + c.model + "\" (rsi-nominal; other devices: model_file)");
   }
+  check_button_channels(c, m.branches);
   const Sensed sensors = wired(m.branches);
   if (sensing_case(sensors) == SensingCase::invalid)
     throw ConfigError("model: sensors " + sensed_pattern(sensors) +
@@ -91,12 +162,20 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
     o.seed = c.sim_seed;
     o.rate_hz = c.rate;
     o.sensors.noise_counts = c.sim_noise;
-    for (const std::string& f : c.sim_fault) o.faults.push_back(parse_fault(f));
+    for (const std::string& f : c.sim_fault) {
+      o.faults.push_back(parse_fault(f));
+      if (!wired_channel(c, model, o.faults.back().channel))
+        throw ConfigError("sim_fault: channel " + std::to_string(o.faults.back().channel) + " (\"" + f +
+                          "\") is neither a sensor of model " + model.name() + " nor a switch");
+    }
     for (const std::string& b : c.sim_button)
       for (const sim::ButtonEvent& e : parse_button(b)) o.buttons.push_back(e);
     // The trajectory moves about the configured rest pose.
     o.workspace.centre = rest_pose(c, model.metres_per_unit);
     o.workspace.half_position *= metres_per(LengthUnit::inch) / model.metres_per_unit;
+    o.sensors.buttons = button_map(c);
+    o.scripted = c.sim_trajectory != "smooth";
+    if (o.scripted && c.sim_trajectory != "rest") o.script = load_waypoints(c.sim_trajectory, model.metres_per_unit);
     if (model.four) return std::make_unique<drivers::FourBranchSimSource>(model.four->model, o);
     return std::make_unique<drivers::SimSource>(model.model(), o);
   }
@@ -132,6 +211,13 @@ DeviceModel tared(DeviceModel m, const DeviceData& data, const Pose<double>& res
       Sensor<double>& s = m.branches[i].sensors[j];
       if (!device::channel_valid(s.channel)) continue;
       if (!std::isfinite(at_rest[i][j])) throw std::runtime_error("no reading on channel " + std::to_string(s.channel));
+      const double off_rest = s.gain * at_rest[i][j] + s.offset - q[i][j];
+      if (std::abs(off_rest) > max_tare_rad) {
+        char b[160];
+        std::snprintf(b, sizeof b, "ch%d reads %.3f rad from its value at the rest pose (more than %.2f)", s.channel,
+                      off_rest, max_tare_rad);
+        throw std::runtime_error(std::string(b) + ": the device is not at its rest pose");
+      }
       s.offset = q[i][j] - s.gain * at_rest[i][j];
     }
   return m;
@@ -157,6 +243,7 @@ std::unique_ptr<ModelState> tared_model(const Config& c, const ModelState& curre
 PipelineOptions pipeline_options(const Config& c) {
   PipelineOptions p;
   p.filter_window = c.filter_window;
+  p.buttons = button_map(c);
   p.T_W0.p = Vector3<double>(c.mount[0], c.mount[1], c.mount[2]);
   p.T_W0.R = rotation_from_rpy(Vector3<double>(c.mount[5], c.mount[4], c.mount[3]));
   p.monitor = c.monitor;

@@ -14,15 +14,25 @@ namespace parakin::hcd {
 /// The model the config names (model_file, else the built-in `model`), ready for the loop.
 std::unique_ptr<ModelState> load_model_state(const Config& c);
 
+/// The switches' channels and threshold.
+device::ButtonMap button_map(const Config& c);
+
 /// The configured backend. `rate_hz` is the loop's rate: the configured one, or for replay
 /// replay_rate / the recorded rate. `log` gets one line per notice (a torn replay file).
 std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& model, double& rate_hz,
                                             std::string& log);
 
+/// The most a tare may move a joint's zero (rad; a prismatic joint: model unit): farther, the
+/// device is not at its rest pose, or the sensor needs a calibration, not a re-homing.
+inline constexpr double max_tare_rad = 0.2;
+/// The most a filtered reading may change while a tare averages (counts): the device is held still.
+inline constexpr double max_tare_motion_counts = 3;
+
 /// Re-homing (tare) at the configured rest pose: `current` with each sensor's offset set so
 /// that the filtered counts `at_rest`, read with the device held at its rest pose, give the
 /// rest pose's joint values (eq. D.1 solved for the offset). Throws std::runtime_error if a
-/// reading is missing or the rest pose is out of reach.
+/// reading is missing, the rest pose is out of reach, or a joint reads more than
+/// max_tare_rad from its rest value.
 std::unique_ptr<ModelState> tared_model(const Config& c, const ModelState& current, const SensorCounts& at_rest);
 
 /// The platform pose at rest (config rest_pose) in F0, in the unit of a model with

@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <functional>
 #include <sstream>
 
@@ -115,6 +116,29 @@ Key pose(const char* name, const char* help, std::vector<double> Config::*field)
       });
 }
 
+/// The five switch channels, -1 for one not wired.
+Key button_channels(const char* name, const char* help, std::vector<int> Config::*field) {
+  return scalar<std::vector<int>>(
+      name, help, field,
+      [](const std::string& v) {
+        const std::vector<std::string> parts = split(v, ',');
+        if (parts.size() != device::ButtonMap::count)
+          throw Reason("needs 5 channels: trigger in, trigger out, thumb right, thumb left, grip (\"" + v + "\")");
+        std::vector<int> channels;
+        for (const std::string& p : parts) {
+          channels.push_back(int(to_integer(p, -1, device::max_channels - 1)));
+          if (channels.back() >= 0 && std::count(channels.begin(), channels.end(), channels.back()) > 1)
+            throw Reason("channel " + p + " given twice");
+        }
+        return channels;
+      },
+      [](const std::vector<int>& channels) {
+        std::string s;
+        for (int ch : channels) s += (s.empty() ? "" : ",") + std::to_string(ch);
+        return s;
+      });
+}
+
 Key list(const char* name, const char* help, std::vector<std::string> Config::*field,
          std::function<void(const std::string&)> check) {
   return {name, help, true,
@@ -134,7 +158,7 @@ const std::vector<Key>& keys() {
                             return v;
                           },
                           [](const std::string& v) { return v; }),
-      text("model", "built-in model name (example, rsi-nominal)", &Config::model),
+      text("model", "built-in model name (rsi-nominal; other devices: model_file)", &Config::model),
       text("model_file", "model file (overrides model; SIGHUP reloads it)", &Config::model_file),
       real("rate", "loop rate, Hz", &Config::rate, 1, 10000),
       list("dest", "HOST:PORT to send to (repeatable; unicast or multicast)", &Config::dest,
@@ -149,6 +173,10 @@ const std::vector<Key>& keys() {
       pose("mount", "world from F0: x,y,z (m),roll,pitch,yaw (rad), R = Rz(yaw) Ry(pitch) Rx(roll)", &Config::mount),
       pose("rest_pose", "platform in F0 at rest (tare, start-up mode choice): x,y,z (m),roll,pitch,yaw (rad)",
            &Config::rest_pose),
+      button_channels("button_channels",
+                      "A/D channels of trigger in, trigger out, thumb right, thumb left, grip (-1: not wired)",
+                      &Config::button_channels),
+      real("button_threshold", "a switch reads pressed above this many counts", &Config::button_threshold, 0, 65535),
       integer("deadman_button", "button bit (0..4) whose release freezes the pose; -1 none", &Config::deadman_button,
               -1, 4),
       boolean("monitor", "run the fault monitor (false: plain per-channel checks only)", &Config::monitor),
@@ -176,6 +204,9 @@ const std::vector<Key>& keys() {
       scalar<std::uint64_t>("sim_seed", "simulator seed", &Config::sim_seed,
                             [](const std::string& v) { return std::uint64_t(to_integer(v, 0, INT64_MAX)); },
                             [](const std::uint64_t& v) { return std::to_string(v); }),
+      text("sim_trajectory",
+           "smooth (random, seeded) | rest (held still) | FILE (CSV t_s,x,y,z,roll,pitch,yaw from rest_pose, m, rad)",
+           &Config::sim_trajectory),
       real("sim_noise", "simulated sensor noise, counts (one sigma)", &Config::sim_noise, 0, 1000),
       list("sim_fault", "CH:KIND:SIZE:AT_S[:FOR_S] injected fault (repeatable)", &Config::sim_fault,
            [](const std::string& v) { parse_fault(v); }),
@@ -220,7 +251,7 @@ sim::Fault parse_fault(const std::string& spec) {
   f.channel = int(to_integer(p[0], 0, 31));
   if (!sim::fault_kind_from_string(p[1], f.kind))
     throw Reason("unknown fault kind \"" + p[1] + "\" (stuck, bias, drift, gain, noise, open, wiper, dropout)");
-  f.size = to_double(p[2], -1e6, 1e6);
+  f.size = f.kind == sim::FaultKind::dropout ? to_double(p[2], 0, 100) : to_double(p[2], -1e6, 1e6);
   f.at_s = to_double(p[3], 0, 1e9);
   if (p.size() == 5) f.for_s = to_double(p[4], 0, 1e9);
   return f;
@@ -247,11 +278,14 @@ void load_config_file(const std::string& path, Config& c) {
   }
   if (root.IsNull()) return;
   if (!root.IsMap()) throw ConfigError(path + ":" + yaml_line(root) + ": the config must be a map of key: value");
+  std::vector<std::string> seen;
   for (const auto& entry : root) {
     const std::string name = entry.first.as<std::string>();
     const std::string where = path + ":" + yaml_line(entry.first) + ": " + name + ": ";
     const Key* key = find_key(name);
     if (!key) throw ConfigError(where + "unknown key");
+    if (std::find(seen.begin(), seen.end(), name) != seen.end()) throw ConfigError(where + "duplicate key");
+    seen.push_back(name);
     const YAML::Node& v = entry.second;
     try {
       if (key->list) {
@@ -275,6 +309,8 @@ void load_config_file(const std::string& path, Config& c) {
           joined += (joined.empty() ? "" : ",") + item.Scalar();
         }
         key->set(c, joined);
+      } else if (v.IsMap()) {
+        throw Reason("expected a value or a list of values, got a map");
       } else {
         throw Reason("missing value");
       }
@@ -294,7 +330,8 @@ std::string format_config(const Config& c) {
       out << YAML::Flow << YAML::BeginSeq;
       for (const std::string& v : values) out << v;
       out << YAML::EndSeq;
-    } else if (std::string(k.name) == "mount" || std::string(k.name) == "rest_pose") {
+    } else if (std::string(k.name) == "mount" || std::string(k.name) == "rest_pose" ||
+               std::string(k.name) == "button_channels") {
       out << YAML::Flow << YAML::BeginSeq;
       for (const std::string& v : split(values[0], ',')) out << YAML::Value << v;
       out << YAML::EndSeq;
@@ -305,6 +342,18 @@ std::string format_config(const Config& c) {
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }
+
+namespace {
+
+/// The two paths name the same file (which need not exist yet).
+bool same_file(const std::string& a, const std::string& b) {
+  if (a.empty() || b.empty()) return false;
+  std::error_code ea, eb;
+  const auto ca = std::filesystem::weakly_canonical(a, ea), cb = std::filesystem::weakly_canonical(b, eb);
+  return ea || eb ? a == b : ca == cb;
+}
+
+}  // namespace
 
 void validate(const Config& c) {
   if (c.backend == "replay" && c.replay.empty()) throw ConfigError("replay: the replay backend needs --replay FILE");
@@ -323,7 +372,10 @@ void validate(const Config& c) {
   if (c.near_uncertainty_clear < c.near_uncertainty)
     throw ConfigError("near_uncertainty_clear: " + number(c.near_uncertainty_clear) + " is below near_uncertainty " +
                       number(c.near_uncertainty) + " (the flag would never clear)");
-  if (!c.record.empty() && c.record == c.replay) throw ConfigError("record: would overwrite the replayed file");
+  if (!c.record.empty()) {
+    if (same_file(c.record, c.replay)) throw ConfigError("record: would overwrite the replayed file " + c.replay);
+    if (same_file(c.record, c.model_file)) throw ConfigError("record: would overwrite the model file " + c.model_file);
+  }
 }
 
 Invocation parse_command_line(const std::vector<std::string>& args) {
@@ -338,6 +390,11 @@ Invocation parse_command_line(const std::vector<std::string>& args) {
       load_config_file(args[++i], inv.config);
     }
   }
+  std::vector<std::string> config_files;
+  for (std::size_t i = 0; i + 1 < args.size(); ++i)
+    if (args[i] == "--config") config_files.push_back(args[i + 1]);
+  for (const std::string& a : args)
+    if (a.rfind("--config=", 0) == 0) config_files.push_back(a.substr(9));
   std::vector<const Key*> cleared;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -389,6 +446,8 @@ Invocation parse_command_line(const std::vector<std::string>& args) {
     }
   }
   if (inv.export_from.empty()) validate(inv.config);
+  for (const std::string& f : config_files)
+    if (same_file(inv.config.record, f)) throw ConfigError("record: would overwrite the config file " + f);
   return inv;
 }
 

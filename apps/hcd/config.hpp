@@ -32,6 +32,8 @@ struct Config {
   int invalid_limit = 20;
   std::vector<double> mount{0, 0, 0, 0, 0, 0};  ///< world from F0: x y z (m) roll pitch yaw (rad)
   std::vector<double> rest_pose{0, 0, -0.0677164, 0, 0, 0};  ///< platform in F0 at rest: x y z (m) roll pitch yaw (rad)
+  std::vector<int> button_channels{27, 28, 29, 30, 31};  ///< switches (Table D.1), bit order of the wire format
+  double button_threshold = 2560;       ///< counts: pressed above
   int deadman_button = -1;
   bool monitor = true;                  ///< run the fault monitor (false: plain per-channel checks only)
   double noise_counts = 0.7;            ///< the device's sensor noise, counts (one sigma per sample)
@@ -47,6 +49,7 @@ struct Config {
   int cpu = -1;
   std::string control_socket;           ///< Unix socket path; "" = $XDG_RUNTIME_DIR/hcd.sock (or /tmp/hcd-UID.sock); "none": off
   std::uint64_t sim_seed = 1;
+  std::string sim_trajectory = "smooth";  ///< smooth | rest | CSV file of waypoints (load_waypoints)
   double sim_noise = 0.7;               ///< counts, one standard deviation
   std::vector<std::string> sim_fault;   ///< CH:KIND:SIZE:AT_S[:FOR_S] (parse_fault)
   std::vector<std::string> sim_button;  ///< BIT:AT_S[:FOR_S] (parse_button)

@@ -6,9 +6,12 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <chrono>
 #include <cinttypes>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <thread>
@@ -17,14 +20,15 @@
 
 namespace parakin::hcd {
 
-std::string control_socket_path(const std::string& configured) {
+std::string control_socket_path(const std::string& configured, int device_id) {
   if (configured == "none") return "";
   if (!configured.empty()) return configured;
-  if (const char* dir = std::getenv("XDG_RUNTIME_DIR"); dir && *dir) return std::string(dir) + "/hcd.sock";
-  return "/tmp/hcd-" + std::to_string(::getuid()) + ".sock";
+  const std::string device = device_id == 0 ? "" : "-" + std::to_string(device_id);
+  if (const char* dir = std::getenv("XDG_RUNTIME_DIR"); dir && *dir) return std::string(dir) + "/hcd" + device + ".sock";
+  return "/tmp/hcd-" + std::to_string(::getuid()) + device + ".sock";
 }
 
-Control::Control(const std::string& configured) : path_(control_socket_path(configured)) {
+Control::Control(const std::string& configured, int device_id) : path_(control_socket_path(configured, device_id)) {
   if (path_.empty()) return;
   sockaddr_un a{};
   a.sun_family = AF_UNIX;
@@ -37,7 +41,14 @@ Control::Control(const std::string& configured) : path_(control_socket_path(conf
     ::close(fd_);
     throw std::runtime_error("control_socket: " + path_ + " is in use by a running hcd");
   }
-  ::unlink(path_.c_str());
+  struct stat st{};
+  if (::lstat(path_.c_str(), &st) == 0) {
+    if (!S_ISSOCK(st.st_mode)) {
+      ::close(fd_);
+      throw std::runtime_error("control_socket: " + path_ + " exists and is not a socket (left untouched)");
+    }
+    ::unlink(path_.c_str());
+  }
   const mode_t old = ::umask(0177);
   const int rc = ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
   ::umask(old);
@@ -61,14 +72,17 @@ void Control::serve(Loop& loop, const Config& c, std::vector<std::unique_ptr<Mod
   for (;;) {
     const int client = ::accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC);
     if (client < 0) return;
-    timeval timeout{1, 0};
+    // A client gets 200 ms to send its line: the signals and the log wait while it does.
+    timeval timeout{0, 50 * 1000};
     ::setsockopt(client, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
     std::string request;
     char buf[512];
-    while (request.find('\n') == std::string::npos && request.size() < 4096) {
+    while (request.find('\n') == std::string::npos && request.size() < 4096 &&
+           std::chrono::steady_clock::now() < deadline) {
       const ssize_t n = ::recv(client, buf, sizeof buf, 0);
-      if (n <= 0) break;
-      request.append(buf, std::size_t(n));
+      if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) break;
+      if (n > 0) request.append(buf, std::size_t(n));
     }
     if (const auto nl = request.find('\n'); nl != std::string::npos) request.resize(nl);
     std::string reply;
@@ -77,6 +91,7 @@ void Control::serve(Loop& loop, const Config& c, std::vector<std::unique_ptr<Mod
     } catch (const std::exception& e) {
       reply = std::string("error ") + e.what();
     }
+    if (request != "status") std::fprintf(stderr, "hcd: control: %s\n", reply.c_str());
     reply += "\n";
     (void)!::send(client, reply.data(), reply.size(), MSG_NOSIGNAL);
     ::close(client);
@@ -108,7 +123,7 @@ std::string status_line(const Loop& loop, const drivers::RecordingWriter* record
   std::snprintf(b, sizeof b,
                 "ok model %s hash %016" PRIx64 " cycles %" PRIu64 " overruns %" PRIu64 " flags 0x%04x invalid %" PRIu64
                 " compute_p99_us %.1f jitter_p99_us %.1f recording %s",
-                m->name().c_str(), m->hash, loop.cycles(), have ? s.overruns : 0, have ? s.flags : 0,
+                m->name().c_str(), m->hash, loop.cycles(), have ? s.overruns : 0, loop.latest_flags(),
                 have ? s.invalid_cycles : 0, have ? s.compute_p99_ns / 1e3 : 0.0, have ? s.jitter_p99_ns / 1e3 : 0.0,
                 recorder ? recorder->path().c_str() : "off");
   Health h;
@@ -139,16 +154,30 @@ std::string Control::handle(const std::string& request, Loop& loop, const Config
     return "ok clear-fault: latched faults cleared; filters and assembly-mode tracking restart from the next cycle";
   }
   if (request == "tare") {
-    // The mean of 20 snapshots of the (already filtered) counts over 0.1 s.
-    SensorCounts mean{};
+    // The mean of 20 snapshots of the (already filtered) counts over 0.1 s, held still.
+    SensorCounts mean{}, low, high;
     for (int k = 0; k < 20; ++k) {
       SensorCounts now;
       if (!loop.latest_counts(now)) return "error tare: no frame yet";
       for (std::size_t i = 0; i < mean.size(); ++i)
-        for (int j = 0; j < 3; ++j) mean[i][j] += now[i][j] / 20;
+        for (int j = 0; j < 3; ++j) {
+          mean[i][j] += now[i][j] / 20;
+          low[i][j] = k == 0 ? now[i][j] : std::min(low[i][j], now[i][j]);
+          high[i][j] = k == 0 ? now[i][j] : std::max(high[i][j], now[i][j]);
+        }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    models.push_back(tared_model(c, *loop.model(), mean));
+    for (std::size_t i = 0; i < mean.size(); ++i)
+      for (int j = 0; j < 3; ++j)
+        if (high[i][j] - low[i][j] > max_tare_motion_counts)
+          return "error tare: the device moved (branch " + std::to_string(i) + " joint " + std::to_string(j + 1) +
+                 " by " + std::to_string(int(std::lround(high[i][j] - low[i][j]))) +
+                 " counts in 0.1 s): hold it still at its rest pose";
+    try {
+      models.push_back(tared_model(c, *loop.model(), mean));
+    } catch (const std::exception& e) {
+      return std::string("error tare: ") + e.what();
+    }
     loop.offer_model(models.back().get());
     return "ok tare: sensor offsets re-homed at the rest pose from the next cycle (a reload restores the file's)";
   }
@@ -156,6 +185,8 @@ std::string Control::handle(const std::string& request, Loop& loop, const Config
     if (recorder) return "error record-start: already recording to " + recorder->path();
     const std::string file = request.substr(13);
     if (file.empty()) return "error record-start: needs a FILE";
+    struct stat st{};
+    if (::stat(file.c_str(), &st) == 0) return "error record-start: " + file + " exists (choose another name)";
     recorder = std::make_unique<drivers::RecordingWriter>(file, unsigned(std::lround(loop.rate_hz())));
     loop.set_recorder(recorder.get());
     return "ok record-start: recording to " + file;

@@ -14,12 +14,13 @@
 namespace parakin::hcd {
 
 /// The socket path for `configured` ("" = default, "none" = no socket): the default is
-/// $XDG_RUNTIME_DIR/hcd.sock, or /tmp/hcd-UID.sock without XDG_RUNTIME_DIR.
-std::string control_socket_path(const std::string& configured);
+/// $XDG_RUNTIME_DIR/hcd.sock, or /tmp/hcd-UID.sock without XDG_RUNTIME_DIR; hcd-N.sock and
+/// hcd-UID-N.sock for a device id N other than 0 (one hcd per hand controller).
+std::string control_socket_path(const std::string& configured, int device_id);
 
 class Control {
  public:
-  explicit Control(const std::string& configured);
+  Control(const std::string& configured, int device_id);
   ~Control();
   Control(const Control&) = delete;
   Control& operator=(const Control&) = delete;

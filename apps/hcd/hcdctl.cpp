@@ -1,12 +1,14 @@
 // hcdctl: talks to a running hcd over its Unix control socket (docs/hcd.md).
-//   hcdctl [--socket PATH] status | reload | clear-fault | tare | record-start FILE | record-stop
-// Exit status: 0 for an "ok" reply, 1 for an "error" reply, 2 for a usage or connection error.
+//   hcdctl [--socket PATH | --device N] status | reload | clear-fault | tare | record-start FILE | record-stop
+// Exit status: 0 for an "ok" reply, 1 for an "error" reply, 2 for a usage or connection error
+// (or no reply within 5 s).
 
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -15,13 +17,32 @@
 
 int main(int argc, char** argv) {
   std::string socket_path, request;
+  int device = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--socket" && i + 1 < argc) {
       socket_path = argv[++i];
+    } else if (a == "--device" && i + 1 < argc) {
+      char* end = nullptr;
+      const long n = std::strtol(argv[++i], &end, 10);
+      if (*argv[i] == '\0' || *end != '\0' || n < 0 || n > 255) {
+        std::fprintf(stderr, "hcdctl: --device: not a device id 0..255 (\"%s\")\n", argv[i]);
+        return 2;
+      }
+      device = int(n);
     } else if (a == "--help" || a == "-h") {
-      std::puts("usage: hcdctl [--socket PATH] status | reload | clear-fault | tare | record-start FILE | record-stop");
+      std::puts(
+          "usage: hcdctl [--socket PATH | --device N] status | reload | clear-fault | tare | record-start FILE | "
+          "record-stop");
       return 0;
+    } else if (request.empty() && a == "record-start" && i + 1 < argc && argv[i + 1][0] != '/') {
+      // The daemon runs elsewhere: a relative FILE is relative to here.
+      char cwd[4096];
+      if (!::getcwd(cwd, sizeof cwd)) {
+        std::fprintf(stderr, "hcdctl: record-start: cannot resolve %s: %s\n", argv[i + 1], std::strerror(errno));
+        return 2;
+      }
+      request = "record-start " + std::string(cwd) + "/" + argv[++i];
     } else {
       request += (request.empty() ? "" : " ") + a;
     }
@@ -30,7 +51,7 @@ int main(int argc, char** argv) {
     std::fputs("hcdctl: no request (status, reload, clear-fault, tare, record-start FILE, record-stop)\n", stderr);
     return 2;
   }
-  const std::string path = parakin::hcd::control_socket_path(socket_path);
+  const std::string path = parakin::hcd::control_socket_path(socket_path, device);
   sockaddr_un a{};
   a.sun_family = AF_UNIX;
   if (path.empty() || path.size() >= sizeof a.sun_path) {
@@ -48,10 +69,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hcdctl: cannot send to %s: %s\n", path.c_str(), std::strerror(errno));
     return 2;
   }
+  timeval timeout{5, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
   std::string reply;
   char buf[512];
-  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) reply.append(buf, std::size_t(n));
+  ssize_t n;
+  while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) reply.append(buf, std::size_t(n));
   ::close(fd);
+  if (n < 0 && reply.empty()) {
+    std::fprintf(stderr, "hcdctl: no reply from %s within 5 s (%s): is hcd stopped?\n", path.c_str(), std::strerror(errno));
+    return 2;
+  }
   std::fputs(reply.c_str(), stdout);
   return reply.rfind("ok", 0) == 0 ? 0 : 1;
 }

@@ -50,7 +50,9 @@ Loop::Loop(device::Source& source, ModelState& model, const PipelineOptions& pip
            const LoopOptions& options, UdpSender& sender)
     : source_(source), pipeline_(pipeline), options_(options), sender_(sender) {
   period_ns_ = std::int64_t(std::llround(1e9 / options.rate_hz));
-  cycle_limit_ = options.duration_s > 0 ? std::uint64_t(std::llround(options.duration_s * options.rate_hz)) : 0;
+  cycle_limit_ = options.duration_s > 0
+                     ? std::max<std::uint64_t>(1, std::uint64_t(std::llround(options.duration_s * options.rate_hz)))
+                     : 0;
   cycles_per_stats_ = std::max<std::uint64_t>(1, std::uint64_t(std::llround(options.rate_hz)));
   compute_ns_.assign(cycles_per_stats_ + 8, 0);
   jitter_ns_.assign(cycles_per_stats_ + 8, 0);
@@ -121,13 +123,15 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
 
   if (options_.deadman_button >= 0) {
     const bool engaged = (packet_.buttons >> options_.deadman_button) & 1u;
-    if (!engaged && !frozen_) frozen_pose_ = packet_;
+    // The pose held is the last one before the release, or the first valid one after it.
+    if (!engaged && (!frozen_ || !(frozen_pose_.flags & stream::flag::pose_valid))) frozen_pose_ = packet_;
     frozen_ = !engaged;
     if (frozen_) {
       packet_.position = frozen_pose_.position;
       packet_.quaternion = frozen_pose_.quaternion;
       packet_.linear_velocity = {};
       packet_.angular_velocity = {};
+      packet_.flags = std::uint16_t(packet_.flags | stream::flag::pose_frozen);
     }
   }
 
@@ -136,6 +140,7 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
   packet_.t_unix_ns = std::uint64_t(device::realtime_ns());
   const std::uint32_t compute = saturate_u32(device::monotonic_ns() - t0);
   packet_.compute_ns = compute;
+  latest_flags_.store(packet_.flags, std::memory_order_relaxed);
   std::uint8_t buffer[stream::pose_packet_size];
   stream::encode(packet_, buffer);
   sender_.send(buffer, sizeof buffer);
@@ -181,7 +186,11 @@ void Loop::emit_stats(std::int64_t now_ns) noexcept {
   const ModelState* m = pipeline_.model();
   s.model_hash = m->hash;
   s.model_name.fill('\0');
-  std::memcpy(s.model_name.data(), m->name().data(), std::min<std::size_t>(m->name().size(), 64));
+  // At most 64 bytes, cut at a UTF-8 character boundary.
+  std::size_t name_size = std::min(m->name().size(), s.model_name.size());
+  while (name_size > 0 && name_size < m->name().size() && (std::uint8_t(m->name()[name_size]) & 0xC0u) == 0x80u)
+    --name_size;
+  std::memcpy(s.model_name.data(), m->name().data(), name_size);
   s.jitter_histogram = histogram_;
   std::uint8_t buffer[stream::stats_packet_size];
   stream::encode(s, buffer);
@@ -196,8 +205,8 @@ void Loop::emit_stats(std::int64_t now_ns) noexcept {
 void Loop::run() {
   if (options_.realtime) {
     std::string warnings;
-    apply_realtime(options_.priority, options_.cpu, warnings);
-    if (options_.spin) warn_if_rt_throttled(warnings);
+    const bool fifo = apply_realtime(options_.priority, options_.cpu, warnings);
+    if (options_.spin && fifo) warn_if_rt_throttled(warnings);
     if (!warnings.empty()) std::fputs(warnings.c_str(), stderr);
   }
   // Loop pacing: sleep to each deadline, then take the source's newest frame. Source
@@ -221,12 +230,13 @@ void Loop::run() {
   }
 }
 
-void apply_realtime(int priority, int cpu, std::string& warnings) {
+bool apply_realtime(int priority, int cpu, std::string& warnings) {
   sched_param sp{};
   sp.sched_priority = priority;
-  if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); rc != 0)
+  const int fifo = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+  if (fifo != 0)
     warnings += "hcd: warning: SCHED_FIFO priority " + std::to_string(priority) + " not permitted (" +
-                std::strerror(rc) + "): running with normal scheduling, expect jitter (LimitRTPRIO)\n";
+                std::strerror(fifo) + "): running with normal scheduling, expect jitter (LimitRTPRIO)\n";
   if (cpu >= 0) {
     cpu_set_t set;
     CPU_ZERO(&set);
@@ -234,6 +244,7 @@ void apply_realtime(int priority, int cpu, std::string& warnings) {
     if (const int rc = pthread_setaffinity_np(pthread_self(), sizeof set, &set); rc != 0)
       warnings += "hcd: warning: cannot pin the loop to CPU " + std::to_string(cpu) + " (" + std::strerror(rc) + ")\n";
   }
+  return fifo == 0;
 }
 
 void warn_if_rt_throttled(std::string& warnings) {

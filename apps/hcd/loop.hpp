@@ -119,6 +119,8 @@ class Loop {
   const ModelState* model() const noexcept { return pipeline_.model(); }
   /// The pose packet of the latest cycle (loop thread, or after run() returned).
   const stream::PosePacket& last_packet() const noexcept { return packet_; }
+  /// The flags of the latest pose packet sent. Any thread.
+  std::uint16_t latest_flags() const noexcept { return latest_flags_.load(std::memory_order_relaxed); }
   /// Overruns so far (loop thread, or after run() returned).
   std::uint64_t overruns() const noexcept { return overruns_; }
 
@@ -139,6 +141,7 @@ class Loop {
   std::atomic<ModelState*> offered_model_{nullptr};
   std::atomic<drivers::RecordingWriter*> recorder_{nullptr};
   std::atomic<std::uint64_t> cycles_{0};
+  std::atomic<std::uint16_t> latest_flags_{0};
   LoopEvents events_;
 
   device::Frame frame_;
@@ -169,8 +172,8 @@ class Loop {
 };
 
 /// SCHED_FIFO at `priority` for the calling thread, and affinity to `cpu` (>= 0): one
-/// warning line per failure in `warnings` (nothing if all were applied).
-void apply_realtime(int priority, int cpu, std::string& warnings);
+/// warning line per failure in `warnings` (nothing if all were applied). True if SCHED_FIFO was.
+bool apply_realtime(int priority, int cpu, std::string& warnings);
 
 /// A warning line in `warnings` if the kernel throttles real-time threads
 /// (kernel.sched_rt_runtime_us not -1), which stops a spinning SCHED_FIFO loop every second.

@@ -7,8 +7,10 @@
 #include <sys/mman.h>
 
 #include <atomic>
+#include <chrono>
 #include <cinttypes>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <system_error>
 #include <thread>
@@ -36,10 +38,19 @@ std::string stats_line(const stream::StatsPacket& s) {
 
 /// Reports what the loop signalled since the last call (one loud line per event).
 struct EventLog {
-  std::uint64_t lost = 0, recovered = 0;
+  std::uint64_t lost = 0, recovered = 0, send_errors = 0;
+  std::chrono::steady_clock::time_point send_errors_reported{};
   std::uint32_t latched = 0;
   bool pose_lost = false;
-  void poll(const Loop& loop, int invalid_limit) {
+  void poll(const Loop& loop, const UdpSender& sender, int invalid_limit) {
+    // Failed sends, at most one line per 5 s.
+    const auto now = std::chrono::steady_clock::now();
+    if (sender.errors() != send_errors && now - send_errors_reported >= std::chrono::seconds(5)) {
+      std::fprintf(stderr, "hcd: warning: %" PRIu64 " datagrams not sent (%s)\n", sender.errors() - send_errors,
+                   std::strerror(sender.last_errno()));
+      send_errors = sender.errors();
+      send_errors_reported = now;
+    }
     // Latches, clears and losing the pose; not the cycles a reading is set aside for.
     Health h;
     if (loop.latest_health(h) && (h.latched_channels != latched || (h.mode == fault::Mode::lost) != pose_lost)) {
@@ -73,12 +84,13 @@ int run(const Invocation& inv) {
   std::unique_ptr<device::Source> source = make_source(c, *models.back(), rate_hz, log);
   UdpSender sender;
   for (const std::string& d : c.dest) sender.add(d);
-  std::unique_ptr<drivers::RecordingWriter> recorder;
-  if (!c.record.empty()) recorder = std::make_unique<drivers::RecordingWriter>(c.record, unsigned(std::lround(rate_hz)));
   const LoopOptions lo = loop_options(c, rate_hz);
   Loop loop(*source, *models.back(), pipeline_options(c), lo, sender);
+  Control control(c.control_socket, c.device_id);
+  // Last of all that can fail: an existing recording is replaced only by a run that starts.
+  std::unique_ptr<drivers::RecordingWriter> recorder;
+  if (!c.record.empty()) recorder = std::make_unique<drivers::RecordingWriter>(c.record, unsigned(std::lround(rate_hz)));
   loop.set_recorder(recorder.get());
-  Control control(c.control_socket);
 
   // Signals go to this thread only (sigtimedwait below); the loop thread inherits the mask.
   sigset_t signals;
@@ -123,13 +135,13 @@ int run(const Invocation& inv) {
       if (loop.latest_stats(s)) std::fprintf(stderr, "%s\n", stats_line(s).c_str());
       else std::fprintf(stderr, "hcd: stats: none yet (the first after one second)\n");
     } else if (sig == SIGHUP) {
-      std::fprintf(stderr, "%s\n", reload_model(c, loop, models).c_str());
+      std::fprintf(stderr, "hcd: SIGHUP: %s\n", reload_model(c, loop, models).c_str());
     }
-    events.poll(loop, c.invalid_limit);
+    events.poll(loop, sender, c.invalid_limit);
     control.serve(loop, c, models, recorder);
   }
   thread.join();
-  events.poll(loop, c.invalid_limit);
+  events.poll(loop, sender, c.invalid_limit);
   if (recorder) {
     recorder->stop();
     std::fprintf(stderr, "hcd: recording %s: %" PRIu64 " frames written, %" PRIu64 " dropped%s\n", c.record.c_str(),

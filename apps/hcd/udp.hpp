@@ -68,20 +68,27 @@ class UdpSender {
     for (int k = 0; k < count_; ++k) {
       const ssize_t n = ::sendto(fd_, data, size, MSG_DONTWAIT | MSG_NOSIGNAL,
                                  reinterpret_cast<const sockaddr*>(&destinations_[k]), sizeof(sockaddr_in));
-      if (n != ssize_t(size)) errors_.fetch_add(1, std::memory_order_relaxed);
-      else sent_.fetch_add(1, std::memory_order_relaxed);
+      if (n != ssize_t(size)) {
+        errors_.fetch_add(1, std::memory_order_relaxed);
+        last_errno_.store(errno, std::memory_order_relaxed);
+      } else {
+        sent_.fetch_add(1, std::memory_order_relaxed);
+      }
     }
   }
 
   int size() const noexcept { return count_; }
   std::uint64_t sent() const noexcept { return sent_.load(std::memory_order_relaxed); }
   std::uint64_t errors() const noexcept { return errors_.load(std::memory_order_relaxed); }
+  /// errno of the latest failed send (0: none yet).
+  int last_errno() const noexcept { return last_errno_.load(std::memory_order_relaxed); }
 
  private:
   int fd_ = -1;
   std::array<sockaddr_in, max_destinations> destinations_{};
   int count_ = 0;
   std::atomic<std::uint64_t> sent_{0}, errors_{0};
+  std::atomic<int> last_errno_{0};
 };
 
 }  // namespace parakin::hcd

@@ -32,7 +32,7 @@ HISTOGRAM_BUCKETS = 16
 
 
 class PoseFlags(enum.IntFlag):
-    """Bits of the u16 flags field; bits 8..15 are reserved (kept, named "bitN")."""
+    """Bits of the u16 flags field; bits 9..15 are reserved (kept, named "bitN")."""
 
     POSE_VALID = 1 << 0
     DEGRADED = 1 << 1
@@ -42,6 +42,7 @@ class PoseFlags(enum.IntFlag):
     OVERRUN = 1 << 5
     STALE_INPUT = 1 << 6
     MODEL_RELOADED = 1 << 7
+    POSE_FROZEN = 1 << 8        # deadman (grip) released: the pose is held
 
 
 class Button(enum.IntEnum):
@@ -609,7 +610,7 @@ class Receiver:
     def status(self):
         """Status of the latest pose: flags decoded by name, monitor and solver figures."""
         p = self._latest()
-        return Status(flags=PoseFlags(p.flags & 0xFF), raw_flags=p.flags,
+        return Status(flags=PoseFlags(p.flags & 0x1FF), raw_flags=p.flags,
                       names=flag_names(p.flags), valid=p.valid, seq=p.seq,
                       modes_found=p.modes_found,
                       isolated_channel=None if p.isolated_channel == NO_CHANNEL

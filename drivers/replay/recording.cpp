@@ -73,20 +73,28 @@ Recording read_recording(const std::string& path) {
   const std::size_t body = bytes.size() - recording_header_size;
   const std::size_t whole = body / recording_record_size;
   r.frames.reserve(whole);
+  // Records are fixed-size and checked one by one: a corrupt one is skipped (its frame
+  // shows as lost input), the rest are used.
+  std::size_t corrupt = 0, first_corrupt = 0;
   for (std::size_t k = 0; k < whole; ++k) {
     device::Frame f;
-    if (!decode_record(bytes.data() + recording_header_size + k * recording_record_size, f)) {
-      r.error = path + ": record " + std::to_string(k) + " (byte " +
-                std::to_string(recording_header_size + k * recording_record_size) +
-                "): checksum mismatch, the " + std::to_string(k) + " records before it are used";
-      return r;
+    if (decode_record(bytes.data() + recording_header_size + k * recording_record_size, f)) {
+      r.frames.push_back(f);
+    } else if (corrupt++ == 0) {
+      first_corrupt = k;
     }
-    r.frames.push_back(f);
   }
+  std::string problems;
+  if (corrupt > 0)
+    problems = std::to_string(corrupt) + " record(s) with a checksum mismatch skipped, the first record " +
+               std::to_string(first_corrupt) + " (byte " +
+               std::to_string(recording_header_size + first_corrupt * recording_record_size) + ")";
   if (body % recording_record_size != 0)
-    r.error = path + ": torn tail: record " + std::to_string(whole) + " has " +
-              std::to_string(body % recording_record_size) + " of 312 bytes, the " + std::to_string(whole) +
-              " records before it are used";
+    problems += (problems.empty() ? "" : "; ") + std::string("torn tail: record ") + std::to_string(whole) + " has " +
+                std::to_string(body % recording_record_size) + " of 312 bytes";
+  if (!problems.empty())
+    r.error = path + ": " + problems + "; " + std::to_string(r.frames.size()) + " of " +
+              std::to_string(whole + (body % recording_record_size != 0)) + " records used";
   return r;
 }
 

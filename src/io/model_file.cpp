@@ -2,6 +2,7 @@
 
 #include "parakin/io/model_file.hpp"
 #include "parakin/io/atomic_file.hpp"
+#include "parakin/device/frame.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -308,6 +309,16 @@ class Reader {
           fail(bs[i]["name"], line_of(bs[i], line), at(at("branches", i), "name"),
                "duplicate branch " + shown(b[i].name) + " (also branches[" + std::to_string(k) + "])");
     }
+    for (std::size_t i = 0; i < count; ++i)
+      for (std::size_t j = 0; j < 3; ++j)
+        for (std::size_t k = 0; k < 3 * i + j; ++k) {
+          const int channel = b[i].sensors[j].channel;
+          if (channel < 0 || b[k / 3].sensors[k % 3].channel != channel) continue;
+          const YAML::Node sensor = bs[i]["sensors"][j];
+          fail(sensor["channel"], line_of(sensor, line_of(bs[i], line)), at(at(at("branches", i), "sensors"), j) + ".channel",
+               "duplicate channel " + std::to_string(channel) + " (also " +
+                   at(at(at("branches", k / 3), "sensors"), k % 3) + ")");
+        }
     out.four_branch = count == 4;
     // The platform triangle: branches 0, 1, 2, or for the 3-4 form 0 (= 1), 2, 3.
     const std::size_t first = out.four_branch ? 2 : 1;
@@ -416,8 +427,9 @@ class Reader {
     const std::string& text = ch.Scalar();
     const char* first = text.data() + (text[0] == '+' ? 1 : 0);
     const auto r = std::from_chars(first, text.data() + text.size(), c);
-    if (r.ec != std::errc() || c < -1 || c > std::numeric_limits<int>::max())
-      fail(ch, line, cp, "channel " + text + " out of range (-1 for none, else >= 0)");
+    if (r.ec != std::errc() || c < -1 || c >= device::max_channels)
+      fail(ch, line, cp,
+           "channel " + text + " out of range (-1 for none, else 0.." + std::to_string(device::max_channels - 1) + ")");
     s.channel = int(c);
     s.gain = finite_key(n, line, path, "gain");
     s.offset = finite_key(n, line, path, "offset");

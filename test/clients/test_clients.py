@@ -219,8 +219,8 @@ class Codec(unittest.TestCase):
 
     def test_flag_names(self):
         self.assertEqual(ps.flag_names(0), ())
-        self.assertEqual(ps.flag_names(0x00FF), tuple(f.name.lower() for f in ps.PoseFlags))
-        self.assertEqual(ps.flag_names(0x8104), ("fault_detected", "bit8", "bit15"))
+        self.assertEqual(ps.flag_names(0x01FF), tuple(f.name.lower() for f in ps.PoseFlags))
+        self.assertEqual(ps.flag_names(0x8204), ("fault_detected", "bit9", "bit15"))
 
     def test_orientation_of_the_vector_is_45_degrees_about_z(self):
         R = ps.rotation_from_quaternion(POSE_VECTOR["quaternion"])

@@ -160,6 +160,46 @@ TEST(Monitor, HardwareFindingsLatchAtOnceAndClearUnlatches) {
   EXPECT_EQ(s.mode, Mode::degraded);
 }
 
+// A connector glitch: branch B's three pots open (at the rail) for 100 ms. The pose is lost
+// while three readings are gone; each reading is taken back after reinstate_samples healthy
+// cycles and the pose is nominal again, without an operator's clear. A wrong value
+// (consistency) stays latched.
+TEST(Monitor, ASignalLostAndBackIsReinstatedAWrongValueIsNot) {
+  Bench b;
+  for (int k = 3; k < 6; ++k) b.sensors.add_fault({b.channel(k), sim::FaultKind::open, 0, 0.05, 0.1});
+  Monitor<double> m(b.model, b.options);
+  const int reinstate = b.options.reinstate_samples;
+  MonitorStatus<double> s = b.run(m, 60);
+  EXPECT_EQ(s.latched, JointMask(bit(3) | bit(4) | bit(5)));
+  EXPECT_EQ(s.mode, Mode::lost);
+  EXPECT_FALSE(s.pose_valid);
+  s = b.run(m, 100 + reinstate - 10);  // back in span at cycle 150: not yet reinstated
+  EXPECT_EQ(s.latched, JointMask(bit(3) | bit(4) | bit(5)));
+  EXPECT_FALSE(s.pose_valid);
+  s = b.run(m, 20);
+  EXPECT_EQ(s.latched, 0);
+  EXPECT_EQ(s.mode, Mode::nominal);
+  EXPECT_EQ(s.status, Status::consistent);
+  ASSERT_TRUE(s.pose_valid);
+  EXPECT_LT((s.T_0P.p - b.T_0P.p).norm(), 0.06);
+
+  Bench biased;
+  biased.options.checks.max_counts_per_s = 1e9;
+  biased.sensors.add_fault({biased.channel(4), sim::FaultKind::bias, 40, 0.05, 0.1});
+  Monitor<double> held(biased.model, biased.options);
+  s = biased.run(held, 150 + 3 * reinstate);
+  EXPECT_EQ(s.latched, bit(4));
+  EXPECT_EQ(s.reason, Reason::consistency);
+
+  Bench glitch;
+  glitch.options.reinstate_samples = 0;
+  glitch.sensors.add_fault({glitch.channel(0), sim::FaultKind::open, 0, 0.05, 0.005});
+  Monitor<double> sticky(glitch.model, glitch.options);
+  s = glitch.run(sticky, 60 + 3 * reinstate);
+  EXPECT_EQ(s.latched, bit(0));
+  EXPECT_EQ(s.reason, Reason::out_of_span);
+}
+
 TEST(Monitor, OpenWiperAtMidScaleCaughtOnlyByConsistency) {
   Bench b({0.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
   b.T_0P = sim::rsi_workspace().at({0.5, 0.3, -0.4}, {0.35, 0.3, -0.3});

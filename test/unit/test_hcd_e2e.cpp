@@ -382,6 +382,15 @@ TEST(HcdEndToEnd, BadInputIsOneLineExit2AndNothingStarted) {
       // Without drivers/socketcan: "not available"; with it: no CAN interface on this machine.
       {{"--config", cfg}, "backend: socketcan\ncan_if: nocan7\n", "socketcan"},
       {{"--backend", "socketcan", "--rate", "4000"}, "", "can_fd: a sample is 5 classic CAN frames"},
+      {{"--sim-fault", "5:bias:100:0"}, "", "sim_fault: channel 5 (\"5:bias:100:0\") is neither a sensor"},
+      {{"--sim-fault", "18:dropout:150:0"}, "", "--sim-fault: 150 not in [0, 100]"},
+      {{"--button-channels", "27,28,29,30"}, "", "--button-channels: needs 5 channels"},
+      {{"--button-channels", "27,28,29,30,27"}, "", "--button-channels: channel 27 given twice"},
+      {{"--button-channels", "18,28,29,30,31"}, "", "button_channels: channel 18 is also branch A's joint 1 sensor"},
+      {{"--sim-trajectory", "/nonexistent.csv"}, "", "sim_trajectory: /nonexistent.csv: cannot open"},
+      {{"--config", cfg}, "rate: 1000\nrate: 2000\n", "bad.yaml:2: rate: duplicate key"},
+      {{"--config", cfg}, "mount: {x: 1}\n", "bad.yaml:1: mount: expected a value or a list of values, got a map"},
+      {{"--sim-trajectory", cfg}, "0,0,0,0,0,0,0\n0,1,0,0,0,0,0\n", "bad.yaml:2: time not after the previous row's"},
   };
   for (const Case& c : cases) {
     if (!c.file_text.empty()) std::ofstream(cfg) << c.file_text;
@@ -392,6 +401,162 @@ TEST(HcdEndToEnd, BadInputIsOneLineExit2AndNothingStarted) {
     EXPECT_NE(err.find(c.expected), std::string::npos) << err;
   }
   std::remove(cfg.c_str());
+}
+
+std::pair<int, std::string> run_hcdctl(const std::vector<std::string>& args) {
+  std::string cmd = std::string(HCDCTL_BINARY);
+  for (const std::string& a : args) cmd += " '" + a + "'";
+  cmd += " 2>&1";
+  FILE* f = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char b[512];
+  while (std::fgets(b, sizeof b, f)) out += b;
+  const int status = ::pclose(f);
+  return {WEXITSTATUS(status), out};
+}
+
+// A start that fails after the configuration was read leaves every file as it was: an
+// existing recording is replaced only by a run that starts; a regular file where the
+// control socket goes is not deleted; neither the model nor the config file can be recorded
+// over. A duration shorter than a period runs one cycle, not forever.
+TEST(HcdEndToEnd, AFailedStartLeavesFilesAsTheyWere) {
+  const std::string record = temp("precious.pkrc"), not_socket = temp("not_a_socket"), model = temp("m.yaml");
+  std::ofstream(record) << "an earlier recording";
+  std::ofstream(not_socket) << "keep";
+  save_model_file(rsi_nominal_model(), model);
+  const auto read = [](const std::string& f) {
+    std::ifstream in(f);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  };
+  auto [rc, err] = run_hcd({"--duration", "0.1", "--record", record, "--control-socket", "/nonexistent/dir/x.sock"});
+  EXPECT_EQ(rc, 2) << err;
+  EXPECT_NE(err.find("control_socket: cannot listen on /nonexistent/dir/x.sock"), std::string::npos) << err;
+  EXPECT_EQ(read(record), "an earlier recording");
+  std::tie(rc, err) = run_hcd({"--duration", "0.1", "--control-socket", not_socket});
+  EXPECT_EQ(rc, 2) << err;
+  EXPECT_NE(err.find("exists and is not a socket"), std::string::npos) << err;
+  EXPECT_EQ(read(not_socket), "keep");
+  std::tie(rc, err) = run_hcd({"--duration", "0.1", "--model-file", model, "--record", model});
+  EXPECT_EQ(rc, 2) << err;
+  EXPECT_NE(err.find("record: would overwrite the model file"), std::string::npos) << err;
+  EXPECT_EQ(load_model_file(model).name, "rsi-nominal");
+  Listener rx;
+  std::tie(rc, err) = run_hcd({"--duration", "0.0004", "--dest", rx.dest(), "--control-socket", "none"});
+  rx.finish();
+  EXPECT_EQ(rc, 0) << err;
+  EXPECT_EQ(rx.poses.size(), 1u);
+  for (const std::string& f : {record, not_socket, model}) std::remove(f.c_str());
+}
+
+// A connector glitch: branch B's three pots open for 100 ms. The pose is lost (valid bit
+// clear after invalid_limit cycles, "INPUT LOST"), and comes back on its own once the
+// readings have been healthy for the monitor's reinstate_samples (100 ms): nominal, nothing
+// latched, within the stated error of the truth.
+TEST(HcdEndToEnd, ASignalLostBrieflyComesBackWithoutTheOperator) {
+  Listener rx;
+  const auto [rc, err] = run_hcd({"--duration", "1.2", "--dest", rx.dest(), "--control-socket", "none", "--sim-fault",
+                                  "21:open:0:0.2:0.1", "--sim-fault", "22:open:0:0.2:0.1", "--sim-fault",
+                                  "23:open:0:0.2:0.1"});
+  rx.finish();
+  ASSERT_EQ(rc, 0) << err;
+  expect_contiguous(rx.poses, 1200);
+  EXPECT_NE(err.find("hcd: INPUT LOST"), std::string::npos) << err;
+  EXPECT_NE(err.find("hcd: input recovered at seq "), std::string::npos) << err;
+  int invalid = 0;
+  for (const PosePacket& p : rx.poses) {
+    if (p.seq >= 200 && p.seq < 300) invalid += !(p.flags & stream::flag::pose_valid);
+    if (p.seq >= 500) {
+      EXPECT_EQ(p.flags & (stream::flag::pose_valid | stream::flag::degraded | stream::flag::fault_detected),
+                stream::flag::pose_valid)
+          << p.seq;
+      EXPECT_EQ(p.isolated_channel, stream::no_channel) << p.seq;
+    }
+  }
+  EXPECT_GE(invalid, 100 - 20);
+}
+
+// The grip as a deadman: released, the pose is held where it was and the packet says so
+// (pose_frozen); pressed, the pose follows the device.
+TEST(HcdEndToEnd, DeadmanReleaseHoldsThePoseAndSaysSo) {
+  Listener rx;
+  const auto [rc, err] = run_hcd({"--duration", "1", "--dest", rx.dest(), "--control-socket", "none",
+                                  "--deadman-button", "4", "--sim-button", "4:0.2:0.3"});
+  rx.finish();
+  ASSERT_EQ(rc, 0) << err;
+  expect_contiguous(rx.poses, 1000);
+  const PosePacket* at_release = nullptr;  // the first packet after the release
+  int moved_while_pressed = 0;
+  for (std::size_t k = 1; k < rx.poses.size(); ++k) {
+    const PosePacket& p = rx.poses[k];
+    const bool pressed = p.buttons & (1u << 4);
+    EXPECT_EQ(bool(p.flags & stream::flag::pose_frozen), !pressed) << p.seq;
+    EXPECT_TRUE(p.flags & stream::flag::pose_valid) << p.seq;
+    if (pressed) {
+      moved_while_pressed += position(p) != position(rx.poses[k - 1]);
+      at_release = nullptr;
+    } else if (!at_release) {
+      at_release = &p;
+    } else {
+      EXPECT_EQ(position(p), position(*at_release)) << p.seq;
+      EXPECT_EQ(p.linear_velocity, (std::array<double, 3>{}));
+    }
+  }
+  EXPECT_GT(moved_while_pressed, 250);
+}
+
+// The simulator scripted: held still at the rest pose, or along waypoints (offsets from the
+// rest pose, metres and radians) followed within the stated error.
+TEST(HcdEndToEnd, ScriptedTrajectoryIsFollowed) {
+  const std::string script = temp("script.csv");
+  std::ofstream(script) << "t_s,x,y,z,roll,pitch,yaw\n0.1,0,0,0,0,0,0\n# then 1 cm along x and 0.1 rad of yaw\n"
+                           "0.5,0.01,0,0,0,0,0.1\n";
+  const Vector3<double> rest(0, 0, -0.0677164);
+  for (const std::string& trajectory : {std::string("rest"), script}) {
+    Listener rx;
+    const auto [rc, err] = run_hcd({"--duration", "1", "--dest", rx.dest(), "--control-socket", "none",
+                                    "--sim-trajectory", trajectory});
+    rx.finish();
+    ASSERT_EQ(rc, 0) << err;
+    expect_contiguous(rx.poses, 1000);
+    const bool still = trajectory == "rest";
+    const Vector3<double> start = position(rx.poses[50]), end = position(rx.poses.back());
+    EXPECT_LT((start - rest).norm(), 0.5e-3) << trajectory;
+    EXPECT_LT((end - rest - (still ? Vector3<double>::Zero() : Vector3<double>(0.01, 0, 0))).norm(), 0.5e-3);
+    const double yaw = 2 * std::atan2(rx.poses.back().quaternion[3], rx.poses.back().quaternion[0]);
+    EXPECT_NEAR(yaw, still ? 0.0 : 0.1, 0.005) << trajectory;
+  }
+  std::remove(script.c_str());
+}
+
+// hcdctl tare re-homes only a device held still at its rest pose: moving, or still but
+// elsewhere, it is refused with the reason and the model is not changed.
+TEST(HcdEndToEnd, TareNeedsTheDeviceStillAtItsRestPose) {
+  const std::string sock = temp("tare.sock"), turning = temp("turning.csv"), away = temp("away.csv");
+  std::ofstream(turning) << "0,0,0,0,0,0,0\n1,0,0,0.02,0,0,0\n";  // rising at 2 cm/s
+  std::ofstream(away) << "0,0,0,0.02,0,0,0\n";                     // 2 cm above the rest pose
+  struct Case {
+    std::string trajectory, reply;
+    int rc;
+  };
+  for (const Case& c : {Case{"rest", "ok tare", 0}, Case{turning, "error tare: the device moved", 1},
+                        Case{away, "not at its rest pose", 1}}) {
+    Listener rx;
+    Process p = spawn_hcd({"--duration", "1.5", "--dest", rx.dest(), "--control-socket", sock, "--sim-trajectory",
+                           c.trajectory});
+    std::this_thread::sleep_for(std::chrono::milliseconds(600));
+    const auto [rc, out] = run_hcdctl({"--socket", sock, "tare"});
+    EXPECT_EQ(rc, c.rc) << out;
+    EXPECT_NE(out.find(c.reply), std::string::npos) << out;
+    ASSERT_EQ(p.wait(), 0) << p.stderr_text();
+    EXPECT_NE(p.stderr_text().find("hcd: control: " + out), std::string::npos) << p.stderr_text();  // logged
+    rx.finish();
+    int reloaded = 0;
+    for (const PosePacket& q : rx.poses) reloaded += (q.flags & stream::flag::model_reloaded) != 0;
+    EXPECT_EQ(reloaded, c.rc == 0 ? 1 : 0) << c.trajectory;
+  }
+  for (const std::string& f : {turning, away}) std::remove(f.c_str());
 }
 
 // The C++ receiving client on a multicast group: the DHD/CHAI3D-shaped accessors follow the
@@ -426,17 +591,6 @@ TEST(HcdEndToEnd, MulticastToTheReceivingClient) {
 }
 
 /// hcdctl's exit status and output.
-std::pair<int, std::string> run_hcdctl(const std::vector<std::string>& args) {
-  std::string cmd = std::string(HCDCTL_BINARY);
-  for (const std::string& a : args) cmd += " '" + a + "'";
-  cmd += " 2>&1";
-  FILE* f = ::popen(cmd.c_str(), "r");
-  std::string out;
-  char b[512];
-  while (std::fgets(b, sizeof b, f)) out += b;
-  const int status = ::pclose(f);
-  return {WEXITSTATUS(status), out};
-}
 
 TEST(HcdEndToEnd, SigusrOneLogsStatsAndHcdctlControlsTheDaemon) {
   Listener rx;

@@ -672,6 +672,15 @@ TEST(HcdLoop, TareAtTheRestPoseRemovesOffsetErrors) {
   SensorCounts missing = mean;
   missing[1][2] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(tared_model(c, miscalibrated, missing), std::runtime_error);
+  SensorCounts away = mean;  // joint B2 0.29 rad from its rest value: not at the rest pose
+  away[1][1] += 100;
+  try {
+    tared_model(c, miscalibrated, away);
+    ADD_FAILURE() << "tared away from the rest pose";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("ch22 reads"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not at its rest pose"), std::string::npos) << e.what();
+  }
 }
 
 /// A backend that paces the loop (like an A/D module sending frames at its own rate):
@@ -873,11 +882,15 @@ TEST(HcdRecording, TornAndCorruptTailsKeepTheGoodPrefix) {
     io.put('\x7f');
   }
   drivers::Recording corrupt = drivers::read_recording(file);
-  EXPECT_EQ(corrupt.frames.size(), 42u);
-  EXPECT_NE(corrupt.error.find("record 42"), std::string::npos);
-  EXPECT_NE(corrupt.error.find("checksum mismatch"), std::string::npos);
+  ASSERT_EQ(corrupt.frames.size(), 59u);  // the good records on both sides of it
+  EXPECT_EQ(corrupt.frames[41].counts[18], 2048 + 41);
+  EXPECT_EQ(corrupt.frames[42].counts[18], 2048 + 43);
+  EXPECT_NE(corrupt.error.find("1 record(s) with a checksum mismatch skipped, the first record 42"), std::string::npos)
+      << corrupt.error;
+  EXPECT_NE(corrupt.error.find("torn tail"), std::string::npos);
+  EXPECT_NE(corrupt.error.find("59 of 61 records used"), std::string::npos) << corrupt.error;
   const drivers::ReplayLog log = drivers::load_replay_log(file);
-  EXPECT_EQ(log.frames.size(), 42u);
+  EXPECT_EQ(log.frames.size(), 59u);
   EXPECT_NE(log.warning, "");
 
   std::ofstream(file, std::ios::binary) << "PKRX garbage";

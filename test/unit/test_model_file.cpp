@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <dirent.h>
@@ -239,6 +240,7 @@ const BadFile bad_files[] = {
     {"name: \"2\"", 1, ", z_b: 0", "", "branches[1].base.z_b: missing key"},
     {"name: \"2\"", 9, "channel: -1", "channel: 1.5", "branches[1].sensors[0].channel: not an integer (\"1.5\")"},
     {"name: \"2\"", 9, "channel: -1", "channel: -2", "branches[1].sensors[0].channel: channel -2 out of range"},
+    {"name: \"2\"", 9, "channel: -1", "channel: 32", "branches[1].sensors[0].channel: channel 32 out of range (-1 for none, else 0..31)"},
     {"name: \"2\"", 0, "name: \"2\"", "name: \"1\"", "branches[1].name: duplicate branch \"1\""},
     {"name: \"2\"", 0, "name: \"2\"", "name: \"\"", "branches[1].name: empty branch name"},
     {"name: \"2\"", 0, "name: \"2\"", "nam: \"2\"", "branches[1].nam: unknown key"},
@@ -272,6 +274,22 @@ TEST(ModelFile, BadFilesNameLineKeyAndReason) {
       EXPECT_EQ(what.rfind(prefix, 0), 0u) << what << " (expected line " << line << ")";
       EXPECT_NE(what.find(b.message), std::string::npos) << what;
     }
+  }
+}
+
+TEST(ModelFile, TwoSensorsOnOneChannelNameBoth) {
+  std::string text = format_model(rsi_nominal_model());
+  const std::size_t second = text.find("channel: 22");  // branch B's joint 2
+  ASSERT_NE(second, std::string::npos);
+  text.replace(second, 11, "channel: 18");
+  const int line = int(std::count(text.begin(), text.begin() + std::ptrdiff_t(second), '\n')) + 1;
+  try {
+    parse_model(text, "dup.yaml");
+    ADD_FAILURE() << "accepted";
+  } catch (const ModelFileError& e) {
+    EXPECT_EQ(std::string(e.what()), "dup.yaml:" + std::to_string(line) +
+                                         ": branches[1].sensors[1].channel: duplicate channel 18 (also "
+                                         "branches[0].sensors[0])");
   }
 }
 

@@ -1,6 +1,7 @@
 // The streaming protocol (docs/protocol.md): the required hex test vectors (the Python
 // client tests the same bytes), round trips of random packets, rejection of malformed
-// datagrams, the jitter buckets and the client's loss counting.
+// datagrams, the jitter buckets and the client: loss counting, restarts, the arrival timeout
+// and the events kept between polls.
 
 #include <gtest/gtest.h>
 
@@ -206,20 +207,159 @@ TEST(StreamClient, CountsLossAndReorderingAndDecodesState) {
   EXPECT_NEAR(c.orientation().angularDistance(Eigen::Quaterniond(Eigen::AngleAxisd(0.25 * M_PI, Eigen::Vector3d::UnitZ()))), 0, 1e-12);
 }
 
+// One cycle of a 1 kHz run: seq and sample time advance together.
+PosePacket cycle(std::uint64_t seq, std::uint64_t t0_ns, std::uint8_t buttons = 0, std::uint16_t flags = flag::pose_valid) {
+  PosePacket p = vector_pose();
+  p.seq = seq;
+  p.t_mono_ns = t0_ns + 1'000'000 * seq;
+  p.buttons = buttons;
+  p.flags = flags;
+  return p;
+}
+
+constexpr std::uint64_t run1 = 5'000'000'000, run2 = 20'000'000'000;  // sample-time origins of two hcd runs
+
+TEST(StreamClient, RestartedDaemonIsANewRunAndALatePacketIsStillDropped) {
+  Client c;
+  for (std::uint64_t s = 6000; s <= 6010; ++s) c.accept(cycle(s, run1));
+  c.accept(cycle(6008, run1));  // late: an older sample
+  c.accept(cycle(6010, run1));  // duplicate
+  EXPECT_EQ(c.status().out_of_order, 2u);
+  EXPECT_EQ(c.pose().seq, 6010u);
+  c.accept(cycle(0, run2));     // hcd restarted: seq 0, a newer sample
+  EXPECT_EQ(c.status().restarts, 1u);
+  EXPECT_EQ(c.pose().seq, 0u);
+  c.accept(cycle(1, run2));
+  EXPECT_EQ(c.pose().seq, 1u);
+  EXPECT_EQ(c.status().received, 13u);
+  EXPECT_EQ(c.status().out_of_order, 2u);
+}
+
+TEST(StreamClient, RestartOfAShortRunIsSeenByItsNewerSampleTime) {
+  Client c;
+  for (std::uint64_t s = 0; s <= 20; ++s) c.accept(cycle(s, run1));
+  c.accept(cycle(0, run2));
+  c.accept(cycle(2, run2));
+  c.accept(cycle(1, run2));  // late within the new run
+  EXPECT_EQ(c.status().restarts, 1u);
+  EXPECT_EQ(c.status().out_of_order, 1u);
+  EXPECT_EQ(c.pose().seq, 2u);
+  EXPECT_TRUE(c.status().valid);
+}
+
+TEST(StreamClient, SeqFarBelowTheNewestIsARestartWhateverItsSampleTime) {
+  Client c;
+  c.accept(cycle(10'000, run2));
+  c.accept(cycle(10'000 - restart_window + 1, run2 - 1'000'000'000));  // within the window, older: late
+  EXPECT_EQ(c.status().out_of_order, 1u);
+  c.accept(cycle(3, 0));  // the sender's clock started again (a rebooted host)
+  EXPECT_EQ(c.status().restarts, 1u);
+  EXPECT_EQ(c.pose().seq, 3u);
+}
+
+TEST(StreamClient, LossIsCountedWithinEachRunNotAcrossTheRestart) {
+  Client c;
+  for (std::uint64_t s : {100u, 101u, 103u, 104u}) c.accept(cycle(s, run1));  // 102 lost
+  for (std::uint64_t s : {0u, 1u, 2u, 5u, 6u}) c.accept(cycle(s, run2));      // 3, 4 lost
+  EXPECT_EQ(c.status().restarts, 1u);
+  EXPECT_EQ(c.status().lost, 3u);
+  EXPECT_EQ(c.status().received, 9u);
+  EXPECT_EQ(c.status().out_of_order, 0u);
+}
+
+TEST(StreamClient, TimeoutClearsValidAndPacketsComingBackRestoreIt) {
+  const std::int64_t ms = 1'000'000, t0 = 7'000 * ms;
+  Client c;
+  EXPECT_FALSE(c.status(t0).timed_out);  // nothing received: not valid, not timed out
+  EXPECT_FALSE(c.status(t0).valid);
+  c.accept(cycle(1, run1, 0, flag::pose_valid | flag::ambiguous_mode), t0);
+  EXPECT_TRUE(c.status(t0 + 50 * ms).valid);
+  EXPECT_FALSE(c.status(t0 + 50 * ms).timed_out);
+  EXPECT_FALSE(c.status(t0 + 51 * ms).valid);
+  EXPECT_TRUE(c.status(t0 + 51 * ms).timed_out);
+  EXPECT_TRUE(c.status(t0 + 51 * ms).ambiguous);  // the newest pose's state is kept
+  c.accept(cycle(2, run1), t0 + 400 * ms);
+  EXPECT_TRUE(c.status(t0 + 401 * ms).valid);
+  EXPECT_FALSE(c.status(t0 + 401 * ms).timed_out);
+  c.accept(cycle(3, run1, 0, 0), t0 + 402 * ms);  // an invalid pose stays invalid when fresh
+  EXPECT_FALSE(c.status(t0 + 402 * ms).valid);
+  EXPECT_FALSE(c.status(t0 + 402 * ms).timed_out);
+
+  c.accept(cycle(4, run1), t0 + 500 * ms);
+  c.set_timeout_ns(200 * ms);
+  EXPECT_TRUE(c.status(t0 + 650 * ms).valid);
+  EXPECT_FALSE(c.status(t0 + 701 * ms).valid);
+  c.set_timeout_ns(0);
+  EXPECT_TRUE(c.status(t0 + 100'000 * ms).valid);
+}
+
+TEST(StreamClient, ReloadAndOverrunBitsStickUntilTheNextPoll) {
+  Client c;
+  c.poll();
+  c.accept(cycle(1, run1));
+  c.accept(cycle(2, run1, 0, flag::pose_valid | flag::model_reloaded));
+  c.accept(cycle(3, run1, 0, flag::pose_valid | flag::overrun));
+  c.accept(cycle(4, run1));
+  EXPECT_FALSE(c.pose().flags & flag::model_reloaded);
+  EXPECT_TRUE(c.status().model_reloaded);
+  EXPECT_TRUE(c.status().overrun);
+  EXPECT_EQ(c.status().flags_since_poll, flag::pose_valid | flag::model_reloaded | flag::overrun);
+  c.poll();
+  EXPECT_FALSE(c.status().model_reloaded);
+  EXPECT_FALSE(c.status().overrun);
+  c.accept(cycle(5, run1));
+  EXPECT_EQ(c.status().flags_since_poll, flag::pose_valid);
+}
+
+TEST(StreamClient, ButtonPressShorterThanThePollPeriodIsSeen) {
+  constexpr std::uint8_t trigger = 1u << 0, grip = 1u << 4;
+  Client c;
+  c.accept(cycle(1, run1, grip));  // held before the first pose: state, not a press
+  EXPECT_EQ(c.status().pressed_since_poll, 0);
+  EXPECT_TRUE(c.button(4));
+  c.poll();
+  for (std::uint64_t s = 2; s <= 20; ++s) c.accept(cycle(s, run1, s >= 8 && s < 11 ? grip | trigger : grip));
+  c.accept(cycle(10, run1, grip | trigger));  // a late packet makes no edge
+  EXPECT_FALSE(c.button(0));
+  EXPECT_EQ(c.status().pressed_since_poll, trigger);
+  EXPECT_EQ(c.status().released_since_poll, trigger);
+  EXPECT_TRUE(c.pressed(0));
+  EXPECT_TRUE(c.released(0));
+  EXPECT_FALSE(c.pressed(4));
+  c.accept(cycle(21, run1, trigger));
+  EXPECT_TRUE(c.released(4));
+  c.poll();
+  EXPECT_FALSE(c.pressed(0));
+  EXPECT_FALSE(c.released(4));
+  EXPECT_TRUE(c.button(0));
+}
+
+/// Sends datagrams to a loopback port.
+struct LoopbackSender {
+  explicit LoopbackSender(std::uint16_t port) : fd(::socket(AF_INET, SOCK_DGRAM, 0)) {
+    a.sin_family = AF_INET;
+    a.sin_port = htons(port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  }
+  ~LoopbackSender() { ::close(fd); }
+  bool send(const std::uint8_t* b, std::size_t n) const {
+    return ::sendto(fd, b, n, 0, reinterpret_cast<const sockaddr*>(&a), sizeof a) == ssize_t(n);
+  }
+  int fd;
+  sockaddr_in a{};
+};
+
 TEST(StreamClient, ReceivesOverLoopback) {
   Client c;
   ASSERT_TRUE(c.open(39217, "127.0.0.1"));
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(39217);
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  std::uint8_t b[stats_packet_size];
-  encode(vector_pose(), b);
-  ASSERT_EQ(::sendto(fd, b, pose_packet_size, 0, reinterpret_cast<sockaddr*>(&a), sizeof a), ssize_t(pose_packet_size));
-  encode(vector_stats(), b);
-  ASSERT_EQ(::sendto(fd, b, stats_packet_size, 0, reinterpret_cast<sockaddr*>(&a), sizeof a), ssize_t(stats_packet_size));
-  ::close(fd);
+  {
+    const LoopbackSender to(39217);
+    std::uint8_t b[stats_packet_size];
+    encode(vector_pose(), b);
+    ASSERT_TRUE(to.send(b, pose_packet_size));
+    encode(vector_stats(), b);
+    ASSERT_TRUE(to.send(b, stats_packet_size));
+  }
   int poses = 0;
   for (int k = 0; k < 100 && poses == 0; ++k) {
     poses += c.poll();
@@ -232,6 +372,30 @@ TEST(StreamClient, ReceivesOverLoopback) {
   StatsPacket s;
   EXPECT_TRUE(c.stats(s));
   EXPECT_EQ(s.overruns, 3u);
+}
+
+// The reload bit on the first of three packets read by one poll() (the application polls
+// slower than the stream), through the socket; the next poll() clears it, and the newest
+// pose times out on the real clock.
+TEST(StreamClient, ReloadBitOnAnOlderPacketOfOnePollOverLoopback) {
+  Client c;
+  ASSERT_TRUE(c.open(39218, "127.0.0.1"));
+  const LoopbackSender to(39218);
+  std::uint8_t b[pose_packet_size];
+  for (std::uint64_t s = 1; s <= 3; ++s) {
+    encode(cycle(s, run1, 0, s == 1 ? flag::pose_valid | flag::model_reloaded : flag::pose_valid), b);
+    ASSERT_TRUE(to.send(b, sizeof b));
+  }
+  usleep(5000);
+  EXPECT_EQ(c.poll(), 3);
+  EXPECT_EQ(c.pose().seq, 3u);
+  EXPECT_TRUE(c.status().model_reloaded);
+  EXPECT_TRUE(c.status().valid);
+  EXPECT_EQ(c.poll(), 0);
+  EXPECT_FALSE(c.status().model_reloaded);
+  usleep(useconds_t(c.timeout_ns() / 1000) + 10'000);
+  EXPECT_TRUE(c.status().timed_out);
+  EXPECT_FALSE(c.status().valid);
 }
 
 }  // namespace

@@ -18,7 +18,8 @@
 ///     readings with the assembly mode chosen by continuity, polished the same way; with
 ///     its covariance (the Cramer-Rao bound of the readings used).
 /// An isolated reading is latched (after `confirm_samples` agreeing cycles, hardware
-/// findings at once) until clear().
+/// findings at once) until clear(); one whose signal was lost (missing, out of span) also
+/// until it has passed the hardware checks for `reinstate_samples` cycles.
 ///
 /// Real-time safe after construction: update() does not allocate, throw or loop unboundedly
 /// (at most 9 + 9 closed-form solves per cycle). The constructor copies the model (allocates).
@@ -72,6 +73,11 @@ struct MonitorOptions {
   /// edge_sigma. A coherent sum is hurt by the model error's largest values, not its RMS.
   double window_edge_sigma = -1;
   int confirm_samples = 3;       ///< agreeing isolations before a consistency finding latches
+  /// A reading latched because its signal was gone (missing, out of span) is taken back
+  /// after passing every hardware check this many samples in a row (100 ms at 1 kHz); the
+  /// parity test then judges it again. 0: such latches stay until clear(). Latches on a
+  /// wrong value (consistency, frozen, jump) always stay until clear().
+  int reinstate_samples = 100;
   /// Eight-reading least-squares solves per isolating cycle at least (the hypotheses the
   /// linearised w-tests rank best; every hypothesis the linear test does not reject clearly
   /// is solved too). 9: all.
@@ -286,6 +292,7 @@ class Monitor {
     reset_sequential();
     end_episode();
     missing_run_ = {};
+    healthy_run_ = {};
   }
 
   /// Forgets the tracked pose as well (a restart).
@@ -341,6 +348,7 @@ class Monitor {
     s.cusum = Scalar(cusum_);
     // Hardware findings: latched at once, except missing readings, which latch only when
     // missing for confirm_samples cycles in a row (intermittent dropouts are set aside per cycle).
+    reinstate(v);
     JointMask excluded = latched_;
     for (int k = 0; k < joint_count; ++k) {
       missing_run_[k] = v.reason[k] == Reason::missing ? missing_run_[k] + 1 : 0;
@@ -421,8 +429,25 @@ class Monitor {
     if (has(latched_, k)) return;
     latched_ = JointMask(latched_ | bit(k));
     latch_reason_[k] = r;
+    healthy_run_[k] = 0;
     reset_sequential();
     end_episode();
+  }
+
+  /// Takes back the readings latched for a lost signal that has been healthy for
+  /// reinstate_samples cycles in a row.
+  void reinstate(const ChannelVerdicts& v) {
+    for (int k = 0; k < joint_count; ++k) {
+      const bool signal_lost = latch_reason_[k] == Reason::missing || latch_reason_[k] == Reason::out_of_span;
+      if (!has(latched_, k) || !signal_lost) continue;
+      healthy_run_[k] = v.reason[k] == Reason::none ? healthy_run_[k] + 1 : 0;
+      if (options_.reinstate_samples <= 0 || healthy_run_[k] < options_.reinstate_samples) continue;
+      latched_ = JointMask(latched_ & ~bit(k));
+      latch_reason_[k] = Reason::none;
+      healthy_run_[k] = 0;
+      reset_sequential();
+      end_episode();
+    }
   }
 
   void end_episode() {
@@ -962,6 +987,7 @@ class Monitor {
   JointMask latched_ = 0;
   std::array<Reason, joint_count> latch_reason_{};
   std::array<int, joint_count> missing_run_{};
+  std::array<int, joint_count> healthy_run_{};  ///< cycles a reading latched for a lost signal has passed the checks
   int pending_ = -1, pending_count_ = 0;
   std::array<double, joint_count> episode_{};  ///< sums of the eight-reading statistics over the alarm
   int episode_length_ = 0;

@@ -4,8 +4,10 @@
 /// daemon's sim backend, fault evaluation). "Reachable" means every branch has an inverse
 /// solution inside its joint limits.
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <vector>
 
 #include "parakin/kinematics/forward.hpp"
 #include "parakin/kinematics/inverse.hpp"
@@ -96,6 +98,17 @@ inline bool random_reachable_pose(const Model<double>& model, const Data<double>
 /// the same ray (bisection), so every sample is reachable and the path stays continuous.
 class Trajectory {
  public:
+  /// A scripted point: at t seconds, offsets from the centre: dp (model unit) and the
+  /// rotation rpy (rad, in rotation_from_rpy's order: about z, y, x).
+  struct Waypoint {
+    double t = 0;
+    Vector3<double> dp = Vector3<double>::Zero(), rpy = Vector3<double>::Zero();
+  };
+
+  /// Scripted instead: straight lines (in dp and rpy) between the waypoints, in time order,
+  /// held before the first and after the last; none: held still at the centre.
+  Trajectory(const Workspace& ws, std::vector<Waypoint> script) : ws_(ws), script_(std::move(script)), scripted_(true) {}
+
   Trajectory(const Workspace& ws, std::uint64_t seed, double min_hz = 0.05, double max_hz = 0.4) : ws_(ws) {
     Random rng(seed);
     for (int c = 0; c < 6; ++c) {
@@ -143,14 +156,33 @@ class Trajectory {
     double amplitude, omega, phase;
   };
   void offsets(double t, Vector3<double>& dp, Vector3<double>& rpy) const noexcept {
+    if (scripted_) {
+      scripted_offsets(t, dp, rpy);
+      return;
+    }
     for (int c = 0; c < 6; ++c) {
       double x = 0;
       for (const Term& term : terms_[c]) x += term.amplitude * std::sin(term.omega * t + term.phase);
       if (c < 3) dp[c] = ws_.half_position[c] * x; else rpy[c - 3] = ws_.half_rpy[c - 3] * x;
     }
   }
+  void scripted_offsets(double t, Vector3<double>& dp, Vector3<double>& rpy) const noexcept {
+    dp.setZero();
+    rpy.setZero();
+    if (script_.empty()) return;
+    std::size_t k = 0;
+    while (k + 1 < script_.size() && script_[k + 1].t <= t) ++k;
+    const Waypoint& a = script_[k];
+    const Waypoint& b = k + 1 < script_.size() ? script_[k + 1] : a;
+    const double s = b.t > a.t ? std::clamp((t - a.t) / (b.t - a.t), 0.0, 1.0) : 0.0;
+    dp = a.dp + s * (b.dp - a.dp);
+    rpy = a.rpy + s * (b.rpy - a.rpy);
+  }
+
   Workspace ws_;
   std::array<std::array<Term, 3>, 6> terms_{};
+  std::vector<Waypoint> script_;
+  bool scripted_ = false;
 };
 
 }  // namespace parakin::sim

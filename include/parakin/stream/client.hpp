@@ -2,7 +2,17 @@
 /// A receiving client of the hcd stream (docs/protocol.md), shaped like the haptic-device
 /// APIs integrators know (Force Dimension DHD, CHAI3D cGenericHapticDevice): open a port,
 /// poll() as often as the application's loop runs, then read position(), orientation(),
-/// button(i), status(). It counts lost and reordered packets from `seq`.
+/// button(i), status(). It counts lost and reordered packets from `seq` and notices a
+/// restarted hcd (its seq starts again at 0) the way the Python SequenceTracker does.
+///
+/// Status has three kinds of field. State: of the newest pose, with `valid` and `timed_out`
+/// evaluated by status() at the time it is called (a pose read by poll() more than
+/// timeout_ns() ago is timed out and not valid). Events, sticky: set by the pose packets read
+/// since the previous poll() and cleared when poll() starts, so a loop polling slower than the
+/// stream still sees a one-packet reload bit, an overrun, or a press shorter than its period
+/// (flags from every pose packet, late ones too; button edges between consecutive accepted
+/// poses; a lost packet's event is lost). Counters: totals since the client was constructed.
+///
 /// POSIX sockets; open() allocates nothing but may fail; poll() is non-blocking,
 /// allocation-free and exception-free.
 
@@ -15,20 +25,43 @@
 #include <Eigen/Geometry>
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 
 #include "parakin/stream/packet.hpp"
 
 namespace parakin::stream {
 
-/// The latest state, as the flags say.
+/// 50 ms = 50 missed 1 kHz cycles: past a loaded host's scheduling stalls, below human reaction time.
+inline constexpr std::int64_t default_timeout_ns = 50'000'000;
+/// A seq this far below the newest is a restarted hcd whatever its sample time (as Python's).
+inline constexpr std::uint64_t restart_window = 4096;
+
+/// This host's CLOCK_MONOTONIC, ns: the clock of arrival times and of status().
+inline std::int64_t monotonic_ns() noexcept {
+  timespec t{};
+  ::clock_gettime(CLOCK_MONOTONIC, &t);
+  return std::int64_t(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+}
+
+/// The stream's state, events since the previous poll() and counters (see the file comment).
 struct Status {
-  bool valid = false;        ///< a pose packet arrived and its pose-valid bit is set
-  bool degraded = false, fault = false, ambiguous = false, near_uncertainty = false;
-  bool overrun = false, stale = false, model_reloaded = false;
+  bool valid = false;      ///< the newest pose's pose-valid bit is set and it has not timed out
+  bool timed_out = false;  ///< the newest pose arrived more than timeout_ns() ago (none: false)
+  bool degraded = false, fault = false, ambiguous = false, near_uncertainty = false, stale = false;
+  bool frozen = false;     ///< the deadman switch is released: the pose is held
   std::uint8_t isolated_channel = no_channel;
-  std::uint64_t received = 0;      ///< pose packets received
-  std::uint64_t lost = 0;          ///< gaps in seq (packets never received)
-  std::uint64_t out_of_order = 0;  ///< packets with a seq not above the latest (dropped)
+
+  bool overrun = false;                  ///< sticky: a pose packet had the overrun bit
+  bool model_reloaded = false;           ///< sticky: a pose packet had the model-reloaded bit
+  std::uint16_t flags_since_poll = 0;    ///< sticky: OR of the flags of every pose packet read
+  std::uint8_t pressed_since_poll = 0;   ///< sticky: bit i, button i went down (none on the first pose)
+  std::uint8_t released_since_poll = 0;  ///< sticky: bit i, button i went up
+
+  std::uint64_t received = 0;      ///< pose packets accepted
+  std::uint64_t lost = 0;          ///< gaps in seq within a run (packets never received)
+  std::uint64_t out_of_order = 0;  ///< packets with a seq not above the newest, not a restart (dropped)
+  std::uint64_t restarts = 0;      ///< new hcd runs: a seq at or below the newest with a newer
+                                   ///< sample time, or restart_window or more below it
 };
 
 class Client {
@@ -73,10 +106,16 @@ class Client {
   /// The socket (for select/poll/epoll in the application's own loop).
   int fd() const noexcept { return fd_; }
 
-  /// Reads every datagram waiting; returns the number of pose packets among them. Keeps the
-  /// newest pose (by seq) and the newest stats packet. Real-time safe.
+  /// Clears the sticky events, then reads every datagram waiting; returns the number of pose
+  /// packets among them. Keeps the newest pose (by seq) and the newest stats packet; a pose's
+  /// arrival time is monotonic_ns() at this call. Without a socket it only clears the events
+  /// (for accept()). Real-time safe.
   int poll() noexcept {
+    status_.flags_since_poll = 0;
+    status_.pressed_since_poll = status_.released_since_poll = 0;
     int poses = 0;
+    if (fd_ < 0) return poses;
+    const std::int64_t now_ns = monotonic_ns();
     std::uint8_t buf[512];
     for (;;) {
       const ssize_t n = ::recv(fd_, buf, sizeof buf, MSG_DONTWAIT);
@@ -86,7 +125,7 @@ class Client {
       }
       PosePacket p;
       if (decode(buf, std::size_t(n), p)) {
-        accept(p);
+        accept(p, now_ns);
         ++poses;
       } else if (decode(buf, std::size_t(n), stats_)) {
         have_stats_ = true;
@@ -114,7 +153,21 @@ class Client {
   /// Switch i (0 trigger in, 1 trigger out, 2 thumb right, 3 thumb left, 4 grip) pressed.
   bool button(int i) const noexcept { return i >= 0 && i < 8 && ((pose_.buttons >> i) & 1u); }
   std::uint8_t buttons() const noexcept { return pose_.buttons; }
-  const Status& status() const noexcept { return status_; }
+  /// Switch i went down (up) on a pose read since the previous poll().
+  bool pressed(int i) const noexcept { return i >= 0 && i < 8 && ((status_.pressed_since_poll >> i) & 1u); }
+  bool released(int i) const noexcept { return i >= 0 && i < 8 && ((status_.released_since_poll >> i) & 1u); }
+  /// The status at `now_ns` (this host's CLOCK_MONOTONIC): `valid` and `timed_out` depend on it.
+  Status status(std::int64_t now_ns = monotonic_ns()) const noexcept {
+    Status s = status_;
+    s.timed_out = s.received > 0 && timeout_ns_ > 0 && now_ns - arrival_ns_ > timeout_ns_;
+    s.valid = s.valid && !s.timed_out;
+    s.overrun = s.flags_since_poll & flag::overrun;
+    s.model_reloaded = s.flags_since_poll & flag::model_reloaded;
+    return s;
+  }
+  /// The age beyond which the newest pose is timed out; 0 never times out.
+  void set_timeout_ns(std::int64_t ns) noexcept { timeout_ns_ = ns; }
+  std::int64_t timeout_ns() const noexcept { return timeout_ns_; }
   /// The newest pose packet, raw.
   const PosePacket& pose() const noexcept { return pose_; }
   /// The newest stats packet; false before the first.
@@ -123,23 +176,32 @@ class Client {
     return have_stats_;
   }
 
-  /// Takes a decoded pose packet as if it had been received (for tests and other transports).
-  void accept(const PosePacket& p) noexcept {
-    if (status_.received > 0 && p.seq <= pose_.seq) {
-      ++status_.out_of_order;
-      return;
+  /// Takes a decoded pose packet as if poll() had read it at `arrival_ns` (this host's
+  /// CLOCK_MONOTONIC), for tests and other transports.
+  void accept(const PosePacket& p, std::int64_t arrival_ns = monotonic_ns()) noexcept {
+    status_.flags_since_poll |= p.flags;
+    if (status_.received > 0) {
+      if (p.seq > pose_.seq) {
+        status_.lost += p.seq - pose_.seq - 1;
+      } else if (p.t_mono_ns > pose_.t_mono_ns || pose_.seq - p.seq >= restart_window) {
+        ++status_.restarts;
+      } else {
+        ++status_.out_of_order;
+        return;
+      }
+      status_.pressed_since_poll |= p.buttons & ~pose_.buttons;
+      status_.released_since_poll |= pose_.buttons & ~p.buttons;
     }
-    if (status_.received > 0) status_.lost += p.seq - pose_.seq - 1;
     ++status_.received;
+    arrival_ns_ = arrival_ns;
     pose_ = p;
     status_.valid = p.flags & flag::pose_valid;
     status_.degraded = p.flags & flag::degraded;
     status_.fault = p.flags & flag::fault_detected;
     status_.ambiguous = p.flags & flag::ambiguous_mode;
     status_.near_uncertainty = p.flags & flag::near_uncertainty;
-    status_.overrun = p.flags & flag::overrun;
     status_.stale = p.flags & flag::stale_input;
-    status_.model_reloaded = p.flags & flag::model_reloaded;
+    status_.frozen = p.flags & flag::pose_frozen;
     status_.isolated_channel = p.isolated_channel;
   }
 
@@ -155,7 +217,9 @@ class Client {
   PosePacket pose_;
   StatsPacket stats_;
   bool have_stats_ = false;
-  Status status_;
+  Status status_;  // overrun, model_reloaded, timed_out and valid's timeout: see status()
+  std::int64_t arrival_ns_ = 0;
+  std::int64_t timeout_ns_ = default_timeout_ns;
 };
 
 }  // namespace parakin::stream

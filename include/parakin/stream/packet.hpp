@@ -29,6 +29,8 @@ inline constexpr std::uint16_t near_uncertainty = 1u << 4;  ///< approximate or 
 inline constexpr std::uint16_t overrun = 1u << 5;           ///< the previous cycle missed its deadline
 inline constexpr std::uint16_t stale_input = 1u << 6;       ///< no fresh frame this cycle (pose held)
 inline constexpr std::uint16_t model_reloaded = 1u << 7;    ///< first packet after a model reload
+/// The deadman (grip) switch is released: the pose is held where it was (velocity zero).
+inline constexpr std::uint16_t pose_frozen = 1u << 8;
 }  // namespace flag
 
 inline constexpr std::uint8_t no_channel = 255;

@@ -38,7 +38,8 @@ struct Recording {
 /// True if the file at `path` starts with the recording magic (else it is taken as a CSV).
 bool is_recording_file(const std::string& path);
 /// Reads a recording. Throws std::runtime_error if the file cannot be opened or its header is
-/// not a recording's; a torn or corrupt record ends the read and is reported in `error`.
+/// not a recording's; a torn tail ends the read, a corrupt record is skipped, and both are
+/// reported in `error`.
 Recording read_recording(const std::string& path);
 
 /// Appends frames to a new recording file from a writer thread.

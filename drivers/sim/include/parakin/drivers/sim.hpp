@@ -21,6 +21,10 @@ struct SimOptions {
   sim::SensorOptions sensors;
   std::vector<sim::Fault> faults;
   std::vector<sim::ButtonEvent> buttons;
+  /// The motion: the smooth random trajectory (seeded), or scripted waypoints (none: still
+  /// at the workspace centre).
+  bool scripted = false;
+  std::vector<sim::Trajectory::Waypoint> script;
 };
 
 /// `Device`: sim::DeviceSimulator (three branches) or sim::FourBranchDeviceSimulator.
@@ -31,7 +35,10 @@ class BasicSimSource final : public device::Source {
   /// a mismatch).
   BasicSimSource(const typename Device::Model& truth, const SimOptions& options)
       : options_(options),
-        device_(truth, sim::Trajectory(options.workspace, options.seed), options.sensors,
+        device_(truth,
+                options.scripted ? sim::Trajectory(options.workspace, options.script)
+                                 : sim::Trajectory(options.workspace, options.seed),
+                options.sensors,
                 options.seed ^ 0x9e3779b97f4a7c15ull) {
     for (const sim::Fault& f : options.faults) device_.sensors().add_fault(f);
     for (const sim::ButtonEvent& e : options.buttons) device_.sensors().add_button_event(e);
