@@ -267,6 +267,7 @@ LoopOptions loop_options(const Config& c, double rate_hz) {
   o.priority = c.priority;
   o.cpu = c.cpu;
   o.spin = c.spin;
+  o.warm_up = c.warm_up;
   return o;
 }
 

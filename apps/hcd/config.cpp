@@ -200,6 +200,8 @@ const std::vector<Key>& keys() {
       integer("priority", "SCHED_FIFO priority 1..99", &Config::priority, 1, 99),
       integer("cpu", "CPU to pin the loop thread to (-1: none)", &Config::cpu, -1, 1023),
       boolean("spin", "busy-wait to each deadline instead of sleeping (a core for hcd alone)", &Config::spin),
+      boolean("warm_up", "run the cycle on a copy of its state before each read (a shorter read-to-send)",
+              &Config::warm_up),
       text("control_socket", "Unix socket for hcdctl (\"\": default path, \"none\": off)", &Config::control_socket),
       scalar<std::uint64_t>("sim_seed", "simulator seed", &Config::sim_seed,
                             [](const std::string& v) { return std::uint64_t(to_integer(v, 0, INT64_MAX)); },

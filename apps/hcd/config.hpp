@@ -46,6 +46,7 @@ struct Config {
   bool realtime = true;
   int priority = 80;
   bool spin = false;
+  bool warm_up = true;                  ///< LoopOptions::warm_up
   int cpu = -1;
   std::string control_socket;           ///< Unix socket path; "" = $XDG_RUNTIME_DIR/hcd.sock (or /tmp/hcd-UID.sock); "none": off
   std::uint64_t sim_seed = 1;

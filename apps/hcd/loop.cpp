@@ -48,7 +48,8 @@ std::uint32_t order_statistic(std::vector<std::uint32_t>& v, std::size_t n, std:
 
 Loop::Loop(device::Source& source, ModelState& model, const PipelineOptions& pipeline,
            const LoopOptions& options, UdpSender& sender)
-    : source_(source), pipeline_(pipeline), options_(options), sender_(sender) {
+    : source_(source), pipeline_(pipeline), rehearsal_(pipeline, Pipeline::Role::rehearsal), options_(options),
+      sender_(sender) {
   period_ns_ = std::int64_t(std::llround(1e9 / options.rate_hz));
   cycle_limit_ = options.duration_s > 0
                      ? std::max<std::uint64_t>(1, std::uint64_t(std::llround(options.duration_s * options.rate_hz)))
@@ -57,6 +58,7 @@ Loop::Loop(device::Source& source, ModelState& model, const PipelineOptions& pip
   compute_ns_.assign(cycles_per_stats_ + 8, 0);
   jitter_ns_.assign(cycles_per_stats_ + 8, 0);
   pipeline_.set_model(&model);
+  rehearsal_.set_model(&model);
   packet_.device_id = options.device_id;
 }
 
@@ -67,10 +69,15 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
   pending_flags_ = 0;
   if (ModelState* m = offered_model_.exchange(nullptr, std::memory_order_acq_rel)) {
     pipeline_.set_model(m);
+    rehearsal_.set_model(m);
     extra |= stream::flag::model_reloaded;
     events_.model_applied.fetch_add(1, std::memory_order_relaxed);
   }
-  if (clear_requested_.exchange(false, std::memory_order_relaxed)) pipeline_.reset();
+  if (clear_requested_.exchange(false, std::memory_order_relaxed)) {
+    pipeline_.reset();
+    rehearsal_.reset();
+  }
+  if (options_.warm_up && last_fresh_) rehearsal_.step(frame_, rehearsal_packet_);
 
   const device::ReadStatus status = source_.read(read_deadline_ns, frame_);
   if (status == device::ReadStatus::end_of_stream) return false;

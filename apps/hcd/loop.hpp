@@ -66,6 +66,10 @@ struct LoopOptions {
   /// Busy-wait to each deadline instead of sleeping: for a core given to hcd alone (`cpu`,
   /// isolcpus), which it then keeps 100% busy. Loop-paced sources only.
   bool spin = false;
+  /// Before each read, run the pipeline on the previous frame with a copy of its state
+  /// (Pipeline::Role::rehearsal), outputs discarded: the live step that follows finds its
+  /// code and data in the caches. About twice the CPU per cycle for a shorter read-to-send.
+  bool warm_up = true;
 };
 
 /// What the loop reports to the thread that logs (monotonic counters and the latest values).
@@ -130,6 +134,8 @@ class Loop {
 
   device::Source& source_;
   Pipeline pipeline_;
+  Pipeline rehearsal_;                 ///< the warm-up's (LoopOptions::warm_up)
+  stream::PosePacket rehearsal_packet_;
   LoopOptions options_;
   UdpSender& sender_;
   std::int64_t period_ns_;

@@ -44,6 +44,9 @@ struct FourBranchKinematics {
 /// which the whole cycle uses. Four branches: `four` does, and there is no monitor.
 struct ModelState {
   std::unique_ptr<fault::Monitor<double>> monitor;
+  /// A copy of `monitor` for the loop's warm-up step (Pipeline::Role::rehearsal), whose
+  /// state it changes instead of the live one's.
+  std::unique_ptr<fault::Monitor<double>> rehearsal;
   std::unique_ptr<const FourBranchKinematics> four;
   FdpOptions<double> fdp;
   bool monitored = false;  ///< every joint of three branches has a sensor: the monitor's redundancy is there
@@ -56,6 +59,7 @@ struct ModelState {
   ModelState(const Model<double>& m, std::uint64_t model_hash, std::string from, const fault::MonitorOptions& monitor_options,
              int filter_window)
       : monitor(std::make_unique<fault::Monitor<double>>(m, monitor_options)),
+        rehearsal(std::make_unique<fault::Monitor<double>>(*monitor)),
         rest(monitor_options.rest),
         metres_per_unit(metres_per(m.unit)),
         hash(model_hash),
@@ -161,7 +165,12 @@ struct Health {
 
 class Pipeline {
  public:
-  explicit Pipeline(const PipelineOptions& options) : options_(options) {}
+  /// live: the loop's own. rehearsal: the same steps on the model's `rehearsal` monitor,
+  /// outputs discarded: run on the previous frame before each read, it brings the cycle's
+  /// code and the model's data into the caches for the live step (LoopOptions::warm_up).
+  enum class Role : std::uint8_t { live, rehearsal };
+
+  explicit Pipeline(const PipelineOptions& options, Role role = Role::live) : options_(options), role_(role) {}
 
   /// Switches to `m` (kept alive by the caller; its monitor is used by this pipeline alone)
   /// at a cycle boundary; the filters and the assembly-mode tracking carry on, the velocity
@@ -179,7 +188,7 @@ class Pipeline {
       for (ChannelFilter& f : branch) f.reset();
     forget_pose();
     near_ = false;
-    if (model_->monitor) model_->monitor->reset();
+    if (model_->monitor) monitor().reset();
   }
 
   /// One cycle on a fresh frame: fills the pose fields, buttons, modes, isolated channel and
@@ -216,7 +225,7 @@ class Pipeline {
     const bool monitored = options_.monitor && model_->monitored;
     const fault::MonitorStatus<double>* verdict = nullptr;
     if (monitored) {
-      verdict = &model_->monitor->update(frame, 1e-9 * double(frame.t_mono_ns));
+      verdict = &monitor().update(frame, 1e-9 * double(frame.t_mono_ns));
       excluded = verdict->excluded;
       note_monitor(*verdict, flags);
     }
@@ -372,7 +381,7 @@ class Pipeline {
   }
 
   void note_monitor(const fault::MonitorStatus<double>& m, std::uint16_t& flags) noexcept {
-    const fault::Monitor<double>& monitor = *model_->monitor;
+    const fault::Monitor<double>& monitor = this->monitor();
     health_.mode = m.mode;
     health_.status = m.status;
     health_.reason = m.reason;
@@ -506,7 +515,12 @@ class Pipeline {
     Points points;
   };
 
+  fault::Monitor<double>& monitor() const noexcept {
+    return role_ == Role::rehearsal ? *model_->rehearsal : *model_->monitor;
+  }
+
   PipelineOptions options_;
+  Role role_;
   ModelState* model_ = nullptr;
   Health health_;
   WrenchSystem<double> wrenches_;

@@ -94,9 +94,11 @@ void BM_PipelineStepFour2222(benchmark::State& state) {
 }
 BENCHMARK(BM_PipelineStepFour2222);
 
+/// Arg 1: with the warm-up step (hcd's default), 0: without.
 void BM_LoopCycleSim(benchmark::State& state) {
   Config c;
   c.dest = {"127.0.0.1:9"};
+  c.warm_up = state.range(0) != 0;
   const std::unique_ptr<ModelState> model = load_model_state(c);
   double rate = 0;
   std::string log;
@@ -106,7 +108,7 @@ void BM_LoopCycleSim(benchmark::State& state) {
   Loop loop(*source, *model, pipeline_options(c), loop_options(c, rate), sender);
   for (auto _ : state) benchmark::DoNotOptimize(loop.cycle(0, 0));
 }
-BENCHMARK(BM_LoopCycleSim);
+BENCHMARK(BM_LoopCycleSim)->Arg(1)->Arg(0);
 
 }  // namespace
 }  // namespace parakin::hcd

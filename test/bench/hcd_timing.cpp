@@ -3,8 +3,9 @@
 // mlockall when permitted) on the sim backend, sends to a loopback receiver and reports,
 // over the whole run: per-cycle compute time p50/p99/max (from every pose packet's compute
 // ns), period jitter p99 (upper edge of the summed histogram bucket) and max, overruns.
-//   hcd_timing [RATE_HZ [SECONDS [spin|sleep [CPU]]]]   (spin: busy-wait to the deadlines,
-//   hcd's `spin`; CPU: pin the loop thread there, hcd's `cpu`)
+//   hcd_timing [RATE_HZ [SECONDS [spin|sleep [CPU [warm|cold]]]]]   (spin: busy-wait to the
+//   deadlines, hcd's `spin`; CPU: pin the loop thread there, hcd's `cpu`, -1 none; cold:
+//   without hcd's `warm_up`)
 
 #include <sys/socket.h>
 #include <unistd.h>
@@ -42,6 +43,7 @@ int main(int argc, char** argv) {
   c.duration = seconds;
   c.spin = argc > 3 && std::string(argv[3]) == "spin";
   c.cpu = argc > 4 ? std::atoi(argv[4]) : -1;
+  c.warm_up = !(argc > 5 && std::string(argv[5]) == "cold");
   c.dest = {"127.0.0.1:" + std::to_string(ntohs(a.sin_port))};
   const std::unique_ptr<ModelState> model = load_model_state(c);
   std::string log;

@@ -815,6 +815,41 @@ TEST(HcdLoop, ReplayOfARecordingReproducesThePacketsBitForBit) {
   std::remove(file.c_str());
 }
 
+// The warm-up step runs on a copy of the pipeline's state: with it and without it the
+// packets are the same bit for bit (apart from the timing fields and the overrun flag),
+// through a degraded stretch, an isolation, its latch, a clear and the pose held by the deadman.
+TEST(HcdLoop, WarmUpChangesNoPacket) {
+  Config c = sim_config();
+  c.sim_fault = {"20:open:1:0.3:0.4", "24:bias:9:1.0"};
+  c.sim_button = {"4:0.1:1.5"};
+  c.deadman_button = 4;
+  Config cold = c;
+  cold.warm_up = false;
+  Rig warm_rig(c, closed_port()), cold_rig(cold, closed_port());
+  int differ = 0, degraded = 0, frozen = 0;
+  for (int k = 0; k < 2000; ++k) {
+    if (k == 1500) {
+      warm_rig.loop->clear_fault();
+      cold_rig.loop->clear_fault();
+    }
+    warm_rig.step();
+    cold_rig.step();
+    std::vector<std::uint8_t> a(stream::pose_packet_size), b(stream::pose_packet_size);
+    stream::PosePacket pa = warm_rig.loop->last_packet(), pb = cold_rig.loop->last_packet();
+    pa.flags &= std::uint16_t(~stream::flag::overrun);
+    pb.flags &= std::uint16_t(~stream::flag::overrun);
+    pa.t_mono_ns = pb.t_mono_ns = 0;  // each simulator's clock starts at its first read
+    stream::encode(pa, a.data());
+    stream::encode(pb, b.data());
+    differ += reproducible(a) != reproducible(b);
+    degraded += (pa.flags & stream::flag::degraded) != 0;
+    frozen += (pa.flags & stream::flag::pose_frozen) != 0;
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_GT(degraded, 800);
+  EXPECT_GT(frozen, 300);
+}
+
 TEST(HcdLoop, CsvExportReplaysToTheSamePoses) {
   const std::string file = temp("hcd_export_test.pkrc"), csv = file + ".csv";
   Config c = sim_config();
