@@ -130,7 +130,7 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
 
   if (options_.deadman_button >= 0) {
     const bool engaged = (packet_.buttons >> options_.deadman_button) & 1u;
-    // The pose held is the last one before the release, or the first valid one after it.
+    // The pose held is the one at the release, or the first valid one after it.
     if (!engaged && (!frozen_ || !(frozen_pose_.flags & stream::flag::pose_valid))) frozen_pose_ = packet_;
     frozen_ = !engaged;
     if (frozen_) {
