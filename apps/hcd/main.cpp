@@ -168,11 +168,12 @@ int main(int argc, char** argv) {
     std::fputs(config_help().c_str(), stdout);
     return 0;
   }
-  if (inv.print_config) {
-    std::fputs(format_config(inv.config).c_str(), stdout);
-    return 0;
-  }
   try {
+    if (inv.print_config) {
+      load_model_state(inv.config);  // a model that would not start is an error here too
+      std::fputs(format_config(inv.config).c_str(), stdout);
+      return 0;
+    }
     if (!inv.export_from.empty()) {
       const std::string warning = export_csv(inv.export_from, inv.export_to);
       if (!warning.empty()) std::fprintf(stderr, "hcd: warning: %s\n", warning.c_str());

@@ -375,6 +375,7 @@ TEST(HcdEndToEnd, BadInputIsOneLineExit2AndNothingStarted) {
       {{"--backend", "replay"}, "", "replay: the replay backend needs --replay FILE"},
       {{"--backend", "replay", "--replay", "/nonexistent.pkrc"}, "", "/nonexistent.pkrc"},
       {{"--model", "nope"}, "", "model: unknown built-in model \"nope\""},
+      {{"--model", "nope", "--print-config"}, "", "model: unknown built-in model \"nope\""},
       {{"--model-file", "/nonexistent.yaml"}, "", "/nonexistent.yaml"},
       {{"--config", cfg}, "rate: 1000\nfilter_window: 99\n", "bad.yaml:2: filter_window: 99 not in [1, 32]"},
       {{"--config", cfg}, "rate: 1000\nspeed: 3\n", "bad.yaml:2: speed: unknown key"},
