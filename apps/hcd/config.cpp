@@ -383,20 +383,19 @@ void validate(const Config& c) {
 Invocation parse_command_line(const std::vector<std::string>& args) {
   Invocation inv;
   // --config first, so that flags override the file wherever they appear.
+  std::vector<std::string> config_files;
   for (std::size_t i = 0; i < args.size(); ++i) {
     std::string a = args[i];
     if (a.rfind("--config=", 0) == 0) {
-      load_config_file(a.substr(9), inv.config);
+      config_files.push_back(a.substr(9));
     } else if (a == "--config") {
       if (i + 1 >= args.size()) throw ConfigError("--config: needs a FILE");
-      load_config_file(args[++i], inv.config);
+      config_files.push_back(args[++i]);
+    } else {
+      continue;
     }
+    load_config_file(config_files.back(), inv.config);
   }
-  std::vector<std::string> config_files;
-  for (std::size_t i = 0; i + 1 < args.size(); ++i)
-    if (args[i] == "--config") config_files.push_back(args[i + 1]);
-  for (const std::string& a : args)
-    if (a.rfind("--config=", 0) == 0) config_files.push_back(a.substr(9));
   std::vector<const Key*> cleared;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];

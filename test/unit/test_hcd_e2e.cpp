@@ -535,7 +535,7 @@ TEST(HcdEndToEnd, ScriptedTrajectoryIsFollowed) {
 // elsewhere, it is refused with the reason and the model is not changed.
 TEST(HcdEndToEnd, TareNeedsTheDeviceStillAtItsRestPose) {
   const std::string sock = temp("tare.sock"), turning = temp("turning.csv"), away = temp("away.csv");
-  std::ofstream(turning) << "0,0,0,0,0,0,0\n1,0,0,0.02,0,0,0\n";  // rising at 2 cm/s
+  std::ofstream(turning) << "0,0,0,0,0,0,0\n3,0,0,0.06,0,0,0\n";  // rising at 2 cm/s past the run's end
   std::ofstream(away) << "0,0,0,0.02,0,0,0\n";                     // 2 cm above the rest pose
   struct Case {
     std::string trajectory, reply;
