@@ -41,6 +41,7 @@ if(PARAKIN_INSTALL)
   add_subdirectory(packaging)  # packaging
 endif()
 add_subdirectory(cli)          # cli_* (the parakin tool; needs PARAKIN_BUILD_APPS)
+add_subdirectory(pipeline)     # pipeline_* (parakin monitor and hcd replay agree)
 add_subdirectory(clients)      # clients_* (Python stream client, fake hcd, hcview)
 add_subdirectory(can)          # socketcan_vcan_vm (the socketcan backend in a QEMU VM)
 add_subdirectory(fuzz)         # fuzz_can_codec_run, fuzz_can_codec_replay (libFuzzer with clang)

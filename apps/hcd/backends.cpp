@@ -47,8 +47,7 @@ std::unique_ptr<ModelState> four_branch_state(const Config& c, const FourBranchM
   if (c.uncertainty_layout != "in-use")
     throw ConfigError("uncertainty_layout: a fixed layout is for three-branch models; a four-branch model is judged "
                       "by the readings in use");
-  return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, monitor_options(c, metres_per(m.unit)),
-                                      c.filter_window);
+  return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, estimation_settings(c));
 }
 
 /// No switch on a potentiometer's channel.
@@ -134,25 +133,27 @@ std::unique_ptr<ModelState> load_model_state(const Config& c) {
   if (sensing_case(sensors) == SensingCase::invalid)
     throw ConfigError("model: sensors " + sensed_pattern(sensors) +
                       " are not a sensing case the FDP solves (3-3-3, 3-3-2, 3-3-1, 3-2-2, 3-2-1 or 2-2-2)");
-  return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, monitor_options(c, metres_per(m.unit)),
-                                      c.filter_window);
+  return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, estimation_settings(c));
 }
 
-Pose<double> rest_pose(const Config& c, double metres_per_unit) {
-  Pose<double> T;
-  T.p = Vector3<double>(c.rest_pose[0], c.rest_pose[1], c.rest_pose[2]) / metres_per_unit;
-  T.R = rotation_from_rpy(Vector3<double>(c.rest_pose[5], c.rest_pose[4], c.rest_pose[3]));
-  return T;
-}
-
-fault::MonitorOptions monitor_options(const Config& c, double metres_per_unit) {
-  fault::MonitorOptions o;
-  o.noise_counts.fill(c.noise_counts);
-  o.false_alarm = c.false_alarm;
-  o.edge_sigma = c.edge_sigma / metres_per_unit;
-  o.has_rest = true;
-  o.rest = rest_pose(c, metres_per_unit);
-  return o;
+estimation::Settings estimation_settings(const Config& c) {
+  estimation::Settings s;
+  s.filter_window = c.filter_window;
+  s.buttons = button_map(c);
+  s.monitor = c.monitor;
+  s.noise_counts = c.noise_counts;
+  s.false_alarm = c.false_alarm;
+  s.edge_sigma_m = c.edge_sigma;
+  std::copy(c.rest_pose.begin(), c.rest_pose.end(), s.rest_pose.begin());
+  s.layout_in_use = c.uncertainty_layout == "in-use";
+  if (!s.layout_in_use) parse_sensed_pattern(c.uncertainty_layout, s.layout);
+  s.near_uncertainty = c.near_uncertainty;
+  s.near_uncertainty_clear = c.near_uncertainty_clear;
+  s.mode_ambiguity_m = c.mode_ambiguity;
+  s.hold_cycles = c.invalid_limit;
+  s.deadman_button = c.deadman_button;
+  if (const std::string why = estimation::invalid_reason(s); !why.empty()) throw ConfigError(why);
+  return s;
 }
 
 std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& model, double& rate_hz,
@@ -172,7 +173,7 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
     for (const std::string& b : c.sim_button)
       for (const sim::ButtonEvent& e : parse_button(b)) o.buttons.push_back(e);
     // The trajectory moves about the configured rest pose.
-    o.workspace.centre = rest_pose(c, model.metres_per_unit);
+    o.workspace.centre = model.rest;
     o.workspace.half_position *= metres_per(LengthUnit::inch) / model.metres_per_unit;
     o.sensors.buttons = button_map(c);
     o.scripted = c.sim_trajectory != "smooth";
@@ -227,43 +228,28 @@ DeviceModel tared(DeviceModel m, const DeviceData& data, const Pose<double>& res
 }  // namespace
 
 std::unique_ptr<ModelState> tared_model(const Config& c, const ModelState& current, const SensorCounts& at_rest) {
-  const Pose<double> rest = rest_pose(c, current.metres_per_unit);
-  const fault::MonitorOptions o = monitor_options(c, current.metres_per_unit);
+  const Pose<double>& rest = current.rest;
+  const estimation::Settings o = estimation_settings(c);
   const std::string from = current.source + " (tared)";
   if (current.four) {
     const FourBranchModel<double> m =
         tared<FourBranchModel<double>, FourBranchData<double>, FourJoints<double>>(current.four->model,
                                                                                   current.four->data, rest, at_rest);
-    return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, o, c.filter_window);
+    return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, o);
   }
   const Model<double> m =
       tared<Model<double>, Data<double>, Joints<double>>(current.model(), current.data(), rest, at_rest);
-  return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, o, c.filter_window);
-}
-
-PipelineOptions pipeline_options(const Config& c) {
-  PipelineOptions p;
-  p.filter_window = c.filter_window;
-  p.buttons = button_map(c);
-  p.T_W0.p = Vector3<double>(c.mount[0], c.mount[1], c.mount[2]);
-  p.T_W0.R = rotation_from_rpy(Vector3<double>(c.mount[5], c.mount[4], c.mount[3]));
-  p.monitor = c.monitor;
-  p.layout_in_use = c.uncertainty_layout == "in-use";
-  if (!p.layout_in_use) parse_sensed_pattern(c.uncertainty_layout, p.layout);
-  p.near_uncertainty = c.near_uncertainty;
-  p.near_uncertainty_clear = c.near_uncertainty_clear;
-  p.mode_ambiguity = c.mode_ambiguity;
-  return p;
+  return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, o);
 }
 
 LoopOptions loop_options(const Config& c, double rate_hz) {
   LoopOptions o;
   o.rate_hz = rate_hz;
   o.duration_s = c.duration;
-  o.invalid_limit = c.invalid_limit;
   o.device_id = c.device_id;
   o.backend = c.backend == "sim" ? Backend::sim : c.backend == "replay" ? Backend::replay : Backend::socketcan;
-  o.deadman_button = c.deadman_button;
+  o.T_W0.p = Vector3<double>(c.mount[0], c.mount[1], c.mount[2]);
+  o.T_W0.R = rotation_from_rpy(Vector3<double>(c.mount[5], c.mount[4], c.mount[3]));
   o.realtime = c.realtime;
   o.priority = c.priority;
   o.cpu = c.cpu;

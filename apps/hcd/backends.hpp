@@ -35,11 +35,9 @@ inline constexpr double max_tare_motion_counts = 3;
 /// max_tare_rad from its rest value.
 std::unique_ptr<ModelState> tared_model(const Config& c, const ModelState& current, const SensorCounts& at_rest);
 
-/// The platform pose at rest (config rest_pose) in F0, in the unit of a model with
-/// `metres_per_unit`.
-Pose<double> rest_pose(const Config& c, double metres_per_unit);
-fault::MonitorOptions monitor_options(const Config& c, double metres_per_unit);
-PipelineOptions pipeline_options(const Config& c);
+/// The estimation pipeline's settings from the configuration (the keys docs/hcd.md lists
+/// under "Estimation").
+estimation::Settings estimation_settings(const Config& c);
 LoopOptions loop_options(const Config& c, double rate_hz);
 
 /// hcd --export-csv: a recording to the counts-log CSV (time_s from the first frame, every

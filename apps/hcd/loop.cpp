@@ -46,10 +46,11 @@ std::uint32_t order_statistic(std::vector<std::uint32_t>& v, std::size_t n, std:
 
 }  // namespace
 
-Loop::Loop(device::Source& source, ModelState& model, const PipelineOptions& pipeline,
+Loop::Loop(device::Source& source, ModelState& model, const estimation::Settings& estimation,
            const LoopOptions& options, UdpSender& sender)
-    : source_(source), pipeline_(pipeline), rehearsal_(pipeline, Pipeline::Role::rehearsal), options_(options),
-      sender_(sender) {
+    : source_(source), model_(&model), estimator_(estimation),
+      rehearsal_(estimation, estimation::Estimator<double>::Role::rehearsal),
+      hold_cycles_(std::uint64_t(estimation.hold_cycles)), options_(options), sender_(sender) {
   period_ns_ = std::int64_t(std::llround(1e9 / options.rate_hz));
   cycle_limit_ = options.duration_s > 0
                      ? std::max<std::uint64_t>(1, std::uint64_t(std::llround(options.duration_s * options.rate_hz)))
@@ -57,7 +58,7 @@ Loop::Loop(device::Source& source, ModelState& model, const PipelineOptions& pip
   cycles_per_stats_ = std::max<std::uint64_t>(1, std::uint64_t(std::llround(options.rate_hz)));
   compute_ns_.assign(cycles_per_stats_ + 8, 0);
   jitter_ns_.assign(cycles_per_stats_ + 8, 0);
-  pipeline_.set_model(&model);
+  estimator_.set_model(&model);
   rehearsal_.set_model(&model);
   packet_.device_id = options.device_id;
 }
@@ -68,16 +69,17 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
   std::uint16_t extra = pending_flags_;
   pending_flags_ = 0;
   if (ModelState* m = offered_model_.exchange(nullptr, std::memory_order_acq_rel)) {
-    pipeline_.set_model(m);
+    model_ = m;
+    estimator_.set_model(m);
     rehearsal_.set_model(m);
     extra |= stream::flag::model_reloaded;
     events_.model_applied.fetch_add(1, std::memory_order_relaxed);
   }
   if (clear_requested_.exchange(false, std::memory_order_relaxed)) {
-    pipeline_.reset();
+    estimator_.reset();
     rehearsal_.reset();
   }
-  if (options_.warm_up && last_fresh_) rehearsal_.step(frame_, rehearsal_packet_);
+  if (options_.warm_up && last_fresh_) rehearsal_.step(frame_);
 
   const device::ReadStatus status = source_.read(read_deadline_ns, frame_);
   if (status == device::ReadStatus::end_of_stream) return false;
@@ -86,61 +88,31 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
   // A cycle starts when the loop wakes, or, when the source paces, when its frame arrives.
   last_start_ns_ = source_.pacing() == device::Pacing::loop ? wake_ns : t0;
   last_fresh_ = fresh;
-  bool ok = false;
+  const std::uint64_t invalid_before = estimator_.invalid_cycles();
   if (fresh) {
     if (drivers::RecordingWriter* w = recorder_.load(std::memory_order_acquire)) w->push(frame_);
     if (have_frame_seq_ && frame_.seq > last_frame_seq_ + 1) lost_input_ += frame_.seq - last_frame_seq_ - 1;
     have_frame_seq_ = true;
     last_frame_seq_ = frame_.seq;
-    ok = pipeline_.step(frame_, packet_);
-    published_counts_.store(pipeline_.filtered_counts());
-    published_health_.store(pipeline_.health());
   }
-
-  if (ok) {
-    if (consecutive_invalid_ >= std::uint64_t(options_.invalid_limit)) {
-      events_.recovered_after.store(consecutive_invalid_, std::memory_order_relaxed);
-      events_.recovered_seq.store(n, std::memory_order_relaxed);
-      events_.recovered.fetch_add(1, std::memory_order_release);
-    }
-    consecutive_invalid_ = 0;
-    held_ = packet_;
-    have_held_ = true;
-    packet_.flags = std::uint16_t(packet_.flags | extra);
-  } else {
-    // No pose this cycle: repeat the last good one, valid for fewer than invalid_limit cycles.
-    ++invalid_cycles_;
-    ++consecutive_invalid_;
-    const bool still_valid = have_held_ && consecutive_invalid_ < std::uint64_t(options_.invalid_limit);
-    const std::uint16_t state = fresh ? std::uint16_t(packet_.flags & Pipeline::state_flags & ~stream::flag::pose_valid) : 0;
-    if (have_held_) {
-      packet_.position = held_.position;
-      packet_.quaternion = held_.quaternion;
-      packet_.t_mono_ns = held_.t_mono_ns;
-    }
-    packet_.linear_velocity = {};
-    packet_.angular_velocity = {};
-    if (!fresh) packet_.modes = 0;
-    packet_.flags = std::uint16_t(state | extra | stream::flag::stale_input | (still_valid ? stream::flag::pose_valid : 0));
-    if (consecutive_invalid_ == std::uint64_t(options_.invalid_limit)) {
-      events_.input_lost_seq.store(n, std::memory_order_relaxed);
-      events_.input_lost.fetch_add(1, std::memory_order_release);
-    }
+  const estimation::Estimate<double>& e = fresh ? estimator_.step(frame_) : estimator_.hold();
+  if (fresh) {
+    published_counts_.store(estimator_.filtered_counts());
+    published_health_.store(e.health);
   }
-
-  if (options_.deadman_button >= 0) {
-    const bool engaged = (packet_.buttons >> options_.deadman_button) & 1u;
-    // The pose held is the one at the release, or the first valid one after it.
-    if (!engaged && (!frozen_ || !(frozen_pose_.flags & stream::flag::pose_valid))) frozen_pose_ = packet_;
-    frozen_ = !engaged;
-    if (frozen_) {
-      packet_.position = frozen_pose_.position;
-      packet_.quaternion = frozen_pose_.quaternion;
-      packet_.linear_velocity = {};
-      packet_.angular_velocity = {};
-      packet_.flags = std::uint16_t(packet_.flags | stream::flag::pose_frozen);
-    }
+  const std::uint64_t invalid = estimator_.invalid_cycles();
+  if (invalid == 0 && invalid_before >= hold_cycles_) {
+    events_.recovered_after.store(invalid_before, std::memory_order_relaxed);
+    events_.recovered_seq.store(n, std::memory_order_relaxed);
+    events_.recovered.fetch_add(1, std::memory_order_release);
   }
+  if (invalid > 0) ++invalid_cycles_;
+  if (invalid == hold_cycles_) {
+    events_.input_lost_seq.store(n, std::memory_order_relaxed);
+    events_.input_lost.fetch_add(1, std::memory_order_release);
+  }
+  write_packet(e);
+  packet_.flags = std::uint16_t(packet_.flags | extra);
 
   packet_.seq = n;
   packet_.device_id = options_.device_id;
@@ -156,6 +128,28 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
   cycles_.store(n + 1, std::memory_order_release);
   if ((n + 1) % cycles_per_stats_ == 0) emit_stats(device::monotonic_ns());
   return !(cycle_limit_ && n + 1 >= cycle_limit_);
+}
+
+void Loop::write_packet(const estimation::Estimate<double>& e) noexcept {
+  to_packet(e, options_.T_W0, model_->metres_per_unit, packet_);
+}
+
+void to_packet(const estimation::Estimate<double>& e, const Transform<double>& T_W0, double metres_per_unit,
+               stream::PosePacket& out) noexcept {
+  const Vector3<double> p_W = T_W0.R * (metres_per_unit * e.T_0E.p) + T_W0.p;
+  const Eigen::Vector4d q_WE = quaternion_from_rotation<double>(T_W0.R * e.T_0E.R);
+  const Vector3<double> v_W = T_W0.R * (metres_per_unit * e.v_0), w_W = T_W0.R * e.w_0;
+  for (int k = 0; k < 3; ++k) {
+    out.position[k] = p_W[k];
+    out.linear_velocity[k] = v_W[k];
+    out.angular_velocity[k] = w_W[k];
+  }
+  for (int k = 0; k < 4; ++k) out.quaternion[k] = q_WE[k];
+  out.flags = e.flags;
+  out.t_mono_ns = std::uint64_t(e.t_ns);
+  out.buttons = e.buttons;
+  out.modes = e.modes;
+  out.isolated_channel = e.isolated_channel >= 0 ? std::uint8_t(e.isolated_channel) : stream::no_channel;
 }
 
 void Loop::record_interval(std::int64_t wake_ns, std::uint32_t compute_ns) noexcept {
@@ -190,7 +184,7 @@ void Loop::emit_stats(std::int64_t now_ns) noexcept {
   s.jitter_max_ns = jitter_max_;
   s.device_id = options_.device_id;
   s.backend = std::uint8_t(options_.backend);
-  const ModelState* m = pipeline_.model();
+  const ModelState* m = model_;
   s.model_hash = m->hash;
   s.model_name.fill('\0');
   // At most 64 bytes, cut at a UTF-8 character boundary.

@@ -1,6 +1,6 @@
 #pragma once
-/// hcd's real-time loop: periodic on CLOCK_MONOTONIC absolute deadlines, one Pipeline step
-/// per cycle, a pose packet every cycle and a stats packet every second to the UDP
+/// hcd's real-time loop: periodic on CLOCK_MONOTONIC absolute deadlines, one estimator step
+/// per cycle (estimation/estimator.hpp), a pose packet every cycle and a stats packet every second to the UDP
 /// destinations. The Source is injected, so tests run the loop on any backend. Construct
 /// and configure outside the loop (allocates); cycle() — the loop body — is real-time safe:
 /// no allocation, no locks, no blocking call beyond the source's read and the non-blocking
@@ -15,7 +15,7 @@
 #include "parakin/device/source.hpp"
 #include "parakin/drivers/recording.hpp"
 #include "parakin/stream/packet.hpp"
-#include "pipeline.hpp"
+#include "model_state.hpp"
 #include "udp.hpp"
 
 namespace parakin::hcd {
@@ -56,18 +56,17 @@ class Published {
 struct LoopOptions {
   double rate_hz = 1000;
   double duration_s = 0;   ///< stop after round(duration_s * rate_hz) cycles; 0: until stop()
-  int invalid_limit = 20;  ///< consecutive invalid cycles after which the valid bit clears
   std::uint8_t device_id = 0;
   Backend backend = Backend::sim;
-  int deadman_button = -1;  ///< button bit whose release freezes the streamed pose; -1: none
+  Transform<double> T_W0;   ///< mounting: F0 in the world frame of the stream, metres
   bool realtime = true;     ///< try SCHED_FIFO (and the CPU below) in run()
   int priority = 80;        ///< SCHED_FIFO priority
   int cpu = -1;             ///< pin the loop thread to this CPU; -1: no affinity
   /// Busy-wait to each deadline instead of sleeping: for a core given to hcd alone (`cpu`,
   /// isolcpus), which it then keeps 100% busy. Loop-paced sources only.
   bool spin = false;
-  /// Before each read, run the pipeline on the previous frame with a copy of its state
-  /// (Pipeline::Role::rehearsal), outputs discarded: the live step that follows finds its
+  /// Before each read, run the estimator on the previous frame with a copy of its state
+  /// (Estimator::Role::rehearsal), outputs discarded: the live step that follows finds its
   /// code and data in the caches. About twice the CPU per cycle for a shorter read-to-send.
   bool warm_up = true;
 };
@@ -84,7 +83,7 @@ struct LoopEvents {
 
 class Loop {
  public:
-  Loop(device::Source& source, ModelState& model, const PipelineOptions& pipeline, const LoopOptions& options,
+  Loop(device::Source& source, ModelState& model, const estimation::Settings& estimation, const LoopOptions& options,
        UdpSender& sender);
 
   /// Runs in the calling thread until stop(), the configured duration or the end of a finite
@@ -120,7 +119,7 @@ class Loop {
   bool latest_health(Health& out) const noexcept { return published_health_.load(out); }
   const LoopEvents& events() const noexcept { return events_; }
   std::uint64_t cycles() const noexcept { return cycles_.load(std::memory_order_acquire); }
-  const ModelState* model() const noexcept { return pipeline_.model(); }
+  const ModelState* model() const noexcept { return model_; }
   /// The pose packet of the latest cycle (loop thread, or after run() returned).
   const stream::PosePacket& last_packet() const noexcept { return packet_; }
   /// The flags of the latest pose packet sent. Any thread.
@@ -132,10 +131,13 @@ class Loop {
   void record_interval(std::int64_t wake_ns, std::uint32_t compute_ns) noexcept;
   void emit_stats(std::int64_t now_ns) noexcept;
 
+  void write_packet(const estimation::Estimate<double>& e) noexcept;
+
   device::Source& source_;
-  Pipeline pipeline_;
-  Pipeline rehearsal_;                 ///< the warm-up's (LoopOptions::warm_up)
-  stream::PosePacket rehearsal_packet_;
+  ModelState* model_;
+  estimation::Estimator<double> estimator_;
+  estimation::Estimator<double> rehearsal_;  ///< the warm-up's (LoopOptions::warm_up)
+  std::uint64_t hold_cycles_;
   LoopOptions options_;
   UdpSender& sender_;
   std::int64_t period_ns_;
@@ -152,14 +154,9 @@ class Loop {
 
   device::Frame frame_;
   stream::PosePacket packet_;
-  stream::PosePacket held_;  ///< the last good pose (repeated while the input is invalid)
-  bool have_held_ = false;
-  stream::PosePacket frozen_pose_;  ///< the pose when the deadman button was released
-  bool frozen_ = false;
   std::uint16_t pending_flags_ = 0;  ///< overrun / model reloaded, for the next packet
   std::int64_t last_start_ns_ = 0;   ///< when the latest cycle started (jitter, source pacing)
   bool last_fresh_ = false;          ///< the latest cycle had a fresh frame
-  std::uint64_t consecutive_invalid_ = 0;
   bool have_frame_seq_ = false;
   std::uint64_t last_frame_seq_ = 0;
 
@@ -176,6 +173,11 @@ class Loop {
   Published<SensorCounts> published_counts_;
   Published<Health> published_health_;
 };
+
+/// The pose packet's fields from an estimate (model unit, F0): in the stream's world frame
+/// (F0 mounted at T_W0) and SI units. Real-time safe.
+void to_packet(const estimation::Estimate<double>& e, const Transform<double>& T_W0, double metres_per_unit,
+               stream::PosePacket& out) noexcept;
 
 /// SCHED_FIFO at `priority` for the calling thread, and affinity to `cpu` (>= 0): one
 /// warning line per failure in `warnings` (nothing if all were applied). True if SCHED_FIFO was.

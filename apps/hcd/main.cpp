@@ -85,7 +85,7 @@ int run(const Invocation& inv) {
   UdpSender sender;
   for (const std::string& d : c.dest) sender.add(d);
   const LoopOptions lo = loop_options(c, rate_hz);
-  Loop loop(*source, *models.back(), pipeline_options(c), lo, sender);
+  Loop loop(*source, *models.back(), estimation_settings(c), lo, sender);
   Control control(c.control_socket, c.device_id);
   // Last of all that can fail: an existing recording is replaced only by a run that starts.
   std::unique_ptr<drivers::RecordingWriter> recorder;

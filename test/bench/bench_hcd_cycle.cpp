@@ -1,5 +1,5 @@
 // The compute of one hcd cycle without waiting (Google Benchmark; results in
-// HCD_RESULTS.md): Pipeline::step on recorded simulator frames (fault monitor, filter, eq.
+// HCD_RESULTS.md): Estimator::step on recorded simulator frames (fault monitor, filter, eq.
 // D.1, FDP 3-3-3 and 3-3-2 with mode tracking, conditioning, velocity; also without the
 // monitor, with a fixed layout's conditioning index every cycle, and a four-branch model's
 // 2-2-2-2), and a whole
@@ -34,9 +34,8 @@ std::vector<device::Frame> frames(Config c, const ModelState& m, int n) {
 void run_pipeline(benchmark::State& state, const Config& c, bool cold = false) {
   const std::unique_ptr<ModelState> model = load_model_state(c);
   const std::vector<device::Frame> f = frames(c, *model, 2000);
-  Pipeline p(pipeline_options(c));
+  estimation::Estimator<double> p(estimation_settings(c));
   p.set_model(model.get());
-  stream::PosePacket out;
   std::vector<std::uint64_t> junk(cold ? std::size_t(1) << 20 : 0, 1);
   std::size_t k = 0;
   for (auto _ : state) {
@@ -44,7 +43,7 @@ void run_pipeline(benchmark::State& state, const Config& c, bool cold = false) {
     for (std::uint64_t& x : junk) sum += x++;
     benchmark::DoNotOptimize(sum);
     const auto t0 = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(p.step(f[k], out));
+    benchmark::DoNotOptimize(p.step(f[k]).flags);
     if (cold) state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     k = (k + 1) % f.size();
     if (k == 0) p.reset();  // the recording starts again: not a jump of every reading

@@ -90,7 +90,7 @@ struct Rig {
     std::string log;
     source = make_source(c, *model, rate, log);
     sender.add(dest);
-    loop = std::make_unique<Loop>(*source, *model, pipeline_options(c), loop_options(c, rate), sender);
+    loop = std::make_unique<Loop>(*source, *model, estimation_settings(c), loop_options(c, rate), sender);
   }
   drivers::SimSource& sim() { return static_cast<drivers::SimSource&>(*source); }
   bool step() { return loop->cycle(device::monotonic_ns(), 0); }
@@ -139,7 +139,7 @@ TEST(HcdLoop, LoopBodyAllocatesNothing) {
   ASSERT_GE(rig.loop->cycles(), 2600u);
 
   GappySource gappy(*rig.source, 3, 25);
-  Loop loop(gappy, *rig.model, pipeline_options(c), loop_options(c, 1000), rig.sender);
+  Loop loop(gappy, *rig.model, estimation_settings(c), loop_options(c, 1000), rig.sender);
   for (int k = 0; k < 10; ++k) loop.cycle(device::monotonic_ns(), 0);
   EXPECT_EQ(test::allocations_in([&] {
               for (int k = 0; k < 1200; ++k) loop.cycle(device::monotonic_ns(), 0);
@@ -215,7 +215,7 @@ TEST(HcdLoop, VelocityFromBranchJacobiansMatchesTheTruth) {
   o.sensors.noise_counts = 0;
   o.sensors.quantise = false;
   drivers::SimSource sim(model->model(), o);
-  Loop loop(sim, *model, pipeline_options(c), loop_options(c, 1000), sender);
+  Loop loop(sim, *model, estimation_settings(c), loop_options(c, 1000), sender);
   Pose<double> previous;
   VelocityErrors worst;
   for (int k = 0; k < 2000; ++k) {
@@ -263,6 +263,13 @@ TEST(HcdLoop, OpenSensorIsIsolatedAndThePoseKept) {
 }
 
 Vector3<double> position(const PosePacket& p) { return {p.position[0], p.position[1], p.position[2]}; }
+
+/// One estimator cycle as the loop streams it (no mounting transform); true when a pose was
+/// computed from the frame.
+bool step(estimation::Estimator<double>& estimator, const device::Frame& f, PosePacket& p) {
+  to_packet(estimator.step(f), Transform<double>{}, estimator.model()->metres_per_unit, p);
+  return estimator.invalid_cycles() == 0;
+}
 
 // A 9-count bias on ch24 from 0.5 s to 1.5 s (under the jump check's 13.5 counts with room
 // for noise and motion: only the consistency test sees it): flagged within the monitor's
@@ -369,11 +376,11 @@ TEST(HcdLoop, TwoTwoTwoSensingTracksTheTrueAssemblyMode) {
   const std::unique_ptr<ModelState> truth = load_model_state(c);
   Model<double> m = truth->model();
   for (Branch<double>& b : m.branches) b.sensors[2].channel = -1;
-  ModelState two(m, 2, "2-2-2", monitor_options(c, truth->metres_per_unit), c.filter_window);
+  ModelState two(m, 2, "2-2-2", estimation_settings(c));
   EXPECT_FALSE(two.monitored);
   drivers::SimOptions o;
   drivers::SimSource sim(truth->model(), o);
-  Pipeline pipeline(pipeline_options(c));
+  estimation::Estimator<double> pipeline(estimation_settings(c));
   pipeline.set_model(&two);
   device::Frame f;
   PosePacket p;
@@ -381,12 +388,12 @@ TEST(HcdLoop, TwoTwoTwoSensingTracksTheTrueAssemblyMode) {
   int most_modes = 0, first = -1;
   for (int k = 0; k < 6000; ++k) {
     ASSERT_EQ(sim.read(0, f), device::ReadStatus::frame);
-    const bool ok = pipeline.step(f, p);
+    const bool ok = step(pipeline, f, p);
     most_modes = std::max(most_modes, int(p.modes));
     EXPECT_EQ(p.flags & (stream::flag::degraded | stream::flag::fault_detected), 0) << k;
     if (first < 0 && ok) first = k;
     if (first < 0) {
-      EXPECT_EQ(p.flags, stream::flag::ambiguous_mode) << k;
+      EXPECT_EQ(p.flags & ~stream::flag::stale_input, stream::flag::ambiguous_mode) << k;
       continue;
     }
     ASSERT_TRUE(ok) << k << " modes " << int(p.modes) << " flags " << p.flags;
@@ -470,11 +477,11 @@ TEST(HcdLoop, FourBranchThreeThreeOneOneSensingFollowsTheTruth) {
     m.branches[i].sensors[1] = rsi.branches[i - 1].sensors[1];
     m.branches[i].sensors[1].channel = 14 + i;  // ch16, ch17
   }
-  ModelState model(m, 3, "3-3-1-1", monitor_options(c, metres_per(m.unit)), c.filter_window);
+  ModelState model(m, 3, "3-3-1-1", estimation_settings(c));
   drivers::SimOptions o;
-  o.workspace.centre = rest_pose(c, model.metres_per_unit);
+  o.workspace.centre = model.rest;
   drivers::FourBranchSimSource sim(m, o);
-  Pipeline pipeline(pipeline_options(c));
+  estimation::Estimator<double> pipeline(estimation_settings(c));
   pipeline.set_model(&model);
   device::Frame f;
   PosePacket p;
@@ -482,7 +489,7 @@ TEST(HcdLoop, FourBranchThreeThreeOneOneSensingFollowsTheTruth) {
   int valid = 0;
   for (int k = 0; k < 3000; ++k) {
     ASSERT_EQ(sim.read(0, f), device::ReadStatus::frame);
-    if (!pipeline.step(f, p)) continue;
+    if (!step(pipeline, f, p)) continue;
     ++valid;
     EXPECT_FALSE(p.flags & (stream::flag::degraded | stream::flag::fault_detected)) << k;
     worst = std::max(worst, (position(p) - 0.0254 * (sim.truth().T_0P * m.T_PE).p).norm());
@@ -517,9 +524,9 @@ TEST(HcdLoop, FourBranchAmbiguityFlagAndVelocity) {
   o.seed = 3;
   o.sensors.noise_counts = 0;
   o.sensors.quantise = false;
-  o.workspace.centre = rest_pose(c, model->metres_per_unit);
+  o.workspace.centre = model->rest;
   drivers::FourBranchSimSource sim(model->four->model, o);
-  Pipeline pipeline(pipeline_options(c));
+  estimation::Estimator<double> pipeline(estimation_settings(c));
   pipeline.set_model(model.get());
   device::Frame f;
   PosePacket p;
@@ -528,7 +535,7 @@ TEST(HcdLoop, FourBranchAmbiguityFlagAndVelocity) {
   VelocityErrors worst;
   for (int k = 0; k < 4000; ++k) {
     ASSERT_EQ(sim.read(0, f), device::ReadStatus::frame);
-    const bool ok = pipeline.step(f, p);
+    const bool ok = step(pipeline, f, p);
     const Pose<double> T = sim.truth().T_0P * model->T_PE();
     if (k == 0) {
       // At start-up the rest pose must pick the mode: with this ambiguity distance only a
@@ -560,7 +567,7 @@ TEST(HcdLoop, LostInputHoldsThenClearsValidThenRecovers) {
   Receiver rx;
   Rig rig(c, rx.dest());
   GappySource gappy(*rig.source, 50, 30);  // 50 frames, 30 timeouts
-  Loop loop(gappy, *rig.model, pipeline_options(c), loop_options(c, 1000), rig.sender);
+  Loop loop(gappy, *rig.model, estimation_settings(c), loop_options(c, 1000), rig.sender);
   std::vector<PosePacket> packets;
   for (int k = 0; k < 160; ++k) {
     loop.cycle(device::monotonic_ns(), 0);
@@ -589,7 +596,7 @@ TEST(HcdLoop, ModelHandOverMarksExactlyOnePacket) {
   Model<double> m = rsi_nominal_model();
   m.name = "rsi-recalibrated";
   m.branches[0].sensors[0].offset += 1e-3;
-  ModelState other(m, 12345, "test", fault::MonitorOptions{}, c.filter_window);
+  ModelState other(m, 12345, "test", estimation::Settings{});
   int marked = 0;
   for (int k = 0; k < 1000; ++k) {
     if (k == 100) rig.loop->offer_model(&other);
@@ -645,9 +652,9 @@ TEST(HcdLoop, TareAtTheRestPoseRemovesOffsetErrors) {
   std::uniform_real_distribution<double> u(-0.03, 0.03);
   for (Branch<double>& b : wrong.branches)
     for (Sensor<double>& s : b.sensors) s.offset += u(rng);
-  ModelState miscalibrated(wrong, 1, "wrong", monitor_options(c, truth->metres_per_unit), c.filter_window);
+  ModelState miscalibrated(wrong, 1, "wrong", estimation_settings(c));
   miscalibrated.fdp = truth->fdp;
-  Loop loop(sim, miscalibrated, pipeline_options(c), loop_options(c, 1000), sender);
+  Loop loop(sim, miscalibrated, estimation_settings(c), loop_options(c, 1000), sender);
   const Vector3<double> rest = 0.0254 * sim::rsi_rest_pose().p;
   const auto error = [&] { return (Vector3<double>(loop.last_packet().position[0], loop.last_packet().position[1],
                                                    loop.last_packet().position[2]) - rest).norm(); };
@@ -746,7 +753,7 @@ TEST(HcdLoop, SourcePacedLoopFollowsTheFramesAndReportsSilence) {
   Receiver rx;
   Rig rig(c, rx.dest());
   PacingSource paced(*rig.source, 1000000, 200, 50);
-  Loop loop(paced, *rig.model, pipeline_options(c), loop_options(c, 1000), rig.sender);
+  Loop loop(paced, *rig.model, estimation_settings(c), loop_options(c, 1000), rig.sender);
   const std::int64_t t0 = device::monotonic_ns();
   loop.run();
   const double elapsed = 1e-9 * double(device::monotonic_ns() - t0);

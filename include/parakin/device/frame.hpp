@@ -45,6 +45,22 @@ struct ButtonMap {
 
 inline bool channel_valid(int channel) { return channel >= 0 && channel < max_channels; }
 
+/// A reading inside the potentiometers' span, widened by `margin` counts on each side.
+inline bool within_span(const AdSpan& span, double counts, double margin = 0) noexcept {
+  return counts >= span.pot_low - margin && counts <= span.pot_high + margin;
+}
+
+/// A reading the estimator can use: a channel that is ok in this frame, inside the span.
+inline bool reading_in_span(const Frame& f, int channel, const AdSpan& span) noexcept {
+  return channel_valid(channel) && f.status[channel] == ChannelStatus::ok && within_span(span, f.counts[channel]);
+}
+
+/// The joint value a sensor's reading gives (q = gain * counts + offset, eq. D.1).
+template <class Scalar>
+Scalar joint_value(const Sensor<Scalar>& s, double counts) noexcept {
+  return s.gain * Scalar(counts) + s.offset;
+}
+
 /// The button byte of a frame; a switch whose channel is not ok reads as released.
 inline std::uint8_t buttons(const ButtonMap& map, const Frame& f) noexcept {
   std::uint8_t bits = 0;
@@ -65,7 +81,7 @@ void joints_from_frame(const Model<Scalar>& model, const Frame& f, Joints<Scalar
     for (int j = 0; j < 3; ++j) {
       const Sensor<Scalar>& s = model.branches[i].sensors[j];
       have[i][j] = channel_valid(s.channel) && f.status[s.channel] == ChannelStatus::ok;
-      q[i][j] = have[i][j] ? s.gain * Scalar(f.counts[s.channel]) + s.offset : Scalar(0);
+      q[i][j] = have[i][j] ? joint_value(s, f.counts[s.channel]) : Scalar(0);
     }
 }
 

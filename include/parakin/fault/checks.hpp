@@ -79,8 +79,7 @@ class ChannelChecks {
         continue;
       }
       const double x = frame.counts[ch];
-      if (!std::isfinite(x) || x < options_.span.pot_low - options_.span_margin_counts ||
-          x > options_.span.pot_high + options_.span_margin_counts) {
+      if (!std::isfinite(x) || !device::within_span(options_.span, x, options_.span_margin_counts)) {
         v.reason[k] = Reason::out_of_span;
       } else if (seen_[k] && have_last_ &&
                  std::abs(x - last_[k]) > options_.max_counts_per_s * dt + options_.jump_noise_counts) {

@@ -117,6 +117,12 @@ struct MonitorOptions {
   double rest_ratio = 0.5;
 };
 
+/// Variance of one reading of potentiometer k (joint index order), counts^2: its noise and,
+/// for whole-count readings, the quantisation's 1/12.
+inline double reading_variance(const MonitorOptions& o, int k) {
+  return o.noise_counts[k] * o.noise_counts[k] + (o.quantised ? 1.0 / 12.0 : 0.0);
+}
+
 enum class Mode : std::uint8_t {
   nominal,   ///< all nine readings agree; maximum-likelihood pose
   degraded,  ///< a reading is set aside (or a fault is being accumulated); pose from the rest
@@ -207,8 +213,7 @@ class Monitor {
       const Sensor<Scalar>& s = model.branches[k / 3].sensors[k % 3];
       channel_[k] = s.channel;
       gain_[k] = std::abs(double(value_of(s.gain)));
-      const double sigma2 = square(options.noise_counts[k]) + (options.quantised ? 1.0 / 12.0 : 0.0);
-      variance_[k] = Scalar(sigma2 * gain_[k] * gain_[k]);
+      variance_[k] = Scalar(reading_variance(options, k) * gain_[k] * gain_[k]);
     }
     edge_variance_ = Scalar(square(options.edge_sigma));
     for (int dof = 1; dof <= 3; ++dof) {

@@ -106,11 +106,15 @@ ModeTrack track_mode(const Solutions& solutions, const Points& previous, const M
   return t;
 }
 
-/// The daemon's tracker: the last two chosen point sets (N branch ends, F0) and the options.
-/// reset() from a known pose (e.g. the rest pose at start-up or after a re-home); update()
-/// chooses from each cycle's solutions. Before the first reset, or after `none`, update()
-/// takes the only mode if there is one and says `ambiguous` if there are several (index 0).
-/// Real-time safe: fixed size, no allocation.
+/// The tracker the estimator (estimation/estimator.hpp) runs: the last two chosen point
+/// sets (N branch ends, F0) and the options. Each update() compares the solutions with the
+/// constant-velocity prediction 2 p_k - p_(k-1) (with one cycle of history: p_k), and
+/// refuses (index -1, verdict `jumped`, history forgotten) a nearest mode farther than
+/// max_step (> 0) from the prediction: the tracked mode is lost and what is left is another.
+/// With no history it starts from the reference given to start_from() (the rest pose): the
+/// nearest mode when it is under `start_ratio` times as far as the next one, else none
+/// (index -1, `ambiguous`); without a reference it takes the only mode, or says
+/// `ambiguous` (index 0) among several. Real-time safe: fixed size, no allocation.
 template <class Scalar, int N>
 class ModeTracker {
  public:
@@ -118,40 +122,62 @@ class ModeTracker {
 
   explicit ModeTracker(const ModeTrackingOptions& options = {}) : options_(options) {}
 
+  /// Tracks from a known pose (one cycle of history: no prediction yet).
   void reset(const Points& points) {
     last_ = before_ = points;
     count_ = 1;
+  }
+  /// The reference the first update() after clear() starts from (e.g. the rest pose).
+  void start_from(const Points& reference, double start_ratio = 0.5) {
+    start_ = reference;
+    start_ratio_ = start_ratio;
+    has_start_ = true;
   }
   /// Forget the history (the next update starts afresh).
   void clear() { count_ = 0; }
   bool initialised() const { return count_ > 0; }
   const Points& points() const { return last_; }
   const ModeTrackingOptions& options() const { return options_; }
+  void set_options(const ModeTrackingOptions& options) { options_ = options; }
 
   template <class Solutions>
   ModeTrack update(const Solutions& solutions) {
     ModeTrack t;
-    if (count_ == 0) {
+    if (count_ == 0 && !has_start_) {
       if (solutions.size() == 0) return t;
       t.index = 0;
       t.verdict = solutions.size() == 1 ? ModeVerdict::tracked : ModeVerdict::ambiguous;
       reset(solutions[0].points);
       return t;
     }
-    Points reference = last_;
+    ModeTrackingOptions o = options_;
+    if (count_ < 2) o.max_step = 0;  // no prediction to bound the step from
+    Points reference = count_ == 0 ? start_ : last_;
     if (options_.extrapolate && count_ > 1)
       for (int i = 0; i < N; ++i) reference[i] = Scalar(2) * last_[i] - before_[i];
-    t = track_mode(solutions, reference, options_);
+    t = track_mode(solutions, reference, o);
     if (t.index < 0) return t;
-    before_ = last_;
+    if (count_ == 0 && !(t.step < start_ratio_ * (t.step + t.margin))) {
+      t.index = -1;
+      t.verdict = ModeVerdict::ambiguous;
+      return t;
+    }
+    if (t.verdict == ModeVerdict::jumped) {
+      t.index = -1;
+      count_ = 0;
+      return t;
+    }
+    before_ = count_ == 0 ? solutions[t.index].points : last_;
     last_ = solutions[t.index].points;
-    count_ = 2;
+    count_ = count_ == 0 ? 1 : 2;
     return t;
   }
 
  private:
   ModeTrackingOptions options_;
-  Points last_{}, before_{};
+  Points last_{}, before_{}, start_{};
+  double start_ratio_ = 0.5;
+  bool has_start_ = false;
   int count_ = 0;
 };
 

@@ -1,0 +1,110 @@
+#pragma once
+/// The estimation pipeline's configuration (estimator.hpp), in the units a user gives it:
+/// `Settings` is what hcd's configuration and `parakin monitor`'s flags both fill (metres,
+/// radians and counts, whatever the model's unit); monitor_options() derives the fault
+/// monitor's, for a model of a given length unit. valid() checks a
+/// Settings once, before anything is built, and says what is wrong. Setup-time code.
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "parakin/device/frame.hpp"
+#include "parakin/fault/monitor.hpp"
+#include "parakin/screw/wrench_system.hpp"
+
+namespace parakin::estimation {
+
+/// Longest moving average of the readings (samples).
+inline constexpr int max_filter_window = 32;
+
+struct Settings {
+  int filter_window = 5;           ///< moving average over this many samples (thesis D.3), 1..max_filter_window
+  device::AdSpan span;             ///< the converter's and the potentiometers' span, counts
+  device::ButtonMap buttons;       ///< the switches' channels and threshold
+  bool monitor = true;             ///< run the fault monitor; off: only the span check per channel
+  double noise_counts = 0.7;       ///< the device's sensor noise, counts (one sigma per sample)
+  double false_alarm = 1e-7;       ///< the monitor's per-sample false-alarm probability
+  double edge_sigma_m = 0;         ///< model error of a platform edge closure, m (one sigma)
+  /// The platform in F0 at rest: x y z (m), roll pitch yaw (rad); the start-up choice of
+  /// assembly mode. The RSI hand controller's (hand-controller.md).
+  std::array<double, 6> rest_pose{{0, 0, -0.0677164, 0, 0, 0}};
+  /// The layout whose conditioning sets the near-uncertainty flag: the readings in use
+  /// (`layout_in_use`), or a fixed actuation layout (a force-feedback master's motors).
+  bool layout_in_use = true;
+  Actuated layout = all_sensed();
+  double near_uncertainty = 0.05;        ///< flag when the conditioning index falls below this
+  double near_uncertainty_clear = 0.08;  ///< and clear it when it rises above this (hysteresis)
+  double mode_ambiguity_m = 0.002;       ///< another assembly mode this near (m): the ambiguous flag
+  int hold_cycles = 20;      ///< cycles without a pose after which the held pose is no longer valid
+  int deadman_button = -1;   ///< button bit whose release freezes the pose; -1: none
+};
+
+/// The rest pose T_0P in the model's unit.
+inline Pose<double> rest_pose(const Settings& s, double metres_per_unit) {
+  Pose<double> T;
+  T.p = Vector3<double>(s.rest_pose[0], s.rest_pose[1], s.rest_pose[2]) / metres_per_unit;
+  T.R = rotation_from_rpy(Vector3<double>(s.rest_pose[5], s.rest_pose[4], s.rest_pose[3]));
+  return T;
+}
+
+/// The fault monitor's options for a model whose length unit is `metres_per_unit` metres.
+inline fault::MonitorOptions monitor_options(const Settings& s, double metres_per_unit) {
+  fault::MonitorOptions o;
+  o.noise_counts.fill(s.noise_counts);
+  o.false_alarm = s.false_alarm;
+  o.edge_sigma = s.edge_sigma_m / metres_per_unit;
+  o.has_rest = true;
+  o.rest = rest_pose(s, metres_per_unit);
+  o.checks.span = s.span;
+  // Below about a third of a count two healthy readings agree too often for the frozen check.
+  if (s.noise_counts < 0.3) o.checks.frozen_samples = 0;
+  return o;
+}
+
+/// Empty when `s` is usable; else one line saying which setting is wrong and why
+/// (Ceres' Solver::Options::IsValid).
+inline std::string invalid_reason(const Settings& s) {
+  char b[200];
+  const auto bad = [&](const char* name, double v, const char* want) {
+    std::snprintf(b, sizeof b, "%s: %.9g %s", name, v, want);
+    return std::string(b);
+  };
+  if (s.filter_window < 1 || s.filter_window > max_filter_window)
+    return bad("filter_window", s.filter_window, "is not in 1..32");
+  if (!(std::isfinite(s.noise_counts) && s.noise_counts >= 0 && s.noise_counts <= 1000))
+    return bad("noise_counts", s.noise_counts, "is not in 0..1000 counts");
+  if (!(s.false_alarm >= 1e-15 && s.false_alarm <= 0.1)) return bad("false_alarm", s.false_alarm, "is not in 1e-15..0.1");
+  if (!(std::isfinite(s.edge_sigma_m) && s.edge_sigma_m >= 0 && s.edge_sigma_m <= 1))
+    return bad("edge_sigma", s.edge_sigma_m, "is not in 0..1 m");
+  for (int k = 0; k < 6; ++k)
+    if (!std::isfinite(s.rest_pose[k]) || std::abs(s.rest_pose[k]) > (k < 3 ? 10.0 : 2 * Constants<double>::pi()))
+      return bad("rest_pose", s.rest_pose[k], k < 3 ? "is not a position within 10 m" : "is not an angle within 2 pi");
+  if (!(s.near_uncertainty >= 0 && s.near_uncertainty <= 1))
+    return bad("near_uncertainty", s.near_uncertainty, "is not in 0..1");
+  if (!(s.near_uncertainty_clear >= s.near_uncertainty && s.near_uncertainty_clear <= 1))
+    return bad("near_uncertainty_clear", s.near_uncertainty_clear, "is not in near_uncertainty..1");
+  if (!(std::isfinite(s.mode_ambiguity_m) && s.mode_ambiguity_m >= 0 && s.mode_ambiguity_m <= 10))
+    return bad("mode_ambiguity", s.mode_ambiguity_m, "is not in 0..10 m");
+  if (s.hold_cycles < 1 || s.hold_cycles > 1000000) return bad("hold_cycles", s.hold_cycles, "is not in 1..1000000");
+  if (s.deadman_button < -1 || s.deadman_button >= device::ButtonMap::count)
+    return bad("deadman_button", s.deadman_button, "is not -1 (none) or a button bit 0..4");
+  const device::AdSpan& a = s.span;
+  if (!(a.converter_max > 0 && a.pot_low >= 0 && a.pot_low < a.pot_high && a.pot_high <= a.converter_max &&
+        std::isfinite(a.converter_max)))
+    return "span: needs 0 <= pot_low < pot_high <= converter_max";
+  if (!std::isfinite(s.buttons.threshold)) return bad("button_threshold", s.buttons.threshold, "is not finite");
+  if (!s.layout_in_use) {
+    int total = 0;
+    for (int i = 0; i < 3; ++i) {
+      const int n = sensed_count(s.layout, i);
+      if (n == 0) return "uncertainty_layout: a fixed layout needs a joint in each branch";
+      total += n;
+    }
+    if (total < 6) return "uncertainty_layout: a fixed layout needs at least six joints";
+  }
+  return {};
+}
+
+}  // namespace parakin::estimation

@@ -1,0 +1,162 @@
+// The estimation pipeline as a library part (parakin/estimation/): its settings checked once
+// with a message naming what is wrong, the same estimate in float as in double on the
+// simulated RSI device, the start-up mode choice from the rest pose, and a real-time step
+// (no allocation) for both scalars.
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "parakin/drivers/sim.hpp"
+#include "parakin/estimation/estimator.hpp"
+#include "parakin/model/builtin.hpp"
+#include "support/allocation_counter.hpp"
+
+namespace parakin::estimation {
+namespace {
+
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+// Each numeric setting set to NaN, infinity or out of its range is refused, by a message
+// that names it; the defaults are valid.
+TEST(EstimatorSettings, EachBadValueIsNamed) {
+  EXPECT_EQ(invalid_reason(Settings{}), "");
+  struct Case {
+    const char* name;
+    void (*spoil)(Settings&, double);
+    std::vector<double> bad;
+  };
+  const std::vector<Case> cases = {
+      {"filter_window", [](Settings& s, double v) { s.filter_window = int(v); }, {0, 33, -1}},
+      {"noise_counts", [](Settings& s, double v) { s.noise_counts = v; }, {nan, inf, -0.1, 1e4}},
+      {"false_alarm", [](Settings& s, double v) { s.false_alarm = v; }, {nan, 0, 0.2, inf}},
+      {"edge_sigma", [](Settings& s, double v) { s.edge_sigma_m = v; }, {nan, -1e-3, 2, inf}},
+      {"rest_pose", [](Settings& s, double v) { s.rest_pose[2] = v; }, {nan, inf, 11}},
+      {"rest_pose", [](Settings& s, double v) { s.rest_pose[4] = v; }, {nan, 7}},
+      {"near_uncertainty", [](Settings& s, double v) { s.near_uncertainty = v; }, {nan, -0.1, 1.5}},
+      {"near_uncertainty_clear", [](Settings& s, double v) { s.near_uncertainty_clear = v; }, {nan, 0.01, 2}},
+      {"mode_ambiguity", [](Settings& s, double v) { s.mode_ambiguity_m = v; }, {nan, -1, 11, inf}},
+      {"hold_cycles", [](Settings& s, double v) { s.hold_cycles = int(v); }, {0, -5}},
+      {"deadman_button", [](Settings& s, double v) { s.deadman_button = int(v); }, {-2, 5}},
+      {"button_threshold", [](Settings& s, double v) { s.buttons.threshold = v; }, {nan, inf}},
+      {"span", [](Settings& s, double v) { s.span.pot_high = v; }, {nan, 1000, 5000}},
+  };
+  for (const Case& c : cases)
+    for (double v : c.bad) {
+      Settings s;
+      c.spoil(s, v);
+      const std::string why = invalid_reason(s);
+      EXPECT_EQ(why.rfind(c.name, 0), 0u) << c.name << " = " << v << ": \"" << why << "\"";
+    }
+  Settings layout;
+  layout.layout_in_use = false;
+  layout.layout = {{{true, true, true}, {true, true, false}, {false, false, false}}};
+  EXPECT_EQ(invalid_reason(layout).rfind("uncertainty_layout", 0), 0u) << invalid_reason(layout);
+}
+
+/// Poses of the simulated RSI device (0.7-count noise, a stuck pot from cycle 1500) through
+/// an estimator of `Scalar`; positions in inches, flags and isolated channels per cycle.
+template <class Scalar>
+struct Run {
+  std::vector<Vector3<double>> p;
+  std::vector<std::uint16_t> flags;
+  std::vector<int> isolated;
+  long allocations = 0;
+};
+
+template <class Scalar>
+Run<Scalar> run(int cycles) {
+  const Model<double> truth = rsi_nominal_model();
+  drivers::SimOptions o;
+  o.seed = 5;
+  sim::Fault stuck;
+  stuck.channel = 21;
+  stuck.kind = sim::FaultKind::stuck;
+  stuck.at_s = 1.5;
+  o.faults.push_back(stuck);
+  drivers::SimSource sim(truth, o);
+  const Settings settings;
+  EstimatorModel<Scalar> model(truth.template cast<Scalar>(), settings);
+  Estimator<Scalar> estimator(settings);
+  estimator.set_model(&model);
+  Run<Scalar> r;
+  r.p.reserve(std::size_t(cycles));
+  r.flags.reserve(std::size_t(cycles));
+  r.isolated.reserve(std::size_t(cycles));
+  device::Frame f;
+  for (int k = 0; k < cycles; ++k) {
+    sim.read(0, f);
+    const Estimate<Scalar>* e = nullptr;
+    r.allocations += test::allocations_in([&] { e = &estimator.step(f); });
+    r.p.push_back(e->T_0E.p.template cast<double>());
+    r.flags.push_back(e->flags);
+    r.isolated.push_back(e->isolated_channel);
+  }
+  return r;
+}
+
+// The float pipeline follows the double one: the same flags and isolated channel in every
+// cycle but a handful near a threshold, positions within float's error of the double pose.
+TEST(Estimator, FloatFollowsDoubleOnTheSimulatedDevice) {
+  const int cycles = 3000;
+  const Run<double> d = run<double>(cycles);
+  const Run<float> f = run<float>(cycles);
+  EXPECT_EQ(d.allocations, 0);
+  EXPECT_EQ(f.allocations, 0);
+  int differing = 0, posed = 0, isolated = 0;
+  double worst = 0;
+  for (int k = 0; k < cycles; ++k) {
+    differing += d.flags[k] != f.flags[k] || d.isolated[k] != f.isolated[k];
+    isolated += d.isolated[k] == 21;
+    if (d.flags[k] & f.flags[k] & stream::flag::pose_valid) {
+      ++posed;
+      worst = std::max(worst, (d.p[k] - f.p[k]).norm());
+    }
+  }
+  EXPECT_GT(posed, cycles * 9 / 10);
+  EXPECT_GT(isolated, 1000);        // the stuck pot is found and kept out
+  EXPECT_LE(differing, cycles / 100);
+  // float: 6e-8 relative on ~3 in lengths, amplified by the solve's conditioning.
+  EXPECT_LT(worst, 2e-3);
+  std::printf("float against double: %d of %d cycles differ in flags or channel; position %.2e in at most\n",
+              differing, cycles, worst);
+}
+
+struct Modes {
+  std::array<Vector3<double>, 3> points;
+};
+
+std::vector<Modes> modes_at(std::initializer_list<double> xs) {
+  std::vector<Modes> out;
+  for (double x : xs) out.push_back({{Vector3<double>(x, 0, 0), Vector3<double>(x, 1, 0), Vector3<double>(x, 0, 1)}});
+  return out;
+}
+
+// With no history the tracker starts from the rest reference only when one mode is under
+// half as far as the next; a step beyond max_step from the prediction is refused, and the
+// history is forgotten.
+TEST(ModeTracker, StartsFromTheRestPoseAndRefusesAJump) {
+  ModeTrackingOptions o;
+  o.ambiguity_distance = 0.01;
+  o.max_step = 0.05;
+  ModeTracker<double, 3> t(o);
+  t.start_from(modes_at({0.0})[0].points);
+  ModeTrack m = t.update(modes_at({0.4, 0.6}));  // 0.4 is not under half of 0.6
+  EXPECT_EQ(m.index, -1);
+  EXPECT_EQ(m.verdict, ModeVerdict::ambiguous);
+  EXPECT_FALSE(t.initialised());
+  m = t.update(modes_at({0.6, 0.2}));
+  EXPECT_EQ(m.index, 1);
+  EXPECT_EQ(t.update(modes_at({0.21, 0.8})).index, 0);   // one cycle of history: no bound yet
+  EXPECT_EQ(t.update(modes_at({0.22, 0.8})).index, 0);   // the prediction 0.22
+  m = t.update(modes_at({0.33, 0.9}));                   // 0.11 from the prediction 0.23
+  EXPECT_EQ(m.index, -1);
+  EXPECT_EQ(m.verdict, ModeVerdict::jumped);
+  EXPECT_FALSE(t.initialised());
+}
+
+}  // namespace
+}  // namespace parakin::estimation
