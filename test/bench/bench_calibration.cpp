@@ -1,4 +1,4 @@
-// Calibration wall time (issue 3: complete model, 100 poses, target under 2 s). Simulated
+// Calibration wall time (complete model, 100 poses, target under 2 s). Simulated
 // from the thesis's complete-model device (Table 5.9/5.10), calibrated from nominal.
 
 #include <benchmark/benchmark.h>

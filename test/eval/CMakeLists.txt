@@ -1,4 +1,4 @@
-# Fault monitor evaluation (issue 4, section 4). The full tables by hand (docs/fault-monitor.md):
+# Fault monitor evaluation. The full tables by hand (docs/fault-monitor.md):
 #   build/test/eval/eval_monitor --trials 12 --hours 0.5 > table.md
 #   build/test/eval/eval_monitor --trials 12 --hours 0.5 \
 #       --device-model models/rsi-thesis-complete.yaml --calibrate improved > model-error.md
@@ -21,7 +21,7 @@ target_include_directories(search_modes PRIVATE ${PROJECT_SOURCE_DIR}/test)
 target_link_libraries(search_modes PRIVATE parakin::core parakin_warnings)
 
 # Warm-started Newton against the closed form with mode tracking near uncertainty
-# configurations (issue 7; table in test/bench/RESULTS.md). The full table by hand:
+# configurations (table in test/bench/RESULTS.md). The full table by hand:
 #   build/test/eval/eval_mode_tracking --configurations 20 --trajectories 10
 add_executable(eval_mode_tracking eval_mode_tracking.cpp)
 target_link_libraries(eval_mode_tracking PRIVATE parakin::core parakin_warnings)

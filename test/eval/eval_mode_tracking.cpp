@@ -1,5 +1,5 @@
 // How often does warm-started Newton land in the wrong assembly mode near an uncertainty
-// configuration, against the closed form with continuity tracking (issue 7)? The RSI
+// configuration, against the closed form with continuity tracking? The RSI
 // nominal model with the original device's 2-2-2 sensing (joint 2 of each branch unsensed,
 // thesis 2.5). Uncertainty configurations: poses where the edge Jacobian with respect to
 // the unsensed joints is singular (two assembly modes meet), found by Newton on its

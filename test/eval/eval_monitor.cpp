@@ -1,4 +1,4 @@
-// Evaluation of the fault monitor on the simulated RSI hand controller (issue 4, section 4):
+// Evaluation of the fault monitor on the simulated RSI hand controller:
 // 1 kHz, 0.7-count noise, a smooth random trajectory over the workspace, faults of each kind
 // and size on each of the nine channels. Writes a Markdown table to stdout.
 //
@@ -11,7 +11,7 @@
 // false-alarm count (default 1); --no-jump-check: consistency alone (the hardware jump
 // check off). --check: exit 1 unless the quick targets hold (used by ctest with small
 // --trials and --hours).
-// Model error (issue 4, section 4, second run): --device-model FILE simulates the device
+// Model error: --device-model FILE simulates the device
 // from that model (models/rsi-thesis-complete.yaml: Tables 5.9/5.10); --calibrate LEVEL
 // calibrates it first (parakin::calibration from rsi-nominal at that level on N simulated
 // poses of 20-sample averages, default 200) and gives the monitor the calibrated model and

@@ -1,6 +1,6 @@
 #pragma once
 /// Kinematic calibration of a three-branch manipulator from potentiometer readings (thesis
-/// chapter 5, issue 3): branch-end distance errors without a fixture (eqs. 5.9-5.11), pose
+/// chapter 5): branch-end distance errors without a fixture (eqs. 5.9-5.11), pose
 /// errors against fixture poses (eq. 5.6), or both; Levenberg-Marquardt (Ceres) with
 /// automatic derivatives through the forward kinematics; the identifiability of every
 /// free parameter from the data itself (SVD of the column-scaled Jacobian).

@@ -1,6 +1,6 @@
 #pragma once
-/// Calibration parameters by name on the existing Model (issue 3 section 4; thesis eqs.
-/// 5.12, 5.19, 5.26, Table 5.1), and the three model levels of thesis 5.2.
+/// Calibration parameters by name on the existing Model (thesis eqs. 5.12, 5.19, 5.26,
+/// Table 5.1), and the three model levels of thesis 5.2.
 ///
 /// Per branch X (the branch's name, A B C on the RSI device), in this order:
 ///   g_X h_X rb_X phi_X zb_X alphab_X l_X k_X n_X m_X alpha1_X beta1_X alpha2_X alpha3_X
