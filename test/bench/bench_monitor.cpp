@@ -1,8 +1,8 @@
 // Fault monitor cycle times (fault/monitor.hpp) on the simulated RSI hand controller: 1000
 // frames at 1 kHz along a seeded trajectory over the workspace, 0.7-count noise.
-//   AllAgree      - no fault: hardware checks, parity test, CUSUM, windowed bias test, one
+//   AllAgree      - no fault: hardware checks, parity test, windowed bias test, one
 //                   Gauss-Newton step, covariance and the sensitivity flags (the daemon's
-//                   usual cycle)
+//                   usual cycle; the CUSUM is off by default)
 //   Latched       - a reading latched as failed: closed-form 3-3-2 (all modes), continuity
 //                   choice, polish, 8-reading parity and covariance
 //   Isolating     - a 40-count bias never allowed to latch: every cycle runs the isolation
