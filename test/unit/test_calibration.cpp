@@ -1,4 +1,4 @@
-// Kinematic calibration (thesis chapter 5, issue 3): parameters by name, the templated
+// Kinematic calibration (thesis chapter 5): parameters by name, the templated
 // residuals' derivatives, identifiability from the data, recovery of the thesis's
 // identified devices (Tables 5.3/5.4, 5.6/5.7, 5.9/5.10) from simulated data, honest
 // standard errors, held-out validation, convergence from far, and bad input.
@@ -142,7 +142,7 @@ Recovery recover(const std::string& level, int poses, std::uint64_t seed, const 
   return rec;
 }
 
-// Issue 3: distance-only data leave the improved model's 44 parameters rank 36 (a rigid
+// Distance-only data leave the improved model's 44 parameters rank 36 (a rigid
 // motion of the base: 5 with phi_A fixed; n against h and the joint-3 offset: 3).
 TEST(CalibrationIdentifiability, ImprovedModelHasRank36OnDistances) {
   const Recovery rec = recover("improved", 100, 21);
@@ -255,7 +255,7 @@ TEST(CalibrationRecovery, StandardErrorsAreHonest) {
   EXPECT_LT(fraction, 0.99) << within << "/" << total;
 }
 
-// Convergence from far (issue 3): gains 20% off about count 2048 and mid-span angles 0.2
+// Convergence from far: gains 20% off about count 2048 and mid-span angles 0.2
 // rad off. Converged = at the noise floor with the gains back within 1% (a collapsing gain
 // also lowers the cost: the trivial null solution, thesis 1.3.3).
 TEST(CalibrationConvergence, FromGains20PercentOff) {

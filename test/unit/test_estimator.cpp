@@ -60,7 +60,7 @@ TEST(EstimatorSettings, EachBadValueIsNamed) {
 /// Poses of the simulated RSI device (0.7-count noise, a stuck pot from cycle 1500) through
 /// an estimator of `Scalar`; positions in inches, flags and isolated channels per cycle.
 template <class Scalar>
-struct Run {
+struct Trace {
   std::vector<Vector3<double>> p;
   std::vector<std::uint16_t> flags;
   std::vector<int> isolated;
@@ -68,7 +68,7 @@ struct Run {
 };
 
 template <class Scalar>
-Run<Scalar> run(int cycles) {
+Trace<Scalar> simulate(int cycles) {
   const Model<double> truth = rsi_nominal_model();
   drivers::SimOptions o;
   o.seed = 5;
@@ -82,7 +82,7 @@ Run<Scalar> run(int cycles) {
   EstimatorModel<Scalar> model(truth.template cast<Scalar>(), settings);
   Estimator<Scalar> estimator(settings);
   estimator.set_model(&model);
-  Run<Scalar> r;
+  Trace<Scalar> r;
   r.p.reserve(std::size_t(cycles));
   r.flags.reserve(std::size_t(cycles));
   r.isolated.reserve(std::size_t(cycles));
@@ -102,8 +102,8 @@ Run<Scalar> run(int cycles) {
 // cycle but a handful near a threshold, positions within float's error of the double pose.
 TEST(Estimator, FloatFollowsDoubleOnTheSimulatedDevice) {
   const int cycles = 3000;
-  const Run<double> d = run<double>(cycles);
-  const Run<float> f = run<float>(cycles);
+  const Trace<double> d = simulate<double>(cycles);
+  const Trace<float> f = simulate<float>(cycles);
   EXPECT_EQ(d.allocations, 0);
   EXPECT_EQ(f.allocations, 0);
   int differing = 0, posed = 0, isolated = 0;
@@ -119,8 +119,9 @@ TEST(Estimator, FloatFollowsDoubleOnTheSimulatedDevice) {
   EXPECT_GT(posed, cycles * 9 / 10);
   EXPECT_GT(isolated, 1000);        // the stuck pot is found and kept out
   EXPECT_LE(differing, cycles / 100);
-  // float: 6e-8 relative on ~3 in lengths, amplified by the solve's conditioning.
-  EXPECT_LT(worst, 2e-3);
+  // float: 6e-8 relative on ~3 in lengths, amplified by the solve's conditioning (2e-5 in
+  // measured on this trajectory).
+  EXPECT_LT(worst, 2e-4);
   std::printf("float against double: %d of %d cycles differ in flags or channel; position %.2e in at most\n",
               differing, cycles, worst);
 }

@@ -249,7 +249,7 @@ TEST(HcdEndToEnd, InjectedFaultSetsTheFlagsAndKeepsThePose) {
 }
 
 // A bias that only the monitor's consistency test sees, on ch19 from 1.0 s: the flags
-// within its detection delay (issue 4: 50 ms for 10 counts), the isolated channel soon
+// within its detection delay (50 ms for 10 counts), the isolated channel soon
 // after, and the pose within its stated error of the truth throughout.
 TEST(HcdEndToEnd, ConsistencyFaultSetsTheFlagsWithinTheDetectionDelay) {
   Listener rx;

@@ -313,7 +313,7 @@ TEST(HcdLoop, ConsistencyFaultIsIsolatedLatchedAndCleared) {
     }
   }
   EXPECT_GE(first_detected, 500);
-  EXPECT_LT(first_detected, 550);  // issue 4: a 10-count bias within 50 ms
+  EXPECT_LT(first_detected, 550);  // a 10-count bias within 50 ms
   EXPECT_GE(first_isolated, first_detected);
   EXPECT_LT(first_isolated, 600);
   EXPECT_LT(worst, 5e-3);

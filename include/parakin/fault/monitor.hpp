@@ -37,8 +37,9 @@
 #include "parakin/fault/chi_square.hpp"
 #include "parakin/fault/parity.hpp"
 #include "parakin/fault/window.hpp"
-#include "parakin/kinematics/newton.hpp"
 #include "parakin/kinematics/fdp.hpp"
+#include "parakin/kinematics/mode_tracking.hpp"
+#include "parakin/kinematics/newton.hpp"
 
 namespace parakin::fault {
 
@@ -66,7 +67,7 @@ struct MonitorOptions {
   /// (held still), against 16.7 for the single-sample test and the CUSUM; the model error
   /// (window_edge_sigma) counts as the same in every cycle of the window. Off: the single-sample test and the CUSUM alone (and the flag without it).
   bool windowed = true;
-  /// Cycles of the windowed bias test (1..window_capacity; 10 = the 10 ms at 1 kHz).
+  /// Cycles of the windowed bias test (1..window_capacity; 10: 10 ms at 1 kHz).
   int window_cycles = 10;
   /// Model error the windowed test allows for, as the standard deviation of each edge
   /// closure (model unit), counted as the same in every cycle of the window; negative: use
@@ -582,7 +583,7 @@ class Monitor {
     for (int m = 0; m < out.modes; ++m) {
       const auto& sol = fdp_.solutions[m];
       if (choose) {
-        distance[m] = tracked_ ? max_distance(sol.points, tracked_points_) : rest_distance(sol.points);
+        distance[m] = tracked_ ? point_set_distance(sol.points, tracked_points_) : rest_distance(sol.points);
         if (best < 0 || distance[m] < best_key) {
           best = m;
           best_key = distance[m];
@@ -656,17 +657,12 @@ class Monitor {
     }
   }
 
-  static double max_distance(const std::array<Vector3<Scalar>, 3>& a, const std::array<Vector3<Scalar>, 3>& b) {
-    double d = 0;
-    for (int i = 0; i < 3; ++i) d = std::max(d, double(value_of((a[i] - b[i]).norm())));
-    return d;
-  }
   double rest_distance(const std::array<Vector3<Scalar>, 3>& p) const {
     if (!options_.has_rest) return 0;
     std::array<Vector3<Scalar>, 3> r;
     for (int i = 0; i < 3; ++i)
       r[i] = (options_.rest.template cast<Scalar>() * model_.branches[i].attachment_P);
-    return max_distance(p, r);
+    return point_set_distance(p, r);
   }
 
   /// A pose with its covariance and the branch ends and joints it rests on.

@@ -474,41 +474,4 @@ bool newton_fdp_from_pose(const Model<Scalar>& model, const Data<Scalar>& data, 
   return newton_fdp(model, data, q, sensed, out, options, summary);
 }
 
-/// The assembly mode the device was in at `previous`, continued to the readings of
-/// `q_sensed` by least squares (the unsensed joints of `previous` as the start). Near an
-/// uncertainty configuration two modes merge and, with noisy readings, the closed form may
-/// return neither of them, or only the other: this keeps the tracked one. Appended to
-/// `result` (status ok) as an approximate solution when its RMS edge error is within
-/// `miss_tolerance` (model unit) and no solution already there is that mode (every branch
-/// end within 1e-3 of the length scale). True if appended. Real-time safe.
-template <class Scalar>
-bool add_continued_mode(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed,
-                        const Joints<Scalar>& q_sensed, const Joints<Scalar>& previous,
-                        const typename detail::NonDeduced<Scalar>::type& miss_tolerance, FdpResult<Scalar>& result) {
-  Joints<Scalar> q = previous;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      if (sensed[i][j]) q[i][j] = q_sensed[i][j];
-  if (!detail::all_finite(q)) return false;
-  const Scalar residual = refine_unsensed(model, data, sensed, q, 10, Scalar(1e-12));
-  if (!(value_of(residual) <= value_of(Scalar(miss_tolerance)))) return false;
-  std::array<Vector3<Scalar>, 3> p;
-  for (int i = 0; i < 3; ++i) p[i] = branch_end(model, data, i, q[i]);
-  const double same = 1e-3 * double(value_of(data.length_scale));
-  for (const FdpSolution<Scalar>& sol : result.solutions) {
-    double d = 0;
-    for (int i = 0; i < 3; ++i) d = std::max(d, double(value_of((sol.points[i] - p[i]).norm())));
-    if (d < same) return false;
-  }
-  if (!result.solutions.grow()) return false;
-  FdpSolution<Scalar>& sol = result.solutions.back();
-  sol.points = p;
-  sol.joints = q;
-  sol.pose = platform_from_points(data, p);
-  sol.residual = residual;
-  sol.approximate = true;
-  result.status = FdpStatus::ok;
-  return true;
-}
-
 }  // namespace parakin
