@@ -8,7 +8,8 @@ usage: fake_hcd.py --dest HOST:PORT [--dest ...] [--rate HZ] (--duration S | --c
                    [--garbage SEQ,..] [--invalid FROM:TO] [--start-seq N] [--device-id N]
                    [--no-stats]
 --swap S sends S+1 before S; --garbage S sends a truncated packet in S's slot after it;
---invalid sends seq FROM..TO-1 as lost poses (valid bit clear, stale input, all zeros).
+--invalid sends seq FROM..TO-1 as lost poses (valid bit clear, stale input,
+position and velocity zero, identity orientation).
 """
 
 import argparse
@@ -33,13 +34,14 @@ def _waves(t, amplitudes, freqs):
 
 def pose_at(seq, rate_hz, t0_mono_ns, t0_unix_ns, device_id=1, first_seq=0, valid=True):
     """The pose packet of `seq`: sample time t = (seq - first_seq) / rate after t0, smooth
-    and deterministic; not valid: stale input, pose and velocity all zero."""
+    and deterministic; not valid: stale input, position and velocity zero, identity
+    orientation (hcd sends a unit quaternion in every pose packet)."""
     t = (seq - first_seq) / rate_hz
     dt_ns = round(t * 1e9)
     if not valid:
         return ps.PosePacket(flags=int(ps.PoseFlags.STALE_INPUT), seq=seq,
                              t_mono_ns=t0_mono_ns + dt_ns, t_unix_ns=t0_unix_ns + dt_ns,
-                             quaternion=(0.0,) * 4, device_id=device_id, compute_ns=900)
+                             device_id=device_id, compute_ns=900)
     (x, y, z), v = _waves(t, (0.010, 0.008, 0.004), (0.5, 0.3, 0.7))
     (phi, theta, psi), (dphi, dtheta, dpsi) = _waves(t, (0.30, 0.20, 0.10), (0.2, 0.25, 0.4))
     # world angular velocity of R = Rz(phi) Ry(theta) Rx(psi)

@@ -1,7 +1,8 @@
 """Client side of the hcd pose stream (docs/protocol-python.md), Python standard library only.
 
 Packets: decode() / PosePacket.encode() / StatsPacket.encode(), strict (a wrong magic,
-version, kind, length or padding raises PacketError naming the field). Receiving: Receiver,
+version, kind, length or padding, a position or velocity that is not finite, or a quaternion
+that is not a unit one raises PacketError naming the field). Receiving: Receiver,
 shaped like a haptic device API (position(), orientation(), button(i), status(), velocity())
 plus the link figures a teleoperation client needs (loss, reordering, duplicates, jitter).
 
@@ -29,6 +30,7 @@ KIND_STATS = 2
 DEFAULT_PORT = 45454
 NO_CHANNEL = 255  # isolated channel: none
 HISTOGRAM_BUCKETS = 16
+QUATERNION_NORM_TOLERANCE = 1e-6  # a pose's | |q| - 1 | above this is malformed
 
 
 class PoseFlags(enum.IntFlag):
@@ -131,6 +133,22 @@ _POSE_LAYOUT = _Layout(_POSE)
 _STATS_LAYOUT = _Layout(_STATS)
 POSE_SIZE = _HEADER_LAYOUT.size + _POSE_LAYOUT.size     # 144
 STATS_SIZE = _HEADER_LAYOUT.size + _STATS_LAYOUT.size   # 232
+_POSE_OFFSETS = {"position": 32, "quaternion": 56, "linear_velocity": 96,
+                 "angular_velocity": 120}
+
+
+def pose_problem(values):
+    """Why a pose's numbers cannot be a pose (a non-finite position or velocity, a quaternion
+    not of unit norm), naming the field and its offset; None when they can."""
+    for name in ("position", "linear_velocity", "angular_velocity", "quaternion"):
+        bad = [c for c in values[name] if not math.isfinite(c)]
+        if bad:
+            return f"{name} at offset {_POSE_OFFSETS[name]}: {bad[0]!r} is not finite"
+    norm = math.sqrt(sum(c * c for c in values["quaternion"]))
+    if not abs(norm - 1.0) <= QUATERNION_NORM_TOLERANCE:
+        return (f"quaternion at offset 56: norm {norm:.9g} is not 1 (within "
+                f"{QUATERNION_NORM_TOLERANCE:g})")
+    return None
 
 
 class _Packet:
@@ -143,10 +161,17 @@ class _Packet:
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         values.update(magic=MAGIC, version=VERSION, kind=self.KIND)
         self._encode_fields(values)
-        return (_HEADER_LAYOUT.pack(self.NAME, values) + self.LAYOUT.pack(self.NAME, values))
+        packed = (_HEADER_LAYOUT.pack(self.NAME, values) + self.LAYOUT.pack(self.NAME, values))
+        problem = self._problem(values)
+        if problem:
+            raise ValueError(f"{self.NAME} packet: {problem}")
+        return packed
 
     def _encode_fields(self, values):
         pass
+
+    def _problem(self, values):
+        return None
 
     @property
     def flag_names(self):
@@ -174,6 +199,9 @@ class PosePacket(_Packet):
     compute_ns: int = 0
     linear_velocity: tuple = (0.0, 0.0, 0.0)    # m/s, world frame
     angular_velocity: tuple = (0.0, 0.0, 0.0)   # rad/s, world frame
+
+    def _problem(self, values):
+        return pose_problem(values)
 
     @property
     def valid(self):
@@ -247,6 +275,10 @@ def decode(data):
     values = _HEADER_LAYOUT.unpack(data, 0)
     values.update(cls.LAYOUT.unpack(data, _HEADER_LAYOUT.size))
     del values["magic"], values["version"], values["kind"]
+    if cls is PosePacket:
+        problem = pose_problem(values)
+        if problem:
+            raise PacketError(problem)
     if cls is StatsPacket:
         raw = values["model_name"]
         text = raw.split(b"\0", 1)[0]
@@ -340,28 +372,42 @@ class LinkStats:
 
 class SequenceTracker:
     """Loss / reordering / duplicate accounting over the pose sequence numbers, with a
-    bounded window (bitmap) of recently seen numbers. A seq at or below the highest one
-    whose sample time is newer than the highest one's, or a jump back beyond the window,
-    is a restarted daemon: a new run, counted in `restarts`."""
+    bounded window (bitmap) of recently seen numbers. A new run, counted in `restarts`,
+    starts at a seq at or below the highest one whose sample time is newer than the highest
+    one's, at a jump back beyond the window (a restarted daemon), and at a jump ahead beyond
+    the window whose sample time does not fit the run's sample spacing (a forged or corrupt
+    seq: the run after it re-synchronises the same way, so it costs no loss)."""
+
+    SPACING_TOLERANCE = 0.25    # a far jump ahead is a gap if its sample time fits within this
 
     def __init__(self, stats, window=4096):
         self.s = stats
         self.window = window
         self.seen = bytearray(window)
-        self.first = self.highest = self.highest_t = None
+        self.first = self.highest = self.first_t = self.highest_t = None
         self.expected_closed = 0    # sequence numbers spanned by earlier runs
 
+    def _gap_fits(self, seq, t_mono_ns):
+        """A jump ahead of the window is a gap of lost packets: its sample time is about
+        the run's sample spacing times the jump."""
+        if self.highest == self.first:
+            return False
+        spacing = (self.highest_t - self.first_t) / (self.highest - self.first)
+        expected = spacing * (seq - self.highest)
+        return expected > 0 and (abs(t_mono_ns - self.highest_t - expected)
+                                 <= self.SPACING_TOLERANCE * expected)
+
     def add(self, seq, t_mono_ns):
-        """Account one pose; returns "new", "reordered" or "duplicate"."""
+        """Account one pose; returns "new" (the highest so far, in the run), "restart" (the
+        first of a new run), "reordered" or "duplicate"."""
         s, w = self.s, self.window
-        if self.first is None or seq + w <= self.highest or (
-                seq <= self.highest and t_mono_ns > self.highest_t):
-            if self.first is not None:
-                s.restarts += 1
-                self.expected_closed = s.expected
-            self.seen = bytearray(w)
-            self.first = self.highest = seq
+        if self.first is None:
             kind = "new"
+        elif seq + w <= self.highest or (seq <= self.highest and t_mono_ns > self.highest_t) \
+                or (seq >= self.highest + w and not self._gap_fits(seq, t_mono_ns)):
+            s.restarts += 1
+            self.expected_closed = s.expected
+            kind = "restart"
         elif seq > self.highest:
             if seq - self.highest >= w:
                 self.seen = bytearray(w)
@@ -369,8 +415,7 @@ class SequenceTracker:
                 for n in range(self.highest + 1, seq):
                     self.seen[n % w] = 0
             s.lost += seq - self.highest - 1
-            self.highest = seq
-            kind = "new"
+            kind = "gap"
         elif self.seen[seq % w]:
             s.duplicates += 1
             return "duplicate"
@@ -378,15 +423,18 @@ class SequenceTracker:
             s.reordered += 1
             if seq < self.first:  # late, and older than the first one seen
                 s.lost += self.first - seq - 1
-                self.first = seq
+                self.first, self.first_t = seq, t_mono_ns
             else:
                 s.lost -= 1
             kind = "reordered"
+        if kind in ("new", "restart"):
+            self.seen = bytearray(w)
+            self.first, self.first_t = seq, t_mono_ns
+        if kind != "reordered":
+            self.highest, self.highest_t = seq, t_mono_ns
         self.seen[seq % w] = 1
-        if kind == "new":
-            self.highest_t = t_mono_ns
         s.expected = self.expected_closed + self.highest - self.first + 1
-        return kind
+        return "new" if kind == "gap" else kind
 
 
 class _Window:
@@ -559,9 +607,9 @@ class Receiver:
             return packet
         self.link.poses += 1
         kind = self._seq.add(packet.seq, packet.t_mono_ns)
-        if kind == "new":
+        if kind in ("new", "restart"):
             prev = self._prev
-            if prev is not None and packet.seq > prev[0]:
+            if prev is not None and kind == "new":
                 # inter-arrival minus sample spacing of the same two packets (RFC 3550 D)
                 self.jitter_ns.add(abs((arrival_ns - prev[1]) - (packet.t_mono_ns - prev[2])))
             self._prev = (packet.seq, arrival_ns, packet.t_mono_ns)

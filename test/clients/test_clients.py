@@ -126,6 +126,25 @@ def random_stats(rnd):
         jitter_histogram=tuple(rnd.getrandbits(32) for _ in range(16)))
 
 
+def with_doubles(data, offset, values):
+    """A datagram with the f64s at offset replaced (header and the rest kept)."""
+    return data[:offset] + struct.pack(f"<{len(values)}d", *values) + data[offset + 8 * len(values):]
+
+
+NAN, INF = math.nan, math.inf
+# (offset, f64s, the decoder's message): a pose no estimator can have produced
+IMPOSSIBLE_POSES = [
+    (32, (NAN, 0.0, 0.0), "position at offset 32: nan is not finite"),
+    (40, (INF,), "position at offset 32: inf is not finite"),
+    (96, (0.0, -INF, 0.0), "linear_velocity at offset 96: -inf is not finite"),
+    (136, (NAN,), "angular_velocity at offset 120: nan is not finite"),
+    (56, (0.0, 0.0, 0.0, 0.0), "quaternion at offset 56: norm 0 is not 1"),
+    (56, (NAN, 0.0, 0.0, 0.0), "quaternion at offset 56: nan is not finite"),
+    (56, (1.0 + 2e-6, 0.0, 0.0, 0.0), "quaternion at offset 56: norm 1.000002 is not 1"),
+    (56, (0.5, 0.5, 0.5, 0.5 - 3e-6), "quaternion at offset 56: norm 0.9999985 is not 1"),
+]
+
+
 class Codec(unittest.TestCase):
     def test_pose_vector_encodes_to_the_hex(self):
         self.assertEqual(ps.PosePacket(**POSE_VECTOR).encode().hex(), POSE_VECTOR_HEX)
@@ -202,6 +221,21 @@ class Codec(unittest.TestCase):
         with self.assertRaisesRegex(ps.PacketError, "kind 2 .* expected 1"):
             ps.decode_pose(stats)
 
+    def test_impossible_pose_numbers_are_malformed(self):
+        pose = bytes.fromhex(POSE_VECTOR_HEX)
+        for offset, values, message in IMPOSSIBLE_POSES:
+            data = with_doubles(pose, offset, values)
+            with self.assertRaises(ps.PacketError, msg=message) as cm:
+                ps.decode(data)
+            self.assertIn(message, str(cm.exception))
+        # within the tolerance: a unit quaternion, as rounded by the sender
+        ok = ps.decode(with_doubles(pose, 56, (0.5, 0.5, 0.5, 0.5 + 1e-7)))
+        self.assertEqual(ok.quaternion[3], 0.5 + 1e-7)
+        with self.assertRaisesRegex(ValueError, "pose packet: quaternion at offset 56: norm 0"):
+            ps.PosePacket(quaternion=(0.0,) * 4).encode()
+        with self.assertRaisesRegex(ValueError, "pose packet: position at offset 32: nan"):
+            ps.PosePacket(position=(NAN, 0.0, 0.0)).encode()
+
     def test_encoding_rejects_values_that_do_not_fit(self):
         cases = [(dict(seq=-1), "seq -1 is not a u64"), (dict(buttons=256), "buttons 256"),
                  (dict(flags=1 << 16), "flags 65536 is not a u16"),
@@ -277,7 +311,7 @@ class Sequence(unittest.TestCase):
         for seq in range(100):
             tracker.add(seq, 1000 + seq)
         for seq in range(50):  # seq from 0 again, later sample times
-            self.assertEqual(tracker.add(seq, 5000 + seq), "new")
+            self.assertEqual(tracker.add(seq, 5000 + seq), "restart" if seq == 0 else "new")
         self.assertEqual((stats.restarts, stats.lost, stats.duplicates, stats.expected),
                          (1, 0, 0, 150))
 
@@ -293,8 +327,32 @@ class Sequence(unittest.TestCase):
         self.assertEqual((stats.lost, stats.expected), (1 + 989, 994))
         self.assertEqual(tracker.add(999, 999), "reordered")
         self.assertEqual(stats.lost, 989)
-        self.assertEqual(tracker.add(10, 10), "new")        # far behind: a restart
+        self.assertEqual(tracker.add(10, 10), "restart")    # far behind: a restart
         self.assertEqual(stats.restarts, 1)
+
+
+    def test_a_forged_seq_far_ahead_costs_no_loss(self):
+        for forged in (2**64 - 1, 1000 + 4096, 1000 + 10**6):
+            stats = ps.LinkStats()
+            tracker = ps.SequenceTracker(stats)
+            for seq in range(1000):
+                tracker.add(seq, 10**9 + seq * 10**6)
+            self.assertEqual(tracker.add(forged, 10**9 + 1000 * 10**6), "restart")
+            for seq in range(1000, 3000):  # the stream goes on where it was
+                tracker.add(seq, 10**9 + seq * 10**6)
+            self.assertEqual((stats.lost, stats.restarts, stats.expected), (0, 2, 3001), forged)
+
+    def test_a_gap_wider_than_the_window_whose_sample_time_fits_is_loss(self):
+        rnd = random.Random(5)
+        for _ in range(50):
+            gap = rnd.randrange(4096, 10**6)
+            spacing = rnd.choice((250_000, 1_000_000, 20_000_000))
+            stats = ps.LinkStats()
+            tracker = ps.SequenceTracker(stats)
+            seqs = list(range(100)) + list(range(100 + gap, 200 + gap))
+            for seq in seqs:
+                tracker.add(seq, seq * spacing + rnd.randrange(-spacing // 10, spacing // 10))
+            self.assertEqual((stats.lost, stats.restarts), (gap, 0))
 
 
 class Receiver(unittest.TestCase):
@@ -314,6 +372,26 @@ class Receiver(unittest.TestCase):
             self.assertEqual(rx.jitter_ns.max, max(expected))
             self.assertEqual(rx.latency_ns.p(100), max(delays))
             self.assertEqual(rx.link.lost, 2)
+
+    def test_corrupt_bodies_behind_valid_headers_leave_loss_and_jitter_alone(self):
+        rnd = random.Random(17)
+        delays = [rnd.randrange(0, 200_000) for _ in range(2000)]
+        corrupt_after = set(rnd.sample(range(2000), 40))
+        figures = []
+        for corrupt in (False, True):
+            with ps.Receiver("127.0.0.1", 0) as rx:
+                for seq, d in enumerate(delays):
+                    arrival = 5 * 10**12 + seq * 1_000_000 + d
+                    rx.feed(fake_hcd.pose_at(seq, 1000.0, 10**12, 5 * 10**12).encode(), arrival)
+                    if corrupt and seq in corrupt_after:
+                        # magic, version and kind right, the other 138 bytes random
+                        rx.feed(b"PKHC\x01\x01" + rnd.randbytes(138), arrival + 1000)
+                figures.append((rx.jitter(50), rx.jitter(99), rx.jitter_ns.max, rx.link.lost,
+                                rx.link.restarts, rx.pose.seq))
+                malformed = rx.link.malformed
+        self.assertEqual(figures[1], figures[0])
+        self.assertEqual(figures[0][3:], (0, 0, 1999))
+        self.assertEqual(malformed, 40)
 
     def receive_while(self, rx, proc, settle=0.3):
         while proc.poll() is None:
@@ -435,9 +513,10 @@ class Hcview(unittest.TestCase):
             self.check_summary(m, 750 - 2 + 1, 2, 1, 1)
             self.assertTrue(any(l.startswith("seq ") and " m rpy(z,y,x) " in l for l in lines),
                             lines)
-            # an invalid pose (all zero, no rotation) is shown, not a crash
-            self.assertTrue(any("rpy(z,y,x) +nan +nan +nan deg buttons 00000 flags stale_input "
-                                in l for l in lines), lines)
+            # an invalid pose (zero position, identity orientation) is shown with its flags
+            self.assertTrue(any(re.search(r"pos \+0\.00000 \+0\.00000 \+0\.00000 m rpy\(z,y,x\) "
+                                          r"[-+]0\.00 [-+]0\.00 [-+]0\.00 deg buttons 00000 "
+                                          r"flags stale_input ", l) for l in lines), lines)
             self.assertEqual([f for f in os.listdir(tmp)], ["pose" + suffix])  # no temp left
             with open(plot, "rb") as f:
                 return f.read()
@@ -531,6 +610,28 @@ class Hcview(unittest.TestCase):
         for word in ("position", "buttons", "[X] grip", "fake-rsi-nominal"):
             self.assertIn(word, text)
         self.assertIn("hcview: summary: 1500 packets (1499 pose, 1 stats), lost 1 (0.067%)", text)
+
+    def test_impossible_poses_are_counted_malformed_not_shown(self):
+        proc = start_hcview("--listen", "127.0.0.1:0", "--plain", "--duration", "2",
+                            "--interval", "0.2")
+        port = waiting_port(proc)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
+            for seq in range(100):
+                tx.sendto(fake_hcd.pose_at(seq, 1000.0, 0, 0).encode(), ("127.0.0.1", port))
+            for i, (offset, values, _) in enumerate(IMPOSSIBLE_POSES):  # newer than the good ones
+                good = fake_hcd.pose_at(100 + i, 1000.0, 0, 0).encode()
+                tx.sendto(with_doubles(good, offset, values), ("127.0.0.1", port))
+        out, err = proc.communicate(timeout=30)
+        self.assertEqual(proc.returncode, 0, err)
+        lines = out.splitlines()
+        self.assertNotIn("nan", out)
+        self.assertNotIn("inf", out)
+        self.assertTrue(lines[-2].startswith("seq 99 "), lines[-2])
+        self.assertIn(f"bad {len(IMPOSSIBLE_POSES)} ", lines[-2])
+        m = SUMMARY.match(lines[-1])
+        self.assertTrue(m, lines[-1])
+        self.assertEqual((m.group(2), m.group(4), m.group(8)), ("100", "0",
+                                                                str(len(IMPOSSIBLE_POSES))))
 
     def test_bad_flags_exit_2_with_one_line(self):
         cases = [(["--listen", "nohost"], "--listen"),
