@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Tests of the Python stream client (apps/python/parakin_stream.py), the fake sender and
-hcview (python3 standard library; the plot tests need matplotlib for hcview's interpreter).
+"""Tests of the Python stream client (apps/python/parakin_stream.py), the fake sender,
+hcview and a short run of the decoders' random harness (fuzz_stream.py); python3 standard
+library (the plot tests need matplotlib for hcview's interpreter).
 
 usage: test_clients.py [Class.test ...]   (none: all; --list: the names, one a line)
 """
@@ -25,6 +26,9 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "apps", "python"))
 import fake_hcd  # noqa: E402
 import parakin_stream as ps  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import fuzz_stream  # noqa: E402
+from fuzz_stream import random_pose, random_stats  # noqa: E402
 
 FAKE = os.path.join(ROOT, "apps", "python", "fake_hcd.py")
 HCVIEW = os.path.join(ROOT, "apps", "hcview", "hcview")
@@ -98,32 +102,6 @@ def hcview_has_matplotlib():
         interpreter = f.readline()[2:].split()
     return subprocess.run(interpreter + ["-c", "import matplotlib"],
                           capture_output=True).returncode == 0
-
-
-def random_pose(rnd):
-    q = [rnd.uniform(-1, 1) for _ in range(4)]
-    n = math.sqrt(sum(c * c for c in q))
-    return ps.PosePacket(
-        flags=rnd.getrandbits(16), seq=rnd.getrandbits(64), t_mono_ns=rnd.getrandbits(64),
-        t_unix_ns=rnd.getrandbits(64), position=tuple(rnd.uniform(-1, 1) for _ in range(3)),
-        quaternion=tuple(c / n for c in q), buttons=rnd.getrandbits(5),
-        modes_found=rnd.randrange(17), isolated_channel=rnd.choice([255, 18, 26]),
-        device_id=rnd.getrandbits(8), compute_ns=rnd.getrandbits(32),
-        linear_velocity=tuple(rnd.gauss(0, 1) for _ in range(3)),
-        angular_velocity=tuple(rnd.gauss(0, 1) for _ in range(3)))
-
-
-def random_stats(rnd):
-    return ps.StatsPacket(
-        flags=rnd.getrandbits(16), seq=rnd.getrandbits(64), t_mono_ns=rnd.getrandbits(64),
-        t_unix_ns=rnd.getrandbits(64), rate_hz=rnd.choice([1000, 4000]), interval_ms=1000,
-        cycles=rnd.getrandbits(64), overruns=rnd.getrandbits(20), lost_input_frames=7,
-        invalid_cycles=rnd.getrandbits(64), compute_p50_ns=rnd.getrandbits(32),
-        compute_p99_ns=rnd.getrandbits(32), compute_max_ns=rnd.getrandbits(32),
-        jitter_p99_ns=rnd.getrandbits(32), jitter_max_ns=rnd.getrandbits(32),
-        device_id=rnd.getrandbits(8), backend=rnd.randrange(3), model_hash=rnd.getrandbits(64),
-        model_name=rnd.choice(["", "rsi-nominal", "étalonné-2026", "x" * 64, "ü" * 32]),
-        jitter_histogram=tuple(rnd.getrandbits(32) for _ in range(16)))
 
 
 def with_doubles(data, offset, values):
@@ -280,6 +258,19 @@ class Codec(unittest.TestCase):
                                            float(i == j), places=13)
             for a, b in zip(ps.rpy_from_rotation(R), rpy):
                 self.assertAlmostEqual(a, b, places=9)
+
+
+class Fuzz(unittest.TestCase):
+    """The short form of fuzz_stream.py (its default run is the evaluation)."""
+
+    def test_decoders_take_mutated_packets_and_junk(self):
+        table = fuzz_stream.run(20000, seed=20261222)
+        failures = [f"{name}: {f}" for name, row in table.items() for f in row[2][:3]]
+        self.assertEqual(failures, [])
+        self.assertEqual(sum(row[0] for row in table.values()), 20000)
+        for name, (cases, accepted, _) in table.items():  # every class runs, some reach deep
+            self.assertEqual(cases, 2000, name)
+        self.assertGreater(sum(row[1] for row in table.values()), 2000)
 
 
 def feed_schedule(schedule, rate_hz=1000.0):
@@ -653,7 +644,7 @@ class Hcview(unittest.TestCase):
 
 def all_names():
     loader = unittest.TestLoader()
-    return [f"{cls.__name__}.{name}" for cls in (Codec, Sequence, Receiver, Hcview)
+    return [f"{cls.__name__}.{name}" for cls in (Codec, Fuzz, Sequence, Receiver, Hcview)
             for name in loader.getTestCaseNames(cls)]
 
 
