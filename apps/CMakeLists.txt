@@ -10,6 +10,13 @@ target_link_libraries(parakin PRIVATE
   parakin::io parakin::core CLI11::CLI11 nlohmann_json::nlohmann_json parakin_warnings)
 target_compile_definitions(parakin PRIVATE PARAKIN_VERSION="${PROJECT_VERSION}")
 add_subdirectory(hcd)
+# hcview's stream module (and the fake sender, for trying hcview without hcd), where the
+# installed hcview looks for it: PREFIX/share/parakin/python.
+if(PARAKIN_INSTALL AND TARGET hcd)
+  include(GNUInstallDirs)
+  install(FILES python/parakin_stream.py DESTINATION ${CMAKE_INSTALL_DATADIR}/parakin/python)
+  install(PROGRAMS python/fake_hcd.py DESTINATION ${CMAKE_INSTALL_DATADIR}/parakin/python)
+endif()
 
 # parakin calibrate / simulate, where parakin::calibration (Ceres) is built.
 if(TARGET parakin::calibration)

@@ -47,6 +47,10 @@ if(TARGET parakin)
   endif()
 endif()
 
+# The model files of models/ (the thesis's identified devices among them).
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/parakin/models
+        FILES_MATCHING PATTERN "*.yaml")
+
 install(EXPORT parakinTargets
   NAMESPACE parakin::
   FILE parakinTargets.cmake

@@ -22,17 +22,28 @@ endif()
 
 message(STATUS "packaging: installing ${BUILD_DIR} into ${stage}")
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${stage} --config ${CONFIG})
-foreach(f include/parakin/parakin.hpp include/parakin/kinematics/forward.hpp)
+foreach(f include/parakin/parakin.hpp include/parakin/kinematics/forward.hpp
+    share/parakin/models/rsi-thesis-complete.yaml)
   if(NOT EXISTS ${stage}/${f})
     message(FATAL_ERROR "packaging: ${f} was not installed")
   endif()
 endforeach()
 if(EXISTS ${BUILD_DIR}/apps/hcd/hcd)
-  foreach(f bin/hcd bin/hcdctl bin/hcview share/parakin/hcd.service)
+  foreach(f bin/hcd bin/hcdctl bin/hcview share/parakin/hcd.service
+      share/parakin/python/parakin_stream.py)
     if(NOT EXISTS ${stage}/${f})
       message(FATAL_ERROR "packaging: ${f} was not installed")
     endif()
   endforeach()
+  # The installed hcview finds its module and receives from the installed fake sender.
+  run(${stage}/bin/hcview --help)
+  execute_process(
+    COMMAND ${stage}/share/parakin/python/fake_hcd.py --dest 127.0.0.1:45461 --rate 200 --duration 3
+    COMMAND ${stage}/bin/hcview --listen 127.0.0.1:45461 --plain --duration 3
+    OUTPUT_VARIABLE out ERROR_VARIABLE err RESULTS_VARIABLE rcs)
+  if(NOT rcs STREQUAL "0;0" OR NOT out MATCHES "hcview: summary: [1-9][0-9]* packets")
+    message(FATAL_ERROR "packaging: installed hcview receiving from fake_hcd (${rcs}): ${out}${err}")
+  endif()
 endif()
 file(GLOB_RECURSE config_files ${stage}/*/parakinConfig.cmake)
 if(NOT config_files)
