@@ -359,7 +359,7 @@ class LinkStats:
     lost: int = 0
     reordered: int = 0          # arrived after a higher seq, not seen before
     duplicates: int = 0
-    restarts: int = 0           # seq jumped back beyond the window: a new daemon run
+    restarts: int = 0           # new runs: a restarted daemon, a seq far ahead (SequenceTracker)
     malformed: int = 0
     other_device: int = 0       # filtered out by device_id
     last_error: str = ""
@@ -415,7 +415,7 @@ class SequenceTracker:
                 for n in range(self.highest + 1, seq):
                     self.seen[n % w] = 0
             s.lost += seq - self.highest - 1
-            kind = "gap"
+            kind = "ahead"
         elif self.seen[seq % w]:
             s.duplicates += 1
             return "duplicate"
@@ -434,7 +434,7 @@ class SequenceTracker:
             self.highest, self.highest_t = seq, t_mono_ns
         self.seen[seq % w] = 1
         s.expected = self.expected_closed + self.highest - self.first + 1
-        return "new" if kind == "gap" else kind
+        return "new" if kind == "ahead" else kind
 
 
 class _Window:

@@ -4,7 +4,8 @@
 Datagrams: valid pose and stats packets, mutated (bit flips, bytes and fields overwritten
 with edge values, truncated, extended, kinds swapped) and random junk. For each one:
 decode() raises nothing but PacketError, an accepted packet re-encodes to the same bytes
-(a pose one with finite numbers and a unit quaternion), and Receiver.feed() takes it without raising, its loss figure staying within 0..expected.
+(a pose one with finite numbers and a unit quaternion), and Receiver.feed() takes it
+without raising, its loss figure staying within 0..expected.
 
 usage: fuzz_stream.py [--cases N] [--seed S]   (default 1000000 cases, seed 1; prints the
 table of mutation classes and outcomes, exit 1 on any failure)

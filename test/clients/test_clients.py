@@ -106,7 +106,8 @@ def hcview_has_matplotlib():
 
 def with_doubles(data, offset, values):
     """A datagram with the f64s at offset replaced (header and the rest kept)."""
-    return data[:offset] + struct.pack(f"<{len(values)}d", *values) + data[offset + 8 * len(values):]
+    end = offset + 8 * len(values)
+    return data[:offset] + struct.pack(f"<{len(values)}d", *values) + data[end:]
 
 
 NAN, INF = math.nan, math.inf

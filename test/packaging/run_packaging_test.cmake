@@ -35,11 +35,15 @@ if(EXISTS ${BUILD_DIR}/apps/hcd/hcd)
       message(FATAL_ERROR "packaging: ${f} was not installed")
     endif()
   endforeach()
-  # The installed hcview finds its module and receives from the installed fake sender.
+  # The installed hcview finds its module and receives from the installed fake sender, on a
+  # port of this build tree's own (builds test side by side).
   run(${stage}/bin/hcview --help)
+  string(MD5 port_hash "${WORK_DIR}")
+  string(SUBSTRING "${port_hash}" 0 3 port_hash)
+  math(EXPR port "20000 + 0x${port_hash}")
   execute_process(
-    COMMAND ${stage}/share/parakin/python/fake_hcd.py --dest 127.0.0.1:45461 --rate 200 --duration 3
-    COMMAND ${stage}/bin/hcview --listen 127.0.0.1:45461 --plain --duration 3
+    COMMAND ${stage}/share/parakin/python/fake_hcd.py --dest 127.0.0.1:${port} --rate 200 --duration 3
+    COMMAND ${stage}/bin/hcview --listen 127.0.0.1:${port} --plain --duration 3
     OUTPUT_VARIABLE out ERROR_VARIABLE err RESULTS_VARIABLE rcs)
   if(NOT rcs STREQUAL "0;0" OR NOT out MATCHES "hcview: summary: [1-9][0-9]* packets")
     message(FATAL_ERROR "packaging: installed hcview receiving from fake_hcd (${rcs}): ${out}${err}")
