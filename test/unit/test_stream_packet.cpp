@@ -257,6 +257,24 @@ TEST(StreamClient, SeqFarBelowTheNewestIsARestartWhateverItsSampleTime) {
   EXPECT_EQ(c.pose().seq, 3u);
 }
 
+// One forged sequence number far ahead (2^64-1) is a run of its own, not 1.8e19 lost
+// packets, and the stream after it is the next run; a gap that far whose sample time fits
+// the run's spacing is loss.
+TEST(StreamClient, AForgedSeqFarAheadCostsNoLoss) {
+  Client c;
+  for (std::uint64_t s = 0; s < 100; ++s) c.accept(cycle(s, run1));
+  PosePacket forged = cycle(100, run1);
+  forged.seq = ~std::uint64_t(0);
+  c.accept(forged);
+  for (std::uint64_t s = 101; s < 200; ++s) c.accept(cycle(s, run1));
+  EXPECT_EQ(c.status().lost, 0u);
+  EXPECT_EQ(c.status().restarts, 2u);
+  EXPECT_EQ(c.pose().seq, 199u);
+  c.accept(cycle(199 + 5000, run1));  // 4999 cycles never received, at the run's 1 ms spacing
+  EXPECT_EQ(c.status().lost, 4999u);
+  EXPECT_EQ(c.status().restarts, 2u);
+}
+
 TEST(StreamClient, LossIsCountedWithinEachRunNotAcrossTheRestart) {
   Client c;
   for (std::uint64_t s : {100u, 101u, 103u, 104u}) c.accept(cycle(s, run1));  // 102 lost

@@ -27,6 +27,8 @@
 #include <cstring>
 #include <ctime>
 
+#include <cmath>
+
 #include "parakin/stream/packet.hpp"
 
 namespace parakin::stream {
@@ -60,8 +62,9 @@ struct Status {
   std::uint64_t received = 0;      ///< pose packets accepted
   std::uint64_t lost = 0;          ///< gaps in seq within a run (packets never received)
   std::uint64_t out_of_order = 0;  ///< packets with a seq not above the newest, not a restart (dropped)
-  std::uint64_t restarts = 0;      ///< new hcd runs: a seq at or below the newest with a newer
-                                   ///< sample time, or restart_window or more below it
+  std::uint64_t restarts = 0;      ///< new runs: a seq at or below the newest with a newer sample
+                                   ///< time, restart_window or more below it, or that far ahead
+                                   ///< with a sample time that does not fit the run (gap_fits)
 };
 
 class Client {
@@ -181,10 +184,11 @@ class Client {
   void accept(const PosePacket& p, std::int64_t arrival_ns = monotonic_ns()) noexcept {
     status_.flags_since_poll |= p.flags;
     if (status_.received > 0) {
-      if (p.seq > pose_.seq) {
+      if (p.seq > pose_.seq && (p.seq - pose_.seq < restart_window || gap_fits(p))) {
         status_.lost += p.seq - pose_.seq - 1;
-      } else if (p.t_mono_ns > pose_.t_mono_ns || pose_.seq - p.seq >= restart_window) {
+      } else if (p.seq > pose_.seq || p.t_mono_ns > pose_.t_mono_ns || pose_.seq - p.seq >= restart_window) {
         ++status_.restarts;
+        run_start_ = p;
       } else {
         ++status_.out_of_order;
         return;
@@ -192,6 +196,7 @@ class Client {
       status_.pressed_since_poll |= p.buttons & ~pose_.buttons;
       status_.released_since_poll |= pose_.buttons & ~p.buttons;
     }
+    if (status_.received == 0) run_start_ = p;
     ++status_.received;
     arrival_ns_ = arrival_ns;
     pose_ = p;
@@ -214,7 +219,19 @@ class Client {
   }
 
   int fd_ = -1;
+  /// A jump ahead of restart_window or more is lost packets only if its sample time is about
+  /// the run's sample spacing times the jump (within 25%); else (a forged or corrupt seq) it
+  /// starts a new run, as Python's SequenceTracker does.
+  bool gap_fits(const PosePacket& p) const noexcept {
+    if (pose_.seq == run_start_.seq || p.t_mono_ns <= pose_.t_mono_ns) return false;
+    const auto since = [](std::uint64_t a, std::uint64_t b) { return double(std::int64_t(a - b)); };
+    const double spacing = since(pose_.t_mono_ns, run_start_.t_mono_ns) / double(pose_.seq - run_start_.seq);
+    const double expected = spacing * double(p.seq - pose_.seq);
+    return expected > 0 && std::abs(since(p.t_mono_ns, pose_.t_mono_ns) - expected) <= 0.25 * expected;
+  }
+
   PosePacket pose_;
+  PosePacket run_start_;  ///< the first pose of the current run
   StatsPacket stats_;
   bool have_stats_ = false;
   Status status_;  // overrun, model_reloaded, timed_out and valid's timeout: see status()
