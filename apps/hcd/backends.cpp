@@ -1,5 +1,7 @@
 #include "backends.hpp"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -185,6 +187,9 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
     drivers::ReplayLog replay = drivers::load_replay_log(c.replay);
     if (!replay.warning.empty()) log += "hcd: warning: " + replay.warning + "\n";
     rate_hz = c.replay_rate > 0 ? c.replay_rate : replay.rate_hz > 0 ? replay.rate_hz : c.rate;
+    if (!(rate_hz >= min_rate_hz && rate_hz <= max_rate_hz))
+      throw ConfigError("replay: " + c.replay + ": recorded rate " + std::to_string(std::llround(rate_hz)) +
+                        " Hz is outside the loop's 1..10000 Hz (set replay_rate)");
     return std::make_unique<drivers::ReplaySource>(std::move(replay.frames), "replay " + c.replay);
   }
 #ifdef PARAKIN_HAVE_SOCKETCAN
@@ -259,6 +264,10 @@ LoopOptions loop_options(const Config& c, double rate_hz) {
 }
 
 std::string export_csv(const std::string& recording, const std::string& csv) {
+  struct stat in{}, out{};
+  if (::stat(recording.c_str(), &in) == 0 && ::stat(csv.c_str(), &out) == 0 && in.st_dev == out.st_dev &&
+      in.st_ino == out.st_ino)
+    throw std::runtime_error(csv + ": is the recording itself (" + recording + "): choose another output");
   drivers::Recording r = drivers::read_recording(recording);
   if (r.frames.empty()) throw std::runtime_error(recording + ": no records" + (r.error.empty() ? "" : " (" + r.error + ")"));
   CountsLog log;

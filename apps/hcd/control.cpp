@@ -132,11 +132,17 @@ std::string status_line(const Loop& loop, const drivers::RecordingWriter* record
 
 std::string reload_model(const Config& c, Loop& loop, std::vector<std::unique_ptr<ModelState>>& models) {
   if (c.model_file.empty()) return "error reload: no model_file configured (a built-in model does not change)";
+  std::unique_ptr<ModelState> m;
   try {
-    models.push_back(load_model_state(c));
+    m = load_model_state(c);
   } catch (const std::exception& e) {
     return std::string("error reload failed, keeping the current model: ") + e.what();
   }
+  const auto form = [](const ModelState& s) { return s.four ? "four-branch (3-4 form)" : "three-branch"; };
+  if (bool(m->four) != bool(loop.model()->four))
+    return std::string("error reload failed, keeping the current model: ") + c.model_file + " now holds a " +
+           form(*m) + " model and the device runs a " + form(*loop.model()) + " one (restart hcd to change it)";
+  models.push_back(std::move(m));
   loop.offer_model(models.back().get());
   char b[64];
   std::snprintf(b, sizeof b, "%016" PRIx64, models.back()->hash);

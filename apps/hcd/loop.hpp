@@ -53,6 +53,9 @@ class Published {
   bool have_ = false;
 };
 
+/// The loop rates hcd runs at, Hz (the `rate` key, a replayed recording's rate).
+inline constexpr double min_rate_hz = 1, max_rate_hz = 10000;
+
 struct LoopOptions {
   double rate_hz = 1000;
   double duration_s = 0;   ///< stop after round(duration_s * rate_hz) cycles; 0: until stop()

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "backends.hpp"
+#include "control.hpp"
 #include "loop.hpp"
 #include "parakin/drivers/recording.hpp"
 #include "parakin/drivers/replay.hpp"
@@ -888,6 +889,75 @@ TEST(HcdLoop, CsvExportReplaysToTheSamePoses) {
   EXPECT_LT(worst, 1e-9);
   std::remove(file.c_str());
   std::remove(csv.c_str());
+}
+
+// A recording's header rate is held to the loop's range (0xFFFFFFFF Hz would spin), and an
+// export onto the recording itself (a hard link too) is refused with the file left whole.
+TEST(HcdRecording, AnImpossibleRateOrAnExportOntoItselfIsRefused) {
+  const std::string file = temp("hcd_rate_test.pkrc"), link = file + ".link";
+  for (unsigned rate : {20000u, 0xFFFFFFFFu}) {
+    {
+      drivers::RecordingWriter writer(file, rate);
+      device::Frame f;
+      f.status[18] = device::ChannelStatus::ok;
+      ASSERT_TRUE(writer.push(f));
+    }
+    Config c = sim_config();
+    c.backend = "replay";
+    c.replay = file;
+    const std::unique_ptr<ModelState> model = load_model_state(c);
+    double rate_hz = 0;
+    std::string log;
+    try {
+      make_source(c, *model, rate_hz, log);
+      ADD_FAILURE() << rate << " Hz accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("outside the loop's 1..10000 Hz"), std::string::npos) << e.what();
+    }
+    c.replay_rate = 1000;  // a rate of one's own replays it
+    EXPECT_NO_THROW(make_source(c, *model, rate_hz, log));
+  }
+  const auto size = [](const std::string& f) { return std::ifstream(f, std::ios::binary | std::ios::ate).tellg(); };
+  const auto before = size(file);
+  std::remove(link.c_str());
+  ASSERT_EQ(::link(file.c_str(), link.c_str()), 0);
+  for (const std::string& out : {file, link}) {
+    try {
+      export_csv(file, out);
+      ADD_FAILURE() << "exported onto " << out;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("is the recording itself"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(size(file), before);
+  std::remove(link.c_str());
+  std::remove(file.c_str());
+}
+
+// A reload that would change the model's form (three branches to the 3-4 form) is refused:
+// the device does not change with the file, so its readings would fit no pose.
+TEST(HcdLoop, AReloadThatChangesTheFormIsRefused) {
+  const std::string file = temp("hcd_form_test.yaml");
+  std::remove(file.c_str());
+  {
+    std::ifstream in(PARAKIN_MODELS_DIR "/rsi-nominal.yaml");
+    std::ofstream(file) << in.rdbuf();
+  }
+  Config c = sim_config();
+  c.model_file = file;
+  Receiver rx;
+  Rig rig(c, rx.dest());
+  std::vector<std::unique_ptr<ModelState>> models;
+  EXPECT_EQ(reload_model(c, *rig.loop, models).rfind("ok reload", 0), 0u);
+  {
+    std::ifstream in(PARAKIN_MODELS_DIR "/rsi-four-branch.yaml");
+    std::ofstream(file) << in.rdbuf();
+  }
+  const std::string reply = reload_model(c, *rig.loop, models);
+  EXPECT_EQ(reply.rfind("error reload failed, keeping the current model", 0), 0u) << reply;
+  EXPECT_NE(reply.find("four-branch"), std::string::npos) << reply;
+  EXPECT_EQ(models.size(), 1u);
+  std::remove(file.c_str());
 }
 
 TEST(HcdRecording, TornAndCorruptTailsKeepTheGoodPrefix) {

@@ -167,14 +167,13 @@ class Estimator {
   }
   const EstimatorModel<Scalar>* model() const noexcept { return model_; }
 
-  /// Forgets the filter contents, the previous pose, the velocity history, the held pose and
-  /// the monitor's latched faults (the operator's clear). Real-time safe.
+  /// Forgets the filter contents, the tracked assembly mode, the velocity history and the
+  /// monitor's latched faults (the operator's clear); the held pose stays. Real-time safe.
   void reset() noexcept {
     for (auto& branch : filters_)
       for (ChannelFilter& f : branch) f.reset();
     forget_pose();
     near_ = false;
-    have_held_ = false;
     if (model_->monitor) monitor().reset();
   }
 
