@@ -1,15 +1,17 @@
 #include "config.hpp"
 
+#include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <sstream>
 
+#include "numbers.hpp"
+#include "parakin/io/atomic_file.hpp"
 #include "parakin/model/model.hpp"
 #include "udp.hpp"
 
@@ -17,6 +19,8 @@ namespace parakin::hcd {
 namespace {
 
 using Reason = std::invalid_argument;
+
+constexpr std::size_t max_config_file_bytes = std::size_t(1) << 20;
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> parts;
@@ -27,26 +31,9 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return parts;
 }
 
-double to_double(const std::string& s, double lo, double hi) {
-  char* end = nullptr;
-  const double x = std::strtod(s.c_str(), &end);
-  if (s.empty() || *end != '\0' || !std::isfinite(x)) throw Reason("not a number (\"" + s + "\")");
-  if (x < lo || x > hi) {
-    char range[96];
-    std::snprintf(range, sizeof range, "%g not in [%g, %g]", x, lo, hi);
-    throw Reason(range);
-  }
-  return x;
-}
+double to_double(const std::string& s, double lo, double hi) { return cli::parse_real(s, lo, hi); }
 
-long long to_integer(const std::string& s, long long lo, long long hi) {
-  char* end = nullptr;
-  errno = 0;
-  const long long x = std::strtoll(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || errno == ERANGE) throw Reason("not an integer (\"" + s + "\")");
-  if (x < lo || x > hi) throw Reason(std::to_string(x) + " not in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return x;
-}
+long long to_integer(const std::string& s, long long lo, long long hi) { return cli::parse_integer(s, lo, hi); }
 
 bool to_bool(const std::string& s) {
   if (s == "true" || s == "yes" || s == "on" || s == "1") return true;
@@ -54,15 +41,7 @@ bool to_bool(const std::string& s) {
   throw Reason("not true or false (\"" + s + "\")");
 }
 
-/// The shortest decimal that reads back to x.
-std::string number(double x) {
-  char b[40];
-  for (int digits = 15; digits <= 17; ++digits) {
-    std::snprintf(b, sizeof b, "%.*g", digits, x);
-    if (std::strtod(b, nullptr) == x) break;
-  }
-  return b;
-}
+std::string number(double x) { return cli::show_number(x); }
 
 struct Key {
   const char* name;
@@ -272,11 +251,11 @@ std::vector<sim::ButtonEvent> parse_button(const std::string& spec) {
 void load_config_file(const std::string& path, Config& c) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path + ": cannot read the config file");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+    root = YAML::Load(read_regular_file(path, max_config_file_bytes));
+  } catch (const std::runtime_error& e) {
+    if (const auto* yaml = dynamic_cast<const YAML::Exception*>(&e))
+      throw ConfigError(path + ":" + std::to_string(yaml->mark.line + 1) + ": " + yaml->msg);
+    throw ConfigError(path + ": cannot read the config file: " + e.what());
   }
   if (root.IsNull()) return;
   if (!root.IsMap()) throw ConfigError(path + ":" + yaml_line(root) + ": the config must be a map of key: value");
@@ -380,70 +359,73 @@ void validate(const Config& c) {
   }
 }
 
+namespace {
+
+std::string flag_name(const char* key) {
+  std::string flag = key;
+  for (char& ch : flag)
+    if (ch == '_') ch = '-';
+  return flag;
+}
+
+}  // namespace
+
 Invocation parse_command_line(const std::vector<std::string>& args) {
   Invocation inv;
-  // --config first, so that flags override the file wherever they appear.
-  std::vector<std::string> config_files;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    std::string a = args[i];
-    if (a.rfind("--config=", 0) == 0) {
-      config_files.push_back(a.substr(9));
-    } else if (a == "--config") {
-      if (i + 1 >= args.size()) throw ConfigError("--config: needs a FILE");
-      config_files.push_back(args[++i]);
-    } else {
-      continue;
-    }
-    load_config_file(config_files.back(), inv.config);
+  CLI::App app{"hcd", "hcd"};
+  app.set_help_flag();
+  app.allow_extras();
+  std::vector<std::string> config_files, export_files;
+  app.add_option("--config", config_files)->type_name("FILE");
+  app.add_flag("--print-config", inv.print_config);
+  app.add_flag("--help,-h", inv.help);
+  app.add_option("--export-csv", export_files)->expected(2);
+  std::vector<std::pair<const CLI::Option*, const Key*>> options;
+  for (const Key& k : keys())
+    options.emplace_back(app.add_option("--" + flag_name(k.name))
+                             ->expected(1)
+                             ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll),
+                         &k);
+  std::vector<std::string> reversed(args.rbegin(), args.rend());
+  try {
+    app.parse(reversed);
+  } catch (const CLI::ArgumentMismatch& e) {
+    const std::string what = e.what();
+    throw ConfigError(what.substr(0, what.find(':')) + (what.rfind("--export-csv", 0) == 0
+                                                             ? ": needs RECORDING CSV"
+                                                             : ": needs a value"));
+  } catch (const CLI::ParseError& e) {
+    throw ConfigError(e.what());
   }
+  if (!app.remaining().empty()) {
+    const std::string first = app.remaining().front();
+    if (first.rfind("--", 0) == 0)
+      throw ConfigError(first.substr(0, first.find('=')) + ": unknown flag (hcd --help lists them)");
+    throw ConfigError(first + ": unexpected argument (flags are --KEY VALUE)");
+  }
+  if (!export_files.empty()) {
+    inv.export_from = export_files[0];
+    inv.export_to = export_files[1];
+  }
+  // The config files first, so that flags override them wherever they appear; then the flags in order.
+  for (const std::string& f : config_files) load_config_file(f, inv.config);
   std::vector<const Key*> cleared;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--config") {
-      ++i;
-      continue;
-    }
-    if (a.rfind("--config=", 0) == 0) continue;
-    if (a == "--print-config") {
-      inv.print_config = true;
-      continue;
-    }
-    if (a == "--help" || a == "-h") {
-      inv.help = true;
-      continue;
-    }
-    if (a == "--export-csv") {
-      if (i + 2 >= args.size()) throw ConfigError("--export-csv: needs RECORDING CSV");
-      inv.export_from = args[i + 1];
-      inv.export_to = args[i + 2];
-      i += 2;
-      continue;
-    }
-    if (a.rfind("--", 0) != 0) throw ConfigError(a + ": unexpected argument (flags are --KEY VALUE)");
-    std::string name = a.substr(2), value;
-    const auto eq = name.find('=');
-    const bool inline_value = eq != std::string::npos;
-    if (inline_value) {
-      value = name.substr(eq + 1);
-      name = name.substr(0, eq);
-    }
-    std::string key_name = name;
-    for (char& ch : key_name)
-      if (ch == '-') ch = '_';
-    const Key* key = find_key(key_name);
-    if (!key) throw ConfigError("--" + name + ": unknown flag (hcd --help lists them)");
-    if (!inline_value) {
-      if (i + 1 >= args.size()) throw ConfigError("--" + name + ": needs a value");
-      value = args[++i];
-    }
+  std::vector<std::pair<const CLI::Option*, std::size_t>> used;
+  for (const CLI::Option* opt : app.parse_order()) {
+    const auto key = std::find_if(options.begin(), options.end(), [&](const auto& o) { return o.first == opt; });
+    if (key == options.end()) continue;
+    auto seen = std::find_if(used.begin(), used.end(), [&](const auto& u) { return u.first == opt; });
+    if (seen == used.end()) seen = used.insert(used.end(), {opt, 0});
+    const std::string& value = opt->results()[seen->second++];
+    const Key& k = *key->second;
     try {
-      if (key->list && std::find(cleared.begin(), cleared.end(), key) == cleared.end()) {
-        key->clear(inv.config);
-        cleared.push_back(key);
+      if (k.list && std::find(cleared.begin(), cleared.end(), &k) == cleared.end()) {
+        k.clear(inv.config);
+        cleared.push_back(&k);
       }
-      key->set(inv.config, value);
+      k.set(inv.config, value);
     } catch (const Reason& e) {
-      throw ConfigError("--" + name + ": " + e.what());
+      throw ConfigError("--" + flag_name(k.name) + ": " + e.what());
     }
   }
   if (inv.export_from.empty()) validate(inv.config);
@@ -458,9 +440,7 @@ std::string config_help() {
       "       hcd --export-csv RECORDING CSV\n"
       "Every key of the YAML config is also a flag (underscores as dashes):\n";
   for (const Key& k : keys()) {
-    std::string flag = k.name;
-    for (char& ch : flag)
-      if (ch == '_') ch = '-';
+    const std::string flag = flag_name(k.name);
     char line[200];
     std::snprintf(line, sizeof line, "  --%-24s %s\n", flag.c_str(), k.help);
     s += line;

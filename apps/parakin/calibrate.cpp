@@ -71,6 +71,18 @@ Json summary_json(const Model<double>& start, const Result& r, const std::string
   return j;
 }
 
+/// The model of a command that reads or makes counts: UsageError when no joint has a sensor.
+Model<double> load_sensed_model(const ModelChoice& c, const std::string& command) {
+  const Model<double> m = load_model(c, command);
+  int wired = 0;
+  for (const auto& b : m.branches)
+    for (const auto& s : b.sensors) wired += device::channel_valid(s.channel);
+  if (wired == 0)
+    throw UsageError(command + ": model " + m.name + " has no sensors wired (no joint has an A/D channel); " + command +
+                     " needs a device model such as rsi-nominal");
+  return m;
+}
+
 std::vector<PoseSample> read_poses(const Model<double>& model, const std::string& path) {
   CountsLog log;
   try {
@@ -100,18 +112,29 @@ struct CalibrateArgs {
   int max_iterations = 200, starts = 8;
 };
 
+/// Three edge lengths AB,BC,AC, each in (0, max_edge] model units.
 Vector3<double> parse_edges(const std::string& text) {
+  constexpr double max_edge = 1e4;
   Vector3<double> e;
-  std::istringstream in(text);
-  char comma = ',';
-  for (int k = 0; k < 3; ++k)
-    if (!(in >> e[k]) || !(e[k] > 0) || (k < 2 && !(in >> comma && comma == ',')))
-      throw UsageError("calibrate: --edges: expected three positive lengths AB,BC,AC, got \"" + text + "\"");
+  std::size_t start = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::size_t comma = k < 2 ? text.find(',', start) : text.size();
+    try {
+      if (comma == std::string::npos || (k == 2 && text.find(',', start) != std::string::npos))
+        throw std::invalid_argument("not three lengths");
+      e[k] = parse_real(text.substr(start, comma - start), 0, max_edge);
+      if (!(e[k] > 0)) throw std::invalid_argument("0 not > 0");
+    } catch (const std::invalid_argument& err) {
+      throw UsageError("calibrate: --edges: expected three positive lengths AB,BC,AC (at most " +
+                       show_number(max_edge) + " model units), got \"" + text + "\": " + err.what());
+    }
+    start = comma + 1;
+  }
   return e;
 }
 
 int run_calibrate(const CalibrateArgs& a) {
-  const Model<double> start = load_model(a.model, "calibrate");
+  const Model<double> start = load_sensed_model(a.model, "calibrate");
   Level level;
   if (!level_from_string(a.level, level))
     throw UsageError("calibrate: --level: expected original, improved or complete, got \"" + a.level + "\"");
@@ -139,6 +162,12 @@ int run_calibrate(const CalibrateArgs& a) {
   if (!a.edges.empty()) {
     o.has_edges = true;
     o.edges = parse_edges(a.edges);
+  }
+  try {
+    check_outputs(a.report.empty() ? std::vector<std::string>{a.out, a.summary}
+                                   : std::vector<std::string>{a.out, a.summary, a.report});
+  } catch (const std::runtime_error& e) {
+    throw UsageError(std::string("calibrate: ") + e.what() + " (nothing written)");
   }
   const std::vector<PoseSample> poses = read_poses(start, a.log);
   if (o.objective != Objective::distances) {
@@ -176,7 +205,7 @@ struct SimulateArgs {
 };
 
 int run_simulate(const SimulateArgs& a) {
-  const Model<double> truth = load_model(a.model, "simulate");
+  const Model<double> truth = load_sensed_model(a.model, "simulate");
   if ((a.poses > 0) == a.fixture) throw UsageError("simulate: give one of --poses N (N > 0) or --fixture");
   sim::SensorOptions so;
   so.noise_counts = a.noise;
@@ -241,7 +270,7 @@ struct CaptureArgs {
 };
 
 int run_capture(const CaptureArgs& a) {
-  const Model<double> model = load_model(a.model, "capture");
+  const Model<double> model = load_sensed_model(a.model, "capture");
   Level level;
   if (!level_from_string(a.level, level))
     throw UsageError("capture: --level: expected original, improved or complete, got \"" + a.level + "\"");
@@ -340,8 +369,8 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   cal->add_option("--edges", c->edges, "Measured platform edge lengths AB,BC,AC (e.g. CMM, D.3)");
   cal->add_option("--huber", c->huber, "Huber loss with this scale (model unit); 0: none")->check(finite_non_negative);
   cal->add_option("--max-iterations", c->max_iterations, "Levenberg-Marquardt iterations per solve")
-      ->check(CLI::PositiveNumber);
-  cal->add_option("--starts", c->starts, "Most starts to try (1: plain Levenberg-Marquardt)")->check(CLI::PositiveNumber);
+      ->check(integer_in(1, 1000000));
+  cal->add_option("--starts", c->starts, "Most starts to try (1: plain Levenberg-Marquardt)")->check(integer_in(1, 1000000));
   cal->add_option("--out", c->out, "Calibrated model file (YAML)")->required();
   cal->add_option("--summary", c->summary, "Summary (JSON)")->required();
   cal->add_option("--report", c->report, "HTML report");
@@ -350,15 +379,15 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   auto s = std::make_shared<SimulateArgs>();
   CLI::App* sim = app.add_subcommand("simulate", "Simulated calibration data from a known device (counts log)");
   add_model_options(sim, s->model);
-  sim->add_option("--poses", s->poses, "Random reachable poses over the workspace")->check(CLI::PositiveNumber);
+  sim->add_option("--poses", s->poses, "Random reachable poses over the workspace")->check(integer_in(1, 1000000));
   sim->add_flag("--fixture", s->fixture, "The fixture poses of thesis Table 5.2 (with fixture columns)");
-  sim->add_option("--samples-per-pose", s->samples, "Samples averaged per pose")->check(CLI::PositiveNumber);
+  sim->add_option("--samples-per-pose", s->samples, "Samples averaged per pose")->check(integer_in(1, 1000000));
   sim->add_option("--noise-counts", s->noise, "Noise of one sample, counts (std)")->check(finite_non_negative);
   sim->add_option("--seed", s->seed, "Random seed");
   sim->add_flag("--no-quantise", s->no_quantise, "Do not round samples to whole counts");
   sim->add_option("--hold", s->hold, "A raw recording instead (for capture): each pose held this many samples")
-      ->check(CLI::PositiveNumber);
-  sim->add_option("--move", s->move, "With --hold: samples moving between poses")->check(CLI::NonNegativeNumber);
+      ->check(integer_in(1, 1000000));
+  sim->add_option("--move", s->move, "With --hold: samples moving between poses")->check(integer_in(0, 1000000));
   sim->add_option("--out", s->out, "Counts log to write (CSV)")->required();
   out.push_back({sim, [s] { return run_simulate(*s); }});
 
@@ -367,10 +396,10 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   add_model_options(cap, k->model);
   cap->add_option("--log", k->log, "Recording (counts log, one row per sample)")->required();
   cap->add_option("--out", k->out, "Selected poses (counts log, averaged)")->required();
-  cap->add_option("--window", k->window, "Samples a still pose lasts at least")->check(CLI::PositiveNumber);
+  cap->add_option("--window", k->window, "Samples a still pose lasts at least")->check(integer_in(1, 1000000));
   cap->add_option("--still-counts", k->still, "Largest change of any pot within a still pose, counts")
       ->check(finite_non_negative);
-  cap->add_option("--max-poses", k->max_poses, "Most poses to keep")->check(CLI::PositiveNumber);
+  cap->add_option("--max-poses", k->max_poses, "Most poses to keep")->check(integer_in(1, 1000000));
   cap->add_option("--min-separation", k->separation, "Smallest distance between kept poses (counts over the nine pots)")
       ->check(finite_non_negative);
   cap->add_option("--level", k->level, "Model level the set is judged for");

@@ -1,9 +1,11 @@
 #include "command.hpp"
 
-#include <cmath>
+#include <cerrno>
+#include <cstring>
+#include <iostream>
 
 #include "parakin/io/model_file.hpp"
-#include "parakin/model/builtin.hpp"
+#include "parakin/io/model_source.hpp"
 
 namespace parakin::cli {
 
@@ -14,9 +16,16 @@ std::string one_line(std::string s) {
   return s;
 }
 
+void flush_stdout() {
+  std::cout.flush();  // errno: from the write that failed, here or in an earlier <<
+  if (!std::cout) throw UsageError(std::string("cannot write to stdout") + (errno ? ": " + std::string(std::strerror(errno)) : ""));
+}
+
 void add_model_options(CLI::App* cmd, ModelChoice& c) {
   CLI::Option* name =
-      cmd->add_option("--model", c.name, "Built-in model: example (thesis 2.4), rsi-nominal (thesis 2.5)")
+      cmd->add_option("--model", c.name,
+                      "Model by name: example (thesis 2.4), rsi-nominal (thesis 2.5), or a file of models/ "
+                      "(rsi-thesis-complete, ...)")
           ->type_name("NAME");
   CLI::Option* file =
       cmd->add_option("--model-file", c.file, "Model file (YAML, docs/model-file.md)")->type_name("FILE");
@@ -27,38 +36,18 @@ void add_model_options(CLI::App* cmd, ModelChoice& c) {
 AnyModel load_any_model(const ModelChoice& c, const std::string& command) {
   if (c.name.empty() == c.file.empty())
     throw UsageError(command + ": give one of --model NAME or --model-file FILE");
-  AnyModel m;
-  if (!c.file.empty()) {
-    try {
-      return load_any_model_file(c.file);
-    } catch (const ModelFileError& e) {
-      throw UsageError(e.what());
-    }
+  try {
+    return c.file.empty() ? load_named_model(c.name) : load_any_model_file(c.file);
+  } catch (const ModelFileError& e) {
+    throw UsageError(e.what());
   }
-  if (!builtin_model(c.name, m.model))
-    throw UsageError("unknown model \"" + c.name + "\" (built-in models: example, rsi-nominal)");
-  return m;
 }
 
 Model<double> load_model(const ModelChoice& c, const std::string& command) {
   const AnyModel m = load_any_model(c, command);
   if (m.four_branch)
-    throw UsageError(c.file + ": a four-branch 3-4 model; " + command + " takes a three-branch model");
+    throw UsageError((c.file.empty() ? c.name : c.file) + ": a four-branch 3-4 model; " + command + " takes a three-branch model");
   return m.model;
 }
-
-const CLI::Validator finite_non_negative(
-    [](std::string& text) -> std::string {
-      double x = 0;
-      std::size_t used = 0;
-      try {
-        x = std::stod(text, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != text.size() || !std::isfinite(x) || x < 0) return "expected a finite number >= 0, got " + text;
-      return {};
-    },
-    "X >= 0");
 
 }  // namespace parakin::cli

@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "numbers.hpp"
 #include "parakin/io/model_file.hpp"
 #include "parakin/model/model.hpp"
 
@@ -26,6 +27,9 @@ struct UsageError : std::runtime_error {
 /// Newlines folded into spaces, trailing spaces dropped: error messages stay one line.
 std::string one_line(std::string s);
 
+/// Flushes stdout: a UsageError naming the reason (strerror) when it cannot be written.
+void flush_stdout();
+
 /// --model NAME | --model-file FILE, exactly one.
 struct ModelChoice {
   std::string name, file;
@@ -35,9 +39,6 @@ void add_model_options(CLI::App* cmd, ModelChoice& c);
 Model<double> load_model(const ModelChoice& c, const std::string& command);
 /// The same, for commands that also take a four-branch (3-4 form) model file.
 AnyModel load_any_model(const ModelChoice& c, const std::string& command);
-
-/// A finite number >= 0 (CLI11's NonNegativeNumber prints DBL_MAX in its message).
-extern const CLI::Validator finite_non_negative;
 
 /// A subcommand and what runs it once the command line has been parsed.
 struct Subcommand {

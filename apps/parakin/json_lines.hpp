@@ -64,18 +64,67 @@ inline Vector3<double> vector3(const Json& j, const std::string& what) {
 
 inline Json to_json(const Vector3<double>& v) { return Json::array({v[0], v[1], v[2]}); }
 
+/// Limits of one request line (docs/limits.md).
+constexpr std::size_t max_line_bytes = std::size_t(1) << 20;
+constexpr int max_nesting = 64;
+
+/// The input's next line, at most max_line_bytes long. Returns false at the end of the
+/// input. A longer line is consumed to its end and `too_long` set; a NUL byte (binary input)
+/// sets `binary` and ends the line there.
+inline bool read_line(std::istream& in, std::string& line, bool& too_long, bool& binary) {
+  line.clear();
+  too_long = binary = false;
+  std::streambuf& buf = *in.rdbuf();
+  for (;;) {
+    const int c = buf.sbumpc();
+    if (c == std::char_traits<char>::eof()) return !line.empty() || too_long;
+    if (c == '\n') return true;
+    if (c == '\0') {
+      binary = true;
+      return true;
+    }
+    if (line.size() < max_line_bytes) line.push_back(char(c));
+    else too_long = true;
+  }
+}
+
+/// Throws LineError when arrays and objects nest deeper than max_nesting.
+inline void check_nesting(const std::string& line) {
+  int depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_nesting)
+        throw LineError("arrays and objects nested deeper than " + std::to_string(max_nesting) + " (column " +
+                        std::to_string(i + 1) + ")");
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+}
+
 /// The JSON-lines loop: one output line per non-blank input line, flushed. Blank lines
-/// are skipped (they still count for the line numbers in errors).
+/// are skipped (they still count for the line numbers in errors). Binary input (a NUL
+/// byte) ends the loop after its error line. Throws UsageError when stdout cannot be written.
 template <class Answer>
-int run_lines(std::istream& in, std::ostream& out, Answer answer) {
-  bool any_bad = false;
+int run_lines(std::istream& in, Answer answer) {
+  bool any_bad = false, too_long = false, binary = false;
   std::string line;
-  for (long n = 1; std::getline(in, line); ++n) {
+  for (long n = 1; read_line(in, line, too_long, binary); ++n) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    if (!too_long && !binary && line.find_first_not_of(" \t") == std::string::npos) continue;
     const std::string where = "line " + std::to_string(n) + ": ";
     Json result, request;
     try {
+      if (binary) throw LineError("a NUL byte: not text; the rest of the input is not read");
+      if (too_long) throw LineError("longer than " + std::to_string(max_line_bytes) + " bytes");
+      check_nesting(line);
       try {
         request = Json::parse(line);
       } catch (const Json::out_of_range& e) {  // e.g. a number too large for a double
@@ -104,8 +153,9 @@ int run_lines(std::istream& in, std::ostream& out, Answer answer) {
       for (auto& kv : result.items()) with_id[kv.key()] = kv.value();
       result = std::move(with_id);
     }
-    out << result.dump(-1, ' ', false, Json::error_handler_t::replace) << '\n';
-    out.flush();
+    std::cout << result.dump(-1, ' ', false, Json::error_handler_t::replace) << '\n';
+    flush_stdout();
+    if (binary) break;
   }
   return any_bad ? exit_bad : 0;
 }

@@ -240,12 +240,12 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
                    const AnyModel any = load_any_model(o->fdp_model, "fdp");
                    if (any.four_branch) {
                      const FourBranchData<double> data(any.four);
-                     return run_lines(std::cin, std::cout, [&](const Json& in) {
+                     return run_lines(std::cin, [&](const Json& in) {
                        return fdp_four_line(any.four, data, o->fdp, in);
                      });
                    }
                    const Data<double> data(any.model);
-                   return run_lines(std::cin, std::cout, [&](const Json& in) {
+                   return run_lines(std::cin, [&](const Json& in) {
                      return fdp_line(any.model, data, o->fdp, in);
                    });
                  }});
@@ -257,7 +257,7 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
   out.push_back({ik_cmd, [o] {
                    const Model<double> model = load_model(o->ik_model, "ik");
                    const Data<double> data(model);
-                   return run_lines(std::cin, std::cout, [&](const Json& in) {
+                   return run_lines(std::cin, [&](const Json& in) {
                      return ik_line(model, data, !o->ik_no_limits, in);
                    });
                  }});
@@ -270,8 +270,7 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
                    const AnyModel any = load_any_model(o->model_model, "model");
                    if (o->model_out.empty()) {
                      std::cout << (any.four_branch ? format_model(any.four) : format_model(any.model));
-                     std::cout.flush();
-                     if (!std::cout) throw UsageError("cannot write to stdout");
+                     flush_stdout();
                    } else if (any.four_branch) {
                      save_model_file(any.four, o->model_out);
                    } else {

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
 #endif
   add_monitor_commands(app, commands);
   add_screw_commands(app, commands);
+  require_decimal_numbers(app);
 
   try {
     app.parse(argc, argv);
@@ -31,7 +32,11 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help
-    std::cerr << "parakin: " << one_line(e.what()) << " (see parakin --help)\n";
+    const std::vector<std::string> extra = app.remaining();
+    if (app.get_subcommands().empty() && !extra.empty() && extra.front().rfind("-", 0) != 0)
+      std::cerr << "parakin: unknown subcommand \"" << extra.front() << "\" (see parakin --help)\n";
+    else
+      std::cerr << "parakin: " << one_line(e.what()) << " (see parakin --help)\n";
     return exit_bad;
   }
 

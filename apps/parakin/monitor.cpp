@@ -105,10 +105,10 @@ void add_monitor_commands(CLI::App& app, Subcommands& out) {
       ->check(finite_non_negative);
   cmd->add_option("--false-alarm", o->false_alarm, "Per-sample false-alarm probability of each test (default 1e-7)")
       ->type_name("P")
-      ->check(CLI::Range(1e-15, 0.5));
+      ->check(real_in(1e-15, 0.5));
   cmd->add_option("--rate", o->rate_hz, "Sample rate when the log has no time_s column, Hz (default 1000)")
       ->type_name("HZ")
-      ->check(CLI::Range(1e-3, 1e6));
+      ->check(real_in(1e-3, 1e6));
   cmd->add_option("--edge-sigma", o->edge_sigma,
                   "Model error: standard deviation of each platform edge closure, model unit (default 0)")
       ->type_name("X")

@@ -326,7 +326,7 @@ void add_screw_commands(CLI::App& app, Subcommands& out) {
                    const Actuated layout = resolve_layout(o->actuated, o->actuated_joints);
                    const Model<double> model = load_model(o->screws_model, "screws");
                    const Data<double> data(model);
-                   return run_lines(std::cin, std::cout, [&](const Json& in) {
+                   return run_lines(std::cin, [&](const Json& in) {
                      return screws_line(model, data, layout, o->tolerance, in);
                    });
                  }});
@@ -347,8 +347,8 @@ void add_screw_commands(CLI::App& app, Subcommands& out) {
                    "rotations");
   survey->add_option("--starts", o->survey.starts, "Random starts per search (default 2)")
       ->type_name("N")
-      ->check(CLI::Range(1, 1000));
-  survey->add_option("--seed", o->survey.seed, "Random seed (default 1)")->type_name("S");
+      ->check(integer_in(1, 1000));
+  survey->add_option("--seed", o->survey.seed, "Random seed (default 1)")->type_name("S")->check(integer_in(0, LLONG_MAX));
   out.push_back({survey, [o] { return run_survey(load_model(o->survey_model, "survey"), o->survey); }});
 }
 

@@ -123,6 +123,10 @@ bool CountsLogReader::next(CountsRow& row) {
         row.frame.t_mono_ns = std::int64_t(std::llround(x * 1e9));
       } else if (field >= 0) {
         if (x < 0) throw CountsLogError(source_, line_, names_[k], "negative counts (" + v + ")");
+        if (x > device::AdSpan{}.converter_max)
+          throw CountsLogError(source_, line_, names_[k],
+                               "counts beyond the converter's span 0.." + number(device::AdSpan{}.converter_max) +
+                                   " (" + v + ")");
         row.frame.counts[field] = x;
         row.frame.status[field] = device::ChannelStatus::ok;
       } else {
@@ -135,8 +139,12 @@ bool CountsLogReader::next(CountsRow& row) {
 }
 
 CountsLog load_counts_log(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw CountsLogError(path, 0, "", "cannot open");
+  std::istringstream in;
+  try {
+    in.str(read_regular_file(path, max_counts_log_bytes));
+  } catch (const std::runtime_error& e) {
+    throw CountsLogError(path, 0, "", e.what());
+  }
   CountsLogReader reader(in, path);
   CountsLog log;
   log.columns = reader.columns();

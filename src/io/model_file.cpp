@@ -230,8 +230,27 @@ class Reader {
     return finite(require(map, line, path, key), line, at(path, key));
   }
 
+  /// A finite number with |x| <= limit (max_model_length, ...).
+  double bounded(const YAML::Node& n, int fallback_line, const std::string& path, double limit,
+                 const char* what) const {
+    const double x = finite(n, fallback_line, path);
+    if (!(std::abs(x) <= limit))
+      fail(n, fallback_line, path,
+           format_number(x) + " is not a plausible " + what + " (|x| <= " + format_number(limit) + ")");
+    return x;
+  }
+
+  double bounded_key(const YAML::Node& map, int line, const std::string& path, const char* key, double limit,
+                     const char* what) const {
+    return bounded(require(map, line, path, key), line, at(path, key), limit, what);
+  }
+
+  /// A string; a plain (unquoted) scalar that reads as a number is refused (`name: 42`).
   std::string string(const YAML::Node& n, int fallback_line, const std::string& path) const {
     if (!n.IsScalar()) fail(n, fallback_line, path, std::string("expected a string, got ") + kind_of(n));
+    double x = 0;
+    if (n.Tag() == "?" && parse_number(n.Scalar(), x) != NumberParse::not_a_number)
+      fail(n, fallback_line, path, "not a string (the number " + n.Scalar() + "; quote it)");
     return n.Scalar();
   }
 
@@ -255,6 +274,16 @@ class Reader {
     return v;
   }
 
+  /// Three coordinates, each a plausible length.
+  Vector3<double> point(const YAML::Node& n, int fallback_line, const std::string& path) const {
+    check_sequence(n, fallback_line, path, 3, "numbers");
+    const int line = line_of(n, fallback_line);
+    Vector3<double> v;
+    for (std::size_t k = 0; k < 3; ++k)
+      v[Eigen::Index(k)] = bounded(n[k], line, at(path, k), max_model_length, "length");
+    return v;
+  }
+
   /// A model of `count` branches (0: three or four, whichever the file has).
   AnyModel model(const YAML::Node& root, std::size_t count) const {
     if (!root.IsDefined() || root.IsNull()) fail(root, 1, "", "empty document (expected a model mapping)");
@@ -263,7 +292,7 @@ class Reader {
 
     // The version first: a newer file may have keys this reader does not know.
     const YAML::Node v = require(root, line, "", "version");
-    if (!v.IsScalar() || !is_integer_text(v.Scalar()))
+    if (!v.IsScalar() || v.Tag() == "!" || !is_integer_text(v.Scalar()))
       fail(v, line, "version", "not an integer (" + (v.IsScalar() ? shown(v.Scalar()) : std::string(kind_of(v))) + ")");
     if (v.Scalar() != "1") fail(v, line, "version", "unsupported version " + v.Scalar() + " (this build reads version 1)");
 
@@ -360,18 +389,18 @@ class Reader {
     const YAML::Node base = require(n, line, path, "base");
     check_map(base, line, bp, {"phi", "r_b", "z_b", "alpha_b"});
     const int bl = line_of(base, line);
-    b.base.phi = finite_key(base, bl, bp, "phi");
-    b.base.r_b = finite_key(base, bl, bp, "r_b");
-    b.base.z_b = finite_key(base, bl, bp, "z_b");
-    b.base.alpha_b = finite_key(base, bl, bp, "alpha_b");
+    b.base.phi = bounded_key(base, bl, bp, "phi", max_model_angle, "angle");
+    b.base.r_b = bounded_key(base, bl, bp, "r_b", max_model_length, "length");
+    b.base.z_b = bounded_key(base, bl, bp, "z_b", max_model_length, "length");
+    b.base.alpha_b = bounded_key(base, bl, bp, "alpha_b", max_model_angle, "angle");
 
     const std::string jp = at(path, "joints");
     const YAML::Node joints = require(n, line, path, "joints");
     check_sequence(joints, line, jp, 3, "joints");
     for (std::size_t j = 0; j < 3; ++j) b.joints[j] = joint(joints[j], line_of(joints, line), at(jp, j));
 
-    b.centre_3 = vector3(require(n, line, path, "centre_3"), line, at(path, "centre_3"));
-    b.attachment_P = vector3(require(n, line, path, "attachment_P"), line, at(path, "attachment_P"));
+    b.centre_3 = point(require(n, line, path, "centre_3"), line, at(path, "centre_3"));
+    b.attachment_P = point(require(n, line, path, "attachment_P"), line, at(path, "attachment_P"));
 
     const YAML::Node sensors = n["sensors"];
     if (sensors.IsDefined()) {
@@ -395,11 +424,14 @@ class Reader {
     } else {
       fail(type, line, at(path, "type"), "unknown joint type " + shown(t) + " (expected revolute or prismatic)");
     }
-    jt.theta = finite_key(n, line, path, "theta");
-    jt.d = finite_key(n, line, path, "d");
-    jt.a = finite_key(n, line, path, "a");
-    jt.alpha = finite_key(n, line, path, "alpha");
-    if (n["beta"].IsDefined()) jt.beta = finite(n["beta"], line, at(path, "beta"));
+    jt.theta = bounded_key(n, line, path, "theta", max_model_angle, "angle");
+    jt.d = bounded_key(n, line, path, "d", max_model_length, "length");
+    jt.a = bounded_key(n, line, path, "a", max_model_length, "length");
+    jt.alpha = bounded_key(n, line, path, "alpha", max_model_angle, "angle");
+    if (n["beta"].IsDefined()) jt.beta = bounded(n["beta"], line, at(path, "beta"), max_model_angle, "angle");
+    // A limit is finite and plausible for the joint's variable (an angle or a length), or infinite.
+    const double limit = jt.type == JointType::revolute ? max_model_angle : max_model_length;
+    const char* variable = jt.type == JointType::revolute ? "angle" : "length";
     if (n["lower"].IsDefined()) {
       jt.lower = number(n["lower"], line, at(path, "lower"));
       if (std::isnan(jt.lower) || jt.lower == std::numeric_limits<double>::infinity())
@@ -409,6 +441,13 @@ class Reader {
       jt.upper = number(n["upper"], line, at(path, "upper"));
       if (std::isnan(jt.upper) || jt.upper == -std::numeric_limits<double>::infinity())
         fail(n["upper"], line, at(path, "upper"), "non-finite number (" + n["upper"].Scalar() + "; an upper limit is finite or .inf)");
+    }
+    for (const char* key : {"lower", "upper"}) {
+      const double x = key[0] == 'l' ? jt.lower : jt.upper;
+      if (std::isfinite(x) && !(std::abs(x) <= limit))
+        fail(n[key], line, at(path, key),
+             format_number(x) + " is not a plausible " + variable + " (|x| <= " + format_number(limit) +
+                 ", or infinite)");
     }
     if (jt.lower > jt.upper)
       fail(n, line, path, "lower limit " + format_number(jt.lower) + " is above upper limit " + format_number(jt.upper));
@@ -431,8 +470,10 @@ class Reader {
       fail(ch, line, cp,
            "channel " + text + " out of range (-1 for none, else 0.." + std::to_string(device::max_channels - 1) + ")");
     s.channel = int(c);
-    s.gain = finite_key(n, line, path, "gain");
-    s.offset = finite_key(n, line, path, "offset");
+    s.gain = bounded_key(n, line, path, "gain", max_sensor_gain, "gain");
+    s.offset = bounded_key(n, line, path, "offset", max_model_length, "offset");
+    if (s.channel >= 0 && s.gain == 0)
+      fail(n["gain"], line, at(path, "gain"), "zero on a wired channel (every reading would be the offset)");
     return s;
   }
 
@@ -440,7 +481,7 @@ class Reader {
     check_map(n, fallback_line, path, {"position", "rpy", "rotation"});
     const int line = line_of(n, fallback_line);
     Transform<double> T;
-    T.p = vector3(require(n, line, path, "position"), line, at(path, "position"));
+    T.p = point(require(n, line, path, "position"), line, at(path, "position"));
     const YAML::Node rpy = n["rpy"], rot = n["rotation"];
     if (rpy.IsDefined() == rot.IsDefined())
       fail(n, line, path, rpy.IsDefined() ? "both rpy and rotation given (give one)" : "missing key rpy or rotation");
@@ -497,12 +538,11 @@ AnyModel parse_document(const std::string& yaml_text, const std::string& source_
 }
 
 std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelFileError(path, 0, "", std::string("cannot open: ") + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw ModelFileError(path, 0, "", std::string("cannot read: ") + std::strerror(errno));
-  return text.str();
+  try {
+    return read_regular_file(path, max_model_file_bytes);
+  } catch (const std::runtime_error& e) {
+    throw ModelFileError(path, 0, "", e.what());
+  }
 }
 
 }  // namespace

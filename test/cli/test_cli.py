@@ -377,7 +377,7 @@ def test_bad_arguments():
     one_line_error(["fdp", "--model", "example", "--bogus"], expect="--bogus")
     one_line_error(["fdp", "--model", "example", "--miss-tolerance", "-1"], expect="--miss-tolerance")
     one_line_error([], expect="subcommand")
-    one_line_error(["frobnicate"])
+    one_line_error(["frobnicate"], expect="unknown subcommand \"frobnicate\"")
     one_line_error(["fdp"], expect="--model")
     one_line_error(["fdp", "--model", "example", "--model-file", "x.yaml"], expect="excludes")
     one_line_error(["fdp", "--model", "no-such-model"], stdin=lines_in([{"joints": Q}]), expect="no-such-model")
@@ -393,7 +393,7 @@ def test_bad_arguments():
             f.write("".join(lines))
         one_line_error(["fdp", "--model-file", path], expect=f"{path}:{k + 1}: branches[1].joints[2].alhpa: unknown key")
         one_line_error(["model", "--model", "example", "--out", os.path.join(d, "no-dir", "m.yaml")],
-                       expect="cannot create")
+                       expect="cannot write in")
     rc, out, err = run(["--help"])
     check(rc == 0 and "fdp" in out, "--help")
 
@@ -449,6 +449,129 @@ def test_screws_bad_arguments():
     check("cannot reach" in far["error"] and bad["error"].startswith("line 2: rpy"), f"{far} {bad}")
 
     one_line_error(["survey", "--model", "example", "--form", "4-4"], expect="--form")
+
+
+# --- bad input of every class (docs/limits.md) ------------------------------------------
+
+GOOD = json.dumps({"joints": Q}) + "\n"
+
+
+def run_bytes(args, stdin="", stdout=subprocess.PIPE):
+    p = subprocess.run([PARAKIN] + args, input=stdin.encode() if isinstance(stdin, str) else stdin,
+                       stdout=stdout, stderr=subprocess.PIPE, timeout=60)
+    return p.returncode, (p.stdout or b"").decode(errors="replace"), p.stderr.decode(errors="replace")
+
+
+def one_line_error_with(args, expect, stdin=""):
+    rc, out, err = run_bytes(args, stdin)
+    check(rc == 2, f"{args}: exit {rc}, expected 2 ({err!r})")
+    check(err.count("\n") == 1 and err.startswith("parakin: "), f"{args}: stderr not one line: {err!r}")
+    check(expect in err, f"{args}: {err!r} lacks {expect!r}")
+    return err
+
+
+# --- numbers ---------------------------------------------------------------------------
+
+def test_numbers_refuse_nan_infinity_empty_hex_garbage():
+    for value in ("nan", "NaN", "inf", "-inf", "", "0x10", "1e5x", " 1", "1,5", "1e999"):
+        one_line_error_with(["fdp", "--model", "example", "--miss-tolerance", value], "--miss-tolerance: not a number")
+        one_line_error_with(["monitor", "--model", "rsi-nominal", "--false-alarm", value], "--false-alarm: not a number")
+        one_line_error_with(["monitor", "--model", "rsi-nominal", "--rate", value], "--rate: not a number")
+    for value in ("1.5", "", "0x3", "2e0", "-1"):
+        one_line_error_with(["survey", "--model", "rsi-nominal", "--starts", value], "--starts: ")
+
+
+def test_ranges_read_readably():
+    err = one_line_error_with(["fdp", "--model", "example", "--miss-tolerance", "-1"], "--miss-tolerance: -1 not >= 0")
+    check(len(err) < 200, f"range message too long: {err!r}")
+    one_line_error_with(["monitor", "--model", "rsi-nominal", "--false-alarm", "0.9"], "0.9 not in [1e-15, 0.5]")
+
+
+def test_unknown_subcommand_says_unknown():
+    one_line_error_with(["frobnicate"], 'unknown subcommand "frobnicate"')
+
+
+# --- JSON lines ------------------------------------------------------------------------
+
+def answers(stdin, args=("fdp", "--model", "example")):
+    rc, out, err = run_bytes(list(args), stdin)
+    return rc, [json.loads(l) for l in out.splitlines()], err
+
+
+def test_deep_nesting_is_one_error_line_and_the_rest_go_on():
+    for deep in ('{"id": ' + "[" * 100000 + "]" * 100000 + ', "joints": 1}', "{" * 500000,
+                 '{"joints": ' + "[" * 65 + "]" * 65 + "}"):
+        for args in (("fdp", "--model", "example"), ("ik", "--model", "example"),
+                     ("screws", "--model", "rsi-nominal", "--actuated", "3-3-3")):
+            rc, lines, err = answers(deep + "\n" + GOOD, args)
+            check(rc == 2 and len(lines) == 2, f"{args}: exit {rc}, {len(lines)} lines, {err[:200]!r}")
+            check("nested deeper than 64" in lines[0]["error"], lines[0])
+            check("error" not in lines[1] or args[0] != "fdp", lines[1])
+    rc, lines, err = answers('{"joints": ' + "[" * 60 + "]" * 60 + "}\n")
+    check("nested" not in lines[0]["error"], "60 levels are within the limit")
+
+
+def test_long_line_is_one_error_line_and_the_rest_go_on():
+    rc, lines, err = answers('{"joints": [' + "0," * 600000 + "0]}\n" + GOOD)
+    check(rc == 2 and len(lines) == 2, (rc, len(lines), err))
+    check("longer than 1048576 bytes" in lines[0]["error"], lines[0])
+    check("solutions" in lines[1], lines[1])
+
+
+def test_binary_input_ends_with_one_error_line():
+    with open("/dev/zero", "rb") as zero:
+        p = subprocess.run([PARAKIN, "fdp", "--model", "example"], stdin=zero, capture_output=True, timeout=20)
+    out = p.stdout.decode().splitlines()
+    check(p.returncode == 2 and len(out) == 1 and "NUL byte" in json.loads(out[0])["error"], (p.returncode, out))
+
+
+def test_unwritable_stdout_is_an_error():
+    for args, stdin in ((["fdp", "--model", "example"], GOOD),
+                        (["ik", "--model", "example"], '{"rpy": [0, 0, 0], "position": [0, 0, 2]}\n'),
+                        (["model", "--model", "example"], "")):
+        with open("/dev/full", "w") as full:
+            rc, _, err = run_bytes(args, stdin, stdout=full)
+        check(rc == 2 and "cannot write to stdout: No space left on device" in err, f"{args}: {rc} {err!r}")
+        rc, _, err = run_bytes(args, stdin, stdout=subprocess.DEVNULL)
+        check(rc == 0, f"{args}: {rc} {err!r}")
+    p = subprocess.run(["sh", "-c", f"'{PARAKIN}' fdp --model example >&-"], input=GOOD.encode(),
+                       capture_output=True, timeout=20)
+    check(p.returncode == 2 and b"cannot write to stdout" in p.stderr, (p.returncode, p.stderr))
+
+
+# --- files -----------------------------------------------------------------------------
+
+def test_special_files_are_refused():
+    with tempfile.TemporaryDirectory() as d:
+        fifo = os.path.join(d, "fifo")
+        os.mkfifo(fifo)
+        for path, kind in (("/dev/zero", "a character device"), ("/dev/urandom", "a character device"),
+                           (d, "a directory"), (fifo, "a FIFO")):
+            one_line_error_with(["fdp", "--model-file", path], f"{path}: not a regular file ({kind})")
+
+
+def test_model_out_refuses_special_files_and_writes_through_symlinks():
+    one_line_error_with(["model", "--model", "example", "--out", "/dev/full"], "not a regular file (a character device)")
+    check(os.path.exists("/dev/full") and not os.path.isfile("/dev/full"), "/dev/full replaced")
+    with tempfile.TemporaryDirectory() as d:
+        target, link = os.path.join(d, "target.yaml"), os.path.join(d, "link.yaml")
+        with open(target, "w") as f:
+            f.write("old\n")
+        os.symlink("target.yaml", link)
+        rc, out, err = run_bytes(["model", "--model", "example", "--out", link])
+        check(rc == 0, err)
+        check(os.path.islink(link) and os.readlink(link) == "target.yaml", "the link was replaced")
+        with open(target) as f, open(os.path.join(MODELS, "example.yaml")) as g:
+            check(f.read() == g.read(), "the target was not written")
+        check(sorted(os.listdir(d)) == ["link.yaml", "target.yaml"], os.listdir(d))
+
+
+# --- values and names ------------------------------------------------------------------
+
+def test_shipped_models_by_name():
+    rc, out, err = run_bytes(["model", "--model", "rsi-thesis-complete"])
+    check(rc == 0 and 'name: "rsi-thesis-complete"' in out, (rc, out[:200], err))
+    one_line_error_with(["fdp", "--model", "nope"], "unknown model (models: example, rsi-nominal, rsi-thesis-original")
 
 
 TESTS = {name[5:]: f for name, f in sorted(globals().items()) if name.startswith("test_")}

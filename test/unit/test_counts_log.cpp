@@ -81,7 +81,20 @@ TEST(CountsLog, MalformedInputNamesLineAndColumn) {
   EXPECT_EQ(error_of(header + "\n0,1,2,3,4,,6,7,8,9\n"), "log.csv:2: ch22: empty field");
   EXPECT_EQ(error_of(header + "\n0,1,2,3,4,-5,6,7,8,9\n"), "log.csv:2: ch22: negative counts (-5)");
   EXPECT_EQ(error_of(header + "\n0,1,2\n"), "log.csv:2: 3 fields, the header has 10");
+  EXPECT_EQ(error_of(header + "\n0,1,2,3,4,4096,6,7,8,9\n"),
+            "log.csv:2: ch22: counts beyond the converter's span 0..4095 (4096)");
+  EXPECT_EQ(error_of(header + "\n0,1,2,3,4,1e308,6,7,8,9\n"),
+            "log.csv:2: ch22: counts beyond the converter's span 0..4095 (1e308)");
+  EXPECT_EQ(error_of(header + "\r\n0,1,2,3,4,4095,6,7,8,9\r\n"), "");
   EXPECT_THROW(load_counts_log("/nonexistent/log.csv"), CountsLogError);
+  for (const std::string path : {"/dev/zero", "/dev/urandom"}) {
+    try {
+      load_counts_log(path);
+      ADD_FAILURE() << path << " accepted";
+    } catch (const CountsLogError& e) {
+      EXPECT_EQ(std::string(e.what()), path + ": not a regular file (a character device)");
+    }
+  }
 }
 
 }  // namespace

@@ -191,6 +191,29 @@ TEST(ModelFile, UnreadableFile) {
   }
 }
 
+TEST(ModelFile, OnlyRegularFilesWithinTheSizeLimitAreRead) {
+  const std::string dir = ::testing::TempDir();
+  for (const auto& [path, kind] : {std::pair<std::string, std::string>{"/dev/zero", "a character device"},
+                                   {dir, "a directory"}}) {
+    try {
+      load_model_file(path);
+      ADD_FAILURE() << path << " accepted";
+    } catch (const ModelFileError& e) {
+      EXPECT_EQ(std::string(e.what()), path + ": not a regular file (" + kind + ")");
+    }
+  }
+  const std::string big = dir + "/big.yaml";
+  std::ofstream(big) << format_model(example_model()) << std::string(max_model_file_bytes, '#');
+  EXPECT_THROW(load_model_file(big), ModelFileError);
+  std::remove(big.c_str());
+}
+
+TEST(ModelFile, CrlfLineEndsReadAsLf) {
+  std::string text = format_model(rsi_nominal_model()), crlf;
+  for (char c : text) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+  EXPECT_EQ(format_model(parse_model(crlf, "crlf.yaml")), text);
+}
+
 /// The example's file with line `offset` after the first line containing `anchor` edited:
 /// `from` replaced by `to`. Sets `line` to that line's 1-based number.
 std::string edited(const std::string& anchor, int offset, const std::string& from, const std::string& to, int& line) {
@@ -256,6 +279,18 @@ const BadFile bad_files[] = {
     {"rpy: [0, 0, 0]", 0, "rpy: [0, 0, 0]", "rpy: [0, 0, x]", "T_PE.rpy[2]: not a number (\"x\")"},
     {"name: \"3\"", 7, "attachment_P: [1.299038105676658, -0.75, 0]", "attachment_P: [1.299038105676658, 3.75, 0]", "branches[2].attachment_P: the three attachment_P points are collinear"},
     {"name: \"2\"", 1, "base: {", "base: {phi: [", "YAML syntax error"},
+    {"name: \"2\"", 3, "a: 3.2", "a: 1e308", "branches[1].joints[0].a: 1e+308 is not a plausible length (|x| <= "},
+    {"name: \"2\"", 5, "alpha: 1.5707963267948966", "alpha: 100", "branches[1].joints[2].alpha: 100 is not a plausible angle"},
+    {"name: \"2\"", 4, "lower: -.inf", "lower: -1e6", "branches[1].joints[1].lower: -1e+06 is not a plausible angle"},
+    {"name: \"2\"", 1, "r_b: 4.5", "r_b: 1e5", "branches[1].base.r_b: 1e+05 is not a plausible length"},
+    {"name: \"2\"", 6, "[0, 0, 4]", "[0, 0, 4e4]", "branches[1].centre_3[2]: 40000 is not a plausible length"},
+    {"name: \"2\"", 9, "channel: -1, gain: 0", "channel: 5, gain: 0", "branches[1].sensors[0].gain: zero on a wired channel"},
+    {"name: \"2\"", 9, "gain: 0", "gain: 2", "branches[1].sensors[0].gain: 2 is not a plausible gain"},
+    {"name: \"2\"", 9, "offset: 0", "offset: -1e9", "branches[1].sensors[0].offset: -1e+09 is not a plausible offset"},
+    {"position: [0, 0, 0]", 0, "[0, 0, 0]", "[0, 0, 1e300]", "T_PE.position[2]: 1e+300 is not a plausible length"},
+    {"version: 1", 0, "1", "\"1\"", "version: not an integer (\"1\")"},
+    {"name: \"example\"", 0, "\"example\"", "42", "name: not a string (the number 42; quote it)"},
+    {"name: \"2\"", 0, "\"2\"", "2", "branches[1].name: not a string (the number 2; quote it)"},
 };
 
 TEST(ModelFile, BadFilesNameLineKeyAndReason) {

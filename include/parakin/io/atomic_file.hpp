@@ -1,12 +1,28 @@
 #pragma once
-/// Writing a file so that a crash or a full disk never leaves half of it: the text goes to a
-/// temporary file in the same directory, is flushed with fsync and renamed over `path`, so
-/// `path` is either the old file or the complete new one. An existing file's permissions
-/// are kept. Setup-time code: allocates, throws std::runtime_error ("cannot ...: strerror").
+/// Reading and writing the tools' files (docs/limits.md). Reads take regular files only and
+/// up to a size limit, so that /dev/zero or a FIFO is one clear error, not endless input.
+/// Writes never leave half a file: the text goes to a temporary file in the target's
+/// directory, is flushed with fsync and renamed over the target, which is then either the
+/// old file or the complete new one; an existing file's permissions are kept. A symlink is
+/// written through (its target is replaced, the link stays); a device, FIFO, socket or
+/// directory is refused. Setup-time code: allocates, throws std::runtime_error
+/// ("cannot ...: strerror", "not a regular file (a character device)").
 
+#include <cstddef>
 #include <string>
+#include <vector>
 
 namespace parakin {
+
+/// The whole of the regular file `path`, at most `max_bytes` long.
+std::string read_regular_file(const std::string& path, std::size_t max_bytes);
+
+/// The file a write to `path` replaces (`path`, or a symlink's final target), once checked:
+/// a regular file or none yet, in an existing, writable directory.
+std::string output_target(const std::string& path);
+
+/// output_target of each path, and no two of them the same file. Throws naming the path.
+void check_outputs(const std::vector<std::string>& paths);
 
 void write_file_atomically(const std::string& path, const std::string& text);
 

@@ -69,6 +69,8 @@ struct CountsLog {
 };
 
 /// The whole log at `path`; at least one row. Throws CountsLogError.
+/// The largest counts log read (docs/limits.md).
+constexpr std::size_t max_counts_log_bytes = std::size_t(256) << 20;
 CountsLog load_counts_log(const std::string& path);
 
 /// The CSV text of `log` (its columns; counts with full precision).

@@ -40,6 +40,14 @@ class ModelFileError : public std::runtime_error {
   int line_;
 };
 
+/// A model file's plausible values (docs/model-file.md): every length and offset within
+/// +-max_model_length of the model's unit, every angle within +-max_model_angle rad, every
+/// sensor gain within +-max_sensor_gain per count (and not zero on a wired channel).
+constexpr double max_model_length = 1e4;
+constexpr double max_model_angle = 4 * 3.14159265358979323846;
+constexpr double max_sensor_gain = 1;
+/// The largest model file read (docs/limits.md).
+constexpr std::size_t max_model_file_bytes = std::size_t(1) << 20;
 /// Reads and validates the model file at `path`.
 Model<double> load_model_file(const std::string& path);
 
