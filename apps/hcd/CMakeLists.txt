@@ -11,7 +11,8 @@ add_library(parakin_hcd STATIC loop.cpp config.cpp backends.cpp control.cpp)
 target_include_directories(parakin_hcd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(parakin_hcd
   PUBLIC parakin::core parakin::io parakin::driver_sim parakin::driver_replay Threads::Threads
-  PRIVATE ${HCD_YAML} parakin_cli_numbers parakin_warnings)
+  PUBLIC parakin_cli_numbers
+  PRIVATE ${HCD_YAML} parakin_warnings)
 
 # The socketcan backend, where drivers/socketcan is part of the build.
 if(TARGET parakin::driver_socketcan)

@@ -225,26 +225,42 @@ std::string yaml_line(const YAML::Node& n) { return std::to_string(n.Mark().line
 
 }  // namespace
 
+namespace {
+
+/// Runs `parse` on one field of a spec; its error names the field and quotes the spec.
+template <class Parse>
+auto field(const char* name, const std::string& spec, Parse parse) {
+  try {
+    return parse();
+  } catch (const Reason& e) {
+    throw Reason(std::string(name) + " " + e.what() + " in \"" + spec + "\"");
+  }
+}
+
+}  // namespace
+
 sim::Fault parse_fault(const std::string& spec) {
   const std::vector<std::string> p = split(spec, ':');
   if (p.size() != 4 && p.size() != 5) throw Reason("not CH:KIND:SIZE:AT_S[:FOR_S] (\"" + spec + "\")");
   sim::Fault f;
-  f.channel = int(to_integer(p[0], 0, 31));
+  f.channel = field("CH", spec, [&] { return int(to_integer(p[0], 0, 31)); });
   if (!sim::fault_kind_from_string(p[1], f.kind))
     throw Reason("unknown fault kind \"" + p[1] + "\" (stuck, bias, drift, gain, noise, open, wiper, dropout)");
-  f.size = f.kind == sim::FaultKind::dropout ? to_double(p[2], 0, 100) : to_double(p[2], -1e6, 1e6);
-  f.at_s = to_double(p[3], 0, 1e9);
-  if (p.size() == 5) f.for_s = to_double(p[4], 0, 1e9);
+  f.size = field("SIZE", spec, [&] {
+    return f.kind == sim::FaultKind::dropout ? to_double(p[2], 0, 100) : to_double(p[2], -1e6, 1e6);
+  });
+  f.at_s = field("AT_S", spec, [&] { return to_double(p[3], 0, 1e9); });
+  if (p.size() == 5) f.for_s = field("FOR_S", spec, [&] { return to_double(p[4], 0, 1e9); });
   return f;
 }
 
 std::vector<sim::ButtonEvent> parse_button(const std::string& spec) {
   const std::vector<std::string> p = split(spec, ':');
   if (p.size() != 2 && p.size() != 3) throw Reason("not BIT:AT_S[:FOR_S] (\"" + spec + "\")");
-  const int bit = int(to_integer(p[0], 0, 4));
-  const double at = to_double(p[1], 0, 1e9);
+  const int bit = field("BIT", spec, [&] { return int(to_integer(p[0], 0, 4)); });
+  const double at = field("AT_S", spec, [&] { return to_double(p[1], 0, 1e9); });
   std::vector<sim::ButtonEvent> e{{bit, at, true}};
-  if (p.size() == 3) e.push_back({bit, at + to_double(p[2], 0, 1e9), false});
+  if (p.size() == 3) e.push_back({bit, at + field("FOR_S", spec, [&] { return to_double(p[2], 0, 1e9); }), false});
   return e;
 }
 

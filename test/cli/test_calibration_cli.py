@@ -157,6 +157,37 @@ def test_calibrate_bad_input():
         bad(base + ["--log", log, "--fixture"], "fixture")
         check(not os.path.exists(out) and not os.path.exists(summary), "nothing written on bad input")
         bad(["simulate", "--model", "rsi-nominal", "--out", os.path.join(tmp, "x.csv")], "--poses")
+        for cell in ("1e308", "99999", "4096"):
+            fields[2] = cell
+            lines[3] = ",".join(fields)
+            span = os.path.join(tmp, "span.csv")
+            open(span, "w").write("".join(lines))
+            bad(base + ["--log", span], "span.csv:4: ch19: counts beyond the converter's span 0..4095")
+            bad(["capture", "--model", "rsi-nominal", "--log", span, "--out", os.path.join(tmp, "c.csv")],
+                "span.csv:4: ch19: counts beyond")
+        for edges in ("1e308,1,1", "1,1", "1,1,1,1", "nan,1,1", "0,1,1"):
+            bad(base + ["--log", log, "--edges", edges], "--edges: expected three positive lengths")
+        for command in (["simulate", "--poses", "5", "--out", os.path.join(tmp, "e.csv")],
+                        ["calibrate", "--level", "original", "--log", log, "--out", out, "--summary", summary]):
+            bad([command[0], "--model", "example"] + command[1:], "model example has no sensors wired")
+        check(not os.path.exists(out) and not os.path.exists(summary), "nothing written on bad input")
+
+
+def test_calibrate_checks_every_output_before_writing_any():
+    with tempfile.TemporaryDirectory() as tmp:
+        log = simulate(tmp, "d.csv", ["--poses", "40", "--seed", "7"])
+        out = os.path.join(tmp, "o.yaml")
+        open(out, "w").write("an earlier model\n")
+        base = ["calibrate", "--model", "rsi-nominal", "--level", "original", "--log", log, "--out", out]
+        bad(base + ["--summary", "/nonexistent/dir/s.json"], "cannot write in /nonexistent/dir")
+        bad(base + ["--summary", out], "the same file as the other output")
+        link = os.path.join(tmp, "link.json")
+        os.symlink("o.yaml", link)
+        bad(base + ["--summary", link], "the same file as the other output")
+        bad(base + ["--summary", os.path.join(tmp, "s.json"), "--report", "/dev/full"], "not a regular file")
+        check(open(out).read() == "an earlier model\n", "--out replaced by a refused run")
+        rc, _, err = run(base + ["--summary", os.path.join(tmp, "s.json")])
+        check(rc in (0, 1) and open(out).read().startswith("# parakin model file"), err)
 
 
 TESTS = {name[5:]: f for name, f in sorted(globals().items()) if name.startswith("test_")}

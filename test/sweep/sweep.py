@@ -68,7 +68,7 @@ def outcome(c):
         return "unclear error", (out + err)[:120]
     if p.returncode == 0:
         if c.accept is not None:
-            return ("accepted", out.strip()[:80]) if c.accept(out) else ("accepted nonsense", out.strip()[:80])
+            return ("accepted", "as checked") if c.accept(out) else ("accepted nonsense", out.strip()[:80])
         return "accepted nonsense", out.strip()[:80]
     first = err.splitlines()[0] if err else ""
     if err.count("\n") == 1 and c.expect in err:
@@ -215,16 +215,21 @@ def main(argv):
             if quick and not c.quick:
                 continue
             results.append((c, *outcome(c)))
+        print_table(results, tmp)
+    return 1 if any(o in FAILING for _, o, _ in results) else 0
+
+
+def print_table(results, tmp):
     width = max(len(c.what) for c, _, _ in results)
-    print(f"| {'class':<14} | {'input':<{width}} | {'outcome':<17} | detail")
-    print(f"|{'-' * 16}|{'-' * (width + 2)}|{'-' * 19}|-------")
+    print(f"| {'class':<14} | {'input':<{width}} | {'outcome':<17} | detail |")
+    print(f"|{'-' * 16}|{'-' * (width + 2)}|{'-' * 19}|--------|")
     for c, o, detail in results:
-        print(f"| {c.klass:<14} | {c.what:<{width}} | {o:<17} | {detail}")
+        detail = detail.replace("\n", " ").replace("|", "/").replace(tmp, "TMP")
+        print(f"| {c.klass:<14} | {c.what:<{width}} | {o:<17} | {detail} |")
     counts = {}
     for _, o, _ in results:
         counts[o] = counts.get(o, 0) + 1
     print("\n" + ", ".join(f"{n} {o}" for o, n in sorted(counts.items())) + f" of {len(results)} cases")
-    return 1 if any(o in FAILING for _, o, _ in results) else 0
 
 
 if __name__ == "__main__":

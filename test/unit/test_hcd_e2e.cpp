@@ -20,12 +20,14 @@
 #include <cstring>
 #include <cstdio>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <thread>
 #include <utility>
 #include <vector>
 
 #include "backends.hpp"
+#include "numbers.hpp"
 #include "parakin/drivers/recording.hpp"
 #include "parakin/drivers/sim.hpp"
 #include "parakin/io/model_file.hpp"
@@ -384,7 +386,15 @@ TEST(HcdEndToEnd, BadInputIsOneLineExit2AndNothingStarted) {
       {{"--config", cfg}, "backend: socketcan\ncan_if: nocan7\n", "socketcan"},
       {{"--backend", "socketcan", "--rate", "4000"}, "", "can_fd: a sample is 5 classic CAN frames"},
       {{"--sim-fault", "5:bias:100:0"}, "", "sim_fault: channel 5 (\"5:bias:100:0\") is neither a sensor"},
-      {{"--sim-fault", "18:dropout:150:0"}, "", "--sim-fault: 150 not in [0, 100]"},
+      {{"--sim-fault", "18:dropout:150:0"}, "", "--sim-fault: SIZE 150 not in [0, 100] in \"18:dropout:150:0\""},
+      {{"--sim-fault", "18:bias:nan:0"}, "", "--sim-fault: SIZE not a number (\"nan\") in \"18:bias:nan:0\""},
+      {{"--sim-button", "0:1:x"}, "", "--sim-button: FOR_S not a number (\"x\") in \"0:1:x\""},
+      {{"--rate", "nan"}, "", "--rate: not a number (\"nan\")"},
+      {{"--miss-tolerance", "1"}, "", "--miss-tolerance: unknown flag"},
+      {{"--false-alarm", ""}, "", "--false-alarm: not a number (\"\")"},
+      {{"--filter-window", "1.5"}, "", "--filter-window: not an integer (\"1.5\")"},
+      {{"--rate"}, "", "--rate: needs a value"},
+      {{"--config", "/"}, "", "/: cannot read the config file: not a regular file (a directory)"},
       {{"--button-channels", "27,28,29,30"}, "", "--button-channels: needs 5 channels"},
       {{"--button-channels", "27,28,29,30,27"}, "", "--button-channels: channel 27 given twice"},
       {{"--button-channels", "18,28,29,30,31"}, "", "button_channels: channel 18 is also branch A's joint 1 sensor"},
@@ -692,6 +702,49 @@ TEST(HcdEndToEnd, PrintConfigReadsBackAsTheSameConfig) {
   EXPECT_EQ(c.config.dest, std::vector<std::string>{"127.0.0.1:9"});
   std::remove(cfg.c_str());
   std::remove(out.c_str());
+}
+
+// The numbers of both tools' command lines (apps/common/numbers.hpp), on seeded random
+// input: every decimal reads as strtod reads it, every other text is refused, and
+// show_number reads back to the same double.
+TEST(CommandLineNumbers, DecimalsReadExactlyAndEverythingElseIsRefused) {
+  std::mt19937_64 rng(18);
+  std::uniform_int_distribution<int> digits(1, 17), exponent(-300, 300), pick(0, 9);
+  for (int n = 0; n < 20000; ++n) {
+    const double x = std::ldexp(std::uniform_real_distribution<double>(-1, 1)(rng), exponent(rng) / 10);
+    char text[64];
+    std::snprintf(text, sizeof text, pick(rng) < 5 ? "%.*g" : "%.*e", digits(rng), x);
+    ASSERT_EQ(cli::parse_real(text), std::strtod(text, nullptr)) << text;
+    ASSERT_EQ(cli::parse_real(cli::show_number(x)), x) << cli::show_number(x);
+    // One character inserted, appended or prefixed that no decimal has.
+    std::string bad = text;
+    const char* junk[] = {"x", " ", ",", "nan", "inf", "0x", "e", "--", "\t", "."};
+    const std::string j = junk[pick(rng)];
+    bad.insert(pick(rng) < 5 ? bad.size() : 0, j);
+    if (j == "." && bad.find('.') != bad.rfind('.')) {
+      EXPECT_THROW(cli::parse_real(bad), std::invalid_argument) << bad;
+    } else if (j != ".") {
+      EXPECT_THROW(cli::parse_real(bad), std::invalid_argument) << bad;
+    }
+    const long long k = std::uniform_int_distribution<long long>(-1000000, 1000000)(rng);
+    ASSERT_EQ(cli::parse_integer(std::to_string(k), -1000000, 1000000), k);
+    EXPECT_THROW(cli::parse_integer(std::to_string(k) + ".5", -1000000, 1000000), std::invalid_argument);
+    EXPECT_THROW(cli::parse_integer(std::to_string(k), k + 1, k + 2), std::invalid_argument);
+  }
+  for (const char* text : {"", "nan", "NaN", "inf", "-Infinity", "0x10", "1e", "e5", "+", "-", ".", "1e999", "1 "})
+    EXPECT_THROW(cli::parse_real(text), std::invalid_argument) << text;
+  try {
+    cli::parse_real("0", 1, 10000);
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "0 not in [1, 10000]");
+  }
+  try {
+    cli::parse_real("-1", 0, 1.7976931348623157e308);
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "-1 not >= 0");
+  }
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "parakin/io/model_file.hpp"
+#include "parakin/io/model_source.hpp"
 #include "parakin/model/builtin.hpp"
 #include "support/four_branch_designs.hpp"
 
@@ -188,6 +189,44 @@ TEST(ModelFile, UnreadableFile) {
     FAIL();
   } catch (const ModelFileError& e) {
     EXPECT_EQ(std::string(e.what()).rfind("/nonexistent/parakin.yaml: cannot open", 0), 0u) << e.what();
+  }
+}
+
+// One list of model names: the built-ins, then every shipped file of models/ (and nothing
+// else there), each loading as its file does; a path is a file.
+TEST(ModelSource, EveryNameLoadsAndAnUnknownOneListsThem) {
+  std::vector<std::string> shipped;
+  DIR* dir = ::opendir(PARAKIN_MODELS_DIR);
+  ASSERT_NE(dir, nullptr);
+  while (const dirent* e = ::readdir(dir)) {
+    const std::string f = e->d_name;
+    if (f.size() > 5 && f.substr(f.size() - 5) == ".yaml") shipped.push_back(f.substr(0, f.size() - 5));
+  }
+  ::closedir(dir);
+  for (const std::string& name : shipped)
+    EXPECT_NE(std::find(model_names().begin(), model_names().end(), name), model_names().end()) << name;
+  EXPECT_EQ(model_names().size(), shipped.size());
+  for (const std::string& name : model_names()) {
+    const AnyModel m = load_model_source(name);
+    const std::string file = std::string(PARAKIN_MODELS_DIR) + "/" + name + ".yaml";
+    const AnyModel f = load_model_source(file);
+    EXPECT_EQ(m.four_branch ? format_model(m.four) : format_model(m.model),
+              f.four_branch ? format_model(f.four) : format_model(f.model))
+        << name;
+  }
+  try {
+    load_model_source("rsi-nomnal");
+    ADD_FAILURE();
+  } catch (const ModelFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("rsi-nomnal: cannot open"), std::string::npos) << e.what();
+  }
+  try {
+    load_named_model("rsi-nomnal");
+    ADD_FAILURE();
+  } catch (const ModelFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown model (models: example, rsi-nominal, rsi-thesis-original"),
+              std::string::npos)
+        << e.what();
   }
 }
 
