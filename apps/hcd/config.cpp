@@ -19,6 +19,9 @@ namespace parakin::hcd {
 namespace {
 
 using Reason = std::invalid_argument;
+using cli::parse_integer;
+using cli::parse_real;
+using cli::show_number;
 
 constexpr std::size_t max_config_file_bytes = std::size_t(1) << 20;
 
@@ -31,17 +34,11 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return parts;
 }
 
-double to_double(const std::string& s, double lo, double hi) { return cli::parse_real(s, lo, hi); }
-
-long long to_integer(const std::string& s, long long lo, long long hi) { return cli::parse_integer(s, lo, hi); }
-
 bool to_bool(const std::string& s) {
   if (s == "true" || s == "yes" || s == "on" || s == "1") return true;
   if (s == "false" || s == "no" || s == "off" || s == "0") return false;
   throw Reason("not true or false (\"" + s + "\")");
 }
-
-std::string number(double x) { return cli::show_number(x); }
 
 struct Key {
   const char* name;
@@ -65,11 +62,11 @@ Key text(const char* name, const char* help, std::string Config::*field) {
 }
 
 Key real(const char* name, const char* help, double Config::*field, double lo, double hi) {
-  return scalar<double>(name, help, field, [=](const std::string& v) { return to_double(v, lo, hi); }, number);
+  return scalar<double>(name, help, field, [=](const std::string& v) { return parse_real(v, lo, hi); }, show_number);
 }
 
 Key integer(const char* name, const char* help, int Config::*field, int lo, int hi) {
-  return scalar<int>(name, help, field, [=](const std::string& v) { return int(to_integer(v, lo, hi)); },
+  return scalar<int>(name, help, field, [=](const std::string& v) { return int(parse_integer(v, lo, hi)); },
                      [](const int& v) { return std::to_string(v); });
 }
 
@@ -85,12 +82,12 @@ Key pose(const char* name, const char* help, std::vector<double> Config::*field)
         const std::vector<std::string> parts = split(v, ',');
         if (parts.size() != 6) throw Reason("needs 6 numbers x,y,z,roll,pitch,yaw (\"" + v + "\")");
         std::vector<double> m;
-        for (const std::string& p : parts) m.push_back(to_double(p, -1e6, 1e6));
+        for (const std::string& p : parts) m.push_back(parse_real(p, -1e6, 1e6));
         return m;
       },
       [](const std::vector<double>& m) {
         std::string s;
-        for (double x : m) s += (s.empty() ? "" : ",") + number(x);
+        for (double x : m) s += (s.empty() ? "" : ",") + show_number(x);
         return s;
       });
 }
@@ -105,7 +102,7 @@ Key button_channels(const char* name, const char* help, std::vector<int> Config:
           throw Reason("needs 5 channels: trigger in, trigger out, thumb right, thumb left, grip (\"" + v + "\")");
         std::vector<int> channels;
         for (const std::string& p : parts) {
-          channels.push_back(int(to_integer(p, -1, device::max_channels - 1)));
+          channels.push_back(int(parse_integer(p, -1, device::max_channels - 1)));
           if (channels.back() >= 0 && std::count(channels.begin(), channels.end(), channels.back()) > 1)
             throw Reason("channel " + p + " given twice");
         }
@@ -144,7 +141,7 @@ const std::vector<Key>& keys() {
            [](const std::string& v) { UdpSender::resolve(v); }),
       real("duration", "stop after S seconds (0: run until SIGTERM/SIGINT)", &Config::duration, 0, 1e9),
       scalar<std::uint8_t>("device_id", "device id in every packet, 0..255", &Config::device_id,
-                           [](const std::string& v) { return std::uint8_t(to_integer(v, 0, 255)); },
+                           [](const std::string& v) { return std::uint8_t(parse_integer(v, 0, 255)); },
                            [](const std::uint8_t& v) { return std::to_string(v); }),
       integer("filter_window", "moving-average window, samples (thesis D.3)", &Config::filter_window, 1, 32),
       integer("invalid_limit", "consecutive invalid cycles before the valid bit clears", &Config::invalid_limit, 1,
@@ -183,7 +180,7 @@ const std::vector<Key>& keys() {
               &Config::warm_up),
       text("control_socket", "Unix socket for hcdctl (\"\": default path, \"none\": off)", &Config::control_socket),
       scalar<std::uint64_t>("sim_seed", "simulator seed", &Config::sim_seed,
-                            [](const std::string& v) { return std::uint64_t(to_integer(v, 0, INT64_MAX)); },
+                            [](const std::string& v) { return std::uint64_t(parse_integer(v, 0, INT64_MAX)); },
                             [](const std::uint64_t& v) { return std::to_string(v); }),
       text("sim_trajectory",
            "smooth (random, seeded) | rest (held still) | FILE (CSV t_s,x,y,z,roll,pitch,yaw from rest_pose, m, rad)",
@@ -243,24 +240,24 @@ sim::Fault parse_fault(const std::string& spec) {
   const std::vector<std::string> p = split(spec, ':');
   if (p.size() != 4 && p.size() != 5) throw Reason("not CH:KIND:SIZE:AT_S[:FOR_S] (\"" + spec + "\")");
   sim::Fault f;
-  f.channel = field("CH", spec, [&] { return int(to_integer(p[0], 0, 31)); });
+  f.channel = field("CH", spec, [&] { return int(parse_integer(p[0], 0, 31)); });
   if (!sim::fault_kind_from_string(p[1], f.kind))
     throw Reason("unknown fault kind \"" + p[1] + "\" (stuck, bias, drift, gain, noise, open, wiper, dropout)");
   f.size = field("SIZE", spec, [&] {
-    return f.kind == sim::FaultKind::dropout ? to_double(p[2], 0, 100) : to_double(p[2], -1e6, 1e6);
+    return f.kind == sim::FaultKind::dropout ? parse_real(p[2], 0, 100) : parse_real(p[2], -1e6, 1e6);
   });
-  f.at_s = field("AT_S", spec, [&] { return to_double(p[3], 0, 1e9); });
-  if (p.size() == 5) f.for_s = field("FOR_S", spec, [&] { return to_double(p[4], 0, 1e9); });
+  f.at_s = field("AT_S", spec, [&] { return parse_real(p[3], 0, 1e9); });
+  if (p.size() == 5) f.for_s = field("FOR_S", spec, [&] { return parse_real(p[4], 0, 1e9); });
   return f;
 }
 
 std::vector<sim::ButtonEvent> parse_button(const std::string& spec) {
   const std::vector<std::string> p = split(spec, ':');
   if (p.size() != 2 && p.size() != 3) throw Reason("not BIT:AT_S[:FOR_S] (\"" + spec + "\")");
-  const int bit = field("BIT", spec, [&] { return int(to_integer(p[0], 0, 4)); });
-  const double at = field("AT_S", spec, [&] { return to_double(p[1], 0, 1e9); });
+  const int bit = field("BIT", spec, [&] { return int(parse_integer(p[0], 0, 4)); });
+  const double at = field("AT_S", spec, [&] { return parse_real(p[1], 0, 1e9); });
   std::vector<sim::ButtonEvent> e{{bit, at, true}};
-  if (p.size() == 3) e.push_back({bit, at + field("FOR_S", spec, [&] { return to_double(p[2], 0, 1e9); }), false});
+  if (p.size() == 3) e.push_back({bit, at + field("FOR_S", spec, [&] { return parse_real(p[2], 0, 1e9); }), false});
   return e;
 }
 
@@ -358,7 +355,7 @@ void validate(const Config& c) {
   if (c.backend != "replay" && c.replay_rate > 0) throw ConfigError("replay_rate: set, but the backend is " + c.backend);
   if (c.backend == "socketcan" && !c.can_fd && c.rate > 1000)
     throw ConfigError("can_fd: a sample is 5 classic CAN frames, more than a 1 Mbit/s bus carries at " +
-                      number(c.rate) + " Hz: set can_fd: true");
+                      show_number(c.rate) + " Hz: set can_fd: true");
   if (c.backend != "sim" && (!c.sim_fault.empty() || !c.sim_button.empty()))
     throw ConfigError(std::string(c.sim_fault.empty() ? "sim_button" : "sim_fault") + ": set, but the backend is " +
                       c.backend);
@@ -367,8 +364,8 @@ void validate(const Config& c) {
     throw ConfigError("dest: at most " + std::to_string(UdpSender::max_destinations) + " destinations");
   if (c.model_file.empty() && c.model.empty()) throw ConfigError("model: no model (give model or model_file)");
   if (c.near_uncertainty_clear < c.near_uncertainty)
-    throw ConfigError("near_uncertainty_clear: " + number(c.near_uncertainty_clear) + " is below near_uncertainty " +
-                      number(c.near_uncertainty) + " (the flag would never clear)");
+    throw ConfigError("near_uncertainty_clear: " + show_number(c.near_uncertainty_clear) + " is below near_uncertainty " +
+                      show_number(c.near_uncertainty) + " (the flag would never clear)");
   if (!c.record.empty()) {
     if (same_file(c.record, c.replay)) throw ConfigError("record: would overwrite the replayed file " + c.replay);
     if (same_file(c.record, c.model_file)) throw ConfigError("record: would overwrite the model file " + c.model_file);

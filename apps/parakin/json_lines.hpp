@@ -13,6 +13,7 @@
 
 #include "command.hpp"
 #include "parakin/geometry/transform.hpp"
+#include "parakin/io/atomic_file.hpp"
 
 namespace parakin::cli {
 
@@ -68,26 +69,6 @@ inline Json to_json(const Vector3<double>& v) { return Json::array({v[0], v[1], 
 constexpr std::size_t max_line_bytes = std::size_t(1) << 20;
 constexpr int max_nesting = 64;
 
-/// The input's next line, at most max_line_bytes long. Returns false at the end of the
-/// input. A longer line is consumed to its end and `too_long` set; a NUL byte (binary input)
-/// sets `binary` and ends the line there.
-inline bool read_line(std::istream& in, std::string& line, bool& too_long, bool& binary) {
-  line.clear();
-  too_long = binary = false;
-  std::streambuf& buf = *in.rdbuf();
-  for (;;) {
-    const int c = buf.sbumpc();
-    if (c == std::char_traits<char>::eof()) return !line.empty() || too_long;
-    if (c == '\n') return true;
-    if (c == '\0') {
-      binary = true;
-      return true;
-    }
-    if (line.size() < max_line_bytes) line.push_back(char(c));
-    else too_long = true;
-  }
-}
-
 /// Throws LineError when arrays and objects nest deeper than max_nesting.
 inline void check_nesting(const std::string& line) {
   int depth = 0;
@@ -114,9 +95,12 @@ inline void check_nesting(const std::string& line) {
 /// byte) ends the loop after its error line. Throws UsageError when stdout cannot be written.
 template <class Answer>
 int run_lines(std::istream& in, Answer answer) {
-  bool any_bad = false, too_long = false, binary = false;
+  bool any_bad = false;
   std::string line;
-  for (long n = 1; read_line(in, line, too_long, binary); ++n) {
+  for (long n = 1;; ++n) {
+    const LineRead read = read_line(in, line, max_line_bytes);
+    if (read == LineRead::end) break;
+    const bool too_long = read == LineRead::too_long, binary = read == LineRead::binary;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (!too_long && !binary && line.find_first_not_of(" \t") == std::string::npos) continue;
     const std::string where = "line " + std::to_string(n) + ": ";

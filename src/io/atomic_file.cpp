@@ -30,6 +30,24 @@ const char* file_kind(mode_t mode) {
 
 }  // namespace
 
+LineRead read_line(std::istream& in, std::string& line, std::size_t max_bytes) {
+  line.clear();
+  bool too_long = false, any = false;
+  std::streambuf& buf = *in.rdbuf();
+  for (;;) {
+    const int c = buf.sbumpc();
+    if (c == std::char_traits<char>::eof()) {
+      in.setstate(std::ios::eofbit);
+      return too_long ? LineRead::too_long : any ? LineRead::line : LineRead::end;
+    }
+    if (c == '\n') return too_long ? LineRead::too_long : LineRead::line;
+    if (c == '\0') return LineRead::binary;
+    any = true;
+    if (line.size() < max_bytes) line.push_back(char(c));
+    else too_long = true;
+  }
+}
+
 std::string read_regular_file(const std::string& path, std::size_t max_bytes) {
   // O_NONBLOCK: opening a FIFO without a writer does not wait; the fstat refuses it.
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);

@@ -58,9 +58,19 @@ CountsLogError::CountsLogError(const std::string& source, int line, const std::s
     : std::runtime_error(source + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " +
                          (column.empty() ? "" : column + ": ") + reason) {}
 
+bool CountsLogReader::next_line(std::string& text) {
+  const LineRead read = read_line(in_, text, max_counts_line_bytes);
+  if (read == LineRead::end) return false;
+  ++line_;
+  if (read == LineRead::too_long)
+    throw CountsLogError(source_, line_, "", "longer than " + std::to_string(max_counts_line_bytes) + " bytes");
+  if (read == LineRead::binary) throw CountsLogError(source_, line_, "", "a NUL byte: not a text file");
+  return true;
+}
+
 CountsLogReader::CountsLogReader(std::istream& in, std::string source) : in_(in), source_(std::move(source)) {
   std::string header;
-  if (!std::getline(in_, header)) throw CountsLogError(source_, 0, "", "empty file (no header row)");
+  if (!next_line(header)) throw CountsLogError(source_, 0, "", "empty file (no header row)");
   names_ = split(header);
   bool fixture_seen[6] = {};
   for (const std::string& name : names_) {
@@ -97,8 +107,7 @@ CountsLogReader::CountsLogReader(std::istream& in, std::string source) : in_(in)
 
 bool CountsLogReader::next(CountsRow& row) {
   std::string text;
-  while (std::getline(in_, text)) {
-    ++line_;
+  while (next_line(text)) {
     if (trim(text).empty()) continue;
     const std::vector<std::string> values = split(text);
     if (values.size() != fields_.size())

@@ -525,6 +525,14 @@ def test_binary_input_ends_with_one_error_line():
     check(p.returncode == 2 and len(out) == 1 and "NUL byte" in json.loads(out[0])["error"], (p.returncode, out))
 
 
+def test_monitor_of_endless_input_is_one_error():
+    for source in ("/dev/zero", "/dev/urandom"):
+        with open(source, "rb") as f:
+            p = subprocess.run([PARAKIN, "monitor", "--model", "rsi-nominal"], stdin=f, capture_output=True, timeout=20)
+        err = p.stderr.decode(errors="replace")
+        check(p.returncode == 2 and err.count("\n") == 1 and "<stdin>:1: " in err, (source, p.returncode, err[:200]))
+
+
 def test_unwritable_stdout_is_an_error():
     for args, stdin in ((["fdp", "--model", "example"], GOOD),
                         (["ik", "--model", "example"], '{"rpy": [0, 0, 0], "position": [0, 0, 2]}\n'),

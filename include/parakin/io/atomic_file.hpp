@@ -9,10 +9,19 @@
 /// ("cannot ...: strerror", "not a regular file (a character device)").
 
 #include <cstddef>
+#include <istream>
 #include <string>
 #include <vector>
 
 namespace parakin {
+
+/// What read_line found.
+enum class LineRead { line, too_long, binary, end };
+
+/// The next line of `in` without its '\n', at most `max_bytes` long: `too_long` when it is
+/// longer (the rest of the line is consumed, not kept), `binary` at a NUL byte (the line ends
+/// there), `end` when the input has ended. Memory stays bounded on endless input.
+LineRead read_line(std::istream& in, std::string& line, std::size_t max_bytes);
 
 /// The whole of the regular file `path`, at most `max_bytes` long.
 std::string read_regular_file(const std::string& path, std::size_t max_bytes);

@@ -43,6 +43,9 @@ struct CountsLogColumns {
   std::vector<int> channels;
 };
 
+/// The longest line of a counts log (docs/limits.md).
+constexpr std::size_t max_counts_line_bytes = std::size_t(64) << 10;
+
 /// Reads a log row by row (the monitor streams stdin through it).
 class CountsLogReader {
  public:
@@ -54,12 +57,14 @@ class CountsLogReader {
 
  private:
   enum Field : int { ignored = -1, time = -2, fixture0 = -10 };  ///< else: the channel number
+  /// The next line (bounded, docs/limits.md); false at the end. Throws CountsLogError.
+  bool next_line(std::string& text);
   std::istream& in_;
   std::string source_;
   std::vector<std::string> names_;
   std::vector<int> fields_;
   CountsLogColumns columns_;
-  int line_ = 1;
+  int line_ = 0;
   std::uint64_t rows_ = 0;
 };
 
