@@ -10,11 +10,11 @@ if(TARGET parakin::calibration)
   parakin_add_python_tests(${CMAKE_CURRENT_SOURCE_DIR}/test_calibration_cli.py cli_calibration_ cli 300 ${_args})
 endif()
 
-# The bad-input sweep (test/sweep/sweep.py, docs/limits.md), quick form: fails on any crash,
-# hang, lost file or accepted nonsense.
+# The bad-input sweep (test/sweep/sweep.py, docs/limits.md): fails on any crash, hang, lost
+# file or accepted nonsense.
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND AND TARGET hcd AND TARGET hcdctl AND TARGET parakin::calibration)
-  add_test(NAME sweep_quick COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/test/sweep/sweep.py --quick
+  add_test(NAME sweep COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/test/sweep/sweep.py
            $<TARGET_FILE:parakin> $<TARGET_FILE:hcd> $<TARGET_FILE:hcdctl> ${PROJECT_SOURCE_DIR}/models)
-  set_tests_properties(sweep_quick PROPERTIES TIMEOUT 300 LABELS cli)
+  set_tests_properties(sweep PROPERTIES TIMEOUT 300 LABELS cli)
 endif()

@@ -2,14 +2,14 @@
 """The bad-input sweep: tries each class of bad input against the built tools (parakin, hcd,
 hcdctl) and prints a table of classes and outcomes (docs/limits.md).
 
-usage: sweep.py [--quick] PARAKIN HCD HCDCTL MODELS_DIR
+usage: sweep.py PARAKIN HCD HCDCTL MODELS_DIR
 
 Outcomes: clear error (non-zero exit, one line naming what was expected), unclear error
 (non-zero exit, but not that line), crash (a signal, an abort), hang (no exit within the
 time limit), lost file (a file the input must not change changed), accepted nonsense (exit 0
 for input that must be refused), accepted (exit 0 for input that may be taken, checked).
-Exit status 1 when any case crashed, hung, lost a file or accepted nonsense. --quick runs
-the cases marked quick (for ctest); the full sweep adds the slow ones.
+Exit status 1 when any case crashed, hung, lost a file or accepted nonsense. The whole
+sweep takes a few seconds; ctest runs it as sweep.
 """
 
 import json
@@ -26,11 +26,11 @@ FAILING = ("crash", "hang", "lost file", "accepted nonsense")
 
 
 class Case:
-    def __init__(self, klass, what, argv, expect, stdin=b"", stdout=None, guard=(), accept=None, quick=True,
-                 timeout=30, line_errors=None):
+    def __init__(self, klass, what, argv, expect, stdin=b"", stdout=None, guard=(), accept=None, timeout=30,
+                 line_errors=None):
         self.klass, self.what, self.argv, self.expect = klass, what, argv, expect
         self.stdin, self.stdout, self.guard, self.accept = stdin, stdout, guard, accept
-        self.quick, self.timeout, self.line_errors = quick, timeout, line_errors
+        self.timeout, self.line_errors = timeout, line_errors
 
 
 def outcome(c):
@@ -210,8 +210,7 @@ def cases(parakin, hcd, hcdctl, models, tmp):
 
 
 def main(argv):
-    quick = "--quick" in argv
-    args = [a for a in argv[1:] if a != "--quick"]
+    args = argv[1:]
     if len(args) != 4:
         print(__doc__, file=sys.stderr)
         return 2
@@ -219,8 +218,6 @@ def main(argv):
     with tempfile.TemporaryDirectory() as tmp:
         results = []
         for c in cases(parakin, hcd, hcdctl, models, tmp):
-            if quick and not c.quick:
-                continue
             results.append((c, *outcome(c)))
         print_table(results, tmp)
     return 1 if any(o in FAILING for _, o, _ in results) else 0
