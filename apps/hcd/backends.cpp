@@ -17,7 +17,7 @@
 #include "parakin/drivers/sim.hpp"
 #include "parakin/io/counts_log.hpp"
 #include "parakin/io/model_file.hpp"
-#include "parakin/model/builtin.hpp"
+#include "parakin/io/model_source.hpp"
 #ifdef PARAKIN_HAVE_SOCKETCAN
 #include "parakin/drivers/socketcan.hpp"
 #endif
@@ -115,21 +115,18 @@ device::ButtonMap button_map(const Config& c) {
 }
 
 std::unique_ptr<ModelState> load_model_state(const Config& c) {
-  Model<double> m;
-  std::string from;
-  if (!c.model_file.empty()) {
-    AnyModel any = load_any_model_file(c.model_file);  // io::ModelFileError: FILE:LINE: KEY: REASON
-    if (any.four_branch) {
-      check_button_channels(c, any.four.branches);
-      return four_branch_state(c, any.four, c.model_file);
-    }
-    m = std::move(any.model);
-    from = c.model_file;
-  } else if (builtin_model(c.model, m)) {
-    from = c.model;
-  } else {
-    throw ConfigError("model: unknown built-in model \"" + c.model + "\" (rsi-nominal; other devices: model_file)");
+  const std::string& from = c.model_file.empty() ? c.model : c.model_file;
+  AnyModel any;
+  try {
+    any = c.model_file.empty() ? load_named_model(c.model) : load_any_model_file(c.model_file);
+  } catch (const ModelFileError& e) {
+    throw ConfigError(std::string(c.model_file.empty() ? "model: " : "") + e.what());  // FILE:LINE: KEY: REASON
   }
+  if (any.four_branch) {
+    check_button_channels(c, any.four.branches);
+    return four_branch_state(c, any.four, from);
+  }
+  const Model<double>& m = any.model;
   check_button_channels(c, m.branches);
   const Sensed sensors = wired(m.branches);
   if (sensing_case(sensors) == SensingCase::invalid)

@@ -1,15 +1,17 @@
 #include "config.hpp"
 
+#include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <sstream>
 
+#include "numbers.hpp"
+#include "parakin/io/atomic_file.hpp"
 #include "parakin/model/model.hpp"
 #include "udp.hpp"
 
@@ -17,6 +19,11 @@ namespace parakin::hcd {
 namespace {
 
 using Reason = std::invalid_argument;
+using cli::parse_integer;
+using cli::parse_real;
+using cli::show_number;
+
+constexpr std::size_t max_config_file_bytes = std::size_t(1) << 20;
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> parts;
@@ -27,41 +34,10 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return parts;
 }
 
-double to_double(const std::string& s, double lo, double hi) {
-  char* end = nullptr;
-  const double x = std::strtod(s.c_str(), &end);
-  if (s.empty() || *end != '\0' || !std::isfinite(x)) throw Reason("not a number (\"" + s + "\")");
-  if (x < lo || x > hi) {
-    char range[96];
-    std::snprintf(range, sizeof range, "%g not in [%g, %g]", x, lo, hi);
-    throw Reason(range);
-  }
-  return x;
-}
-
-long long to_integer(const std::string& s, long long lo, long long hi) {
-  char* end = nullptr;
-  errno = 0;
-  const long long x = std::strtoll(s.c_str(), &end, 10);
-  if (s.empty() || *end != '\0' || errno == ERANGE) throw Reason("not an integer (\"" + s + "\")");
-  if (x < lo || x > hi) throw Reason(std::to_string(x) + " not in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return x;
-}
-
 bool to_bool(const std::string& s) {
   if (s == "true" || s == "yes" || s == "on" || s == "1") return true;
   if (s == "false" || s == "no" || s == "off" || s == "0") return false;
   throw Reason("not true or false (\"" + s + "\")");
-}
-
-/// The shortest decimal that reads back to x.
-std::string number(double x) {
-  char b[40];
-  for (int digits = 15; digits <= 17; ++digits) {
-    std::snprintf(b, sizeof b, "%.*g", digits, x);
-    if (std::strtod(b, nullptr) == x) break;
-  }
-  return b;
 }
 
 struct Key {
@@ -86,11 +62,11 @@ Key text(const char* name, const char* help, std::string Config::*field) {
 }
 
 Key real(const char* name, const char* help, double Config::*field, double lo, double hi) {
-  return scalar<double>(name, help, field, [=](const std::string& v) { return to_double(v, lo, hi); }, number);
+  return scalar<double>(name, help, field, [=](const std::string& v) { return parse_real(v, lo, hi); }, show_number);
 }
 
 Key integer(const char* name, const char* help, int Config::*field, int lo, int hi) {
-  return scalar<int>(name, help, field, [=](const std::string& v) { return int(to_integer(v, lo, hi)); },
+  return scalar<int>(name, help, field, [=](const std::string& v) { return int(parse_integer(v, lo, hi)); },
                      [](const int& v) { return std::to_string(v); });
 }
 
@@ -106,12 +82,12 @@ Key pose(const char* name, const char* help, std::vector<double> Config::*field)
         const std::vector<std::string> parts = split(v, ',');
         if (parts.size() != 6) throw Reason("needs 6 numbers x,y,z,roll,pitch,yaw (\"" + v + "\")");
         std::vector<double> m;
-        for (const std::string& p : parts) m.push_back(to_double(p, -1e6, 1e6));
+        for (const std::string& p : parts) m.push_back(parse_real(p, -1e6, 1e6));
         return m;
       },
       [](const std::vector<double>& m) {
         std::string s;
-        for (double x : m) s += (s.empty() ? "" : ",") + number(x);
+        for (double x : m) s += (s.empty() ? "" : ",") + show_number(x);
         return s;
       });
 }
@@ -126,7 +102,7 @@ Key button_channels(const char* name, const char* help, std::vector<int> Config:
           throw Reason("needs 5 channels: trigger in, trigger out, thumb right, thumb left, grip (\"" + v + "\")");
         std::vector<int> channels;
         for (const std::string& p : parts) {
-          channels.push_back(int(to_integer(p, -1, device::max_channels - 1)));
+          channels.push_back(int(parse_integer(p, -1, device::max_channels - 1)));
           if (channels.back() >= 0 && std::count(channels.begin(), channels.end(), channels.back()) > 1)
             throw Reason("channel " + p + " given twice");
         }
@@ -158,14 +134,14 @@ const std::vector<Key>& keys() {
                             return v;
                           },
                           [](const std::string& v) { return v; }),
-      text("model", "built-in model name (rsi-nominal; other devices: model_file)", &Config::model),
+      text("model", "model by name: built in (rsi-nominal) or shipped in models/ (rsi-thesis-complete, ...); other devices: model_file", &Config::model),
       text("model_file", "model file (overrides model; SIGHUP reloads it)", &Config::model_file),
       real("rate", "loop rate, Hz", &Config::rate, 1, 10000),
       list("dest", "HOST:PORT to send to (repeatable; unicast or multicast)", &Config::dest,
            [](const std::string& v) { UdpSender::resolve(v); }),
       real("duration", "stop after S seconds (0: run until SIGTERM/SIGINT)", &Config::duration, 0, 1e9),
       scalar<std::uint8_t>("device_id", "device id in every packet, 0..255", &Config::device_id,
-                           [](const std::string& v) { return std::uint8_t(to_integer(v, 0, 255)); },
+                           [](const std::string& v) { return std::uint8_t(parse_integer(v, 0, 255)); },
                            [](const std::uint8_t& v) { return std::to_string(v); }),
       integer("filter_window", "moving-average window, samples (thesis D.3)", &Config::filter_window, 1, 32),
       integer("invalid_limit", "consecutive invalid cycles before the valid bit clears", &Config::invalid_limit, 1,
@@ -204,7 +180,7 @@ const std::vector<Key>& keys() {
               &Config::warm_up),
       text("control_socket", "Unix socket for hcdctl (\"\": default path, \"none\": off)", &Config::control_socket),
       scalar<std::uint64_t>("sim_seed", "simulator seed", &Config::sim_seed,
-                            [](const std::string& v) { return std::uint64_t(to_integer(v, 0, INT64_MAX)); },
+                            [](const std::string& v) { return std::uint64_t(parse_integer(v, 0, INT64_MAX)); },
                             [](const std::uint64_t& v) { return std::to_string(v); }),
       text("sim_trajectory",
            "smooth (random, seeded) | rest (held still) | FILE (CSV t_s,x,y,z,roll,pitch,yaw from rest_pose, m, rad)",
@@ -246,37 +222,53 @@ std::string yaml_line(const YAML::Node& n) { return std::to_string(n.Mark().line
 
 }  // namespace
 
+namespace {
+
+/// Runs `parse` on one field of a spec; its error names the field and quotes the spec.
+template <class Parse>
+auto field(const char* name, const std::string& spec, Parse parse) {
+  try {
+    return parse();
+  } catch (const Reason& e) {
+    throw Reason(std::string(name) + " " + e.what() + " in \"" + spec + "\"");
+  }
+}
+
+}  // namespace
+
 sim::Fault parse_fault(const std::string& spec) {
   const std::vector<std::string> p = split(spec, ':');
   if (p.size() != 4 && p.size() != 5) throw Reason("not CH:KIND:SIZE:AT_S[:FOR_S] (\"" + spec + "\")");
   sim::Fault f;
-  f.channel = int(to_integer(p[0], 0, 31));
+  f.channel = field("CH", spec, [&] { return int(parse_integer(p[0], 0, 31)); });
   if (!sim::fault_kind_from_string(p[1], f.kind))
     throw Reason("unknown fault kind \"" + p[1] + "\" (stuck, bias, drift, gain, noise, open, wiper, dropout)");
-  f.size = f.kind == sim::FaultKind::dropout ? to_double(p[2], 0, 100) : to_double(p[2], -1e6, 1e6);
-  f.at_s = to_double(p[3], 0, 1e9);
-  if (p.size() == 5) f.for_s = to_double(p[4], 0, 1e9);
+  f.size = field("SIZE", spec, [&] {
+    return f.kind == sim::FaultKind::dropout ? parse_real(p[2], 0, 100) : parse_real(p[2], -1e6, 1e6);
+  });
+  f.at_s = field("AT_S", spec, [&] { return parse_real(p[3], 0, 1e9); });
+  if (p.size() == 5) f.for_s = field("FOR_S", spec, [&] { return parse_real(p[4], 0, 1e9); });
   return f;
 }
 
 std::vector<sim::ButtonEvent> parse_button(const std::string& spec) {
   const std::vector<std::string> p = split(spec, ':');
   if (p.size() != 2 && p.size() != 3) throw Reason("not BIT:AT_S[:FOR_S] (\"" + spec + "\")");
-  const int bit = int(to_integer(p[0], 0, 4));
-  const double at = to_double(p[1], 0, 1e9);
+  const int bit = field("BIT", spec, [&] { return int(parse_integer(p[0], 0, 4)); });
+  const double at = field("AT_S", spec, [&] { return parse_real(p[1], 0, 1e9); });
   std::vector<sim::ButtonEvent> e{{bit, at, true}};
-  if (p.size() == 3) e.push_back({bit, at + to_double(p[2], 0, 1e9), false});
+  if (p.size() == 3) e.push_back({bit, at + field("FOR_S", spec, [&] { return parse_real(p[2], 0, 1e9); }), false});
   return e;
 }
 
 void load_config_file(const std::string& path, Config& c) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(path + ": cannot read the config file");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+    root = YAML::Load(read_regular_file(path, max_config_file_bytes));
+  } catch (const std::runtime_error& e) {
+    if (const auto* yaml = dynamic_cast<const YAML::Exception*>(&e))
+      throw ConfigError(path + ":" + std::to_string(yaml->mark.line + 1) + ": " + yaml->msg);
+    throw ConfigError(path + ": cannot read the config file: " + e.what());
   }
   if (root.IsNull()) return;
   if (!root.IsMap()) throw ConfigError(path + ":" + yaml_line(root) + ": the config must be a map of key: value");
@@ -363,7 +355,7 @@ void validate(const Config& c) {
   if (c.backend != "replay" && c.replay_rate > 0) throw ConfigError("replay_rate: set, but the backend is " + c.backend);
   if (c.backend == "socketcan" && !c.can_fd && c.rate > 1000)
     throw ConfigError("can_fd: a sample is 5 classic CAN frames, more than a 1 Mbit/s bus carries at " +
-                      number(c.rate) + " Hz: set can_fd: true");
+                      show_number(c.rate) + " Hz: set can_fd: true");
   if (c.backend != "sim" && (!c.sim_fault.empty() || !c.sim_button.empty()))
     throw ConfigError(std::string(c.sim_fault.empty() ? "sim_button" : "sim_fault") + ": set, but the backend is " +
                       c.backend);
@@ -372,78 +364,81 @@ void validate(const Config& c) {
     throw ConfigError("dest: at most " + std::to_string(UdpSender::max_destinations) + " destinations");
   if (c.model_file.empty() && c.model.empty()) throw ConfigError("model: no model (give model or model_file)");
   if (c.near_uncertainty_clear < c.near_uncertainty)
-    throw ConfigError("near_uncertainty_clear: " + number(c.near_uncertainty_clear) + " is below near_uncertainty " +
-                      number(c.near_uncertainty) + " (the flag would never clear)");
+    throw ConfigError("near_uncertainty_clear: " + show_number(c.near_uncertainty_clear) + " is below near_uncertainty " +
+                      show_number(c.near_uncertainty) + " (the flag would never clear)");
   if (!c.record.empty()) {
     if (same_file(c.record, c.replay)) throw ConfigError("record: would overwrite the replayed file " + c.replay);
     if (same_file(c.record, c.model_file)) throw ConfigError("record: would overwrite the model file " + c.model_file);
   }
 }
 
+namespace {
+
+std::string flag_name(const char* key) {
+  std::string flag = key;
+  for (char& ch : flag)
+    if (ch == '_') ch = '-';
+  return flag;
+}
+
+}  // namespace
+
 Invocation parse_command_line(const std::vector<std::string>& args) {
   Invocation inv;
-  // --config first, so that flags override the file wherever they appear.
-  std::vector<std::string> config_files;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    std::string a = args[i];
-    if (a.rfind("--config=", 0) == 0) {
-      config_files.push_back(a.substr(9));
-    } else if (a == "--config") {
-      if (i + 1 >= args.size()) throw ConfigError("--config: needs a FILE");
-      config_files.push_back(args[++i]);
-    } else {
-      continue;
-    }
-    load_config_file(config_files.back(), inv.config);
+  CLI::App app{"hcd", "hcd"};
+  app.set_help_flag();
+  app.allow_extras();
+  std::vector<std::string> config_files, export_files;
+  app.add_option("--config", config_files)->type_name("FILE");
+  app.add_flag("--print-config", inv.print_config);
+  app.add_flag("--help,-h", inv.help);
+  app.add_option("--export-csv", export_files)->expected(2);
+  std::vector<std::pair<const CLI::Option*, const Key*>> options;
+  for (const Key& k : keys())
+    options.emplace_back(app.add_option("--" + flag_name(k.name))
+                             ->expected(1)
+                             ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll),
+                         &k);
+  std::vector<std::string> reversed(args.rbegin(), args.rend());
+  try {
+    app.parse(reversed);
+  } catch (const CLI::ArgumentMismatch& e) {
+    const std::string what = e.what();
+    throw ConfigError(what.substr(0, what.find(':')) + (what.rfind("--export-csv", 0) == 0
+                                                             ? ": needs RECORDING CSV"
+                                                             : ": needs a value"));
+  } catch (const CLI::ParseError& e) {
+    throw ConfigError(e.what());
   }
+  if (!app.remaining().empty()) {
+    const std::string first = app.remaining().front();
+    if (first.rfind("--", 0) == 0)
+      throw ConfigError(first.substr(0, first.find('=')) + ": unknown flag (hcd --help lists them)");
+    throw ConfigError(first + ": unexpected argument (flags are --KEY VALUE)");
+  }
+  if (!export_files.empty()) {
+    inv.export_from = export_files[0];
+    inv.export_to = export_files[1];
+  }
+  // The config files first, so that flags override them wherever they appear; then the flags in order.
+  for (const std::string& f : config_files) load_config_file(f, inv.config);
   std::vector<const Key*> cleared;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--config") {
-      ++i;
-      continue;
-    }
-    if (a.rfind("--config=", 0) == 0) continue;
-    if (a == "--print-config") {
-      inv.print_config = true;
-      continue;
-    }
-    if (a == "--help" || a == "-h") {
-      inv.help = true;
-      continue;
-    }
-    if (a == "--export-csv") {
-      if (i + 2 >= args.size()) throw ConfigError("--export-csv: needs RECORDING CSV");
-      inv.export_from = args[i + 1];
-      inv.export_to = args[i + 2];
-      i += 2;
-      continue;
-    }
-    if (a.rfind("--", 0) != 0) throw ConfigError(a + ": unexpected argument (flags are --KEY VALUE)");
-    std::string name = a.substr(2), value;
-    const auto eq = name.find('=');
-    const bool inline_value = eq != std::string::npos;
-    if (inline_value) {
-      value = name.substr(eq + 1);
-      name = name.substr(0, eq);
-    }
-    std::string key_name = name;
-    for (char& ch : key_name)
-      if (ch == '-') ch = '_';
-    const Key* key = find_key(key_name);
-    if (!key) throw ConfigError("--" + name + ": unknown flag (hcd --help lists them)");
-    if (!inline_value) {
-      if (i + 1 >= args.size()) throw ConfigError("--" + name + ": needs a value");
-      value = args[++i];
-    }
+  std::vector<std::pair<const CLI::Option*, std::size_t>> used;
+  for (const CLI::Option* opt : app.parse_order()) {
+    const auto key = std::find_if(options.begin(), options.end(), [&](const auto& o) { return o.first == opt; });
+    if (key == options.end()) continue;
+    auto seen = std::find_if(used.begin(), used.end(), [&](const auto& u) { return u.first == opt; });
+    if (seen == used.end()) seen = used.insert(used.end(), {opt, 0});
+    const std::string& value = opt->results()[seen->second++];
+    const Key& k = *key->second;
     try {
-      if (key->list && std::find(cleared.begin(), cleared.end(), key) == cleared.end()) {
-        key->clear(inv.config);
-        cleared.push_back(key);
+      if (k.list && std::find(cleared.begin(), cleared.end(), &k) == cleared.end()) {
+        k.clear(inv.config);
+        cleared.push_back(&k);
       }
-      key->set(inv.config, value);
+      k.set(inv.config, value);
     } catch (const Reason& e) {
-      throw ConfigError("--" + name + ": " + e.what());
+      throw ConfigError("--" + flag_name(k.name) + ": " + e.what());
     }
   }
   if (inv.export_from.empty()) validate(inv.config);
@@ -458,9 +453,7 @@ std::string config_help() {
       "       hcd --export-csv RECORDING CSV\n"
       "Every key of the YAML config is also a flag (underscores as dashes):\n";
   for (const Key& k : keys()) {
-    std::string flag = k.name;
-    for (char& ch : flag)
-      if (ch == '_') ch = '-';
+    const std::string flag = flag_name(k.name);
     char line[200];
     std::snprintf(line, sizeof line, "  --%-24s %s\n", flag.c_str(), k.help);
     s += line;

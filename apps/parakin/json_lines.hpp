@@ -13,6 +13,7 @@
 
 #include "command.hpp"
 #include "parakin/geometry/transform.hpp"
+#include "parakin/io/atomic_file.hpp"
 
 namespace parakin::cli {
 
@@ -64,18 +65,50 @@ inline Vector3<double> vector3(const Json& j, const std::string& what) {
 
 inline Json to_json(const Vector3<double>& v) { return Json::array({v[0], v[1], v[2]}); }
 
+/// Limits of one request line (docs/limits.md).
+constexpr std::size_t max_line_bytes = std::size_t(1) << 20;
+constexpr int max_nesting = 64;
+
+/// Throws LineError when arrays and objects nest deeper than max_nesting.
+inline void check_nesting(const std::string& line) {
+  int depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_nesting)
+        throw LineError("arrays and objects nested deeper than " + std::to_string(max_nesting) + " (column " +
+                        std::to_string(i + 1) + ")");
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+}
+
 /// The JSON-lines loop: one output line per non-blank input line, flushed. Blank lines
-/// are skipped (they still count for the line numbers in errors).
+/// are skipped (they still count for the line numbers in errors). Binary input (a NUL
+/// byte) ends the loop after its error line. Throws UsageError when stdout cannot be written.
 template <class Answer>
-int run_lines(std::istream& in, std::ostream& out, Answer answer) {
+int run_lines(std::istream& in, Answer answer) {
   bool any_bad = false;
   std::string line;
-  for (long n = 1; std::getline(in, line); ++n) {
+  for (long n = 1;; ++n) {
+    const LineRead read = read_line(in, line, max_line_bytes);
+    if (read == LineRead::end) break;
+    const bool too_long = read == LineRead::too_long, binary = read == LineRead::binary;
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    if (!too_long && !binary && line.find_first_not_of(" \t") == std::string::npos) continue;
     const std::string where = "line " + std::to_string(n) + ": ";
     Json result, request;
     try {
+      if (binary) throw LineError("a NUL byte: not text; the rest of the input is not read");
+      if (too_long) throw LineError("longer than " + std::to_string(max_line_bytes) + " bytes");
+      check_nesting(line);
       try {
         request = Json::parse(line);
       } catch (const Json::out_of_range& e) {  // e.g. a number too large for a double
@@ -104,8 +137,9 @@ int run_lines(std::istream& in, std::ostream& out, Answer answer) {
       for (auto& kv : result.items()) with_id[kv.key()] = kv.value();
       result = std::move(with_id);
     }
-    out << result.dump(-1, ' ', false, Json::error_handler_t::replace) << '\n';
-    out.flush();
+    std::cout << result.dump(-1, ' ', false, Json::error_handler_t::replace) << '\n';
+    flush_stdout();
+    if (binary) break;
   }
   return any_bad ? exit_bad : 0;
 }

@@ -116,10 +116,10 @@ void add_monitor_commands(CLI::App& app, Subcommands& out) {
       ->check(finite_non_negative);
   cmd->add_option("--false-alarm", o->estimation.false_alarm, "Per-sample false-alarm probability of each test (default 1e-7)")
       ->type_name("P")
-      ->check(CLI::Range(1e-15, 0.1));
+      ->check(real_in(1e-15, 0.1));
   cmd->add_option("--rate", o->rate_hz, "Sample rate when the log has no time_s column, Hz (default 1000)")
       ->type_name("HZ")
-      ->check(CLI::Range(1e-3, 1e6));
+      ->check(real_in(1e-3, 1e6));
   cmd->add_option("--edge-sigma", o->edge_sigma,
                   "Model error: standard deviation of each platform edge closure, model unit (default 0)")
       ->type_name("X")
@@ -127,7 +127,7 @@ void add_monitor_commands(CLI::App& app, Subcommands& out) {
   cmd->add_option("--filter-window", o->estimation.filter_window,
                   "Moving average of the readings the pose is computed from, samples (default 5)")
       ->type_name("N")
-      ->check(CLI::Range(1, estimation::max_filter_window));
+      ->check(integer_in(1, estimation::max_filter_window));
   cmd->add_option("--rest-pose", o->rest_pose,
                   "Platform in F0 at rest, the start-up choice of assembly mode: x,y,z (m),roll,pitch,yaw (rad) "
                   "(default 0,0,-0.0677164,0,0,0)")
