@@ -7,7 +7,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_executable(parakin parakin/main.cpp parakin/command.cpp parakin/kinematics.cpp parakin/monitor.cpp
   parakin/screws.cpp)
 target_link_libraries(parakin PRIVATE
-  parakin::io parakin::core CLI11::CLI11 nlohmann_json::nlohmann_json parakin_warnings)
+  parakin::io parakin::analysis parakin::core CLI11::CLI11 nlohmann_json::nlohmann_json parakin_warnings)
 target_compile_definitions(parakin PRIVATE PARAKIN_VERSION="${PROJECT_VERSION}")
 add_subdirectory(hcd)
 

@@ -1,8 +1,9 @@
 # Install rules and the exported CMake package `parakin` (namespace parakin::).
 #
 #   find_package(parakin 0.1 CONFIG REQUIRED)
-#   target_link_libraries(app PRIVATE parakin::core)   # Eigen only
-#   target_link_libraries(app PRIVATE parakin::io)     # model files (yaml-cpp), if built
+#   target_link_libraries(app PRIVATE parakin::core)      # Eigen only
+#   target_link_libraries(app PRIVATE parakin::analysis)  # line-dependency cases, the survey
+#   target_link_libraries(app PRIVATE parakin::io)        # model files (yaml-cpp), if built
 #
 # parakin::io and the `parakin` tool are installed only when their targets exist.
 
@@ -13,7 +14,7 @@ set(PARAKIN_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/parakin")
 
 # parakin::warnings is in the set only because compiled targets may link it privately;
 # it carries no options outside the build tree.
-set(_parakin_export_targets parakin_core parakin_warnings)
+set(_parakin_export_targets parakin_core parakin_analysis parakin_warnings)
 set(PARAKIN_HAS_IO OFF)
 if(TARGET parakin_io)
   set(PARAKIN_HAS_IO ON)

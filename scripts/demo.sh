@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# The main job: set up and build, then run the hand-controller daemon `hcd` on the
-# simulated RSI device (1 kHz, a smooth random trajectory, 0.7-count noise) streaming poses
-# over UDP to 127.0.0.1:45454, with `hcview` attached showing the live pose, buttons,
-# status and loss/jitter figures. Both stop after DEMO_SECONDS (default 10); the grip switch is held from 2 s to 6 s and the trigger pressed at 7 s.
+# The main job: set up, build only what the demo runs (hcd; hcview is Python), then run the
+# hand-controller daemon `hcd` on the simulated RSI device (1 kHz, a smooth random trajectory,
+# 0.7-count noise) streaming poses over UDP to 127.0.0.1:45454, with `hcview` attached showing
+# the live pose, buttons, status and loss/jitter figures. Both stop after DEMO_SECONDS (default
+# 10); the grip switch is held from 2 s to 6 s and the trigger pressed at 7 s.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 bash scripts/setup.sh
+cmake --build --preset "${PARAKIN_PRESET:-default}" --target hcd
 
 seconds=${DEMO_SECONDS:-10}
 hcd=build/apps/hcd/hcd

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Set up a Debian 12 machine for parakin and build it: installs the Debian packages that
-# are missing (apt-get, as root or through sudo), then configures and builds with the
-# `default` CMake preset (Release, Ninja, build/).
-#   scripts/setup.sh            # packages + configure + build
+# Set up a Debian 12 machine for parakin: installs the Debian packages that are missing
+# (apt-get, as root or through sudo), then configures with the `default` CMake preset
+# (Release, Ninja, build/). Building is left to the caller: scripts/demo.sh builds what the
+# demo runs, scripts/test.sh everything.
+#   scripts/setup.sh            # packages + configure
 #   PARAKIN_PRESET=debug scripts/setup.sh
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -44,4 +45,3 @@ else
 fi
 
 cmake --preset "$preset"
-cmake --build --preset "$preset"

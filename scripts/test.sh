@@ -4,4 +4,5 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 bash scripts/setup.sh
+cmake --build --preset "${PARAKIN_PRESET:-default}"
 ctest --preset "${PARAKIN_PRESET:-default}"

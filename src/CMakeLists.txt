@@ -1,4 +1,16 @@
-# Compiled targets (parakin::io: model files).
+# Compiled targets: parakin::analysis (the offline screw-theory analyses), parakin::io (model
+# files), parakin::calibration (Ceres).
+
+# parakin::analysis — the line-dependency case classifier and the Table 3.1 survey
+# (include/parakin/screw/cases.hpp, survey.hpp): double code with SVDs and eigen-solvers,
+# compiled here once rather than in every translation unit that includes the headers.
+add_library(parakin_analysis screw/cases.cpp screw/survey.cpp)
+add_library(parakin::analysis ALIAS parakin_analysis)
+target_include_directories(parakin_analysis PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(parakin_analysis PUBLIC parakin::core PRIVATE parakin_warnings)
+set_target_properties(parakin_analysis PROPERTIES
+  EXPORT_NAME analysis
+  POSITION_INDEPENDENT_CODE ON)
 
 # parakin::io — model files (YAML, docs/model-file.md). yaml-cpp stays private: the public
 # header include/parakin/io/model_file.hpp does not include it.
@@ -18,7 +30,7 @@ set_target_properties(parakin_io PROPERTIES
   EXPORT_NAME io
   POSITION_INDEPENDENT_CODE ON)
 
-# parakin::calibration — kinematic calibration (Ceres, Debian libceres-dev; issue 3). Only
+# parakin::calibration — kinematic calibration (Ceres, Debian libceres-dev). Only
 # where Ceres is installed; the core never includes it.
 find_package(Ceres QUIET)
 if(Ceres_FOUND)

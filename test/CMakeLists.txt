@@ -22,7 +22,19 @@ function(parakin_add_python_tests script prefix label timeout)
     set_tests_properties(${prefix}${t} PROPERTIES TIMEOUT ${timeout} LABELS ${label})
   endforeach()
 endfunction()
-add_subdirectory(unit)
+# One GoogleTest executable per test file: parakin_add_test(<name> [LIBS <targets>...]) builds
+# <name>.cpp of the calling folder. Release builds compile tests at -O2.
+function(parakin_add_test name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${name}.cpp)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/test)
+  target_compile_options(${name} PRIVATE $<$<CONFIG:Release>:-O2>)
+  target_link_libraries(${name} PRIVATE parakin::core parakin_warnings GTest::gtest_main ${ARG_LIBS})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(unit)         # the library: kinematics, screws, fault monitor, model files, codecs
+add_subdirectory(integration)  # hcd: its loop on injected sources, the executable end to end
 add_subdirectory(eval)       # fault_eval_quick (the fault monitor's evaluation table, short)
 
 # Benchmarks: only when the directory exists and Google Benchmark is installed.

@@ -1,11 +1,5 @@
-# One executable per test file. parakin_add_test(<name> [LIBS <targets>...]) builds <name>.cpp.
-function(parakin_add_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
-  add_executable(${name} ${name}.cpp)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/test)
-  target_link_libraries(${name} PRIVATE parakin::core parakin_warnings GTest::gtest_main ${ARG_LIBS})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
-endfunction()
+# Unit tests: the library's headers and compiled targets, one executable per file
+# (parakin_add_test, test/CMakeLists.txt).
 
 parakin_add_test(test_forward)
 parakin_add_test(test_newton)
@@ -36,18 +30,6 @@ if(TARGET parakin::driver_socketcan)
   parakin_add_test(test_can_codec LIBS parakin::driver_socketcan)
 endif()
 parakin_add_test(test_stream_packet)
-if(TARGET parakin_hcd)
-  parakin_add_test(test_hcd_loop LIBS parakin_hcd)
-  target_compile_definitions(test_hcd_loop PRIVATE PARAKIN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
-endif()
-if(TARGET hcd)
-  # Runs the hcd executable (end to end over loopback UDP).
-  parakin_add_test(test_hcd_e2e LIBS parakin_hcd)
-  target_compile_definitions(test_hcd_e2e PRIVATE HCD_BINARY="$<TARGET_FILE:hcd>"
-                                                  HCDCTL_BINARY="$<TARGET_FILE:hcdctl>")
-  add_dependencies(test_hcd_e2e hcd hcdctl)
-endif()
-
 # Kinematic calibration (Ceres): only where parakin::calibration is built.
 if(TARGET parakin::calibration AND TARGET parakin::io)
   parakin_add_test(test_calibration LIBS parakin::calibration parakin::io Ceres::ceres)
@@ -58,5 +40,5 @@ parakin_add_test(test_fault_monitor)
 # Screw theory (include/parakin/screw): screws, wrench systems, cases, velocity and statics.
 parakin_add_test(test_screw)
 parakin_add_test(test_screw_velocity)
-parakin_add_test(test_screw_cases)
-parakin_add_test(test_screw_four)
+parakin_add_test(test_screw_cases LIBS parakin::analysis)
+parakin_add_test(test_screw_four LIBS parakin::analysis)

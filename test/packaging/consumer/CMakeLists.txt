@@ -12,7 +12,7 @@ endif()
 message(STATUS "parakin ${parakin_VERSION} from ${parakin_DIR} (io: ${parakin_HAS_IO})")
 
 add_executable(parakin_consumer main.cpp)
-target_link_libraries(parakin_consumer PRIVATE parakin::core)
+target_link_libraries(parakin_consumer PRIVATE parakin::core parakin::analysis)
 
 # parakin::io (model files, yaml-cpp) when the installed package has it.
 if(parakin_HAS_IO)

@@ -1,5 +1,6 @@
-// Consumer of the installed parakin::core: the branch ends and the platform pose of the
-// example manipulator (thesis 2.4) at the pose of Tables 2.6/2.7.
+// Consumer of the installed parakin::core and parakin::analysis: the branch ends and the
+// platform pose of the example manipulator (thesis 2.4) at the pose of Tables 2.6/2.7, and
+// the line-dependency cases there (none: the 3-2-1 wrench system has order six).
 #include <cmath>
 #include <cstdio>
 
@@ -26,6 +27,16 @@ int main() {
   const double err = (rpy - rpy_true).norm() + (T_0P.p - p_true).norm();
   if (!(err < 1e-6)) {
     std::printf("parakin consumer: FAILED (error %g)\n", err);
+    return 1;
+  }
+
+  const Sensed layout = {{{true, true, true}, {true, true, false}, {false, false, true}}};
+  WrenchSystem<double> ws;
+  wrench_system(model, data, q, layout, ws);
+  StaticVector<CaseReport, 16> cases;
+  classify_uncertainty(ws, cases);
+  if (!cases.empty()) {
+    std::printf("parakin consumer: FAILED (%zu uncertainty cases at a regular pose)\n", cases.size());
     return 1;
   }
   std::printf("parakin consumer: ok\n");
