@@ -3,6 +3,7 @@
 
 parakin_add_test(test_forward)
 parakin_add_test(test_newton)
+parakin_add_test(test_newton_scalars)
 
 if(TARGET parakin::io)
   parakin_add_test(test_model_file LIBS parakin::io)

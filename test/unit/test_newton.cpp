@@ -1,6 +1,7 @@
-// Iterative FDP (newton.hpp): convergence from every sensing pattern with >= 6 sensed joints,
-// the analytic Jacobian against finite differences, refusal to report an unconverged or
-// inconsistent iterate, float and ceres::Jet instantiations, and no heap allocation.
+// Iterative FDP (newton.hpp) in double: convergence from every sensing pattern with >= 6
+// sensed joints, the analytic Jacobian against finite differences, refusal to report an
+// unconverged or inconsistent iterate, and no heap allocation (float and ceres::Jet:
+// test_newton_scalars.cpp).
 #define EIGEN_RUNTIME_NO_MALLOC
 
 #include <gtest/gtest.h>
@@ -11,15 +12,7 @@
 #include <random>
 #include <vector>
 
-#include <Eigen/SVD>
-
-#include "parakin/kinematics/newton.hpp"
-#include "parakin/model/builtin.hpp"
-
-#if __has_include(<ceres/jet.h>)
-#include <ceres/jet.h>
-#define PARAKIN_TEST_HAS_JET 1
-#endif
+#include "support/newton_truth.hpp"
 
 // A counting global operator new: every heap allocation of the process goes through it.
 // (malloc-backed, so the matching deletes call free.)
@@ -46,137 +39,7 @@ void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 namespace parakin {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-// hand-controller.md section 1: the exact joints of the Table 2.6/2.7 test vector.
-Joints<double> thesis_joints() {
-  return {Vector3<double>(1.473550925, -2.203317106, 1.813900369),
-          Vector3<double>(1.365411446, -2.159415481, 1.601548489),
-          Vector3<double>(1.512361271, -2.431260684, 1.638358332)};
-}
-
-Pose<double> thesis_pose() {
-  Pose<double> T;
-  T.R = rotation_from_rpy(Vector3<double>(-0.3, 0.1, 0.2));
-  T.p = Vector3<double>(0.5, -0.1, 0.3);
-  return T;
-}
-
-// Numeric branch inverse (Gauss-Newton on branch_end), only to build test configurations.
-bool local_branch_inverse(const Model<double>& m, const Data<double>& d, int i, const Vector3<double>& target,
-                          Vector3<double>& q) {
-  for (int it = 0; it < 50; ++it) {
-    std::array<Transform<double>, 4> F;
-    branch_frames(m, d, i, q, F);
-    const Vector3<double> p = F[3] * m.branches[i].centre_3;
-    const Vector3<double> r = target - p;
-    if (r.norm() < 1e-14) return true;
-    Matrix3<double> J;
-    for (int j = 0; j < 3; ++j) J.col(j) = F[j].R.col(2).cross(p - F[j].p);
-    q += J.fullPivLu().solve(r);
-  }
-  return false;
-}
-
-struct Truth {
-  Model<double> model;
-  Data<double> data;
-  Joints<double> q;
-  Pose<double> pose;
-};
-
-// The thesis joints are given to 9 decimals (branch-end distances off by ~3e-9): polish
-// them at the thesis pose so the truth is an exact assembly, and check they are the same.
-Truth example_truth() {
-  Truth t{example_model(), Data<double>(example_model()), thesis_joints(), thesis_pose()};
-  for (int i = 0; i < 3; ++i) {
-    const Vector3<double> q0 = t.q[i];
-    EXPECT_TRUE(local_branch_inverse(t.model, t.data, i, t.pose * t.model.branches[i].attachment_P, t.q[i]));
-    EXPECT_LT((t.q[i] - q0).norm(), 1e-8) << "branch " << i;
-  }
-  return t;
-}
-
-// The RSI model at the thesis pose: h = 3.971 and branches A, B, C at -pi/2, 5pi/6, pi/6,
-// so its joints are solved from the pose, starting from the example's (B is branch 3 there).
-Truth rsi_truth() {
-  Truth t{rsi_nominal_model(), Data<double>(rsi_nominal_model()), {}, thesis_pose()};
-  const Joints<double> q0 = thesis_joints();
-  const int from[3] = {0, 2, 1};
-  for (int i = 0; i < 3; ++i) {
-    t.q[i] = q0[from[i]];
-    const bool ok = local_branch_inverse(t.model, t.data, i, t.pose * t.model.branches[i].attachment_P, t.q[i]);
-    EXPECT_TRUE(ok);
-    for (int j = 0; j < 3; ++j) EXPECT_TRUE(t.model.branches[i].joints[j].within_limits(t.q[i][j], 0.0));
-  }
-  return t;
-}
-
-Sensed sensed_from_mask(int unsensed_mask) {
-  Sensed s{};
-  for (int k = 0; k < 9; ++k) s[k / 3][k % 3] = !(unsensed_mask & (1 << k));
-  return s;
-}
-
-// Every pattern with at least six sensed joints and every branch sensed (127 patterns).
-std::vector<Sensed> valid_patterns() {
-  std::vector<Sensed> out;
-  for (int mask = 0; mask < 512; ++mask) {
-    const Sensed s = sensed_from_mask(mask);
-    if (sensing_case(s) != SensingCase::invalid) out.push_back(s);
-  }
-  return out;
-}
-
-std::string describe(const Sensed& s) {
-  std::string r;
-  for (int i = 0; i < 3; ++i) {
-    std::string b;
-    for (int j = 0; j < 3; ++j) {
-      if (!s[i][j]) b += (b.empty() ? "" : "&") + std::to_string(j + 1);
-    }
-    r += (i ? "-" : "") + (b.empty() ? std::string("0") : b);
-  }
-  return r + " (" + to_string(sensing_case(s)) + ")";
-}
-
-double angle_diff(double a, double b) { return std::remainder(a - b, 2 * kPi); }
-
-// Unsensed joints of the truth moved by +-0.05 rad (seeded signs).
-Joints<double> perturbed_start(const Joints<double>& q, const Sensed& s, std::mt19937& rng, double delta) {
-  Joints<double> out = q;
-  std::bernoulli_distribution coin(0.5);
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) {
-      if (!s[i][j]) out[i][j] += coin(rng) ? delta : -delta;
-    }
-  }
-  return out;
-}
-
-// Smallest singular value of J_e_u at q (in per rad): how far the assembly is from a
-// tangency of the loci for this sensing pattern (0 at an uncertainty configuration).
-double sigma_min(const Truth& t, const Sensed& s) {
-  Vector3<double> e;
-  Matrix3<double> J;
-  const int n = edge_errors(t.model, t.data, s, t.q, e, J);
-  if (n == 0) return 1e9;
-  return Eigen::JacobiSVD<Eigen::MatrixXd>(Eigen::MatrixXd(J.leftCols(n))).singularValues()(n - 1);
-}
-
-// Start: the truth with every unsensed joint moved by +-delta, the signs given by the bits.
-Joints<double> signed_start(const Joints<double>& q, const Sensed& s, int signs, double delta) {
-  Joints<double> out = q;
-  int bit = 0;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) {
-      if (!s[i][j]) out[i][j] += (signs >> bit++) & 1 ? delta : -delta;
-    }
-  }
-  return out;
-}
-
-int unknown_count(const Sensed& s) { return 9 - sensed_count(s, 0) - sensed_count(s, 1) - sensed_count(s, 2); }
+using namespace test;
 
 void expect_solution_is_truth(const Truth& t, const Sensed& s, const Joints<double>& start,
                               const FdpSolution<double>& sol) {
@@ -520,64 +383,6 @@ TEST(Newton, FromRestPoseIsExactOrRefused) {
   std::printf("[ info ] rsi-nominal: cold from rest: truth for %d of 127 patterns\n", truth);
   EXPECT_GT(truth, 0);
 }
-
-TEST(Newton, FloatConvergesFromEveryPattern) {
-  const Truth t = example_truth();
-  const Model<float> m = t.model.cast<float>();
-  const Data<float> d(m);
-  for (const Sensed& s : valid_patterns()) {
-    const double delta = std::min(0.05, 0.05 * sigma_min(t, s));
-    for (int signs = 0; signs < (1 << unknown_count(s)); ++signs) {
-      const Joints<double> start = signed_start(t.q, s, signs, delta);
-      Joints<float> startf;
-      for (int i = 0; i < 3; ++i) startf[i] = start[i].cast<float>();
-      FdpSolution<float> sol;
-      NewtonSummary<float> summary;
-      ASSERT_TRUE(newton_fdp(m, d, startf, s, sol, {}, &summary))
-          << describe(s) << " residual " << summary.residual << " step " << summary.step;
-      // float joint readings carry ~1e-7 rad; near tangencies that is amplified by 1/sigma.
-      const double tol = 1e-5 / std::min(1.0, sigma_min(t, s));
-      EXPECT_LT((sol.pose.R.cast<double>() - t.pose.R).norm(), tol) << describe(s);
-      EXPECT_LT((sol.pose.p.cast<double>() - t.pose.p).norm(), tol) << describe(s);
-      Joints<float> q = startf;
-      EXPECT_LT(refine_unsensed(m, d, s, q, 20, 1e-6), 1e-4f);
-    }
-  }
-}
-
-#ifdef PARAKIN_TEST_HAS_JET
-// Derivatives through the iteration equal the implicit-function derivative (central
-// differences of the double solver) for the 2-2-2 case, which has no closed form.
-TEST(Newton, JetDerivativeOfPoseMatchesFiniteDifferences) {
-  using Jet = ceres::Jet<double, 1>;
-  const Truth t = example_truth();
-  const Model<Jet> m = t.model.cast<Jet>();
-  const Data<Jet> d(m);
-  const Sensed s222{{{true, true, false}, {true, false, true}, {false, true, true}}};
-  Joints<Jet> q;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) q[i][j] = Jet(t.q[i][j] + (s222[i][j] ? 0.0 : 0.03));
-  }
-  q[1][0].v[0] = 1;  // d / d(sensed joint 1 of branch 2)
-  FdpSolution<Jet> sol;
-  ASSERT_TRUE(newton_fdp(m, d, q, s222, sol));
-  const double h = 1e-6;
-  FdpSolution<double> sp, sm;
-  Joints<double> qp = t.q, qm = t.q;
-  qp[1][0] += h;
-  qm[1][0] -= h;
-  ASSERT_TRUE(newton_fdp(t.model, t.data, qp, s222, sp));
-  ASSERT_TRUE(newton_fdp(t.model, t.data, qm, s222, sm));
-  for (int r = 0; r < 3; ++r) {
-    EXPECT_NEAR(sol.pose.p[r].a, t.pose.p[r], 1e-9);
-    EXPECT_NEAR(sol.pose.p[r].v[0], (sp.pose.p[r] - sm.pose.p[r]) / (2 * h), 1e-6);
-    for (int c = 0; c < 3; ++c) {
-      EXPECT_NEAR(sol.pose.R(r, c).v[0], (sp.pose.R(r, c) - sm.pose.R(r, c)) / (2 * h), 1e-6);
-    }
-  }
-  EXPECT_TRUE(std::isfinite(sol.residual.v[0]));
-}
-#endif
 
 TEST(Newton, AllocationCounterSeesAllocations) {
   const long before = g_allocations.load();
