@@ -12,7 +12,7 @@ target_link_libraries(parakin_cli_numbers PUBLIC CLI11::CLI11 PRIVATE parakin_wa
 add_executable(parakin parakin/main.cpp parakin/command.cpp parakin/kinematics.cpp parakin/monitor.cpp
   parakin/screws.cpp)
 target_link_libraries(parakin PRIVATE
-  parakin::io parakin::core parakin_cli_numbers CLI11::CLI11 nlohmann_json::nlohmann_json parakin_warnings)
+  parakin::io parakin::analysis parakin::core parakin_cli_numbers CLI11::CLI11 nlohmann_json::nlohmann_json parakin_warnings)
 target_compile_definitions(parakin PRIVATE PARAKIN_VERSION="${PROJECT_VERSION}")
 add_subdirectory(hcd)
 # hcview's stream module (and the fake sender, for trying hcview without hcd), where the
