@@ -1,7 +1,5 @@
 #include "backends.hpp"
 
-#include <sys/stat.h>
-
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -261,9 +259,7 @@ LoopOptions loop_options(const Config& c, double rate_hz) {
 }
 
 std::string export_csv(const std::string& recording, const std::string& csv) {
-  struct stat in{}, out{};
-  if (::stat(recording.c_str(), &in) == 0 && ::stat(csv.c_str(), &out) == 0 && in.st_dev == out.st_dev &&
-      in.st_ino == out.st_ino)
+  if (same_file(recording, csv))
     throw std::runtime_error(csv + ": is the recording itself (" + recording + "): choose another output");
   drivers::Recording r = drivers::read_recording(recording);
   if (r.frames.empty()) throw std::runtime_error(recording + ": no records" + (r.error.empty() ? "" : " (" + r.error + ")"));

@@ -340,14 +340,16 @@ std::string format_config(const Config& c) {
 namespace {
 
 /// The two paths name the same file (which need not exist yet).
+}  // namespace
+
 bool same_file(const std::string& a, const std::string& b) {
   if (a.empty() || b.empty()) return false;
+  std::error_code e;
+  if (std::filesystem::equivalent(a, b, e) && !e) return true;  // by device and inode: hard links too
   std::error_code ea, eb;
   const auto ca = std::filesystem::weakly_canonical(a, ea), cb = std::filesystem::weakly_canonical(b, eb);
   return ea || eb ? a == b : ca == cb;
 }
-
-}  // namespace
 
 void validate(const Config& c) {
   if (c.backend == "replay" && c.replay.empty()) throw ConfigError("replay: the replay backend needs --replay FILE");

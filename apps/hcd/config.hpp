@@ -90,6 +90,10 @@ sim::Fault parse_fault(const std::string& spec);
 /// (never if absent). Throws std::invalid_argument.
 std::vector<sim::ButtonEvent> parse_button(const std::string& spec);
 
+/// `a` and `b` name one file: the same device and inode (a hard link, a symlink), or, where
+/// one does not exist yet, the same canonical path.
+bool same_file(const std::string& a, const std::string& b);
+
 /// The flags' help text.
 std::string config_help();
 

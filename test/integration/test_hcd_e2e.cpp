@@ -452,6 +452,13 @@ TEST(HcdEndToEnd, AFailedStartLeavesFilesAsTheyWere) {
   std::tie(rc, err) = run_hcd({"--duration", "0.1", "--model-file", model, "--record", model});
   EXPECT_EQ(rc, 2) << err;
   EXPECT_NE(err.find("record: would overwrite the model file"), std::string::npos) << err;
+  const std::string hard_link = model + ".link";  // the same file by another name
+  std::remove(hard_link.c_str());
+  ASSERT_EQ(::link(model.c_str(), hard_link.c_str()), 0);
+  std::tie(rc, err) = run_hcd({"--duration", "0.1", "--model-file", model, "--record", hard_link});
+  EXPECT_EQ(rc, 2) << err;
+  EXPECT_NE(err.find("record: would overwrite the model file"), std::string::npos) << err;
+  std::remove(hard_link.c_str());
   EXPECT_EQ(load_model_file(model).name, "rsi-nominal");
   Listener rx;
   std::tie(rc, err) = run_hcd({"--duration", "0.0004", "--dest", rx.dest(), "--control-socket", "none"});

@@ -1,6 +1,6 @@
 #pragma once
 /// Counts logs: the CSV that recordings export to and that calibration and the monitor read
-/// (issue 3, section 5). A header row, then one row per sample or per pose:
+/// (thesis chapter 5). A header row, then one row per sample or per pose:
 ///   time_s (optional), ch18 ... ch26 (required; counts, decimals allowed for averaged data),
 ///   ch27 ... ch31 (switches, optional), x y z thx thy thz (a fixture pose, optional: all six
 ///   or none; lengths in the model's unit, R = Rz(thz) Ry(thy) Rx(thx)).
