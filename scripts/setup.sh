@@ -14,7 +14,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libceres-dev
-  gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib
+  gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi
+  qemu-system-arm                                         # firmware on an emulated Cortex-M4F (test/firmware)
   qemu-system-x86 linux-image-amd64 busybox-static cpio   # socketcan test in a VM (test/can)
   clang libclang-rt-14-dev                                # libFuzzer (test/fuzz)
 )

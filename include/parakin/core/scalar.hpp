@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <utility>
 
 /// Precondition check of the math headers: aborts with file and line (no exceptions, so it
 /// also works in firmware built with -fno-exceptions). Define PARAKIN_NO_ASSERT to compile out.
@@ -45,11 +46,16 @@ struct Constants<float> {
 /// The plain value of a scalar (the `.a` part of a ceres::Jet); used only for decisions
 /// (branching, tolerances), never in the arithmetic that carries derivatives.
 inline double value_of(double x) { return x; }
-inline double value_of(float x) { return x; }
+inline float value_of(float x) { return x; }
 template <class Jet>
 auto value_of(const Jet& x) -> decltype(value_of(x.a)) {
   return value_of(x.a);
 }
+
+/// The type of value_of(Scalar): float for float (no double arithmetic on a single-precision
+/// FPU), double for double and for Jets of double.
+template <class Scalar>
+using RealOf = decltype(value_of(std::declval<Scalar>()));
 
 template <class Scalar>
 Scalar square(const Scalar& x) {

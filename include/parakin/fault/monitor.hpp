@@ -199,10 +199,16 @@ struct MonitorStatus {
 template <class Scalar>
 class Monitor {
  public:
+  /// The arithmetic of the tests and decisions: Scalar's plain value type (float for float,
+  /// so a single-precision FPU runs them without software double routines).
+  using Real = RealOf<Scalar>;
+
   /// Builds the monitor for `model` (its sensors' gains and channels). Not real-time.
   Monitor(const Model<Scalar>& model, const MonitorOptions& options)
       : model_(model), data_(model), options_(options), checks_(options.checks),
-        window_(options.window_cycles, square(options.window_edge_sigma >= 0 ? options.window_edge_sigma : options.edge_sigma)) {
+        window_(options.window_cycles, Real(square(options.window_edge_sigma >= 0 ? options.window_edge_sigma : options.edge_sigma))),
+        mode_ambiguity_(Real(options.mode_ambiguity)), max_position_sigma_(Real(options.max_position_sigma)),
+        insensitive_bias_counts_(Real(options.insensitive_bias_counts)) {
     for (int k = 0; k < joint_count; ++k) {
       const Sensor<Scalar>& s = model.branches[k / 3].sensors[k % 3];
       channel_[k] = s.channel;
@@ -250,7 +256,7 @@ class Monitor {
     // per-sample false-alarm probability. Its 99.9% detection noncentrality L solves
     // P(|Z + sqrt(L)| < sqrt(h)) = 1e-3.
     window_threshold_ = chi_square_threshold(options.false_alarm / joint_count, 1);
-    const double root_h = std::sqrt(window_threshold_);
+    const double root_h = std::sqrt(double(window_threshold_));
     const auto normal_cdf = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
     lo = 0;
     hi = 4 * window_threshold_ + 100;
@@ -276,7 +282,7 @@ class Monitor {
   const MonitorStatus<Scalar>& update(const Joints<Scalar>& z, const Sensed& have) noexcept {
     ChannelVerdicts v;
     for (int k = 0; k < joint_count; ++k)
-      if (!have[k / 3][k % 3] || !std::isfinite(double(value_of(z[k / 3][k % 3])))) {
+      if (!have[k / 3][k % 3] || !std::isfinite(value_of(z[k / 3][k % 3]))) {
         v.reason[k] = Reason::missing;
         v.failed = JointMask(v.failed | bit(k));
       }
@@ -312,19 +318,19 @@ class Monitor {
   const Vector9<Scalar>& variance() const noexcept { return variance_; }
   /// A/D channel of joint index k.
   int channel(int k) const noexcept { return channel_[k]; }
-  double detection_threshold(int dof) const noexcept { return detect_[dof]; }
-  double cusum_threshold() const noexcept { return cusum_threshold_; }
+  Real detection_threshold(int dof) const noexcept { return detect_[dof]; }
+  Real cusum_threshold() const noexcept { return cusum_threshold_; }
   /// The parity noncentrality a fault needs to be detected within ten cycles with 99.9%
   /// probability by the single-sample test or the CUSUM (the sensitivity flag's "missed").
-  double detection_margin() const noexcept { return detect_margin_; }
+  Real detection_margin() const noexcept { return detect_margin_; }
   /// Alarm threshold of the windowed bias test (chi-square 1 at false_alarm / 9).
-  double window_threshold() const noexcept { return window_threshold_; }
+  Real window_threshold() const noexcept { return window_threshold_; }
   /// The windowed statistic's noncentrality detected with 99.9% probability.
-  double window_margin() const noexcept { return window_margin_; }
+  Real window_margin() const noexcept { return window_margin_; }
   /// Noncentrality of the windowed test for a bias of `bias_counts` on reading k present
   /// for the newest min(10, window_cycles) cycles of the current window (the recent
   /// motion; the flag compares it with window_margin()).
-  double window_noncentrality(int k, double bias_counts) const noexcept {
+  Real window_noncentrality(int k, Real bias_counts) const noexcept {
     return window_.noncentrality(k, bias_counts * gain_[k], flag_cycles);
   }
 
@@ -378,13 +384,13 @@ class Monitor {
     s.dof = c.parity.dof;
     s.threshold = Scalar(detect_[c.parity.dof]);
     s.assembly_modes = c.modes;
-    const double T = double(value_of(c.parity.statistic));
+    const Real T = value_of(c.parity.statistic);
     bool cusum_alarm = false, window_alarm = false;
     if (excluded == 0) {
       if (options_.windowed) {
         window_.push(c.closure, c.parity);
         int reading = -1;
-        const double g = window_.largest(reading);
+        const Real g = window_.largest(reading);
         s.window_statistic = Scalar(g);
         window_alarm = g > window_threshold_;
       }
@@ -463,7 +469,7 @@ class Monitor {
 
   /// CUSUM of the statistic; true on an alarm.
   bool update_cusum(const Parity<Scalar>& p) {
-    cusum_ = std::max(0.0, cusum_ + double(value_of(p.statistic)) - options_.cusum_allowance);
+    cusum_ = std::max(Real(0), cusum_ + value_of(p.statistic) - Real(options_.cusum_allowance));
     return cusum_ > cusum_threshold_;
   }
 
@@ -480,10 +486,10 @@ class Monitor {
   /// Miss tolerance of the closed forms: five standard deviations of an edge closure (also
   /// the distance within which fdp merges two modes).
   Scalar miss_tolerance(const Closure<Scalar>& c) const {
-    double worst = 0;
+    Real worst = 0;
     for (int e = 0; e < 3; ++e) {
-      double var = double(value_of(edge_variance_));
-      for (int k = 0; k < joint_count; ++k) var += double(value_of(variance_[k] * square(c.J_e_q(e, k))));
+      Real var = value_of(edge_variance_);
+      for (int k = 0; k < joint_count; ++k) var += value_of(variance_[k] * square(c.J_e_q(e, k)));
       worst = std::max(worst, var);
     }
     return Scalar(5 * std::sqrt(worst));
@@ -572,8 +578,8 @@ class Monitor {
       return;
     }
     int best = -1;
-    double best_key = 0;
-    std::array<double, 16> distance{};
+    Real best_key = 0;
+    std::array<Real, 16> distance{};
     for (int m = 0; m < out.modes; ++m) {
       const auto& sol = fdp_.solutions[m];
       if (choose) {
@@ -588,7 +594,7 @@ class Monitor {
         evaluate_closure(model_, data_, sol.joints, c);
         parity(c, zero_, variance_, edge_variance_, free, p);
         if (!p.valid) continue;
-        const double T = double(value_of(p.statistic));
+        const Real T = value_of(p.statistic);
         if (best < 0 || T < best_key) {
           best = m;
           best_key = T;
@@ -600,10 +606,10 @@ class Monitor {
     if (best < 0) return;
     if (choose && !tracked_ && out.modes > 1) {
       // Start-up: the rest pose must single out one mode.
-      double second = std::numeric_limits<double>::infinity();
+      Real second = std::numeric_limits<Real>::infinity();
       for (int m = 0; m < out.modes; ++m)
         if (m != best) second = std::min(second, distance[m]);
-      if (!options_.has_rest || !(best_key < options_.rest_ratio * second)) {
+      if (!options_.has_rest || !(best_key < Real(options_.rest_ratio) * second)) {
         out.ambiguous = true;
         return;
       }
@@ -637,7 +643,7 @@ class Monitor {
   void remember_close_mode(JointMask free, const Vector3<Scalar>& p, Candidate& out) {
     const bool near = has_close_mode_ && free == close_mode_free_ &&
                       value_of((p - close_mode_at_).norm()) < 2 * value_of(close_mode_.norm());
-    const bool close = out.has_other_mode && double(value_of(out.other_mode.norm())) < options_.mode_ambiguity;
+    const bool close = out.has_other_mode && value_of(out.other_mode.norm()) < mode_ambiguity_;
     if (close && !(near && value_of(out.other_mode.norm()) <= value_of(close_mode_.norm()))) {
       close_mode_ = out.other_mode;
       close_mode_at_ = p;
@@ -651,12 +657,12 @@ class Monitor {
     }
   }
 
-  static double max_distance(const std::array<Vector3<Scalar>, 3>& a, const std::array<Vector3<Scalar>, 3>& b) {
-    double d = 0;
-    for (int i = 0; i < 3; ++i) d = std::max(d, double(value_of((a[i] - b[i]).norm())));
+  static Real max_distance(const std::array<Vector3<Scalar>, 3>& a, const std::array<Vector3<Scalar>, 3>& b) {
+    Real d = 0;
+    for (int i = 0; i < 3; ++i) d = std::max(d, value_of((a[i] - b[i]).norm()));
     return d;
   }
-  double rest_distance(const std::array<Vector3<Scalar>, 3>& p) const {
+  Real rest_distance(const std::array<Vector3<Scalar>, 3>& p) const {
     if (!options_.has_rest) return 0;
     std::array<Vector3<Scalar>, 3> r;
     for (int i = 0; i < 3; ++i)
@@ -718,14 +724,14 @@ class Monitor {
     out.valid = pose_covariance(*lin, out.T_0P.p, variance_, free, out.covariance);
     if (out.valid && value_of(edge_variance_) > 0)
       out.valid = add_branch_end_covariance(out.p, out.T_0P.p, Scalar(edge_variance_ / Scalar(2)), out.covariance);
-    if (out.valid && c.has_other_mode && double(value_of(c.other_mode.norm())) < options_.mode_ambiguity)
+    if (out.valid && c.has_other_mode && value_of(c.other_mode.norm()) < mode_ambiguity_)
       out.covariance.template topLeftCorner<3, 3>() += c.other_mode * c.other_mode.transpose();
     out.valid = out.valid && position_sigma_ok(out.covariance);
   }
 
   bool position_sigma_ok(const Matrix6<Scalar>& covariance) const {
     using std::sqrt;
-    return double(value_of(sqrt(covariance.template topLeftCorner<3, 3>().trace()))) <= options_.max_position_sigma;
+    return value_of(sqrt(covariance.template topLeftCorner<3, 3>().trace())) <= max_position_sigma_;
   }
 
   /// Several single readings explain the alarm: the pose is the mixture of the eight-reading
@@ -733,19 +739,19 @@ class Monitor {
   /// (exp(-T_k / 2), equal priors; weights below 1e-6 of the largest dropped), with the
   /// covariance of the mixture (theirs plus the spread of the means). The tracked pose
   /// follows the most probable hypothesis.
-  void mixture_pose(const Joints<Scalar>& z, JointMask base, JointMask solved, const std::array<double, joint_count>& T,
+  void mixture_pose(const Joints<Scalar>& z, JointMask base, JointMask solved, const std::array<Real, joint_count>& T,
                     MonitorStatus<Scalar>& s) {
-    double best_sum = std::numeric_limits<double>::infinity();
+    Real best_sum = std::numeric_limits<Real>::infinity();
     for (int k = 0; k < joint_count; ++k)
       if (has(solved, k)) best_sum = std::min(best_sum, T[k]);
-    double total = 0;
+    Real total = 0;
     int best = -1, n = 0;
-    std::array<double, joint_count> weight{};
+    std::array<Real, joint_count> weight{};
     for (int k = 0; k < joint_count; ++k) {
-      if (!has(solved, k) || !(T[k] - best_sum < 27.6)) continue;  // exp(-27.6 / 2) = 1e-6
+      if (!has(solved, k) || !(T[k] - best_sum < Real(27.6))) continue;  // exp(-27.6 / 2) = 1e-6
       estimate(z, JointMask(base | bit(k)), hypotheses_[k], hypothesis_pose_[k]);
       if (!hypothesis_pose_[k].valid) continue;
-      weight[k] = std::exp(-0.5 * (T[k] - best_sum));
+      weight[k] = std::exp(Real(-0.5) * (T[k] - best_sum));
       total += weight[k];
       if (best < 0 || weight[k] > weight[best]) best = k;
       ++n;
@@ -798,23 +804,23 @@ class Monitor {
   /// zero orientation), or where the branch's links 1 and 2 are aligned.
   JointMask insensitive(const Candidate& c, JointMask& undetectable) {
     const Eigen::Matrix<Scalar, 9, 9> I = (c.closure.J_e_q.transpose() * c.parity.M).lazyProduct(c.closure.J_e_q);
-    const double window = std::max(1, options_.insensitive_window);
-    const double keep = 1 - 1 / window;
+    const Real window = Real(std::max(1, options_.insensitive_window));
+    const Real keep = 1 - 1 / window, bias_counts = insensitive_bias_counts_;
     separation_weight_ = keep * separation_weight_ + 1;
     JointMask out = 0;
     undetectable = 0;
     for (int k = 0; k < joint_count; ++k) {
-      const double ck = double(value_of(I(k, k)));
-      const double lambda = square(options_.insensitive_bias_counts * gain_[k]) * ck;
+      const Real ck = value_of(I(k, k));
+      const Real lambda = square(bias_counts * gain_[k]) * ck;
       bool bad = !(lambda >= detect_margin_) &&
-                 !(options_.windowed && window_noncentrality(k, options_.insensitive_bias_counts) >= window_margin_);
+                 !(options_.windowed && window_noncentrality(k, bias_counts) >= window_margin_);
       if (bad) undetectable = JointMask(undetectable | bit(k));
       for (int l = 0; l < joint_count; ++l) {
         if (l == k) continue;
-        const double cl = double(value_of(I(l, l)));
-        const double rho2 = cl > 0 && ck > 0 ? square(double(value_of(I(k, l)))) / (ck * cl) : 1.0;
-        double& rate = separation_[std::size_t(k)][std::size_t(l)];
-        rate = keep * rate + (std::isfinite(lambda) ? lambda * (1 - rho2) : 0.0);
+        const Real cl = value_of(I(l, l));
+        const Real rho2 = cl > 0 && ck > 0 ? square(value_of(I(k, l))) / (ck * cl) : Real(1);
+        Real& rate = separation_[std::size_t(k)][std::size_t(l)];
+        rate = keep * rate + (std::isfinite(lambda) ? lambda * (1 - rho2) : Real(0));
         bad = bad || !(window * rate / separation_weight_ >= separate_margin_);
       }
       if (bad) out = JointMask(out | bit(k));
@@ -842,11 +848,11 @@ class Monitor {
     // point does not already reject: the `isolation_solves` smallest T - w_k^2 and any below
     // twice the explanation threshold; the others keep that linear statistic.
     JointMask explains = 0;
-    const double cap = 1e3;
-    std::array<double, joint_count> T{};
-    const double linear_gate = current.parity.dof >= 2 ? 2 * explain_[current.parity.dof - 1] : cap;
+    const Real cap = 1e3;
+    std::array<Real, joint_count> T{};
+    const Real linear_gate = current.parity.dof >= 2 ? 2 * explain_[current.parity.dof - 1] : cap;
     for (int k = 0; k < joint_count; ++k)
-      T[k] = has(base, k) ? cap : std::min(cap, std::max(0.0, double(value_of(current.parity.statistic - current.parity.w2(k)))));
+      T[k] = has(base, k) ? cap : std::min(cap, std::max(Real(0), value_of(current.parity.statistic - current.parity.w2(k))));
     JointMask screened = 0;
     for (int k = 0; k < joint_count; ++k) {
       if (has(base, k)) continue;
@@ -862,7 +868,7 @@ class Monitor {
         if (has(base, k) || (how == How::test && !has(screened, k))) continue;
         Candidate& h = hypotheses_[k];
         solve(z, JointMask(base | bit(k)), h, how);
-        T[k] = h.valid ? std::min(cap, double(value_of(h.parity.statistic))) : cap;
+        T[k] = h.valid ? std::min(cap, value_of(h.parity.statistic)) : cap;
         if (h.valid) solved = JointMask(solved | bit(k));
         if (h.valid && T[k] < explain_[h.parity.dof]) explains = JointMask(explains | bit(k));
       }
@@ -876,7 +882,7 @@ class Monitor {
       const double cycles = episode_length_ + 1;
       for (int k = 0; k < joint_count; ++k) {
         const int dof = hypotheses_[k].parity.dof;
-        if (has(solved, k) && T[k] < detect_[dof] && episode_[k] + T[k] < chi_square_quantile_wh(episode_z_, dof * cycles))
+        if (has(solved, k) && T[k] < detect_[dof] && episode_[k] + T[k] < Real(chi_square_quantile_wh(episode_z_, dof * cycles)))
           explains = JointMask(explains | bit(k));
       }
     }
@@ -887,7 +893,7 @@ class Monitor {
       int best = -1;
       for (int k = 0; k < joint_count; ++k)
         if (has(explains, k) && (best < 0 || episode_[k] < episode_[best])) best = k;
-      double margin = std::numeric_limits<double>::infinity();
+      Real margin = std::numeric_limits<Real>::infinity();
       for (int l = 0; l < joint_count; ++l)
         if (l != best && !has(base, l)) margin = std::min(margin, episode_[l] - episode_[best]);
       if (margin > detect_[1]) {
@@ -924,7 +930,7 @@ class Monitor {
       for (int l = k + 1; l < joint_count; ++l) {
         if (k / 3 != l / 3 || has(base, k) || has(base, l) || count(JointMask(base | bit(k) | bit(l))) > 2) continue;
         solve(z, JointMask(base | bit(k) | bit(l)), work_, How::exact);
-        if (work_.valid && double(value_of(work_.parity.statistic)) < explain_[work_.parity.dof])
+        if (work_.valid && value_of(work_.parity.statistic) < explain_[work_.parity.dof])
           pairs = JointMask(pairs | bit(k) | bit(l));
       }
     const int b = common_branch(pairs);
@@ -974,12 +980,12 @@ class Monitor {
   MonitorOptions options_;
   ChannelChecks checks_;
   std::array<int, joint_count> channel_{};
-  std::array<double, joint_count> gain_{};
+  std::array<Real, joint_count> gain_{};
   Vector9<Scalar> variance_ = Vector9<Scalar>::Zero(), zero_ = Vector9<Scalar>::Zero();
   Scalar edge_variance_{0};
-  std::array<double, 4> detect_{}, explain_{};
-  double cusum_threshold_ = 0, separate_margin_ = 0, detect_margin_ = 0;
-  double window_threshold_ = 0, window_margin_ = 0;
+  std::array<Real, 4> detect_{}, explain_{};
+  Real cusum_threshold_ = 0, separate_margin_ = 0, detect_margin_ = 0;
+  Real window_threshold_ = 0, window_margin_ = 0;
   double episode_z_ = 0;  ///< standard normal quantile of isolation_miss (episode sums)
   /// Cycles within which the sensitivity flag asks for detection (10 ms at 1 kHz).
   static constexpr int flag_cycles = 10;
@@ -989,14 +995,15 @@ class Monitor {
   std::array<int, joint_count> missing_run_{};
   std::array<int, joint_count> healthy_run_{};  ///< cycles a reading latched for a lost signal has passed the checks
   int pending_ = -1, pending_count_ = 0;
-  std::array<double, joint_count> episode_{};  ///< sums of the eight-reading statistics over the alarm
+  std::array<Real, joint_count> episode_{};  ///< sums of the eight-reading statistics over the alarm
   int episode_length_ = 0;
-  double cusum_ = 0;
-  WindowedBiasTest window_;
+  Real cusum_ = 0;
+  BasicWindowedBiasTest<Real> window_;
+  Real mode_ambiguity_, max_position_sigma_, insensitive_bias_counts_;  ///< the options of these names
   /// Per pair (k, l): exponentially weighted sum of the separation per cycle, and the sum
   /// of the weights (insensitive()).
-  std::array<std::array<double, joint_count>, joint_count> separation_{};
-  double separation_weight_ = 0;
+  std::array<std::array<Real, joint_count>, joint_count> separation_{};
+  Real separation_weight_ = 0;
   bool tracked_ = false;
   std::array<Vector3<Scalar>, 3> tracked_points_{};
   Joints<Scalar> tracked_q_{};

@@ -31,11 +31,13 @@ namespace parakin::fault {
 /// Longest window the ring holds (cycles).
 inline constexpr int window_capacity = 32;
 
-class WindowedBiasTest {
+/// In Real arithmetic (the plain value type of the monitor's scalar: float in firmware).
+template <class Real>
+class BasicWindowedBiasTest {
  public:
   /// `length` cycles (clamped to 1..window_capacity); `edge_variance` the model-error
   /// variance of an edge closure (model unit^2), as given to parity().
-  explicit WindowedBiasTest(int length = 10, double edge_variance = 0)
+  explicit BasicWindowedBiasTest(int length = 10, Real edge_variance = 0)
       : length_(std::clamp(length, 1, window_capacity)), edge_variance_(edge_variance) {}
 
   void reset() noexcept {
@@ -57,18 +59,18 @@ class WindowedBiasTest {
     const bool model_error = edge_variance_ > 0;
     if (size_ == length_) sums_.add(x, -1, model_error);  // the oldest cycle leaves
     if (model_error) {  // the M J_k columns only enter the model-error term
-      Eigen::Matrix3d M;
-      Eigen::Matrix<double, 3, 9> J;
+      Eigen::Matrix<Real, 3, 3> M;
+      Eigen::Matrix<Real, 3, 9> J;
       for (int r = 0; r < 3; ++r) {
-        for (int s = 0; s < 3; ++s) M(r, s) = double(value_of(p.M(r, s)));
-        for (int k = 0; k < joint_count; ++k) J(r, k) = double(value_of(c.J_e_q(r, k)));
+        for (int s = 0; s < 3; ++s) M(r, s) = Real(value_of(p.M(r, s)));
+        for (int k = 0; k < joint_count; ++k) J(r, k) = Real(value_of(c.J_e_q(r, k)));
       }
       x.MJ.noalias() = M * J;
       x.MJ2 = x.MJ.colwise().squaredNorm().transpose();
     }
     for (int k = 0; k < joint_count; ++k) {
-      x.a[k] = double(value_of(p.w_numerator[k]));
-      x.c[k] = double(value_of(p.w_information[k]));
+      x.a[k] = Real(value_of(p.w_numerator[k]));
+      x.c[k] = Real(value_of(p.w_information[k]));
     }
     sums_.add(x, 1, model_error);
     next_ = (next_ + 1) % length_;
@@ -80,23 +82,23 @@ class WindowedBiasTest {
   }
 
   /// Variance of the window's summed score of reading k (V_k above).
-  double variance(int k) const noexcept {
+  Real variance(int k) const noexcept {
     if (!(edge_variance_ > 0)) return sums_.c[k];
     return sums_.c[k] + edge_variance_ * (sums_.MJ.col(k).squaredNorm() - sums_.MJ2[k]);
   }
 
   /// G_k, chi-square(1) without a fault; 0 with no information.
-  double statistic(int k) const noexcept {
-    const double v = variance(k);
-    return v > 0 ? square(sums_.a[k]) / v : 0.0;
+  Real statistic(int k) const noexcept {
+    const Real v = variance(k);
+    return v > 0 ? square(sums_.a[k]) / v : Real(0);
   }
 
   /// The largest G_k over the readings; `reading` gets its index (-1 for an empty window).
-  double largest(int& reading) const noexcept {
-    double best = 0;
+  Real largest(int& reading) const noexcept {
+    Real best = 0;
     reading = -1;
     for (int k = 0; k < joint_count; ++k) {
-      const double g = statistic(k);
+      const Real g = statistic(k);
       if (reading < 0 || g > best) {
         best = g;
         reading = k;
@@ -108,10 +110,10 @@ class WindowedBiasTest {
 
   /// Noncentrality of G_k when a bias `bias` (rad or model unit) has been on reading k for
   /// the newest `cycles` cycles of the window: (bias sum_newest c_k)^2 / V_k.
-  double noncentrality(int k, double bias, int cycles) const noexcept {
-    const double v = variance(k);
+  Real noncentrality(int k, Real bias, int cycles) const noexcept {
+    const Real v = variance(k);
     if (!(v > 0)) return 0;
-    double info = 0;
+    Real info = 0;
     const int n = std::min(cycles, size_);
     for (int m = 1; m <= n; ++m) info += ring_[std::size_t((next_ - m + length_) % length_)].c[k];
     return square(bias * info) / v;
@@ -120,12 +122,12 @@ class WindowedBiasTest {
  private:
   /// One cycle's terms, or their sums over the window.
   struct Cycle {
-    Vector9<double> a = Vector9<double>::Zero(), c = Vector9<double>::Zero();
-    Vector9<double> MJ2 = Vector9<double>::Zero();                         ///< |M J_k|^2
-    Eigen::Matrix<double, 3, 9> MJ = Eigen::Matrix<double, 3, 9>::Zero();  ///< columns M J_k
+    Vector9<Real> a = Vector9<Real>::Zero(), c = Vector9<Real>::Zero();
+    Vector9<Real> MJ2 = Vector9<Real>::Zero();                         ///< |M J_k|^2
+    Eigen::Matrix<Real, 3, 9> MJ = Eigen::Matrix<Real, 3, 9>::Zero();  ///< columns M J_k
   };
   struct Sums : Cycle {
-    void add(const Cycle& x, double sign, bool model_error) {
+    void add(const Cycle& x, Real sign, bool model_error) {
       this->a += sign * x.a;
       this->c += sign * x.c;
       if (!model_error) return;
@@ -134,10 +136,12 @@ class WindowedBiasTest {
     }
   };
   int length_ = 10;
-  double edge_variance_ = 0;
+  Real edge_variance_ = 0;
   int size_ = 0, next_ = 0;
   std::array<Cycle, window_capacity> ring_{};
   Sums sums_;
 };
+
+using WindowedBiasTest = BasicWindowedBiasTest<double>;
 
 }  // namespace parakin::fault

@@ -44,7 +44,7 @@ struct Poly {
   /// Largest coefficient magnitude (value part).
   double scale() const {
     double m = 0;
-    for (const Scalar& x : c) m = std::max(m, std::abs(value_of(x)));
+    for (const Scalar& x : c) m = std::max(m, double(std::abs(value_of(x))));
     return m;
   }
 };

@@ -94,7 +94,7 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss, std:
   const double merge = c.tol.miss + c.exact;
   for (const auto& s : c.result.solutions) {
     double d = 0;
-    for (int i = 0; i < 3; ++i) d = std::max(d, value_of((s.points[i] - p[i]).norm()));
+    for (int i = 0; i < 3; ++i) d = std::max(d, double(value_of((s.points[i] - p[i]).norm())));
     if (d <= merge) return;
   }
   if (!c.result.solutions.grow()) return;

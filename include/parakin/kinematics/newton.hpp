@@ -180,21 +180,20 @@ Scalar rms_of(const Scalar& cost) {
 
 /// Largest platform edge (at least 1): the length scale of the round-off floor.
 template <class Scalar>
-double edge_scale(const Data<Scalar>& data) {
-  return std::max({1.0, double(value_of(data.edge[0])), double(value_of(data.edge[1])),
-                   double(value_of(data.edge[2]))});
+RealOf<Scalar> edge_scale(const Data<Scalar>& data) {
+  return std::max({RealOf<Scalar>(1), value_of(data.edge[0]), value_of(data.edge[1]), value_of(data.edge[2])});
 }
 
 /// Round-off floors: an edge error (model unit) and a step (rad or length) below which a
 /// scalar type cannot resolve more (about 9e-15 in and 4e-15 rad for double, 5e-6 in and
 /// 2e-6 rad for float, at the example's scale).
 template <class Scalar>
-double residual_floor(const Data<Scalar>& data) {
-  return 16 * double(value_of(Constants<Scalar>::epsilon())) * edge_scale(data);
+RealOf<Scalar> residual_floor(const Data<Scalar>& data) {
+  return 16 * value_of(Constants<Scalar>::epsilon()) * edge_scale(data);
 }
 template <class Scalar>
-double step_floor(double joint_magnitude) {
-  return 4 * double(value_of(Constants<Scalar>::epsilon())) * (1 + joint_magnitude);
+RealOf<Scalar> step_floor(RealOf<Scalar> joint_magnitude) {
+  return 4 * value_of(Constants<Scalar>::epsilon()) * (1 + joint_magnitude);
 }
 
 /// Initial 1 / (relative damping): the first step is nearly Gauss-Newton, which converges
@@ -203,11 +202,12 @@ constexpr double kInitialRadius = 1e8;
 
 template <class Scalar>
 NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed,
-                             Joints<Scalar>& q, int max_iterations, double step_tolerance,
-                             double give_up_residual = std::numeric_limits<double>::infinity(),
+                             Joints<Scalar>& q, int max_iterations, RealOf<Scalar> step_tolerance,
+                             RealOf<Scalar> give_up_residual = std::numeric_limits<RealOf<Scalar>>::infinity(),
                              std::array<Vector3<Scalar>, 3>* points = nullptr,
                              const EdgeEval<Scalar>* at_q = nullptr) {
   using std::abs;
+  using Real = RealOf<Scalar>;  // the damping's arithmetic (no double on a single-precision FPU)
   const Unknowns u = unknowns_of(sensed);
   PARAKIN_ASSERT(u.n <= 3, "refine_unsensed: at most three unsensed joints (six sensed)");
   NewtonSummary<Scalar> s;
@@ -234,10 +234,10 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
   // is nearly rank-deficient, the gain ratio rejects steps the linear model mispredicts
   // and adds damping, so the edge error never grows and the iterate stays local (fdp.hpp
   // relies on that when it polishes a near-miss candidate).
-  double radius = kInitialRadius;   // 1 / (relative damping)
+  Real radius = Real(kInitialRadius);  // 1 / (relative damping)
   // An edge error at round-off: the iterate is an assembly to working precision.
-  const double floor_cost = square(residual_floor(data));
-  double nu = 2;
+  const Real floor_cost = square(residual_floor(data));
+  Real nu = 2;
   Matrix3<Scalar> J = Matrix3<Scalar>::Zero(), JtJ = Matrix3<Scalar>::Zero();
   Vector3<Scalar> g = Vector3<Scalar>::Zero();  // J^T e: half the gradient of the cost e.e
   bool fresh = false;
@@ -267,10 +267,10 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
       nu *= 2;
       continue;
     }
-    double step = 0, magnitude = 0;
+    Real step = 0, magnitude = 0;
     for (int m = 0; m < u.n; ++m) {
-      step = std::max(step, double(abs(value_of(dq[m]))));
-      magnitude = std::max(magnitude, double(abs(value_of(q[u.branch[m]][u.joint[m]]))));
+      step = std::max(step, Real(abs(value_of(dq[m]))));
+      magnitude = std::max(magnitude, Real(abs(value_of(q[u.branch[m]][u.joint[m]]))));
     }
     s.step = step;
     if (step <= std::max(step_tolerance, step_floor<Scalar>(magnitude))) {
@@ -286,18 +286,18 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
     }
     eval_edges(data, t);
     // Gain ratio: actual over predicted decrease of e.e (linear model |e + J dq|^2).
-    const double actual = double(value_of(c.cost)) - double(value_of(t.cost));
-    const double predicted = -double(value_of(Scalar(Scalar(2) * g.dot(dq) + dq.dot(JtJ * dq))));
-    const double rho = predicted > 0 ? actual / predicted : -1;
-    if (rho > 1e-3) {
+    const Real actual = value_of(c.cost) - value_of(t.cost);
+    const Real predicted = -value_of(Scalar(Scalar(2) * g.dot(dq) + dq.dot(JtJ * dq)));
+    const Real rho = predicted > 0 ? actual / predicted : Real(-1);
+    if (rho > Real(1e-3)) {
       q = q_try;
       cur = 1 - cur;
       fresh = false;
       ++s.iterations;
-      radius /= std::max(1.0 / 3.0, 1.0 - (2 * rho - 1) * (2 * rho - 1) * (2 * rho - 1));
+      radius /= std::max(Real(1.0 / 3.0), Real(1) - (2 * rho - 1) * (2 * rho - 1) * (2 * rho - 1));
       nu = 2;
-      if (actual < 0.1 * double(value_of(c.cost)) && double(value_of(rms_of(t.cost))) > give_up_residual) break;
-    } else if (double(value_of(c.cost)) <= floor_cost) {
+      if (actual < Real(0.1) * value_of(c.cost) && value_of(rms_of(t.cost)) > give_up_residual) break;
+    } else if (value_of(c.cost) <= floor_cost) {
       // No step improves an assembly exact to round-off; near a tangency (a nearly singular
       // J) the step itself is round-off amplified by 1/sigma_min and need not get smaller.
       s.step_converged = true;
@@ -316,7 +316,7 @@ template <class Scalar>
 bool all_finite(const Joints<Scalar>& q) {
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
-      if (!std::isfinite(double(value_of(q[i][j])))) return false;
+      if (!std::isfinite(value_of(q[i][j]))) return false;
     }
   }
   return true;
@@ -373,7 +373,7 @@ template <class Scalar>
 Scalar refine_unsensed(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed,
                        Joints<Scalar>& q, int max_iterations,
                        const typename detail::NonDeduced<Scalar>::type& step_tolerance) {
-  return detail::refine(model, data, sensed, q, max_iterations, double(value_of(step_tolerance))).residual;
+  return detail::refine(model, data, sensed, q, max_iterations, value_of(step_tolerance)).residual;
 }
 
 /// As above, reporting what the iteration did.
