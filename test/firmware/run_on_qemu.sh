@@ -29,13 +29,15 @@ fi
 mkdir -p "$out"
 
 # -flto: link-time inlining across the monitor's layers (fewer instructions per cycle, a
-# smaller .text and stack than without).
-cxxflags=(-std=c++17 -Os -flto -fno-exceptions -fno-rtti -fno-threadsafe-statics -ffunction-sections -fdata-sections
+# smaller .text and stack than without). -Os with a little inlining of Eigen's small
+# expression functions: half the instructions of plain -Os within the .text budget (README.md).
+opt=(-Os --param=max-inline-insns-size=20 --param=early-inlining-insns=6 -flto)
+cxxflags=("${opt[@]}" -std=c++17 -fno-exceptions -fno-rtti -fno-threadsafe-statics -ffunction-sections -fdata-sections
           -DEIGEN_NO_DEBUG -DNDEBUG -Wall -Wextra -Wdouble-promotion -Wno-psabi
           -I"$inc" -I"$example" -I"$here" -isystem "$eigen")
 wraps=()
 while read -r name; do wraps+=("-Wl,--wrap=$name"); done < <(sed -n 's/^ *counted \([a-z_0-9]*\),.*/\1/p' "$here/soft_double.S")
-ldflags=(-Os -flto -flto-partition=none -T "$here/mps2_an386.ld" --specs=nano.specs --specs=rdimon.specs -nostartfiles -Wl,--gc-sections
+ldflags=("${opt[@]}" -flto-partition=none -T "$here/mps2_an386.ld" --specs=nano.specs --specs=rdimon.specs -nostartfiles -Wl,--gc-sections
          "${wraps[@]}" -Wl,--start-group -lc -lrdimon -lm -Wl,--end-group)
 
 objs=()
