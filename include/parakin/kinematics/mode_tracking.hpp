@@ -67,11 +67,12 @@ struct ModeTrack {
   double margin = std::numeric_limits<double>::infinity();
 };
 
-/// Largest distance between corresponding points of two point sets.
+/// Largest distance between corresponding points of two point sets (in the points' plain
+/// scalar: float for float points).
 template <class Points>
-double point_set_distance(const Points& a, const Points& b) {
-  double d = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, double(value_of((a[i] - b[i]).norm())));
+auto point_set_distance(const Points& a, const Points& b) {
+  RealOf<typename Points::value_type::Scalar> d(0);
+  for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, value_of((a[i] - b[i]).norm()));
   return d;
 }
 
@@ -95,7 +96,7 @@ ModeTrack track_mode(const Solutions& solutions, const Points& previous, const M
   if (t.index < 0) return t;
   for (int k = 0; k < n; ++k)
     if (k != t.index)
-      t.separation = std::min(t.separation, point_set_distance(solutions[k].points, solutions[t.index].points));
+      t.separation = std::min(t.separation, double(point_set_distance(solutions[k].points, solutions[t.index].points)));
   t.margin = second - t.step;
   if (options.max_step > 0 && t.step > options.max_step) {
     t.verdict = ModeVerdict::jumped;
