@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # Command-line tools.
 
 # parakin: fdp / ik / model on JSON lines (docs/cli.md).

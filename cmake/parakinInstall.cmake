@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # Install rules and the exported CMake package `parakin` (namespace parakin::).
 #
 #   find_package(parakin 0.1 CONFIG REQUIRED)

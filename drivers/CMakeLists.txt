@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # A/D backends: implementations of parakin::device::Source (include/parakin/device/source.hpp),
 # one directory each, each its own library target parakin_driver_<name> (alias
 # parakin::driver_<name>).

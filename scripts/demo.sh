@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # The main job: set up, build only what the demo runs (hcd; hcview is Python), then run the
 # hand-controller daemon `hcd` on the simulated RSI device (1 kHz, a smooth random trajectory,
 # 0.7-count noise) streaming poses over UDP to 127.0.0.1:45454, with `hcview` attached showing

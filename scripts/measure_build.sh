@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Compile time and peak memory of parakin's headers and test translation units, each
 # compiled right after `#include <Eigen/Dense>`. Times are CPU seconds (user + system) of the
 # compiler, and the ratio to Eigen/Dense measured side by side: both depend far less on other

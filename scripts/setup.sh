@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Set up a Debian 12 machine for parakin: installs the Debian packages that are missing
 # (apt-get, as root or through sudo), then configures with the `default` CMake preset
 # (Release, Ninja, build/). Building is left to the caller: scripts/demo.sh builds what the

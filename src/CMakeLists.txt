@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # Compiled targets: parakin::analysis (the offline screw-theory analyses), parakin::io (model
 # files), parakin::calibration (Ceres).
 

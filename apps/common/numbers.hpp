@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The numbers of parakin's and hcd's command lines and hcd's config file: decimal text as a
 // person writes it, checked for range, and ranges shown readably. One parser for both tools.

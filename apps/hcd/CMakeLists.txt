@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # hcd: the hand-controller daemon (docs/hcd.md) and hcdctl. parakin_hcd holds the loop and
 # its parts so that tests can drive them with any device::Source.
 find_package(Threads REQUIRED)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Building hcd's parts from its configuration (setup time: allocates, throws ConfigError or
 /// std::runtime_error with a one-line message).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// hcd's configuration: a YAML file (`--config FILE`) whose every key is also a flag
 /// (`--KEY VALUE` or `--KEY=VALUE`, underscores as dashes); flags override the file, and a

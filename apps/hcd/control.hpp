@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// hcd's local control interface: a Unix domain stream socket, owner-only (0600), no network
 /// exposure. One request line per connection, one reply line ("ok ..." or "error ...").

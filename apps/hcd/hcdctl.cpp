@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // hcdctl: talks to a running hcd over its Unix control socket (docs/hcd.md).
 //   hcdctl [--socket PATH | --device N] status | reload | clear-fault | tare | record-start FILE | record-stop
 // Exit status: 0 for an "ok" reply, 1 for an "error" reply, 2 for a usage or connection error

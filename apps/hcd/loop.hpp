@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// hcd's real-time loop: periodic on CLOCK_MONOTONIC absolute deadlines, one estimator step
 /// per cycle (estimation/estimator.hpp), a pose packet every cycle and a stats packet every second to the UDP

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // hcd: the hand-controller daemon (docs/hcd.md). Parses the configuration (any error: one
 // line, exit 2, nothing started), builds the backend, model and destinations, runs the loop
 // in a real-time thread and, in this thread, handles signals, logging and the control socket.

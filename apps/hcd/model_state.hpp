@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// A model as hcd runs it: the estimation pipeline's model (estimation/estimator.hpp), and
 /// what the daemon reports of it (name, hash, where it came from). Built off the loop, then

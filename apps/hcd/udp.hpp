@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Non-blocking UDP to a fixed set of IPv4 destinations (unicast or multicast). Open and
 /// add destinations before the loop (may throw); send() is real-time safe: one sendto()

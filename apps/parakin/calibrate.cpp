@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // parakin calibrate, simulate, capture (docs/calibration.md, docs/cli.md).
 //
 //   parakin calibrate (--model NAME | --model-file FILE) --level original|improved|complete

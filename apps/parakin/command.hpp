@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // What every parakin subcommand shares: error kinds, exit codes, model selection, and the
 // registration hook. Each subcommand lives in its own file and is added to the app by an

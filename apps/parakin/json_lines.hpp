@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The JSON-lines protocol shared by parakin's line-oriented subcommands (fdp, ik, screws):
 // strict parsing of one request object per line with one-line errors, and the loop that

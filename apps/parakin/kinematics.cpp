@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // parakin fdp / ik / model (docs/cli.md).
 //
 //   parakin fdp   (--model NAME | --model-file FILE) [--miss-tolerance X] [--no-joint-limits]

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // parakin: the command-line front end (docs/cli.md). One file per group of subcommands;
 // each registers itself here. Exit status: 0 done; 1 valid input some of which this tool
 // could not answer; 2 bad arguments or input (one line on stderr).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // parakin monitor (docs/cli.md, docs/fault-monitor.md).
 //
 //   parakin monitor (--model NAME | --model-file FILE) [--noise-counts S] [--false-alarm P]

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The calibration report (report.hpp).
 
 #include "report.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The calibration report: one self-contained HTML page (inline SVG, no scripts, no external
 // files) with the branch-end distance errors per pose before and after (thesis Figs.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // parakin screws / survey (docs/cli.md, docs/screw-theory.md).
 //
 //   parakin screws (--model NAME | --model-file FILE) (--actuated 3-3-2 | --actuated-joints 111/110/011)

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """A stand-in for hcd, for tests and demos: sends pose packets on a smooth made-up
 trajectory around the RSI rest pose, and a stats packet every second, at a given rate, with
 scripted loss, reordering, duplicates and malformed datagrams. Python standard library only.

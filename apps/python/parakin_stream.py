@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Client side of the hcd pose stream (docs/protocol-python.md), Python standard library only.
 
 Packets: decode() / PosePacket.encode() / StatsPacket.encode(), strict (a wrong magic,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # parakin::driver_replay — plays hcd recordings and counts-log CSVs as a device::Source;
 # also the recording format and its writer thread (recording.hpp).
 find_package(Threads REQUIRED)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # parakin::driver_sim — the simulated hand controller as a device::Source (header-only on
 # parakin::core: sim/device.hpp).
 add_library(parakin_driver_sim INTERFACE)

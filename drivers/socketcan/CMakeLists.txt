@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # parakin::driver_socketcan — the A/D module on a Linux raw CAN / CAN FD socket
 # (docs/can-frame-layout.md): the pure frame codec and the device::Source over a socket.
 add_library(parakin_driver_socketcan src/can_codec.cpp src/socketcan.cpp)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// What firmware runs once per sample: the A/D counts of one frame and its time in, the
 /// pose and the fault monitor's verdict out. Templated on the scalar: float on the MCU,

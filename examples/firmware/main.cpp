@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Example firmware main for a Cortex-M4F hand-controller interface: a 1 kHz timer starts
 // the A/D conversion of the nine potentiometer channels, the conversion-complete interrupt
 // stamps the frame, and the main loop runs the estimation cycle on each new frame and hands

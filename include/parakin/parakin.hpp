@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Umbrella header of parakin::core: every public header of the Eigen-only layers
 /// (core, geometry, model, kinematics, screw, device, sim, stream, fault). Model files (parakin/io/) need parakin::io and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Kinematic calibration with Ceres (calibration/calibrate.hpp).
 
 #include "parakin/calibration/calibrate.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Counts logs (CSV): reader and writer. Format: include/parakin/io/counts_log.hpp.
 
 #include "parakin/io/counts_log.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Model files (YAML): reader, writer and atomic save. Format: docs/model-file.md.
 
 #include "parakin/io/model_file.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The line-dependency case classifier (include/parakin/screw/cases.hpp): its double code,
 // compiled once (SVDs and eigen-solvers of up to twelve lines).
 #include "parakin/screw/cases.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The line geometry that the case classifier (cases.cpp) and the survey (survey.cpp) share.
 // Private to parakin::analysis: lines in units of L, moments about the centre (LineSet).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The Table 3.1 survey (include/parakin/screw/survey.hpp): Nelder-Mead over the platform
 // pose towards each line-dependency case, compiled once.
 #include "parakin/screw/survey.hpp"

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # Benchmarks (Google Benchmark; Debian libbenchmark-dev). Not tests: nothing here asserts a
 # time. Run a Release build: build/test/bench/bench_fdp (results: RESULTS.md beside this).
 find_package(benchmark REQUIRED)

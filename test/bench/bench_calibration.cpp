@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Calibration wall time (complete model, 100 poses, target under 2 s). Simulated
 // from the thesis's complete-model device (Table 5.9/5.10), calibrated from nominal.
 

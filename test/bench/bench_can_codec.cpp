@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The CAN codec's cost per sample (drivers/socketcan, docs/can-frame-layout.md): decoding
 // the RSI device's 14 channels from five classic frames or one CAN FD frame into a
 // device::Frame, and encoding them. Figures: docs/can-frame-layout.md.

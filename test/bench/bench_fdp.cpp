@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Forward displacement timings on the example manipulator (thesis 2.4): the closed forms of
 // fdp.hpp against newton_fdp warm-started from the previous sample and cold-started from
 // the nominal pose, for each sensing case of thesis 2.1.1. And fdp_four (the 3-4 form,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The compute of one hcd cycle without waiting (Google Benchmark; results in
 // HCD_RESULTS.md): Estimator::step on recorded simulator frames (fault monitor, filter, eq.
 // D.1, FDP 3-3-3 and 3-3-2 with mode tracking, conditioning, velocity; also without the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Fault monitor cycle times (fault/monitor.hpp) on the simulated RSI hand controller: 1000
 // frames at 1 kHz along a seeded trajectory over the workspace, 0.7-count noise.
 //   AllAgree      - no fault: hardware checks, parity test, windowed bias test, one

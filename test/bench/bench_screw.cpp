@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Screw-theory costs per control cycle on the example manipulator (thesis 2.4), over a fixed
 // seeded set of 1000 reachable configurations about the Table 2.6/2.7 pose (rpy within
 // +-0.3 rad, position within +-0.5 in):

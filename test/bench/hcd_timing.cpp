@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // hcd's loop timing on this machine (results: HCD_RESULTS.md). Not a test: it asserts
 // nothing. Runs the real loop (Loop::run: absolute CLOCK_MONOTONIC deadlines, SCHED_FIFO and
 // mlockall when permitted) on the sim backend, sends to a loopback receiver and reports,

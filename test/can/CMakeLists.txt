@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # socketcan_vcan_vm: the socketcan backend against a real kernel's CAN stack, in a QEMU VM
 # (run_vcan_vm.sh). SKIP (77) only when QEMU or a kernel image is missing. The test program
 # is linked statically (the initramfs has no libraries), which sanitizer builds cannot do.

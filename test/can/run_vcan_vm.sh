@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # Runs a statically linked test program against a real kernel's CAN stack: boots Debian's
 # stock kernel (linux-image-amd64) under QEMU with an initramfs of busybox, the CAN modules
 # and the test; /init creates vcan0 (classic MTU), vcan1 (CAN FD MTU) and vcan2 (down), runs

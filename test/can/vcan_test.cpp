@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The socketcan backend against a real kernel: run inside the VM of run_vcan_vm.sh (its
 // /init creates vcan0 with the classic MTU, vcan1 with the CAN FD MTU, and vcan2 left
 // down). A simulated A/D module sends frames through a second raw socket, with lost

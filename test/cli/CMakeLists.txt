@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # CLI tests of the `parakin` tool (python3 standard library), one ctest entry per test
 # function (cli_<name>, e.g. cli_fdp_333): test_cli.py, and test_calibration_cli.py for
 # parakin simulate / calibrate where they are built (Ceres).

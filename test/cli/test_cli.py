@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """CLI tests of the `parakin` tool (python3 standard library only).
 
 usage: test_cli.py PARAKIN MODELS_DIR [TEST ...]   (no TEST: run all; --list: names)

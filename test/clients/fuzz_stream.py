@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """Seeded random harness for the Python stream decoders (apps/python/parakin_stream.py).
 
 Datagrams: valid pose and stats packets, mutated (bit flips, bytes and fields overwritten

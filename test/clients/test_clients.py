@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests of the Python stream client (apps/python/parakin_stream.py), the fake sender,
 hcview and a short run of the decoders' random harness (fuzz_stream.py); python3 standard
 library (the plot tests need matplotlib for hcview's interpreter).

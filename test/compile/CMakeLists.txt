@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # core_headers_strict: parakin/parakin.hpp and the main templates for double and float,
 # plus every core header on its own (each must be self-contained), compiled with -Werror
 # -fno-exceptions -fno-rtti. The object library is not part of `all`: the test builds it,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # cmake -DINCLUDE_DIR=<include> -DDIRS=core;geometry;... -P check_umbrella.cmake
 # Fails when a header under include/parakin/<DIRS> is not included by parakin/parakin.hpp,
 # or when the umbrella includes a header that does not exist.

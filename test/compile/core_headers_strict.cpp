@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // core_headers_strict: the umbrella header and the main templates of parakin::core for
 // double and float, compiled with -Wall -Wextra -Wpedantic -Werror -fno-exceptions
 // -fno-rtti (see CMakeLists.txt). Compiles only; nothing here runs.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # Fault monitor evaluation. The full tables by hand (docs/fault-monitor.md):
 #   build/test/eval/eval_monitor --trials 12 --hours 0.5 > table.md
 #   build/test/eval/eval_monitor --trials 12 --hours 0.5 \

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // How often does warm-started Newton land in the wrong assembly mode near an uncertainty
 // configuration, against the closed form with continuity tracking? The RSI
 // nominal model with the original device's 2-2-2 sensing (joint 2 of each branch unsensed,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Evaluation of the fault monitor on the simulated RSI hand controller:
 // 1 kHz, 0.7-count noise, a smooth random trajectory over the workspace, faults of each kind
 // and size on each of the nine channels. Writes a Markdown table to stdout.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Search for 2-2-2 designs with many real assembly modes (thesis 2.2.6, Table 2.4): the
 // geometry of three_curves.hpp (three circles or lines and a platform triangle) is moved by
 // a seeded random hill climb that maximises the number of real placements, helped by how

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # firmware_arm_size: cross-compile fdp_float.cpp for a Cortex-M4F with Debian's
 # arm-none-eabi-g++ and report the image size. Skipped (not failed) without the toolchain.
 find_program(PARAKIN_BASH bash REQUIRED)

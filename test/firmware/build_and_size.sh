@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # firmware_arm_size: cross-compile fdp_float.cpp for a Cortex-M4F (single-precision FPU),
 # link a bare-metal image with newlib-nano and print arm-none-eabi-size. Two images: as
 # is, and with -DPARAKIN_NO_ASSERT (no precondition checks, so no fprintf).

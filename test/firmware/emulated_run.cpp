@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The emulator test's image: runs the estimation cycle in float on every sample of
 // counts.bin (host file, read through semihosting) and prints, per cycle, the verdict, the
 // pose (IEEE bits in hex, exact), the instructions the cycle took, its calls to software

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Firmware proof: the closed-form forward displacement (parakin::fdp) in single precision
 // on a Cortex-M4F, built without exceptions or RTTI. The TU is linked into a bare-metal
 // image (newlib-nano) so that arm-none-eabi-size reports what it costs in flash and RAM.

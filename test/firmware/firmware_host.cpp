@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Host side of the emulator test (firmware_qemu).
 //   firmware_host sequence OUT        writes the counts sequence: simulated nominal motion of
 //                                     the RSI device at 1 kHz with a bias injected mid-run

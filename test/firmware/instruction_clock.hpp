@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Instructions executed, read from SysTick. Under `qemu-system-arm -icount shift=0` the
 // virtual clock advances 1 ns per guest instruction, and SysTick (processor clock source)

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # firmware_qemu: build the bare-metal image (emulated_run.cpp, the estimation cycle in float)
 # for QEMU's mps2-an386 Cortex-M4F, run it headless on the host's counts sequence with
 # -icount shift=0, and let firmware_host compare every cycle with the double reference.

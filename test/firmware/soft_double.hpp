@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // Calls to the software double-precision routines, counted by soft_double.S.
 #include <cstdint>

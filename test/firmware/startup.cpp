@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Start-up of the bare-metal image for QEMU's mps2-an386: the vector table, Reset_Handler
 // (copy .data, zero .bss, enable the FPU, semihosting handles, static constructors) and the
 // hooks newlib wants when its crt0 is left out.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # fuzz_can_codec: the CAN codec under libFuzzer (clang -fsanitize=fuzzer,address,undefined),
 # built with clang++ even when the project compiler is GCC. Without a clang that links
 # libFuzzer (Debian: clang, libclang-rt-14-dev), the same target is built with the project

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // libFuzzer target: the CAN codec (drivers/socketcan, docs/can-frame-layout.md) on arbitrary
 // input. The first four bytes choose a layout; the rest is a stream of records: an encoded
 // part (with arbitrary sequence and counts), an arbitrary frame, an error frame, or an

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """Writes the seed corpus of fuzz_can_codec (test/fuzz/corpus/can_codec/) in its input
 format: 4 layout bytes (flags: bit0 CAN FD, bit1 29-bit IDs, bit2 max_count 0xFFFF;
 channel_count - 1; first_channel; base_id >> 3), then records `kind step ...`:

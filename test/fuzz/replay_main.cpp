@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Stand-in for libFuzzer's driver where only GCC is available: runs the target on every file
 // named (directories: every file in them) and, with -runs=N, on N inputs of a seeded random
 // generator (-seed=S, default 1) built from the corpus files' bytes and random ones. Other

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # The daemon's integration tests: hcd's loop on injected sources, cycle by cycle
 # (test_hcd_loop), and the hcd executable end to end over loopback UDP (test_hcd_e2e).
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // End to end: the hcd executable on the sim backend at 1 kHz to a receiver on loopback.
 // Sequence contiguous and >= 99.9% received; the poses equal (1e-9 m) the poses recomputed
 // from the recorded counts (moving average of the last 5 counts -> eq. D.1 -> FDP) and lie

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // hcd's loop driven cycle by cycle (no sleeping) on injected sources: the loop body
 // allocates nothing (style.md, Tests 10); poses follow the simulator's truth within the
 // stated error; a sensor on the rail is isolated (3-3-2, degraded) with the pose kept; a

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # packaging: install this build into a staging prefix inside the build tree, then
 # configure, build and run test/packaging/consumer against the installed package only.
 add_test(NAME packaging

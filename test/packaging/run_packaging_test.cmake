@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # The packaging test (see CMakeLists.txt). Arguments: BUILD_DIR, WORK_DIR, CONSUMER_DIR,
 # CONFIG, GENERATOR, CXX_COMPILER, EXPECT_VERSION, SANITIZE (the build's sanitizers: a
 # sanitized static parakin::io needs a sanitized consumer).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # One estimation pipeline: `parakin monitor` over a counts log and hcd replaying the same log
 # give the same poses, flags and isolated channels (test_same_pipeline.py).
 if(NOT TARGET parakin OR NOT TARGET hcd)

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """One estimation pipeline: `parakin monitor` over a counts log and hcd replaying the same log
 find the same poses, flags and isolated channels, cycle by cycle.
 

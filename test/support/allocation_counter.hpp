@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // A counting replacement of the global operator new/delete, and allocations_in(f): the heap
 // allocations f() makes, with Eigen's own malloc guard armed around it. Include it in exactly

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Checks of FDP solutions from first principles (forward kinematics and the platform
 /// geometry), and printing of reproducers. Independent of fdp.hpp's internals: only the

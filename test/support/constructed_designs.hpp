@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// 2-2-2 designs found by test/eval/search_modes.cpp that reach the bounds of Table 2.4
 /// (thesis 2.2.6), as geometries (three loci and the platform edges; curve_designs.hpp

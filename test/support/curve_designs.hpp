@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Designs built from the 2-2-2 geometry itself: three curves (the circle or line each
 /// branch end traces about its one unsensed joint) and a platform triangle. Any such

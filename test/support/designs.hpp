@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Seeded generators for the FDP property tests: random designs with a configuration that is
 /// assembled by construction, random configurations of a fixed model (example, RSI) by a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Seeded generators of 3-4 (four-branch) designs for the tests: random designs with an
 /// assembled configuration, and designs built from given loci through given branch ends

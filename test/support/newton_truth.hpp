@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 // The iterative FDP's test configurations (test_newton.cpp, test_newton_scalars.cpp): the
 // thesis test vector as an exact assembly of the example and RSI models, the sensing

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// An independent, brute-force FDP for the tests: finds the assembly modes of any sensing
 /// case with a fully sensed branch (3-3-3, 3-3-2, 3-3-1, 3-2-2, 3-2-1) from forward

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """The bad-input sweep: tries each class of bad input against the built tools (parakin, hcd,
 hcdctl) and prints a table of classes and outcomes (docs/limits.md).
 

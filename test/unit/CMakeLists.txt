@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # Unit tests: the library's headers and compiled targets, one executable per file
 # (parakin_add_test, test/CMakeLists.txt).
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Kinematic calibration (thesis chapter 5): parameters by name, the templated
 // residuals' derivatives, identifiability from the data, recovery of the thesis's
 // identified devices (Tables 5.3/5.4, 5.6/5.7, 5.9/5.10) from simulated data, honest

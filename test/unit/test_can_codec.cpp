@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // drivers/socketcan codec (docs/can-frame-layout.md): layout, round trips, and seeded random
 // streams with lost samples, missing parts, duplicates, reorders, foreign, malformed and error
 // frames, checked against exact expected counters and values; no allocation on the decode path.

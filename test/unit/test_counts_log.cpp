@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Counts logs (include/parakin/io/counts_log.hpp): round trip, and each malformed input
 // gives an error naming the line and the column.
 

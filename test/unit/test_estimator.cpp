@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The estimation pipeline as a library part (parakin/estimation/): its settings checked once
 // with a message naming what is wrong, the same estimate in float as in double on the
 // simulated RSI device, the start-up mode choice from the rest pose, and a real-time step

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The fault monitor (fault/monitor.hpp, fault/checks.hpp): each hardware check, isolation
 // by the eight-reading solutions, the honest statuses (two faults on a branch, two branches,
 // the thesis's zero-orientation blind spot, 6.3.1), latch and clear, start-up, and no heap

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The parity test and the maximum-likelihood pose (fault/parity.hpp, fault/chi_square.hpp):
 // analytic loop-closure Jacobians against finite differences, the chi-square law of the
 // statistic under noise, the w-test identity, and the pose against the Cramer-Rao bound.

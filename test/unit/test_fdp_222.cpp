@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // 2-2-2 forward displacement (thesis 2.2.6, Table 2.4): every real assembly mode from the
 // degree-16 eliminant (geometry/three_curves.hpp). Checked against an independent
 // solver: Levenberg-Marquardt (newton_fdp) from hundreds of random starts must find no mode

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Forward displacement of the 3-4 form (thesis 4.2, 7.2.1; kinematics/fdp_four.hpp) on
 // random four-branch designs with revolute and prismatic unsensed joints:
 //   2-2-2-2: every mode closes all four branches and meets at p_01; at most 8, at most 4

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Property suite of the branch inverse displacement (kinematics/inverse.hpp), thesis eqs.
 // 2.8-2.10 and 5.2.1, checked against forward kinematics and an independent numeric
 // inverse (Levenberg-Marquardt from a grid of starts, test/support/designs.hpp).

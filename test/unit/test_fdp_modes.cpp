@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Constructed 2-2-2 designs that reach the bounds of Table 2.4 (thesis 2.2.6): 16 real
 // assembly modes with revolute unsensed joints (and with two revolute and one prismatic),
 // 12 with one revolute and two prismatic, 8 with prismatic ones, and, with two circles in

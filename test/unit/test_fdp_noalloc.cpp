@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // fdp() is real-time safe: no heap allocation in any sensing case (style.md, Tests 10).
 // A counting replacement of the global operator new/delete proves it; one test shows the
 // counter sees an allocation. Eigen's own malloc guard is armed too.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Property suite of the closed-form FDP (kinematics/fdp.hpp), thesis chapter 2 and
 // appendix B: Table 2.7, soundness (every returned mode is a valid assembly and the true
 // pose is among them), completeness against an independent dense scan (test/support/

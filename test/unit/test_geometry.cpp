@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Property tests of the appendix B intersections: a point built on a surface from random
 // surface parameters, and a random circle or line through it, must come back as a hit
 // whose reported parameters regenerate the point.

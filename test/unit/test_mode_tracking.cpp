@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Assembly-mode tracking (kinematics/mode_tracking.hpp): the verdicts on hand-made solution
 // sets, every one of the 16 modes of a constructed 2-2-2 design followed along a sensor
 // path (checked against a fine continuation by newton_fdp), the eight-mode 3-4 design

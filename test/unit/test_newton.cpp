@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Iterative FDP (newton.hpp) in double: convergence from every sensing pattern with >= 6
 // sensed joints, the analytic Jacobian against finite differences, refusal to report an
 // unconverged or inconsistent iterate, and no heap allocation (float and ceres::Jet:

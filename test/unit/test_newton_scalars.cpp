@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Iterative FDP (newton.hpp) in other scalar types: float converges from every sensing
 // pattern, and ceres::Jet derivatives through the iteration equal finite differences.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Screws (include/parakin/screw): the joint and reciprocal screws of appendix C, reciprocity
 // and frame invariance on random designs, structural wrenches at branch degeneracies (C.3),
 // the wrench system's rank / index / twists, and that the real-time index allocates nothing.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Line-dependency cases (include/parakin/screw/cases.hpp) on constructed line sets of the
 // 2-2-2 form (two lines through each branch end), the example of 3.3.2 (Case 2b), Cases 3b
 // and 5a on the example (against 3.3.2, checked from the lines by code independent of the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The wrench system of the 3-4 form (thesis 4.3, Table 4.1; screw/four_branch_wrenches.hpp)
 // on random four-branch designs: with 2-2-2-2 actuation, eight zero-pitch wrenches, each
 // through its branch end and reciprocal to its branch's unactuated joint screws; it

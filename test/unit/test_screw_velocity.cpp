@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Velocity and statics (include/parakin/screw/velocity.hpp, thesis C.4-C.5): inverse
 // velocity against finite differences of the inverse displacement, forward velocity against
 // finite differences of the FDP, round trips for every actuation layout, statics duality

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The simulated device (include/parakin/sim) and the A/D frame helpers
 // (include/parakin/device/frame.hpp): counts round-trip eq. D.1, the trajectory stays
 // reachable and smooth, the noise has the configured statistics, each fault kind does

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // The streaming protocol (docs/protocol.md): the required hex test vectors (the Python
 // client tests the same bytes), round trips of random packets, rejection of malformed
 // datagrams, the jitter buckets and the client: loss counting, restarts, the arrival timeout

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "parakin/drivers/can_codec.hpp"
 
 #include <linux/can/error.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #include "parakin/drivers/socketcan.hpp"
 
 #include <linux/can/raw.h>

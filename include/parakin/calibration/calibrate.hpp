@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Kinematic calibration of a three-branch manipulator from potentiometer readings (thesis
 /// chapter 5): branch-end distance errors without a fixture (eqs. 5.9-5.11), pose

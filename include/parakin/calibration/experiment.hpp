@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Calibration experiments: the fixture poses of thesis Table 5.2, simulated pose sets
 /// from a known ("true") device, and poses from A/D frames. Header-only, no Ceres.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Calibration parameters by name on the existing Model (thesis eqs. 5.12, 5.19, 5.26,
 /// Table 5.1), and the three model levels of thesis 5.2.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Calibration residuals, written once and templated on the scalar, through the same
 /// forward kinematics the FDP uses (kinematics/forward.hpp), so ceres::Jet differentiates

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Scalar conventions shared by every header: math through ADL (so ceres::Jet resolves),
 /// tolerances in one place, and the precondition macro of the math layer.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// sin and cos of one angle at once. For double: Cody-Waite reduction by pi/2 and the
 /// fdlibm kernels on [-pi/4, pi/4], within 2 ulp of the correctly rounded values for

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// A fixed-capacity vector: solution sets on the real-time path never touch the heap.
 

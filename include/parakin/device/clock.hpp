@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The clocks the loop and the backends stamp frames and packets with. Real-time safe.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// One sample of the A/D converter, as every backend (drivers/sim, drivers/socketcan,
 /// drivers/replay) delivers it, and the channel map that turns it into joint values and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The A/D abstraction the daemon reads through. A backend is configured (may allocate and
 /// throw) before the loop starts; in the loop only read() is called, which is noexcept,

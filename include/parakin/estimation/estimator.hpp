@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The estimation pipeline: one A/D sample in, one cycle's estimate out. Fault monitor
 /// (hardware checks, parity test, isolation) -> moving average of the readings it accepts ->

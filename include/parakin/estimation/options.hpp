@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The estimation pipeline's configuration (estimator.hpp), in the units a user gives it:
 /// `Settings` is what hcd's configuration and `parakin monitor`'s flags both fill (metres,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Hardware-level checks of the nine potentiometer channels, before any kinematics: the
 /// A/D layer's own verdict (missing, stale, out of range), counts outside the pot's span

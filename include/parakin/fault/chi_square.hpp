@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Chi-square tail probabilities and quantiles for the small degrees of freedom the
 /// monitor's tests use (1, 2, 3: the parity dimensions of nine readings for six degrees of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Sensor fault detection, isolation and fault-tolerant pose for three-branch manipulators
 /// with nine sensed main-arm joints (thesis chapter 6, made statistical; docs/fault-monitor.md).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The loop-closure consistency of nine joint readings, linearised (the mathematics of GNSS
 /// receiver autonomous integrity monitoring, applied to thesis chapter 6):

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The windowed bias test: a constant bias on one reading, with the evidence of the last N
 /// cycles summed coherently (docs/fault-monitor.md, "Windowed bias test").

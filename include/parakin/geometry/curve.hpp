@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Circles and lines, and the rational quadratic form x(u) = X(u) / w(u) in which every
 /// intersection with a curve reduces to one polynomial of degree at most four (appendix B).

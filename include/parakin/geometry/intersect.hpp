@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Surfaces of appendix B and Tables 2.1-2.3, and their intersections with a circle or a
 /// line (the query Curve). Every intersection is one polynomial of degree <= 4 on the

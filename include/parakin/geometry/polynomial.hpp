@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Real roots of polynomials of degree at most four: closed form (Ferrari, Cardano) in
 /// double, Newton-polished on the polynomial, the last step in the caller's Scalar so that

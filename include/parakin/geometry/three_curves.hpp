@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Every placement of three points, one on each of three curves (circles or lines), at
 /// given mutual distances: the 2-2-2 forward displacement (thesis 2.2.6, Table 2.4), where

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Rigid transforms, elementary rotations and the roll-pitch-yaw convention of the thesis
 /// (eq. 5.5: R = Rz(phi_z) Ry(theta_y) Rx(psi_x)).

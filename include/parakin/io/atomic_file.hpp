@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Reading and writing the tools' files (docs/limits.md). Reads take regular files only and
 /// up to a size limit, so that /dev/zero or a FIFO is one clear error, not endless input.

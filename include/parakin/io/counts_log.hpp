@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Counts logs: the CSV that recordings export to and that calibration and the monitor read
 /// (thesis chapter 5). A header row, then one row per sample or per pose:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Model files: a `Model<double>` as YAML (format: docs/model-file.md, `version: 1`), or,
 /// with four branches, a `FourBranchModel<double>` (the 3-4 form, thesis chapter 4:

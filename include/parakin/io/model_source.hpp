@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Where the tools' model comes from: a built-in model (example, rsi-nominal), a model file
 /// shipped in models/ named without its .yaml (rsi-thesis-complete, ...), or a file path.

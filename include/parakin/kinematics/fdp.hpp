@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Forward displacement (thesis chapter 2) for every sensing case: 3-3-3, 3-3-2, 3-3-1,
 /// 3-2-2, 3-2-1 in closed form (section 2.3) and 2-2-2 by the eliminant of degree 16 of

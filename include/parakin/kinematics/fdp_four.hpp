@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Forward displacement of the 3-4 form (thesis 4.2, 7.2.1): every real assembly mode of a
 /// four-branch manipulator whose branches 0 and 1 meet at one platform point

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The locus of a branch's spherical centre when some of its joints are unsensed (thesis
 /// 2.2, Tables 2.1-2.3), derived from the branch's own joint axes: a point (all sensed); a

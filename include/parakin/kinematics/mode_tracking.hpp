@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Assembly-mode tracking for the closed-form FDP (thesis 1.3.2, 2.2.6, 4.2): of every mode
 /// fdp() returns, the one continuous with the previous cycle's pose, and a verdict that

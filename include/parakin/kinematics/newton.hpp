@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Iterative forward displacement (thesis 1.3.1, 2.2.6): Gauss-Newton with Levenberg-Marquardt
 /// damping over the unsensed main-arm joints, minimising the platform edge-length errors

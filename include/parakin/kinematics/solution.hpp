@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Result types of the forward displacement problem (FDP): fixed-capacity, allocation-free.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The 3-4 form of the four-branch manipulator (thesis chapter 4): a redundant fourth
 /// branch whose end meets another branch's end at one platform point. Branches 0 and 1 are

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The manipulator model (constant parameters) and its per-sample Data (precomputed
 /// transforms and scratch), following the Model/Data split: algorithms take

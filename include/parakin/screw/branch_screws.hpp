@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Joint screws of a branch, the reciprocal screw associated with each main-arm joint and
 /// the structural wrenches of a branch degeneracy (thesis 3.1.1, 3.4, appendix C.1-C.3),

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The line-dependency case of an uncertainty configuration (thesis 3.2, Figure 3.1), named
 /// from the geometry of the wrench system's lines.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The wrench system of the 3-4 form (thesis 4.3, Table 4.1's 3-4 column): the reciprocal
 /// screws of the actuated joints of all four branches (2-2-2-2 actuation: eight wrenches,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Screws in Plücker (ray) coordinates, the reciprocal product and the screw transform
 /// (thesis appendix C.4, eq. C.12-C.13). A twist {omega; v0} is an angular velocity and the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// An empirical Table 3.1: for an actuation layout, which line-dependency cases occur in the
 /// workspace of a model. For each set S of the layout's lines whose dependency could take

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Velocity and statics of the platform for any actuation (or sensing) layout (thesis
 /// appendix C.4-C.5). The platform twist V = {omega; v0} is in F0 (v0: velocity of the

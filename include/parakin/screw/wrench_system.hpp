@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The wrench system of an actuation layout and its uncertainty analysis (thesis 3.1-3.4):
 /// the reciprocal screws of the actuated joints (and the structural wrenches of degenerate

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The simulated hand controller's electronics: exact counts from joint values (eq. D.1
 /// inverted), Gaussian noise per sample, N-sample averaging, 12-bit quantisation and the

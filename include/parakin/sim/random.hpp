@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// A small deterministic random source for simulation: xoshiro256** seeded by splitmix64,
 /// normal deviates by the polar method. The same seed gives the same stream on every

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// Poses a simulated device visits: random reachable poses in a box about a centre pose
 /// (calibration experiments), and a smooth random trajectory that stays reachable (the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// A receiving client of the hcd stream (docs/protocol.md), shaped like the haptic-device
 /// APIs integrators know (Force Dimension DHD, CHAI3D cGenericHapticDevice): open a port,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The hcd streaming protocol (docs/protocol.md): UDP datagrams, little-endian, a pose packet
 /// (kind 1, 144 bytes) every cycle and a stats packet (kind 2, 232 bytes) every second.

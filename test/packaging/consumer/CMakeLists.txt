@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # A project that uses parakin the way a user would: from an installed package.
 cmake_minimum_required(VERSION 3.25)
 project(parakin_consumer LANGUAGES CXX)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Consumer of the installed parakin::core and parakin::analysis: the branch ends and the
 // platform pose of the example manipulator (thesis 2.4) at the pose of Tables 2.6/2.7, and
 // the line-dependency cases there (none: the 3-2-1 wrench system has order six).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 // Consumer of the installed parakin::io: the example model through model-file text and back.
 #include <cstdio>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// hcd's raw recording: an append-only file of fixed-size, individually checksummed records
 /// of device frames (docs/protocol.md, "Recording format"), so a kill -9 loses at most the

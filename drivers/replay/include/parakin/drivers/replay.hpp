@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// drivers/replay: plays back an hcd recording (recording.hpp) or a counts-log CSV
 /// (parakin/io/counts_log.hpp) as a device::Source. Paced by the loop, which runs at the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// drivers/sim: the simulated hand controller (parakin/sim/device.hpp) as a device::Source.
 /// Paced by the loop: every read() returns at once the next sample, n, taken at simulated

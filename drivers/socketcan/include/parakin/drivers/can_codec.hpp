@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// drivers/socketcan: the A/D module's frame layout on CAN (docs/can-frame-layout.md) as a
 /// pure codec: no sockets, no clock (times are passed in). Frames are the kernel's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// drivers/socketcan: the A/D module on a Linux raw CAN / CAN FD socket as a
 /// device::Source (frame layout: can_codec.hpp, docs/can-frame-layout.md).
