@@ -6,6 +6,7 @@ add_test(NAME packaging
           -DBUILD_DIR=${PROJECT_BINARY_DIR}
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}
           -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          -DEXAMPLES_DIR=${PROJECT_SOURCE_DIR}/examples
           -DCONFIG=$<CONFIG>
           "-DGENERATOR=${CMAKE_GENERATOR}"
           -DCXX_COMPILER=${CMAKE_CXX_COMPILER}

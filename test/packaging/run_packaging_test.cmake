@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # The packaging test (see CMakeLists.txt). Arguments: BUILD_DIR, WORK_DIR, CONSUMER_DIR,
 # CONFIG, GENERATOR, CXX_COMPILER, EXPECT_VERSION, SANITIZE (the build's sanitizers: a
-# sanitized static parakin::io needs a sanitized consumer).
+# sanitized static parakin::io needs a sanitized consumer), EXAMPLES_DIR (examples/, built
+# and run against the installed package too).
 cmake_minimum_required(VERSION 3.25)
 set(stage ${WORK_DIR}/stage)
 set(consumer_build ${WORK_DIR}/consumer-build)
@@ -101,5 +102,40 @@ if(EXISTS ${stage}/include/parakin/io)
   if(at EQUAL -1)
     message(FATAL_ERROR "packaging: io consumer output lacks 'parakin consumer io: ok'")
   endif()
+endif()
+# The examples a user copies, against the installed package only.
+set(examples_build ${WORK_DIR}/examples-build)
+file(REMOVE_RECURSE ${examples_build})
+run(${CMAKE_COMMAND} -S ${EXAMPLES_DIR} -B ${examples_build} -G ${GENERATOR} -DCMAKE_BUILD_TYPE=${CONFIG}
+    -DCMAKE_CXX_COMPILER=${CXX_COMPILER} -DCMAKE_PREFIX_PATH=${stage} -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF
+    ${sanitize_flags})
+run(${CMAKE_COMMAND} --build ${examples_build} --config ${CONFIG})
+run(${examples_build}/assembly_modes)
+if(NOT run_output MATCHES "3-2-1: ok, 4 modes" OR NOT run_output MATCHES "rpy  -0.300   0.100   0.200  p   0.500  -0.100   0.300 in")
+  message(FATAL_ERROR "packaging: examples/assembly_modes does not print the test vector's four modes")
+endif()
+if(EXISTS ${stage}/bin/hcd AND EXISTS ${examples_build}/estimate_counts_log)
+  # A counts log of the installed daemon's simulated device, through the estimator example.
+  run(${stage}/bin/hcd --backend sim --duration 0.3 --realtime false --warm-up false --control-socket none
+      --dest 127.0.0.1:9 --record ${examples_build}/sim.pkrc)
+  run(${stage}/bin/hcd --export-csv ${examples_build}/sim.pkrc ${examples_build}/sim.csv)
+  execute_process(COMMAND ${examples_build}/estimate_counts_log INPUT_FILE ${examples_build}/sim.csv
+                  OUTPUT_VARIABLE out RESULT_VARIABLE rc)
+  string(REGEX MATCHALL "\n[0-9]+ flags 0x0001 isolated  -1  p " posed "\n${out}")
+  list(LENGTH posed n)
+  if(NOT rc EQUAL 0 OR n LESS 250)
+    message(FATAL_ERROR "packaging: examples/estimate_counts_log posed ${n} of 300 rows (${rc}): ${out}")
+  endif()
+  # The C++ and Python stream receivers, each receiving from the installed fake sender.
+  math(EXPR receiver_port "${port} + 1")
+  foreach(receiver "${examples_build}/stream_receiver" "python3;${EXAMPLES_DIR}/stream_receiver.py")
+    execute_process(
+      COMMAND ${stage}/share/parakin/python/fake_hcd.py --dest 127.0.0.1:${receiver_port} --rate 200 --duration 2
+      COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${stage}/share/parakin/python ${receiver} ${receiver_port} 1.5
+      OUTPUT_VARIABLE out ERROR_VARIABLE err RESULTS_VARIABLE rcs)
+    if(NOT rcs STREQUAL "0;0" OR NOT out MATCHES "received [1-9][0-9]* lost 0")
+      message(FATAL_ERROR "packaging: ${receiver} receiving from fake_hcd (${rcs}): ${out}${err}")
+    endif()
+  endforeach()
 endif()
 message(STATUS "packaging: ok")

@@ -1,0 +1,24 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
+"""Receives hcd's pose stream for DURATION seconds on PORT with the Python client
+(parakin_stream, docs/protocol-python.md) and prints the newest pose ten times a second.
+
+usage: stream_receiver.py [PORT [DURATION]]   (PYTHONPATH: the folder of parakin_stream.py,
+       apps/python in the source tree or PREFIX/share/parakin/python when installed)
+"""
+import sys
+import time
+
+import parakin_stream
+
+port = int(sys.argv[1]) if len(sys.argv) > 1 else parakin_stream.DEFAULT_PORT
+duration = float(sys.argv[2]) if len(sys.argv) > 2 else 5.0
+with parakin_stream.Receiver("127.0.0.1", port) as rx:
+    end = time.monotonic() + duration
+    while time.monotonic() < end:
+        rx.poll(0.1)
+        p = rx.pose
+        if p is not None:
+            print("seq %d %s p %.4f %.4f %.4f m" % (p.seq, "valid" if p.valid else "invalid", *p.position))
+    print("received %d lost %d" % (rx.link.poses, rx.link.lost))
+    sys.exit(0 if rx.link.poses > 0 else 1)
