@@ -9,12 +9,12 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(parakin_cli_numbers STATIC common/numbers.cpp)
 target_include_directories(parakin_cli_numbers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(parakin_cli_numbers PUBLIC CLI11::CLI11 PRIVATE parakin_warnings)
+target_compile_definitions(parakin_cli_numbers PUBLIC PARAKIN_VERSION="${PROJECT_VERSION}")  # version.hpp
 
 add_executable(parakin parakin/main.cpp parakin/command.cpp parakin/kinematics.cpp parakin/monitor.cpp
   parakin/screws.cpp)
 target_link_libraries(parakin PRIVATE
   parakin::io parakin::analysis parakin::core parakin_cli_numbers CLI11::CLI11 nlohmann_json::nlohmann_json parakin_warnings)
-target_compile_definitions(parakin PRIVATE PARAKIN_VERSION="${PROJECT_VERSION}")
 add_subdirectory(hcd)
 # hcview's stream module (and the fake sender, for trying hcview without hcd), where the
 # installed hcview looks for it: PREFIX/share/parakin/python.

@@ -395,6 +395,7 @@ Invocation parse_command_line(const std::vector<std::string>& args) {
   app.add_option("--config", config_files)->type_name("FILE");
   app.add_flag("--print-config", inv.print_config);
   app.add_flag("--help,-h", inv.help);
+  app.add_flag("--version", inv.version);
   app.add_option("--export-csv", export_files)->expected(2);
   std::vector<std::pair<const CLI::Option*, const Key*>> options;
   for (const Key& k : keys())

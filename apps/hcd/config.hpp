@@ -68,6 +68,7 @@ struct Invocation {
   Config config;
   bool print_config = false;
   bool help = false;
+  bool version = false;
   std::string export_from, export_to;  ///< --export-csv RECORDING CSV
 };
 

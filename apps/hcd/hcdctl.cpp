@@ -15,6 +15,7 @@
 #include <string>
 
 #include "control.hpp"
+#include "version.hpp"
 
 int main(int argc, char** argv) {
   std::string socket_path, request;
@@ -31,6 +32,9 @@ int main(int argc, char** argv) {
         return 2;
       }
       device = int(n);
+    } else if (a == "--version") {
+      std::puts(parakin::cli::version_line("hcdctl").c_str());
+      return 0;
     } else if (a == "--help" || a == "-h") {
       std::puts(
           "usage: hcdctl [--socket PATH | --device N] status | reload | clear-fault | tare | record-start FILE | "

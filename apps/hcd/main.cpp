@@ -21,6 +21,7 @@
 #include "config.hpp"
 #include "control.hpp"
 #include "loop.hpp"
+#include "version.hpp"
 
 using namespace parakin;
 using namespace parakin::hcd;
@@ -167,6 +168,10 @@ int main(int argc, char** argv) {
   }
   if (inv.help) {
     std::fputs(config_help().c_str(), stdout);
+    return 0;
+  }
+  if (inv.version) {
+    std::puts(cli::version_line("hcd").c_str());
     return 0;
   }
   try {

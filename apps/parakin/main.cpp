@@ -7,6 +7,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "version.hpp"
 #include "parakin/io/model_file.hpp"
 
 int main(int argc, char** argv) {
@@ -15,7 +16,7 @@ int main(int argc, char** argv) {
                "Lengths are in the model's unit, angles in radians (docs/cli.md).",
                "parakin"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("parakin ") + PARAKIN_VERSION);
+  app.set_version_flag("--version", version_line("parakin"));
 
   Subcommands commands;
   add_kinematics_commands(app, commands);

@@ -295,7 +295,9 @@ class Reader {
     const YAML::Node v = require(root, line, "", "version");
     if (!v.IsScalar() || v.Tag() == "!" || !is_integer_text(v.Scalar()))
       fail(v, line, "version", "not an integer (" + (v.IsScalar() ? shown(v.Scalar()) : std::string(kind_of(v))) + ")");
-    if (v.Scalar() != "1") fail(v, line, "version", "unsupported version " + v.Scalar() + " (this build reads version 1)");
+    if (v.Scalar() != std::to_string(model_file_version))
+      fail(v, line, "version",
+           "unsupported version " + v.Scalar() + " (this build reads version " + std::to_string(model_file_version) + ")");
 
     check_map(root, line, "", {"version", "name", "unit", "angle_unit", "branches", "T_PE"});
     AnyModel out;
@@ -576,7 +578,7 @@ std::string format_parts(const std::string& name, LengthUnit unit, const Branch<
   o << "# parakin model file (docs/model-file.md). Lengths in `unit`, angles in radians.\n"
     << "# T_0B = Rz(phi) Tz(z_b) Tx(-r_b) Rx(alpha_b); joint j: T = Rz(theta [+ q]) Tz(d [+ q]) Tx(a) Rx(alpha) Ry(beta).\n"
     << (count == 4 ? "# The 3-4 form (thesis chapter 4): branches 0 and 1 are concurrent (equal attachment_P).\n" : "")
-    << "version: 1\n"
+    << "version: " << model_file_version << "\n"
     << "name: " << quoted(name) << "\n"
     << "unit: " << unit_name(unit) << "\n"
     << "angle_unit: radian\n"

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <filesystem>
 
 #include "parakin/model/builtin.hpp"
 
@@ -17,9 +18,18 @@ bool contains(const std::vector<std::string>& names, const std::string& name) {
   return std::find(names.begin(), names.end(), name) != names.end();
 }
 
+/// $PARAKIN_MODELS_DIR; else, for an installed tool (PREFIX/bin), PREFIX/share/parakin/models;
+/// else the source tree's models/.
 std::string shipped_dir() {
   const char* dir = std::getenv("PARAKIN_MODELS_DIR");
-  return dir && *dir ? dir : PARAKIN_SHIPPED_MODELS_DIR;
+  if (dir && *dir) return dir;
+  std::error_code e;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", e);
+  if (!e) {
+    const std::filesystem::path installed = exe.parent_path().parent_path() / "share" / "parakin" / "models";
+    if (std::filesystem::is_directory(installed, e)) return installed.string();
+  }
+  return PARAKIN_SHIPPED_MODELS_DIR;
 }
 
 }  // namespace

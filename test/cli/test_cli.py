@@ -373,6 +373,12 @@ def test_monitor_bad_log():
     check(rc == 2, "false-alarm out of range")
 
 
+def test_version():
+    rc, out, err = run(["--version"], "")
+    check(rc == 0 and out.startswith("parakin ") and "(model file version 1, stream protocol version 1)" in out,
+          "--version: %d %r %r" % (rc, out, err))
+
+
 def test_bad_arguments():
     """Wrong flag, unknown model, unreadable or bad model file: one line on stderr, exit 2."""
     one_line_error(["fdp", "--model", "example", "--bogus"], expect="--bogus")

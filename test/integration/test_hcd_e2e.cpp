@@ -427,6 +427,20 @@ std::pair<int, std::string> run_hcdctl(const std::vector<std::string>& args) {
   return {WEXITSTATUS(status), out};
 }
 
+// --version names the release and the formats: hcd and hcdctl alike, exit 0.
+TEST(HcdEndToEnd, VersionNamesTheReleaseAndTheFormats) {
+  const std::string formats = " (model file version 1, stream protocol version 1)";
+  auto [rc, out] = run_hcdctl({"--version"});
+  EXPECT_EQ(rc, 0);
+  EXPECT_EQ(out, "hcdctl " PARAKIN_VERSION + formats + "\n");
+  const std::string cmd = std::string(HCD_BINARY) + " --version";
+  FILE* f = ::popen(cmd.c_str(), "r");
+  char b[256] = {};
+  ASSERT_TRUE(std::fgets(b, sizeof b, f));
+  EXPECT_EQ(::pclose(f), 0);
+  EXPECT_EQ(std::string(b), "hcd " PARAKIN_VERSION + formats + "\n");
+}
+
 // A start that fails after the configuration was read leaves every file as it was: an
 // existing recording is replaced only by a run that starts; a regular file where the
 // control socket goes is not deleted; neither the model nor the config file can be recorded

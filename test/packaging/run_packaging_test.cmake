@@ -119,6 +119,11 @@ if(EXISTS ${stage}/bin/hcd AND EXISTS ${examples_build}/estimate_counts_log)
   run(${stage}/bin/hcd --backend sim --duration 0.3 --realtime false --warm-up false --control-socket none
       --dest 127.0.0.1:9 --record ${examples_build}/sim.pkrc)
   run(${stage}/bin/hcd --export-csv ${examples_build}/sim.pkrc ${examples_build}/sim.csv)
+  # The installed tools find the installed model files by name.
+  run(${stage}/bin/parakin model --model rsi-thesis-complete)
+  if(NOT run_output MATCHES "name: ")
+    message(FATAL_ERROR "packaging: the installed parakin does not find rsi-thesis-complete: ${run_output}")
+  endif()
   execute_process(COMMAND ${examples_build}/estimate_counts_log INPUT_FILE ${examples_build}/sim.csv
                   OUTPUT_VARIABLE out RESULT_VARIABLE rc)
   string(REGEX MATCHALL "\n[0-9]+ flags 0x0001 isolated  -1  p " posed "\n${out}")

@@ -24,6 +24,9 @@
 
 namespace parakin {
 
+/// The model file format version these functions read and write (`version:` in the file).
+inline constexpr int model_file_version = 1;
+
 /// A model file could not be read, parsed, validated or written.
 class ModelFileError : public std::runtime_error {
  public:

@@ -16,7 +16,8 @@ const std::vector<std::string>& model_names();
 
 /// The model called `name` (one of model_names()); ModelFileError "unknown model" listing
 /// the names otherwise. The shipped files are read from $PARAKIN_MODELS_DIR if set, else
-/// from the source tree's models/.
+/// from PREFIX/share/parakin/models for a tool installed in PREFIX/bin, else from the source
+/// tree's models/.
 AnyModel load_named_model(const std::string& name);
 
 /// A name of model_names(), else a model file path.
