@@ -105,7 +105,7 @@ void BM_LoopCycleSim(benchmark::State& state) {
   const std::unique_ptr<device::Source> source = make_source(c, *model, rate, log);
   UdpSender sender;
   sender.add(c.dest[0]);
-  Loop loop(*source, *model, pipeline_options(c), loop_options(c, rate), sender);
+  Loop loop(*source, *model, estimation_settings(c), loop_options(c, rate), sender);
   for (auto _ : state) benchmark::DoNotOptimize(loop.cycle(0, 0));
 }
 BENCHMARK(BM_LoopCycleSim)->Arg(1)->Arg(0);

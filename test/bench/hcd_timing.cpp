@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   const std::unique_ptr<device::Source> source = make_source(c, *model, loop_rate, log);
   UdpSender sender;
   sender.add(c.dest[0]);
-  Loop loop(*source, *model, pipeline_options(c), loop_options(c, loop_rate), sender);
+  Loop loop(*source, *model, estimation_settings(c), loop_options(c, loop_rate), sender);
   lock_memory(log);
   std::fputs(log.c_str(), stderr);
 
