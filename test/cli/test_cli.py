@@ -491,7 +491,7 @@ def test_numbers_refuse_nan_infinity_empty_hex_garbage():
 def test_ranges_read_readably():
     err = one_line_error_with(["fdp", "--model", "example", "--miss-tolerance", "-1"], "--miss-tolerance: -1 not >= 0")
     check(len(err) < 200, f"range message too long: {err!r}")
-    one_line_error_with(["monitor", "--model", "rsi-nominal", "--false-alarm", "0.9"], "0.9 not in [1e-15, 0.5]")
+    one_line_error_with(["monitor", "--model", "rsi-nominal", "--false-alarm", "0.9"], "0.9 not in [1e-15, 0.1]")
 
 
 def test_unknown_subcommand_says_unknown():
