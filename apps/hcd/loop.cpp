@@ -50,8 +50,7 @@ std::uint32_t order_statistic(std::vector<std::uint32_t>& v, std::size_t n, std:
 Loop::Loop(device::Source& source, ModelState& model, const estimation::Settings& estimation,
            const LoopOptions& options, UdpSender& sender)
     : source_(source), model_(&model), estimator_(estimation),
-      rehearsal_(estimation, estimation::Estimator<double>::Role::rehearsal),
-      hold_cycles_(std::uint64_t(estimation.hold_cycles)), options_(options), sender_(sender) {
+      rehearsal_(estimation, estimation::Estimator<double>::Role::rehearsal), options_(options), sender_(sender) {
   period_ns_ = std::int64_t(std::llround(1e9 / options.rate_hz));
   cycle_limit_ = options.duration_s > 0
                      ? std::max<std::uint64_t>(1, std::uint64_t(std::llround(options.duration_s * options.rate_hz)))
@@ -102,17 +101,18 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
     published_health_.store(e.health);
   }
   const std::uint64_t invalid = estimator_.invalid_cycles();
-  if (invalid == 0 && invalid_before >= hold_cycles_) {
+  const auto hold_cycles = std::uint64_t(estimator_.settings().hold_cycles);
+  if (invalid == 0 && invalid_before >= hold_cycles) {
     events_.recovered_after.store(invalid_before, std::memory_order_relaxed);
     events_.recovered_seq.store(n, std::memory_order_relaxed);
     events_.recovered.fetch_add(1, std::memory_order_release);
   }
   if (invalid > 0) ++invalid_cycles_;
-  if (invalid == hold_cycles_) {
+  if (invalid == hold_cycles) {
     events_.input_lost_seq.store(n, std::memory_order_relaxed);
     events_.input_lost.fetch_add(1, std::memory_order_release);
   }
-  write_packet(e);
+  to_packet(e, options_.T_W0, model_->metres_per_unit, packet_);
   packet_.flags = std::uint16_t(packet_.flags | extra);
 
   packet_.seq = n;
@@ -129,10 +129,6 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
   cycles_.store(n + 1, std::memory_order_release);
   if ((n + 1) % cycles_per_stats_ == 0) emit_stats(device::monotonic_ns());
   return !(cycle_limit_ && n + 1 >= cycle_limit_);
-}
-
-void Loop::write_packet(const estimation::Estimate<double>& e) noexcept {
-  to_packet(e, options_.T_W0, model_->metres_per_unit, packet_);
 }
 
 void to_packet(const estimation::Estimate<double>& e, const Transform<double>& T_W0, double metres_per_unit,

@@ -135,13 +135,10 @@ class Loop {
   void record_interval(std::int64_t wake_ns, std::uint32_t compute_ns) noexcept;
   void emit_stats(std::int64_t now_ns) noexcept;
 
-  void write_packet(const estimation::Estimate<double>& e) noexcept;
-
   device::Source& source_;
   ModelState* model_;
   estimation::Estimator<double> estimator_;
   estimation::Estimator<double> rehearsal_;  ///< the warm-up's (LoopOptions::warm_up)
-  std::uint64_t hold_cycles_;
   LoopOptions options_;
   UdpSender& sender_;
   std::int64_t period_ns_;

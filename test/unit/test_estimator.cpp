@@ -58,9 +58,8 @@ TEST(EstimatorSettings, EachBadValueIsNamed) {
   EXPECT_EQ(invalid_reason(layout).rfind("uncertainty_layout", 0), 0u) << invalid_reason(layout);
 }
 
-/// Poses of the simulated RSI device (0.7-count noise, a stuck pot from cycle 1500) through
-/// an estimator of `Scalar`; positions in inches, flags and isolated channels per cycle.
-template <class Scalar>
+/// Poses of the simulated RSI device through an estimator; positions in inches, flags and
+/// isolated channels per cycle.
 struct Trace {
   std::vector<Vector3<double>> p;
   std::vector<std::uint16_t> flags;
@@ -68,8 +67,10 @@ struct Trace {
   long allocations = 0;
 };
 
+/// The simulated RSI device (0.7-count noise, a stuck pot from cycle 1500) through an
+/// estimator of `Scalar`.
 template <class Scalar>
-Trace<Scalar> simulate(int cycles) {
+Trace simulate(int cycles) {
   const Model<double> truth = rsi_nominal_model();
   drivers::SimOptions o;
   o.seed = 5;
@@ -83,7 +84,7 @@ Trace<Scalar> simulate(int cycles) {
   EstimatorModel<Scalar> model(truth.template cast<Scalar>(), settings);
   Estimator<Scalar> estimator(settings);
   estimator.set_model(&model);
-  Trace<Scalar> r;
+  Trace r;
   r.p.reserve(std::size_t(cycles));
   r.flags.reserve(std::size_t(cycles));
   r.isolated.reserve(std::size_t(cycles));
@@ -103,8 +104,8 @@ Trace<Scalar> simulate(int cycles) {
 // cycle but a handful near a threshold, positions within float's error of the double pose.
 TEST(Estimator, FloatFollowsDoubleOnTheSimulatedDevice) {
   const int cycles = 3000;
-  const Trace<double> d = simulate<double>(cycles);
-  const Trace<float> f = simulate<float>(cycles);
+  const Trace d = simulate<double>(cycles);
+  const Trace f = simulate<float>(cycles);
   EXPECT_EQ(d.allocations, 0);
   EXPECT_EQ(f.allocations, 0);
   int differing = 0, posed = 0, isolated = 0;

@@ -209,6 +209,7 @@ class Estimator {
     return estimate_;
   }
 
+  const Settings& settings() const noexcept { return options_; }
   const Estimate<Scalar>& estimate() const noexcept { return estimate_; }
   /// Cycles in a row without a pose computed.
   std::uint64_t invalid_cycles() const noexcept { return invalid_; }
