@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
 # Set up a Debian 12 machine for parakin: installs the Debian packages that are missing
-# (apt-get, as root or through sudo), then configures with the `default` CMake preset
-# (Release, Ninja, build/). Building is left to the caller: scripts/demo.sh builds what the
+# (apt-get, as root or through sudo), makes the Python virtual environment `.venv` for the
+# packages Debian lacks (scripts/python-requirements.txt: Python packaging and test-only
+# packages), then configures with the `default` CMake preset (Release, Ninja, build/),
+# which finds .venv. Building is left to the caller: scripts/demo.sh builds what the
 # demo runs, scripts/test.sh everything.
 #   scripts/setup.sh            # packages + configure
 #   PARAKIN_PRESET=debug scripts/setup.sh
@@ -11,7 +13,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 preset=${PARAKIN_PRESET:-default}
 packages=(
-  cmake ninja-build g++ python3 python3-matplotlib
+  cmake ninja-build g++ python3 python3-matplotlib python3-venv
   libeigen3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
@@ -44,6 +46,15 @@ if (( ${#missing[@]} )); then
   "${sudo[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
 else
   echo "setup: all Debian packages present"
+fi
+
+# Packages from PyPI (see the requirements file for why each): a failure leaves .venv
+# incomplete and the tests that need it skip, saying so.
+if [[ ! -x .venv/bin/python ]]; then
+  python3 -m venv --system-site-packages .venv
+fi
+if ! .venv/bin/python -m pip install --quiet --disable-pip-version-check -r scripts/python-requirements.txt; then
+  echo "setup: pip could not install scripts/python-requirements.txt into .venv; the tests that need it will skip" >&2
 fi
 
 cmake --preset "$preset"

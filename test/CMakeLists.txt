@@ -23,6 +23,11 @@ function(parakin_add_python_tests script prefix label timeout)
     set_tests_properties(${prefix}${t} PROPERTIES TIMEOUT ${timeout} LABELS ${label})
   endforeach()
 endfunction()
+# The Python of the virtual environment scripts/setup.sh makes (.venv: PyPI packages Debian
+# lacks). Tests that need one of those packages run with it and exit 77 (ctest SKIP) when
+# it or the package is missing.
+set(PARAKIN_VENV_PYTHON ${PROJECT_SOURCE_DIR}/.venv/bin/python)
+
 # One GoogleTest executable per test file: parakin_add_test(<name> [LIBS <targets>...]) builds
 # <name>.cpp of the calling folder. Release builds compile tests at -O2.
 function(parakin_add_test name)
