@@ -5,8 +5,10 @@
 #   target_link_libraries(app PRIVATE parakin::core)      # Eigen only
 #   target_link_libraries(app PRIVATE parakin::analysis)  # line-dependency cases, the survey
 #   target_link_libraries(app PRIVATE parakin::io)        # model files (yaml-cpp), if built
+#   target_link_libraries(app PRIVATE parakin::calibration)  # Ceres, if built
+#   target_link_libraries(app PRIVATE parakin::driver_sim)   # also driver_replay, driver_socketcan
 #
-# parakin::io and the `parakin` tool are installed only when their targets exist.
+# The optional components and the tools are installed only when their targets exist.
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -16,15 +18,18 @@ set(PARAKIN_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/parakin")
 # parakin::warnings is in the set only because compiled targets may link it privately;
 # it carries no options outside the build tree.
 set(_parakin_export_targets parakin_core parakin_analysis parakin_warnings)
-set(PARAKIN_HAS_IO OFF)
-if(TARGET parakin_io)
-  set(PARAKIN_HAS_IO ON)
-  list(APPEND _parakin_export_targets parakin_io)
-  get_target_property(_parakin_io_export_name parakin_io EXPORT_NAME)
-  if(NOT _parakin_io_export_name)
-    set_target_properties(parakin_io PROPERTIES EXPORT_NAME io)
+# The optional components, each exported as parakin::<name> when its target was built
+# (its dependency found): parakin_HAS_<NAME> tells a consumer which are there.
+set(_parakin_optional io calibration driver_sim driver_replay driver_socketcan)
+foreach(c IN LISTS _parakin_optional)
+  string(TOUPPER ${c} C)
+  set(PARAKIN_HAS_${C} OFF)
+  if(TARGET parakin_${c})
+    set(PARAKIN_HAS_${C} ON)
+    list(APPEND _parakin_export_targets parakin_${c})
+    set_target_properties(parakin_${c} PROPERTIES EXPORT_NAME ${c})
   endif()
-endif()
+endforeach()
 
 install(TARGETS ${_parakin_export_targets}
   EXPORT parakinTargets
@@ -33,14 +38,23 @@ install(TARGETS ${_parakin_export_targets}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
-# Public headers. io/ goes only with the library that implements it.
-if(PARAKIN_HAS_IO)
-  install(DIRECTORY include/parakin DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-          FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
-else()
-  install(DIRECTORY include/parakin DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-          FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h" PATTERN "io" EXCLUDE)
+# Public headers. io/ and calibration/ go only with the library that implements them; each
+# driver's headers with the driver.
+set(_parakin_header_excludes)
+if(NOT PARAKIN_HAS_IO)
+  list(APPEND _parakin_header_excludes PATTERN io EXCLUDE)
 endif()
+if(NOT PARAKIN_HAS_CALIBRATION)
+  list(APPEND _parakin_header_excludes PATTERN calibration EXCLUDE)
+endif()
+install(DIRECTORY include/parakin DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h" ${_parakin_header_excludes})
+foreach(d SIM REPLAY SOCKETCAN)
+  string(TOLOWER ${d} dir)
+  if(PARAKIN_HAS_DRIVER_${d})
+    install(DIRECTORY drivers/${dir}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  endif()
+endforeach()
 
 if(TARGET parakin)
   get_target_property(_parakin_app_type parakin TYPE)

@@ -7,12 +7,4 @@ target_include_directories(parakin_driver_socketcan PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(parakin_driver_socketcan PUBLIC parakin::core PRIVATE parakin_warnings)
-set_target_properties(parakin_driver_socketcan PROPERTIES
-  EXPORT_NAME driver_socketcan
-  POSITION_INDEPENDENT_CODE ON)
-if(PARAKIN_INSTALL)
-  include(GNUInstallDirs)
-  install(TARGETS parakin_driver_socketcan EXPORT parakinTargets
-          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-endif()
+set_target_properties(parakin_driver_socketcan PROPERTIES POSITION_INDEPENDENT_CODE ON)

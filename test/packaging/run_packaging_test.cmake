@@ -114,6 +114,12 @@ run(${examples_build}/assembly_modes)
 if(NOT run_output MATCHES "3-2-1: ok, 4 modes" OR NOT run_output MATCHES "rpy  -0.300   0.100   0.200  p   0.500  -0.100   0.300 in")
   message(FATAL_ERROR "packaging: examples/assembly_modes does not print the test vector's four modes")
 endif()
+if(EXISTS ${stage}/include/parakin/calibration)
+  run(${examples_build}/calibrate_simulated)
+  if(NOT run_output MATCHES "converged yes" OR NOT run_output MATCHES "AB distance error: .* after")
+    message(FATAL_ERROR "packaging: examples/calibrate_simulated did not converge: ${run_output}")
+  endif()
+endif()
 if(EXISTS ${stage}/bin/hcd AND EXISTS ${examples_build}/estimate_counts_log)
   # A counts log of the installed daemon's simulated device, through the estimator example.
   run(${stage}/bin/hcd --backend sim --duration 0.3 --realtime false --warm-up false --control-socket none
