@@ -49,6 +49,9 @@ if(PARAKIN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(test)
 endif()
+if(PARAKIN_BUILD_APPS)
+  add_subdirectory(docs/man)
+endif()
 
 # Last: install rules look at which targets the subdirectories defined.
 if(PARAKIN_INSTALL)

@@ -32,7 +32,8 @@ foreach(f include/parakin/parakin.hpp include/parakin/kinematics/forward.hpp
 endforeach()
 if(EXISTS ${BUILD_DIR}/apps/hcd/hcd)
   foreach(f bin/hcd bin/hcdctl bin/hcview share/parakin/hcd.service
-      share/parakin/python/parakin_stream.py)
+      share/parakin/python/parakin_stream.py share/man/man1/parakin.1 share/man/man8/hcd.8
+      share/man/man1/hcdctl.1)
     if(NOT EXISTS ${stage}/${f})
       message(FATAL_ERROR "packaging: ${f} was not installed")
     endif()
