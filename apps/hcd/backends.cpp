@@ -256,6 +256,7 @@ LoopOptions loop_options(const Config& c, double rate_hz) {
   o.cpu = c.cpu;
   o.spin = c.spin;
   o.warm_up = c.warm_up;
+  o.stream_version = std::uint8_t(c.stream_version);
   return o;
 }
 

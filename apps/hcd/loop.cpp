@@ -61,6 +61,8 @@ Loop::Loop(device::Source& source, ModelState& model, const estimation::Settings
   estimator_.set_model(&model);
   rehearsal_.set_model(&model);
   packet_.device_id = options.device_id;
+  packet_.version = options.stream_version;
+  stats_.version = options.stream_version;
 }
 
 bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
@@ -121,9 +123,9 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
   const std::uint32_t compute = saturate_u32(device::monotonic_ns() - t0);
   packet_.compute_ns = compute;
   latest_flags_.store(packet_.flags, std::memory_order_relaxed);
-  std::uint8_t buffer[stream::pose_packet_size];
-  stream::encode(packet_, buffer);
-  sender_.send(buffer, sizeof buffer);
+  std::uint8_t buffer[stream::max_packet_size];
+  sender_.send(buffer, stream::encode(packet_, buffer));
+  published_pose_.store(packet_);
 
   record_interval(last_start_ns_, compute);
   cycles_.store(n + 1, std::memory_order_release);
@@ -142,6 +144,12 @@ void to_packet(const estimation::Estimate<double>& e, const Transform<double>& T
     out.angular_velocity[k] = w_W[k];
   }
   for (int k = 0; k < 4; ++k) out.quaternion[k] = q_WE[k];
+  // The covariance to the world frame and metres: position by metres_per_unit, both blocks
+  // rotated by R_W0.
+  Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
+  J.topLeftCorner<3, 3>() = metres_per_unit * T_W0.R;
+  J.bottomRightCorner<3, 3>() = T_W0.R;
+  Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(out.covariance.data()) = J * e.covariance * J.transpose();
   out.flags = e.flags;
   out.t_mono_ns = std::uint64_t(e.t_ns);
   out.buttons = e.buttons;
@@ -191,8 +199,7 @@ void Loop::emit_stats(std::int64_t now_ns) noexcept {
   std::memcpy(s.model_name.data(), m->name().data(), name_size);
   s.jitter_histogram = histogram_;
   std::uint8_t buffer[stream::stats_packet_size];
-  stream::encode(s, buffer);
-  sender_.send(buffer, sizeof buffer);
+  sender_.send(buffer, stream::encode(s, buffer));
   published_stats_.store(s);
   interval_n_ = jitter_n_ = 0;
   compute_max_ = jitter_max_ = 0;

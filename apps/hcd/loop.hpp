@@ -6,7 +6,7 @@
 /// and configure outside the loop (allocates); cycle() — the loop body — is real-time safe:
 /// no allocation, no locks, no blocking call beyond the source's read and the non-blocking
 /// send. Other threads talk to a running loop through atomics only (stop, model hand-over,
-/// recorder hand-over, the latest stats through a sequence lock).
+/// recorder hand-over, the latest pose and stats through a sequence lock).
 
 #include <atomic>
 #include <cstdint>
@@ -73,6 +73,9 @@ struct LoopOptions {
   /// (Estimator::Role::rehearsal), outputs discarded: the live step that follows finds its
   /// code and data in the caches. About twice the CPU per cycle for a shorter read-to-send.
   bool warm_up = true;
+  /// The stream's protocol version (stream::oldest_protocol_version..protocol_version):
+  /// 1 for clients that predate the covariance.
+  std::uint8_t stream_version = stream::protocol_version;
 };
 
 /// What the loop reports to the thread that logs (monotonic counters and the latest values).
@@ -115,6 +118,8 @@ class Loop {
   void clear_fault() noexcept { clear_requested_.store(true, std::memory_order_relaxed); }
   double rate_hz() const noexcept { return options_.rate_hz; }
 
+  /// The pose packet of the latest cycle (false before the first). Any thread.
+  bool latest_pose(stream::PosePacket& out) const noexcept { return published_pose_.load(out); }
   /// The latest stats packet (false before the first). Any thread.
   bool latest_stats(stream::StatsPacket& out) const noexcept { return published_stats_.load(out); }
   /// The latest filtered sensor counts (false before the first frame). Any thread.
@@ -170,6 +175,7 @@ class Loop {
   std::int64_t interval_start_ns_ = 0, last_wake_ns_ = 0;
   stream::StatsPacket stats_;
 
+  Published<stream::PosePacket> published_pose_;
   Published<stream::StatsPacket> published_stats_;
   Published<SensorCounts> published_counts_;
   Published<Health> published_health_;

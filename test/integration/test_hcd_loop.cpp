@@ -619,6 +619,37 @@ TEST(HcdLoop, ModelHandOverMarksExactlyOnePacket) {
   EXPECT_EQ(std::string(s.model_name.data()), "rsi-recalibrated");
 }
 
+// Both protocol versions on the wire, the stream's datagram being the packet other threads
+// read through latest_pose().
+TEST(HcdLoop, StreamVersionSetsTheDatagramAndLatestPoseIsTheLastOneSent) {
+  for (const int version : {1, 2}) {
+    SCOPED_TRACE(version);
+    Config c = sim_config();
+    c.stream_version = version;
+    Receiver rx;
+    Rig rig(c, rx.dest());
+    PosePacket latest;
+    EXPECT_FALSE(rig.loop->latest_pose(latest));
+    for (int k = 0; k < 1000; ++k) rig.step();
+    usleep(2000);
+    const std::vector<std::vector<std::uint8_t>> sent = rx.poses();
+    ASSERT_FALSE(sent.empty());
+    EXPECT_EQ(sent.back().size(), stream::pose_packet_size_of(std::uint8_t(version)));
+    PosePacket last;
+    ASSERT_TRUE(stream::decode(sent.back().data(), sent.back().size(), last));
+    ASSERT_TRUE(rig.loop->latest_pose(latest));
+    EXPECT_EQ(latest.seq, 999u);
+    EXPECT_EQ(last.seq, latest.seq);
+    EXPECT_EQ(last.position, latest.position);
+    EXPECT_EQ(latest.version, version);
+    stream::StatsPacket stats;
+    ASSERT_TRUE(rig.loop->latest_stats(stats));
+    EXPECT_EQ(stats.version, version);
+    if (version == 1) EXPECT_EQ(last.covariance, (std::array<double, 36>{}));
+    else EXPECT_EQ(last.covariance, latest.covariance);
+  }
+}
+
 TEST(HcdLoop, DeadmanReleaseFreezesThePose) {
   Config c = sim_config();
   c.deadman_button = 4;

@@ -32,14 +32,25 @@ std::vector<std::uint8_t> bytes(const std::string& h) {
   return b;
 }
 
-// docs/protocol.md, "Test vectors": the pose packet.
-const char* const pose_vector =
+// docs/protocol.md, "Test vectors": the pose packet, version 1 and version 2 (the same
+// fields, with a covariance).
+const char* const pose_vector_v1 =
     "504b4843010109002a00000000000000cb04fb711f01000000001d254b9d8018a60a462575028a3f1fa2d11dc4ce64bf"
     "772167abdc55b1bf468d32cf6b90ed3f0000000000000000000000000000000063a9aea6e27dd83f1102ff01c4090000"
     "9a9999999999b93f9a9999999999c9bf333333333333d33f00000000000000000000000000000000000000000000f83f";
 
-PosePacket vector_pose() {
+const char* const pose_vector_v2 =
+    "504b4843020109002a00000000000000cb04fb711f01000000001d254b9d8018a60a462575028a3f1fa2d11dc4ce64bf"
+    "772167abdc55b1bf468d32cf6b90ed3f0000000000000000000000000000000063a9aea6e27dd83f1102ff01c4090000"
+    "9a9999999999b93f9a9999999999c9bf333333333333d33f00000000000000000000000000000000000000000000f83f"
+    "8dedb5a0f7c6b03e8dedb5a0f7c6a03e0000000000000000000000000000000000000000000000000000000000000000"
+    "8dedb5a0f7c6d03e00000000000000000000000000000000000000000000000000000000000000003fabcc94d6dfe23e"
+    "00000000000000000000000000000000f168e388b5f8f4be2d431cebe2361a3f00000000000000000000000000000000"
+    "2d431cebe2363a3f000000000000000092cb7f48bf7d4d3f";
+
+PosePacket vector_pose(std::uint8_t version = protocol_version) {
   PosePacket p;
+  p.version = version;
   p.flags = 0x0009;
   p.seq = 42;
   p.t_mono_ns = 1234567890123ull;
@@ -53,6 +64,12 @@ PosePacket vector_pose() {
   p.compute_ns = 2500;
   p.linear_velocity = {0.1, -0.2, 0.3};
   p.angular_velocity = {0, 0, 1.5};
+  if (version >= 2) {
+    const double diagonal[6] = {1e-6, 4e-6, 9e-6, 1e-4, 4e-4, 9e-4};
+    for (int k = 0; k < 6; ++k) p.covariance[std::size_t(7 * k)] = diagonal[k];
+    p.covariance[1] = p.covariance[6] = 5e-7;      // x y
+    p.covariance[17] = p.covariance[32] = -2e-5;   // z, rotation about z
+  }
   return p;
 }
 
@@ -66,6 +83,7 @@ const char* const stats_vector =
 
 StatsPacket vector_stats() {
   StatsPacket s;
+  s.version = 1;
   s.flags = 0x0001;
   s.seq = 999;
   s.t_mono_ns = 2000000000;
@@ -90,22 +108,28 @@ StatsPacket vector_stats() {
   return s;
 }
 
-TEST(StreamPacket, PoseTestVector) {
-  std::uint8_t b[pose_packet_size];
-  encode(vector_pose(), b);
-  EXPECT_EQ(hex(b, sizeof b), pose_vector);
-  PosePacket d;
-  const std::vector<std::uint8_t> v = bytes(pose_vector);
-  ASSERT_EQ(packet_kind(v.data(), v.size()), 1);
-  ASSERT_TRUE(decode(v.data(), v.size(), d));
-  EXPECT_EQ(d.seq, 42u);
-  EXPECT_EQ(d.flags, 0x0009);
-  EXPECT_EQ(d.position[2], -0.0677164);
-  EXPECT_EQ(d.quaternion[3], 0.3826834323650898);
-  EXPECT_EQ(d.buttons, 0b10001);
-  EXPECT_EQ(d.isolated_channel, 255);
-  EXPECT_EQ(d.compute_ns, 2500u);
-  EXPECT_EQ(d.angular_velocity[2], 1.5);
+TEST(StreamPacket, PoseTestVectors) {
+  for (const std::uint8_t version : {std::uint8_t(1), std::uint8_t(2)}) {
+    SCOPED_TRACE(int(version));
+    const char* const vector = version == 1 ? pose_vector_v1 : pose_vector_v2;
+    std::uint8_t b[max_packet_size];
+    ASSERT_EQ(encode(vector_pose(version), b), pose_packet_size_of(version));
+    EXPECT_EQ(hex(b, pose_packet_size_of(version)), vector);
+    PosePacket d;
+    const std::vector<std::uint8_t> v = bytes(vector);
+    ASSERT_EQ(packet_kind(v.data(), v.size()), 1);
+    ASSERT_TRUE(decode(v.data(), v.size(), d));
+    EXPECT_EQ(d.version, version);
+    EXPECT_EQ(d.seq, 42u);
+    EXPECT_EQ(d.flags, 0x0009);
+    EXPECT_EQ(d.position[2], -0.0677164);
+    EXPECT_EQ(d.quaternion[3], 0.3826834323650898);
+    EXPECT_EQ(d.buttons, 0b10001);
+    EXPECT_EQ(d.isolated_channel, 255);
+    EXPECT_EQ(d.compute_ns, 2500u);
+    EXPECT_EQ(d.angular_velocity[2], 1.5);
+    EXPECT_EQ(d.covariance, vector_pose(version).covariance);
+  }
 }
 
 TEST(StreamPacket, StatsTestVector) {
@@ -140,31 +164,63 @@ TEST(StreamPacket, RandomRoundTrips) {
     p.isolated_channel = std::uint8_t(rng());
     p.device_id = std::uint8_t(rng());
     p.compute_ns = std::uint32_t(rng());
-    std::uint8_t b[pose_packet_size], b2[pose_packet_size];
-    encode(p, b);
+    // A symmetric covariance: the wire carries its upper triangle.
+    for (int r = 0; r < 6; ++r)
+      for (int c = r; c < 6; ++c) p.covariance[std::size_t(6 * r + c)] = p.covariance[std::size_t(6 * c + r)] = u(rng);
+    p.version = std::uint8_t(1 + n % 2);
+    std::uint8_t b[max_packet_size], b2[max_packet_size];
+    const std::size_t size = encode(p, b);
+    ASSERT_EQ(size, pose_packet_size_of(p.version));
     PosePacket d;
-    ASSERT_TRUE(decode(b, sizeof b, d));
-    encode(d, b2);
-    ASSERT_EQ(hex(b, sizeof b), hex(b2, sizeof b2));
+    ASSERT_TRUE(decode(b, size, d));
+    ASSERT_EQ(encode(d, b2), size);
+    ASSERT_EQ(hex(b, size), hex(b2, size));
+    EXPECT_EQ(d.version, p.version);
     EXPECT_EQ(d.seq, p.seq);
     EXPECT_EQ(d.position, p.position);
+    if (p.version == 2) EXPECT_EQ(d.covariance, p.covariance);
+    else EXPECT_EQ(d.covariance, (std::array<double, 36>{}));
   }
 }
 
 TEST(StreamPacket, RejectsMalformedDatagrams) {
+  std::uint8_t b[max_packet_size + 1] = {};
+  for (const std::uint8_t version : {std::uint8_t(1), std::uint8_t(2)}) {
+    SCOPED_TRACE(int(version));
+    const std::size_t size = encode(vector_pose(version), b);
+    PosePacket d;
+    StatsPacket s;
+    EXPECT_FALSE(decode(b, size - 1, d));                // short
+    EXPECT_FALSE(decode(b, size + 1, d));                // long
+    EXPECT_FALSE(decode(b, size, s));                    // a pose is not stats
+    b[4] = std::uint8_t(3 - version);                    // the other version's size
+    EXPECT_FALSE(decode(b, size, d));
+    EXPECT_EQ(packet_kind(b, size), 0);
+    b[4] = 3;                                            // an unknown version
+    EXPECT_FALSE(decode(b, size, d));
+    b[4] = 0;
+    EXPECT_FALSE(decode(b, size, d));
+    b[4] = version;
+    ASSERT_TRUE(decode(b, size, d));
+    b[0] = 'X';                                          // magic
+    EXPECT_FALSE(decode(b, size, d));
+  }
+  PosePacket unknown;
+  unknown.version = 3;
+  EXPECT_EQ(encode(unknown, b), 0u);
+}
+
+TEST(StreamPacket, StatsPacketOfEitherVersion) {
+  StatsPacket s = vector_stats();
   std::uint8_t b[stats_packet_size];
-  encode(vector_pose(), b);
-  PosePacket d;
-  StatsPacket s;
-  EXPECT_FALSE(decode(b, pose_packet_size - 1, d));      // short
-  EXPECT_FALSE(decode(b, pose_packet_size + 1, d));      // long
-  EXPECT_FALSE(decode(b, pose_packet_size, s));          // a pose is not stats
-  b[4] = 2;                                              // version
-  EXPECT_FALSE(decode(b, pose_packet_size, d));
-  EXPECT_EQ(packet_kind(b, pose_packet_size), 0);
-  b[4] = 1;
-  b[0] = 'X';                                            // magic
-  EXPECT_FALSE(decode(b, pose_packet_size, d));
+  for (const std::uint8_t version : {std::uint8_t(1), std::uint8_t(2)}) {
+    s.version = version;
+    ASSERT_EQ(encode(s, b), stats_packet_size);
+    EXPECT_EQ(b[4], version);
+    StatsPacket d;
+    ASSERT_TRUE(decode(b, sizeof b, d));
+    EXPECT_EQ(d.version, version);
+  }
 }
 
 TEST(StreamPacket, JitterBuckets) {
@@ -373,11 +429,9 @@ TEST(StreamClient, ReceivesOverLoopback) {
   ASSERT_TRUE(c.open(39217, "127.0.0.1"));
   {
     const LoopbackSender to(39217);
-    std::uint8_t b[stats_packet_size];
-    encode(vector_pose(), b);
-    ASSERT_TRUE(to.send(b, pose_packet_size));
-    encode(vector_stats(), b);
-    ASSERT_TRUE(to.send(b, stats_packet_size));
+    std::uint8_t b[max_packet_size];
+    ASSERT_TRUE(to.send(b, encode(vector_pose(), b)));
+    ASSERT_TRUE(to.send(b, encode(vector_stats(), b)));
   }
   int poses = 0;
   for (int k = 0; k < 100 && poses == 0; ++k) {

@@ -136,6 +136,9 @@ struct Estimate {
   Pose<Scalar> T_0E;             ///< the handle frame in F0 (model unit)
   Vector3<Scalar> v_0 = Vector3<Scalar>::Zero();  ///< velocity of E's origin in F0, model unit / s
   Vector3<Scalar> w_0 = Vector3<Scalar>::Zero();  ///< angular velocity in F0, rad / s
+  /// Covariance of T_0E's error: position (model unit) then a small rotation dθ about F0's
+  /// axes (rad), T_true = exp([dθ]x) T_est; zero when unknown.
+  Eigen::Matrix<Scalar, 6, 6> covariance = Eigen::Matrix<Scalar, 6, 6>::Zero();
   std::uint8_t buttons = 0;      ///< device::buttons() of the sample
   std::uint8_t modes = 0;        ///< assembly modes found
   int isolated_channel = -1;     ///< A/D channel set aside, -1 none

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The hcd streaming protocol (docs/protocol.md): UDP datagrams, little-endian, a pose packet
-/// (kind 1, 144 bytes) every cycle and a stats packet (kind 2, 232 bytes) every second.
+/// (kind 1) every cycle and a stats packet (kind 2, 232 bytes) every second. Version 2's pose
+/// packet (312 bytes) carries the pose's 6x6 covariance; version 1's (144 bytes) does not.
 /// Positions in metres, velocities in m/s and rad/s, quaternion (w, x, y, z), all in the
 /// world frame given by hcd's mounting transform (ROS REP 103: right-handed, metres).
 /// Encoding and decoding are header-only, allocation-free and exception-free: real-time safe.
@@ -13,7 +14,10 @@
 
 namespace parakin::stream {
 
-inline constexpr std::uint8_t protocol_version = 1;
+/// The newest version, which hcd sends unless configured otherwise; decoders also read
+/// every version from `oldest_protocol_version`.
+inline constexpr std::uint8_t protocol_version = 2;
+inline constexpr std::uint8_t oldest_protocol_version = 1;
 /// The UDP port hcd sends to and clients listen on unless configured otherwise.
 inline constexpr std::uint16_t default_port = 45454;
 inline constexpr std::array<std::uint8_t, 4> magic{{'P', 'K', 'H', 'C'}};
@@ -38,6 +42,7 @@ inline constexpr std::uint8_t no_channel = 255;
 
 /// Kind 1: one cycle's pose. Field order and units as on the wire.
 struct PosePacket {
+  std::uint8_t version = protocol_version;  ///< wire version: encode() writes it, decode() sets it
   std::uint16_t flags = 0;
   std::uint64_t seq = 0;          ///< +1 every cycle, valid or not
   std::uint64_t t_mono_ns = 0;    ///< sample time (CLOCK_MONOTONIC of the sending host)
@@ -51,6 +56,10 @@ struct PosePacket {
   std::uint32_t compute_ns = 0;   ///< this cycle's computation, frame read to send
   std::array<double, 3> linear_velocity{};   ///< m/s, world frame, of the end-effector origin
   std::array<double, 3> angular_velocity{};  ///< rad/s, world frame
+  /// Version 2: the pose's covariance, row-major 6x6, world frame, SI (m², m·rad, rad²), in
+  /// the order x y z, then a small rotation dθ about world x y z (R_true = exp([dθ]x) R_est),
+  /// as ROS geometry_msgs/PoseWithCovariance. All zero: unknown (a version 1 packet).
+  std::array<double, 36> covariance{};
 };
 
 inline constexpr int jitter_buckets = 16;
@@ -58,6 +67,7 @@ inline constexpr int jitter_buckets = 16;
 /// Kind 2: the daemon's statistics, every second. The five compute/jitter figures and the
 /// histogram cover the last `interval_ms`; the counters are totals since start.
 struct StatsPacket {
+  std::uint8_t version = protocol_version;  ///< wire version (the layout is the same in all)
   std::uint16_t flags = 0;        ///< of the latest pose packet
   std::uint64_t seq = 0;          ///< of the latest pose packet
   std::uint64_t t_mono_ns = 0;
@@ -74,8 +84,18 @@ struct StatsPacket {
   std::array<std::uint32_t, jitter_buckets> jitter_histogram{};  ///< see jitter_bucket()
 };
 
-inline constexpr std::size_t pose_packet_size = 144;
+inline constexpr std::size_t pose_packet_size_v1 = 144;
+inline constexpr std::size_t pose_packet_size = 312;  ///< version 2: version 1's and 21 x f64
 inline constexpr std::size_t stats_packet_size = 232;
+/// The largest datagram of any version: a receive buffer of this size holds every packet.
+inline constexpr std::size_t max_packet_size = pose_packet_size;
+/// The covariance's upper triangle on the wire (row by row: 00 01 .. 05 11 .. 55).
+inline constexpr int covariance_entries = 21;
+
+/// The pose packet's size in `version` (0 for a version this code does not know).
+inline constexpr std::size_t pose_packet_size_of(std::uint8_t version) noexcept {
+  return version == 1 ? pose_packet_size_v1 : version == 2 ? pose_packet_size : 0;
+}
 
 /// Histogram bucket of a period jitter |j| (ns): 0 below 1 us, k in 1..14 for
 /// 2^(k-1) <= |j| < 2^k us, 15 from 16384 us.
@@ -130,27 +150,41 @@ void get_f64s(const std::uint8_t* b, std::size_t at, std::array<double, N>& v) n
   for (std::size_t i = 0; i < N; ++i) v[i] = get_f64(b, at + 8 * i);
 }
 /// Magic, version, kind, flags, seq, t_mono_ns, t_unix_ns: bytes 0..31 of both kinds.
-inline void put_header(std::uint8_t* b, PacketKind kind, std::uint16_t flags, std::uint64_t seq,
-                       std::uint64_t t_mono_ns, std::uint64_t t_unix_ns) noexcept {
+inline void put_header(std::uint8_t* b, std::uint8_t version, PacketKind kind, std::uint16_t flags,
+                       std::uint64_t seq, std::uint64_t t_mono_ns, std::uint64_t t_unix_ns) noexcept {
   std::memcpy(b, magic.data(), 4);
-  put_u8(b, 4, protocol_version);
+  put_u8(b, 4, version);
   put_u8(b, 5, std::uint8_t(kind));
   put_le(b, 6, flags);
   put_le(b, 8, seq);
   put_le(b, 16, t_mono_ns);
   put_le(b, 24, t_unix_ns);
 }
-inline bool header_ok(const std::uint8_t* b, std::size_t size, PacketKind kind, std::size_t expected) noexcept {
-  return size == expected && std::memcmp(b, magic.data(), 4) == 0 && b[4] == protocol_version &&
-         b[5] == std::uint8_t(kind);
+/// The version of a well-formed datagram of `kind` (magic, a known version, kind and that
+/// version's exact size), else 0.
+inline std::uint8_t header_version(const std::uint8_t* b, std::size_t size, PacketKind kind) noexcept {
+  if (size < 6 || std::memcmp(b, magic.data(), 4) != 0 || b[5] != std::uint8_t(kind)) return 0;
+  const std::uint8_t version = b[4];
+  if (version < oldest_protocol_version || version > protocol_version) return 0;
+  const std::size_t expected = kind == PacketKind::pose ? pose_packet_size_of(version) : stats_packet_size;
+  return size == expected ? version : 0;
+}
+/// Row and column of the covariance's upper-triangle entry k (0..20).
+inline void upper_triangle(int k, int& row, int& col) noexcept {
+  row = 0;
+  while (k >= 6 - row) k -= 6 - row++;
+  col = row + k;
 }
 
 }  // namespace detail
 
-/// Writes `p` into the 144 bytes at `out`. Real-time safe.
-inline void encode(const PosePacket& p, std::uint8_t* out) noexcept {
+/// Writes `p` in its version (pose_packet_size_of(p.version) bytes, at most max_packet_size)
+/// at `out`; returns the size written, 0 for an unknown version. Real-time safe.
+inline std::size_t encode(const PosePacket& p, std::uint8_t* out) noexcept {
   using namespace detail;
-  put_header(out, PacketKind::pose, p.flags, p.seq, p.t_mono_ns, p.t_unix_ns);
+  const std::size_t size = pose_packet_size_of(p.version);
+  if (size == 0) return 0;
+  put_header(out, p.version, PacketKind::pose, p.flags, p.seq, p.t_mono_ns, p.t_unix_ns);
   put_f64s(out, 32, p.position);
   put_f64s(out, 56, p.quaternion);
   put_u8(out, 88, p.buttons);
@@ -160,12 +194,21 @@ inline void encode(const PosePacket& p, std::uint8_t* out) noexcept {
   put_le(out, 92, p.compute_ns);
   put_f64s(out, 96, p.linear_velocity);
   put_f64s(out, 120, p.angular_velocity);
+  if (p.version >= 2)
+    for (int k = 0; k < covariance_entries; ++k) {
+      int row, col;
+      upper_triangle(k, row, col);
+      put_f64(out, pose_packet_size_v1 + 8 * std::size_t(k), p.covariance[std::size_t(6 * row + col)]);
+    }
+  return size;
 }
 
-/// Writes `s` into the 232 bytes at `out`. Real-time safe.
-inline void encode(const StatsPacket& s, std::uint8_t* out) noexcept {
+/// Writes `s` into the 232 bytes at `out` (version s.version; the layout is the same in all).
+/// Returns the size written, 0 for an unknown version. Real-time safe.
+inline std::size_t encode(const StatsPacket& s, std::uint8_t* out) noexcept {
   using namespace detail;
-  put_header(out, PacketKind::stats, s.flags, s.seq, s.t_mono_ns, s.t_unix_ns);
+  if (s.version < oldest_protocol_version || s.version > protocol_version) return 0;
+  put_header(out, s.version, PacketKind::stats, s.flags, s.seq, s.t_mono_ns, s.t_unix_ns);
   put_le(out, 32, s.rate_hz);
   put_le(out, 36, s.interval_ms);
   put_le(out, 40, s.cycles);
@@ -183,20 +226,24 @@ inline void encode(const StatsPacket& s, std::uint8_t* out) noexcept {
   put_le(out, 96, s.model_hash);
   std::memcpy(out + 104, s.model_name.data(), 64);
   for (int k = 0; k < jitter_buckets; ++k) put_le(out, 168 + 4 * std::size_t(k), s.jitter_histogram[k]);
+  return stats_packet_size;
 }
 
-/// The kind of a datagram if it is a well-formed packet of this protocol version (magic,
-/// version, kind and exact size), else 0.
+/// The kind of a datagram if it is a well-formed packet of a known protocol version (magic,
+/// version, kind and that version's exact size), else 0.
 inline int packet_kind(const std::uint8_t* in, std::size_t size) noexcept {
-  if (detail::header_ok(in, size, PacketKind::pose, pose_packet_size)) return int(PacketKind::pose);
-  if (detail::header_ok(in, size, PacketKind::stats, stats_packet_size)) return int(PacketKind::stats);
+  if (detail::header_version(in, size, PacketKind::pose)) return int(PacketKind::pose);
+  if (detail::header_version(in, size, PacketKind::stats)) return int(PacketKind::stats);
   return 0;
 }
 
-/// Decodes a pose datagram; false (and `p` untouched) unless it is one. Real-time safe.
+/// Decodes a pose datagram of any known version (version 1: covariance all zero); false (and
+/// `p` untouched) unless it is one. Real-time safe.
 inline bool decode(const std::uint8_t* in, std::size_t size, PosePacket& p) noexcept {
   using namespace detail;
-  if (!header_ok(in, size, PacketKind::pose, pose_packet_size)) return false;
+  const std::uint8_t version = header_version(in, size, PacketKind::pose);
+  if (!version) return false;
+  p.version = version;
   p.flags = get_le<std::uint16_t>(in, 6);
   p.seq = get_le<std::uint64_t>(in, 8);
   p.t_mono_ns = get_le<std::uint64_t>(in, 16);
@@ -210,13 +257,24 @@ inline bool decode(const std::uint8_t* in, std::size_t size, PosePacket& p) noex
   p.compute_ns = get_le<std::uint32_t>(in, 92);
   get_f64s(in, 96, p.linear_velocity);
   get_f64s(in, 120, p.angular_velocity);
+  p.covariance.fill(0);
+  if (version >= 2)
+    for (int k = 0; k < covariance_entries; ++k) {
+      int row, col;
+      upper_triangle(k, row, col);
+      const double c = get_f64(in, pose_packet_size_v1 + 8 * std::size_t(k));
+      p.covariance[std::size_t(6 * row + col)] = p.covariance[std::size_t(6 * col + row)] = c;
+    }
   return true;
 }
 
-/// Decodes a stats datagram; false (and `s` untouched) unless it is one. Real-time safe.
+/// Decodes a stats datagram of any known version; false (and `s` untouched) unless it is
+/// one. Real-time safe.
 inline bool decode(const std::uint8_t* in, std::size_t size, StatsPacket& s) noexcept {
   using namespace detail;
-  if (!header_ok(in, size, PacketKind::stats, stats_packet_size)) return false;
+  const std::uint8_t version = header_version(in, size, PacketKind::stats);
+  if (!version) return false;
+  s.version = version;
   s.flags = get_le<std::uint16_t>(in, 6);
   s.seq = get_le<std::uint64_t>(in, 8);
   s.t_mono_ns = get_le<std::uint64_t>(in, 16);
