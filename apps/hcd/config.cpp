@@ -458,12 +458,15 @@ std::string config_help() {
   std::string s =
       "usage: hcd [--config FILE] [--KEY VALUE ...] [--print-config]\n"
       "       hcd --export-csv RECORDING CSV\n"
-      "Every key of the YAML config is also a flag (underscores as dashes):\n";
+      "Every key of the YAML config is also a flag (underscores as dashes), with its default:\n";
+  const Config defaults;
   for (const Key& k : keys()) {
-    const std::string flag = flag_name(k.name);
-    char line[200];
-    std::snprintf(line, sizeof line, "  --%-24s %s\n", flag.c_str(), k.help);
-    s += line;
+    std::string flag = "  --" + flag_name(k.name);
+    flag.resize(std::max<std::size_t>(flag.size() + 1, 29), ' ');
+    std::string shown;
+    for (const std::string& v : k.get(defaults)) shown += (shown.empty() ? "" : ",") + v;
+    if (shown.empty()) shown = k.list ? "none" : "\"\"";
+    s += flag + k.help + " (default " + shown + ")\n";
   }
   s += "Signals: SIGTERM/SIGINT stop, SIGHUP reloads the model file, SIGUSR1 logs the statistics.\n";
   return s;

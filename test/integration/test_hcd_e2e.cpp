@@ -726,6 +726,28 @@ TEST(HcdEndToEnd, PrintConfigReadsBackAsTheSameConfig) {
   std::remove(out.c_str());
 }
 
+// --help lists every key of --print-config as a flag, with the default that --print-config
+// shows for it (lists comma-separated, an empty text as "").
+TEST(HcdEndToEnd, HelpShowsEveryKeyWithItsDefault) {
+  const std::string help = config_help();
+  std::istringstream printed(format_config(Config{}));
+  int keys = 0;
+  for (std::string line; std::getline(printed, line); ++keys) {
+    const std::size_t colon = line.find(": ");
+    ASSERT_NE(colon, std::string::npos) << line;
+    std::string flag = "--" + line.substr(0, colon), value = line.substr(colon + 2);
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    if (value.size() >= 2 && value.front() == '[') value = value.substr(1, value.size() - 2);
+    value.erase(std::remove(value.begin(), value.end(), ' '), value.end());
+    if (value.empty()) value = "none";
+    const std::size_t at = help.find("\n  " + flag + " ");
+    ASSERT_NE(at, std::string::npos) << flag;
+    const std::string help_line = help.substr(at + 1, help.find('\n', at + 1) - at - 1);
+    EXPECT_NE(help_line.find("(default " + value + ")"), std::string::npos) << help_line;
+  }
+  EXPECT_GT(keys, 30);
+}
+
 // The numbers of both tools' command lines (apps/common/numbers.hpp), on seeded random
 // input: every decimal reads as strtod reads it, every other text is refused, and
 // show_number reads back to the same double.
