@@ -52,6 +52,7 @@ endif()
 if(PARAKIN_BUILD_APPS)
   add_subdirectory(docs/man)
 endif()
+include(cmake/api_reference.cmake)
 
 # Last: install rules look at which targets the subdirectories defined.
 if(PARAKIN_INSTALL)

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Scalar conventions shared by every header: math through ADL (so ceres::Jet resolves),
 /// tolerances in one place, and the precondition macro of the math layer.
 
@@ -27,37 +28,48 @@ namespace parakin {
 /// relative threshold below which a quantity is treated as zero in a geometric test.
 template <class Scalar>
 struct Constants {
+  /// Round-off scale: double's machine epsilon, also for Jets.
   static Scalar epsilon() { return Scalar(std::numeric_limits<double>::epsilon()); }
+  /// Relative zero of geometric tests: 1e-9.
   static Scalar tiny() { return Scalar(1e-9); }
   /// Relative disagreement of lengths below which measured data count as exactly consistent.
   static double agreement() { return 1e-9; }
+  /// pi (rad).
   static Scalar pi() { return Scalar(3.14159265358979323846); }
+  /// +infinity: the limit of an unlimited joint.
   static Scalar infinity() { return Scalar(std::numeric_limits<double>::infinity()); }
 };
 
+/// Single precision (the firmware): tiny() is 1e-4, agreement() 1e-4.
 template <>
 struct Constants<float> {
+  /// As in the primary template, with single-precision values.
+  ///@{
   static float epsilon() { return std::numeric_limits<float>::epsilon(); }
   static float tiny() { return 1e-4f; }
   static double agreement() { return 1e-4; }
   static float pi() { return 3.14159265358979f; }
   static float infinity() { return std::numeric_limits<float>::infinity(); }
+  ///@}
 };
 
 /// The plain value of a scalar (the `.a` part of a ceres::Jet); used only for decisions
 /// (branching, tolerances), never in the arithmetic that carries derivatives.
+///@{
 inline double value_of(double x) { return x; }
 inline float value_of(float x) { return x; }
 template <class Jet>
 auto value_of(const Jet& x) -> decltype(value_of(x.a)) {
   return value_of(x.a);
 }
+///@}
 
 /// The type of value_of(Scalar): float for float (no double arithmetic on a single-precision
 /// FPU), double for double and for Jets of double.
 template <class Scalar>
 using RealOf = decltype(value_of(std::declval<Scalar>()));
 
+/// x * x, keeping derivatives.
 template <class Scalar>
 Scalar square(const Scalar& x) {
   return x * x;

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// sin and cos of one angle at once. For double: Cody-Waite reduction by pi/2 and the
 /// fdlibm kernels on [-pi/4, pi/4], within 2 ulp of the correctly rounded values for
-/// |x| < 2^19 pi/2 (about 8e5 rad) and std::sin/std::cos beyond; about a third of the time of
+/// |x| < 2^19 pi/2 (about 8e5 rad) and `std::sin`, `std::cos` beyond; about a third of the time of
 /// glibc's sincos, which dominates forward kinematics. Other scalars (float, ceres::Jet)
 /// use sin/cos found by argument-dependent lookup, so derivatives follow.
 
@@ -10,6 +11,7 @@
 
 namespace parakin {
 
+/// s = sin(x), c = cos(x), x in rad; any scalar (sin/cos by argument-dependent lookup).
 template <class Scalar>
 void sin_cos(const Scalar& x, Scalar& s, Scalar& c) {
   using std::cos;
@@ -18,6 +20,8 @@ void sin_cos(const Scalar& x, Scalar& s, Scalar& c) {
   c = cos(x);
 }
 
+/// s = sin(x), c = cos(x), x in rad: within 2 ulp for |x| < 8.2e5, `std::sin`, `std::cos` beyond
+/// (and for NaN and infinities). Real-time safe.
 inline void sin_cos(double x, double& s, double& c) {
   constexpr double two_over_pi = 6.36619772367581382433e-01;
   constexpr double pio2_1 = 1.57079632673412561417e+00;   // first 33 bits of pi/2

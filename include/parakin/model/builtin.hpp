@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Built-in models: the example manipulator of thesis 2.4 and the nominal RSI hand
 /// controller (thesis 2.5, 5.2.1, 5.3.1; hand-controller.md section 2). Lengths in inches.
 

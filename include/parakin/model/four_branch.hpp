@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The 3-4 form of the four-branch manipulator (thesis chapter 4): a redundant fourth
 /// branch whose end meets another branch's end at one platform point. Branches 0 and 1 are
 /// the concurrent pair (one passive spherical joint, attachment_P equal); branches 2 and 3
@@ -23,14 +24,16 @@ using FourJoints = std::array<Vector3<Scalar>, 4>;
 /// Which joints of the four branches are sensed.
 using FourSensed = std::array<std::array<bool, 3>, 4>;
 
+/// How many joints of `branch` (0..3) are sensed: 0..3.
 inline int sensed_count(const FourSensed& s, int branch) {
   return int(s[branch][0]) + int(s[branch][1]) + int(s[branch][2]);
 }
 
+/// A four-branch manipulator in the 3-4 form: Model with a fourth branch. Lengths in `unit`.
 template <class Scalar>
 struct FourBranchModel {
-  std::string name;
-  LengthUnit unit = LengthUnit::inch;
+  std::string name;                    ///< the model's name
+  LengthUnit unit = LengthUnit::inch;  ///< the unit of every length here and in every result
   /// 0 and 1: the concurrent branches (their ends meet: attachment_P equal).
   std::array<Branch<Scalar>, 4> branches;
   Transform<Scalar> T_PE;  ///< end-effector frame in the platform frame F_P
@@ -47,6 +50,7 @@ struct FourBranchModel {
   /// |a_0 - a_1| (model unit): zero for a 3-4 form.
   Scalar concurrency_error() const { return (branches[0].attachment_P - branches[1].attachment_P).norm(); }
 
+  /// A copy with every parameter converted to scalar type S.
   template <class S>
   FourBranchModel<S> cast() const {
     FourBranchModel<S> m;
@@ -61,11 +65,12 @@ struct FourBranchModel {
 /// The two views and their Data, built once per model (not real-time).
 template <class Scalar>
 struct FourBranchData {
-  std::array<Model<Scalar>, 2> views;
-  std::array<Data<Scalar>, 2> data;
+  std::array<Model<Scalar>, 2> views;  ///< views[c]: branches (c, 2, 3), FourBranchModel::view(c)
+  std::array<Data<Scalar>, 2> data;    ///< data[c]: the Data of views[c]
   double length_scale = 1.0;  ///< the larger of the views' length scales
 
   FourBranchData() = default;
+  /// Builds both views and their Data from `model` (allocates).
   explicit FourBranchData(const FourBranchModel<Scalar>& model)
       : views{model.view(0), model.view(1)}, data{Data<Scalar>(views[0]), Data<Scalar>(views[1])} {
     length_scale = std::max(data[0].length_scale, data[1].length_scale);
@@ -73,13 +78,16 @@ struct FourBranchData {
 };
 
 /// Branch i of the 3-4 form is branch `slot_in_view[i]` of view `view_of_branch[i]`.
+///@{
 inline constexpr int view_of_branch[4] = {0, 1, 0, 0}, slot_in_view[4] = {0, 0, 1, 2};
+///@}
 
 /// The joints of view c (branches c, 2, 3) from the four branches' joints.
 template <class Scalar>
 Joints<Scalar> view_joints(const FourJoints<Scalar>& q, int c) {
   return {q[c], q[2], q[3]};
 }
+/// Which joints of view c (branches c, 2, 3) are sensed.
 inline Sensed view_sensed(const FourSensed& s, int c) { return {s[c], s[2], s[3]}; }
 
 /// Branch ends of the four branches (F0, model unit) at joints q. Real-time safe.

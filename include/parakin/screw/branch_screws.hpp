@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Joint screws of a branch, the reciprocal screw associated with each main-arm joint and
 /// the structural wrenches of a branch degeneracy (thesis 3.1.1, 3.4, appendix C.1-C.3),
 /// for any branch of the model (revolute or prismatic joints, from its own axes; eq.
@@ -20,6 +21,8 @@
 
 namespace parakin {
 
+/// The screws of one branch at one configuration, all in F0 (model unit): filled by
+/// branch_screws().
 template <class Scalar>
 struct BranchScrews {
   /// Joint screws in F0: main-arm joints 1-3 (revolute {z; o x z}, prismatic {0; z}, z the

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The line-dependency case of an uncertainty configuration (thesis 3.2, Figure 3.1), named
 /// from the geometry of the wrench system's lines.
 ///
@@ -33,8 +34,10 @@
 
 namespace parakin {
 
+/// A line-dependency case of thesis Figure 3.1: `c3a` is Case 3a (file comment for each).
 enum class LineCase : std::uint8_t { c1, c2b, c3a, c3b, c3c, c3d, c4a, c4b, c4c, c4d, c5a, c5b };
 
+/// The thesis's name without "Case": "1", "2b", ... "5b" (a static string).
 inline const char* to_string(LineCase c) {
   static const char* const names[] = {"1", "2b", "3a", "3b", "3c", "3d", "4a", "4b", "4c", "4d", "5a", "5b"};
   return names[int(c)];
@@ -42,7 +45,7 @@ inline const char* to_string(LineCase c) {
 
 /// One dependent set of lines that causes the uncertainty.
 struct CaseReport {
-  LineCase kind = LineCase::c5b;
+  LineCase kind = LineCase::c5b;  ///< the case its geometry names
   std::uint16_t lines = 0;  ///< bit l: column l of WrenchSystem::lines
   int rank = 0;             ///< rank of the set (its variety)
 };

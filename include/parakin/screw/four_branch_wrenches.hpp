@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The wrench system of the 3-4 form (thesis 4.3, Table 4.1's 3-4 column): the reciprocal
 /// screws of the actuated joints of all four branches (2-2-2-2 actuation: eight wrenches,
 /// four of them through the common point p_01), in the same two matrices as the
@@ -28,7 +29,8 @@ void four_branch_screws(const FourBranchData<Scalar>& data, const FourJoints<Sca
 
 }  // namespace detail
 
-/// The wrench system of the 3-4 form at joint values q (all twelve, branch-major).
+/// The wrench system of the 3-4 form at joint values q (all twelve, branch-major), as the
+/// three-branch wrench_system(). Real-time safe.
 template <class Scalar>
 void wrench_system(const FourBranchModel<Scalar>& model, const FourBranchData<Scalar>& data,
                    const FourJoints<Scalar>& q, const FourActuated& actuated, WrenchSystem<Scalar, 4>& ws,
@@ -39,7 +41,8 @@ void wrench_system(const FourBranchModel<Scalar>& model, const FourBranchData<Sc
 }
 
 /// sigma_6 / sigma_1 of the scaled 6 x 12 matrix (0 at an uncertainty configuration), from
-/// the Gram matrix's eigenvalues as the three-branch index.
+/// the Gram matrix's eigenvalues as the three-branch index. Real-time safe; `ws` is
+/// caller-owned scratch.
 template <class Scalar>
 Scalar conditioning_index(const FourBranchModel<Scalar>& model, const FourBranchData<Scalar>& data,
                           const FourJoints<Scalar>& q, const FourActuated& actuated, WrenchSystem<Scalar, 4>& ws,

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Screws in Plücker (ray) coordinates, the reciprocal product and the screw transform
 /// (thesis appendix C.4, eq. C.12-C.13). A twist {omega; v0} is an angular velocity and the
 /// velocity of the body point at the frame origin; a wrench {f; m0} a force and its moment
@@ -16,9 +17,11 @@ namespace parakin {
 /// tail<3>() (moment about the frame origin, or the origin's velocity).
 template <class Scalar>
 using Screw = Eigen::Matrix<Scalar, 6, 1>;
+/// A 6 x 6 matrix acting on screws (e.g. a screw transform).
 template <class Scalar>
 using Matrix6 = Eigen::Matrix<Scalar, 6, 6>;
 
+/// The cross-product matrix: skew(v) * w = v x w.
 template <class Scalar>
 Matrix3<Scalar> skew(const Vector3<Scalar>& v) {
   Matrix3<Scalar> K;
@@ -77,12 +80,14 @@ Matrix6<Scalar> screw_transform(const Transform<Scalar>& T_lm) {
 /// s0's and `point` is the origin.
 template <class Scalar>
 struct ScrewAxis {
-  Vector3<Scalar> direction = Vector3<Scalar>::UnitZ();
-  Vector3<Scalar> point = Vector3<Scalar>::Zero();
-  Scalar pitch{0};
-  bool infinite_pitch = false;
+  Vector3<Scalar> direction = Vector3<Scalar>::UnitZ();  ///< unit, in the screw's frame; z for the zero screw
+  Vector3<Scalar> point = Vector3<Scalar>::Zero();       ///< the axis point nearest the origin (length unit)
+  Scalar pitch{0};              ///< s . s0 / |s|^2 (length unit); +infinity with infinite_pitch
+  bool infinite_pitch = false;  ///< |s| <= zero |s0|: a pure translation or couple
 };
 
+/// The axis of screw t; `zero` is the relative threshold on |s| / |s0| below which the pitch
+/// is infinite. Real-time safe.
 template <class Scalar>
 ScrewAxis<Scalar> screw_axis(const Screw<Scalar>& t, const Scalar& zero = Constants<Scalar>::tiny()) {
   using std::sqrt;

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// An empirical Table 3.1: for an actuation layout, which line-dependency cases occur in the
 /// workspace of a model. For each set S of the layout's lines whose dependency could take
 /// the system below order six (|S| - rank(S) >= n - 5 is not excluded by the bound that
@@ -23,6 +24,7 @@
 
 namespace parakin {
 
+/// How hard survey_layout() and survey_four_layout() search, and where.
 struct SurveyOptions {
   int starts = 6;                ///< random starting poses per line set
   int evaluations = 1500;        ///< Nelder-Mead budget per start
@@ -32,29 +34,38 @@ struct SurveyOptions {
   /// cases: a set only nearly dependent (the search approaching it without reaching it) or
   /// a pitch only nearly zero would change the name.
   double margin = 1e-3;
-  Vector3<double> centre{0, 0, 0};       ///< sampled positions: centre +- half (model unit)
+  /// Platform positions are sampled in the box centre +- half (F0, model unit).
+  ///@{
+  Vector3<double> centre{0, 0, 0};
   Vector3<double> half{3, 3, 4};
-  std::uint64_t seed = 1;
+  ///@}
+  std::uint64_t seed = 1;  ///< of the random starts: one seed, one result
 };
 
 /// A case found, with the configuration that shows it (B branches: 3, or 4 for the 3-4 form).
 template <int B>
 struct SurveyFindingOf {
-  LineCase kind = LineCase::c5b;
-  Pose<double> T_0P;
-  std::array<Vector3<double>, std::size_t(B)> q{};
+  LineCase kind = LineCase::c5b;                    ///< the case found
+  Pose<double> T_0P;                                ///< the platform pose, F_P in F0 (model unit)
+  std::array<Vector3<double>, std::size_t(B)> q{};  ///< the joint values there, branch-major
   double smallest = 0;  ///< the vanishing singular values reached (RMS)
 };
+/// A finding of a three-branch survey.
 using SurveyFinding = SurveyFindingOf<3>;
 
+/// What a survey found (B branches: 3, or 4 for the 3-4 form).
 template <int B>
 struct SurveyResultOf {
   std::vector<SurveyFindingOf<B>> findings;         ///< minimal-set names: one per case found (the first)
   std::vector<SurveyFindingOf<B>> thesis_findings;  ///< the same configurations named as the thesis does
   double min_index = 1;                 ///< smallest index seen over the whole search
   int ambiguous = 0;  ///< dependencies reached whose name depends on the tolerance
-  int sets = 0, minimisations = 0;  ///< searches (line set, target) and local minimisations
+  /// Searches (line set, target) and local minimisations run.
+  ///@{
+  int sets = 0, minimisations = 0;
+  ///@}
 };
+/// The result of a three-branch survey.
 using SurveyResult = SurveyResultOf<3>;
 
 /// The survey of one layout of a three-branch model (see the file comment).

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Velocity and statics of the platform for any actuation (or sensing) layout (thesis
 /// appendix C.4-C.5). The platform twist V = {omega; v0} is in F0 (v0: velocity of the
 /// platform point at the origin of F0); a platform wrench F = {f; m0} is the force the
@@ -17,13 +18,15 @@
 
 namespace parakin {
 
+/// The outcome of a velocity or statics computation.
 enum class ScrewStatus : std::uint8_t {
-  ok,
+  ok,                 ///< the result is valid
   uncertain,          ///< the wrench system has order < 6 (uncertainty configuration)
   branch_degenerate,  ///< a branch Jacobian is singular where the computation needs it
   invalid_layout,     ///< fewer than six joints in the layout, or a branch with none
 };
 
+/// The enumerator's name, e.g. "branch_degenerate" (a static string).
 inline const char* to_string(ScrewStatus s) {
   switch (s) {
     case ScrewStatus::ok: return "ok";

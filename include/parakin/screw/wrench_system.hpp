@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The wrench system of an actuation layout and its uncertainty analysis (thesis 3.1-3.4):
 /// the reciprocal screws of the actuated joints (and the structural wrenches of degenerate
 /// branches), the rank and singular values of the system, a scale-aware conditioning index
@@ -25,38 +26,44 @@ namespace parakin {
 /// of 3.1.2 counts them per branch).
 using Actuated = Sensed;
 
+/// Where a wrench of the line matrix comes from.
 enum class WrenchKind : std::uint8_t {
   actuated,    ///< the reciprocal screw of actuated joint `joint`
   structural,  ///< reciprocal to every joint of a degenerate branch (3.4)
   combined,    ///< at a degeneracy: a force the branch's actuators resist only together
 };
 
+/// The origin of one column of WrenchSystem::lines.
 struct WrenchLabel {
-  std::int8_t branch = -1;
+  std::int8_t branch = -1;  ///< 0-based branch the wrench acts on
   std::int8_t joint = -1;  ///< 0-based actuated joint, -1 unless kind == actuated
-  WrenchKind kind = WrenchKind::actuated;
+  WrenchKind kind = WrenchKind::actuated;  ///< actuated, structural or combined
 };
 
+/// The wrenches the actuators and the branches apply to the platform, at one configuration
+/// (file comment). Fixed size; filled by wrench_system() (three or four branches).
 /// Branches: 3, or 4 for the 3-4 form (screw/four_branch_wrenches.hpp).
 template <class Scalar, int Branches = 3>
 struct WrenchSystem {
-  static constexpr int branch_count = Branches;
-  static constexpr int capacity = 3 * Branches;
-  using Matrix = Eigen::Matrix<Scalar, 6, capacity>;
+  static constexpr int branch_count = Branches;  ///< 3 or 4
+  static constexpr int capacity = 3 * Branches;  ///< the most wrenches: three per branch
+  using Matrix = Eigen::Matrix<Scalar, 6, capacity>;  ///< one wrench per column
   /// Unit zero-pitch wrenches {f; p x f} in F0, columns [0, count), branch by branch.
   Matrix lines = Matrix::Zero();
-  std::array<WrenchLabel, capacity> labels{};
-  int count = 0;
+  std::array<WrenchLabel, capacity> labels{};  ///< labels[k]: the origin of lines.col(k)
+  int count = 0;                               ///< columns of `lines` in use
   /// The same system, orthonormal per branch, {f; (p - c) x f / L}; columns [0, scaled_count).
   Matrix scaled = Matrix::Zero();
-  int scaled_count = 0;
-  std::array<BranchScrews<Scalar>, Branches> branches;
+  int scaled_count = 0;  ///< columns of `scaled` in use: the sum of branch_dim
+  std::array<BranchScrews<Scalar>, Branches> branches;  ///< each branch's joint screws (F0)
   std::array<int, Branches> branch_dim{};   ///< forces each branch resists (3.4: may exceed n_i)
   std::array<bool, Branches> degenerate{};  ///< J_p_q rank deficient (3.4); set only with lines
   Vector3<Scalar> centre = Vector3<Scalar>::Zero();  ///< c: centroid of the branch ends (F0)
   Scalar length{1};                                  ///< L: RMS distance of the ends from c
 };
 
+/// The scaled wrench {f; (p - c) x f / L} of force f (F0) through point p (F0, model unit),
+/// with c and L of `ws`.
 template <class Scalar, int B>
 Screw<Scalar> scaled_wrench(const WrenchSystem<Scalar, B>& ws, const Vector3<Scalar>& p, const Vector3<Scalar>& f) {
   Screw<Scalar> s;
