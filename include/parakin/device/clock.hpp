@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The clocks the loop and the backends stamp frames and packets with. Real-time safe.
 
 #include <time.h>

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// One sample of the A/D converter, as every backend (drivers/sim, drivers/socketcan,
 /// drivers/replay) delivers it, and the channel map that turns it into joint values and
 /// buttons (thesis appendix D, Table D.1). Fixed-size value types: real-time safe.
@@ -14,6 +15,7 @@ namespace parakin::device {
 /// A/D channels a frame can carry (the RTI600 has 32; the RSI device uses 18..31).
 inline constexpr int max_channels = 32;
 
+/// The state of one channel in one frame.
 enum class ChannelStatus : std::uint8_t {
   missing = 0,   ///< not delivered in this frame (never seen, or not wired)
   ok,            ///< fresh reading
@@ -21,6 +23,7 @@ enum class ChannelStatus : std::uint8_t {
   out_of_range,  ///< outside the converter's or the sensor's span (rail, short, open supply)
 };
 
+/// One sample of every channel. Copyable value, no allocation.
 struct Frame {
   std::uint64_t seq = 0;        ///< the source's sample counter (gaps = lost samples)
   std::int64_t t_mono_ns = 0;   ///< sample time, CLOCK_MONOTONIC, ns
@@ -31,19 +34,23 @@ struct Frame {
 /// The 12-bit converter over +-10 V with the pots on +-5 V (appendix D): 0..4095 counts,
 /// potentiometers on 1024..3072, rest reading 2048.
 struct AdSpan {
-  double converter_max = 4095;
+  double converter_max = 4095;  ///< the largest reading, counts
+  /// The potentiometers' span, counts: readings outside it are a fault (rail, open supply).
+  ///@{
   double pot_low = 1024, pot_high = 3072;
+  ///@}
 };
 
 /// The hand controller's switches (Table D.1): bit i of the button byte is channel[i],
 /// pressed when its reading is above `threshold` counts. Bit order is the wire format's:
 /// trigger in, trigger out, thumb right, thumb left, grip.
 struct ButtonMap {
-  static constexpr int count = 5;
+  static constexpr int count = 5;  ///< switches: the bits of the button byte
   std::array<int, count> channel{{27, 28, 29, 30, 31}};  ///< -1: not wired
-  double threshold = 2560;
+  double threshold = 2560;  ///< counts; above it a switch is pressed
 };
 
+/// 0 <= channel < max_channels (a sensor's -1, "none", is not valid).
 inline bool channel_valid(int channel) { return channel >= 0 && channel < max_channels; }
 
 /// A reading inside the potentiometers' span, widened by `margin` counts on each side.

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The A/D abstraction the daemon reads through. A backend is configured (may allocate and
 /// throw) before the loop starts; in the loop only read() is called, which is noexcept,
 /// allocation-free and returns a status. The daemon receives its Source by injection, so a
@@ -16,6 +17,7 @@ namespace parakin::device {
 /// once and the loop reports its age.
 enum class Pacing : std::uint8_t { source, loop };
 
+/// The outcome of Source::read().
 enum class ReadStatus : std::uint8_t {
   frame,          ///< `out` holds a frame
   timeout,        ///< no new frame before the deadline (`out` untouched)
@@ -34,12 +36,16 @@ struct SourceCounters {
   std::uint64_t foreign = 0;         ///< frames from an unexpected sender, ignored
 };
 
+/// An A/D backend (drivers/sim, drivers/socketcan, drivers/replay). One thread reads it;
+/// the loop owns it. Opening it (the backend's constructor) may allocate and throw.
 class Source {
  public:
   virtual ~Source() = default;
+  /// Whether read() waits for the device's own rate or returns the newest frame at once.
   virtual Pacing pacing() const noexcept = 0;
   /// Waits at most until `deadline_ns` (CLOCK_MONOTONIC) for a frame. Real-time safe.
   virtual ReadStatus read(std::int64_t deadline_ns, Frame& out) noexcept = 0;
+  /// The counters since the source was opened. Real-time safe.
   virtual SourceCounters counters() const noexcept = 0;
   /// A short name for logs ("sim", "socketcan can0", "replay FILE").
   virtual const char* name() const noexcept = 0;

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The simulated hand controller's electronics: exact counts from joint values (eq. D.1
 /// inverted), Gaussian noise per sample, N-sample averaging, 12-bit quantisation and the
 /// converter's span, scripted switch events, and injected sensor faults. Deterministic
@@ -17,6 +18,7 @@
 
 namespace parakin::sim {
 
+/// What an injected fault does to a channel's reading (`size` as Fault::size).
 enum class FaultKind : std::uint8_t {
   stuck,        ///< holds the reading it had when the fault began
   bias,         ///< + size counts
@@ -28,6 +30,8 @@ enum class FaultKind : std::uint8_t {
   dropout,      ///< intermittent: each sample is missing with probability size/100
 };
 
+/// The fault's name in configuration files and flags: "stuck", "bias", "drift", "gain",
+/// "noise", "open", "wiper", "dropout" (a static string).
 inline const char* to_string(FaultKind k) {
   switch (k) {
     case FaultKind::stuck: return "stuck";
@@ -55,28 +59,33 @@ inline bool fault_kind_from_string(const std::string& name, FaultKind& out) {
 
 /// A fault on one A/D channel from `at_s` for `for_s` seconds (infinite: to the end).
 struct Fault {
-  int channel = -1;
-  FaultKind kind = FaultKind::bias;
+  int channel = -1;                  ///< A/D channel, 0..31
+  FaultKind kind = FaultKind::bias;  ///< what it does
   double size = 0;  ///< counts (counts per second for a drift, percent for a dropout)
-  double at_s = 0;
-  double for_s = std::numeric_limits<double>::infinity();
+  double at_s = 0;  ///< start, s of simulated time
+  double for_s = std::numeric_limits<double>::infinity();  ///< duration, s
+  /// at_s <= t < at_s + for_s (t in s).
   bool active(double t) const { return t >= at_s && t < at_s + for_s; }
 };
 
 /// A switch pressed or released at `at_s` (bit as in ButtonMap).
 struct ButtonEvent {
-  int bit = 0;
-  double at_s = 0;
-  bool pressed = true;
+  int bit = 0;          ///< 0..4: trigger in, trigger out, thumb right, thumb left, grip
+  double at_s = 0;      ///< s of simulated time
+  bool pressed = true;  ///< false: released
 };
 
+/// The simulated electronics: noise, averaging, quantisation, span and switches.
 struct SensorOptions {
   double noise_counts = 0.7;   ///< standard deviation of one sample, counts
   int samples_averaged = 1;    ///< each frame is the mean of this many samples (20 for calibration data)
   bool quantise = true;        ///< round each sample to whole counts
-  device::AdSpan span;
-  device::ButtonMap buttons;
-  double switch_released = 2048, switch_pressed = 3072;  ///< counts of a switch channel
+  device::AdSpan span;        ///< readings are clamped to 0..span.converter_max
+  device::ButtonMap buttons;  ///< the channels the switches are read on
+  /// Counts of a switch channel, released and pressed.
+  ///@{
+  double switch_released = 2048, switch_pressed = 3072;
+  ///@}
 };
 
 /// Counts of one frame from exact joint values, with the faults and switch events added
@@ -91,11 +100,16 @@ class SensorSimulator {
     for (std::size_t i = 0; i < N; ++i)
       for (int j = 0; j < 3; ++j) sensors_[i][j] = branches[i].sensors[j];
   }
+  /// The sensors of a three-branch model; `seed` fixes the noise.
   SensorSimulator(const Model<double>& truth, SensorOptions options, std::uint64_t seed)
       : SensorSimulator(truth.branches, std::move(options), seed) {}
 
+  /// Adds a fault or a switch event (allocates: call before the loop).
+  ///@{
   void add_fault(const Fault& f) { faults_.push_back({f, 0.0, false}); }
   void add_button_event(const ButtonEvent& e) { buttons_.push_back(e); }
+  ///@}
+  /// The options it was built with.
   const SensorOptions& options() const { return options_; }
 
   /// Fills `out` (counts, status, t_mono_ns, seq) for joint values q (one per branch) at
@@ -193,7 +207,7 @@ class SensorSimulator {
 /// Ground truth of one simulated sample (for tests and evaluation).
 template <class JointValues>
 struct BasicTruth {
-  Pose<double> T_0P;
+  Pose<double> T_0P;  ///< the true platform pose, F_P in F0 (model unit)
   JointValues q;  ///< exact joint values of every branch
 };
 
@@ -202,14 +216,18 @@ struct BasicTruth {
 template <class DeviceModel, class DeviceData, class JointValues>
 class BasicDeviceSimulator {
  public:
-  using Model = DeviceModel;
-  using Truth = BasicTruth<JointValues>;
+  using Model = DeviceModel;              ///< Model<double> or FourBranchModel<double>
+  using Truth = BasicTruth<JointValues>;  ///< what sample() reports as ground truth
 
+  /// Copies `truth` (the device as it really is) and `trajectory`; `seed` fixes the noise.
+  /// Allocates.
   BasicDeviceSimulator(const DeviceModel& truth, const Trajectory& trajectory, SensorOptions options,
                        std::uint64_t seed)
       : model_(truth), data_(truth), trajectory_(trajectory), sensors_(truth.branches, std::move(options), seed) {}
 
+  /// The electronics, to add faults and switch events before sampling.
   SensorSimulator& sensors() { return sensors_; }
+  /// The true model.
   const DeviceModel& model() const { return model_; }
 
   /// The frame at t seconds (seq = sample number). Real-time safe.
@@ -231,8 +249,11 @@ class BasicDeviceSimulator {
   bool have_previous_ = false;
 };
 
+/// The simulators of a three-branch device and of the 3-4 form, and the former's truth.
+///@{
 using Truth = BasicTruth<Joints<double>>;
 using DeviceSimulator = BasicDeviceSimulator<parakin::Model<double>, Data<double>, Joints<double>>;
 using FourBranchDeviceSimulator = BasicDeviceSimulator<FourBranchModel<double>, FourBranchData<double>, FourJoints<double>>;
+///@}
 
 }  // namespace parakin::sim

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// A small deterministic random source for simulation: xoshiro256** seeded by splitmix64,
 /// normal deviates by the polar method. The same seed gives the same stream on every
 /// platform and standard library (std::normal_distribution does not). No allocation.
@@ -9,8 +10,10 @@
 
 namespace parakin::sim {
 
+/// A seeded pseudo-random stream (file comment). Copying it copies the stream's state.
 class Random {
  public:
+  /// The stream of `seed`: any value, 0 included, gives a full-period state.
   explicit Random(std::uint64_t seed = 1) {
     for (std::uint64_t& s : state_) {
       seed += 0x9E3779B97F4A7C15ull;
@@ -21,6 +24,7 @@ class Random {
     }
   }
 
+  /// The next 64 uniformly random bits.
   std::uint64_t next() noexcept {
     const std::uint64_t result = rotl(state_[1] * 5, 7) * 9, t = state_[1] << 17;
     state_[2] ^= state_[0];
@@ -33,6 +37,7 @@ class Random {
   }
   /// Uniform on [0, 1).
   double uniform() noexcept { return double(next() >> 11) * 0x1.0p-53; }
+  /// Uniform on [lo, hi).
   double uniform(double lo, double hi) noexcept { return lo + (hi - lo) * uniform(); }
   /// Standard normal.
   double normal() noexcept {

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Poses a simulated device visits: random reachable poses in a box about a centre pose
 /// (calibration experiments), and a smooth random trajectory that stays reachable (the
 /// daemon's sim backend, fault evaluation). "Reachable" means every branch has an inverse
@@ -20,10 +21,12 @@ namespace parakin::sim {
 /// A box of poses: position centre.p +- half_position (model unit), orientation
 /// centre.R * R(rpy) with |rpy_k| <= half_rpy_k (rad, R = Rz Ry Rx).
 struct Workspace {
-  Pose<double> centre;
-  Vector3<double> half_position{1.5, 1.5, 1.5};
-  Vector3<double> half_rpy{0.6, 0.6, 0.6};
+  Pose<double> centre;                           ///< the platform pose T_0P at the box's centre
+  Vector3<double> half_position{1.5, 1.5, 1.5};  ///< model unit, along the axes of F0
+  Vector3<double> half_rpy{0.6, 0.6, 0.6};       ///< rad: (about z, y, x) as rotation_from_rpy
 
+  /// The pose at offsets dp (F0, model unit) and rpy (rad) from the centre; not clamped to
+  /// the box.
   Pose<double> at(const Vector3<double>& dp, const Vector3<double>& rpy) const {
     Pose<double> T;
     T.R = centre.R * rotation_from_rpy(rpy);
@@ -102,14 +105,19 @@ class Trajectory {
   /// A scripted point: at t seconds, offsets from the centre: dp (model unit) and the
   /// rotation rpy (rad, in rotation_from_rpy's order: about z, y, x).
   struct Waypoint {
-    double t = 0;
+    double t = 0;  ///< s
+    /// The offsets at t, as Workspace::at takes them.
+    ///@{
     Vector3<double> dp = Vector3<double>::Zero(), rpy = Vector3<double>::Zero();
+    ///@}
   };
 
   /// Scripted instead: straight lines (in dp and rpy) between the waypoints, in time order,
   /// held before the first and after the last; none: held still at the centre.
   Trajectory(const Workspace& ws, std::vector<Waypoint> script) : ws_(ws), script_(std::move(script)), scripted_(true) {}
 
+  /// Random: per coordinate, three sinusoids with frequencies uniform in [min_hz, max_hz]
+  /// (Hz) drawn from `seed`; the same seed gives the same path.
   Trajectory(const Workspace& ws, std::uint64_t seed, double min_hz = 0.05, double max_hz = 0.4) : ws_(ws) {
     Random rng(seed);
     for (int c = 0; c < 6; ++c) {
@@ -150,6 +158,7 @@ class Trajectory {
     return joints_at_pose(model, data, T_0P, q, near);
   }
 
+  /// The box the trajectory moves in.
   const Workspace& workspace() const noexcept { return ws_; }
 
  private:
