@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Umbrella header of parakin::core: every public header of the Eigen-only layers
 /// (core, geometry, model, kinematics, screw, device, sim, stream, fault). Model files (parakin/io/) need parakin::io and
 /// yaml-cpp and are not included here. The ctest `umbrella_header_complete` fails when a
@@ -52,3 +53,12 @@
 #include "parakin/fault/monitor.hpp"
 #include "parakin/fault/parity.hpp"
 #include "parakin/fault/window.hpp"
+
+/// \namespace parakin
+/// The library: models, kinematics, screw theory, fault detection, calibration, model files.
+/// \namespace parakin::device
+/// The A/D converter as the loop sees it: frames, the channel map, the Source interface.
+/// \namespace parakin::sim
+/// The simulated device: trajectories, electronics, faults (deterministic for a seed).
+/// \namespace parakin::drivers
+/// The A/D backends (libraries parakin::driver_sim, driver_replay, driver_socketcan).

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Reading and writing the tools' files (docs/limits.md). Reads take regular files only and
 /// up to a size limit, so that /dev/zero or a FIFO is one clear error, not endless input.
 /// Writes never leave half a file: the text goes to a temporary file in the target's
@@ -34,6 +35,8 @@ std::string output_target(const std::string& path);
 /// output_target of each path, and no two of them the same file. Throws naming the path.
 void check_outputs(const std::vector<std::string>& paths);
 
+/// Replaces output_target(path) with `text` atomically (file comment): temporary file, fsync,
+/// rename. Throws std::runtime_error naming the path.
 void write_file_atomically(const std::string& path, const std::string& text);
 
 }  // namespace parakin

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Model files: a `Model<double>` as YAML (format: docs/model-file.md, `version: 1`), or,
 /// with four branches, a `FourBranchModel<double>` (the 3-4 form, thesis chapter 4:
 /// branches 0 and 1 concurrent, their attachment_P equal).
@@ -34,10 +35,13 @@ class ModelFileError : public std::runtime_error {
   /// the key path (`branches[1].joints[2].alpha`), empty for the whole document.
   ModelFileError(std::string source, int line, std::string key, std::string reason);
 
+  /// The parts of what(), `SOURCE:LINE: KEY: REASON`, as given to the constructor.
+  ///@{
   const std::string& source() const { return source_; }
   int line() const { return line_; }
   const std::string& key() const { return key_; }
   const std::string& reason() const { return reason_; }
+  ///@}
 
  private:
   std::string source_, key_, reason_;
@@ -47,9 +51,11 @@ class ModelFileError : public std::runtime_error {
 /// A model file's plausible values (docs/model-file.md): every length and offset within
 /// +-max_model_length of the model's unit, every angle within +-max_model_angle rad, every
 /// sensor gain within +-max_sensor_gain per count (and not zero on a wired channel).
+///@{
 constexpr double max_model_length = 1e4;
 constexpr double max_model_angle = 4 * 3.14159265358979323846;
 constexpr double max_sensor_gain = 1;
+///@}
 /// The largest model file read (docs/limits.md).
 constexpr std::size_t max_model_file_bytes = std::size_t(1) << 20;
 /// Reads and validates the model file at `path`.
@@ -70,7 +76,7 @@ void save_model_file(const Model<double>& model, const std::string& path);
 
 /// A model file of either form: four_branch says which member holds it.
 struct AnyModel {
-  bool four_branch = false;
+  bool four_branch = false;  ///< true: `four` holds the model, else `model`
   Model<double> model;             ///< three branches (four_branch false)
   FourBranchModel<double> four;    ///< the 3-4 form (four_branch true)
 };
@@ -79,10 +85,13 @@ struct AnyModel {
 /// branches[1].attachment_P equal to branches[0].attachment_P, and the platform triangle
 /// (attachment_P of branches 0, 2, 3) not collinear.
 FourBranchModel<double> load_four_branch_model_file(const std::string& path);
+/// Parses four-branch model-file text, checked as load_four_branch_model_file does;
+/// `source_name` is the file named in errors.
 FourBranchModel<double> parse_four_branch_model(const std::string& yaml_text, const std::string& source_name);
 
 /// Either form, by the number of branches in the file (3 or 4).
 AnyModel load_any_model_file(const std::string& path);
+/// Parses model-file text of either form; `source_name` is the file named in errors.
 AnyModel parse_any_model(const std::string& yaml_text, const std::string& source_name);
 
 /// The model-file text of a 3-4 form model (as format_model, with four branches).

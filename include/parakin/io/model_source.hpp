@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Where the tools' model comes from: a built-in model (example, rsi-nominal), a model file
 /// shipped in models/ named without its .yaml (rsi-thesis-complete, ...), or a file path.
 /// One list of names for every tool. Setup-time code: allocates, throws ModelFileError.

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// hcd's raw recording: an append-only file of fixed-size, individually checksummed records
 /// of device frames (docs/protocol.md, "Recording format"), so a kill -9 loses at most the
 /// writer's last buffer and a torn or corrupt tail is detected on read.
@@ -20,8 +21,11 @@
 
 namespace parakin::drivers {
 
+/// Bytes of the file header and of each record (file comment).
+///@{
 inline constexpr std::size_t recording_header_size = 16;
 inline constexpr std::size_t recording_record_size = 312;
+///@}
 
 /// Encodes one record (312 bytes at `out`). Real-time safe.
 void encode_record(const device::Frame& f, unsigned char* out) noexcept;
@@ -31,9 +35,9 @@ bool decode_record(const unsigned char* in, device::Frame& f) noexcept;
 /// A recording read back: the frames of its good prefix, and what stopped the read early
 /// ("" if the whole file was good), one line naming the file, the record and the reason.
 struct Recording {
-  unsigned rate_hz = 0;
-  std::vector<device::Frame> frames;
-  std::string error;
+  unsigned rate_hz = 0;               ///< the sample rate in the header, Hz
+  std::vector<device::Frame> frames;  ///< in file order, as recorded (seq, t_mono_ns kept)
+  std::string error;                  ///< "" or the one-line reason the read stopped early
 };
 
 /// True if the file at `path` starts with the recording magic (else it is taken as a CSV).
@@ -59,10 +63,14 @@ class RecordingWriter {
   /// Drains the ring, flushes, fsyncs and closes the file; joins the thread. Idempotent.
   void stop();
 
+  /// Frames written to the file so far, and frames push() refused on a full ring. Any thread.
+  ///@{
   std::uint64_t written() const noexcept { return written_.load(std::memory_order_relaxed); }
   std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
+  ///@}
   /// The first write error (errno), 0 if none.
   int error() const noexcept { return error_.load(std::memory_order_relaxed); }
+  /// The file written, as given to the constructor.
   const std::string& path() const noexcept { return path_; }
 
  private:

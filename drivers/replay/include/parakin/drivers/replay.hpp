@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// drivers/replay: plays back an hcd recording (recording.hpp) or a counts-log CSV
 /// (parakin/io/counts_log.hpp) as a device::Source. Paced by the loop, which runs at the
 /// recorded rate or a chosen one; each read() returns the next frame unchanged (its recorded
@@ -13,8 +14,9 @@
 
 namespace parakin::drivers {
 
+/// A log loaded for replay.
 struct ReplayLog {
-  std::vector<device::Frame> frames;
+  std::vector<device::Frame> frames;  ///< every good frame, in file order
   double rate_hz = 0;   ///< recorded rate (recording header, or the median time_s step of a CSV); 0 unknown
   std::string warning;  ///< a torn or corrupt tail: the good prefix is in `frames`
 };
@@ -23,8 +25,11 @@ struct ReplayLog {
 /// (CountsLogError for a malformed CSV) with a one-line message; an empty log is an error.
 ReplayLog load_replay_log(const std::string& path);
 
+/// A finite Source over loaded frames: read() returns them in order, then end_of_stream.
+/// Counts gaps and backward steps in the recorded seq as lost and out_of_order.
 class ReplaySource final : public device::Source {
  public:
+  /// Takes the frames; `name` is what name() returns (e.g. "replay FILE").
   ReplaySource(std::vector<device::Frame> frames, std::string name)
       : frames_(std::move(frames)), name_(std::move(name)) {}
 
@@ -41,6 +46,7 @@ class ReplaySource final : public device::Source {
   }
   device::SourceCounters counters() const noexcept override { return counters_; }
   const char* name() const noexcept override { return name_.c_str(); }
+  /// Frames in the log (read or not).
   std::size_t size() const noexcept { return frames_.size(); }
 
  private:

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// drivers/sim: the simulated hand controller (parakin/sim/device.hpp) as a device::Source.
 /// Paced by the loop: every read() returns at once the next sample, n, taken at simulated
 /// time n / rate_hz, so a run is reproducible for a seed whatever the host's timing; the
@@ -15,19 +16,23 @@
 
 namespace parakin::drivers {
 
+/// The simulated device's configuration (hcd's `sim` keys, docs/hcd.md).
 struct SimOptions {
-  std::uint64_t seed = 1;
+  std::uint64_t seed = 1;  ///< fixes the trajectory and the noise: one seed, one run
   double rate_hz = 1000;                        ///< sample interval 1 / rate_hz of simulated time
   sim::Workspace workspace = sim::rsi_workspace();  ///< trajectory box (model unit)
-  sim::SensorOptions sensors;
-  std::vector<sim::Fault> faults;
-  std::vector<sim::ButtonEvent> buttons;
+  sim::SensorOptions sensors;             ///< noise, averaging, quantisation, span, switches
+  std::vector<sim::Fault> faults;         ///< injected sensor faults (times in s of simulated time)
+  std::vector<sim::ButtonEvent> buttons;  ///< scripted switch presses and releases
   /// The motion: the smooth random trajectory (seeded), or scripted waypoints (none: still
   /// at the workspace centre).
+  ///@{
   bool scripted = false;
   std::vector<sim::Trajectory::Waypoint> script;
+  ///@}
 };
 
+/// The simulated device as a Source (file comment).
 /// `Device`: sim::DeviceSimulator (three branches) or sim::FourBranchDeviceSimulator.
 template <class Device>
 class BasicSimSource final : public device::Source {
@@ -62,6 +67,7 @@ class BasicSimSource final : public device::Source {
 
   /// Ground truth (platform pose T_0P in the model unit, exact joints) of the latest frame.
   const typename Device::Truth& truth() const noexcept { return truth_; }
+  /// The options it was built with.
   const SimOptions& options() const noexcept { return options_; }
 
  private:
@@ -73,7 +79,10 @@ class BasicSimSource final : public device::Source {
   device::SourceCounters counters_;
 };
 
+/// The simulated three-branch device and the simulated 3-4 form.
+///@{
 using SimSource = BasicSimSource<sim::DeviceSimulator>;
 using FourBranchSimSource = BasicSimSource<sim::FourBranchDeviceSimulator>;
+///@}
 
 }  // namespace parakin::drivers

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// drivers/socketcan: the A/D module's frame layout on CAN (docs/can-frame-layout.md) as a
 /// pure codec: no sockets, no clock (times are passed in). Frames are the kernel's
 /// `struct canfd_frame` (a classic frame is read into one as well), so the backend hands
@@ -80,7 +81,7 @@ void encode_part(const CanLayout& layout, int part, std::uint64_t seq, const Raw
 /// What the decoder has seen. `source` is what device::Source::counters() reports; the
 /// rest say why a frame was not used as it came.
 struct CanCounters {
-  device::SourceCounters source;
+  device::SourceCounters source;  ///< frames, lost, late, out_of_order, error_frames, bus_off, foreign
   std::uint64_t partial = 0;     ///< samples delivered with parts missing (those channels stale)
   std::uint64_t duplicates = 0;  ///< parts received a second time, ignored
   std::uint64_t malformed = 0;   ///< module IDs with a wrong length or frame type (also in source.error_frames)
@@ -120,7 +121,9 @@ class CanDecoder {
   /// Between an error frame reporting bus-off and one reporting a restart (or recovery to
   /// error-active, or a good module frame).
   bool bus_off() const noexcept { return bus_off_; }
+  /// Counters since construction.
   const CanCounters& counters() const noexcept { return counters_; }
+  /// The layout it decodes, as given to the constructor.
   const CanLayout& layout() const noexcept { return layout_; }
 
  private:

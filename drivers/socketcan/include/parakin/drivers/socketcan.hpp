@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// drivers/socketcan: the A/D module on a Linux raw CAN / CAN FD socket as a
 /// device::Source (frame layout: can_codec.hpp, docs/can-frame-layout.md).
 ///
@@ -22,15 +23,16 @@
 
 namespace parakin::drivers {
 
+/// The socketcan backend's configuration (hcd's `socketcan` keys, docs/hcd.md).
 struct SocketCanOptions {
-  std::string interface = "can0";
-  CanLayout layout;
-  device::Pacing pacing = device::Pacing::loop;
+  std::string interface = "can0";                ///< the network interface, e.g. "can0", "vcan0"
+  CanLayout layout;                              ///< the module's frames (docs/can-frame-layout.md)
+  device::Pacing pacing = device::Pacing::loop;  ///< loop: newest sample; source: every sample (file comment)
 };
 
 /// Counters of the backend beyond the decoder's.
 struct SocketCanCounters {
-  CanCounters codec;
+  CanCounters codec;                 ///< the decoder's counters
   std::uint64_t superseded = 0;      ///< samples skipped for a newer one (Pacing::loop)
   /// Frames the kernel dropped on a full socket queue (SO_RXQ_OVFL: known with the first
   /// frame queued after the drops).
@@ -38,8 +40,13 @@ struct SocketCanCounters {
   std::uint64_t socket_errors = 0;   ///< failed receives (interface down or removed)
 };
 
+/// The A/D module on a CAN bus as a Source (file comment). Owns the socket; not copyable.
 class SocketCanSource final : public device::Source {
  public:
+  /// Opens a non-blocking raw CAN socket bound to options.interface, filtered to the
+  /// layout's IDs and error frames (CAN FD frames too when the interface carries them).
+  /// Throws std::runtime_error with one line if the interface is missing, down, not CAN, or
+  /// not CAN FD capable for an FD layout; std::invalid_argument for an invalid layout.
   explicit SocketCanSource(const SocketCanOptions& options);
   ~SocketCanSource() override;
   SocketCanSource(const SocketCanSource&) = delete;
@@ -52,8 +59,11 @@ class SocketCanSource final : public device::Source {
   device::SourceCounters counters() const noexcept override { return decoder_.counters().source; }
   const char* name() const noexcept override { return name_.c_str(); }
 
+  /// The decoder's and the socket's counters. Real-time safe.
   SocketCanCounters can_counters() const noexcept;
+  /// The layout the module is decoded with.
   const CanLayout& layout() const noexcept { return decoder_.layout(); }
+  /// The socket's file descriptor (owned by this source; for poll()).
   int fd() const noexcept { return socket_; }
 
  private:
