@@ -22,6 +22,7 @@ packages=(
   qemu-system-arm                                         # firmware on an emulated Cortex-M4F (test/firmware)
   qemu-system-x86 linux-image-amd64 busybox-static cpio   # socketcan test in a VM (test/can)
   clang libclang-rt-14-dev                                # libFuzzer (test/fuzz)
+  doxygen                                                 # the API reference (target docs, ctest api_reference)
 )
 
 missing=()

@@ -35,7 +35,7 @@ std::string output_target(const std::string& path);
 /// output_target of each path, and no two of them the same file. Throws naming the path.
 void check_outputs(const std::vector<std::string>& paths);
 
-/// Replaces output_target(path) with `text` atomically (file comment): temporary file, fsync,
+/// Replaces output_target(path) with `text` atomically (atomic_file.hpp): temporary file, fsync,
 /// rename. Throws std::runtime_error naming the path.
 void write_file_atomically(const std::string& path, const std::string& text);
 

@@ -37,12 +37,12 @@ inline double metres_per(LengthUnit u) {
   return 1.0;
 }
 
-/// One main-arm joint: its type and the constant parameters of T_{j-1,j} (file comment).
+/// One main-arm joint: its type and the constant parameters of T_{j-1,j} (model.hpp).
 template <class Scalar>
 struct Joint {
   JointType type = JointType::revolute;  ///< which of theta and d q adds to
-  /// theta (rad), d (model unit), a (model unit), alpha (rad), beta (rad); beta = 0 is
-  /// Denavit-Hartenberg, d = 0 with beta Hayati's form.
+  /// theta (rad), d (model unit), a (model unit), alpha (rad), beta (rad): with beta = 0
+  /// the Denavit-Hartenberg parameters (eq. 5.27), with d = 0 Hayati's (eq. 5.28/5.29).
   ///@{
   Scalar theta{0}, d{0}, a{0}, alpha{0}, beta{0};
   ///@}

@@ -34,7 +34,7 @@
 
 namespace parakin {
 
-/// A line-dependency case of thesis Figure 3.1: `c3a` is Case 3a (file comment for each).
+/// A line-dependency case of thesis Figure 3.1: `c3a` is Case 3a (each defined in cases.hpp).
 enum class LineCase : std::uint8_t { c1, c2b, c3a, c3b, c3c, c3d, c4a, c4b, c4c, c4d, c5a, c5b };
 
 /// The thesis's name without "Case": "1", "2b", ... "5b" (a static string).

@@ -68,7 +68,7 @@ struct SurveyResultOf {
 /// The result of a three-branch survey.
 using SurveyResult = SurveyResultOf<3>;
 
-/// The survey of one layout of a three-branch model (see the file comment).
+/// The survey of one layout of a three-branch model (survey.hpp).
 SurveyResult survey_layout(const Model<double>& model, const Data<double>& data, const Actuated& actuated,
                            const SurveyOptions& opt = {});
 

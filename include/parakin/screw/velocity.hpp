@@ -37,7 +37,7 @@ inline const char* to_string(ScrewStatus s) {
   return "invalid_layout";
 }
 
-/// Velocity of the platform point at p under twist V.
+/// Velocity of the platform point at p (F0, model unit) under twist V (F0).
 template <class Scalar>
 Vector3<Scalar> point_velocity(const Screw<Scalar>& V, const Vector3<Scalar>& p) {
   return moment_at(V, p);

@@ -41,7 +41,7 @@ struct WrenchLabel {
 };
 
 /// The wrenches the actuators and the branches apply to the platform, at one configuration
-/// (file comment). Fixed size; filled by wrench_system() (three or four branches).
+/// (wrench_system.hpp). Fixed size; filled by wrench_system() (three or four branches).
 /// Branches: 3, or 4 for the 3-4 form (screw/four_branch_wrenches.hpp).
 template <class Scalar, int Branches = 3>
 struct WrenchSystem {

@@ -10,7 +10,7 @@
 
 namespace parakin::sim {
 
-/// A seeded pseudo-random stream (file comment). Copying it copies the stream's state.
+/// A seeded pseudo-random stream (random.hpp). Copying it copies the stream's state.
 class Random {
  public:
   /// The stream of `seed`: any value, 0 included, gives a full-period state.

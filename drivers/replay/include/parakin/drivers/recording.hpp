@@ -21,7 +21,7 @@
 
 namespace parakin::drivers {
 
-/// Bytes of the file header and of each record (file comment).
+/// Bytes of the file header and of each record (recording.hpp).
 ///@{
 inline constexpr std::size_t recording_header_size = 16;
 inline constexpr std::size_t recording_record_size = 312;

@@ -32,7 +32,7 @@ struct SimOptions {
   ///@}
 };
 
-/// The simulated device as a Source (file comment).
+/// The simulated device as a Source (sim.hpp).
 /// `Device`: sim::DeviceSimulator (three branches) or sim::FourBranchDeviceSimulator.
 template <class Device>
 class BasicSimSource final : public device::Source {

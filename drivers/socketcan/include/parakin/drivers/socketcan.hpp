@@ -27,7 +27,7 @@ namespace parakin::drivers {
 struct SocketCanOptions {
   std::string interface = "can0";                ///< the network interface, e.g. "can0", "vcan0"
   CanLayout layout;                              ///< the module's frames (docs/can-frame-layout.md)
-  device::Pacing pacing = device::Pacing::loop;  ///< loop: newest sample; source: every sample (file comment)
+  device::Pacing pacing = device::Pacing::loop;  ///< loop: the newest sample; source: every sample in order
 };
 
 /// Counters of the backend beyond the decoder's.
@@ -40,7 +40,7 @@ struct SocketCanCounters {
   std::uint64_t socket_errors = 0;   ///< failed receives (interface down or removed)
 };
 
-/// The A/D module on a CAN bus as a Source (file comment). Owns the socket; not copyable.
+/// The A/D module on a CAN bus as a Source (socketcan.hpp). Owns the socket; not copyable.
 class SocketCanSource final : public device::Source {
  public:
   /// Opens a non-blocking raw CAN socket bound to options.interface, filtered to the
