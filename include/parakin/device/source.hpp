@@ -36,8 +36,8 @@ struct SourceCounters {
   std::uint64_t foreign = 0;         ///< frames from an unexpected sender, ignored
 };
 
-/// An A/D backend (drivers/sim, drivers/socketcan, drivers/replay). One thread reads it;
-/// the loop owns it. Opening it (the backend's constructor) may allocate and throw.
+/// An A/D backend (drivers/sim, drivers/socketcan, drivers/replay). Not thread-safe: one
+/// thread (the loop) calls it. Opening it (the backend's constructor) may allocate and throw.
 class Source {
  public:
   virtual ~Source() = default;

@@ -13,7 +13,7 @@ namespace parakin::sim {
 /// A seeded pseudo-random stream (random.hpp). Copying it copies the stream's state.
 class Random {
  public:
-  /// The stream of `seed`: any value, 0 included, gives a full-period state.
+  /// The stream of `seed` (any value, 0 included).
   explicit Random(std::uint64_t seed = 1) {
     for (std::uint64_t& s : state_) {
       seed += 0x9E3779B97F4A7C15ull;
