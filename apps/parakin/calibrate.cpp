@@ -10,7 +10,10 @@
 // atomically and only once the calibration has run. Exit status: 0 converged; 1 ran but did
 // not converge (files still written, "converged": false); 2 bad arguments or input.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -20,9 +23,12 @@
 #include "command.hpp"
 #include "parakin/calibration/calibrate.hpp"
 #include "parakin/calibration/experiment.hpp"
+#include "parakin/estimation/options.hpp"
+#include "parakin/fault/monitor.hpp"
 #include "parakin/io/atomic_file.hpp"
 #include "parakin/io/counts_log.hpp"
 #include "parakin/io/model_file.hpp"
+#include "parakin/stream/packet.hpp"
 #include "report.hpp"
 
 namespace parakin::cli {
@@ -40,6 +46,43 @@ Json residual_json(const std::array<EdgeStats, 3>& st) {
   for (int k = 0; k < 3; ++k)
     j[edge_names[k]] = {{"min", st[k].min}, {"max", st[k].max}, {"mean", st[k].mean}, {"std", st[k].std}};
   return j;
+}
+
+/// The over-fitting and advice thresholds (docs/calibration.md "The verdict").
+constexpr double min_floor_ratio = 0.7;     ///< fit residual below this times the floor: over-fitting
+constexpr double max_fit_ratio = 2.0;       ///< above: the model leaves error the data can see
+constexpr double max_held_out_ratio = 1.5;  ///< held-out residual above this (and twice the fit's): over-fitting
+
+/// One sigma of a pose's averaged reading, counts: per-sample noise and the quantisation
+/// of whole counts (fault::reading_variance), over `samples` samples.
+double pose_noise_counts(double noise_counts, int samples) {
+  fault::MonitorOptions m;
+  m.noise_counts.fill(noise_counts);
+  return std::sqrt(fault::reading_variance(m, 0) / samples);
+}
+
+Json score_json(const Score& s) {
+  return {{"source", s.source}, {"poses", s.poses}, {"rms", s.rms}, {"noise_floor", s.floor}, {"floor_ratio", s.ratio()}};
+}
+
+Json verdict_json(const Model<double>& start, const Verdict& v) {
+  Json gauge = Json::array(), undetermined = Json::array();
+  for (int i = 0; i < parameter_count; ++i) {
+    if (v.gauge[i]) gauge.push_back(parameter_name(start, i));
+    if (v.undetermined[i]) undetermined.push_back(parameter_name(start, i));
+  }
+  Json held = Json::array();
+  for (const Score& h : v.held_out) held.push_back(score_json(h));
+  return {{"fit", score_json(v.fit)},
+          {"held_out", held},
+          {"condition_number", number_or_null(v.condition_number)},
+          {"condition_number_bar", condition_number_bar},
+          {"determined", v.free - v.gauge_count - v.undetermined_count},
+          {"gauge", gauge},
+          {"undetermined", undetermined},
+          {"hcd", {{"noise_counts", v.noise_counts}, {"edge_sigma", v.edge_sigma_m}}},
+          {"warnings", v.warnings},
+          {"next", v.next}};
 }
 
 Json summary_json(const Model<double>& start, const Result& r, const std::string& level, std::size_t poses) {
@@ -107,11 +150,153 @@ std::vector<PoseSample> read_poses(const Model<double>& model, const std::string
 
 struct CalibrateArgs {
   ModelChoice model;
-  std::string level, free, fix, log, out, summary, report, objective, edges;
-  bool fixture = false, mount = false, joint_level = false;
-  double orientation_weight = 1.0, huber = 0;
-  int max_iterations = 200, starts = 8;
+  std::string level, free, fix, log, out, summary, report, objective, edges, validate, name;
+  bool fixture = false, mount = false, joint_level = false, force = false;
+  double orientation_weight = 1.0, huber = 0, noise_counts = estimation::Settings{}.noise_counts;
+  int max_iterations = 200, starts = 8, samples_per_pose = 20, folds = 0;
 };
+
+double rms(const std::vector<std::array<double, 3>>& errors) {
+  double sum = 0;
+  for (const auto& e : errors) sum += e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+  return errors.empty() ? 0 : std::sqrt(sum / (3.0 * double(errors.size())));
+}
+
+/// The RMS branch-end distance error that noise of `sigma_counts` (one sigma) on each
+/// averaged reading gives `model` on `poses` to first order (d errors / d counts by central
+/// differences): the noise floor of a perfect model.
+double noise_floor(const Model<double>& model, const std::vector<PoseSample>& poses, double sigma_counts) {
+  const Data<double> data(model);
+  const double h = 0.5;  // counts
+  double sum = 0;
+  for (const PoseSample& s : poses)
+    for (int c = 0; c < 9; ++c) {
+      PoseCounts up = s.counts, down = s.counts;
+      up[c / 3][c % 3] += h;
+      down[c / 3][c % 3] -= h;
+      const std::array<Vector3<double>, 3> pu = branch_ends(model, data, up), pd = branch_ends(model, data, down);
+      for (const auto& e : edge_pairs) {
+        const double g = ((pu[e[0]] - pu[e[1]]).norm() - (pd[e[0]] - pd[e[1]]).norm()) / (2 * h);
+        sum += g * g;
+      }
+    }
+  return poses.empty() ? 0 : sigma_counts * std::sqrt(sum / (3.0 * double(poses.size())));
+}
+
+/// Poses every k-th of which (from `first`) is held out (`held` true) or kept.
+std::vector<PoseSample> fold(const std::vector<PoseSample>& poses, int k, int first, bool held) {
+  std::vector<PoseSample> out;
+  for (std::size_t n = 0; n < poses.size(); ++n)
+    if ((int(n % std::size_t(k)) == first) == held) out.push_back(poses[n]);
+  return out;
+}
+
+/// Free parameters null on any pose set (a rich simulated one over the workspace): the
+/// gauge of the objective, which no recording can determine.
+std::array<bool, parameter_count> gauge_parameters(const Model<double>& start, const Options& o, int free) {
+  sim::SensorOptions exact;
+  exact.noise_counts = 0;
+  exact.quantise = false;
+  try {
+    const std::vector<PoseSample> rich = pose_samples(start, simulate_random_poses(start, std::max(100, 3 * free), exact, 1));
+    return assess(start, rich, o).undetermined;
+  } catch (const std::exception&) {  // the workspace sampler found no pose of this model: call none gauge
+    return {};
+  }
+}
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char b[32];
+  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return b;
+}
+
+std::string file_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string bytes = text.str();
+  char b[24];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(stream::fnv1a64(bytes.data(), bytes.size())));
+  return b;
+}
+
+/// The verdict of a calibration (report.hpp): scores, identifiability, what to do next, and
+/// the over-fitting warnings.
+Verdict make_verdict(const Model<double>& start, const Result& r, const CalibrateArgs& a, const Options& o,
+                     const std::vector<PoseSample>& poses, std::vector<Score> held_out) {
+  Verdict v;
+  v.model = start.name;
+  v.level = a.level;
+  v.unit = unit_name(start.unit);
+  v.poses = poses.size();
+  v.free = r.free_count;
+  v.rank = r.identifiability.rank;
+  v.condition_number = r.identifiability.condition_number;
+  v.noise_counts = a.noise_counts;
+  v.samples_per_pose = a.samples_per_pose;
+  const double sigma = pose_noise_counts(a.noise_counts, a.samples_per_pose);
+  const double residuals = 3.0 * double(poses.size());
+  v.fit = {"the fit", poses.size(), rms(r.errors_after),
+           noise_floor(r.model, poses, sigma) * std::sqrt(std::max(0.0, 1 - v.rank / residuals))};
+  v.held_out = std::move(held_out);
+  const std::array<bool, parameter_count> gauge = gauge_parameters(start, o, r.free_count);
+  for (int i = 0; i < parameter_count; ++i) {
+    v.gauge[i] = r.identifiability.undetermined[i] && gauge[i];
+    v.undetermined[i] = r.identifiability.undetermined[i] && !gauge[i];
+    v.gauge_count += v.gauge[i];
+    v.undetermined_count += v.undetermined[i];
+  }
+  const Score& best = v.held_out.empty() ? v.fit : v.held_out.front();
+  v.edge_sigma_m = std::sqrt(std::max(0.0, best.rms * best.rms - best.floor * best.floor)) * metres_per(start.unit);
+
+  // Over-fitting (docs/calibration.md "The verdict").
+  if (v.fit.ratio() < min_floor_ratio)
+    v.warnings.push_back("residual " + three_digits(v.fit.ratio()) + " x the noise floor, below " +
+                         show_number(min_floor_ratio) + ": the parameters absorb the noise");
+  if (!(v.condition_number <= condition_number_bar))
+    v.warnings.push_back("condition number " + three_digits(v.condition_number) + " over " +
+                         show_number(condition_number_bar) + ": the poses do not tell the parameters apart");
+  if (int(poses.size()) < v.rank)
+    v.warnings.push_back(std::to_string(poses.size()) + " poses for rank " + std::to_string(v.rank) +
+                         " (independent parameter combinations the fit determines): fewer than one pose, three "
+                         "distances, per combination");
+  for (const Score& h : v.held_out)
+    if (h.ratio() > max_held_out_ratio && h.ratio() > 2 * v.fit.ratio())
+      v.warnings.push_back("on " + h.source + " the residual is " + three_digits(h.ratio()) +
+                           " x the noise floor, against " + three_digits(v.fit.ratio()) +
+                           " on the fit: the model does not carry over to other poses");
+
+  // What to do next.
+  if (!v.warnings.empty() || v.undetermined_count > 0) {
+    v.next.push_back("record more poses: at least " + std::to_string(2 * std::max(v.rank, r.free_count - v.gauge_count)) +
+                     " for this level, held still, spread over the whole workspace");
+    const auto cover = coverage(poses);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (cover[i][j] < min_coverage)
+          v.next.push_back("move joint " + start.branches[i].name + std::to_string(j + 1) + " over more of its range (" +
+                           show_number(std::round(100 * cover[i][j])) + "% of its pot's span so far)");
+    if (!v.warnings.empty() && a.level != "original")
+      v.next.push_back("or calibrate fewer parameters: --level " + std::string(a.level == "complete" ? "improved" : "original"));
+  } else if (v.fit.ratio() > max_fit_ratio) {
+    v.next.push_back(a.level == "complete"
+                         ? std::string("the residual stays above the noise floor at the complete level: check "
+                                       "--noise-counts against a still hold, or outliers (--huber)")
+                         : "the model leaves error above the noise floor: try --level " +
+                               std::string(a.level == "original" ? "improved" : "complete"));
+  }
+  if (v.warnings.empty()) {
+    if (v.held_out.empty()) v.next.push_back("score it on poses it was not fitted to: --validate LOG (another recording) or --folds 5");
+    v.next.push_back("use it: hcd --model-file " + a.out + " --noise-counts " + show_number(v.noise_counts) +
+                     " --edge-sigma " + three_digits(v.edge_sigma_m));
+  }
+  return v;
+}
+
 
 /// Three edge lengths AB,BC,AC, each in (0, max_edge] model units.
 Vector3<double> parse_edges(const std::string& text) {
@@ -176,17 +361,63 @@ int run_calibrate(const CalibrateArgs& a) {
     for (const PoseSample& s : poses) any = any || s.has_fixture;
     if (!any) throw UsageError("calibrate: " + a.log + ": --fixture needs the fixture columns x y z thx thy thz");
   }
+  const std::vector<PoseSample> validation = a.validate.empty() ? std::vector<PoseSample>{} : read_poses(start, a.validate);
+  if (a.folds > int(poses.size()))
+    throw UsageError("calibrate: --folds " + std::to_string(a.folds) + ": more folds than the " +
+                     std::to_string(poses.size()) + " poses of " + a.log);
+  const Model<double> first = a.joint_level ? joint_level_calibration(start, poses) : start;
+  const Vector3<double> edges = o.has_edges ? o.edges : platform_edges(start);
+  const double sigma = pose_noise_counts(a.noise_counts, a.samples_per_pose);
   Result r;
+  std::vector<Score> held_out;
   try {
-    r = calibrate(a.joint_level ? joint_level_calibration(start, poses) : start, poses, o);
+    r = calibrate(first, poses, o);
+    if (!validation.empty())
+      held_out.push_back({a.validate, validation.size(), rms(distance_errors(r.model, validation, edges)),
+                          noise_floor(r.model, validation, sigma)});
+    if (a.folds > 1) {
+      std::vector<std::array<double, 3>> errors;
+      for (int k = 0; k < a.folds; ++k) {
+        const Result rk = calibrate(first, fold(poses, a.folds, k, false), o);
+        for (const auto& e : distance_errors(rk.model, fold(poses, a.folds, k, true), edges)) errors.push_back(e);
+      }
+      held_out.push_back({std::to_string(a.folds) + "-fold cross-validation", poses.size(), rms(errors),
+                          noise_floor(r.model, poses, sigma)});
+    }
   } catch (const std::invalid_argument& e) {  // CalibrationError, CalibrationInputError
     throw UsageError("calibrate: " + a.log + ": " + e.what());
   }
-  const Json summary = summary_json(start, r, a.level, poses.size());
-  save_model_file(r.model, a.out);
+  const Verdict verdict = make_verdict(start, r, a, o, poses, held_out);
+  r.model.name = a.name.empty() ? start.name + "-" + a.level + "-" + utc_now().substr(0, 10) : a.name;
+  const std::string date = utc_now();
+  Json summary = summary_json(start, r, a.level, poses.size());
+  summary["verdict"] = verdict_json(start, verdict);
+  summary["provenance"] = {{"model", r.model.name},     {"source_model", start.name}, {"log", a.log},
+                           {"log_fnv1a64", file_hash(a.log)}, {"level", a.level},     {"date", date}};
+  std::cout << verdict.text();
+  flush_stdout();
+  if (!verdict.warnings.empty()) {
+    for (const std::string& w : verdict.warnings) std::cerr << "parakin: calibrate: WARNING: over-fitting: " << w << "\n";
+    if (!a.force) {
+      std::cerr << "parakin: calibrate: nothing written (--force writes it anyway)\n";
+      return exit_incomplete;
+    }
+  }
   try {
+    std::ostringstream head;
+    head << "# Calibrated by parakin calibrate, " << date << ": model " << start.name << " at level " << a.level << " ("
+         << r.free_count << " free, rank " << r.identifiability.rank << "),\n# from " << a.log << " ("
+         << poses.size() << " poses, FNV-1a 64 " << file_hash(a.log) << "). Branch-end distance error RMS "
+         << three_digits(rms(r.errors_before)) << " -> " << three_digits(verdict.fit.rms) << " " << verdict.unit << ", "
+         << three_digits(verdict.fit.ratio()) << " x the noise floor.\n";
+    for (const Score& h : verdict.held_out)
+      head << "# Held out, " << h.source << ": RMS " << three_digits(h.rms) << " " << verdict.unit << ", "
+           << three_digits(h.ratio()) << " x the noise floor.\n";
+    const std::string text = head.str() + format_model(r.model);
+    parse_model(text, a.out);  // reads back
+    write_file_atomically(a.out, text);
     write_file_atomically(a.summary, summary.dump(2) + "\n");
-    if (!a.report.empty()) write_file_atomically(a.report, calibration_report_html(start, r, a.log));
+    if (!a.report.empty()) write_file_atomically(a.report, calibration_report_html(start, r, verdict, a.log));
   } catch (const std::runtime_error& e) {
     throw UsageError(std::string("calibrate: ") + e.what());
   }
@@ -266,8 +497,8 @@ int run_simulate(const SimulateArgs& a) {
 struct CaptureArgs {
   ModelChoice model;
   std::string log, out, level = "improved", free, fix;
-  int window = 20, max_poses = 100;
-  double still = 4.0, separation = 30.0;
+  int max_poses = 100;
+  double hold_s = 0.4, rate_hz = 0, still = 4.0, separation = 30.0;
 };
 
 int run_capture(const CaptureArgs& a) {
@@ -287,10 +518,17 @@ int run_capture(const CaptureArgs& a) {
   } catch (const CountsLogError& e) {
     throw UsageError(e.what());
   }
+  if (log.columns.time == (a.rate_hz > 0))
+    throw UsageError("capture: " + a.log +
+                     (log.columns.time ? ": has a time_s column; --rate is only for a log without one"
+                                       : ": has no time_s column; give the sample rate with --rate HZ"));
   std::vector<device::Frame> frames;
-  for (const CountsRow& row : log.rows) frames.push_back(row.frame);
+  for (const CountsRow& row : log.rows) {
+    frames.push_back(row.frame);
+    if (a.rate_hz > 0) frames.back().t_mono_ns = std::int64_t(std::llround(double(frames.size() - 1) / a.rate_hz * 1e9));
+  }
   const int first_line = log.rows.front().line;
-  const std::vector<PoseSample> still = still_poses(model, frames, a.window, a.still, first_line);
+  const std::vector<PoseSample> still = still_poses(model, frames, a.hold_s, a.still, first_line);
   const std::vector<PoseSample> poses = spread_poses(still, a.max_poses, a.separation);
   int free = 0;
   for (bool f : o.free) free += f;
@@ -300,18 +538,18 @@ int run_capture(const CaptureArgs& a) {
   bool good = int(poses.size()) >= free;
   if (!good)
     advice.push_back("only " + std::to_string(poses.size()) + " distinct still poses for " + std::to_string(free) +
-                     " free parameters: hold the handle still (" + std::to_string(a.window) +
-                     " samples) at more places");
+                     " free parameters: hold the handle still for " + show_number(a.hold_s) +
+                     " s or longer at more places");
   if (poses.size() * 3 > std::size_t(free)) {
     const Identifiability id = assess(model, poses, o);
     verdict["rank"] = id.rank;
     verdict["condition_number"] = number_or_null(id.condition_number);
     verdict["not_identifiable"] = id.not_identifiable;
-    if (!(id.condition_number < 1000)) {
+    if (!(id.condition_number <= condition_number_bar)) {
       good = false;
-      advice.push_back("condition number over 1000: spread the poses over the whole workspace");
-    } else if (!(id.condition_number < 100)) {
-      advice.push_back("condition number over 100 (the usual bar for a reliable set): more poses near the workspace limits help");
+      advice.push_back("condition number " + show_number(id.condition_number) + " over " +
+                       show_number(condition_number_bar) +
+                       ": spread the poses over the whole workspace, more of them near its limits");
     }
   }
   const auto cover = coverage(poses);
@@ -320,9 +558,9 @@ int run_capture(const CaptureArgs& a) {
     for (int j = 0; j < 3; ++j) {
       const std::string pot = model.branches[i].name + std::to_string(j + 1);
       cj[pot] = cover[i][j];
-      if (cover[i][j] < 0.1) {
+      if (cover[i][j] < min_coverage) {
         good = false;
-        advice.push_back("pot " + pot + " moved over less than 10% of its span");
+        advice.push_back("pot " + pot + " moved over less than " + show_number(100 * min_coverage) + "% of its span");
       }
     }
   verdict["coverage"] = cj;
@@ -375,6 +613,15 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   cal->add_option("--out", c->out, "Calibrated model file (YAML)")->required();
   cal->add_option("--summary", c->summary, "Summary (JSON)")->required();
   cal->add_option("--report", c->report, "HTML report");
+  cal->add_option("--noise-counts", c->noise_counts, "Sensor noise of one sample, counts (one sigma): sets the noise floor")
+      ->check(real_in(0.01, 1000));
+  cal->add_option("--samples-per-pose", c->samples_per_pose, "Samples averaged into each pose of the log (capture: the hold)")
+      ->check(integer_in(1, 100000000));
+  cal->add_option("--validate", c->validate, "Score the calibrated model on this counts log too (poses not fitted)");
+  cal->add_option("--folds", c->folds, "Score by k-fold cross-validation (K more calibrations); 0: none")
+      ->check(integer_in(0, 1000));
+  cal->add_option("--name", c->name, "Name of the calibrated model (default: SOURCE-LEVEL-DATE)");
+  cal->add_flag("--force", c->force, "Write the files even when the verdict warns of over-fitting");
   out.push_back({cal, [c] { return run_calibrate(*c); }});
 
   auto s = std::make_shared<SimulateArgs>();
@@ -397,7 +644,13 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   add_model_options(cap, k->model);
   cap->add_option("--log", k->log, "Recording (counts log, one row per sample)")->required();
   cap->add_option("--out", k->out, "Selected poses (counts log, averaged)")->required();
-  cap->add_option("--window", k->window, "Samples a still pose lasts at least")->check(integer_in(1, 1000000));
+  cap->add_option("--hold", k->hold_s, "Seconds a still pose lasts at least")
+      ->type_name("S")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 1e6));
+  cap->add_option("--rate", k->rate_hz, "Sample rate, Hz, for a log without a time_s column (hcd records at 1000)")
+      ->type_name("HZ")
+      ->check(CLI::Range(1e-3, 1e9));
   cap->add_option("--still-counts", k->still, "Largest change of any pot within a still pose, counts")
       ->check(finite_non_negative);
   cap->add_option("--max-poses", k->max_poses, "Most poses to keep")->check(integer_in(1, 1000000));

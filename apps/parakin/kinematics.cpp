@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // parakin fdp / ik / model (docs/cli.md).
 //
-//   parakin fdp   (--model NAME | --model-file FILE) [--miss-tolerance X] [--no-joint-limits]
+//   parakin fdp   (--model NAME | --model-file FILE) [--noise RAD | --noise-counts C | --miss-tolerance X]
+//                 [--no-joint-limits]
 //                 (a four-branch, 3-4 form model file: joints and sensed 4 x 3)
 //   parakin ik    (--model NAME | --model-file FILE) [--no-joint-limits]
 //   parakin model (--model NAME | --model-file FILE) [--out FILE]
@@ -11,6 +12,7 @@
 // {"error": "line N: ..."} and processing goes on. Exit status: 0 every line answered;
 // 2 a bad line, or bad arguments / model (one line on stderr).
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -21,6 +23,8 @@
 
 #include "command.hpp"
 #include "json_lines.hpp"
+#include "parakin/estimation/options.hpp"
+#include "parakin/fault/monitor.hpp"
 #include "parakin/io/model_file.hpp"
 #include "parakin/kinematics/fdp.hpp"
 #include "parakin/kinematics/fdp_four.hpp"
@@ -126,17 +130,85 @@ void add_result(const Result& result, Json& out) {
 // --- commands -----------------------------------------------------------------------
 
 struct FdpSettings {
-  double miss_tolerance = -1;  ///< < 0: the solver's default
+  double miss_tolerance = -1;  ///< < 0: from the noise
+  double noise = -1;           ///< one sigma of a reading (rad, or model unit for a prismatic joint); < 0: not given
+  double noise_counts = -1;    ///< one sigma of a reading in counts, through the model's gains; < 0: not given
   bool no_joint_limits = false;
 };
 
-FdpOptions<double> fdp_options(const FdpSettings& settings, double length_scale) {
+/// The largest |gain| of the model's wired sensors (0: none wired).
+template <class Branches>
+double largest_gain(const Branches& branches) {
+  double g = 0;
+  for (const auto& b : branches)
+    for (const auto& s : b.sensors)
+      if (device::channel_valid(s.channel)) g = std::max(g, std::abs(double(s.gain)));
+  return g;
+}
+
+/// One sigma of a joint reading (rad, or model unit): --noise; or --noise-counts (default
+/// hcd's noise_counts) through the largest gain, with the quantisation of whole counts, as
+/// hcd's estimator derives it (estimation/estimator.hpp). 0 for a model without sensors
+/// and neither option: readings taken as exact.
+template <class Branches>
+double joint_noise(const FdpSettings& settings, const Branches& branches) {
+  if (settings.noise >= 0) return settings.noise;
+  const double gain = largest_gain(branches);
+  if (gain == 0) {
+    if (settings.noise_counts >= 0)
+      throw UsageError("fdp: --noise-counts: the model has no sensors wired (no gains); give --noise in radians");
+    return 0;
+  }
+  fault::MonitorOptions o;
+  o.noise_counts.fill(settings.noise_counts >= 0 ? settings.noise_counts : estimation::Settings{}.noise_counts);
+  return std::sqrt(fault::reading_variance(o, 0)) * gain;
+}
+
+/// The miss tolerance: --miss-tolerance, else from the joint noise (miss_tolerance_for_noise);
+/// exact readings: 1e-6 of the device's size (typed-in values carry a few digits only).
+double miss_tolerance(const FdpSettings& settings, const Data<double>& data, double noise) {
+  if (settings.miss_tolerance >= 0) return settings.miss_tolerance;
+  return noise > 0 ? miss_tolerance_for_noise(data, noise) : 1e-6 * data.length_scale;
+}
+
+FdpOptions<double> fdp_options(const FdpSettings& settings, double miss) {
   FdpOptions<double> options;
-  // Typed-in or logged joint values carry a few significant digits, not double precision:
-  // by default accept a miss of 1e-6 of the device's size.
-  options.miss_tolerance = settings.miss_tolerance >= 0 ? settings.miss_tolerance : 1e-6 * length_scale;
+  options.miss_tolerance = miss;
   options.apply_joint_limits = !settings.no_joint_limits;
   return options;
+}
+
+/// Solves with `miss`; without a solution, again with the tolerance raised tenfold at a
+/// time (up to `largest`) to find the closest assembly: `out` gets "miss_tolerance", and
+/// without a solution "smallest_miss" and "closest" (null when none is found). All nine
+/// joints sensed (3-3-3), the closest pose is the answer: in "solutions", status "outside
+/// tolerance" (the sensors disagree by more than their noise).
+template <class Result, class Solve>
+void solve_reporting_miss(Solve solve, double miss, double largest, bool closest_answers, Json& out) {
+  Result result;
+  solve(miss, result);
+  add_result(result, out);
+  out["miss_tolerance"] = miss;
+  if (!result.solutions.empty()) return;
+  out["smallest_miss"] = nullptr;
+  out["closest"] = nullptr;
+  for (double wider = std::max(10 * miss, 1e-12 * largest); wider <= largest; wider *= 10) {
+    Result r;
+    solve(wider, r);
+    if (r.solutions.empty()) continue;
+    std::size_t best = 0;
+    for (std::size_t k = 1; k < r.solutions.size(); ++k)
+      if (r.solutions[k].residual < r.solutions[best].residual) best = k;
+    out["smallest_miss"] = r.solutions[best].residual;
+    if (closest_answers) {
+      out.erase("closest");
+      out["solutions"].push_back(solution_json(r.solutions[best]));
+      out["status"] = "outside tolerance";
+    } else {
+      out["closest"] = solution_json(r.solutions[best]);
+    }
+    return;
+  }
 }
 
 /// A branch without a sensed joint: the error naming it.
@@ -161,9 +233,10 @@ Json fdp_line(const Model<double>& model, const Data<double>& data, const FdpSet
   }
   Json out;
   out["case"] = to_string(c);
-  FdpResult<double> result;
-  fdp(model, data, q, s, result, fdp_options(settings, data.length_scale));
-  add_result(result, out);
+  const double miss = miss_tolerance(settings, data, joint_noise(settings, model.branches));
+  solve_reporting_miss<FdpResult<double>>(
+      [&](double tol, FdpResult<double>& r) { fdp(model, data, q, s, r, fdp_options(settings, tol)); }, miss,
+      1e3 * data.length_scale, c == SensingCase::s333, out);
   return out;
 }
 
@@ -186,9 +259,11 @@ Json fdp_four_line(const FourBranchModel<double>& model, const FourBranchData<do
   Json out;
   out["case"] = name;
   out["method"] = to_string(method);
-  FourBranchFdpResult<double> result;
-  fdp_four(model, data, q, s, result, fdp_options(settings, data.length_scale));
-  add_result(result, out);
+  const double noise = joint_noise(settings, model.branches);
+  const double miss = std::max(miss_tolerance(settings, data.data[0], noise), miss_tolerance(settings, data.data[1], noise));
+  solve_reporting_miss<FourBranchFdpResult<double>>(
+      [&](double tol, FourBranchFdpResult<double>& r) { fdp_four(model, data, q, s, r, fdp_options(settings, tol)); },
+      miss, 1e3 * data.length_scale, false, out);
   return out;
 }
 
@@ -231,11 +306,26 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
       "Forward displacement (closed form, every assembly mode). In: {\"joints\": 3x3, \"sensed\": 3x3}; "
       "4x3 for a four-branch (3-4 form) model file");
   add_model_options(fdp_cmd, o->fdp_model);
-  fdp_cmd->add_option("--miss-tolerance", o->fdp.miss_tolerance,
-                      "Largest RMS platform edge-length error (model length unit) of an accepted assembly; "
-                      "default 1e-6 of the model's size (Data::length_scale), raise it for noisy sensors")
+  CLI::Option* noise =
+      fdp_cmd->add_option("--noise", o->fdp.noise,
+                          "One sigma of each sensed reading, rad (model unit for a prismatic joint); the miss "
+                          "tolerance is 4 sigmas of branch-end error as in hcd")
+          ->type_name("RAD")
+          ->check(finite_non_negative);
+  CLI::Option* noise_counts =
+      fdp_cmd->add_option("--noise-counts", o->fdp.noise_counts,
+                          "One sigma of each reading, counts, through the model's largest gain (default for a model "
+                          "with sensors: hcd's noise_counts, 0.7)")
+          ->type_name("C")
+          ->check(finite_non_negative);
+  CLI::Option* miss = fdp_cmd->add_option("--miss-tolerance", o->fdp.miss_tolerance,
+                          "Largest RMS platform edge-length error (model length unit) of an accepted assembly; "
+                          "default from the noise, or 1e-6 of the model's size for a model without sensors "
+                          "and no --noise")
       ->type_name("X")
       ->check(finite_non_negative);
+  noise->excludes(noise_counts);
+  miss->excludes(noise)->excludes(noise_counts);
   fdp_cmd->add_flag("--no-joint-limits", o->fdp.no_joint_limits, "Keep solutions outside the joint limits");
   out.push_back({fdp_cmd, [o] {
                    const AnyModel any = load_any_model(o->fdp_model, "fdp");

@@ -346,7 +346,7 @@ TEST(CalibrationCapture, StillPosesFromARecording) {
   raw.samples_averaged = 1;
   const auto frames = simulate_recording(truth, 30, 40, 25, raw, 71);
   ASSERT_EQ(frames.size(), 30u * 65u);
-  const auto still = still_poses(truth, frames, 20, 4.0);
+  const auto still = still_poses(truth, frames, 0.4, 4.0);  // 20 samples at 50 Hz
   ASSERT_EQ(still.size(), 30u);
   sim::SensorOptions exact;
   exact.noise_counts = 0;

@@ -135,9 +135,10 @@ inline std::vector<SimulatedPose> simulate_fixture_poses(const Model<double>& tr
 
 /// A recording for the capture workflow: `count` random reachable poses, each held still
 /// for `hold` samples and left over `move` samples of joint-space motion toward the next,
-/// every sample read through `sensors` (use samples_averaged = 1: raw samples).
+/// every sample read through `sensors` (use samples_averaged = 1: raw samples) at `rate_hz`.
 inline std::vector<device::Frame> simulate_recording(const Model<double>& truth, int count, int hold, int move,
                                                      const sim::SensorOptions& sensors, std::uint64_t seed,
+                                                     double rate_hz = 50,
                                                      const sim::Workspace& ws = sim::rsi_workspace()) {
   const std::vector<SimulatedPose> poses = simulate_random_poses(truth, count, sensors, seed, ws);
   sim::SensorSimulator electronics(truth, sensors, seed + 1);
@@ -150,7 +151,7 @@ inline std::vector<device::Frame> simulate_recording(const Model<double>& truth,
       if (n >= hold)
         for (int i = 0; i < 3; ++i) now[i] = q[i] + (next[i] - q[i]) * (double(n - hold + 1) / (move + 1));
       device::Frame f;
-      electronics.sample(now, double(out.size()) * 0.02, out.size(), f);
+      electronics.sample(now, double(out.size()) / rate_hz, out.size(), f);
       out.push_back(f);
     }
   }
@@ -170,19 +171,22 @@ inline std::vector<PoseSample> pose_samples(const Model<double>& model, const st
 }
 
 /// The capture workflow's first step: the still poses of a recording (the handle moved
-/// around and held still now and then). A still pose is a run of at least `window`
-/// consecutive frames in which every pot stays within `tolerance` counts of the run's
-/// mean so far; it becomes one pose, the mean of the run (averaging as the thesis's 20
-/// samples per pose, D.3). `first_line` numbers frame 0 in messages. Frames whose pots
-/// are not all ok end a run.
+/// around and held still now and then). A still pose is a run of consecutive frames lasting
+/// at least `min_hold_s` seconds (by the frames' t_mono_ns, whatever the sample rate) in
+/// which every pot stays within `tolerance` counts of the run's mean so far; it becomes one
+/// pose, the mean of the run (averaging as the thesis's 20 samples per pose, D.3).
+/// `first_line` numbers frame 0 in messages. Frames whose pots are not all ok end a run.
 inline std::vector<PoseSample> still_poses(const Model<double>& model, const std::vector<device::Frame>& frames,
-                                           int window, double tolerance, int first_line = 2) {
+                                           double min_hold_s, double tolerance, int first_line = 2) {
   std::vector<PoseSample> out;
   std::size_t begin = 0;
   PoseSample sum;
   const auto close_run = [&](std::size_t end) {
     const std::size_t n = end - begin;
-    if (n >= std::size_t(window)) {
+    // n samples last n sample periods: the first to the last frame, and one period more.
+    const double held_s =
+        n < 2 ? 0 : double(frames[end - 1].t_mono_ns - frames[begin].t_mono_ns) * 1e-9 * double(n) / double(n - 1);
+    if (held_s >= min_hold_s * (1 - 1e-9)) {
       for (auto& b : sum.counts)
         for (double& c : b) c /= double(n);
       sum.line = first_line + int(begin);
