@@ -22,6 +22,7 @@ packages=(
   qemu-system-arm                                         # firmware on an emulated Cortex-M4F (test/firmware)
   qemu-system-x86 linux-image-amd64 busybox-static cpio   # socketcan test in a VM (test/can)
   clang libclang-rt-14-dev                                # libFuzzer (test/fuzz)
+  chromium                                                # renders the calibration report (test/cli/test_report_render.py)
 )
 
 missing=()

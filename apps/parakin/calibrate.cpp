@@ -431,7 +431,7 @@ struct SimulateArgs {
   ModelChoice model;
   int poses = 0, samples = 20, hold = 0, move = 25;
   bool fixture = false, no_quantise = false;
-  double noise = 0.7;
+  double noise = 0.7, rate_hz = 50;
   std::uint64_t seed = 1;
   std::string out;
 };
@@ -453,7 +453,7 @@ int run_simulate(const SimulateArgs& a) {
   if (a.hold > 0) {  // a raw recording: one row per sample
     if (a.fixture) throw UsageError("simulate: --hold makes a recording of random poses, not of the fixture");
     so.samples_averaged = 1;
-    for (const device::Frame& f : simulate_recording(truth, a.poses, a.hold, a.move, so, a.seed)) {
+    for (const device::Frame& f : simulate_recording(truth, a.poses, a.hold, a.move, so, a.seed, a.rate_hz)) {
       CountsRow row;
       row.time_s = double(f.t_mono_ns) * 1e-9;
       row.frame = f;
@@ -636,6 +636,7 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   sim->add_option("--hold", s->hold, "A raw recording instead (for capture): each pose held this many samples")
       ->check(integer_in(1, 1000000));
   sim->add_option("--move", s->move, "With --hold: samples moving between poses")->check(integer_in(0, 1000000));
+  sim->add_option("--rate", s->rate_hz, "With --hold: sample rate, Hz (time_s)")->check(real_in(1e-3, 1e9));
   sim->add_option("--out", s->out, "Counts log to write (CSV)")->required();
   out.push_back({sim, [s] { return run_simulate(*s); }});
 
@@ -644,13 +645,11 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   add_model_options(cap, k->model);
   cap->add_option("--log", k->log, "Recording (counts log, one row per sample)")->required();
   cap->add_option("--out", k->out, "Selected poses (counts log, averaged)")->required();
-  cap->add_option("--hold", k->hold_s, "Seconds a still pose lasts at least")
-      ->type_name("S")
-      ->capture_default_str()
-      ->check(CLI::Range(1e-3, 1e6));
-  cap->add_option("--rate", k->rate_hz, "Sample rate, Hz, for a log without a time_s column (hcd records at 1000)")
-      ->type_name("HZ")
-      ->check(CLI::Range(1e-3, 1e9));
+  cap->add_option("--hold", k->hold_s, "Least time a still pose lasts, s")->check(real_in(1e-3, 1e6));
+  cap->add_option("--rate", k->rate_hz, "Sample rate, Hz, of a log without a time_s column (hcd records at its rate, "
+                                        "default 1000)")
+      ->default_str("from time_s")
+      ->check(real_in(1e-3, 1e9));
   cap->add_option("--still-counts", k->still, "Largest change of any pot within a still pose, counts")
       ->check(finite_non_negative);
   cap->add_option("--max-poses", k->max_poses, "Most poses to keep")->check(integer_in(1, 1000000));

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "command.hpp"
 
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <iostream>
@@ -20,6 +21,16 @@ std::string one_line(std::string s) {
 void flush_stdout() {
   std::cout.flush();  // errno: from the write that failed, here or in an earlier <<
   if (!std::cout) throw UsageError(std::string("cannot write to stdout") + (errno ? ": " + std::string(std::strerror(errno)) : ""));
+}
+
+void show_defaults(CLI::App& app) {
+  for (CLI::Option* opt : app.get_options()) {
+    if (opt->get_items_expected_max() == 0 || !opt->get_default_str().empty()) continue;  // a flag, or set already
+    std::string text = opt->get_description();
+    for (char& c : text) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (text.find("default") == std::string::npos) opt->capture_default_str();
+  }
+  for (CLI::App* sub : app.get_subcommands({})) show_defaults(*sub);
 }
 
 void add_model_options(CLI::App* cmd, ModelChoice& c) {

@@ -31,6 +31,10 @@ std::string one_line(std::string s);
 /// Flushes stdout: a UsageError naming the reason (strerror) when it cannot be written.
 void flush_stdout();
 
+/// Shows each option's default in --help (the value it starts with), for every option of
+/// `app` and its subcommands that is not a flag and whose description does not say it.
+void show_defaults(CLI::App& app);
+
 /// --model NAME | --model-file FILE, exactly one.
 struct ModelChoice {
   std::string name, file;

@@ -311,6 +311,7 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
                           "One sigma of each sensed reading, rad (model unit for a prismatic joint); the miss "
                           "tolerance is 4 sigmas of branch-end error as in hcd")
           ->type_name("RAD")
+          ->default_str("none")
           ->check(finite_non_negative);
   CLI::Option* noise_counts =
       fdp_cmd->add_option("--noise-counts", o->fdp.noise_counts,

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   add_monitor_commands(app, commands);
   add_screw_commands(app, commands);
   require_decimal_numbers(app);
+  show_defaults(app);
 
   try {
     app.parse(argc, argv);

@@ -128,8 +128,8 @@ std::string spectrum_plot(const Identifiability& id) {
 const char* unit_name(LengthUnit u) {
   switch (u) {
     case LengthUnit::inch: return "inch";
-    case LengthUnit::millimetre: return "mm";
-    case LengthUnit::metre: return "m";
+    case LengthUnit::millimetre: return "millimetre";
+    case LengthUnit::metre: return "metre";
   }
   return "inch";
 }

@@ -24,11 +24,49 @@
 
 #include "command.hpp"
 #include "json_lines.hpp"
+#include "parakin/estimation/options.hpp"
 #include "parakin/kinematics/inverse.hpp"
 #include "parakin/screw/survey.hpp"
 
 namespace parakin::cli {
 namespace {
+
+/// What a line-dependency case means, in words (screw/cases.hpp, docs/screw-theory.md).
+const char* case_meaning(LineCase c) {
+  switch (c) {
+    case LineCase::c1: return "Case 1: lines of the dependent set are collinear";
+    case LineCase::c2b: return "Case 2b: lines of the dependent set lie in one plane through one point (a flat pencil)";
+    case LineCase::c3a: return "Case 3a: lines of the dependent set lie on one ruling of a hyperboloid (a regulus)";
+    case LineCase::c3b: return "Case 3b: lines of the dependent set form two flat pencils sharing a line";
+    case LineCase::c3c: return "Case 3c: lines of the dependent set pass through one point (a bundle)";
+    case LineCase::c3d: return "Case 3d: lines of the dependent set lie in one plane (a planar field)";
+    case LineCase::c4a: return "Case 4a: lines of the dependent set form a general congruence (they meet no two real lines)";
+    case LineCase::c4b: return "Case 4b: lines of the dependent set all meet two skew lines";
+    case LineCase::c4c: return "Case 4c: lines of the dependent set form a parabolic congruence (two met lines coincide)";
+    case LineCase::c4d: return "Case 4d: lines of the dependent set lie in one plane or pass through one point of it";
+    case LineCase::c5a: return "Case 5a: the lines are reciprocal to one screw of non-zero pitch (a general complex)";
+    case LineCase::c5b: return "Case 5b: the lines all meet one line, or are parallel to one plane (a special complex)";
+  }
+  return "";
+}
+
+/// Where the conditioning index stands against hcd's near-uncertainty flag (estimation::Settings).
+std::string index_against_hcd(double index) {
+  const estimation::Settings hcd;
+  char b[240];
+  if (index < hcd.near_uncertainty)
+    std::snprintf(b, sizeof b, "index %.3g below hcd's near_uncertainty %.3g: hcd flags this pose near an uncertainty",
+                  index, hcd.near_uncertainty);
+  else if (index <= hcd.near_uncertainty_clear)
+    std::snprintf(b, sizeof b,
+                  "index %.3g between hcd's near_uncertainty %.3g and near_uncertainty_clear %.3g: a flag raised "
+                  "nearer the uncertainty stays up here",
+                  index, hcd.near_uncertainty, hcd.near_uncertainty_clear);
+  else
+    std::snprintf(b, sizeof b, "index %.3g above hcd's near_uncertainty_clear %.3g: not near an uncertainty", index,
+                  hcd.near_uncertainty_clear);
+  return b;
+}
 
 Actuated parse_joints_layout(const std::string& s) {
   Actuated a{};
@@ -117,6 +155,16 @@ Json screws_line(const Model<double>& model, const Data<double>& data, const Act
   out["index"] = a.index;
   out["cases"] = case_names(cases);
   out["thesis_cases"] = case_names(thesis_cases);
+  Json meaning = Json::array();
+  for (const Json& name : out["cases"])
+    for (const CaseReport& c : cases)
+      if (name == to_string(c.kind)) {
+        meaning.push_back(std::string(case_meaning(c.kind)) +
+                          ": with the actuators locked the platform can still move along the twists listed");
+        break;
+      }
+  out["meaning"] = std::move(meaning);
+  out["index_against_hcd"] = index_against_hcd(a.index);
   Json tw = Json::array();
   for (const Screw<double>& t : a.twists) {
     const ScrewAxis<double> ax = screw_axis(t, tolerance);
@@ -215,7 +263,10 @@ struct Tally {
     const std::string b = std::string("Named by the minimal dependent sets; each cell: found here / ") + table;
     const int ct = print_table(a.c_str(), columns, thesis, thesis_found, surveyed);
     std::printf("%-8s", "min idx");
-    for (std::size_t c = 0; c < columns.size(); ++c) std::printf(" | %-7.1e", surveyed[c] ? min_index[c] : 1.0);
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      if (surveyed[c]) std::printf(" | %-7.1e", min_index[c]);
+      else std::printf(" | %-7s", "");
+    }
     std::printf("\n\n");
     const int cm = print_table(b.c_str(), columns, thesis, found, surveyed);
     std::printf("\nFound where %s says impossible: %d cell(s) named as the thesis does, %d by minimal sets. "

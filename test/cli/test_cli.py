@@ -7,6 +7,7 @@ usage: test_cli.py PARAKIN MODELS_DIR [TEST ...]   (no TEST: run all; --list: na
 
 import json
 import math
+import random
 import os
 import select
 import subprocess
@@ -587,6 +588,110 @@ def test_shipped_models_by_name():
     rc, out, err = run_bytes(["model", "--model", "rsi-thesis-complete"])
     check(rc == 0 and 'name: "rsi-thesis-complete"' in out, (rc, out[:200], err))
     one_line_error_with(["fdp", "--model", "nope"], "unknown model (models: example, rsi-nominal, rsi-thesis-original")
+
+
+def noisy(q, sigma, rng):
+    return [[x + rng.gauss(0, sigma) for x in b] for b in q]
+
+
+def test_fdp_333_noisy_answers_the_closest_pose():
+    """All nine joints sensed with 0.003 rad of noise (20 seeds): by default the closest pose
+    with its residual; with --noise 0.003 within the derived tolerance, status ok."""
+    for seed in range(20):
+        q = noisy(Q, 0.003, random.Random(seed))
+        for args, status in ((("--model", "example"), ("ok", "outside tolerance")),
+                             (("--model", "example", "--noise", "0.003"), ("ok",))):
+            rc, out, err = fdp([{"joints": q}], args)
+            check(rc == 0 and len(out) == 1, f"seed {seed} {args}: exit {rc}: {err}")
+            a = out[0]
+            check(a["status"] in status and len(a["solutions"]) == 1, f"seed {seed} {args}: {a}")
+            s = a["solutions"][0]
+            check_solution(s)
+            check(0 < s["residual"] < 0.1 and has_pose(a, POSE, 0.1), f"seed {seed}: closest pose {pose_of(s)}")
+            if a["status"] != "ok":
+                check(a["smallest_miss"] == s["residual"] > a["miss_tolerance"], f"seed {seed}: miss {a}")
+
+
+def test_fdp_no_solution_reports_the_smallest_miss():
+    """3-3-2 from noisy readings: the default tolerance (exact readings) misses and says by
+    how much and with which tolerance; the noise's tolerance answers."""
+    sensed = [[1, 1, 1], [1, 1, 1], [1, 1, 0]]
+    for seed in range(10):
+        q = noisy(Q, 0.003, random.Random(seed))
+        q[2][2] = None
+        rc, out, err = fdp([{"joints": q, "sensed": sensed}])
+        check(rc == 0, f"seed {seed}: exit {rc}: {err}")
+        a = out[0]
+        if a["status"] == "no solution":
+            check(a["solutions"] == [] and a["smallest_miss"] > a["miss_tolerance"] > 0, f"seed {seed}: {a}")
+            check(a["closest"]["residual"] == a["smallest_miss"], f"seed {seed}: closest {a}")
+        rc, out, err = fdp([{"joints": q, "sensed": sensed}], ("--model", "example", "--noise", "0.003"))
+        check(rc == 0 and out[0]["status"] == "ok" and "smallest_miss" not in out[0], f"seed {seed}: {out}")
+        check(has_pose(out[0], POSE, 0.1), f"seed {seed}: pose not found: {out}")
+
+
+def test_fdp_noise_counts_through_the_gains():
+    """--noise-counts: the tolerance grows with the noise as hcd's does (quantisation
+    included); the default for a model with sensors is hcd's 0.7 counts; a model without
+    sensors refuses it in one line."""
+    line = [{"joints": Q}]
+    tol = {}
+    for args in ((), ("--noise-counts", "0.7"), ("--noise-counts", "1.4")):
+        rc, out, err = fdp(line, ("--model", "rsi-nominal") + args)
+        check(rc == 0, f"{args}: exit {rc}: {err}")
+        tol[args[1] if args else "default"] = out[0]["miss_tolerance"]
+    check(tol["default"] == tol["0.7"], f"default is hcd's 0.7 counts: {tol}")
+    expect = math.sqrt((1.4 ** 2 + 1 / 12) / (0.7 ** 2 + 1 / 12))
+    check(abs(tol["1.4"] / tol["0.7"] - expect) < 1e-9, f"tolerance ratio {tol}")
+    one_line_error(["fdp", "--model", "example", "--noise-counts", "0.7"], lines_in(line), expect="no sensors")
+    one_line_error(["fdp", "--model", "example", "--noise", "0.1", "--miss-tolerance", "0.1"], expect="--noise")
+
+
+def test_screws_explains_the_case_and_the_index():
+    """screws says what a case means and where the index stands against hcd's 0.05 / 0.08."""
+    rc, out, err = run(["screws", "--model", "example", "--actuated-joints", "101/101/101"],
+                       lines_in([{"rpy": [math.pi / 2, 0, 0], "position": [0, 0, 1]},
+                                 {"rpy": [-0.3, 0.1, 0.2], "position": [0.5, -0.1, 0.3]}]))
+    check(rc == 0, f"exit {rc}: {err}")
+    a, b = [json.loads(l) for l in out.splitlines()]
+    check(len(a["meaning"]) == 1 and "Case 2b" in a["meaning"][0] and "flat pencil" in a["meaning"][0], a["meaning"])
+    check("below hcd's near_uncertainty 0.05" in a["index_against_hcd"], a["index_against_hcd"])
+    check(b["meaning"] == [] and "not near an uncertainty" in b["index_against_hcd"], b["index_against_hcd"])
+
+
+def test_survey_leaves_unsurveyed_columns_blank():
+    rc, out, err = run(["survey", "--model", "example", "--quick"])
+    check(rc == 0, f"exit {rc}: {err}")
+    row = [l for l in out.splitlines() if l.startswith("min idx")][0]
+    cells = [c.strip() for c in row.split("|")[1:]]
+    check("" in cells and "1.0e+00" not in cells, f"unsurveyed columns: {row!r}")
+    check(all(c == "" or float(c) <= 1 for c in cells), row)
+
+
+def test_help_shows_defaults():
+    """Every option of every subcommand that takes a value and is not required shows its
+    default (=VALUE) or says it in words."""
+    rc, out, _ = run(["--help"])
+    subcommands = [l.split()[0] for l in out.split("Subcommands:")[1].splitlines() if l.strip()]
+    check("calibrate" in subcommands or "fdp" in subcommands, subcommands)
+    for sub in subcommands:
+        rc, text, err = run([sub, "--help"])
+        check(rc == 0, f"{sub} --help: {err}")
+        options = []  # an option's lines, its description's continuation joined
+        for line in text.splitlines():
+            if line.strip().startswith("--") or not options:
+                options.append(line)
+            else:
+                options[-1] += " " + line.strip()
+        for line in options:
+            words = line.split()
+            if not words or not words[0].startswith("--") or words[0] == "--help" or len(words) < 2:
+                continue
+            if not words[1].split(":")[0].replace("-", "").replace("/", "").isupper() or "REQUIRED" in line or "Excludes:" in line and "--model" in words[0]:
+                continue  # a flag, a required option, the model choice
+            typ = words[1]
+            shows = "=" in line.split("Excludes:")[0] or "default" in line.lower() or typ.split(":")[0] in ("TEXT", "FILE", "NAME", "N-N-N", "111/110/011")
+            check(shows, f"{sub} {words[0]}: no default in --help: {line.strip()!r}")
 
 
 TESTS = {name[5:]: f for name, f in sorted(globals().items()) if name.startswith("test_")}
