@@ -7,7 +7,9 @@ usage: test_calibration_cli.py PARAKIN MODELS_DIR [TEST ...]   (no TEST: run all
 
 import csv
 import json
+import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -81,7 +83,7 @@ def test_calibrate_improved_summary():
         rc, outp, err = run(["model", "--model-file", out])
         check(rc == 0, f"model: {err}")
         html = open(report).read()
-        check(html.startswith("<!DOCTYPE html>") and html.count("<svg") == 7 and "</html>" in html, "report")
+        check(html.startswith("<!DOCTYPE html>") and html.count("<svg") == 10 and "</html>" in html, "report")
         check("gain_A1" in html and "Not determined" in html, "report table")
 
 
@@ -188,7 +190,133 @@ def test_calibrate_checks_every_output_before_writing_any():
         bad(base + ["--summary", os.path.join(tmp, "s.json"), "--report", "/dev/full"], "not a regular file")
         check(open(out).read() == "an earlier model\n", "--out replaced by a refused run")
         rc, _, err = run(base + ["--summary", os.path.join(tmp, "s.json")])
-        check(rc in (0, 1) and open(out).read().startswith("# parakin model file"), err)
+        check(rc in (0, 1) and "\n# parakin model file" in open(out).read(), err)
+
+
+def capture(tmp, rec, name, extra=()):
+    out = os.path.join(tmp, name)
+    level = [] if "--level" in extra else ["--level", "original"]
+    rc, stdout, err = run(["capture", "--model", "rsi-nominal", "--log", rec, "--out", out] + level + list(extra))
+    check(rc in (0, 1), f"capture rc {rc}: {err}")
+    return rc, json.loads(stdout), out
+
+
+def pose_counts(path):
+    return [[float(r[f"ch{c}"]) for c in range(18, 27)] for r in csv.DictReader(open(path))]
+
+
+def test_capture_in_seconds_at_50hz_and_1khz():
+    """The same 14 holds (1 s each, 0.5 s moves) recorded at 50 Hz and at 1 kHz give the same
+    14 poses, each within the noise of the other (averages of 50 and 1000 samples)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        slow = simulate(tmp, "r50.csv", ["--poses", "14", "--hold", "50", "--move", "25", "--seed", "8"])
+        fast = simulate(tmp, "r1k.csv", ["--poses", "14", "--hold", "1000", "--move", "500", "--rate", "1000",
+                                         "--seed", "8"])
+        _, a, pa = capture(tmp, slow, "p50.csv")
+        _, b, pb = capture(tmp, fast, "p1k.csv")
+        check(a["still_poses"] == b["still_poses"] == 14 and a["poses"] == b["poses"] == 14, f"{a} {b}")
+        sigma = math.sqrt((0.7 ** 2 + 1 / 12) * (1 / 50 + 1 / 1000))  # of the difference of the two averages
+        for x, y in zip(sorted(pose_counts(pa)), sorted(pose_counts(pb))):
+            check(max(abs(u - v) for u, v in zip(x, y)) < 5 * sigma, f"poses differ beyond the noise: {x} {y}")
+        # The same recording without time_s needs --rate, and gives the same poses.
+        rows = list(csv.DictReader(open(fast)))
+        bare = os.path.join(tmp, "bare.csv")
+        with open(bare, "w", newline="") as f:
+            w = csv.DictWriter(f, [k for k in rows[0] if k != "time_s"], extrasaction="ignore")
+            w.writeheader()
+            w.writerows(rows)
+        bad(["capture", "--model", "rsi-nominal", "--log", bare, "--out", os.path.join(tmp, "x.csv")], "--rate")
+        bad(["capture", "--model", "rsi-nominal", "--log", fast, "--out", os.path.join(tmp, "x.csv"), "--rate", "50"],
+            "time_s")
+        _, c, pc = capture(tmp, bare, "pbare.csv", ["--rate", "1000"])
+        check(c["poses"] == 14 and pose_counts(pc) == pose_counts(pb), f"--rate: {c}")
+
+
+def test_capture_good_agrees_with_its_advice():
+    with tempfile.TemporaryDirectory() as tmp:
+        rec = simulate(tmp, "rec.csv", ["--poses", "40", "--hold", "30", "--move", "20", "--seed", "3"])
+        for extra in ((), ("--max-poses", "12"), ("--max-poses", "30"), ("--level", "complete"), ("--hold", "2")):
+            rc, v, _ = capture(tmp, rec, "p.csv", extra)
+            check(v["good"] == (not v["advice"]) and rc == (0 if v["good"] else 1), f"{extra}: {v}")
+
+
+def test_calibrate_prints_a_verdict_and_records_provenance():
+    with tempfile.TemporaryDirectory() as tmp:
+        log = simulate(tmp, "d.csv", ["--poses", "60", "--seed", "6"])
+        out, summary = os.path.join(tmp, "cal.yaml"), os.path.join(tmp, "s.json")
+        rc, text, err = run(["calibrate", "--model", "rsi-nominal", "--level", "improved", "--log", log,
+                             "--out", out, "--summary", summary])
+        check(rc == 0, f"rc {rc}: {err}")
+        for needle in ("level improved", "x the noise floor", "condition", "gauge", "not determined",
+                       "noise_counts 0.7", "edge_sigma", "next", "hcd --model-file " + out, "--validate"):
+            check(needle in text, f"verdict lacks {needle!r}: {text}")
+        s = json.load(open(summary))
+        v = s["verdict"]
+        check(0.7 < v["fit"]["floor_ratio"] < 1.5, f"simulated noise, the true model's level: ratio {v['fit']}")
+        check(v["condition_number"] <= v["condition_number_bar"] and not v["warnings"], v)
+        check(v["determined"] + len(v["gauge"]) + len(v["undetermined"]) == len(s["parameters"]), v)
+        check(set(v["gauge"]).isdisjoint(v["undetermined"]) and v["gauge"], "gauge and undetermined apart")
+        check(s["std_errors"].keys() == s["parameters"].keys(), "standard errors stay")
+        p = s["provenance"]
+        check(p["source_model"] == "rsi-nominal" and p["level"] == "improved" and len(p["log_fnv1a64"]) == 16, p)
+        model = open(out).read()
+        check(model.startswith("# Calibrated by parakin calibrate") and p["log_fnv1a64"] in model, model[:300])
+        check(f'name: "{p["model"]}"' in model and p["model"].startswith("rsi-nominal-improved-"), p["model"])
+        rc, _, err = run(["model", "--model-file", out])
+        check(rc == 0, f"the calibrated model file loads: {err}")
+
+
+def test_calibrate_over_fitting_writes_nothing_without_force():
+    """20 poses at the complete level: loud warnings, exit 1, nothing written; --force writes."""
+    with tempfile.TemporaryDirectory() as tmp:
+        log = simulate(tmp, "d.csv", ["--poses", "20", "--seed", "3"], model="rsi-thesis-complete.yaml")
+        rc, err, out, summary = calibrate(tmp, log, "complete", ["--report", os.path.join(tmp, "r.html")])
+        check(rc == 1 and "WARNING: over-fitting" in err and "nothing written" in err, f"rc {rc}: {err}")
+        check(not os.path.exists(out) and not os.path.exists(summary) and not os.path.exists(os.path.join(tmp, "r.html")),
+              "nothing written")
+        rc, err, out, summary = calibrate(tmp, log, "complete", ["--force"])
+        check(rc == 0 and "WARNING: over-fitting" in err and os.path.exists(out), f"--force rc {rc}: {err}")
+        v = json.load(open(summary))["verdict"]
+        check(v["warnings"] and any("--level improved" in n for n in v["next"]), v)
+
+
+def test_calibrate_scores_held_out_data():
+    """--validate LOG and --folds K score the model on poses it was not fitted to, in the
+    summary, the verdict and the report."""
+    with tempfile.TemporaryDirectory() as tmp:
+        log = simulate(tmp, "d.csv", ["--poses", "60", "--seed", "6"])
+        other = simulate(tmp, "v.csv", ["--poses", "30", "--seed", "7"])
+        report = os.path.join(tmp, "r.html")
+        out, summary = os.path.join(tmp, "cal.yaml"), os.path.join(tmp, "s.json")
+        rc, text, err = run(["calibrate", "--model", "rsi-nominal", "--level", "improved", "--log", log, "--out", out,
+                             "--summary", summary, "--report", report, "--validate", other, "--folds", "4"])
+        check(rc == 0, f"rc {rc}: {err}")
+        held = json.load(open(summary))["verdict"]["held_out"]
+        check([h["source"] for h in held] == [other, "4-fold cross-validation"], held)
+        check(held[0]["poses"] == 30 and all(0.5 < h["floor_ratio"] < 2 for h in held), held)
+        check(text.count("held out") == 2 and "Held out" in open(report).read(), text)
+        bad(["calibrate", "--model", "rsi-nominal", "--level", "improved", "--log", other, "--out", out,
+             "--summary", summary, "--folds", "31"], "--folds")
+
+
+def test_report_leads_with_the_verdict():
+    """The report: verdict and next step first, level and unit, axis titles with units, and
+    histogram bins per series (each over its own range)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        log = simulate(tmp, "d.csv", ["--poses", "60", "--seed", "6"])
+        report = os.path.join(tmp, "r.html")
+        rc, err, _, _ = calibrate(tmp, log, "improved", ["--report", report])
+        check(rc == 0, err)
+        html = open(report).read()
+        verdict, plots = html.index('id="verdict"'), html.index("<svg")
+        check(verdict < html.index("Next step") < plots, "verdict and next step lead")
+        check("level improved" in html and "unit <b>inch</b>" in html, "level and unit")
+        titles = re.findall(r'class="axis-title"[^>]*>([^<]*)<', html)
+        check("AB error (inch)" in titles and "pose (log order)" in titles and "AB error after (inch)" in titles, titles)
+        hists = re.findall(r'<svg class="hist" data-series="(\w+)" data-bins="(\d+)"', html)
+        check(len(hists) == 6 and {h[0] for h in hists} == {"before", "after"}, hists)
+        ranges = re.findall(r'class="hist".*?>([-+][0-9.e-]+)</text>', html)
+        check(len(set(ranges)) >= 2, f"after spans its own range, not the before's: {ranges}")
 
 
 TESTS = {name[5:]: f for name, f in sorted(globals().items()) if name.startswith("test_")}
