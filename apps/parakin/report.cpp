@@ -55,7 +55,7 @@ std::string axes(int W, int H, int x0, const std::string& x_title, const std::st
 
 /// Distance error per pose of one edge, before and after, as an SVG line plot.
 std::string pose_plot(const Result& r, int edge, double limit, const std::string& unit) {
-  const int W = 640, H = 225, x0 = 70, bottom = H - 25, n = int(r.errors_before.size());
+  const int W = 500, H = 225, x0 = 70, bottom = H - 25, n = int(r.errors_before.size());
   std::ostringstream s;
   s << "<svg class=\"plot\" width=\"" << W << "\" height=\"" << H << "\" viewBox=\"0 0 " << W << " " << H << "\">";
   s << "<line x1=\"" << x0 << "\" y1=\"" << bottom / 2 << "\" x2=\"" << W << "\" y2=\"" << bottom / 2
@@ -78,7 +78,7 @@ std::string pose_plot(const Result& r, int edge, double limit, const std::string
 
 /// Histogram of one edge's errors in one series (before or after), over its own range.
 std::string histogram(const std::vector<std::array<double, 3>>& errors, int edge, int series, const std::string& unit) {
-  const int W = 320, H = 225, x0 = 40, bottom = H - 25, bins = 20;
+  const int W = 235, H = 225, x0 = 40, bottom = H - 25, bins = 20;
   double lo = 0, hi = 0;
   for (const auto& v : errors) {
     lo = std::min(lo, v[edge]);
