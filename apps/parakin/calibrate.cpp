@@ -2,13 +2,14 @@
 // parakin calibrate, simulate, capture (docs/calibration.md, docs/cli.md).
 //
 //   parakin calibrate (--model NAME | --model-file FILE) --level original|improved|complete
-//                     [--free NAMES] [--fix NAMES] --log data.csv [--fixture] --out calibrated.yaml
-//                     --summary summary.json [--report report.html]
+//                     [--free NAMES] [--fix NAMES] --log data.csv [--fixture] [--validate LOG] [--folds K]
+//                     [--force] --out calibrated.yaml --summary summary.json [--report report.html]
 //
-// Reads a counts log (io/counts_log.hpp), calibrates (calibration/calibrate.hpp) and writes
-// the calibrated model file, the JSON summary and optionally an HTML report, each
-// atomically and only once the calibration has run. Exit status: 0 converged; 1 ran but did
-// not converge (files still written, "converged": false); 2 bad arguments or input.
+// Reads a counts log (io/counts_log.hpp), calibrates (calibration/calibrate.hpp), prints the
+// verdict (report.hpp) and writes the calibrated model file (with its provenance), the JSON
+// summary and optionally an HTML report, each atomically and only once the calibration has
+// run. Exit status: 0 converged; 1 over-fitted (nothing written without --force), or ran
+// but did not converge (files still written, "converged": false); 2 bad arguments or input.
 
 #include <algorithm>
 #include <cmath>
