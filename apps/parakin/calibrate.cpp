@@ -565,6 +565,19 @@ int run_capture(const CaptureArgs& a) {
       }
     }
   verdict["coverage"] = cj;
+  if (!poses.empty()) {
+    // The sensor noise as the holds see it, less the quantisation of whole counts (hcd's
+    // noise_counts adds it back), and the samples a pose averages: calibrate's settings.
+    double variance = 0;
+    std::vector<int> samples;
+    for (const PoseSample& p : poses) {
+      variance += p.spread_counts * p.spread_counts / double(poses.size());
+      samples.push_back(p.samples);
+    }
+    std::nth_element(samples.begin(), samples.begin() + std::ptrdiff_t(samples.size() / 2), samples.end());
+    verdict["noise_counts"] = std::max(0.01, std::sqrt(std::max(0.0, variance - 1.0 / 12)));
+    verdict["samples_per_pose"] = samples[samples.size() / 2];
+  }
   verdict["good"] = good;
   verdict["advice"] = advice;
   CountsLog out;

@@ -215,6 +215,8 @@ def test_capture_in_seconds_at_50hz_and_1khz():
         _, a, pa = capture(tmp, slow, "p50.csv")
         _, b, pb = capture(tmp, fast, "p1k.csv")
         check(a["still_poses"] == b["still_poses"] == 14 and a["poses"] == b["poses"] == 14, f"{a} {b}")
+        for v, n in ((a, 50), (b, 1000)):  # the holds' noise (0.7 counts simulated) and length, for calibrate
+            check(0.6 < v["noise_counts"] < 0.8 and n <= v["samples_per_pose"] < 1.05 * n, v)
         sigma = math.sqrt((0.7 ** 2 + 1 / 12) * (1 / 50 + 1 / 1000))  # of the difference of the two averages
         for x, y in zip(sorted(pose_counts(pa)), sorted(pose_counts(pb))):
             check(max(abs(u - v) for u, v in zip(x, y)) < 5 * sigma, f"poses differ beyond the noise: {x} {y}")

@@ -36,6 +36,10 @@ struct PoseSample {
   bool has_fixture = false;
   std::array<double, 6> fixture{};  ///< x y z thx thy thz (model unit, rad)
   int line = 0;                     ///< where it came from (log line), for messages
+  int samples = 1;                  ///< frames averaged into `counts` (still_poses)
+  /// Their scatter: the standard deviation of one frame's counts about the mean, pooled
+  /// over the nine pots (still_poses; 0 for a single frame).
+  double spread_counts = 0;
 };
 
 enum class Objective : int { distances, fixture, both };

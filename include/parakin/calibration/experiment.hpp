@@ -174,21 +174,30 @@ inline std::vector<PoseSample> pose_samples(const Model<double>& model, const st
 /// around and held still now and then). A still pose is a run of consecutive frames lasting
 /// at least `min_hold_s` seconds (by the frames' t_mono_ns, whatever the sample rate) in
 /// which every pot stays within `tolerance` counts of the run's mean so far; it becomes one
-/// pose, the mean of the run (averaging as the thesis's 20 samples per pose, D.3).
-/// `first_line` numbers frame 0 in messages. Frames whose pots are not all ok end a run.
+/// pose, the mean of the run (averaging as the thesis's 20 samples per pose, D.3), with
+/// the run's length and scatter (`samples`, `spread_counts`: the sensor noise as a hold sees
+/// it). `first_line` numbers frame 0 in messages. Frames whose pots are not all ok end a run.
 inline std::vector<PoseSample> still_poses(const Model<double>& model, const std::vector<device::Frame>& frames,
                                            double min_hold_s, double tolerance, int first_line = 2) {
   std::vector<PoseSample> out;
   std::size_t begin = 0;
   PoseSample sum;
+  PoseCounts squares{};
   const auto close_run = [&](std::size_t end) {
     const std::size_t n = end - begin;
     // n samples last n sample periods: the first to the last frame, and one period more.
     const double held_s =
         n < 2 ? 0 : double(frames[end - 1].t_mono_ns - frames[begin].t_mono_ns) * 1e-9 * double(n) / double(n - 1);
     if (held_s >= min_hold_s * (1 - 1e-9)) {
-      for (auto& b : sum.counts)
-        for (double& c : b) c /= double(n);
+      double scatter = 0;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+          double& c = sum.counts[i][j];
+          c /= double(n);
+          scatter += std::max(0.0, squares[i][j] - double(n) * c * c) / double(n - 1);
+        }
+      sum.samples = int(n);
+      sum.spread_counts = std::sqrt(scatter / 9);
       sum.line = first_line + int(begin);
       out.push_back(sum);
     }
@@ -211,11 +220,16 @@ inline std::vector<PoseSample> still_poses(const Model<double>& model, const std
       if (in_run) close_run(k);
       begin = k;
       sum = p;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) squares[i][j] = p.counts[i][j] * p.counts[i][j];
       in_run = true;
       continue;
     }
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) sum.counts[i][j] += p.counts[i][j];
+      for (int j = 0; j < 3; ++j) {
+        sum.counts[i][j] += p.counts[i][j];
+        squares[i][j] += p.counts[i][j] * p.counts[i][j];
+      }
   }
   if (in_run) close_run(frames.size());
   return out;
