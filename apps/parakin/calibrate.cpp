@@ -192,16 +192,16 @@ std::vector<PoseSample> fold(const std::vector<PoseSample>& poses, int k, int fi
   return out;
 }
 
-/// Free parameters null on any pose set (a rich simulated one over the workspace): the
-/// gauge of the objective, which no recording can determine.
-std::array<bool, parameter_count> gauge_parameters(const Model<double>& start, const Options& o, int free) {
+/// The identifiability on a rich pose set (simulated over the workspace): its null
+/// directions are the gauge of the objective, which no recording can determine.
+/// Without a pose of this model in the workspace sampler's reach: none found (rank 0).
+Identifiability rich_identifiability(const Model<double>& start, const Options& o, int free) {
   sim::SensorOptions exact;
   exact.noise_counts = 0;
   exact.quantise = false;
   try {
-    const std::vector<PoseSample> rich = pose_samples(start, simulate_random_poses(start, std::max(100, 3 * free), exact, 1));
-    return assess(start, rich, o).undetermined;
-  } catch (const std::exception&) {  // the workspace sampler found no pose of this model: call none gauge
+    return assess(start, pose_samples(start, simulate_random_poses(start, std::max(100, 3 * free), exact, 1)), o);
+  } catch (const std::exception&) {
     return {};
   }
 }
@@ -244,10 +244,13 @@ Verdict make_verdict(const Model<double>& start, const Result& r, const Calibrat
   v.fit = {"the fit", poses.size(), rms(r.errors_after),
            noise_floor(r.model, poses, sigma) * std::sqrt(std::max(0.0, 1 - v.rank / residuals))};
   v.held_out = std::move(held_out);
-  const std::array<bool, parameter_count> gauge = gauge_parameters(start, o, r.free_count);
+  // The data's null space holds the gauge's; of the same dimension it is the gauge.
+  const Identifiability rich = rich_identifiability(start, o, r.free_count);
+  const bool only_gauge = rich.rank > 0 && v.rank >= rich.rank;
   for (int i = 0; i < parameter_count; ++i) {
-    v.gauge[i] = r.identifiability.undetermined[i] && gauge[i];
-    v.undetermined[i] = r.identifiability.undetermined[i] && !gauge[i];
+    const bool gauge = only_gauge || rich.undetermined[i];
+    v.gauge[i] = r.identifiability.undetermined[i] && gauge;
+    v.undetermined[i] = r.identifiability.undetermined[i] && !gauge;
     v.gauge_count += v.gauge[i];
     v.undetermined_count += v.undetermined[i];
   }
