@@ -27,7 +27,7 @@ def main(argv):
     if len(argv) != 4:
         print(__doc__, file=sys.stderr)
         return 2
-    parakin, models, artefacts = argv[1:]
+    parakin, models, artefacts = argv[1], argv[2], os.path.abspath(argv[3])
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     if not browser:
         print("skip report_render: chromium not installed (scripts/setup.sh installs it)")
