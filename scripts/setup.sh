@@ -23,6 +23,7 @@ packages=(
   qemu-system-x86 linux-image-amd64 busybox-static cpio   # socketcan test in a VM (test/can)
   clang libclang-rt-14-dev                                # libFuzzer (test/fuzz)
   doxygen                                                 # the API reference (target docs, ctest api_reference)
+  chromium                                                # renders the calibration report (test/cli/test_report_render.py)
 )
 
 missing=()
