@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Calibration parameters by name on the existing Model (thesis eqs. 5.12, 5.19, 5.26,
 /// Table 5.1), and the three model levels of thesis 5.2.
 ///
@@ -30,18 +31,26 @@ enum class Kind : int {
   g, h, rb, phi, zb, alphab, l, k, n, m, alpha1, beta1, alpha2, alpha3,
   gain1, offset1, gain2, offset2, gain3, offset3,
 };
+/// Parameters per branch (the kinds) and in all (three branches).
+///@{
 inline constexpr int kinds_per_branch = 20;
 inline constexpr int parameter_count = 3 * kinds_per_branch;
+///@}
 
+/// The name of kind `k` without the branch: "g", "alphab", ...; "gain" or "offset" for
+/// every sensor kind (a static string).
 inline const char* kind_stem(Kind k) {
   static const char* stems[kinds_per_branch] = {"g",      "h",     "rb",     "phi",     "zb",     "alphab", "l",
                                                 "k",      "n",     "m",      "alpha1",  "beta1",  "alpha2", "alpha3",
                                                 "gain",   "offset", "gain",  "offset",  "gain",   "offset"};
   return stems[int(k)];
 }
+/// Whether `k` is a potentiometer gain, an offset, or either (a sensor parameter).
+///@{
 inline bool is_gain(Kind k) { return k == Kind::gain1 || k == Kind::gain2 || k == Kind::gain3; }
 inline bool is_offset(Kind k) { return k == Kind::offset1 || k == Kind::offset2 || k == Kind::offset3; }
 inline bool is_sensor(Kind k) { return int(k) >= int(Kind::gain1); }
+///@}
 /// The joint (0..2) of a sensor parameter.
 inline int sensor_joint(Kind k) { return (int(k) - int(Kind::gain1)) / 2; }
 /// Lengths (model unit) versus angles and sensor parameters.
@@ -52,8 +61,11 @@ inline bool is_length(Kind k) {
 
 /// Index 0..59 of a parameter: branch-major, then Kind.
 inline int parameter_index(int branch, Kind k) { return branch * kinds_per_branch + int(k); }
+/// The branch (0..2) and the kind of parameter `index` (0..59, not checked).
+///@{
 inline int branch_of(int index) { return index / kinds_per_branch; }
 inline Kind kind_of(int index) { return Kind(index % kinds_per_branch); }
+///@}
 
 /// The name of parameter `index` on `model` (e.g. "alphab_B", "gain_C3").
 template <class Scalar>
@@ -92,6 +104,7 @@ Scalar& parameter(Model<Scalar>& model, int index) {
   }
   return b.joints[0].a;
 }
+/// The value of parameter `index` of `model`.
 template <class Scalar>
 Scalar parameter(const Model<Scalar>& model, int index) {
   return parameter(const_cast<Model<Scalar>&>(model), index);
@@ -117,6 +130,8 @@ int find_parameter(const Model<Scalar>& model, const std::string& name) {
 /// complete (eq. 5.26, 59 free). phi of the first branch is fixed at every level.
 enum class Level : int { original, improved, complete };
 
+/// Reads "original", "improved" or "complete" into `out`; false, `out` unchanged, for any
+/// other text.
 inline bool level_from_string(const std::string& s, Level& out) {
   if (s == "original") out = Level::original;
   else if (s == "improved") out = Level::improved;
@@ -124,6 +139,7 @@ inline bool level_from_string(const std::string& s, Level& out) {
   else return false;
   return true;
 }
+/// The level's name as level_from_string() reads it (a static string).
 inline const char* to_string(Level l) {
   switch (l) {
     case Level::original: return "original";

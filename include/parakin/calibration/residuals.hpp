@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Calibration residuals, written once and templated on the scalar, through the same
 /// forward kinematics the FDP uses (kinematics/forward.hpp), so ceres::Jet differentiates
 /// them automatically. Header-only, no Ceres.
@@ -20,8 +21,11 @@
 
 namespace parakin::calibration {
 
+/// Entries of the mounting pose in y, and of y in all.
+///@{
 inline constexpr int mount_size = 6;
 inline constexpr int solver_size = parameter_count + mount_size;
+///@}
 
 /// Counts of the nine pots at one pose, branch-major: counts[i][j] is joint j of branch i.
 using PoseCounts = std::array<std::array<double, 3>, 3>;
@@ -77,11 +81,14 @@ inline Vector3<double> platform_edges(const Model<double>& model) {
 /// sensors), so that the least-squares estimate and its standard errors are honest.
 struct DistanceResidual {
   Model<double> base;      ///< fields that are not calibration parameters (joint types, P points)
-  PoseCounts counts;
+  PoseCounts counts;       ///< the pose's nine pot readings
   Vector3<double> edges;   ///< d_AB, d_BC, d_AC (model unit)
-  double pivot = 2048;
+  double pivot = 2048;     ///< the reading (counts) at which y's offset slots hold the joint value
+  /// Whitening of the three errors, per model unit (identity: the plain errors).
   Matrix3<double> weight = Matrix3<double>::Identity();
 
+  /// The Ceres cost functor: r[0..2] from y (`solver_size` entries); always true. Copies
+  /// the model (allocates): calibration code, not for the real-time path.
   template <class T>
   bool operator()(const T* y, T* r) const {
     Model<T> m = base.cast<T>();
@@ -127,12 +134,15 @@ inline Pose<double> fixture_pose(const std::array<double, 6>& f) {
 /// fixture frame); residuals (position error, model unit; w * rotation error, rad, the
 /// small-angle vector of R_meas^T R of the eq. 5.6 footnote).
 struct PoseResidual {
-  Model<double> base;
-  PoseCounts counts;
+  Model<double> base;      ///< fields that are not calibration parameters (joint types, P points)
+  PoseCounts counts;       ///< the pose's nine pot readings
   Pose<double> T_FP;       ///< the fixture pose (Table 5.2)
   double weight = 1.0;     ///< w of eq. 5.6, model unit per radian
-  double pivot = 2048;
+  double pivot = 2048;     ///< the reading (counts) at which y's offset slots hold the joint value
 
+  /// The Ceres cost functor: r[0..2] the position error in F0, r[3..5] the weighted
+  /// rotation error, from y (`solver_size` entries, the mounting pose included); always
+  /// true. Copies the model (allocates): calibration code, not for the real-time path.
   template <class T>
   bool operator()(const T* y, T* r) const {
     Model<T> m = base.cast<T>();

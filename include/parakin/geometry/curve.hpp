@@ -1,10 +1,13 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Circles and lines, and the rational quadratic form x(u) = X(u) / w(u) in which every
 /// intersection with a curve reduces to one polynomial of degree at most four (appendix B).
 /// A circle is parameterised by the tangent of the half angle, u = tan((sigma - sigma0)/2),
 /// w = 1 + u^2; a line by its own parameter, w = 1. On either, (a.x + b) w and |x - o|^2 w
 /// are polynomials of degree two in u, so products of two of them are quartics.
+/// Points and vectors in any one frame (F0 where the kinematics use them), lengths in the
+/// model's unit, angles in radians. Real-time safe: value types, no allocation.
 
 #include <tuple>
 
@@ -16,11 +19,16 @@ namespace parakin {
 /// A circle: x(sigma) = centre + radius (cos(sigma) u + sin(sigma) v); normal = u x v.
 template <class Scalar>
 struct Circle {
-  Vector3<Scalar> centre = Vector3<Scalar>::Zero();
-  Vector3<Scalar> u = Vector3<Scalar>::UnitX(), v = Vector3<Scalar>::UnitY();  ///< orthonormal
-  Scalar radius{0};
+  Vector3<Scalar> centre = Vector3<Scalar>::Zero();  ///< the point sigma revolves about
+  /// Orthonormal directions in the circle's plane: sigma = 0 along u, pi/2 along v.
+  ///@{
+  Vector3<Scalar> u = Vector3<Scalar>::UnitX(), v = Vector3<Scalar>::UnitY();
+  ///@}
+  Scalar radius{0};                                  ///< >= 0; 0: a point
 
+  /// The unit normal u x v: sigma increases anticlockwise about it.
   Vector3<Scalar> normal() const { return u.cross(v); }
+  /// The point at angle `sigma` (rad) from u.
   Vector3<Scalar> at(const Scalar& sigma) const {
     using std::cos;
     using std::sin;
@@ -54,17 +62,23 @@ struct Circle {
 /// A line x(s) = point + s direction, |direction| = 1, s in [lower, upper].
 template <class Scalar>
 struct Line {
-  Vector3<Scalar> point = Vector3<Scalar>::Zero();
-  Vector3<Scalar> direction = Vector3<Scalar>::UnitX();
+  Vector3<Scalar> point = Vector3<Scalar>::Zero();        ///< x(0)
+  Vector3<Scalar> direction = Vector3<Scalar>::UnitX();  ///< unit
+  /// The parameter range (model unit); infinite by default: the whole line.
+  ///@{
   Scalar lower = -Constants<Scalar>::infinity(), upper = Constants<Scalar>::infinity();
+  ///@}
 
+  /// x(s); `s` is not clamped to [lower, upper].
   Vector3<Scalar> at(const Scalar& s) const { return point + s * direction; }
 };
 
-/// A circle or a line in rational form, the query side of every intersection.
+/// A circle or a line in rational form, the query side of every intersection: x(u) for the
+/// rational parameter u (half-angle tangent from sigma0 on a circle, s on a line).
 template <class Scalar>
 class Curve {
  public:
+  /// Circle `c` with its half-angle origin at angle `sigma0` (rad): u = tan((sigma - sigma0)/2).
   explicit Curve(const Circle<Scalar>& c, const Scalar& sigma0 = Scalar(0))
       : circle_(true), sigma0_(sigma0), as_circle_(c) {
     using std::cos;
@@ -79,6 +93,7 @@ class Curve {
     }
     scale_ = value_of(c.radius);
   }
+  /// Line `l`, u = s (its range is kept in line()).
   explicit Curve(const Line<Scalar>& l) : circle_(false), as_line_(l) {
     c_ = l.point;
     e1_ = l.direction;
@@ -86,9 +101,12 @@ class Curve {
     scale_ = 1.0;
   }
 
+  /// Which curve this is, and the curve as given (only the one of its kind is set).
+  ///@{
   bool is_circle() const { return circle_; }
   const Circle<Scalar>& circle() const { return as_circle_; }
   const Line<Scalar>& line() const { return as_line_; }
+  ///@}
   /// The curve's own parameter at a point on it: the circle angle, or the line parameter.
   Scalar parameter_of(const Vector3<Scalar>& x) const {
     return circle_ ? as_circle_.angle_of(x) : as_line_.direction.dot(x - as_line_.point);
@@ -132,6 +150,7 @@ class Curve {
     }
     return {{d.squaredNorm(), Scalar(2) * d.dot(e1_), Scalar(1)}};
   }
+  /// x(u); on a circle u = infinity (sigma0 + pi) is not reachable.
   Vector3<Scalar> point(const Scalar& u) const {
     if (circle_) return c_ + ((Scalar(1) - u * u) * e1_ + Scalar(2) * u * e2_) / (Scalar(1) + u * u);
     return c_ + u * e1_;
@@ -156,7 +175,7 @@ class Curve {
 /// Roots on `curve` of the quartic built by `equation(curve)`. For a circle, when the
 /// quartic's leading coefficient is small (a root near u = infinity, i.e. sigma0 + pi),
 /// the half-angle origin is turned a quarter and the better-conditioned form is used.
-/// Returns the curve the roots refer to.
+/// Returns the curve the roots refer to. `band`: the near-miss band of real_roots().
 template <class Scalar, class Equation>
 Curve<Scalar> roots_on_curve(const Curve<Scalar>& curve, Equation&& equation, PolyRoots<Scalar>& roots,
                              double band) {

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Surfaces of appendix B and Tables 2.1-2.3, and their intersections with a circle or a
 /// line (the query Curve). Every intersection is one polynomial of degree <= 4 on the
 /// curve (curve.hpp) solved by real_roots; noise-separated tangencies come back as near
@@ -9,40 +10,58 @@
 /// The swept surfaces carry the parameters that generate them, and every hit reports
 /// them: s1 = the motion (revolve angle or translation), s2 = the generator parameter
 /// (circle angle or line parameter). The branch loci map these to joint values.
+///
+/// Points in one frame (F0 for the loci), lengths in the model's unit, angles in radians.
+/// Every intersect() clears its output first. Real-time safe: no allocation, no exceptions.
 
 #include "parakin/geometry/curve.hpp"
 
 namespace parakin {
 
+/// The plane through `point` with unit `normal`.
 template <class Scalar>
 struct Plane {
-  Vector3<Scalar> point = Vector3<Scalar>::Zero();
+  Vector3<Scalar> point = Vector3<Scalar>::Zero();   ///< any point of the plane
   Vector3<Scalar> normal = Vector3<Scalar>::UnitZ();  ///< unit
 };
 
+/// A sphere (eq. B.3's |x - centre| = radius).
 template <class Scalar>
 struct Sphere {
+  /// Centre and radius (>= 0).
+  ///@{
   Vector3<Scalar> centre = Vector3<Scalar>::Zero();
   Scalar radius{0};
+  ///@}
 };
 
 /// Planar ring (annulus), eq. B.3: inner <= |x - centre| <= outer in the plane.
 template <class Scalar>
 struct Ring {
-  Vector3<Scalar> centre = Vector3<Scalar>::Zero();
-  Vector3<Scalar> normal = Vector3<Scalar>::UnitZ();
+  Vector3<Scalar> centre = Vector3<Scalar>::Zero();   ///< the circles' common centre
+  Vector3<Scalar> normal = Vector3<Scalar>::UnitZ();  ///< unit normal of the plane
+  /// Inner and outer radius, 0 <= inner <= outer.
+  ///@{
   Scalar inner{0}, outer{0};
+  ///@}
 };
 
 /// Planar parallelogram PG: point + s1 d1 + s2 d2, s1 in [lower1, upper1], s2 in [lower2, upper2].
 template <class Scalar>
 struct Parallelogram {
-  Vector3<Scalar> point = Vector3<Scalar>::Zero();
-  Vector3<Scalar> d1 = Vector3<Scalar>::UnitX(), d2 = Vector3<Scalar>::UnitY();  ///< unit
+  Vector3<Scalar> point = Vector3<Scalar>::Zero();  ///< the point at s1 = s2 = 0
+  /// The two unit, non-parallel edge directions.
+  ///@{
+  Vector3<Scalar> d1 = Vector3<Scalar>::UnitX(), d2 = Vector3<Scalar>::UnitY();
+  ///@}
+  /// The ranges of s1 and s2 (length unit); infinite by default: the whole plane.
+  ///@{
   Scalar lower1 = -Constants<Scalar>::infinity(), upper1 = Constants<Scalar>::infinity();
   Scalar lower2 = -Constants<Scalar>::infinity(), upper2 = Constants<Scalar>::infinity();
+  ///@}
 };
 
+/// What a Torus is, from the relative position of its axis and its generator (Torus::kind).
 enum class TorusKind : std::uint8_t { torus, sphere, ring, circle };
 
 /// General torus (eq. B.4): the surface swept by the circle `generator` revolving about the
@@ -51,9 +70,9 @@ enum class TorusKind : std::uint8_t { torus, sphere, ring, circle };
 /// reach the poles), parallel axes a planar ring, a generator centred on the axis a circle.
 template <class Scalar>
 struct Torus {
-  Vector3<Scalar> axis_point = Vector3<Scalar>::Zero();
-  Vector3<Scalar> axis = Vector3<Scalar>::UnitZ();
-  Circle<Scalar> generator;
+  Vector3<Scalar> axis_point = Vector3<Scalar>::Zero();  ///< a point of the revolution axis
+  Vector3<Scalar> axis = Vector3<Scalar>::UnitZ();        ///< unit direction of the revolution axis
+  Circle<Scalar> generator;                               ///< the circle revolved (at revolve angle 0)
 
   /// Eq. B.4 in the torus frame T (axis = z of T): primary radius r_p (common normal, along
   /// x), secondary radius r_s, offset f of the generator centre along its own axis, and
@@ -81,6 +100,8 @@ struct Torus {
     const Scalar lambda = (b * n.dot(w0) - axis.dot(w0)) / denom;
     return axis_point + lambda * axis;
   }
+  /// Which of the four forms this is; `zero` (length unit) is the offset or radius below
+  /// which a form degenerates, directions are compared to parallel_tolerance().
   TorusKind kind(double zero) const {
     const Vector3<Scalar> n = generator.normal();
     const Vector3<Scalar> qo = generator.centre - axis_foot();
@@ -93,6 +114,7 @@ struct Torus {
   }
 };
 
+/// What a Cylinder is, from its direction and generator (Cylinder::kind).
 enum class CylinderKind : std::uint8_t { right, oblique, planar, line };
 
 /// The circle `generator` translated by s along unit `direction`, s in [lower, upper]:
@@ -100,10 +122,15 @@ enum class CylinderKind : std::uint8_t { right, oblique, planar, line };
 /// planar region PC (direction in the circle's plane), or a line (radius 0).
 template <class Scalar>
 struct Cylinder {
-  Circle<Scalar> generator;
-  Vector3<Scalar> direction = Vector3<Scalar>::UnitZ();
+  Circle<Scalar> generator;                               ///< the circle translated (at s = 0)
+  Vector3<Scalar> direction = Vector3<Scalar>::UnitZ();  ///< unit translation direction
+  /// The range of s (length unit); infinite by default.
+  ///@{
   Scalar lower = -Constants<Scalar>::infinity(), upper = Constants<Scalar>::infinity();
+  ///@}
 
+  /// Which of the four forms this is; `zero` (length unit) is the radius below which it is
+  /// a line, directions are compared to parallel_tolerance().
   CylinderKind kind(double zero) const {
     if (value_of(generator.radius) <= zero) return CylinderKind::line;
     const Vector3<Scalar> n = generator.normal();
@@ -112,6 +139,7 @@ struct Cylinder {
   }
 };
 
+/// What a ConeFrustum is, from its axis and generator (ConeFrustum::kind).
 enum class ConeKind : std::uint8_t { frustum, ring, cylinder, line };
 
 /// The segment `generator` revolved about the axis through `axis_point` along unit `axis`:
@@ -119,10 +147,13 @@ enum class ConeKind : std::uint8_t { frustum, ring, cylinder, line };
 /// segment perpendicular to the axis), a right cylinder (parallel), or a line (on the axis).
 template <class Scalar>
 struct ConeFrustum {
-  Vector3<Scalar> axis_point = Vector3<Scalar>::Zero();
-  Vector3<Scalar> axis = Vector3<Scalar>::UnitZ();
-  Line<Scalar> generator;
+  Vector3<Scalar> axis_point = Vector3<Scalar>::Zero();  ///< a point of the revolution axis
+  Vector3<Scalar> axis = Vector3<Scalar>::UnitZ();        ///< unit direction of the revolution axis
+  Line<Scalar> generator;                                 ///< the segment revolved (at revolve angle 0)
 
+  /// Which of the four forms this is; `zero` (length unit) is the distance from the axis
+  /// below which a parallel generator is the axis line, directions are compared to
+  /// parallel_tolerance().
   ConeKind kind(double zero) const {
     const Vector3<Scalar> qo = generator.point - axis_point;
     const bool parallel = value_of(axis.cross(generator.direction).norm()) <= parallel_tolerance<Scalar>();
@@ -135,14 +166,19 @@ struct ConeFrustum {
 template <class Scalar>
 struct Hit {
   Vector3<Scalar> point = Vector3<Scalar>::Zero();  ///< on the query curve (parameter_of gives its parameter)
-  Scalar s1{0}, s2{0};     ///< parameters on the surface (see the file comment)
+  /// The parameters on the surface (see the file comment; 0 where a surface has none).
+  ///@{
+  Scalar s1{0}, s2{0};
+  ///@}
   bool near_miss = false;  ///< closest approach within the miss distance, not a crossing
 };
 
+/// The result of intersect(): at most eight points, filled in place without allocating.
 template <class Scalar>
 struct Intersection {
-  StaticVector<Hit<Scalar>, 8> hits;
+  StaticVector<Hit<Scalar>, 8> hits;  ///< the points found, crossings and near misses
   bool degenerate = false;  ///< the curve lies in the locus: unconstrained, no points listed
+  /// Empties `hits` and resets `degenerate`.
   void clear() {
     hits.clear();
     degenerate = false;
@@ -152,8 +188,8 @@ struct Intersection {
 /// Tolerances of an intersection: `miss`, the largest distance by which two loci may miss
 /// each other and still count (noise); `zero`, the length treated as exactly zero.
 struct Tolerance {
-  double miss = 0.0;
-  double zero = 1e-12;
+  double miss = 0.0;    ///< length unit; 0: exact meetings only
+  double zero = 1e-12;  ///< length unit
   /// Candidates of a circle-circle or circle-line near miss are taken up to this multiple
   /// of `miss`: the point found in the other's plane is not the closest approach, which the
   /// caller's least-squares polish then finds.

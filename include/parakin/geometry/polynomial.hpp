@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Real roots of polynomials of degree at most four: closed form (Ferrari, Cardano) in
 /// double, Newton-polished on the polynomial, the last step in the caller's Scalar so that
 /// ceres::Jet derivatives follow (implicit function theorem). Bounded time, no allocation.
@@ -17,16 +18,20 @@ double parallel_tolerance() {
   return value_of(Constants<Scalar>::tiny());
 }
 
-/// Coefficients c[0] + c[1] u + ... + c[N] u^N.
+/// A polynomial c[0] + c[1] u + ... + c[N] u^N of formal degree N (leading coefficients may
+/// be zero), stored inline.
 template <class Scalar, int N>
 struct Poly {
-  std::array<Scalar, N + 1> c{};
+  std::array<Scalar, N + 1> c{};  ///< coefficients, constant term first; zero by default
 
+  /// The value at `u` (Horner).
   Scalar operator()(const Scalar& u) const {
     Scalar r = c[N];
     for (int k = N - 1; k >= 0; --k) r = r * u + c[k];
     return r;
   }
+  /// Sum, difference and scaling, coefficient by coefficient.
+  ///@{
   Poly operator+(const Poly& o) const {
     Poly r;
     for (int k = 0; k <= N; ++k) r.c[k] = c[k] + o.c[k];
@@ -42,6 +47,7 @@ struct Poly {
     for (int k = 0; k <= N; ++k) r.c[k] = c[k] * s;
     return r;
   }
+  ///@}
   /// Largest coefficient magnitude (value part).
   double scale() const {
     double m = 0;
@@ -50,11 +56,15 @@ struct Poly {
   }
 };
 
+/// Quadratic and quartic, the degrees the intersections produce.
+///@{
 template <class Scalar>
 using Poly2 = Poly<Scalar, 2>;
 template <class Scalar>
 using Poly4 = Poly<Scalar, 4>;
+///@}
 
+/// The product, of formal degree N + M.
 template <class Scalar, int N, int M>
 Poly<Scalar, N + M> operator*(const Poly<Scalar, N>& a, const Poly<Scalar, M>& b) {
   Poly<Scalar, N + M> r;
@@ -75,10 +85,11 @@ Poly<Scalar, M> widen(const Poly<Scalar, N>& p) {
 /// A real root (or near miss) of a polynomial.
 template <class Scalar>
 struct PolyRoot {
-  Scalar u{0};
+  Scalar u{0};             ///< the root (or the near miss's real part)
   bool near_miss = false;  ///< a local minimum of |f| within the miss band, not a crossing
 };
 
+/// The roots real_roots() gives: at most four real roots and two near misses.
 template <class Scalar>
 using PolyRoots = StaticVector<PolyRoot<Scalar>, 8>;
 
@@ -219,8 +230,8 @@ Poly4<Scalar> derivative4(const Poly4<Scalar>& f) {
 /// leading coefficients), ascending, then its near misses: complex-conjugate pairs whose
 /// imaginary part is within sqrt(band) give their real part: a tangency that noise pushed
 /// apart by a distance d splits into a pair with imaginary part of order sqrt(d), so `band`
-/// is that distance in units of u (0 disables them; callers verify each candidate). Closed form (Ferrari, Cardano) in double, each
-/// root polished by Newton on f.
+/// is that distance in units of u (0 disables them; callers verify each candidate). Closed
+/// form (Ferrari, Cardano) in double, each root polished by Newton on f. Real-time safe.
 template <class Scalar, int N>
 void real_roots(const Poly<Scalar, N>& f_in, PolyRoots<Scalar>& roots, double band = 0.0) {
   static_assert(N >= 1 && N <= 4, "degree 1..4");

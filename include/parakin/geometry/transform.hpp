@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Rigid transforms, elementary rotations and the roll-pitch-yaw convention of the thesis
-/// (eq. 5.5: R = Rz(phi_z) Ry(theta_y) Rx(psi_x)).
+/// (eq. 5.5: R = Rz(phi_z) Ry(theta_y) Rx(psi_x)). Angles in radians. Real-time safe.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -10,27 +11,37 @@
 
 namespace parakin {
 
+/// Fixed-size Eigen column vector and matrix of three (no allocation).
+///@{
 template <class Scalar>
 using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
 template <class Scalar>
 using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
+///@}
 
 /// A rigid transform T_AB: maps coordinates in frame B to frame A (x_A = R x_B + p).
 template <class Scalar>
 struct Transform {
-  Matrix3<Scalar> R = Matrix3<Scalar>::Identity();
-  Vector3<Scalar> p = Vector3<Scalar>::Zero();
+  Matrix3<Scalar> R = Matrix3<Scalar>::Identity();  ///< R_AB: B's axes as columns in A
+  Vector3<Scalar> p = Vector3<Scalar>::Zero();      ///< B's origin in A
 
+  /// T_AA (also what a default-constructed Transform is).
   static Transform identity() { return {}; }
+  /// x_A = T_AB x_B: the point `x`, given in B, in A.
   Vector3<Scalar> operator*(const Vector3<Scalar>& x) const { return R * x + p; }
+  /// T_AC = T_AB T_BC.
   Transform operator*(const Transform& o) const { return {R * o.R, R * o.p + p}; }
+  /// T_BA (R is taken to be orthonormal).
   Transform inverse() const { return {R.transpose(), -(R.transpose() * p)}; }
+  /// The transform in another scalar type (e.g. double to ceres::Jet).
   template <class NewScalar>
   Transform<NewScalar> cast() const {
     return {R.template cast<NewScalar>(), p.template cast<NewScalar>()};
   }
 };
 
+/// Rotation by angle `a` (rad) about the x, y or z axis.
+///@{
 template <class Scalar>
 Matrix3<Scalar> rot_x(const Scalar& a) {
   using std::cos;
@@ -58,6 +69,7 @@ Matrix3<Scalar> rot_z(const Scalar& a) {
   R << c, -s, Scalar(0), s, c, Scalar(0), Scalar(0), Scalar(0), Scalar(1);
   return R;
 }
+///@}
 
 /// Rotation by angle `a` about the unit axis `u` (Rodrigues).
 template <class Scalar>

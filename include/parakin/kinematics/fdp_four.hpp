@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Forward displacement of the 3-4 form (thesis 4.2, 7.2.1): every real assembly mode of a
 /// four-branch manipulator whose branches 0 and 1 meet at one platform point
 /// (model/four_branch.hpp), for the sensings where both concurrent branches have one
@@ -24,8 +25,10 @@
 
 namespace parakin {
 
+/// How fdp_four() solves a sensing (the two methods of the file's description).
 enum class FourBranchMethod : std::uint8_t { concurrent, two_views, invalid };
 
+/// A readable name, e.g. "two views" (a static string).
 inline const char* to_string(FourBranchMethod m) {
   switch (m) {
     case FourBranchMethod::concurrent: return "concurrent";
@@ -71,11 +74,13 @@ struct FourBranchSolution {
   bool approximate = false;  ///< the loci missed each other (noise); closest points returned
 };
 
+/// What fdp_four() found: up to 16 assembly modes; filled in place, without allocating.
 template <class Scalar>
 struct FourBranchFdpResult {
-  FourBranchMethod method = FourBranchMethod::invalid;
-  FdpStatus status = FdpStatus::no_solution;
+  FourBranchMethod method = FourBranchMethod::invalid;  ///< the method used for the sensing given
+  FdpStatus status = FdpStatus::no_solution;            ///< `ok` exactly when `solutions` is not empty
   bool degenerate = false;  ///< a locus coincided with another: the modes listed are not all
+  /// The assembly modes, in no promised order; two closer than the miss tolerance are one.
   StaticVector<FourBranchSolution<Scalar>, 16> solutions;
 };
 

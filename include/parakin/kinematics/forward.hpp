@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Forward kinematics of a branch (its spherical centre from its joint values) and the
 /// platform pose from the three branch-end points (thesis eqs. 2.1-2.7, 5.13-5.29).
 /// Real-time safe: no allocation, no exceptions.

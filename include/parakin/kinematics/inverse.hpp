@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Inverse displacement of a branch: every joint solution that places its spherical centre
 /// at a given point (thesis eqs. 2.8-2.10, 5.16-5.18, 5.23-5.25 for the example; here for
 /// any design). The points that joint 1 can carry onto p form a circle about its axis (a

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The locus of a branch's spherical centre when some of its joints are unsensed (thesis
 /// 2.2, Tables 2.1-2.3), derived from the branch's own joint axes: a point (all sensed); a
 /// circle or a line (one unsensed); for two unsensed joints a and b (a before b) the curve
@@ -12,11 +13,13 @@
 
 namespace parakin {
 
+/// The shape of a branch-end locus, as named in thesis Tables 2.1-2.3.
 enum class LocusKind : std::uint8_t {
   point, circle, line, sphere, torus, ring, parallelogram, planar_region,
   right_cylinder, oblique_cylinder, cone_frustum, degenerate_line
 };
 
+/// The shape's name in words, e.g. "cone frustum" (a static string).
 inline const char* to_string(LocusKind k) {
   switch (k) {
     case LocusKind::point: return "point";
@@ -39,11 +42,13 @@ inline const char* to_string(LocusKind k) {
 /// for P) moved by joint a (revolved for R, translated for P).
 enum class Sweep : std::uint8_t { none, revolved_circle, translated_circle, revolved_line, translated_line };
 
+/// The locus of a branch end in F0 (model unit), filled by branch_locus(). Of the shapes
+/// (`circle` to `parallelogram`) only the one for `free_count` and `sweep` holds a value.
 template <class Scalar>
 struct Locus {
-  LocusKind kind = LocusKind::point;
-  Sweep sweep = Sweep::none;
-  int free_count = 0;
+  LocusKind kind = LocusKind::point;  ///< the shape, degenerate cases resolved
+  Sweep sweep = Sweep::none;          ///< how a two-unsensed-joint locus is generated; `none` otherwise
+  int free_count = 0;                 ///< unsensed joints taken into the locus: 0, 1 or 2
   int free[2] = {-1, -1};  ///< the unsensed joints, ascending
   Vector3<Scalar> q_ref = Vector3<Scalar>::Zero();  ///< sensed values; unsensed at 0
   Vector3<Scalar> point = Vector3<Scalar>::Zero();  ///< the branch end at q_ref
@@ -71,7 +76,9 @@ struct Locus {
   }
 };
 
-/// The locus of branch i's end for joint values q (only the sensed entries are read).
+/// The locus of branch i's end for joint values q (only the sensed entries are read), in
+/// F0. `zero` (model unit) is the length below which a radius or offset counts as zero when
+/// the degenerate shapes are told apart. At least one joint must be sensed (asserted).
 template <class Scalar>
 void branch_locus(const Model<Scalar>& model, const Data<Scalar>& data, int i, const Vector3<Scalar>& q,
                   const std::array<bool, 3>& sensed, Locus<Scalar>& L, double zero) {

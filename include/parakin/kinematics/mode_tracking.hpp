@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Assembly-mode tracking for the closed-form FDP (thesis 1.3.2, 2.2.6, 4.2): of every mode
 /// fdp() returns, the one continuous with the previous cycle's pose, and a verdict that
 /// says when continuity cannot decide. Near an uncertainty configuration two modes meet;
@@ -23,6 +24,7 @@
 
 namespace parakin {
 
+/// Whether continuity decided the mode track_mode chose.
 enum class ModeVerdict : std::uint8_t {
   tracked,    ///< one mode is continuous with the previous pose, the others are far enough
   ambiguous,  ///< another mode is within the ambiguity distance: continuity cannot decide
@@ -30,6 +32,7 @@ enum class ModeVerdict : std::uint8_t {
   none,       ///< no mode to choose from
 };
 
+/// The enumerator's name, e.g. "ambiguous" (a static string).
 inline const char* to_string(ModeVerdict v) {
   switch (v) {
     case ModeVerdict::tracked: return "tracked";
@@ -60,7 +63,7 @@ struct ModeTrackingOptions {
 /// What track_mode chose.
 struct ModeTrack {
   int index = -1;  ///< the chosen mode (nearest the previous pose), -1 if none
-  ModeVerdict verdict = ModeVerdict::none;
+  ModeVerdict verdict = ModeVerdict::none;  ///< whether continuity decided it
   double step = std::numeric_limits<double>::infinity();  ///< its distance from the previous pose
   /// Distance from the chosen mode to the nearest other mode (infinity if it is the only one).
   double separation = std::numeric_limits<double>::infinity();
@@ -121,8 +124,9 @@ ModeTrack track_mode(const Solutions& solutions, const Points& previous, const M
 template <class Scalar, int N>
 class ModeTracker {
  public:
-  using Points = std::array<Vector3<Scalar>, N>;
+  using Points = std::array<Vector3<Scalar>, N>;  ///< one mode's branch ends in F0 (model unit)
 
+  /// A tracker with no history and no start reference.
   explicit ModeTracker(const ModeTrackingOptions& options = {}) : options_(options) {
     for (int i = 0; i < N; ++i) last_[i] = before_[i] = start_[i] = Vector3<Scalar>::Zero();
   }
@@ -140,11 +144,20 @@ class ModeTracker {
   }
   /// Forget the history (the next update starts afresh).
   void clear() { count_ = 0; }
+  /// True once a mode has been chosen (or reset() given one) since construction or clear().
   bool initialised() const { return count_ > 0; }
+  /// The branch ends of the last chosen mode (or those given to reset()); meaningful while
+  /// initialised().
   const Points& points() const { return last_; }
+  /// The options in use; set_options() applies from the next update(), history kept.
+  ///@{
   const ModeTrackingOptions& options() const { return options_; }
   void set_options(const ModeTrackingOptions& options) { options_ = options; }
+  ///@}
 
+  /// Chooses the mode of `solutions` (any sequence whose elements have `points`, N branch
+  /// ends in F0) continuous with the history, as described above, and records it. The
+  /// returned index is into `solutions`; -1 when none is taken.
   template <class Solutions>
   ModeTrack update(const Solutions& solutions) {
     ModeTrack t;

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Result types of the forward displacement problem (FDP): fixed-capacity, allocation-free.
 
 #include <cstdint>
@@ -13,6 +14,7 @@ namespace parakin {
 /// (thesis 2.1.1); the permutation of branches and joints is whatever the input says.
 enum class SensingCase : std::uint8_t { s333, s332, s331, s322, s321, s222, invalid };
 
+/// The thesis's name, e.g. "3-2-1", or "invalid" (a static string).
 inline const char* to_string(SensingCase c) {
   switch (c) {
     case SensingCase::s333: return "3-3-3";
@@ -52,6 +54,7 @@ struct FdpSolution {
   bool approximate = false;  ///< the loci missed each other (noise); closest point returned
 };
 
+/// The outcome of fdp().
 enum class FdpStatus : std::uint8_t {
   ok,                 ///< at least one assembly mode
   no_solution,        ///< the loci do not meet within the miss tolerance
@@ -59,6 +62,7 @@ enum class FdpStatus : std::uint8_t {
   invalid_input,      ///< a sensed joint value is not finite
 };
 
+/// A readable name, e.g. "no solution" (a static string).
 inline const char* to_string(FdpStatus s) {
   switch (s) {
     case FdpStatus::ok: return "ok";
@@ -69,14 +73,16 @@ inline const char* to_string(FdpStatus s) {
   return "invalid";
 }
 
-/// Up to 16 assembly modes (the most any three-branch case of the class has, 2-2-2).
+/// What fdp() found: up to 16 assembly modes (the most any three-branch case of the class
+/// has, 2-2-2). Filled in place, so one instance serves every sample without allocating.
 template <class Scalar>
 struct FdpResult {
-  SensingCase sensing_case = SensingCase::invalid;
-  FdpStatus status = FdpStatus::no_solution;
+  SensingCase sensing_case = SensingCase::invalid;  ///< the case of the sensing pattern given
+  FdpStatus status = FdpStatus::no_solution;        ///< `ok` exactly when `solutions` is not empty
   /// A locus coincided with another over a curve or surface (e.g. a circle lying in a ring's
   /// plane): that branch end is unconstrained there, and the modes listed are not all of them.
   bool degenerate = false;
+  /// The assembly modes, in no promised order; two closer than the miss tolerance are one.
   StaticVector<FdpSolution<Scalar>, 16> solutions;
 };
 
