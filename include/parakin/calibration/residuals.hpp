@@ -84,7 +84,7 @@ struct DistanceResidual {
   PoseCounts counts;       ///< the pose's nine pot readings
   Vector3<double> edges;   ///< d_AB, d_BC, d_AC (model unit)
   double pivot = 2048;     ///< the reading (counts) at which y's offset slots hold the joint value
-  /// Whitening of the three errors, per model unit (identity: the plain errors).
+  /// Whitening of the three errors (identity: the plain errors, in model unit).
   Matrix3<double> weight = Matrix3<double>::Identity();
 
   /// The Ceres cost functor: r[0..2] from y (`solver_size` entries); always true. Copies

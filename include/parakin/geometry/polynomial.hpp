@@ -89,7 +89,7 @@ struct PolyRoot {
   bool near_miss = false;  ///< a local minimum of |f| within the miss band, not a crossing
 };
 
-/// The roots real_roots() gives: at most four real roots and two near misses.
+/// The roots real_roots() gives: at most four, the real roots first, then the near misses.
 template <class Scalar>
 using PolyRoots = StaticVector<PolyRoot<Scalar>, 8>;
 

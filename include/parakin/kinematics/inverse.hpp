@@ -11,8 +11,8 @@
 
 namespace parakin {
 
-/// Wraps a revolute joint angle into (-pi, pi], then by +-2 pi into [lower, upper] when
-/// that is possible.
+/// Wraps a revolute joint angle (rad) into (-pi, pi], then by +-2 pi into the joint's
+/// [lower, upper] when that is possible.
 template <class Scalar>
 Scalar wrap_angle(const Scalar& q, const Joint<Scalar>& joint) {
   using std::atan2;
@@ -26,8 +26,9 @@ Scalar wrap_angle(const Scalar& q, const Joint<Scalar>& joint) {
   return w;
 }
 
-/// Every joint solution of branch i reaching p (in F0), at most eight; with `apply_limits`
-/// only those inside the joint limits. A design whose joint-1 axis passes through p has a
+/// Every joint solution of branch i reaching p (in F0), at most eight, as joint values (rad
+/// or model unit; revolute angles wrapped by wrap_angle); with `apply_limits` only those
+/// inside the joint limits. A design whose joint-1 axis passes through p has a
 /// continuum of solutions and none is listed.
 template <class Scalar>
 void branch_inverse(const Model<Scalar>& model, const Data<Scalar>& data, int i, const Vector3<Scalar>& p,

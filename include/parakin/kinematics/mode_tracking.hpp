@@ -144,7 +144,8 @@ class ModeTracker {
   }
   /// Forget the history (the next update starts afresh).
   void clear() { count_ = 0; }
-  /// True once a mode has been chosen (or reset() given one) since construction or clear().
+  /// True while there is history: a mode chosen, or given to reset(), since construction,
+  /// clear() or a jump.
   bool initialised() const { return count_ > 0; }
   /// The branch ends of the last chosen mode (or those given to reset()); meaningful while
   /// initialised().
