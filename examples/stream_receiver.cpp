@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Receives hcd's pose stream (docs/protocol.md) for DURATION seconds on PORT and prints the
-// newest pose ten times a second, then the packet counts.
+// newest pose (with its position sigma) ten times a second, then the packet counts.
 //   stream_receiver [PORT [DURATION]]
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -24,9 +25,11 @@ int main(int argc, char** argv) {
     const parakin::stream::Status& s = client.status();
     const parakin::stream::PosePacket& p = client.pose();
     if (s.received == 0) continue;
-    std::printf("seq %llu %s p %.4f %.4f %.4f m  q %.3f %.3f %.3f %.3f\n", (unsigned long long)p.seq,
-                s.valid ? "valid" : "invalid", p.position[0], p.position[1], p.position[2], p.quaternion[0],
-                p.quaternion[1], p.quaternion[2], p.quaternion[3]);
+    // sqrt of the position covariance's trace (0: a version 1 stream, no covariance)
+    const double sigma = std::sqrt(p.covariance[0] + p.covariance[7] + p.covariance[14]);
+    std::printf("seq %llu %s p %.4f %.4f %.4f m sigma %.3f mm  q %.3f %.3f %.3f %.3f\n", (unsigned long long)p.seq,
+                s.valid ? "valid" : "invalid", p.position[0], p.position[1], p.position[2], 1e3 * sigma,
+                p.quaternion[0], p.quaternion[1], p.quaternion[2], p.quaternion[3]);
   }
   const parakin::stream::Status& s = client.status();
   std::printf("received %llu lost %llu\n", (unsigned long long)s.received, (unsigned long long)s.lost);

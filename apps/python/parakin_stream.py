@@ -25,7 +25,8 @@ import time
 from dataclasses import dataclass, field, fields
 
 MAGIC = b"PKHC"
-VERSION = 1
+VERSION = 2          # the newest protocol version: its pose packet carries the covariance
+OLDEST_VERSION = 1   # decode() reads every version from this one
 KIND_POSE = 1
 KIND_STATS = 2
 DEFAULT_PORT = 45454
@@ -129,20 +130,24 @@ class _Layout:
         return out
 
 
+_COVARIANCE = (("covariance_upper", "21d"),)  # version 2: the upper triangle, row by row
 _HEADER_LAYOUT = _Layout(_HEADER)
 _POSE_LAYOUT = _Layout(_POSE)
+_POSE_LAYOUT_V2 = _Layout(_POSE + _COVARIANCE)
 _STATS_LAYOUT = _Layout(_STATS)
-POSE_SIZE = _HEADER_LAYOUT.size + _POSE_LAYOUT.size     # 144
-STATS_SIZE = _HEADER_LAYOUT.size + _STATS_LAYOUT.size   # 232
+POSE_SIZE_V1 = _HEADER_LAYOUT.size + _POSE_LAYOUT.size     # 144
+POSE_SIZE = _HEADER_LAYOUT.size + _POSE_LAYOUT_V2.size     # 312, version 2
+STATS_SIZE = _HEADER_LAYOUT.size + _STATS_LAYOUT.size      # 232, every version
+_UPPER = tuple((r, c) for r in range(6) for c in range(r, 6))  # the wire's covariance entries
 _POSE_OFFSETS = {"position": 32, "quaternion": 56, "linear_velocity": 96,
-                 "angular_velocity": 120}
+                 "angular_velocity": 120, "covariance": 144}
 
 
 def pose_problem(values):
     """Why a pose's numbers cannot be a pose (a non-finite position or velocity, a quaternion
     not of unit norm), naming the field and its offset; None when they can."""
-    for name in ("position", "linear_velocity", "angular_velocity", "quaternion"):
-        bad = [c for c in values[name] if not math.isfinite(c)]
+    for name in ("position", "linear_velocity", "angular_velocity", "quaternion", "covariance"):
+        bad = [c for c in values.get(name, ()) if not math.isfinite(c)]
         if bad:
             return f"{name} at offset {_POSE_OFFSETS[name]}: {bad[0]!r} is not finite"
     norm = math.sqrt(sum(c * c for c in values["quaternion"]))
@@ -158,11 +163,16 @@ class _Packet:
     LAYOUT = None
 
     def encode(self):
-        """The datagram bytes; ValueError naming the field if a value does not fit."""
+        """The datagram bytes in the packet's version; ValueError naming the field if a value
+        does not fit."""
         values = {f.name: getattr(self, f.name) for f in fields(self)}
-        values.update(magic=MAGIC, version=VERSION, kind=self.KIND)
+        if values["version"] not in range(OLDEST_VERSION, VERSION + 1):
+            raise ValueError(f"{self.NAME} packet: version {values['version']!r} is not "
+                             f"{OLDEST_VERSION}..{VERSION}")
+        values.update(magic=MAGIC, kind=self.KIND)
         self._encode_fields(values)
-        packed = (_HEADER_LAYOUT.pack(self.NAME, values) + self.LAYOUT.pack(self.NAME, values))
+        packed = (_HEADER_LAYOUT.pack(self.NAME, values) +
+                  self._layout(values["version"]).pack(self.NAME, values))
         problem = self._problem(values)
         if problem:
             raise ValueError(f"{self.NAME} packet: {problem}")
@@ -170,6 +180,10 @@ class _Packet:
 
     def _encode_fields(self, values):
         pass
+
+    @classmethod
+    def _layout(cls, version):
+        return cls.LAYOUT
 
     def _problem(self, values):
         return None
@@ -181,11 +195,12 @@ class _Packet:
 
 @dataclass(frozen=True)
 class PosePacket(_Packet):
-    """Kind 1, 144 bytes: one loop cycle's pose (valid or not, see flags)."""
+    """Kind 1, 312 bytes (version 2) or 144 (version 1): one loop cycle's pose (valid or not,
+    see flags) and, in version 2, its covariance."""
 
     KIND = KIND_POSE
     NAME = "pose"
-    LAYOUT = _POSE_LAYOUT
+    LAYOUT = _POSE_LAYOUT_V2
 
     flags: int = 0
     seq: int = 0
@@ -200,9 +215,27 @@ class PosePacket(_Packet):
     compute_ns: int = 0
     linear_velocity: tuple = (0.0, 0.0, 0.0)    # m/s, world frame
     angular_velocity: tuple = (0.0, 0.0, 0.0)   # rad/s, world frame
+    # Row-major 6x6 of (x, y, z, rotation about world x, y, z): m², m·rad, rad², as ROS
+    # PoseWithCovariance; all zero: unknown (always in version 1).
+    covariance: tuple = (0.0,) * 36
+    version: int = VERSION
+
+    @classmethod
+    def _layout(cls, version):
+        return _POSE_LAYOUT_V2 if version >= 2 else _POSE_LAYOUT
+
+    def _encode_fields(self, values):
+        if len(self.covariance) != 36:
+            raise ValueError(f"pose packet: covariance needs 36 values, got {len(self.covariance)}")
+        values["covariance_upper"] = tuple(self.covariance[6 * r + c] for r, c in _UPPER)
 
     def _problem(self, values):
         return pose_problem(values)
+
+    @property
+    def position_sigma(self):
+        """sqrt of the position covariance's trace, m; 0 when unknown."""
+        return math.sqrt(max(0.0, self.covariance[0] + self.covariance[7] + self.covariance[14]))
 
     @property
     def valid(self):
@@ -242,6 +275,7 @@ class StatsPacket(_Packet):
     # bucket 0: |jitter| < 1 us; k = 1..14: 2^(k-1) <= |jitter| < 2^k us; 15: >= 16384 us
     jitter_histogram: tuple = (0,) * HISTOGRAM_BUCKETS
     reserved: int = field(default=0, repr=False)
+    version: int = VERSION      # the same layout in every version
 
     def _encode_fields(self, values):
         name = self.model_name.encode("utf-8")
@@ -260,23 +294,28 @@ def decode(data):
                           "version and kind (6)")
     if bytes(data[0:4]) != MAGIC:
         raise PacketError(f"magic {bytes(data[0:4])!r} at offset 0, expected {MAGIC!r}")
-    if data[4] != VERSION:
-        raise PacketError(f"version {data[4]} at offset 4, expected {VERSION}")
+    version = data[4]
+    if not OLDEST_VERSION <= version <= VERSION:
+        raise PacketError(f"version {version} at offset 4, expected {OLDEST_VERSION}..{VERSION}")
     kind = data[5]
     if kind == KIND_POSE:
-        cls, size = PosePacket, POSE_SIZE
+        cls, size = PosePacket, POSE_SIZE if version >= 2 else POSE_SIZE_V1
     elif kind == KIND_STATS:
         cls, size = StatsPacket, STATS_SIZE
     else:
         raise PacketError(f"kind {kind} at offset 5, expected {KIND_POSE} (pose) or "
                           f"{KIND_STATS} (stats)")
     if len(data) != size:
-        raise PacketError(f"length {len(data)} bytes for a {cls.NAME} packet (kind {kind}), "
-                          f"expected {size}")
+        raise PacketError(f"length {len(data)} bytes for a {cls.NAME} packet (kind {kind}, "
+                          f"version {version}), expected {size}")
     values = _HEADER_LAYOUT.unpack(data, 0)
-    values.update(cls.LAYOUT.unpack(data, _HEADER_LAYOUT.size))
-    del values["magic"], values["version"], values["kind"]
+    values.update(cls._layout(version).unpack(data, _HEADER_LAYOUT.size))
+    del values["magic"], values["kind"]
     if cls is PosePacket:
+        covariance = [0.0] * 36
+        for (r, c), x in zip(_UPPER, values.pop("covariance_upper", ())):
+            covariance[6 * r + c] = covariance[6 * c + r] = x
+        values["covariance"] = tuple(covariance)
         problem = pose_problem(values)
         if problem:
             raise PacketError(problem)

@@ -26,10 +26,21 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import parakin_stream as ps  # noqa: E402
 
 
+def random_covariance(rnd):
+    """A symmetric 6x6 (row-major): what the wire's upper triangle carries."""
+    c = [[0.0] * 6 for _ in range(6)]
+    for r in range(6):
+        for k in range(r, 6):
+            c[r][k] = c[k][r] = rnd.gauss(0, 1e-6)
+    return tuple(x for row in c for x in row)
+
+
 def random_pose(rnd):
     q = [rnd.uniform(-1, 1) for _ in range(4)]
     n = math.sqrt(sum(c * c for c in q))
+    version = rnd.choice([1, 2])
     return ps.PosePacket(
+        version=version, covariance=random_covariance(rnd) if version == 2 else (0.0,) * 36,
         flags=rnd.getrandbits(16), seq=rnd.getrandbits(64), t_mono_ns=rnd.getrandbits(64),
         t_unix_ns=rnd.getrandbits(64), position=tuple(rnd.uniform(-1, 1) for _ in range(3)),
         quaternion=tuple(c / n for c in q), buttons=rnd.getrandbits(5),

@@ -51,7 +51,20 @@ POSE_VECTOR = dict(flags=0x0009, seq=42, t_mono_ns=1234567890123,
                    quaternion=(0.9238795325112867, 0.0, 0.0, 0.3826834323650898),
                    buttons=0b10001, modes_found=2, isolated_channel=255, device_id=1,
                    compute_ns=2500, linear_velocity=(0.1, -0.2, 0.3),
-                   angular_velocity=(0.0, 0.0, 1.5))
+                   angular_velocity=(0.0, 0.0, 1.5), version=1)
+# Version 2: the same fields and a covariance (docs/protocol.md): diagonal 1e-6 4e-6 9e-6
+# 1e-4 4e-4 9e-4, C01 = 5e-7, C25 = -2e-5; the 21 upper-triangle f64 from offset 144.
+_COVARIANCE = [0.0] * 36
+for _k, _d in enumerate((1e-6, 4e-6, 9e-6, 1e-4, 4e-4, 9e-4)):
+    _COVARIANCE[7 * _k] = _d
+_COVARIANCE[1] = _COVARIANCE[6] = 5e-7
+_COVARIANCE[17] = _COVARIANCE[32] = -2e-5
+POSE_VECTOR_V2 = dict(POSE_VECTOR, version=2, covariance=tuple(_COVARIANCE))
+POSE_VECTOR_V2_HEX = ("504b4843" "02" + POSE_VECTOR_HEX[10:] +
+                      "".join(struct.pack("<d", _COVARIANCE[6 * r + c]).hex()
+                              for r in range(6) for c in range(r, 6)))
+# The same bytes as the C++ test and docs/protocol.md give.
+POSE_VECTOR_V2_DOC_HEX = "504b4843020109002a00000000000000cb04fb711f01000000001d254b9d8018a60a462575028a3f1fa2d11dc4ce64bf772167abdc55b1bf468d32cf6b90ed3f0000000000000000000000000000000063a9aea6e27dd83f1102ff01c40900009a9999999999b93f9a9999999999c9bf333333333333d33f00000000000000000000000000000000000000000000f83f8dedb5a0f7c6b03e8dedb5a0f7c6a03e00000000000000000000000000000000000000000000000000000000000000008dedb5a0f7c6d03e00000000000000000000000000000000000000000000000000000000000000003fabcc94d6dfe23e00000000000000000000000000000000f168e388b5f8f4be2d431cebe2361a3f000000000000000000000000000000002d431cebe2363a3f000000000000000092cb7f48bf7d4d3f"
 
 # Stats vector of the Python side (not yet cross-checked against the C++ encoder).
 STATS_VECTOR_HEX = (
@@ -64,7 +77,7 @@ STATS_VECTOR_HEX = (
     + "7273692d6e6f6d696e616c".ljust(128, "0")         # 104 model name "rsi-nominal"
     + "".join(struct.pack("<I", n).hex()               # 168 histogram
               for n in (0, 0, 0, 0, 0, 3, 120, 700, 150, 20, 5, 2, 0, 0, 0, 0)))
-STATS_VECTOR = dict(flags=1, seq=999, t_mono_ns=1234000000000, t_unix_ns=1765584000500000000,
+STATS_VECTOR = dict(version=1, flags=1, seq=999, t_mono_ns=1234000000000, t_unix_ns=1765584000500000000,
                     rate_hz=1000, interval_ms=1000, cycles=1000, overruns=2,
                     lost_input_frames=3, invalid_cycles=4, compute_p50_ns=2100,
                     compute_p99_ns=6200, compute_max_ns=15000, jitter_p99_ns=45000,
@@ -129,6 +142,16 @@ class Codec(unittest.TestCase):
     def test_pose_vector_encodes_to_the_hex(self):
         self.assertEqual(ps.PosePacket(**POSE_VECTOR).encode().hex(), POSE_VECTOR_HEX)
 
+    def test_version_2_pose_vector_both_ways(self):
+        self.assertEqual(POSE_VECTOR_V2_HEX, POSE_VECTOR_V2_DOC_HEX)
+        self.assertEqual(ps.PosePacket(**POSE_VECTOR_V2).encode().hex(), POSE_VECTOR_V2_HEX)
+        p = ps.decode(bytes.fromhex(POSE_VECTOR_V2_HEX))
+        self.assertEqual(p, ps.PosePacket(**POSE_VECTOR_V2))
+        self.assertEqual(len(bytes.fromhex(POSE_VECTOR_V2_HEX)), ps.POSE_SIZE)
+        self.assertAlmostEqual(p.position_sigma, math.sqrt(14e-6), places=15)
+        v1 = ps.decode(bytes.fromhex(POSE_VECTOR_HEX))
+        self.assertEqual((v1.version, v1.covariance, v1.position_sigma), (1, (0.0,) * 36, 0.0))
+
     def test_pose_vector_decodes_from_the_hex(self):
         p = ps.decode(bytes.fromhex(POSE_VECTOR_HEX))
         self.assertIsInstance(p, ps.PosePacket)
@@ -168,8 +191,8 @@ class Codec(unittest.TestCase):
         for _ in range(300):
             for packet in (random_pose(rnd), random_stats(rnd)):
                 data = packet.encode()
-                self.assertEqual(len(data), ps.POSE_SIZE if isinstance(packet, ps.PosePacket)
-                                 else ps.STATS_SIZE)
+                self.assertEqual(len(data), (ps.POSE_SIZE if packet.version == 2 else ps.POSE_SIZE_V1)
+                                 if isinstance(packet, ps.PosePacket) else ps.STATS_SIZE)
                 self.assertEqual(ps.decode(data), packet)
 
     def test_strict_decoding_names_the_field(self):
@@ -183,7 +206,9 @@ class Codec(unittest.TestCase):
             (b"", "length 0"),
             (pose[:5], "length 5"),
             (at(pose, 0, b"PKHX"), "magic b'PKHX' at offset 0"),
-            (at(pose, 4, b"\x02"), "version 2 at offset 4"),
+            (at(pose, 4, b"\x03"), "version 3 at offset 4, expected 1..2"),
+            (at(pose, 4, b"\x00"), "version 0 at offset 4"),
+            (at(pose, 4, b"\x02"), "length 144 bytes for a pose packet (kind 1, version 2), expected 312"),
             (at(pose, 5, b"\x03"), "kind 3 at offset 5"),
             (at(pose, 5, b"\x00"), "kind 0 at offset 5"),
             (pose[:143], "length 143 bytes for a pose packet"),
@@ -506,9 +531,11 @@ class Hcview(unittest.TestCase):
             self.check_summary(m, 750 - 2 + 1, 2, 1, 1)
             self.assertTrue(any(l.startswith("seq ") and " m rpy(z,y,x) " in l for l in lines),
                             lines)
+            # the fake sender's poses carry no covariance: no position sigma to show
+            self.assertTrue(any(" deg sigma - buttons " in l for l in lines), lines)
             # an invalid pose (zero position, identity orientation) is shown with its flags
             self.assertTrue(any(re.search(r"pos \+0\.00000 \+0\.00000 \+0\.00000 m rpy\(z,y,x\) "
-                                          r"[-+]0\.00 [-+]0\.00 [-+]0\.00 deg buttons 00000 "
+                                          r"[-+]0\.00 [-+]0\.00 [-+]0\.00 deg sigma - buttons 00000 "
                                           r"flags stale_input ", l) for l in lines), lines)
             self.assertEqual([f for f in os.listdir(tmp)], ["pose" + suffix])  # no temp left
             with open(plot, "rb") as f:
