@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The compute of one hcd cycle without waiting (Google Benchmark; results in
 // HCD_RESULTS.md): Estimator::step on recorded simulator frames (fault monitor, filter, eq.
-// D.1, FDP 3-3-3 and 3-3-2 with mode tracking, conditioning, velocity; also without the
+// D.1, FDP 3-3-3 and 3-3-2 with mode tracking, conditioning, velocity, the pose filter;
+// the pose filter's update alone; also without the
 // monitor, with a fixed layout's conditioning index every cycle, and a four-branch model's
 // 2-2-2-2), and a whole
 // Loop::cycle on the sim backend (which includes the simulator's own inverse kinematics and
@@ -56,6 +57,37 @@ BENCHMARK(BM_PipelineStep333);
 
 void BM_PipelineStep333Cold(benchmark::State& state) { run_pipeline(state, Config{}, true); }
 BENCHMARK(BM_PipelineStep333Cold)->UseManualTime();
+
+// The streamed pose's constant-velocity filter alone (estimation/pose_filter.hpp), one
+// update per iteration on the monitor's poses and covariances of recorded frames: the part
+// of BM_PipelineStep333 the covariance adds.
+void BM_PoseFilterUpdate(benchmark::State& state) {
+  const Config c;
+  const std::unique_ptr<ModelState> model = load_model_state(c);
+  const std::vector<device::Frame> f = frames(c, *model, 2000);
+  struct Measured {
+    Pose<double> T;
+    Eigen::Matrix<double, 6, 6> C;
+    std::int64_t t_ns;
+  };
+  std::vector<Measured> m;
+  for (const device::Frame& frame : f) {
+    const fault::MonitorStatus<double>& s = model->monitor->update(frame, 1e-9 * double(frame.t_mono_ns));
+    if (s.pose_valid && s.covariance_valid) m.push_back({s.T_0P, s.covariance, frame.t_mono_ns});
+  }
+  const estimation::Settings settings = estimation_settings(c);
+  estimation::PoseFilter<double> filter;
+  filter.set_options(settings.acceleration_noise_m, settings.angular_acceleration_noise, settings.innovation_gate);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(filter.update(m[k].T, m[k].C, m[k].t_ns));
+    if (++k == m.size()) {
+      k = 0;
+      filter.reset();
+    }
+  }
+}
+BENCHMARK(BM_PoseFilterUpdate);
 
 void BM_PipelineStep333NoMonitorCold(benchmark::State& state) {
   Config c;

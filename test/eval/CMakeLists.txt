@@ -28,3 +28,11 @@ add_executable(eval_mode_tracking eval_mode_tracking.cpp)
 target_link_libraries(eval_mode_tracking PRIVATE parakin::core parakin_warnings)
 add_test(NAME mode_tracking_eval_quick COMMAND eval_mode_tracking --configurations 3 --trajectories 3 --check)
 set_tests_properties(mode_tracking_eval_quick PROPERTIES TIMEOUT 300)
+
+# The streamed estimate (filtered pose and covariance) against simulator truth beside the
+# peer, the closed form on 5-sample averages (table in docs/estimation.md). By hand:
+#   build/test/eval/eval_estimator --minutes 10
+add_executable(eval_estimator eval_estimator.cpp)
+target_link_libraries(eval_estimator PRIVATE parakin::core parakin::driver_sim parakin_warnings)
+add_test(NAME estimator_eval_quick COMMAND eval_estimator --minutes 1 --check)
+set_tests_properties(estimator_eval_quick PROPERTIES TIMEOUT 300)

@@ -10,6 +10,8 @@
 #include <limits>
 #include <string>
 
+#include <random>
+
 #include "parakin/drivers/sim.hpp"
 #include "parakin/estimation/estimator.hpp"
 #include "parakin/model/builtin.hpp"
@@ -40,6 +42,9 @@ TEST(EstimatorSettings, EachBadValueIsNamed) {
       {"near_uncertainty", [](Settings& s, double v) { s.near_uncertainty = v; }, {nan, -0.1, 1.5}},
       {"near_uncertainty_clear", [](Settings& s, double v) { s.near_uncertainty_clear = v; }, {nan, 0.01, 2}},
       {"mode_ambiguity", [](Settings& s, double v) { s.mode_ambiguity_m = v; }, {nan, -1, 11, inf}},
+      {"acceleration_noise", [](Settings& s, double v) { s.acceleration_noise_m = v; }, {nan, 0, -1, inf}},
+      {"angular_acceleration_noise", [](Settings& s, double v) { s.angular_acceleration_noise = v; }, {nan, 0, inf}},
+      {"innovation_gate", [](Settings& s, double v) { s.innovation_gate = v; }, {nan, 5, inf}},
       {"hold_cycles", [](Settings& s, double v) { s.hold_cycles = int(v); }, {0, -5}},
       {"deadman_button", [](Settings& s, double v) { s.deadman_button = int(v); }, {-2, 5}},
       {"button_threshold", [](Settings& s, double v) { s.buttons.threshold = v; }, {nan, inf}},
@@ -126,6 +131,89 @@ TEST(Estimator, FloatFollowsDoubleOnTheSimulatedDevice) {
   EXPECT_LT(worst, 2e-4);
   std::printf("float against double: %d of %d cycles differ in flags or channel; position %.2e in at most\n",
               differing, cycles, worst);
+}
+
+/// exp([θ]x).
+Matrix3<double> exp_so3(const Vector3<double>& theta) {
+  const double a = theta.norm();
+  return a > 0 ? Matrix3<double>(Eigen::AngleAxisd(a, theta / a)) : Matrix3<double>::Identity();
+}
+
+// The filter on a constant-velocity pose measured with a known, correlated Gaussian noise:
+// the error of its pose against the truth is what its covariance says (mean NEES of each
+// 3-block near 3, 1 kHz, seeded); a jump far beyond the covariance restarts it there.
+TEST(PoseFilter, CovarianceMatchesItsErrorAndAJumpRestartsIt) {
+  for (const std::uint64_t seed : {1u, 2u, 3u}) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> n01;
+    Eigen::Matrix<double, 6, 6> C;
+    for (int r = 0; r < 6; ++r)
+      for (int c = 0; c < 6; ++c) C(r, c) = n01(rng);
+    C = 1e-6 * (C * C.transpose() + 0.5 * Eigen::Matrix<double, 6, 6>::Identity());
+    const Eigen::Matrix<double, 6, 6> L = C.llt().matrixL();
+    PoseFilter<double> f;
+    f.set_options(1e-4, 1e-3, 60);
+    const Vector3<double> v(0.01, -0.02, 0.005), w(0.1, 0.05, -0.2);
+    double nees_p = 0, nees_R = 0;
+    int n = 0;
+    for (int k = 0; k < 20000; ++k) {
+      const double t = 1e-3 * k;
+      Transform<double> truth{exp_so3(w * t), v * t};
+      Eigen::Matrix<double, 6, 1> z;
+      for (int i = 0; i < 6; ++i) z[i] = n01(rng);
+      z = L * z;
+      const Transform<double> measured{exp_so3(z.tail<3>()) * truth.R, truth.p + z.head<3>()};
+      f.update(measured, C, std::int64_t(k) * 1000000);
+      if (k < 2000) continue;  // settled
+      const Vector3<double> dp = truth.p - f.pose().p;
+      const Eigen::AngleAxisd aa(Matrix3<double>(truth.R * f.pose().R.transpose()));
+      const Vector3<double> dtheta = aa.angle() * aa.axis();
+      const Eigen::Matrix<double, 6, 6> P = f.pose_covariance();
+      nees_p += dp.dot(P.topLeftCorner<3, 3>().ldlt().solve(dp));
+      nees_R += dtheta.dot(P.bottomRightCorner<3, 3>().ldlt().solve(dtheta));
+      ++n;
+    }
+    EXPECT_NEAR(nees_p / n, 3, 0.5) << seed;
+    EXPECT_NEAR(nees_R / n, 3, 0.5) << seed;
+    EXPECT_EQ(f.restarts(), 1u);
+    Transform<double> jumped = f.pose();
+    jumped.p.x() += 0.01;  // 10 sigma of C at least
+    EXPECT_FALSE(f.update(jumped, C, std::int64_t(20000) * 1000000));
+    EXPECT_EQ(f.restarts(), 2u);
+    EXPECT_EQ(f.pose().p, jumped.p);
+  }
+}
+
+// The streamed estimate carries the covariance (in the model unit) while the monitor runs;
+// the deadman's frozen pose keeps the covariance it had.
+TEST(Estimator, StreamedPoseCarriesACovariance) {
+  const Model<double> truth = rsi_nominal_model();
+  drivers::SimOptions o;
+  o.seed = 3;
+  o.buttons.push_back({4, 0.0, true});
+  o.buttons.push_back({4, 0.5, false});
+  drivers::SimSource sim(truth, o);
+  Settings settings;
+  settings.deadman_button = 4;
+  EstimatorModel<double> model(truth, settings);
+  Estimator<double> estimator(settings);
+  estimator.set_model(&model);
+  device::Frame f;
+  Eigen::Matrix<double, 6, 6> at_release;
+  for (int k = 0; k < 700; ++k) {
+    sim.read(0, f);
+    const Estimate<double>& e = estimator.step(f);
+    ASSERT_TRUE(e.flags & stream::flag::pose_valid) << k;
+    if (k == 500) at_release = e.covariance;  // the first cycle released: its pose is kept
+    if (k < 500) {
+      EXPECT_GT(e.covariance(0, 0), 0) << k;
+      EXPECT_LT(std::sqrt(e.covariance.topLeftCorner<3, 3>().trace()), 0.01) << k;  // inches
+      EXPECT_TRUE(e.covariance.isApprox(e.covariance.transpose())) << k;
+    } else {
+      EXPECT_TRUE(e.flags & stream::flag::pose_frozen) << k;
+      EXPECT_EQ(e.covariance, at_release) << k;
+    }
+  }
 }
 
 struct Modes {

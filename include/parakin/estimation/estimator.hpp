@@ -3,10 +3,10 @@
 /// The estimation pipeline: one A/D sample in, one cycle's estimate out. Fault monitor
 /// (hardware checks, parity test, isolation) -> moving average of the readings it accepts ->
 /// counts to angles (eq. D.1) -> FDP (3-3-3, or the fault-tolerant case) with assembly-mode
-/// tracking -> conditioning of the sensing layout in use -> pose and velocity of the handle
-/// frame E in F0 (model unit), with the flags of the wire format (stream/packet.hpp). A
-/// four-branch model (the 3-4 form, 2-2-2-2 or 3-3-1-1 sensing) takes the same path with
-/// fdp_four and without the monitor (its sensors have no redundancy to test). A cycle
+/// tracking -> conditioning of the layout in use -> velocity of the handle frame E in F0,
+/// flags of the wire format (stream/packet.hpp); the pose and its covariance: the monitor's
+/// per-sample pose through PoseFilter (pose_filter.hpp). A four-branch model (the 3-4 form)
+/// takes the same path with fdp_four, without the monitor, streaming the closed form. A cycle
 /// without a fresh sample (or without a pose) repeats the last pose, valid for fewer than
 /// `hold_cycles` cycles; the deadman switch freezes it.
 ///
@@ -27,6 +27,7 @@
 
 #include "parakin/device/frame.hpp"
 #include "parakin/estimation/options.hpp"
+#include "parakin/estimation/pose_filter.hpp"
 #include "parakin/fault/monitor.hpp"
 #include "parakin/kinematics/fdp.hpp"
 #include "parakin/kinematics/fdp_four.hpp"
@@ -168,6 +169,10 @@ class Estimator {
     o.max_step = m->four ? max_step_tolerances * double(m->fdp.miss_tolerance) : 0;
     tracker_.set_options(o);
     tracker_.start_from(rest_points());
+    const double unit2 = m->metres_per_unit * m->metres_per_unit;
+    filter_.set_options(square(options_.acceleration_noise_m) / unit2, square(options_.angular_acceleration_noise),
+                        options_.innovation_gate);
+    filter_.reset();
   }
   const EstimatorModel<Scalar>* model() const noexcept { return model_; }
 
@@ -178,6 +183,7 @@ class Estimator {
       for (ChannelFilter& f : branch) f.reset();
     forget_pose();
     near_ = false;
+    filter_.reset();
     if (model_->monitor) monitor().reset();
   }
 
@@ -190,6 +196,7 @@ class Estimator {
     e.health = Health{};
     e.v_0.setZero();
     e.w_0.setZero();
+    e.covariance.setZero();
     const bool ok = model_->four ? step_four(frame, e) : step_three(frame, e);
     if (ok) {
       e.flags = std::uint16_t(e.flags | stream::flag::pose_valid);
@@ -218,6 +225,12 @@ class Estimator {
   std::uint64_t invalid_cycles() const noexcept { return invalid_; }
   /// The filtered counts of the latest step().
   const SensorCounts& filtered_counts() const noexcept { return counts_; }
+  /// The closed form's T_0E on the moving-averaged readings of the latest step that found
+  /// one, which the mode tracking and the flags judge (the monitor's mixture when the
+  /// readings are geometrically insensitive); the streamed pose where the filter does not run.
+  const Pose<Scalar>& closed_form_pose() const noexcept { return closed_form_T_0E_; }
+  /// The streamed pose's filter (three branches with the monitor).
+  const PoseFilter<Scalar>& pose_filter() const noexcept { return filter_; }
 
  private:
   using Points = std::array<Vector3<Scalar>, 3>;
@@ -252,6 +265,7 @@ class Estimator {
     const bool still_valid = have_held_ && invalid_ < std::uint64_t(options_.hold_cycles);
     if (have_held_) {
       e.T_0E = held_.T_0E;
+      e.covariance = held_.covariance;
       e.t_ns = held_.t_ns;
     }
     e.v_0.setZero();
@@ -270,6 +284,7 @@ class Estimator {
     frozen_ = !engaged;
     if (frozen_) {
       e.T_0E = frozen_pose_.T_0E;
+      e.covariance = frozen_pose_.covariance;
       e.v_0.setZero();
       e.w_0.setZero();
       e.flags = std::uint16_t(e.flags | stream::flag::pose_frozen);
@@ -303,8 +318,9 @@ class Estimator {
       for (int i = 0; i < 3; ++i) p[i] = verdict->T_0P * model.branches[i].attachment_P;
       tracker_.reset(p);
       history_size_ = 0;
-      e.T_0E = verdict->T_0P * model_->T_PE();
       e.modes = std::uint8_t(verdict->assembly_modes);
+      e.T_0E = closed_form_T_0E_ = verdict->T_0P * model_->T_PE();
+      filter_pose(*verdict, frame.t_mono_ns, e);
       return true;
     }
 
@@ -329,12 +345,13 @@ class Estimator {
                                 conditioning_index(model, model_->data(), chosen.joints, layout, wrenches_)), e);
     if (near || result_.degenerate || merged) e.flags |= stream::flag::near_uncertainty;
     previous_joints_ = chosen.joints;
-    e.T_0E = chosen.pose * model_->T_PE();
+    e.T_0E = closed_form_T_0E_ = chosen.pose * model_->T_PE();
     const Data<Scalar>& data = model_->data();
     update_velocity(chosen.pose, chosen.points, chosen.joints, model.branches, frame.t_mono_ns, e,
                     [&](int i, const Vector3<Scalar>& q_i, std::array<Transform<Scalar>, 4>& frames) {
                       branch_frames(model, data, i, q_i, frames);
                     });
+    if (verdict) filter_pose(*verdict, frame.t_mono_ns, e);
     return true;
   }
 
@@ -369,7 +386,7 @@ class Estimator {
     const bool near =
         near_uncertainty(double(conditioning_index(k.model, k.data, chosen.joints, sensed, wrenches_four_)), e);
     if (near || result_four_.degenerate) e.flags |= stream::flag::near_uncertainty;
-    e.T_0E = chosen.pose * model_->T_PE();
+    e.T_0E = closed_form_T_0E_ = chosen.pose * model_->T_PE();
     update_velocity(chosen.pose, chosen.points, chosen.joints, k.model.branches, frame.t_mono_ns, e,
                     [&](int i, const Vector3<Scalar>& q_i, std::array<Transform<Scalar>, 4>& frames) {
                       const int v = view_of_branch[i];
@@ -432,6 +449,29 @@ class Estimator {
   void forget_pose() noexcept {
     history_size_ = 0;
     tracker_.clear();
+    filter_.reset();
+  }
+
+  /// The streamed pose and its covariance: the monitor's per-sample maximum-likelihood pose
+  /// of E through the constant-velocity filter. Without a covariance from the monitor the
+  /// closed form's pose stays, with none (zero), and the filter restarts at the next. An
+  /// alarm, or a change in the readings set aside, restarts it too: what it averaged before
+  /// may hold the fault.
+  void filter_pose(const fault::MonitorStatus<Scalar>& m, std::int64_t t_ns, Estimate<Scalar>& e) noexcept {
+    if (m.detected || m.excluded != filtered_excluded_) filter_.restart_pose();
+    filtered_excluded_ = m.excluded;
+    if (!m.pose_valid || !m.covariance_valid) {
+      filter_.reset();
+      return;
+    }
+    // The covariance of F_P's origin and rotation to E's: dp_E = dp_P - [R_0P p_PE]x dθ.
+    const Transform<Scalar>& T_PE = model_->T_PE();
+    const Vector3<Scalar> r = m.T_0P.R * T_PE.p;
+    Eigen::Matrix<Scalar, 6, 6> A = Eigen::Matrix<Scalar, 6, 6>::Identity();
+    A.template topRightCorner<3, 3>() << Scalar(0), r.z(), -r.y(), -r.z(), Scalar(0), r.x(), r.y(), -r.x(), Scalar(0);
+    filter_.update(m.T_0P * T_PE, A * m.covariance * A.transpose(), t_ns);
+    e.T_0E = filter_.pose();
+    e.covariance = filter_.pose_covariance();
   }
 
   void note_monitor(const fault::MonitorStatus<Scalar>& m, Estimate<Scalar>& e) noexcept {
@@ -557,6 +597,9 @@ class Estimator {
   FourBranchFdpResult<Scalar> result_four_;
   StaticVector<PlatformPoints, 16> platforms_;  ///< the 3-4 form's modes by their platform points
   ModeTracker<Scalar, 3> tracker_;              ///< of the platform points
+  PoseFilter<Scalar> filter_;                   ///< the streamed pose (three branches, monitored)
+  Pose<Scalar> closed_form_T_0E_;
+  fault::JointMask filtered_excluded_ = 0;      ///< the readings set aside when the filter last ran
   Joints<Scalar> previous_joints_{};
   std::array<Sample, max_filter_window + 1> history_{};
   std::uint64_t history_count_ = 0;

@@ -38,6 +38,13 @@ struct Settings {
   double near_uncertainty = 0.05;        ///< flag when the conditioning index falls below this
   double near_uncertainty_clear = 0.08;  ///< and clear it when it rises above this (hysteresis)
   double mode_ambiguity_m = 0.002;       ///< another assembly mode this near (m): the ambiguous flag
+  /// The streamed pose's motion model (pose_filter.hpp): white linear and angular
+  /// acceleration of these spectral densities' square roots, m / s^1.5 and rad / s^1.5
+  /// (chosen on the simulated RSI device: docs/estimation.md).
+  double acceleration_noise_m = 0.015;
+  double angular_acceleration_noise = 0.3;
+  /// An innovation statistic (chi-square 6) beyond this restarts the filter at the sample.
+  double innovation_gate = 60;
   int hold_cycles = 20;      ///< cycles without a pose after which the held pose is no longer valid
   int deadman_button = -1;   ///< button bit whose release freezes the pose; -1: none
 };
@@ -88,6 +95,12 @@ inline std::string invalid_reason(const Settings& s) {
     return bad("near_uncertainty_clear", s.near_uncertainty_clear, "is not in near_uncertainty..1");
   if (!(std::isfinite(s.mode_ambiguity_m) && s.mode_ambiguity_m >= 0 && s.mode_ambiguity_m <= 10))
     return bad("mode_ambiguity", s.mode_ambiguity_m, "is not in 0..10 m");
+  if (!(s.acceleration_noise_m > 0 && s.acceleration_noise_m <= 1e3))
+    return bad("acceleration_noise", s.acceleration_noise_m, "is not in (0, 1000] m/s^1.5");
+  if (!(s.angular_acceleration_noise > 0 && s.angular_acceleration_noise <= 1e4))
+    return bad("angular_acceleration_noise", s.angular_acceleration_noise, "is not in (0, 10000] rad/s^1.5");
+  if (!(s.innovation_gate >= 12.6 && s.innovation_gate <= 1e6))
+    return bad("innovation_gate", s.innovation_gate, "is not in 12.6..1e6 (chi-square 6: 12.6 is its 95% point)");
   if (s.hold_cycles < 1 || s.hold_cycles > 1000000) return bad("hold_cycles", s.hold_cycles, "is not in 1..1000000");
   if (s.deadman_button < -1 || s.deadman_button >= device::ButtonMap::count)
     return bad("deadman_button", s.deadman_button, "is not -1 (none) or a button bit 0..4");

@@ -1,0 +1,151 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+/// A constant-velocity Kalman filter over poses with their covariance: the estimator's
+/// streamed pose, velocity and covariance (docs/estimation.md). State: position p, velocity
+/// v, orientation R and angular velocity w, all in one frame; the error state is
+/// (dp, dθ, dv, dw) with R_true = exp([dθ]x) R, the order of the pose covariance on the
+/// wire. Motion between samples is constant velocity driven by white linear and angular
+/// acceleration of the given spectral densities. Each measurement is a pose with its 6x6
+/// covariance (the fault monitor's per-sample maximum-likelihood pose); one whose innovation
+/// lies beyond `gate` (chi-square 6) restarts the pose there, so a jump the motion model
+/// cannot explain (a fault before its isolation, another assembly mode) costs no lag. A
+/// restart of the pose keeps the velocity and its covariance; reset() forgets both.
+/// Allocation-free, exception-free, fixed time.
+
+#include <Eigen/Cholesky>
+#include <cmath>
+
+#include <cstdint>
+
+#include "parakin/geometry/transform.hpp"
+
+namespace parakin::estimation {
+
+template <class Scalar>
+class PoseFilter {
+ public:
+  using Matrix12 = Eigen::Matrix<Scalar, 12, 12>;
+  using Matrix6 = Eigen::Matrix<Scalar, 6, 6>;
+  using Vector6 = Eigen::Matrix<Scalar, 6, 1>;
+  using Pose = Transform<Scalar>;
+
+  /// `acceleration_psd`: linear acceleration noise (unit² / s³); `angular_psd`: angular
+  /// (rad² / s³); `gate`: innovation statistic beyond which the filter restarts.
+  void set_options(double acceleration_psd, double angular_psd, double gate) noexcept {
+    q_linear_ = Scalar(acceleration_psd);
+    q_angular_ = Scalar(angular_psd);
+    gate_ = Scalar(gate);
+  }
+
+  void reset() noexcept { initialised_ = false; }
+  /// The next update takes its pose as it is (the velocity kept): what the filter averaged
+  /// may hold a fault.
+  void restart_pose() noexcept { restart_pose_ = true; }
+  bool initialised() const noexcept { return initialised_; }
+
+  /// Takes the measured pose `T` (covariance `C`, positive definite) at time `t_ns`; false
+  /// when the filter (re)started there. Real-time safe.
+  bool update(const Pose& T, const Matrix6& C, std::int64_t t_ns) noexcept {
+    const Scalar dt = Scalar(1e-9 * double(t_ns - t_ns_));
+    if (!initialised_ || !(dt > Scalar(0)) || dt > Scalar(max_gap_s)) return restart(T, C, t_ns, false);
+    predict(dt);
+    if (restart_pose_) return restart(T, C, t_ns, true);
+    Vector6 z;
+    z.template head<3>() = T.p - T_.p;
+    z.template tail<3>() = rotation_log(T.R * T_.R.transpose());
+    const Matrix6 S = P_.template topLeftCorner<6, 6>() + C;
+    const Eigen::LLT<Matrix6> llt(S);
+    if (llt.info() != Eigen::Success) return restart(T, C, t_ns, false);
+    Matrix6 S_inv;
+    for (int c = 0; c < 6; ++c) S_inv.col(c) = llt.solve(Vector6::Unit(c));
+    statistic_ = z.dot(S_inv * z);
+    if (!(statistic_ <= gate_)) return restart(T, C, t_ns, true);
+    const Eigen::Matrix<Scalar, 12, 6> K = P_.template leftCols<6>() * S_inv;
+    const Eigen::Matrix<Scalar, 12, 1> dx = K * z;
+    T_.p += dx.template segment<3>(0);
+    T_.R = rotation_exp(Vector3<Scalar>(dx.template segment<3>(3))) * T_.R;
+    v_ += dx.template segment<3>(6);
+    w_ += dx.template segment<3>(9);
+    const Matrix12 P = P_ - K * P_.template topRows<6>();
+    P_ = Scalar(0.5) * (P + P.transpose());
+    t_ns_ = t_ns;
+    return true;
+  }
+
+  const Pose& pose() const noexcept { return T_; }
+  const Vector3<Scalar>& velocity() const noexcept { return v_; }
+  const Vector3<Scalar>& angular_velocity() const noexcept { return w_; }
+  /// Covariance of (dp, dθ).
+  Matrix6 pose_covariance() const noexcept { return P_.template topLeftCorner<6, 6>(); }
+  /// The latest update's innovation statistic (chi-square 6 when the model holds).
+  Scalar statistic() const noexcept { return statistic_; }
+  /// Updates that (re)started the filter, since construction.
+  std::uint64_t restarts() const noexcept { return restarts_; }
+
+ private:
+  /// exp([θ]x) and its inverse for |θ| < pi.
+  static Matrix3<Scalar> rotation_exp(const Vector3<Scalar>& theta) noexcept {
+    const Scalar angle = theta.norm();
+    if (!(angle > Scalar(0))) return Matrix3<Scalar>::Identity();
+    return rot_axis<Scalar>(Vector3<Scalar>(theta / angle), angle);
+  }
+  static Vector3<Scalar> rotation_log(const Matrix3<Scalar>& R) noexcept {
+    const Eigen::AngleAxis<Scalar> aa(R);
+    return aa.angle() * aa.axis();
+  }
+
+  /// A gap between samples longer than this restarts the filter (seconds).
+  static constexpr double max_gap_s = 0.1;
+
+  /// The filter at pose T, covariance C; `keep_velocity`: with the velocity (predicted to
+  /// t_ns) and its covariance, else an unknown one.
+  bool restart(const Pose& T, const Matrix6& C, std::int64_t t_ns, bool keep_velocity) noexcept {
+    T_ = T;
+    const Matrix6 rates = P_.template bottomRightCorner<6, 6>();
+    P_.setZero();
+    P_.template topLeftCorner<6, 6>() = C;
+    if (keep_velocity) {
+      P_.template bottomRightCorner<6, 6>() = rates;
+    } else {
+      // Unknown: a hand's speed lies within 1 unit / s and 1 rad / s per axis; the samples
+      // settle it.
+      v_.setZero();
+      w_.setZero();
+      P_.template bottomRightCorner<6, 6>() = Matrix6::Identity();
+    }
+    restart_pose_ = false;
+    t_ns_ = t_ns;
+    statistic_ = Scalar(0);
+    initialised_ = true;
+    ++restarts_;
+    return false;
+  }
+
+  /// Constant velocity over dt: p += v dt, R = exp([w dt]x) R; the covariance through the
+  /// same map, plus the white-acceleration noise.
+  void predict(Scalar dt) noexcept {
+    T_.p += v_ * dt;
+    T_.R = rotation_exp(Vector3<Scalar>(w_ * dt)) * T_.R;
+    // P = F P F^T with F = [I dt I; 0 I] over (pose, rate).
+    P_.template topRows<6>() += dt * P_.template bottomRows<6>();
+    P_.template leftCols<6>() += dt * P_.template rightCols<6>();
+    const Scalar dt2 = dt * dt / Scalar(2), dt3 = dt * dt * dt / Scalar(3);
+    for (int k = 0; k < 6; ++k) {
+      const Scalar q = k < 3 ? q_linear_ : q_angular_;
+      P_(k, k) += q * dt3;
+      P_(k, k + 6) += q * dt2;
+      P_(k + 6, k) += q * dt2;
+      P_(k + 6, k + 6) += q * dt;
+    }
+  }
+
+  Pose T_;
+  Vector3<Scalar> v_ = Vector3<Scalar>::Zero(), w_ = Vector3<Scalar>::Zero();
+  Matrix12 P_ = Matrix12::Zero();
+  std::int64_t t_ns_ = 0;
+  Scalar q_linear_{0}, q_angular_{0}, gate_{0}, statistic_{0};
+  std::uint64_t restarts_ = 0;
+  bool initialised_ = false, restart_pose_ = false;
+};
+
+}  // namespace parakin::estimation
