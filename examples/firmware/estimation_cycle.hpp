@@ -24,9 +24,11 @@ struct Sample {
 };
 
 /// The monitor's options on the MCU: the daemon's defaults, start-up mode chosen by the
-/// RSI rest pose. Built once, before the loop.
+/// RSI rest pose, and the heavy work of a faulty episode spread over cycles
+/// (MonitorOptions::bounded_cycle). Built once, before the loop.
 inline fault::MonitorOptions monitor_options() {
   fault::MonitorOptions o;
+  o.bounded_cycle = true;
   o.has_rest = true;
   o.rest = sim::rsi_rest_pose();
   return o;

@@ -49,6 +49,11 @@
 
 #include "parakin/fault/checks.hpp"
 #include "parakin/fault/chi_square.hpp"
+#include "parakin/fault/detection.hpp"
+#include "parakin/fault/isolation.hpp"
 #include "parakin/fault/monitor.hpp"
+#include "parakin/fault/options.hpp"
 #include "parakin/fault/parity.hpp"
+#include "parakin/fault/pose.hpp"
+#include "parakin/fault/thresholds.hpp"
 #include "parakin/fault/window.hpp"

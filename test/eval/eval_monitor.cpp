@@ -6,7 +6,7 @@
 //   eval_monitor [--trials N] [--hours H] [--seed K] [--check] [--no-jump-check]
 //                [--device-model FILE --calibrate LEVEL [--calibration-poses N]]
 //                [--model-error S] [--edge-sigma X] [--insensitive-window N] [--window N]
-//                [--window-edge-sigma X] [--cusum]
+//                [--window-edge-sigma X]
 //
 // --trials: trials per kind and channel (default 30); --hours: fault-free run for the
 // false-alarm count (default 1); --no-jump-check: consistency alone (the hardware jump
@@ -25,8 +25,7 @@
 // --edge-sigma X overrides the edge sigma either way; --insensitive-window N the cycles of
 // evidence the geometric-insensitivity flag allows for (MonitorOptions::insensitive_window);
 // --window N the cycles of the windowed bias test (MonitorOptions::window_cycles; 0: off);
-// --window-edge-sigma X the model error it allows for (MonitorOptions::window_edge_sigma);
-// --cusum turns the CUSUM on (MonitorOptions::sequential, off by default).
+// --window-edge-sigma X the model error it allows for (MonitorOptions::window_edge_sigma).
 
 #include <cmath>
 #include <cstdio>
@@ -210,7 +209,7 @@ int main(int argc, char** argv) {
   int trials = 30;
   double hours = 1, model_error = 0, edge_sigma = -1, window_edge_sigma = -1;
   std::uint64_t seed = 1;
-  bool check = false, jump_check = true, cusum = false;
+  bool check = false, jump_check = true;
   std::string device_model, calibrate_level;
   int calibration_poses = 200, insensitive_window = -1, window = -1;
   for (int a = 1; a < argc; ++a) {
@@ -225,7 +224,6 @@ int main(int argc, char** argv) {
     else if (arg == "--calibrate" && has_value) calibrate_level = argv[++a];
     else if (arg == "--calibration-poses" && has_value) calibration_poses = std::atoi(argv[++a]);
     else if (arg == "--no-jump-check") jump_check = false;
-    else if (arg == "--cusum") cusum = true;
     else if (arg == "--insensitive-window" && has_value) insensitive_window = std::atoi(argv[++a]);
     else if (arg == "--window" && has_value) window = std::atoi(argv[++a]);
     else if (arg == "--window-edge-sigma" && has_value) window_edge_sigma = std::atof(argv[++a]);
@@ -242,7 +240,6 @@ int main(int argc, char** argv) {
   options.rest = sim::rsi_rest_pose();
   options.edge_sigma = 3 * model_error;
   if (!jump_check) options.checks.max_counts_per_s = std::numeric_limits<double>::infinity();
-  options.sequential = cusum;
   Gauge gauge;
   std::string model_note;
   if (!device_model.empty() || !calibrate_level.empty()) {
@@ -290,7 +287,7 @@ int main(int argc, char** argv) {
 
   // --- fault-free run: false alarms (events = rising edges), ML pose error and NEES ---
   long samples = 0, alarm_events = 0, latch_events = 0, nees_n = 0, flagged_any = 0;
-  long sample_events = 0, cusum_events = 0, window_events = 0;  // which test fired at the rising edge
+  long sample_events = 0, window_events = 0;  // which test fired at the rising edge
   std::array<long, fault::joint_count> flagged{}, missed{};
   // Calibration of the windowed statistic: samples beyond the Bonferroni thresholds of these
   // per-sample probabilities (at most that fraction if it is chi-square(1) per reading).
@@ -313,7 +310,6 @@ int main(int argc, char** argv) {
       if (s.detected && !was_detected) {
         ++alarm_events;
         sample_events += s.statistic > s.threshold;
-        cusum_events += s.cusum > monitor.cusum_threshold();
         window_events += s.window_statistic > monitor.window_threshold();
       }
       was_detected = s.detected;
@@ -433,8 +429,8 @@ int main(int argc, char** argv) {
 
   // --- report ---
   const bool with_model_error = model_error > 0 || !model_note.empty();
-  std::printf("## Fault monitor evaluation (%s%s%s)\n\n", with_model_error ? "model error" : "true model",
-              jump_check ? "" : ", jump check off", cusum ? ", CUSUM on" : "");
+  std::printf("## Fault monitor evaluation (%s%s)\n\n", with_model_error ? "model error" : "true model",
+              jump_check ? "" : ", jump check off");
   std::printf("Simulated RSI hand controller, 1 kHz, 0.7-count noise (quantised), trajectory over the\n"
               "workspace (+-1.5 in, +-0.6 rad about rest); %d trials per kind and channel (%d per kind);\n"
               "false-alarm probability 1e-7 per sample per test.",
@@ -446,8 +442,8 @@ int main(int argc, char** argv) {
   if (!model_note.empty()) std::printf("\n%s", model_note.c_str());
   std::printf("\n\n");
   std::printf("Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour; raised by the single-sample test %ld,\n"
-              "the CUSUM %ld, the windowed test %ld), %ld latched isolations.\n",
-              sim_hours, alarm_events, double(alarm_events) / sim_hours, sample_events, cusum_events, window_events, latch_events);
+              "the windowed test %ld), %ld latched isolations.\n",
+              sim_hours, alarm_events, double(alarm_events) / sim_hours, sample_events, window_events, latch_events);
   if (nees_n > 0)
     std::printf("Nominal pose: RMS position error %.4f in (maximum likelihood) vs %.4f in (3-3-3 construction);\n"
                 "predicted (Cramer-Rao) %.4f in; mean NEES (position, 3 dof) %.3f.\n",

@@ -146,6 +146,41 @@ TEST(Monitor, IsolatesABiasOnEachReadingByConsistency) {
   }
 }
 
+// The bounded cycle (MonitorOptions::bounded_cycle) spreads the work of a faulty episode
+// over cycles but decides alike: on the same frames, a bias of random size and sign on each
+// reading in turn, at a random tilted pose, is detected, isolated and latched on the same cycles,
+// and the eight-reading pose stays within a fraction of its own sigma of the full cycle's.
+TEST(Monitor, BoundedCycleDecidesAsTheFullCycle) {
+  sim::Random rng(29);
+  for (int trial = 0; trial < 9; ++trial) {
+    const auto tilt = [&rng] { return (rng.uniform() < 0.5 ? -1 : 1) * rng.uniform(0.2, 0.4); };  // off level (6.3.1)
+    const Vector3<double> rpy(tilt(), tilt(), rng.uniform(-0.4, 0.4));
+    const Vector3<double> dp(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-0.5, 0.5));
+    Bench b(rpy, dp);
+    b.options.checks.max_counts_per_s = 1e9;  // consistency alone
+    const int k = trial;
+    const double bias = (rng.uniform() < 0.5 ? -1 : 1) * rng.uniform(15, 60);
+    b.fault(k, sim::FaultKind::bias, bias);
+    Monitor<double> full(b.model, b.options);
+    b.options.bounded_cycle = true;
+    Monitor<double> bounded(b.model, b.options);
+    for (int i = 0; i < 300; ++i) {
+      const device::Frame f = b.frame();
+      const MonitorStatus<double> a = full.update(f, double(f.seq) * kDt);
+      const MonitorStatus<double>& c = bounded.update(f, double(f.seq) * kDt);
+      ASSERT_EQ(a.detected, c.detected) << "reading " << k << " bias " << bias << " cycle " << i;
+      ASSERT_EQ(a.isolated, c.isolated) << "reading " << k << " bias " << bias << " cycle " << i;
+      ASSERT_EQ(a.latched, c.latched) << "reading " << k << " bias " << bias << " cycle " << i;
+      ASSERT_EQ(a.pose_valid, c.pose_valid) << "reading " << k << " bias " << bias << " cycle " << i;
+      if (!a.pose_valid) continue;
+      const Vector3<double> d = c.T_0P.p - a.T_0P.p;
+      EXPECT_LT(d.dot(a.covariance.topLeftCorner<3, 3>().ldlt().solve(d)), 0.25)
+          << "reading " << k << " bias " << bias << " cycle " << i;
+    }
+    EXPECT_EQ(bounded.status().latched, bit(k)) << "reading " << k << " bias " << bias;
+  }
+}
+
 TEST(Monitor, HardwareFindingsLatchAtOnceAndClearUnlatches) {
   Bench b;
   b.fault(5, sim::FaultKind::open, 0);
@@ -375,24 +410,19 @@ TEST(Monitor, WindowedTestDetectsABiasThePerSampleTestsMiss) {
 }
 
 // The sensitivity flag's "hidden" margin: a parity noncentrality of detection_margin() is
-// detected within ten cycles, by the single-sample test or the CUSUM, 99.9% of the time
-// (Monte Carlo of both tests with the monitor's thresholds), and 10% less is not.
+// detected within ten cycles by the single-sample test 99.9% of the time (Monte Carlo with
+// the monitor's threshold), and 10% less is not.
 TEST(Monitor, DetectionMarginIsMetWithinTenCycles) {
-  MonitorOptions o;
-  o.sequential = true;
-  const Monitor<double> m(rsi_nominal_model(), o);
+  const Monitor<double> m(rsi_nominal_model(), MonitorOptions{});
   sim::Random rng(5);
   const auto miss_rate = [&](double lambda) {
     const long trials = 200000;
     long missed = 0;
     for (long t = 0; t < trials; ++t) {
-      double cusum = 0;
       bool alarm = false;
       for (int c = 0; c < 10; ++c) {
         const double x = rng.normal() + std::sqrt(lambda), y = rng.normal(), z = rng.normal();
-        const double T = x * x + y * y + z * z;
-        cusum = std::max(0.0, cusum + T - o.cusum_allowance);
-        alarm = alarm || cusum > m.cusum_threshold() || T > m.detection_threshold(3);
+        alarm = alarm || x * x + y * y + z * z > m.detection_threshold(3);
       }
       missed += !alarm;
     }
@@ -405,12 +435,11 @@ TEST(Monitor, DetectionMarginIsMetWithinTenCycles) {
 }
 
 // The windowed test's margin: a bias whose windowed noncentrality over ten cycles is
-// window_margin() is detected within ten cycles 99.9% of the time by the monitor (the CUSUM
-// off; the single-sample test has about 0.01% power per cycle there), and 0.8 of it is not.
+// window_margin() is detected within ten cycles 99.9% of the time by the monitor (the
+// single-sample test has about 0.01% power per cycle there), and 0.8 of it is not.
 TEST(Monitor, WindowMarginIsMetWithinTenCycles) {
   Bench b;
   b.options.checks.max_counts_per_s = 1e9;
-  b.options.sequential = false;
   Monitor<double> m(b.model, b.options);
   const int k = 0;
   b.run(m, 20);

@@ -19,7 +19,7 @@ namespace parakin::fault {
 enum class Reason : std::uint8_t {
   none,
   consistency,  ///< the parity test and the eight-reading solutions point at it
-  sequential,   ///< the cumulative (CUSUM) test and its accumulated w-tests point at it
+  sequential,   ///< the windowed bias test and the episode sums of the eight-reading tests point at it
   missing,      ///< the A/D layer did not deliver it (or marked it stale)
   out_of_span,  ///< outside the potentiometer's span, or the converter's rail
   frozen,       ///< bit-identical for `frozen_samples` samples while others changed

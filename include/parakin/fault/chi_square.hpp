@@ -34,9 +34,12 @@ inline double chi_square_threshold(double p, int dof) {
 
 /// The chi-square(dof) quantile at the standard normal quantile z, for any dof
 /// (Wilson-Hilferty; the episode sums of the isolation test, many cycles of 1 to 3 each).
-inline double chi_square_quantile_wh(double z, double dof) {
-  const double c = 2 / (9 * dof);
-  const double root = 1 - c + z * std::sqrt(c);
+/// In Real: the isolation runs it every cycle, in float on a single-precision FPU.
+template <class Real>
+Real chi_square_quantile_wh(Real z, Real dof) {
+  using std::sqrt;
+  const Real c = 2 / (9 * dof);
+  const Real root = 1 - c + z * sqrt(c);
   return dof * root * root * root;
 }
 

@@ -50,7 +50,7 @@ struct NewtonOptions {
 template <class Scalar>
 struct NewtonSummary {
   Scalar residual{0};         ///< RMS edge error sqrt(sum e_k^2 / 3) at the returned joints
-  double step = 0;            ///< max |dq| of the last Gauss-Newton step computed (not applied)
+  RealOf<Scalar> step = 0;    ///< max |dq| of the last Gauss-Newton step computed (not applied)
   int iterations = 0;         ///< steps applied to q
   int unknowns = 0;           ///< unsensed joints solved for (0..3)
   /// The last full step was below the step tolerance, or no step could improve an
