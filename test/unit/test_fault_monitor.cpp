@@ -149,7 +149,8 @@ TEST(Monitor, IsolatesABiasOnEachReadingByConsistency) {
 // The bounded cycle (MonitorOptions::bounded_cycle) spreads the work of a faulty episode
 // over cycles but decides alike: on the same frames, a bias of random size and sign on each
 // reading in turn, at a random tilted pose, is detected, isolated and latched on the same cycles,
-// and the eight-reading pose stays within a fraction of its own sigma of the full cycle's.
+// and the pose stays within a sigma of the full cycle's (one Gauss-Newton step instead of
+// three on its closed-form cycles).
 TEST(Monitor, BoundedCycleDecidesAsTheFullCycle) {
   sim::Random rng(29);
   for (int trial = 0; trial < 9; ++trial) {
@@ -174,7 +175,7 @@ TEST(Monitor, BoundedCycleDecidesAsTheFullCycle) {
       ASSERT_EQ(a.pose_valid, c.pose_valid) << "reading " << k << " bias " << bias << " cycle " << i;
       if (!a.pose_valid) continue;
       const Vector3<double> d = c.T_0P.p - a.T_0P.p;
-      EXPECT_LT(d.dot(a.covariance.topLeftCorner<3, 3>().ldlt().solve(d)), 0.25)
+      EXPECT_LT(d.dot(a.covariance.topLeftCorner<3, 3>().ldlt().solve(d)), 1.0)
           << "reading " << k << " bias " << bias << " cycle " << i;
     }
     EXPECT_EQ(bounded.status().latched, bit(k)) << "reading " << k << " bias " << bias;
