@@ -116,6 +116,42 @@ TEST(Fdp222, ThesisExampleEveryPatternAgainstMultiStartNewton) {
   std::printf("example, 27 patterns: %d modes in all, multi-start Newton found %d\n", total, newton);
 }
 
+// rsi-nominal, joints 2 and 3 of each branch sensed: eight modes, two of them 7e-5 rad apart
+// in joint 1 of branch A, so that the eliminant has two roots that close together in its
+// variable (the angle on A's circle) and its companion matrix gives them as a complex pair.
+TEST(Fdp222, RsiNominalModesCloseInTheEliminantAreAllFound) {
+  const Model<double> m = rsi_nominal_model();
+  const Data<double> d(m);
+  Configuration cfg;
+  const double sensed[3][2] = {{-1.5994722412002966, 2.1372582345417532},
+                               {-2.563378560269099, 1.8349734882315394},
+                               {-1.8269796676123993, 1.3801158416632129}};
+  Sensed s = all_sensed();
+  for (int i = 0; i < 3; ++i) {
+    cfg.q[i] = Vec3(0, sensed[i][0], sensed[i][1]);
+    s[i][0] = false;
+  }
+  FdpResult<double> r;
+  FdpOptions<double> opt;
+  opt.apply_joint_limits = false;
+  fdp(m, d, cfg.q, s, r, opt);
+  ASSERT_EQ(r.status, FdpStatus::ok);
+  EXPECT_EQ(r.solutions.size(), 8u);
+  EXPECT_FALSE(r.degenerate);
+  int close_in_a = 0;
+  for (std::size_t a = 0; a < r.solutions.size(); ++a)
+    for (std::size_t b = a + 1; b < r.solutions.size(); ++b)
+      close_in_a += std::abs(wrap_angle(r.solutions[a].joints[0][0] - r.solutions[b].joints[0][0])) < 1e-4;
+  EXPECT_EQ(close_in_a, 2);  // two such pairs
+  // Each mode cfg.q of the first found, as the truth: every mode found by multi-start Newton is listed.
+  cfg.q = r.solutions[0].joints;
+  cfg.p = r.solutions[0].points;
+  std::mt19937 rng(18);
+  const Checked c = check(m, d, cfg, s, rng, 2000, "rsi-nominal 1-1-1");
+  EXPECT_EQ(c.newton_found, 8);
+  EXPECT_EQ(c.newton_missed, 0);
+}
+
 TEST(Fdp222, RandomDesignsWithRevoluteAndPrismaticUnsensedJoints) {
   std::mt19937 rng(2022);
   int designs = 0, degenerate = 0, max_modes[2] = {0, 0};

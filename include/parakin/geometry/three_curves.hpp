@@ -14,8 +14,8 @@
 /// coefficients come from one DFT. Its real roots are the real eigenvalues of a companion
 /// matrix, so none can be skipped the way a scan or an iteration skips one; each is then
 /// polished by Newton on the series itself (companion eigenvalues lose accuracy where
-/// roots bunch), and a near-real pair, which two nearly coincident roots can become, is
-/// searched for sign changes. Each root is carried back to u_1 and u_2; callers refine the
+/// roots bunch), and a near-real pair, which two nearly coincident roots can become, gives
+/// seeds about its angle. Each root is carried back to u_1 and u_2; callers refine the
 /// candidates on the original equations.
 /// Real-time safe: fixed-size matrices, no allocation.
 
@@ -40,7 +40,7 @@ struct ThreeCurvesCandidate {
 
 template <class Scalar>
 struct ThreeCurvesResult {
-  StaticVector<ThreeCurvesCandidate<Scalar>, 64> candidates;
+  StaticVector<ThreeCurvesCandidate<Scalar>, 128> candidates;
   int degree = 0;           ///< degree of the eliminant that was solved
   bool degenerate = false;  ///< the eliminant vanished identically (a continuum or a degenerate design)
 };
@@ -324,15 +324,17 @@ void three_curves(const std::array<Curve<Scalar>, 3>& c, const Vector3<Scalar>& 
     double sigma;
     bool near_double;
   };
-  StaticVector<Angle, 48> angles;
+  StaticVector<Angle, 16 * 9> angles;
   const auto add_angle = [&](double sigma, bool near_double) {
     for (const Angle& a : angles)
       if (std::abs(std::remainder(a.sigma - sigma, 2 * pi)) < 1e-9) return;
     angles.push_back({sigma, near_double});
   };
   // A real root stays on the unit circle; two close real roots (a near tangency) can come
-  // out as a pair z, 1/conj(z) at one angle just off it. Such a pair is searched for sign
-  // changes of T nearby, and gives its closest approach to zero if there are none.
+  // out as a pair z, 1/conj(z) at one angle just off it, and the series is then too coarse
+  // to show their sign changes reliably. Such a pair gives its angle and seeds on either
+  // side of it, spread over its distance from the circle: the caller's refinement on the
+  // original equations takes each seed to the root on its side (or both to the one root).
   const double band = 0.05;
   for (int r = 0; r < out.degree; ++r) {
     const Cplx u = eig.eigenvalues()[r], z = (Cplx(1) + Cplx(0, 1) * u) / (Cplx(1) - Cplx(0, 1) * u);
@@ -342,22 +344,11 @@ void three_curves(const std::array<Curve<Scalar>, 3>& c, const Vector3<Scalar>& 
       add_angle(polish(sigma), false);
       continue;
     }
-    constexpr int samples = 24;
-    const double half_width = std::min(8 * off, 0.4), step = 2 * half_width / samples;
-    double f_prev = 0, df, best = sigma, best_f = std::numeric_limits<double>::infinity();
-    bool crossed = false;
-    for (int k = 0; k <= samples; ++k) {
-      const double x = sigma - half_width + k * step;
-      double f;
-      series(x, f, df);
-      if (std::abs(f) < best_f) best_f = std::abs(f), best = x;
-      if (k > 0 && (f_prev < 0) != (f < 0)) {
-        add_angle(polish(x - 0.5 * step), true);
-        crossed = true;
-      }
-      f_prev = f;
+    add_angle(sigma, true);
+    for (const double spread : {0.25, 0.5, 1.0, 2.0}) {
+      add_angle(sigma - spread * off, true);
+      add_angle(sigma + spread * off, true);
     }
-    if (!crossed) add_angle(polish(best), true);
   }
 
   const auto w = [&](int i, double u) { return (q[i].w[2] * u + q[i].w[1]) * u + q[i].w[0]; };

@@ -204,6 +204,48 @@ void solve_222(FdpContext<Scalar>& c, const Joints<Scalar>& q0) {
   }
 }
 
+/// Smallest singular value of the loop equations' Jacobian with respect to the unsensed
+/// joints at a mode (revolute columns per length scale, so dimensionless): zero at a double
+/// root, where two modes meet.
+template <class Scalar>
+double mode_conditioning(const FdpContext<Scalar>& c, const FdpSolution<Scalar>& s) {
+  Vector3<Scalar> e;
+  Matrix3<Scalar> J;
+  const int n = edge_errors(c.model, c.data, c.sensed, s.joints, e, J);
+  if (n == 0) return 1;
+  const Unknowns u = unknowns_of(c.sensed);
+  Eigen::Matrix3d A = Eigen::Matrix3d::Identity();
+  Eigen::Matrix<double, 3, 3> Jd = Eigen::Matrix3d::Zero();
+  for (int m = 0; m < n; ++m) {
+    const bool revolute = c.model.branches[u.branch[m]].joints[u.joint[m]].type == JointType::revolute;
+    for (int r = 0; r < 3; ++r) Jd(r, m) = double(value_of(J(r, m))) / (revolute ? c.data.length_scale : 1.0);
+  }
+  A.topLeftCorner(n, n) = Jd.leftCols(n).transpose() * Jd.leftCols(n);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(A, Eigen::EigenvaluesOnly);
+  return std::sqrt(std::max(0.0, eig.eigenvalues()[0]));
+}
+
+/// A mode at (or within round-off of) a double root whose twin is not listed beside it:
+/// the two may be one, or the twin lost below the resolution of the solver, so the result
+/// is flagged degenerate.
+template <class Scalar>
+void flag_lone_double_roots(FdpContext<Scalar>& c) {
+  const auto& list = c.result.solutions;
+  const double twin = 1e-3 * c.data.length_scale;
+  for (std::size_t a = 0; a < list.size(); ++a) {
+    if (mode_conditioning(c, list[a]) > 1e-5) continue;
+    bool paired = false;
+    for (std::size_t b = 0; b < list.size(); ++b) {
+      if (b == a) continue;
+      double d = 0;
+      for (int i = 0; i < 3; ++i) d = std::max(d, double(value_of((list[a].points[i] - list[b].points[i]).norm())));
+      paired = paired || d <= twin;
+    }
+    if (!paired) c.result.degenerate = true;
+  }
+}
+
 }  // namespace detail
 
 /// Every assembly mode for joint values q (branch-major; unsensed entries ignored) with
@@ -250,6 +292,7 @@ void fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scal
   } else {
     detail::solve_unknown(c, i, j, k, q0);
   }
+  detail::flag_lone_double_roots(c);
   if (!result.solutions.empty()) result.status = FdpStatus::ok;
 }
 
