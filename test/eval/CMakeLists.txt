@@ -28,3 +28,12 @@ add_executable(eval_mode_tracking eval_mode_tracking.cpp)
 target_link_libraries(eval_mode_tracking PRIVATE parakin::core parakin_warnings)
 add_test(NAME mode_tracking_eval_quick COMMAND eval_mode_tracking --configurations 3 --trajectories 3 --check)
 set_tests_properties(mode_tracking_eval_quick PROPERTIES TIMEOUT 300)
+
+# Round trip of the closed-form FDP for every sensing case (table in docs/limits.md): the
+# true mode among the answers within 1e-6. ctest: 10^4 poses per case. By hand:
+#   build/test/eval/eval_fdp_round_trip --poses 1000000
+add_executable(eval_fdp_round_trip eval_fdp_round_trip.cpp)
+target_include_directories(eval_fdp_round_trip PRIVATE ${PROJECT_SOURCE_DIR}/test)
+target_link_libraries(eval_fdp_round_trip PRIVATE parakin::core parakin_warnings)
+add_test(NAME fdp_round_trip COMMAND eval_fdp_round_trip --check --max-misses 2)
+set_tests_properties(fdp_round_trip PROPERTIES TIMEOUT 300)

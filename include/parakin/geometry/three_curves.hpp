@@ -320,36 +320,45 @@ void three_curves(const std::array<Curve<Scalar>, 3>& c, const Vector3<Scalar>& 
     }
     return sigma;
   };
+  /// exact: a polished real eigenvalue; estimate: a real eigenvalue that polishing moved
+  /// far (possibly onto a neighbour); seed: about a near-real pair. Tried in that order.
+  enum class AngleKind { exact, estimate, seed };
   struct Angle {
     double sigma;
-    bool near_double;
+    AngleKind kind;
   };
   StaticVector<Angle, 16 * 9> angles;
-  const auto add_angle = [&](double sigma, bool near_double) {
+  const auto add_angle = [&](double sigma, AngleKind kind) {
     for (const Angle& a : angles)
       if (std::abs(std::remainder(a.sigma - sigma, 2 * pi)) < 1e-9) return;
-    angles.push_back({sigma, near_double});
+    angles.push_back({sigma, kind});
   };
   // A real root stays on the unit circle; two close real roots (a near tangency) can come
   // out as a pair z, 1/conj(z) at one angle just off it, and the series is then too coarse
   // to show their sign changes reliably. Such a pair gives its angle and seeds on either
   // side of it, spread over its distance from the circle: the caller's refinement on the
   // original equations takes each seed to the root on its side (or both to the one root).
-  const double band = 0.05;
+  const double band = 0.1;
   for (int r = 0; r < out.degree; ++r) {
     const Cplx u = eig.eigenvalues()[r], z = (Cplx(1) + Cplx(0, 1) * u) / (Cplx(1) - Cplx(0, 1) * u);
     const double off = std::abs(std::abs(z) - 1), sigma = std::arg(z) + delta;
     if (off > band) continue;
     if (off < 1e-7) {
-      add_angle(polish(sigma), false);
+      // Polishing may carry one of two close roots onto the other: then the estimate
+      // stays too, for the caller's refinement.
+      const double polished = polish(sigma);
+      add_angle(polished, AngleKind::exact);
+      if (std::abs(polished - sigma) > 1e-6) add_angle(sigma, AngleKind::estimate);
       continue;
     }
-    add_angle(sigma, true);
+    add_angle(sigma, AngleKind::seed);
     for (const double spread : {0.25, 0.5, 1.0, 2.0}) {
-      add_angle(sigma - spread * off, true);
-      add_angle(sigma + spread * off, true);
+      add_angle(sigma - spread * off, AngleKind::seed);
+      add_angle(sigma + spread * off, AngleKind::seed);
     }
   }
+  for (std::size_t a = 1; a < angles.size(); ++a)  // stable insertion sort by kind (no allocation)
+    for (std::size_t b = a; b > 0 && angles[b].kind < angles[b - 1].kind; --b) std::swap(angles[b], angles[b - 1]);
 
   const auto w = [&](int i, double u) { return (q[i].w[2] * u + q[i].w[1]) * u + q[i].w[0]; };
   for (const Angle& angle : angles) {
@@ -358,20 +367,34 @@ void three_curves(const std::array<Curve<Scalar>, 3>& c, const Vector3<Scalar>& 
     const std::array<double, 3> p1 = detail::restrict_first(F01, s, co), p2 = detail::restrict_first(F02, s, co);
     double u1[2], u2[2];
     const int n1 = detail::quadratic_roots(p1, band, u1), n2 = detail::quadratic_roots(p2, band, u2);
+    // Of the (u1, u2) pairs, those closing the third edge within `accept`; if none does,
+    // the closest within 30 accept (where the eliminant is ill-conditioned its roots are
+    // rough), marked for refinement.
+    double res[2][2];
+    int best_a = -1, best_b = -1, accepted = 0;
     for (int a = 0; a < n1; ++a)
       for (int b = 0; b < n2; ++b) {
         // The edges to x_0 by construction (up to a near-double u1 or u2), the third edge:
         // each divided by its weights, so in units of scale^2.
-        const double res = std::max({std::abs((p1[2] * u1[a] + p1[1]) * u1[a] + p1[0]) / w(1, u1[a]),
-                                     std::abs((p2[2] * u2[b] + p2[1]) * u2[b] + p2[0]) / w(2, u2[b]),
-                                     std::abs(detail::evaluate(F12, u1[a], u2[b])) / (w(1, u1[a]) * w(2, u2[b]))});
-        if (!(res <= accept)) continue;
+        res[a][b] = std::max({std::abs((p1[2] * u1[a] + p1[1]) * u1[a] + p1[0]) / w(1, u1[a]),
+                              std::abs((p2[2] * u2[b] + p2[1]) * u2[b] + p2[0]) / w(2, u2[b]),
+                              std::abs(detail::evaluate(F12, u1[a], u2[b])) / (w(1, u1[a]) * w(2, u2[b]))});
+        accepted += res[a][b] <= accept;
+        if (best_a < 0 || res[a][b] < res[best_a][best_b]) best_a = a, best_b = b;
+      }
+    for (int a = 0; a < n1; ++a)
+      for (int b = 0; b < n2; ++b) {
+        const bool rough = accepted == 0 && a == best_a && b == best_b && res[a][b] <= 30 * accept;
+        if (!(res[a][b] <= accept) && !rough) continue;
         ThreeCurvesCandidate<Scalar> cand;
         cand.x = {c[0].is_circle() ? c[0].rotated(Scalar(angle.sigma)).point(Scalar(0)) : q[0].point(c[0], s / co),
                   q[1].point(c[1], u1[a]), q[2].point(c[2], u2[b])};
-        cand.residual = res;
-        cand.near_double = angle.near_double;
-        if (!out.candidates.push_back(cand)) return;
+        cand.residual = res[a][b];
+        cand.near_double = rough || angle.kind != AngleKind::exact;
+        if (!out.candidates.push_back(cand)) {
+          out.degenerate = true;  // more candidates than room: modes may be missing
+          return;
+        }
       }
   }
 }

@@ -1,0 +1,190 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Round trip of the closed-form FDP (kinematics/fdp.hpp, fdp_four.hpp) for every sensing
+// case: a random design with an assembled configuration (test/support/designs.hpp: random
+// joints, pose and base placement), its sensed joints under a random pattern of the case
+// (any permutation of branches and joints), fdp() without joint limits; the true mode
+// must be among the answers within `tol` (position in model unit, rotation in rad; the
+// branch ends for the 3-4 form). A true mode within `tol` of a double root may come back
+// once: it counts as found when an answer is within sqrt(tol) of it and the result is
+// flagged degenerate ("excused"). Cases: 3-3-3 .. 2-2-2 with revolute-only designs and with
+// prismatic joints among the unsensed ones, and the 3-4 form's 2-2-2-2 and 3-3-1-1.
+// Writes a Markdown table to stdout.
+//
+//   eval_fdp_round_trip [--poses N] [--seed K] [--tol T] [--check [--max-misses M]]
+//
+// --poses: poses per case (default 10^4; the evaluation in docs/limits.md used 10^6).
+// --check: exit 1 if a case missed more than M true modes (default 0; ctest allows the
+// 2-2-2 misses of docs/limits.md, where the eliminant is ill-conditioned).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "parakin/kinematics/fdp.hpp"
+#include "parakin/kinematics/fdp_four.hpp"
+#include "support/designs.hpp"
+#include "support/four_branch_designs.hpp"
+
+using namespace parakin;
+using namespace parakin::test;
+
+namespace {
+
+struct Tally {
+  long poses = 0, found = 0, excused = 0, missed = 0, degenerate = 0;
+  double seconds = 0;
+  std::string first_miss;
+};
+
+/// Rotation angle between two rotations (rad), accurate for small angles.
+double rotation_angle(const Mat3& a, const Mat3& b) {
+  const double chord = (a - b).norm() / std::sqrt(8.0);  // = sin(angle / 2)
+  return 2 * std::asin(std::min(1.0, chord));
+}
+
+double pose_error(const Pose<double>& a, const Pose<double>& b) {
+  return std::max((a.p - b.p).norm(), rotation_angle(a.R, b.R));
+}
+
+/// A random pattern with the given sensed counts, in random branch order, each branch's
+/// sensed joints chosen at random.
+Sensed random_pattern(std::mt19937& rng, std::array<int, 3> counts) {
+  std::shuffle(counts.begin(), counts.end(), rng);
+  Sensed s{};
+  for (int i = 0; i < 3; ++i) {
+    std::array<int, 3> joints{0, 1, 2};
+    std::shuffle(joints.begin(), joints.end(), rng);
+    for (int k = 0; k < counts[i]; ++k) s[i][joints[k]] = true;
+  }
+  return s;
+}
+
+/// The layouts of one branch: revolute only, or with a prismatic joint.
+const char* random_layout(std::mt19937& rng, bool prismatic) {
+  static const char* const with_p[] = {"RPR", "PRR", "RRP", "PRP", "RPP", "PPR"};
+  return prismatic ? with_p[std::uniform_int_distribution<int>(0, 5)(rng)] : "RRR";
+}
+
+void count(Tally& t, double best, bool degenerate, double tol, const std::string& what) {
+  ++t.poses;
+  t.degenerate += degenerate;
+  if (best <= tol) {
+    ++t.found;
+  } else if (degenerate && best <= std::sqrt(tol)) {
+    ++t.excused;
+  } else {
+    ++t.missed;
+    if (t.first_miss.empty()) t.first_miss = what + " (nearest answer " + std::to_string(best) + ")";
+  }
+}
+
+Tally three_branch_case(std::array<int, 3> counts, bool prismatic, long poses, unsigned seed, double tol) {
+  Tally t;
+  std::mt19937 rng(seed);
+  FdpOptions<double> opt;
+  opt.apply_joint_limits = false;
+  FdpResult<double> r;
+  const auto start = std::chrono::steady_clock::now();
+  for (long n = 0; n < poses; ++n) {
+    DesignOptions design;
+    for (auto& b : design.types) b = random_layout(rng, prismatic);
+    const DesignSample ds = random_design_sample(rng, design);
+    const Data<double> d(ds.model);
+    const Sensed s = random_pattern(rng, counts);
+    Joints<double> q = ds.config.q;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (!s[i][j]) q[i][j] = 1234.5;  // fdp must not use them
+    fdp(ds.model, d, q, s, r, opt);
+    double best = std::numeric_limits<double>::infinity();
+    for (const FdpSolution<double>& sol : r.solutions)
+      best = std::min(best, pose_error(sol.pose, ds.config.T_0P));
+    count(t, best, r.degenerate, tol,
+          "pose " + std::to_string(n) + " " + unsensed_name(s));
+  }
+  t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return t;
+}
+
+Tally four_branch_case(bool concurrent, long poses, unsigned seed, double tol) {
+  Tally t;
+  std::mt19937 rng(seed);
+  FdpOptions<double> opt;
+  opt.apply_joint_limits = false;
+  FourBranchFdpResult<double> r;
+  const auto start = std::chrono::steady_clock::now();
+  for (long n = 0; n < poses; ++n) {
+    const FourSample fs = random_four(rng);
+    const FourBranchData<double> fd(fs.model);
+    FourSensed s{};
+    for (int i = 0; i < 4; ++i) {
+      const int pick = std::uniform_int_distribution<int>(0, 2)(rng);
+      // 2-2-2-2: one joint of each branch unsensed; 3-3-1-1: one joint of each concurrent branch sensed.
+      for (int j = 0; j < 3; ++j) s[i][j] = concurrent ? j != pick : (i >= 2 || j == pick);
+    }
+    FourJoints<double> q = fs.q;
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 3; ++j)
+        if (!s[i][j]) q[i][j] = 1234.5;
+    fdp_four(fs.model, fd, q, s, r, opt);
+    double best = std::numeric_limits<double>::infinity();
+    for (const FourBranchSolution<double>& sol : r.solutions) best = std::min(best, distance4(sol.points, fs.p));
+    count(t, best, r.degenerate, tol, "pose " + std::to_string(n));
+  }
+  t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return t;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  long poses = 10000;
+  unsigned seed = 1;
+  double tol = 1e-6;
+  bool check = false;
+  long max_misses = 0;
+  for (int a = 1; a < argc; ++a) {
+    const bool has_value = a + 1 < argc;
+    if (!std::strcmp(argv[a], "--poses") && has_value) {
+      poses = std::atol(argv[++a]);
+    } else if (!std::strcmp(argv[a], "--seed") && has_value) {
+      seed = unsigned(std::atol(argv[++a]));
+    } else if (!std::strcmp(argv[a], "--tol") && has_value) {
+      tol = std::atof(argv[++a]);
+    } else if (!std::strcmp(argv[a], "--max-misses") && has_value) {
+      max_misses = std::atol(argv[++a]);
+    } else if (!std::strcmp(argv[a], "--check")) {
+      check = true;
+    } else {
+      std::fprintf(stderr, "eval_fdp_round_trip: unknown argument %s\n", argv[a]);
+      return 2;
+    }
+  }
+  struct Case {
+    const char* name;
+    std::array<int, 3> counts;
+  };
+  const Case cases[] = {{"3-3-3", {3, 3, 3}}, {"3-3-2", {3, 3, 2}}, {"3-3-1", {3, 3, 1}},
+                        {"3-2-2", {3, 2, 2}}, {"3-2-1", {3, 2, 1}}, {"2-2-2", {2, 2, 2}}};
+  std::printf("| case | design | poses | found | excused (degenerate, answered once) | missed | flagged degenerate | us per pose |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  long worst = 0;
+  const auto row = [&](const std::string& name, const char* design, const Tally& t) {
+    std::printf("| %s | %s | %ld | %ld | %ld | %ld | %ld | %.1f |\n", name.c_str(), design, t.poses, t.found, t.excused,
+                t.missed, t.degenerate, 1e6 * t.seconds / std::max(1L, t.poses));
+    if (!t.first_miss.empty()) std::fprintf(stderr, "%s %s: first miss: %s\n", name.c_str(), design, t.first_miss.c_str());
+    worst = std::max(worst, t.missed);
+  };
+  unsigned k = 0;
+  for (const Case& c : cases)
+    for (const bool prismatic : {false, true}) row(c.name, prismatic ? "with prismatic" : "revolute", three_branch_case(c.counts, prismatic, poses, seed * 100 + k++, tol));
+  row("2-2-2-2", "3-4 form", four_branch_case(true, poses, seed * 100 + k++, tol));
+  row("3-3-1-1", "3-4 form", four_branch_case(false, poses, seed * 100 + k++, tol));
+  return check && worst > max_misses ? 1 : 0;
+}
