@@ -151,16 +151,40 @@ std::string reload_model(const Config& c, Loop& loop, std::vector<std::unique_pt
          ") from the next cycle";
 }
 
-std::string Control::handle(const std::string& request, Loop& loop, const Config& c,
+Request parse_request(const std::string& line) {
+  Request r;
+  using Kind = Request::Kind;
+  if (line == "status") r.kind = Kind::status;
+  else if (line == "reload") r.kind = Kind::reload;
+  else if (line == "clear-fault") r.kind = Kind::clear_fault;
+  else if (line == "tare") r.kind = Kind::tare;
+  else if (line == "record-stop") r.kind = Kind::record_stop;
+  else if (line == "record-start" || line.rfind("record-start ", 0) == 0) {
+    r.file = line.size() > 13 ? line.substr(13) : "";
+    if (r.file.empty()) r.error = "record-start: needs a FILE";
+    else r.kind = Kind::record_start;
+  } else {
+    std::string shown;
+    for (const char ch : line.substr(0, 80)) shown += (ch >= 0x20 && ch < 0x7f) ? ch : '?';
+    r.error = "unknown request \"" + shown + (line.size() > 80 ? "...\"" : "\"") +
+              " (status, reload, clear-fault, tare, record-start FILE, record-stop)";
+  }
+  return r;
+}
+
+std::string Control::handle(const std::string& line, Loop& loop, const Config& c,
                             std::vector<std::unique_ptr<ModelState>>& models,
                             std::unique_ptr<drivers::RecordingWriter>& recorder) {
-  if (request == "status") return status_line(loop, recorder.get());
-  if (request == "reload") return reload_model(c, loop, models);
-  if (request == "clear-fault") {
+  const Request request = parse_request(line);
+  using Kind = Request::Kind;
+  if (request.kind == Kind::invalid) return "error " + request.error;
+  if (request.kind == Kind::status) return status_line(loop, recorder.get());
+  if (request.kind == Kind::reload) return reload_model(c, loop, models);
+  if (request.kind == Kind::clear_fault) {
     loop.clear_fault();
     return "ok clear-fault: latched faults cleared; filters and assembly-mode tracking restart from the next cycle";
   }
-  if (request == "tare") {
+  if (request.kind == Kind::tare) {
     // The mean of 20 snapshots of the (already filtered) counts over 0.1 s, held still.
     SensorCounts mean{}, low, high;
     for (int k = 0; k < 20; ++k) {
@@ -188,17 +212,16 @@ std::string Control::handle(const std::string& request, Loop& loop, const Config
     loop.offer_model(models.back().get());
     return "ok tare: sensor offsets re-homed at the rest pose from the next cycle (a reload restores the file's)";
   }
-  if (request.rfind("record-start ", 0) == 0) {
+  if (request.kind == Kind::record_start) {
     if (recorder) return "error record-start: already recording to " + recorder->path();
-    const std::string file = request.substr(13);
-    if (file.empty()) return "error record-start: needs a FILE";
+    const std::string& file = request.file;
     struct stat st{};
     if (::stat(file.c_str(), &st) == 0) return "error record-start: " + file + " exists (choose another name)";
     recorder = std::make_unique<drivers::RecordingWriter>(file, unsigned(std::lround(loop.rate_hz())));
     loop.set_recorder(recorder.get());
     return "ok record-start: recording to " + file;
   }
-  if (request == "record-stop") {
+  {  // record-stop
     if (!recorder) return "error record-stop: not recording";
     loop.set_recorder(nullptr);
     // The loop may be pushing to the writer in the cycle under way: wait for two cycles.
@@ -210,7 +233,6 @@ std::string Control::handle(const std::string& request, Loop& loop, const Config
     recorder.reset();
     return reply;
   }
-  return "error unknown request \"" + request + "\" (status, reload, clear-fault, tare, record-start FILE, record-stop)";
 }
 
 }  // namespace parakin::hcd

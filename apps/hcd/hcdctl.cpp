@@ -5,6 +5,7 @@
 // (or no reply within 5 s).
 
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
@@ -20,11 +21,18 @@
 int main(int argc, char** argv) {
   std::string socket_path, request;
   int device = 0;
+  const auto needs_value = [&](int i) {
+    if (i + 1 < argc) return false;
+    std::fprintf(stderr, "hcdctl: %s: needs a value\n", argv[i]);
+    return true;
+  };
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--socket" && i + 1 < argc) {
+    if (a == "--socket") {
+      if (needs_value(i)) return 2;
       socket_path = argv[++i];
-    } else if (a == "--device" && i + 1 < argc) {
+    } else if (a == "--device") {
+      if (needs_value(i)) return 2;
       char* end = nullptr;
       const long n = std::strtol(argv[++i], &end, 10);
       if (*argv[i] == '\0' || *end != '\0' || n < 0 || n > 255) {
@@ -40,14 +48,17 @@ int main(int argc, char** argv) {
           "usage: hcdctl [--socket PATH | --device N] status | reload | clear-fault | tare | record-start FILE | "
           "record-stop");
       return 0;
-    } else if (request.empty() && a == "record-start" && i + 1 < argc && argv[i + 1][0] != '/') {
+    } else if (request == "record-start" && !a.empty()) {
       // The daemon runs elsewhere: a relative FILE is relative to here.
       char cwd[4096];
-      if (!::getcwd(cwd, sizeof cwd)) {
-        std::fprintf(stderr, "hcdctl: record-start: cannot resolve %s: %s\n", argv[i + 1], std::strerror(errno));
+      if (a[0] != '/' && !::getcwd(cwd, sizeof cwd)) {
+        std::fprintf(stderr, "hcdctl: record-start: cannot resolve %s: %s\n", argv[i], std::strerror(errno));
         return 2;
       }
-      request = "record-start " + std::string(cwd) + "/" + argv[++i];
+      request += " " + (a[0] == '/' ? a : std::string(cwd) + "/" + a);
+    } else if (a.size() > 1 && a[0] == '-') {
+      std::fprintf(stderr, "hcdctl: %s: unknown flag (hcdctl --help lists them)\n", argv[i]);
+      return 2;
     } else {
       request += (request.empty() ? "" : " ") + a;
     }
@@ -61,6 +72,12 @@ int main(int argc, char** argv) {
   a.sun_family = AF_UNIX;
   if (path.empty() || path.size() >= sizeof a.sun_path) {
     std::fprintf(stderr, "hcdctl: --socket: bad path \"%s\"\n", path.c_str());
+    return 2;
+  }
+  struct stat st{};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISSOCK(st.st_mode)) {
+    std::fprintf(stderr, "hcdctl: %s: not a socket (%s; is this hcd's control socket?)\n", path.c_str(),
+                 S_ISDIR(st.st_mode) ? "a directory" : S_ISREG(st.st_mode) ? "a regular file" : "not a socket file");
     return 2;
   }
   std::memcpy(a.sun_path, path.c_str(), path.size() + 1);

@@ -2,6 +2,7 @@
 #include "command.hpp"
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <iostream>
 
@@ -18,8 +19,8 @@ std::string one_line(std::string s) {
 }
 
 void flush_stdout() {
-  std::cout.flush();  // errno: from the write that failed, here or in an earlier <<
-  if (!std::cout) throw UsageError(std::string("cannot write to stdout") + (errno ? ": " + std::string(std::strerror(errno)) : ""));
+  std::cout.flush();  // errno: from the write that failed, here or in an earlier << or printf
+  if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) throw UsageError(std::string("cannot write to stdout") + (errno ? ": " + std::string(std::strerror(errno)) : ""));
 }
 
 void add_model_options(CLI::App* cmd, ModelChoice& c) {

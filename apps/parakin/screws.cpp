@@ -262,6 +262,7 @@ int run_survey_34(const Model<double>& model, const SurveySettings& settings) {
               "pi): %zu layouts of 2-2-2-2 actuation, %d starts per search, seed %llu, %.0f s\n\n",
               model.name.c_str(), model.branches[0].name.c_str(), layouts.size(), settings.starts, settings.seed, seconds);
   tally.print({"3-4"}, {kThesisTable34, kThesisTable34 + kCases}, "Table 4.1");
+  flush_stdout();
   return 0;
 }
 
@@ -296,6 +297,7 @@ int run_survey(const Model<double>& model, const SurveySettings& settings) {
               "(x possible, - impossible, . not surveyed)\n\n",
               model.name.c_str(), layouts.size(), settings.starts, settings.seed, seconds);
   tally.print({kColumnNames, kColumnNames + kColumns}, {kThesisTable, kThesisTable + kCases}, "Table 3.1");
+  flush_stdout();
   return 0;
 }
 

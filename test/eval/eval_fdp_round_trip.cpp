@@ -71,6 +71,15 @@ const char* random_layout(std::mt19937& rng, bool prismatic) {
   return prismatic ? with_p[std::uniform_int_distribution<int>(0, 5)(rng)] : "RRR";
 }
 
+/// The joints with the unsensed entries overwritten: fdp must not use them.
+template <class AllJoints, class AllSensed>
+AllJoints hide_unsensed(AllJoints q, const AllSensed& s) {
+  for (std::size_t i = 0; i < q.size(); ++i)
+    for (int j = 0; j < 3; ++j)
+      if (!s[i][j]) q[i][j] = 1234.5;
+  return q;
+}
+
 void count(Tally& t, double best, bool degenerate, double tol, const std::string& what) {
   ++t.poses;
   t.degenerate += degenerate;
@@ -97,11 +106,7 @@ Tally three_branch_case(std::array<int, 3> counts, bool prismatic, long poses, u
     const DesignSample ds = random_design_sample(rng, design);
     const Data<double> d(ds.model);
     const Sensed s = random_pattern(rng, counts);
-    Joints<double> q = ds.config.q;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j)
-        if (!s[i][j]) q[i][j] = 1234.5;  // fdp must not use them
-    fdp(ds.model, d, q, s, r, opt);
+    fdp(ds.model, d, hide_unsensed(ds.config.q, s), s, r, opt);
     double best = std::numeric_limits<double>::infinity();
     for (const FdpSolution<double>& sol : r.solutions)
       best = std::min(best, pose_error(sol.pose, ds.config.T_0P));
@@ -128,11 +133,7 @@ Tally four_branch_case(bool concurrent, long poses, unsigned seed, double tol) {
       // 2-2-2-2: one joint of each branch unsensed; 3-3-1-1: one joint of each concurrent branch sensed.
       for (int j = 0; j < 3; ++j) s[i][j] = concurrent ? j != pick : (i >= 2 || j == pick);
     }
-    FourJoints<double> q = fs.q;
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 3; ++j)
-        if (!s[i][j]) q[i][j] = 1234.5;
-    fdp_four(fs.model, fd, q, s, r, opt);
+    fdp_four(fs.model, fd, hide_unsensed(fs.q, s), s, r, opt);
     double best = std::numeric_limits<double>::infinity();
     for (const FourBranchSolution<double>& sol : r.solutions) best = std::min(best, distance4(sol.points, fs.p));
     count(t, best, r.degenerate, tol, "pose " + std::to_string(n));

@@ -204,8 +204,15 @@ def cases(parakin, hcd, hcdctl, models, tmp):
         Case("model choice", "a shipped model by name", p("model", "--model", "rsi-thesis-complete"), "",
              accept=lambda o: 'name: "rsi-thesis-complete"' in o),
         Case("model choice", "an unknown model name", p("fdp", "--model", "nope"), "unknown model"),
-        Case("hcdctl", "hcdctl --socket at a regular file", [hcdctl, "--socket", precious, "status"], "hcdctl: ",
-             guard=[precious]),
+        Case("output", "survey > /dev/full", p("survey", "--model", "rsi-nominal", "--quick", "--starts", "2"),
+             "cannot write to stdout", stdout="/dev/full", timeout=120),
+        Case("hcdctl", "hcdctl --socket at a regular file", [hcdctl, "--socket", precious, "status"],
+             "not a socket (a regular file", guard=[precious]),
+        Case("hcdctl", "hcdctl --socket at a directory", [hcdctl, "--socket", tmp, "status"], "not a socket (a directory"),
+        Case("hcdctl", "hcdctl --socket without its value", [hcdctl, "--socket"], "--socket: needs a value"),
+        Case("hcdctl", "hcdctl unknown flag (not sent)", [hcdctl, "--socket", precious, "--frobnicate", "status"],
+             "--frobnicate: unknown flag"),
+
     ]
     return out
 
