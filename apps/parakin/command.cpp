@@ -3,6 +3,7 @@
 
 #include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <iostream>
 
@@ -19,8 +20,8 @@ std::string one_line(std::string s) {
 }
 
 void flush_stdout() {
-  std::cout.flush();  // errno: from the write that failed, here or in an earlier <<
-  if (!std::cout) throw UsageError(std::string("cannot write to stdout") + (errno ? ": " + std::string(std::strerror(errno)) : ""));
+  std::cout.flush();  // errno: from the write that failed, here or in an earlier << or printf
+  if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) throw UsageError(std::string("cannot write to stdout") + (errno ? ": " + std::string(std::strerror(errno)) : ""));
 }
 
 void show_defaults(CLI::App& app) {

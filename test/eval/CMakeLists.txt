@@ -36,3 +36,11 @@ add_executable(eval_estimator eval_estimator.cpp)
 target_link_libraries(eval_estimator PRIVATE parakin::core parakin::driver_sim parakin_warnings)
 add_test(NAME estimator_eval_quick COMMAND eval_estimator --minutes 1 --check)
 set_tests_properties(estimator_eval_quick PROPERTIES TIMEOUT 300)
+# Round trip of the closed-form FDP for every sensing case (table in docs/limits.md): the
+# true mode among the answers within 1e-6. ctest: 10^4 poses per case. By hand:
+#   build/test/eval/eval_fdp_round_trip --poses 1000000
+add_executable(eval_fdp_round_trip eval_fdp_round_trip.cpp)
+target_include_directories(eval_fdp_round_trip PRIVATE ${PROJECT_SOURCE_DIR}/test)
+target_link_libraries(eval_fdp_round_trip PRIVATE parakin::core parakin_warnings)
+add_test(NAME fdp_round_trip COMMAND eval_fdp_round_trip --check --max-misses 2)
+set_tests_properties(fdp_round_trip PROPERTIES TIMEOUT 300)
