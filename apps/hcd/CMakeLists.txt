@@ -21,8 +21,14 @@ if(TARGET parakin::driver_socketcan)
   target_compile_definitions(parakin_hcd PRIVATE PARAKIN_HAVE_SOCKETCAN)
 endif()
 
+# The ROS 2 topics, where Cyclone DDS is found (ros2/).
+add_subdirectory(ros2)
+
 add_executable(hcd main.cpp)
 target_link_libraries(hcd PRIVATE parakin_hcd parakin_warnings)
+if(TARGET parakin_hcd_ros2)
+  target_link_libraries(hcd PRIVATE parakin_hcd_ros2)
+endif()
 
 add_executable(hcdctl hcdctl.cpp)
 target_link_libraries(hcdctl PRIVATE parakin_hcd parakin_warnings)

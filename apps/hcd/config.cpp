@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -25,6 +26,8 @@ using cli::parse_real;
 using cli::show_number;
 
 constexpr std::size_t max_config_file_bytes = std::size_t(1) << 20;
+/// The YAML section `ros2:` holds the keys named ros2_* (flags --ros2-*).
+constexpr const char* section_ros2 = "ros2";
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> parts;
@@ -114,6 +117,25 @@ Key button_channels(const char* name, const char* help, std::vector<int> Config:
         for (int ch : channels) s += (s.empty() ? "" : ",") + std::to_string(ch);
         return s;
       });
+}
+
+/// A ROS name (a namespace or a frame id): letters, digits, underscores and inner slashes,
+/// not starting with a digit; leading and trailing slashes are dropped.
+Key ros_name(const char* name, const char* help, std::string Config::*field) {
+  return scalar<std::string>(
+      name, help, field,
+      [](const std::string& v) {
+        const std::size_t first = v.find_first_not_of('/'), last = v.find_last_not_of('/');
+        const std::string n = first == std::string::npos ? "" : v.substr(first, last - first + 1);
+        const bool chars_ok = std::all_of(n.begin(), n.end(), [](char ch) {
+          return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '/';
+        });
+        if (n.empty() || std::isdigit(static_cast<unsigned char>(n[0])) || !chars_ok ||
+            n.find("//") != std::string::npos)
+          throw Reason("not a ROS name: letters, digits, _ and /, not starting with a digit (\"" + v + "\")");
+        return n;
+      },
+      [](const std::string& v) { return v; });
 }
 
 Key list(const char* name, const char* help, std::vector<std::string> Config::*field,
@@ -209,6 +231,15 @@ const std::vector<Key>& keys() {
                               return std::string(b);
                             }),
       boolean("can_fd", "every channel in one CAN FD frame (4 kHz needs it)", &Config::can_fd),
+      // The ros2: section (docs/ros2.md).
+      boolean("ros2_enable", "publish ROS 2 topics over DDS (docs/ros2.md)", &Config::ros2_enable),
+      integer("ros2_domain_id", "DDS domain, as ROS_DOMAIN_ID: 0..232", &Config::ros2_domain_id, 0, 232),
+      ros_name("ros2_namespace", "topic namespace: /NS/pose, /NS/twist, ...", &Config::ros2_namespace),
+      ros_name("ros2_world_frame", "frame_id of the pose and twist: the stream's world frame", &Config::ros2_world_frame),
+      ros_name("ros2_handle_frame", "child frame of /tf: the handle", &Config::ros2_handle_frame),
+      real("ros2_rate", "pose, twist and joy rate, Hz (0: the loop rate)", &Config::ros2_rate, 0, 10000),
+      real("ros2_diagnostics_rate", "/diagnostics rate, Hz", &Config::ros2_diagnostics_rate, 0.1, 100),
+      boolean("ros2_tf", "also publish the handle frame on /tf", &Config::ros2_tf),
   };
   return k;
 }
@@ -274,52 +305,74 @@ void load_config_file(const std::string& path, Config& c) {
   if (root.IsNull()) return;
   if (!root.IsMap()) throw ConfigError(path + ":" + yaml_line(root) + ": the config must be a map of key: value");
   std::vector<std::string> seen;
-  for (const auto& entry : root) {
-    const std::string name = entry.first.as<std::string>();
-    const std::string where = path + ":" + yaml_line(entry.first) + ": " + name + ": ";
-    const Key* key = find_key(name);
-    if (!key) throw ConfigError(where + "unknown key");
-    if (std::find(seen.begin(), seen.end(), name) != seen.end()) throw ConfigError(where + "duplicate key");
-    seen.push_back(name);
-    const YAML::Node& v = entry.second;
-    try {
-      if (key->list) {
-        key->clear(c);
-        if (v.IsSequence()) {
-          for (const YAML::Node& item : v) {
-            if (!item.IsScalar()) throw Reason("list items must be plain values");
-            key->set(c, item.Scalar());
+  // The top level, and the keys of a section (`ros2:` holds the ros2_* keys).
+  std::function<void(const YAML::Node&, const std::string&)> read_map = [&](const YAML::Node& map,
+                                                                            const std::string& section) {
+    for (const auto& entry : map) {
+      const std::string name = section.empty() ? entry.first.as<std::string>() : section + "_" + entry.first.as<std::string>();
+      const std::string where = path + ":" + yaml_line(entry.first) + ": " + (section.empty() ? "" : section + ": ") +
+                                entry.first.as<std::string>() + ": ";
+      if (section.empty() && name == section_ros2) {
+        if (std::find(seen.begin(), seen.end(), name) != seen.end()) throw ConfigError(where + "duplicate key");
+        seen.push_back(name);
+        if (!entry.second.IsMap() && !entry.second.IsNull())
+          throw ConfigError(where + "must be a map of key: value (docs/ros2.md)");
+        read_map(entry.second, name);
+        continue;
+      }
+      const Key* key = find_key(name);
+      if (section.empty() && name.rfind(std::string(section_ros2) + "_", 0) == 0) key = nullptr;  // only under ros2:
+      if (!key) throw ConfigError(where + "unknown key");
+      if (std::find(seen.begin(), seen.end(), name) != seen.end()) throw ConfigError(where + "duplicate key");
+      seen.push_back(name);
+      const YAML::Node& v = entry.second;
+      try {
+        if (key->list) {
+          key->clear(c);
+          if (v.IsSequence()) {
+            for (const YAML::Node& item : v) {
+              if (!item.IsScalar()) throw Reason("list items must be plain values");
+              key->set(c, item.Scalar());
+            }
+          } else if (v.IsScalar()) {
+            key->set(c, v.Scalar());
+          } else if (!v.IsNull()) {
+            throw Reason("must be a value or a list of values");
           }
         } else if (v.IsScalar()) {
           key->set(c, v.Scalar());
-        } else if (!v.IsNull()) {
-          throw Reason("must be a value or a list of values");
+        } else if (v.IsSequence()) {
+          std::string joined;
+          for (const YAML::Node& item : v) {
+            if (!item.IsScalar()) throw Reason("list items must be plain values");
+            joined += (joined.empty() ? "" : ",") + item.Scalar();
+          }
+          key->set(c, joined);
+        } else if (v.IsMap()) {
+          throw Reason("expected a value or a list of values, got a map");
+        } else {
+          throw Reason("missing value");
         }
-      } else if (v.IsScalar()) {
-        key->set(c, v.Scalar());
-      } else if (v.IsSequence()) {
-        std::string joined;
-        for (const YAML::Node& item : v) {
-          if (!item.IsScalar()) throw Reason("list items must be plain values");
-          joined += (joined.empty() ? "" : ",") + item.Scalar();
-        }
-        key->set(c, joined);
-      } else if (v.IsMap()) {
-        throw Reason("expected a value or a list of values, got a map");
-      } else {
-        throw Reason("missing value");
+      } catch (const Reason& e) {
+        throw ConfigError(where + e.what());
       }
-    } catch (const Reason& e) {
-      throw ConfigError(where + e.what());
     }
-  }
+  };
+  read_map(root, "");
 }
 
 std::string format_config(const Config& c) {
   YAML::Emitter out;
   out << YAML::BeginMap;
+  const std::string section_prefix = std::string(section_ros2) + "_";
+  bool in_section = false;
   for (const Key& k : keys()) {
-    out << YAML::Key << k.name << YAML::Value;
+    const bool of_section = std::string(k.name).rfind(section_prefix, 0) == 0;
+    if (of_section && !in_section) {  // the section's keys come last, together
+      out << YAML::Key << section_ros2 << YAML::Value << YAML::BeginMap;
+      in_section = true;
+    }
+    out << YAML::Key << (of_section ? k.name + section_prefix.size() : k.name) << YAML::Value;
     const std::vector<std::string> values = k.get(c);
     if (k.list) {
       out << YAML::Flow << YAML::BeginSeq;
@@ -334,6 +387,7 @@ std::string format_config(const Config& c) {
       out << (values[0].empty() ? YAML::DoubleQuoted : YAML::Auto) << values[0];
     }
   }
+  if (in_section) out << YAML::EndMap;
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

@@ -61,6 +61,16 @@ struct Config {
   std::string can_if = "can0";
   std::uint32_t can_base_id = 0x180;    ///< CAN ID of the first frame of a sample
   bool can_fd = false;                  ///< every channel in one CAN FD frame (needed for 4 kHz)
+
+  // The ros2: section (YAML `ros2: {enable: true, ...}`, flags --ros2-*): docs/ros2.md.
+  bool ros2_enable = false;
+  int ros2_domain_id = 0;                           ///< ROS_DOMAIN_ID
+  std::string ros2_namespace = "hand_controller";   ///< topics /NS/pose, ...
+  std::string ros2_world_frame = "world";           ///< frame_id of pose, twist, /tf
+  std::string ros2_handle_frame = "hand_controller_handle";  ///< child frame of /tf
+  double ros2_rate = 0;                             ///< Hz, pose, twist, joy; 0: the loop rate
+  double ros2_diagnostics_rate = 1;                 ///< Hz
+  bool ros2_tf = false;                             ///< publish /tf
 };
 
 /// What the command line asked for besides the configuration.

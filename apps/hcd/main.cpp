@@ -22,6 +22,9 @@
 #include "control.hpp"
 #include "loop.hpp"
 #include "version.hpp"
+#ifdef PARAKIN_HAVE_ROS2
+#include "publisher.hpp"
+#endif
 
 using namespace parakin;
 using namespace parakin::hcd;
@@ -93,6 +96,21 @@ int run(const Invocation& inv) {
   std::unique_ptr<drivers::RecordingWriter> recorder;
   if (!c.record.empty()) recorder = std::make_unique<drivers::RecordingWriter>(c.record, unsigned(std::lround(rate_hz)));
   loop.set_recorder(recorder.get());
+  // ROS 2 topics over DDS (docs/ros2.md): their own thread at normal priority, reading the
+  // loop's hand-over. The participant starts before the memory is locked (its threads' stacks).
+#ifdef PARAKIN_HAVE_ROS2
+  std::unique_ptr<ros2::Publisher> ros2_publisher;
+  if (c.ros2_enable) {
+    ros2_publisher = std::make_unique<ros2::Publisher>(ros2::options_from(c, models.back()->name()), loop);
+    log += "hcd: ros2: domain " + std::to_string(c.ros2_domain_id) + ", topics";
+    for (const ros2::TopicInfo& t : ros2_publisher->topics()) log += " " + t.ros_topic;
+    log += "\n";
+  }
+#else
+  if (c.ros2_enable)
+    throw ConfigError("ros2: enable: this hcd was built without Cyclone DDS (install cyclonedds-dev and "
+                      "cyclonedds-tools, then rebuild)");
+#endif
 
   // Signals go to this thread only (sigtimedwait below); the loop thread inherits the mask.
   sigset_t signals;
@@ -115,6 +133,9 @@ int run(const Invocation& inv) {
     loop.run();
     finished.store(true);
   };
+#ifdef PARAKIN_HAVE_ROS2
+  if (ros2_publisher) ros2_publisher->start();
+#endif
   std::thread thread;
   try {
     thread = std::thread(body);
@@ -143,6 +164,13 @@ int run(const Invocation& inv) {
     control.serve(loop, c, models, recorder);
   }
   thread.join();
+#ifdef PARAKIN_HAVE_ROS2
+  if (ros2_publisher) {
+    ros2_publisher->stop();
+    std::fprintf(stderr, "hcd: ros2: %" PRIu64 " poses published, %" PRIu64 " cycles skipped\n",
+                 ros2_publisher->published(), ros2_publisher->skipped());
+  }
+#endif
   events.poll(loop, sender, c.invalid_limit);
   if (recorder) {
     recorder->stop();
