@@ -22,6 +22,7 @@ packages=(
   qemu-system-arm                                         # firmware on an emulated Cortex-M4F (test/firmware)
   qemu-system-x86 linux-image-amd64 busybox-static cpio   # socketcan test in a VM (test/can)
   clang libclang-rt-14-dev                                # libFuzzer (test/fuzz)
+  cyclonedds-dev cyclonedds-tools                         # hcd's ROS 2 topics over DDS (apps/hcd/ros2)
 )
 
 missing=()

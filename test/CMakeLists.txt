@@ -3,13 +3,19 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # One ctest entry per test of a Python script that lists its tests with `--list` and runs
-# one when given its name last: <prefix><name>, run as `python3 SCRIPT ARGS... NAME`.
+# one when given its name last: <prefix><name>, run as `python3 SCRIPT ARGS... NAME` (or by
+# the interpreter in the variable PARAKIN_PYTHON_TESTS_WITH, when the caller sets it). Exit
+# code 77 is a skip.
 #   parakin_add_python_tests(SCRIPT PREFIX LABEL TIMEOUT [ARGS ...])
 function(parakin_add_python_tests script prefix label timeout)
   find_package(Python3 COMPONENTS Interpreter)
   if(NOT Python3_Interpreter_FOUND)
     message(STATUS "parakin: python3 not found, ${script} skipped")
     return()
+  endif()
+  set(python ${Python3_EXECUTABLE})
+  if(PARAKIN_PYTHON_TESTS_WITH)
+    set(python ${PARAKIN_PYTHON_TESTS_WITH})
   endif()
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${script})
   execute_process(COMMAND ${Python3_EXECUTABLE} ${script} --list OUTPUT_VARIABLE tests RESULT_VARIABLE rc)
@@ -19,8 +25,8 @@ function(parakin_add_python_tests script prefix label timeout)
   string(STRIP "${tests}" tests)
   string(REPLACE "\n" ";" tests "${tests}")
   foreach(t IN LISTS tests)
-    add_test(NAME ${prefix}${t} COMMAND ${Python3_EXECUTABLE} ${script} ${ARGN} ${t})
-    set_tests_properties(${prefix}${t} PROPERTIES TIMEOUT ${timeout} LABELS ${label})
+    add_test(NAME ${prefix}${t} COMMAND ${python} ${script} ${ARGN} ${t})
+    set_tests_properties(${prefix}${t} PROPERTIES TIMEOUT ${timeout} LABELS ${label} SKIP_RETURN_CODE 77)
   endforeach()
 endfunction()
 # The Python of the virtual environment scripts/setup.sh makes (.venv: PyPI packages Debian
@@ -61,5 +67,6 @@ endif()
 add_subdirectory(cli)          # cli_* (the parakin tool; needs PARAKIN_BUILD_APPS)
 add_subdirectory(pipeline)     # pipeline_* (parakin monitor and hcd replay agree)
 add_subdirectory(clients)      # clients_* (Python stream client, fake hcd, hcview)
+add_subdirectory(ros2)         # test_ros2_publisher, ros2_* (hcd's ROS 2 topics; with Cyclone DDS)
 add_subdirectory(can)          # socketcan_vcan_vm (the socketcan backend in a QEMU VM)
 add_subdirectory(fuzz)         # fuzz_can_codec_run, fuzz_can_codec_replay (libFuzzer with clang)

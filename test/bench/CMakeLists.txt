@@ -18,6 +18,9 @@ if(TARGET parakin_hcd)
   target_compile_definitions(bench_hcd_cycle PRIVATE PARAKIN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   add_executable(hcd_timing hcd_timing.cpp)
   target_link_libraries(hcd_timing PRIVATE parakin_hcd parakin_warnings)
+  if(TARGET parakin_hcd_ros2)
+    target_link_libraries(hcd_timing PRIVATE parakin_hcd_ros2)  # DDS off and on, side by side
+  endif()
 endif()
 
 # bench_calibration: parakin::calibration (Ceres), complete model on 100 poses.

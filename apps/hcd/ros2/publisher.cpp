@@ -277,8 +277,10 @@ void Publisher::run() {
     using namespace stream::flag;
     std::uint8_t level = 0;  // DiagnosticStatus OK, WARN, ERROR, STALE
     if (!have_seq) level = 3;
-    else if (!(f & pose_valid) || (f & fault_detected) || (have_health && h.latched_channels)) level = 2;
-    else if (f & (degraded | ambiguous_mode | near_uncertainty | stale_input)) level = 1;
+    else if (!(f & pose_valid) || ((f & fault_detected) && !(f & degraded))) level = 2;  // no pose, or not isolated
+    else if ((f & (degraded | fault_detected | ambiguous_mode | near_uncertainty | stale_input)) ||
+             (have_health && h.latched_channels))
+      level = 1;
     d.diag_message = !have_seq ? "no pose yet"
                      : !(f & pose_valid) ? "pose not valid"
                      : level == 0 ? (f & pose_frozen ? "pose frozen (deadman released)" : "ok")
