@@ -324,7 +324,10 @@ void load_config_file(const std::string& path, Config& c) {
         continue;
       }
       const Key* key = find_key(name);
-      if (section.empty() && name.rfind(std::string(section_ros2) + "_", 0) == 0) key = nullptr;  // only under ros2:
+      const std::string section_prefix = std::string(section_ros2) + "_";
+      if (section.empty() && key && name.rfind(section_prefix, 0) == 0)
+        throw ConfigError(where + "unknown key (under " + section_ros2 + ": it is " + name.substr(section_prefix.size()) +
+                          ")");
       if (!key) throw ConfigError(where + "unknown key");
       if (std::find(seen.begin(), seen.end(), name) != seen.end()) throw ConfigError(where + "duplicate key");
       seen.push_back(name);

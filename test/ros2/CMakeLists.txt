@@ -4,6 +4,10 @@
 #   test_ros2_publisher: the publisher thread against a running loop (a stalled publisher).
 #   ros2_<Class>.<test>: test_ros2.py's plain DDS subscribers (PyPI cyclonedds in .venv;
 #     exit 77, skipped, without it), one ctest entry per test.
+#   test_ros2_config: the ros2: configuration section (with or without Cyclone DDS).
+if(TARGET parakin_hcd)
+  parakin_add_test(test_ros2_config LIBS parakin_hcd)
+endif()
 if(NOT TARGET parakin_hcd_ros2)
   return()
 endif()

@@ -51,7 +51,7 @@ def udp_pose(data):
             for c in range(r, 6):
                 cov[6 * r + c] = cov[6 * c + r] = upper[k]
                 k += 1
-    return {'flags': flags, 'seq': seq, 't_unix': t_unix,
+    return {'flags': flags, 'seq': seq, 't_mono': t_mono, 't_unix': t_unix,
             'position': struct.unpack_from('<3d', data, 32), 'wxyz': struct.unpack_from('<4d', data, 56),
             'buttons': data[88], 'linear': struct.unpack_from('<3d', data, 96),
             'angular': struct.unpack_from('<3d', data, 120), 'covariance': cov}
@@ -203,17 +203,18 @@ class Topics(unittest.TestCase):
         valid = [u for u in self.got.udp.values() if u['flags'] & 1]
         self.assertGreater(len(cov), 0.5 * len(valid))
         self.assertGreater(len(poses), 0.5 * len(valid))
+        offsets, clocks = [], time.time_ns() - time.monotonic_ns()
         for s in cov:
             candidates = self.matched(s.pose.pose)
             self.assertTrue(candidates, f'no stream packet with the pose of {s}')
             self.assertTrue(any(list(s.pose.covariance) == u['covariance'] for u in candidates))
             self.assertEqual(s.header.frame_id, 'world')
-            # The stamp is the sample time on CLOCK_REALTIME: near the packet's wall-clock time
-            # (when it was built), before it by the sample's age then (a period, more on a loaded
-            # host); the simulator's sample times are its nominal schedule, from its first read,
-            # up to a period after the cycle that reads them.
-            ages = [stamp_ns(s.header) - u['t_unix'] for u in candidates]
-            self.assertTrue(any(-250e6 < a < 20e6 for a in ages), ages)
+            # The stamp is the sample time (the packet's CLOCK_MONOTONIC t_mono) on
+            # CLOCK_REALTIME: the two differ by the offset between the clocks.
+            # (A held pose is in several packets, each with its cycle's t_mono.)
+            offsets.append(min((stamp_ns(s.header) - u['t_mono'] for u in candidates), key=lambda o: abs(o - clocks)))
+        self.assertLess(max(offsets) - min(offsets), 1e6)
+        self.assertLess(abs(offsets[0] - clocks), 5e6)
         for s in poses:
             self.assertTrue(self.matched(s.pose))
 
@@ -318,13 +319,13 @@ class Matching(unittest.TestCase):
 
     def test_namespace_and_frames_configured(self):
         import ros2_types as t
-        run = Run(seconds=2, ns='/left_hand/', extra=['--ros2-world-frame', 'base', '--ros2-rate', '50'],
+        run = Run(seconds=3, ns='/left_hand/', extra=['--ros2-world-frame', 'base', '--ros2-rate', '50'],
                   readers=[('pose', reader('rt/left_hand/pose', t.PoseStamped, sensor_data_qos()))])
         self.assertEqual(run.returncode, 0, run.stderr)
         self.assertIn('rt/left_hand/joy', run.endpoints)
         self.assertNotIn('rt/hand_controller/pose', run.endpoints)
         n = len(run.samples['pose'])
-        self.assertTrue(40 <= n <= 110, n)  # 50 Hz for 2 s, not the loop's 200 Hz
+        self.assertTrue(75 <= n <= 200, n)  # 50 Hz for 3 s, not the loop's 200 Hz
         self.assertEqual(run.samples['pose'][0].header.frame_id, 'base')
         run.close()
 
