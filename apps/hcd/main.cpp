@@ -92,10 +92,6 @@ int run(const Invocation& inv) {
   const LoopOptions lo = loop_options(c, rate_hz);
   Loop loop(*source, *models.back(), estimation_settings(c), lo, sender);
   Control control(c.control_socket, c.device_id);
-  // Last of all that can fail: an existing recording is replaced only by a run that starts.
-  std::unique_ptr<drivers::RecordingWriter> recorder;
-  if (!c.record.empty()) recorder = std::make_unique<drivers::RecordingWriter>(c.record, unsigned(std::lround(rate_hz)));
-  loop.set_recorder(recorder.get());
   // ROS 2 topics over DDS (docs/ros2.md): their own thread at normal priority, reading the
   // loop's hand-over. The participant starts before the memory is locked (its threads' stacks).
 #ifdef PARAKIN_HAVE_ROS2
@@ -111,6 +107,10 @@ int run(const Invocation& inv) {
     throw ConfigError("ros2: enable: this hcd was built without Cyclone DDS (install cyclonedds-dev and "
                       "cyclonedds-tools, then rebuild)");
 #endif
+  // Last of all that can fail: an existing recording is replaced only by a run that starts.
+  std::unique_ptr<drivers::RecordingWriter> recorder;
+  if (!c.record.empty()) recorder = std::make_unique<drivers::RecordingWriter>(c.record, unsigned(std::lround(rate_hz)));
+  loop.set_recorder(recorder.get());
 
   // Signals go to this thread only (sigtimedwait below); the loop thread inherits the mask.
   sigset_t signals;

@@ -2,6 +2,7 @@
 #include "publisher.hpp"
 
 #include <dds/dds.h>
+#include <pthread.h>
 
 #include <algorithm>
 #include <cctype>
@@ -185,7 +186,10 @@ Publisher::~Publisher() {
 void Publisher::start() {
   if (thread_.joinable()) return;
   stop_.store(false);
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this] {
+    ::pthread_setname_np(::pthread_self(), "hcd-ros2");
+    run();
+  });
 }
 
 void Publisher::stop() {
