@@ -240,7 +240,7 @@ const std::vector<Key>& keys() {
       ros_name("ros2_namespace", "topic namespace: /NS/pose, /NS/twist, ...", &Config::ros2_namespace),
       ros_name("ros2_world_frame", "frame_id of the pose and twist: the stream's world frame", &Config::ros2_world_frame),
       ros_name("ros2_handle_frame", "child frame of /tf: the handle", &Config::ros2_handle_frame),
-      real("ros2_rate", "pose, twist and joy rate, Hz (0: the loop rate)", &Config::ros2_rate, 0, 10000),
+      real("ros2_rate", "pose, twist and joy rate, Hz (0: every cycle, up to 2 kHz)", &Config::ros2_rate, 0, 10000),
       real("ros2_diagnostics_rate", "/diagnostics rate, Hz", &Config::ros2_diagnostics_rate, 0.1, 100),
       boolean("ros2_tf", "also publish the handle frame on /tf", &Config::ros2_tf),
   };

@@ -70,7 +70,7 @@ struct Config {
   std::string ros2_namespace = "hand_controller";   ///< topics /NS/pose, ...
   std::string ros2_world_frame = "world";           ///< frame_id of pose, twist, /tf
   std::string ros2_handle_frame = "hand_controller_handle";  ///< child frame of /tf
-  double ros2_rate = 0;                             ///< Hz, pose, twist, joy; 0: the loop rate
+  double ros2_rate = 0;                             ///< Hz, pose, twist, joy; 0: every cycle (up to 2 kHz)
   double ros2_diagnostics_rate = 1;                 ///< Hz
   bool ros2_tf = false;                             ///< publish /tf
 };

@@ -225,8 +225,10 @@ void fill_pose(const stream::PosePacket& p, std::int64_t stamp_ns, bool fill_tf,
 
 void Publisher::run() {
   Dds& d = *dds_;
-  // Every cycle (rate 0): polled at twice the loop rate, so that few cycles fall between two polls.
-  const double rate = options_.rate_hz > 0 ? options_.rate_hz : 2 * loop_.rate_hz();
+  // Every cycle (rate 0): polled at twice the loop rate, so that few cycles fall between two
+  // polls, and at most max_poll_hz (a faster loop is published at about that rate).
+  constexpr double max_poll_hz = 2000;
+  const double rate = options_.rate_hz > 0 ? options_.rate_hz : std::min(2 * loop_.rate_hz(), max_poll_hz);
   const std::int64_t period_ns = std::max<std::int64_t>(std::llround(1e9 / rate), 1);
   const std::int64_t diag_period_ns = std::llround(1e9 / options_.diagnostics_rate_hz);
   constexpr std::int64_t max_sleep_ns = 50'000'000;  // how long stop() may wait

@@ -24,7 +24,7 @@ struct Options {
   std::string ns = "hand_controller";        ///< topic namespace: /NS/pose, ...
   std::string world_frame = "world";         ///< frame_id of the pose, twist and /tf
   std::string handle_frame = "hand_controller_handle";  ///< child frame of /tf
-  double rate_hz = 0;                        ///< pose, twist, joy (and /tf); 0: the loop rate
+  double rate_hz = 0;                        ///< pose, twist, joy (and /tf); 0: every cycle (up to 2 kHz polls)
   double diagnostics_rate_hz = 1;
   bool tf = false;                           ///< also publish world -> handle on /tf
   std::string hardware_id;                   ///< DiagnosticStatus.hardware_id
