@@ -23,6 +23,7 @@ packages=(
   qemu-system-x86 linux-image-amd64 busybox-static cpio   # socketcan test in a VM (test/can)
   clang libclang-rt-14-dev                                # libFuzzer (test/fuzz)
   cyclonedds-dev cyclonedds-tools                         # hcd's ROS 2 topics over DDS (apps/hcd/ros2)
+  doxygen                                                 # the API reference (target docs, ctest api_reference)
 )
 
 missing=()
