@@ -732,7 +732,13 @@ TEST(HcdEndToEnd, HelpShowsEveryKeyWithItsDefault) {
   const std::string help = config_help();
   std::istringstream printed(format_config(Config{}));
   int keys = 0;
+  std::string section;  // a key of the ros2: section is the flag --ros2-KEY
   for (std::string line; std::getline(printed, line); ++keys) {
+    if (!line.empty() && line.back() == ':') {
+      section = line.substr(0, line.size() - 1) + "_";
+      continue;
+    }
+    if (line.rfind("  ", 0) == 0) line = section + line.substr(2);
     const std::size_t colon = line.find(": ");
     ASSERT_NE(colon, std::string::npos) << line;
     std::string flag = "--" + line.substr(0, colon), value = line.substr(colon + 2);
