@@ -36,6 +36,7 @@ add_executable(eval_estimator eval_estimator.cpp)
 target_link_libraries(eval_estimator PRIVATE parakin::core parakin::driver_sim parakin_warnings)
 add_test(NAME estimator_eval_quick COMMAND eval_estimator --minutes 1 --check)
 set_tests_properties(estimator_eval_quick PROPERTIES TIMEOUT 300)
+
 # Round trip of the closed-form FDP for every sensing case (table in docs/limits.md): the
 # true mode among the answers within 1e-6. ctest: 10^4 poses per case. By hand:
 #   build/test/eval/eval_fdp_round_trip --poses 1000000
