@@ -13,6 +13,8 @@ option(PARAKIN_BUILD_TESTS "Build the tests" ON)
 option(PARAKIN_BUILD_APPS "Build the command-line tools" ON)
 option(PARAKIN_BUILD_BENCHMARKS "Build the benchmarks (needs Google Benchmark)" ON)
 option(PARAKIN_INSTALL "Generate install rules and the exported package" ON)
+set(PARAKIN_PYTHON AUTO CACHE STRING
+    "Build the Python module (python/, docs/python.md): ON, OFF, or AUTO (when pybind11 and the Python 3 development files are found)")
 set(PARAKIN_SANITIZE "" CACHE STRING
     "Sanitizers for every target built here, e.g. address,undefined (empty: none)")
 
@@ -44,6 +46,9 @@ add_subdirectory(src)
 add_subdirectory(drivers)
 if(PARAKIN_BUILD_APPS)
   add_subdirectory(apps)
+endif()
+if(PARAKIN_PYTHON)
+  add_subdirectory(python)
 endif()
 if(PARAKIN_BUILD_TESTS)
   enable_testing()

@@ -14,6 +14,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 preset=${PARAKIN_PRESET:-default}
 packages=(
   cmake ninja-build g++ python3 python3-matplotlib python3-venv
+  python3-dev python3-numpy python3-pytest pybind11-dev   # the Python package (python/, test/python)
   libeigen3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev

@@ -143,15 +143,6 @@ const char* kind_of(const YAML::Node& n) {
   return "nothing";
 }
 
-const char* unit_name(LengthUnit u) {
-  switch (u) {
-    case LengthUnit::inch: return "inch";
-    case LengthUnit::millimetre: return "millimetre";
-    case LengthUnit::metre: return "metre";
-  }
-  return "inch";
-}
-
 std::string at(const std::string& path, const std::string& key) {
   return path.empty() ? key : path + "." + key;
 }
@@ -580,7 +571,7 @@ std::string format_parts(const std::string& name, LengthUnit unit, const Branch<
     << (count == 4 ? "# The 3-4 form (thesis chapter 4): branches 0 and 1 are concurrent (equal attachment_P).\n" : "")
     << "version: " << model_file_version << "\n"
     << "name: " << quoted(name) << "\n"
-    << "unit: " << unit_name(unit) << "\n"
+    << "unit: " << to_string(unit) << "\n"
     << "angle_unit: radian\n"
     << "branches:\n";
   for (int i = 0; i < count; ++i) {

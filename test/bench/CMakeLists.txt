@@ -30,3 +30,7 @@ add_executable(bench_monitor bench_monitor.cpp)
 target_link_libraries(bench_monitor PRIVATE parakin::core parakin_warnings benchmark::benchmark)
 add_executable(bench_screw bench_screw.cpp)
 target_link_libraries(bench_screw PRIVATE parakin::core parakin_warnings benchmark::benchmark)
+
+# bench_python.py's C++ side: fdp over the same samples the Python module is timed on.
+add_executable(bench_python_fdp bench_python_fdp.cpp)
+target_link_libraries(bench_python_fdp PRIVATE parakin::core parakin_warnings)

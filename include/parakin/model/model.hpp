@@ -34,6 +34,16 @@ inline double metres_per(LengthUnit u) {
   return 1.0;
 }
 
+/// The unit's name in model files: "inch", "millimetre", "metre".
+inline const char* to_string(LengthUnit u) {
+  switch (u) {
+    case LengthUnit::inch: return "inch";
+    case LengthUnit::millimetre: return "millimetre";
+    case LengthUnit::metre: return "metre";
+  }
+  return "inch";
+}
+
 template <class Scalar>
 struct Joint {
   JointType type = JointType::revolute;
