@@ -16,9 +16,9 @@ except ImportError as error:  # parakin.stream works without the compiled module
     _missing = error
 
 
-class CompiledModuleMissing(ImportError, AttributeError):
-    """A name of the compiled module asked for where it did not import (an AttributeError
-    too, so that `from parakin import stream` still finds the submodule)."""
+class CompiledModuleMissing(AttributeError):
+    """A name of the compiled module asked for where it did not import (an AttributeError,
+    so that `from parakin import stream` still finds the submodule)."""
 
 
 def __getattr__(name):

@@ -19,6 +19,8 @@ COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
 # Branch i of the 3-4 form is branch SLOT_IN_VIEW[i] of view VIEW_OF_BRANCH[i] (model/four_branch.hpp).
 VIEW_OF_BRANCH = (0, 1, 0, 0)
 SLOT_IN_VIEW = (0, 0, 1, 2)
+# Marker areas of joints 1, 2, 3: a joint at the same place as the one before it is drawn inside it.
+JOINT_SIZES = (90, 50, 18)
 
 
 def _pyplot():
@@ -66,11 +68,9 @@ def draw_manipulator(model, q, ax=None, sensed=None, title=None, platform_points
     for i, line in enumerate(lines):
         colour = COLOURS[i % len(COLOURS)]
         ax.plot(line[:, 0], line[:, 1], line[:, 2], color=colour, lw=2)
-        for j in range(3):
-            p = line[j]  # joint j's axis is the z axis of frame j
-            filled = mask[i][j]
-            ax.scatter(*p, s=36, color=colour if filled else "white", edgecolors=colour, linewidths=1.5,
-                       depthshade=False)
+        for j in range(3):  # joint j's axis is the z axis of frame j; coincident joints nest, largest first
+            ax.scatter(*line[j], s=JOINT_SIZES[j], color=colour if mask[i][j] else "white", edgecolors=colour,
+                       linewidths=1.5, depthshade=False)
         ax.scatter(*line[-1], s=20, color="k", depthshade=False)
     tri = np.vstack([ends, ends[:1]])
     ax.plot(tri[:, 0], tri[:, 1], tri[:, 2], color="k", lw=2.5)
@@ -107,8 +107,9 @@ def draw_modes(model, result, sensed=None, ncols=None, fig=None, size=3.2):
             title += " (approximate)"
         draw_manipulator(model, joints[k], ax=ax, sensed=sensed, title=title, platform_points=points[k])
     case = getattr(result, "sensing_case", None) or getattr(result, "method", "")
-    fig.suptitle(f"{model.name}: {case}, {count} assembly modes (filled: sensed joints)", fontsize=11)
-    fig.tight_layout()
+    fig.suptitle(f"{model.name}: {case}, {count} assembly modes (filled: sensed joints; joints 1, 2, 3 "
+                 f"large to small)", fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.5 / (size * nrows + 0.4)))
     return fig
 
 

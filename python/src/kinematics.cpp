@@ -5,6 +5,7 @@
 
 #include <pybind11/stl.h>
 
+#include <memory>
 #include <type_traits>
 #include <vector>
 
@@ -267,8 +268,8 @@ SENSING_CASES (three branches) or FOUR_BRANCH_METHODS (the 3-4 form).)doc")
          bool joint_limits) {
         const Joints<double> qq = as_joints<3>(q, "fdp: q");
         const Sensed s = as_sensed<3>(sensed, "fdp: sensed");
-        ThreeAnswer a;
-        fdp(o.model, o.data, qq, s, a.result, fdp_options(miss_tolerance, joint_limits, "fdp"));
+        auto a = std::make_unique<ThreeAnswer>();  // Python owns it as it is: no copy of the result
+        fdp(o.model, o.data, qq, s, a->result, fdp_options(miss_tolerance, joint_limits, "fdp"));
         return a;
       },
       py::arg("model"), py::arg("q"), py::arg("sensed"), py::arg("miss_tolerance") = py::none(),
@@ -305,8 +306,8 @@ see miss_tolerance_for_noise); joint_limits: drop modes outside the joint limits
          bool joint_limits) {
         const FourJoints<double> qq = as_joints<4>(q, "fdp_four: q");
         const FourSensed s = as_sensed<4>(sensed, "fdp_four: sensed");
-        FourAnswer a;
-        fdp_four(o.model, o.data, qq, s, a.result, fdp_options(miss_tolerance, joint_limits, "fdp_four"));
+        auto a = std::make_unique<FourAnswer>();
+        fdp_four(o.model, o.data, qq, s, a->result, fdp_options(miss_tolerance, joint_limits, "fdp_four"));
         return a;
       },
       py::arg("model"), py::arg("q"), py::arg("sensed"), py::arg("miss_tolerance") = py::none(),

@@ -128,16 +128,15 @@ PYBIND11_MODULE(_parakin, m) {
       "A model file could not be read, parsed, validated or written: 'FILE:LINE: KEY: REASON'.";
   py::register_exception<parakin::CountsLogError>(m, "CountsLogError", PyExc_ValueError).doc() =
       "A counts log could not be read or written: 'FILE:LINE: COLUMN: REASON'.";
-  static py::exception<parakin::calibration::CalibrationError> calibration_error(m, "CalibrationError",
-                                                                                PyExc_ValueError);
-  calibration_error.doc() = "Calibration input that cannot be used (no poses, a pose missing a channel, ...).";
+  py::register_exception<parakin::calibration::CalibrationError>(m, "CalibrationError", PyExc_ValueError).doc() =
+      "Calibration input that cannot be used (no poses, a pose missing a channel, ...).";
+  // CalibrationInputError (a pose's frame misses a channel) is a CalibrationError in Python.
+  static PyObject* calibration_error = m.attr("CalibrationError").ptr();  // the module keeps it alive
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
-    } catch (const parakin::calibration::CalibrationError& e) {
-      calibration_error(e.what());
     } catch (const parakin::calibration::CalibrationInputError& e) {
-      calibration_error(e.what());
+      PyErr_SetString(calibration_error, e.what());
     }
   });
   bind_models(m);
