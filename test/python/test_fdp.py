@@ -45,7 +45,7 @@ def test_test_vector_has_four_modes(example):
     assert pose_distance(result.poses[1], TEST_POSE) < 1e-6
 
 
-@pytest.mark.skipif(not os.environ.get("PARAKIN_CLI"), reason="PARAKIN_CLI (the parakin tool) not given")
+@pytest.mark.skipif(not os.access(os.environ.get("PARAKIN_CLI", ""), os.X_OK), reason="the parakin tool is not built")
 def test_same_answers_as_the_cli(example):
     rng = np.random.default_rng(7)
     inputs = []
