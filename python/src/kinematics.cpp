@@ -35,7 +35,7 @@ template <class Result>
 struct ModeColumns {
   static constexpr py::ssize_t B = branches_of<Result>();
   std::vector<double> poses, points, joints, residuals;
-  std::vector<bool> approximate;
+  std::vector<std::uint8_t> approximate;  // NumPy's bool layout
 
   void reserve(std::size_t modes) {
     poses.reserve(16 * modes);
@@ -45,17 +45,24 @@ struct ModeColumns {
     approximate.reserve(modes);
   }
   void append(const Result& r) {
-    for (const auto& s : r.solutions) {
-      const std::size_t at = poses.size();
-      poses.resize(at + 16);
-      write_pose(s.pose, poses.data() + at);
+    const std::size_t m0 = size(), m = m0 + r.solutions.size();
+    poses.resize(16 * m);
+    points.resize(3 * B * m);
+    joints.resize(3 * B * m);
+    residuals.resize(m);
+    approximate.resize(m);
+    for (std::size_t k = m0; k < m; ++k) {
+      const auto& s = r.solutions[k - m0];
+      write_pose(s.pose, poses.data() + 16 * k);
+      double* p = points.data() + 3 * B * k;
+      double* q = joints.data() + 3 * B * k;
       for (py::ssize_t i = 0; i < B; ++i)
         for (int j = 0; j < 3; ++j) {
-          points.push_back(s.points[i][j]);
-          joints.push_back(s.joints[i][j]);
+          *p++ = s.points[i][j];
+          *q++ = s.joints[i][j];
         }
-      residuals.push_back(s.residual);
-      approximate.push_back(s.approximate);
+      residuals[k] = s.residual;
+      approximate[k] = s.approximate;
     }
   }
   std::size_t size() const { return approximate.size(); }
@@ -72,7 +79,7 @@ struct ModeColumns {
   py::array_t<double> residual_array() { return array(std::move(residuals), {py::ssize_t(size())}); }
   py::array_t<bool> approximate_array() const {
     py::array_t<bool> a(std::vector<py::ssize_t>{py::ssize_t(size())});
-    for (std::size_t k = 0; k < size(); ++k) a.mutable_at(k) = approximate[k];
+    std::copy(approximate.begin(), approximate.end(), reinterpret_cast<std::uint8_t*>(a.mutable_data()));
     return a;
   }
 };
@@ -119,7 +126,7 @@ Batch run_batch(py::ssize_t N, const Solve& solve) {
   std::vector<bool> degenerate(N);
   {
     py::gil_scoped_release release;
-    modes.reserve(std::size_t(N) * 4);
+    modes.reserve(std::size_t(N) * 8);  // address space only: pages are touched as modes arrive
     Result r;
     for (py::ssize_t n = 0; n < N; ++n) {
       solve(n, r);

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """The Python module's cost over the C++ library, in one run: one fdp call (3-2-1, the
 thesis's test vector) from Python against the same call in C++, and fdp_batch over N
-samples against the C++ loop over the same samples (bench_python_fdp). Seeded samples: random
+samples against the C++ loop over the same samples (bench_python_fdp), CPU time, the two in turn. Seeded samples: random
 poses within +-0.3 rad and +-0.5 in of the test pose, joints from the inverse displacement.
 
 usage: bench_python.py BUILD_DIR [--samples N] [--repeats R]
@@ -50,22 +50,26 @@ def main():
         if all(len(s) for s in sols):
             q[n] = [s[0] for s in sols]
             n += 1
+    calls = 20000
+    best = {"single_ns": 1e18, "loop_ns": 1e18}
+    single = batch = 1e9
     with tempfile.NamedTemporaryFile(suffix=".f64") as f:
         f.write(np.ascontiguousarray(q).tobytes())
         f.flush()
-        c = json.loads(subprocess.run([cpp, f.name, pattern, str(a.repeats)], check=True, capture_output=True,
-                                      text=True).stdout)
-    calls = 20000
-    single = min(timeit.repeat(lambda: parakin.fdp(model, test_q, pattern), number=calls, repeat=a.repeats)) / calls
-    batch = 1e9
-    for _ in range(a.repeats):
-        t0 = time.perf_counter()
-        b = parakin.fdp_batch(model, q, pattern)
-        batch = min(batch, (time.perf_counter() - t0) / a.samples)
+        for _ in range(a.repeats):  # C++ and Python in turn, so that both see the same load
+            c = json.loads(subprocess.run([cpp, f.name, pattern, "1"], check=True, capture_output=True,
+                                          text=True).stdout)
+            best = {k: min(best[k], c[k]) for k in best}
+            single = min(single, timeit.timeit(lambda: parakin.fdp(model, test_q, pattern), number=calls,
+                                               timer=time.process_time) / calls)
+            t0 = time.process_time()
+            b = parakin.fdp_batch(model, q, pattern)
+            batch = min(batch, (time.process_time() - t0) / a.samples)
+    c.update(best)
     assert len(b.poses) == c["modes"], (len(b.poses), c["modes"])
     load = os.getloadavg()[0]
     print(f"# {platform.node()}: {os.cpu_count()} CPUs, load {load:.1f}, {time.strftime('%Y-%m-%d')}, "
-          f"{a.samples} samples (3-2-1), best of {a.repeats}")
+          f"{a.samples} samples (3-2-1), CPU time, best of {a.repeats}")
     print("| measure | C++ | Python | |")
     print("|---|---|---|---|")
     print(f"| one fdp call | {c['single_ns'] / 1e3:.2f} us | {single * 1e6:.2f} us | "

@@ -4,9 +4,9 @@
 //   bench_python_fdp FILE PATTERN REPEATS
 // Prints one JSON line: single_ns (one call on sample 0, best of REPEATS runs of 20000
 // calls), loop_ns (per sample of one pass over all N samples, best of REPEATS), modes (the
-// pass's total).
+// pass's total). CPU time of the process (CLOCK_PROCESS_CPUTIME_ID), as bench_python.py's.
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cstdlib>
 #include <cstdio>
 #include <fstream>
@@ -17,7 +17,6 @@
 
 int main(int argc, char** argv) {
   using namespace parakin;
-  using Clock = std::chrono::steady_clock;
   if (argc != 4) {
     std::fprintf(stderr, "usage: bench_python_fdp FILE PATTERN REPEATS\n");
     return 2;
@@ -39,21 +38,25 @@ int main(int argc, char** argv) {
   const Model<double> model = example_model();
   const Data<double> data(model);
   FdpResult<double> r;
-  const auto seconds = [](Clock::duration d) { return std::chrono::duration<double>(d).count(); };
+  const auto now = [] {
+    timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+  };
   double single = 1e9, loop = 1e9;
   std::size_t modes = 0;
   for (int k = 0; k < repeats; ++k) {
     constexpr int calls = 20000;
-    const auto t0 = Clock::now();
+    const double t0 = now();
     for (int c = 0; c < calls; ++c) fdp(model, data, q[0], sensed, r);
-    single = std::min(single, seconds(Clock::now() - t0) / calls);
+    single = std::min(single, (now() - t0) / calls);
     modes = 0;
-    const auto t1 = Clock::now();
+    const double t1 = now();
     for (std::size_t n = 0; n < N; ++n) {
       fdp(model, data, q[n], sensed, r);
       modes += r.solutions.size();
     }
-    loop = std::min(loop, seconds(Clock::now() - t1) / double(N));
+    loop = std::min(loop, (now() - t1) / double(N));
   }
   std::printf("{\"single_ns\": %.1f, \"loop_ns\": %.1f, \"modes\": %zu}\n", single * 1e9, loop * 1e9, modes);
 }
