@@ -37,6 +37,16 @@ inline double metres_per(LengthUnit u) {
   return 1.0;
 }
 
+/// The unit's name in model files: "inch", "millimetre", "metre".
+inline const char* to_string(LengthUnit u) {
+  switch (u) {
+    case LengthUnit::inch: return "inch";
+    case LengthUnit::millimetre: return "millimetre";
+    case LengthUnit::metre: return "metre";
+  }
+  return "inch";
+}
+
 /// One main-arm joint: its type and the constant parameters of T_{j-1,j} (model.hpp).
 template <class Scalar>
 struct Joint {
