@@ -19,6 +19,7 @@
 
 #include "parakin/device/source.hpp"
 #include "parakin/drivers/can_codec.hpp"
+#include "parakin/drivers/can_socket.hpp"
 
 namespace parakin::drivers {
 
@@ -41,9 +42,6 @@ struct SocketCanCounters {
 class SocketCanSource final : public device::Source {
  public:
   explicit SocketCanSource(const SocketCanOptions& options);
-  ~SocketCanSource() override;
-  SocketCanSource(const SocketCanSource&) = delete;
-  SocketCanSource& operator=(const SocketCanSource&) = delete;
 
   device::Pacing pacing() const noexcept override { return pacing_; }
   /// `failed` while the bus is off (until the controller restarts) or the interface is
@@ -54,7 +52,7 @@ class SocketCanSource final : public device::Source {
 
   SocketCanCounters can_counters() const noexcept;
   const CanLayout& layout() const noexcept { return decoder_.layout(); }
-  int fd() const noexcept { return socket_; }
+  int fd() const noexcept { return socket_.fd(); }
 
  private:
   /// Feeds the decoder what has arrived (at most a bounded batch); false on a socket error.
@@ -66,11 +64,11 @@ class SocketCanSource final : public device::Source {
   CanDecoder decoder_;
   device::Pacing pacing_;
   std::string name_;
-  int socket_ = -1;
+  CanSocket socket_;
   bool down_ = false;
   device::Frame newest_{};
   bool have_newest_ = false;
-  std::uint64_t superseded_ = 0, socket_dropped_ = 0, socket_errors_ = 0;
+  std::uint64_t superseded_ = 0;
 };
 
 }  // namespace parakin::drivers
