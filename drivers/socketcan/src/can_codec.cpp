@@ -107,17 +107,22 @@ void CanDecoder::push(const canfd_frame& f, bool fd, std::int64_t t_ns) noexcept
   push_part(part, f, t_ns);
 }
 
-void CanDecoder::push_error(const canfd_frame& f) noexcept {
-  ++counters_.source.error_frames;
-  if ((f.can_id & CAN_ERR_BUSOFF) && !bus_off_) {
-    bus_off_ = true;
-    ++counters_.source.bus_off;
+void count_error_frame(const canfd_frame& f, bool& bus_off, device::SourceCounters& c,
+                       std::uint64_t& overflows) noexcept {
+  ++c.error_frames;
+  if ((f.can_id & CAN_ERR_BUSOFF) && !bus_off) {
+    bus_off = true;
+    ++c.bus_off;
   }
-  if (f.can_id & CAN_ERR_RESTARTED) bus_off_ = false;
+  if (f.can_id & CAN_ERR_RESTARTED) bus_off = false;
   if ((f.can_id & CAN_ERR_CRTL) && f.len >= 2) {
-    if (f.data[1] & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) ++counters_.overflows;
-    if (f.data[1] & CAN_ERR_CRTL_ACTIVE) bus_off_ = false;
+    if (f.data[1] & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) ++overflows;
+    if (f.data[1] & CAN_ERR_CRTL_ACTIVE) bus_off = false;
   }
+}
+
+void CanDecoder::push_error(const canfd_frame& f) noexcept {
+  count_error_frame(f, bus_off_, counters_.source, counters_.overflows);
 }
 
 void CanDecoder::push_part(int part, const canfd_frame& f, std::int64_t t_ns) noexcept {

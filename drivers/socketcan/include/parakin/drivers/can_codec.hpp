@@ -77,6 +77,12 @@ RawCounts raw_counts_from_frame(const device::Frame& f) noexcept;
 void encode_part(const CanLayout& layout, int part, std::uint64_t seq, const RawCounts& counts,
                  canfd_frame& out) noexcept;
 
+/// A kernel error frame (CAN_ERR_FLAG) counted into `c` (error_frames, bus_off once per
+/// event) and `overflows` (controller RX/TX overflow); `bus_off` set by CAN_ERR_BUSOFF and
+/// cleared by CAN_ERR_RESTARTED or CAN_ERR_CRTL_ACTIVE. Real-time safe.
+void count_error_frame(const canfd_frame& f, bool& bus_off, device::SourceCounters& c,
+                       std::uint64_t& overflows) noexcept;
+
 /// What the decoder has seen. `source` is what device::Source::counters() reports; the
 /// rest say why a frame was not used as it came.
 struct CanCounters {
