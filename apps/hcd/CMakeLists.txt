@@ -21,6 +21,12 @@ if(TARGET parakin::driver_socketcan)
   target_compile_definitions(parakin_hcd PRIVATE PARAKIN_HAVE_SOCKETCAN)
 endif()
 
+# The canopen backend, where drivers/canopen is part of the build.
+if(TARGET parakin::driver_canopen)
+  target_link_libraries(parakin_hcd PUBLIC parakin::driver_canopen)
+  target_compile_definitions(parakin_hcd PRIVATE PARAKIN_HAVE_CANOPEN)
+endif()
+
 add_executable(hcd main.cpp)
 target_link_libraries(hcd PRIVATE parakin_hcd parakin_warnings)
 

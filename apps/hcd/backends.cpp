@@ -106,6 +106,49 @@ bool wired_channel(const Config& c, const ModelState& model, int channel) {
 
 }  // namespace
 
+// --- canopen backend ---
+#ifdef PARAKIN_HAVE_CANOPEN
+drivers::CanOpenOptions canopen_options(const Config& c) {
+  namespace co = drivers::canopen;
+  drivers::CanOpenOptions o;
+  o.interface = c.can_if;
+  o.nmt = c.canopen.nmt == "wait" ? drivers::NmtMode::wait : drivers::NmtMode::start;
+  o.sync = c.canopen.sync;
+  o.sample_period_ns = std::llround(1e9 / c.rate);
+  o.configure = c.canopen.configure;
+  o.heartbeat_ms = c.canopen.heartbeat_ms;
+  o.event_timer_ms = c.canopen.event_timer_ms;
+  o.sdo_timeout_ms = c.canopen.sdo_timeout_ms;
+  o.start_timeout_ms = c.canopen.start_timeout_ms;
+  o.log = [](const std::string& line) { std::fprintf(stderr, "hcd: %s\n", line.c_str()); };
+  for (const CanOpenNodeConfig& n : canopen_nodes(c.canopen)) {
+    drivers::CanOpenNode node = n.preset == "cia401"
+                                    ? drivers::cia401_node(std::uint8_t(n.id), n.analog, n.switches, n.scale, n.offset,
+                                                           n.switch_counts)
+                                    : drivers::CanOpenNode{};
+    node.id = std::uint8_t(n.id);
+    for (const CanOpenChannelConfig& ch : n.channels) {
+      co::ChannelSpec s;
+      s.channel = ch.channel;
+      s.object = std::uint16_t(ch.object);
+      s.sub = std::uint8_t(ch.sub);
+      s.pdo = ch.pdo;
+      s.cob_id = ch.cob_id;
+      s.byte = ch.byte;
+      s.type_given = !ch.type.empty();
+      if (s.type_given) co::parse_value_type(ch.type, s.type);
+      s.bit = ch.bit;
+      s.scale = ch.scale;
+      s.offset = ch.offset;
+      node.channels.push_back(s);
+    }
+    o.nodes.push_back(std::move(node));
+  }
+  return o;
+}
+#endif
+// --- end canopen ---
+
 device::ButtonMap button_map(const Config& c) {
   device::ButtonMap map;
   std::copy(c.button_channels.begin(), c.button_channels.end(), map.channel.begin());
@@ -188,6 +231,15 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
                         " Hz is outside the loop's 1..10000 Hz (set replay_rate)");
     return std::make_unique<drivers::ReplaySource>(std::move(replay.frames), "replay " + c.replay);
   }
+  // --- canopen backend ---
+  if (c.backend == "canopen") {
+#ifdef PARAKIN_HAVE_CANOPEN
+    return std::make_unique<drivers::CanOpenSource>(canopen_options(c));
+#else
+    throw ConfigError("backend: canopen is not available in this build of hcd (drivers/canopen missing)");
+#endif
+  }
+  // --- end canopen ---
 #ifdef PARAKIN_HAVE_SOCKETCAN
   drivers::SocketCanOptions o;  // the module free-runs; the loop samples its newest frame
   o.interface = c.can_if;
@@ -248,6 +300,7 @@ LoopOptions loop_options(const Config& c, double rate_hz) {
   o.rate_hz = rate_hz;
   o.duration_s = c.duration;
   o.device_id = c.device_id;
+  // The stream has no backend value of its own for canopen yet: it reports as a CAN backend.
   o.backend = c.backend == "sim" ? Backend::sim : c.backend == "replay" ? Backend::replay : Backend::socketcan;
   o.T_W0.p = Vector3<double>(c.mount[0], c.mount[1], c.mount[2]);
   o.T_W0.R = rotation_from_rpy(Vector3<double>(c.mount[5], c.mount[4], c.mount[3]));

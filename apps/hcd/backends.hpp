@@ -9,6 +9,9 @@
 #include "config.hpp"
 #include "loop.hpp"
 #include "parakin/device/source.hpp"
+#ifdef PARAKIN_HAVE_CANOPEN
+#include "parakin/drivers/canopen.hpp"
+#endif
 
 namespace parakin::hcd {
 
@@ -22,6 +25,13 @@ device::ButtonMap button_map(const Config& c);
 /// replay_rate / the recorded rate. `log` gets one line per notice (a torn replay file).
 std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& model, double& rate_hz,
                                             std::string& log);
+
+// --- canopen backend ---
+#ifdef PARAKIN_HAVE_CANOPEN
+/// The canopen backend's options from the `canopen:` section and can_if, rate.
+drivers::CanOpenOptions canopen_options(const Config& c);
+#endif
+// --- end canopen ---
 
 /// The most a tare may move a joint's zero (rad; a prismatic joint: model unit): farther, the
 /// device is not at its rest pose, or the sensor needs a calibration, not a re-homing.

@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +17,9 @@
 #include "parakin/model/model.hpp"
 #include "parakin/stream/packet.hpp"
 #include "udp.hpp"
+#ifdef PARAKIN_HAVE_CANOPEN
+#include "parakin/drivers/canopen_codec.hpp"
+#endif
 
 namespace parakin::hcd {
 namespace {
@@ -129,10 +133,10 @@ Key list(const char* name, const char* help, std::vector<std::string> Config::*f
 
 const std::vector<Key>& keys() {
   static const std::vector<Key> k = {
-      scalar<std::string>("backend", "sim | socketcan | replay", &Config::backend,
+      scalar<std::string>("backend", "sim | socketcan | canopen | replay", &Config::backend,
                           [](const std::string& v) {
-                            if (v != "sim" && v != "socketcan" && v != "replay")
-                              throw Reason("unknown backend \"" + v + "\" (sim, socketcan, replay)");
+                            if (v != "sim" && v != "socketcan" && v != "canopen" && v != "replay")
+                              throw Reason("unknown backend \"" + v + "\" (sim, socketcan, canopen, replay)");
                             return v;
                           },
                           [](const std::string& v) { return v; }),
@@ -197,7 +201,7 @@ const std::vector<Key>& keys() {
       text("record", "record raw frames to FILE", &Config::record),
       text("replay", "recording or counts-log CSV to replay", &Config::replay),
       real("replay_rate", "replay rate, Hz (0: the recorded rate)", &Config::replay_rate, 0, 10000),
-      text("can_if", "CAN interface of the socketcan backend", &Config::can_if),
+      text("can_if", "CAN interface of the socketcan and canopen backends", &Config::can_if),
       scalar<std::uint32_t>("can_base_id", "CAN ID of a sample's first frame (0x... or decimal)", &Config::can_base_id,
                             [](const std::string& v) {
                               char* end = nullptr;
@@ -240,6 +244,199 @@ auto field(const char* name, const std::string& spec, Parse parse) {
 
 }  // namespace
 
+// --- canopen backend: the `canopen:` section ---
+namespace {
+
+/// Reads the `canopen:` map; every error names the file, the line and the key path.
+class CanOpenSection {
+ public:
+  explicit CanOpenSection(const std::string& path) : path_(path) {}
+
+  void read(const YAML::Node& n, CanOpenConfig& c) {
+    map(n, "canopen", {"nmt", "sync", "configure", "heartbeat_ms", "event_timer_ms", "sdo_timeout_ms",
+                       "start_timeout_ms", "nodes"});
+    if (n["nmt"]) {
+      c.nmt = scalar(n["nmt"], "canopen: nmt");
+      if (c.nmt != "start" && c.nmt != "wait") fail(n["nmt"], "canopen: nmt", "not start or wait (\"" + c.nmt + "\")");
+    }
+    if (n["sync"]) c.sync = boolean(n["sync"], "canopen: sync");
+    if (n["configure"]) c.configure = boolean(n["configure"], "canopen: configure");
+    if (n["heartbeat_ms"]) c.heartbeat_ms = int(integer(n["heartbeat_ms"], "canopen: heartbeat_ms", 0, 65535));
+    if (n["event_timer_ms"]) c.event_timer_ms = int(integer(n["event_timer_ms"], "canopen: event_timer_ms", 0, 65535));
+    if (n["sdo_timeout_ms"]) c.sdo_timeout_ms = int(integer(n["sdo_timeout_ms"], "canopen: sdo_timeout_ms", 1, 60000));
+    if (n["start_timeout_ms"])
+      c.start_timeout_ms = int(integer(n["start_timeout_ms"], "canopen: start_timeout_ms", 1, 600000));
+    c.nodes.clear();
+    if (const YAML::Node nodes = n["nodes"]) {
+      if (!nodes.IsSequence()) fail(nodes, "canopen: nodes", "must be a list of nodes");
+      for (std::size_t i = 0; i < nodes.size(); ++i) c.nodes.push_back(node(nodes[i], "canopen: nodes[" + std::to_string(i) + "]"));
+    }
+  }
+
+ private:
+  [[noreturn]] void fail(const YAML::Node& n, const std::string& key, const std::string& reason) const {
+    throw ConfigError(path_ + ":" + yaml_line(n) + ": " + key + ": " + reason);
+  }
+  void map(const YAML::Node& n, const std::string& key, std::initializer_list<const char*> allowed) const {
+    if (!n.IsMap()) fail(n, key, "must be a map");
+    for (const auto& e : n) {
+      const std::string name = e.first.as<std::string>();
+      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return name == a; }))
+        fail(e.first, key + ": " + name, "unknown key");
+    }
+  }
+  std::string scalar(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsScalar()) fail(n, key, "must be a value");
+    return n.Scalar();
+  }
+  long long integer(const YAML::Node& n, const std::string& key, long long lo, long long hi) const {
+    const std::string v = scalar(n, key);
+    char* end = nullptr;
+    errno = 0;
+    const long long x = std::strtoll(v.c_str(), &end, 0);  // 0x... or decimal
+    if (v.empty() || *end != '\0' || errno != 0 || x < lo || x > hi)
+      fail(n, key, "not an integer " + std::to_string(lo) + ".." + std::to_string(hi) + " (\"" + v + "\")");
+    return x;
+  }
+  double real(const YAML::Node& n, const std::string& key) const {
+    try {
+      return parse_real(scalar(n, key), -1e9, 1e9);
+    } catch (const Reason& e) {
+      fail(n, key, e.what());
+    }
+  }
+  bool boolean(const YAML::Node& n, const std::string& key) const {
+    try {
+      return to_bool(scalar(n, key));
+    } catch (const Reason& e) {
+      fail(n, key, e.what());
+    }
+  }
+  std::vector<int> channels(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsSequence()) fail(n, key, "must be a list of A/D channels (-1: input not used)");
+    std::vector<int> v;
+    for (const YAML::Node& item : n) v.push_back(int(integer(item, key, -1, device::max_channels - 1)));
+    return v;
+  }
+  CanOpenNodeConfig node(const YAML::Node& n, const std::string& key) const {
+    map(n, key, {"id", "preset", "analog", "switches", "scale", "offset", "switch_counts", "channels"});
+    CanOpenNodeConfig c;
+    if (!n["id"]) fail(n, key, "needs an id (the node id 1..127)");
+    c.id = int(integer(n["id"], key + ": id", 1, 127));
+    if (n["preset"]) {
+      c.preset = scalar(n["preset"], key + ": preset");
+      if (c.preset != "cia401") fail(n["preset"], key + ": preset", "unknown preset \"" + c.preset + "\" (cia401)");
+    }
+    if (n["analog"]) c.analog = channels(n["analog"], key + ": analog");
+    if (n["switches"]) c.switches = channels(n["switches"], key + ": switches");
+    if (c.analog.size() > 12) fail(n["analog"], key + ": analog", "CiA 401's default mapping has 12 analog inputs");
+    if (c.switches.size() > 64) fail(n["switches"], key + ": switches", "at most 64 digital inputs");
+    if (c.preset.empty() && (n["analog"] || n["switches"]))
+      fail(n, key, "analog and switches need preset: cia401 (else list channels)");
+    if (n["scale"]) c.scale = real(n["scale"], key + ": scale");
+    if (n["offset"]) c.offset = real(n["offset"], key + ": offset");
+    if (n["switch_counts"]) c.switch_counts = real(n["switch_counts"], key + ": switch_counts");
+    if (const YAML::Node list = n["channels"]) {
+      if (!list.IsSequence()) fail(list, key + ": channels", "must be a list");
+      for (std::size_t i = 0; i < list.size(); ++i)
+        c.channels.push_back(channel(list[i], key + ": channels[" + std::to_string(i) + "]"));
+    }
+    if (c.preset.empty() && c.channels.empty()) fail(n, key, "no channel (give preset: cia401 with analog/switches, or channels)");
+    return c;
+  }
+  CanOpenChannelConfig channel(const YAML::Node& n, const std::string& key) const {
+    map(n, key, {"channel", "object", "sub", "pdo", "cob_id", "byte", "type", "bit", "scale", "offset"});
+    CanOpenChannelConfig c;
+    if (!n["channel"]) fail(n, key, "needs channel (the model's A/D channel 0..31)");
+    c.channel = int(integer(n["channel"], key + ": channel", 0, device::max_channels - 1));
+    if (n["object"]) c.object = int(integer(n["object"], key + ": object", 0x1000, 0xFFFF));
+    if (n["sub"]) c.sub = int(integer(n["sub"], key + ": sub", 0, 255));
+    if (n["pdo"]) c.pdo = int(integer(n["pdo"], key + ": pdo", 1, 4));
+    if (n["cob_id"]) c.cob_id = std::uint32_t(integer(n["cob_id"], key + ": cob_id", 1, 0x7FF));
+    if (n["byte"]) c.byte = int(integer(n["byte"], key + ": byte", 0, 7));
+    if (n["bit"]) c.bit = int(integer(n["bit"], key + ": bit", 0, 7));
+    if (n["type"]) {
+      c.type = scalar(n["type"], key + ": type");
+#ifdef PARAKIN_HAVE_CANOPEN
+      drivers::canopen::ValueType t;
+      if (!drivers::canopen::parse_value_type(c.type, t)) fail(n["type"], key + ": type", "not u8 i8 u16 i16 u32 i32 bit");
+#endif
+    }
+    if (n["scale"]) c.scale = real(n["scale"], key + ": scale");
+    if (n["offset"]) c.offset = real(n["offset"], key + ": offset");
+    const bool by_object = c.object != 0, by_place = c.pdo != 0 || c.cob_id != 0;
+    if (by_object == by_place) fail(n, key, "give either object (and sub) or pdo / cob_id with byte");
+    if (by_object && !n["sub"]) fail(n, key, "object without sub");
+    if (by_place && c.byte < 0) fail(n, key, "pdo / cob_id without byte");
+    if (c.pdo != 0 && c.cob_id != 0) fail(n, key, "pdo and cob_id both given");
+    return c;
+  }
+
+  std::string path_;
+};
+
+void emit_canopen(YAML::Emitter& out, const CanOpenConfig& c) {
+  out << YAML::Key << "canopen" << YAML::Value << YAML::BeginMap;
+  out << YAML::Key << "nmt" << YAML::Value << c.nmt;
+  out << YAML::Key << "sync" << YAML::Value << (c.sync ? "true" : "false");
+  out << YAML::Key << "configure" << YAML::Value << (c.configure ? "true" : "false");
+  out << YAML::Key << "heartbeat_ms" << YAML::Value << c.heartbeat_ms;
+  out << YAML::Key << "event_timer_ms" << YAML::Value << c.event_timer_ms;
+  out << YAML::Key << "sdo_timeout_ms" << YAML::Value << c.sdo_timeout_ms;
+  out << YAML::Key << "start_timeout_ms" << YAML::Value << c.start_timeout_ms;
+  out << YAML::Key << "nodes" << YAML::Value << YAML::BeginSeq;
+  for (const CanOpenNodeConfig& n : c.nodes) {
+    out << YAML::BeginMap << YAML::Key << "id" << YAML::Value << n.id;
+    if (!n.preset.empty()) {
+      out << YAML::Key << "preset" << YAML::Value << n.preset;
+      out << YAML::Key << "analog" << YAML::Value << YAML::Flow << n.analog;
+      out << YAML::Key << "switches" << YAML::Value << YAML::Flow << n.switches;
+      out << YAML::Key << "scale" << YAML::Value << show_number(n.scale);
+      out << YAML::Key << "offset" << YAML::Value << show_number(n.offset);
+      out << YAML::Key << "switch_counts" << YAML::Value << show_number(n.switch_counts);
+    }
+    if (!n.channels.empty()) {
+      out << YAML::Key << "channels" << YAML::Value << YAML::BeginSeq;
+      for (const CanOpenChannelConfig& ch : n.channels) {
+        char hex[16];
+        out << YAML::Flow << YAML::BeginMap << YAML::Key << "channel" << YAML::Value << ch.channel;
+        if (ch.object != 0) {
+          std::snprintf(hex, sizeof hex, "0x%04x", ch.object);
+          out << YAML::Key << "object" << YAML::Value << hex << YAML::Key << "sub" << YAML::Value << ch.sub;
+        }
+        if (ch.pdo != 0) out << YAML::Key << "pdo" << YAML::Value << ch.pdo;
+        if (ch.cob_id != 0) {
+          std::snprintf(hex, sizeof hex, "0x%03x", ch.cob_id);
+          out << YAML::Key << "cob_id" << YAML::Value << hex;
+        }
+        if (ch.byte >= 0) out << YAML::Key << "byte" << YAML::Value << ch.byte;
+        if (!ch.type.empty()) out << YAML::Key << "type" << YAML::Value << ch.type;
+        if (ch.bit >= 0) out << YAML::Key << "bit" << YAML::Value << ch.bit;
+        out << YAML::Key << "scale" << YAML::Value << show_number(ch.scale);
+        out << YAML::Key << "offset" << YAML::Value << show_number(ch.offset) << YAML::EndMap;
+      }
+      out << YAML::EndSeq;
+    }
+    out << YAML::EndMap;
+  }
+  out << YAML::EndSeq << YAML::EndMap;
+}
+
+}  // namespace
+
+std::vector<CanOpenNodeConfig> canopen_nodes(const CanOpenConfig& c) {
+  if (!c.nodes.empty()) return c.nodes;
+  CanOpenNodeConfig pots, rest;
+  pots.id = 1;
+  pots.preset = rest.preset = "cia401";
+  pots.analog = {18, 19, 20, 21, 22, 23, 24, 25};
+  rest.id = 2;
+  rest.analog = {26};
+  rest.switches = {27, 28, 29, 30, 31};
+  return {pots, rest};
+}
+// --- end canopen ---
+
 sim::Fault parse_fault(const std::string& spec) {
   const std::vector<std::string> p = split(spec, ':');
   if (p.size() != 4 && p.size() != 5) throw Reason("not CH:KIND:SIZE:AT_S[:FOR_S] (\"" + spec + "\")");
@@ -280,6 +477,12 @@ void load_config_file(const std::string& path, Config& c) {
   for (const auto& entry : root) {
     const std::string name = entry.first.as<std::string>();
     const std::string where = path + ":" + yaml_line(entry.first) + ": " + name + ": ";
+    if (name == "canopen") {  // the canopen backend's structured section
+      if (std::find(seen.begin(), seen.end(), name) != seen.end()) throw ConfigError(where + "duplicate key");
+      seen.push_back(name);
+      CanOpenSection(path).read(entry.second, c.canopen);
+      continue;
+    }
     const Key* key = find_key(name);
     if (!key) throw ConfigError(where + "unknown key");
     if (std::find(seen.begin(), seen.end(), name) != seen.end()) throw ConfigError(where + "duplicate key");
@@ -337,6 +540,7 @@ std::string format_config(const Config& c) {
       out << (values[0].empty() ? YAML::DoubleQuoted : YAML::Auto) << values[0];
     }
   }
+  if (!c.canopen.nodes.empty()) emit_canopen(out, c.canopen);
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }
@@ -365,6 +569,11 @@ void validate(const Config& c) {
   if (c.backend != "sim" && (!c.sim_fault.empty() || !c.sim_button.empty()))
     throw ConfigError(std::string(c.sim_fault.empty() ? "sim_button" : "sim_fault") + ": set, but the backend is " +
                       c.backend);
+  if (c.backend != "canopen" && !c.canopen.nodes.empty())
+    throw ConfigError("canopen: a section given, but the backend is " + c.backend);
+  if (c.backend == "canopen" && c.rate > 1000)
+    throw ConfigError("rate: " + show_number(c.rate) +
+                      " Hz: the canopen backend's SYNC and TPDOs fill a 1 Mbit/s bus above 1000 Hz (docs/canopen.md)");
   if (c.dest.empty()) throw ConfigError("dest: no destination");
   if (c.dest.size() > std::size_t(UdpSender::max_destinations))
     throw ConfigError("dest: at most " + std::to_string(UdpSender::max_destinations) + " destinations");
@@ -468,6 +677,7 @@ std::string config_help() {
     if (shown.empty()) shown = k.list ? "none" : "\"\"";
     s += flag + k.help + " (default " + shown + ")\n";
   }
+  s += "The canopen backend's nodes and mapping: the config file's canopen: section (docs/canopen.md).\n";
   s += "Signals: SIGTERM/SIGINT stop, SIGHUP reloads the model file, SIGUSR1 logs the statistics.\n";
   return s;
 }

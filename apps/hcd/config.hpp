@@ -22,8 +22,47 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// --- canopen backend: the `canopen:` section of the YAML file (no flags; docs/canopen.md) ---
+/// One model channel on a CANopen node: an object the node maps (`object`, `sub`, `bit` for
+/// a digital input), or a place in a PDO (`pdo` 1..4 or `cob_id`, `byte`, `type`, `bit`).
+struct CanOpenChannelConfig {
+  int channel = -1;
+  int object = 0, sub = 0;
+  int pdo = 0;
+  std::uint32_t cob_id = 0;
+  int byte = -1;
+  std::string type;  ///< u8 i8 u16 i16 u32 i32 bit; "": from the mapping (i16 for a byte place)
+  int bit = -1;
+  double scale = 1, offset = 0;  ///< counts = scale * value + offset
+};
+struct CanOpenNodeConfig {
+  int id = 1;
+  /// "cia401": analog input k on analog[k - 1], digital input k on switches[k - 1], the
+  /// default mapping written at start with `configure`; "": `channels` only.
+  std::string preset;
+  std::vector<int> analog, switches;
+  double scale = 1.0 / 16, offset = 2048;  ///< of the preset's analog inputs
+  double switch_counts = 4095;             ///< a closed switch (preset)
+  std::vector<CanOpenChannelConfig> channels;
+};
+struct CanOpenConfig {
+  std::string nmt = "start";  ///< start | wait
+  bool sync = true;           ///< SYNC producer at the loop rate; false: event-driven TPDOs
+  bool configure = false;     ///< write heartbeat time, transmission types (and preset mappings) by SDO
+  int heartbeat_ms = 100;     ///< producer time expected (and written with configure); 0: read 0x1017
+  int event_timer_ms = 0;     ///< event mode with configure: the TPDOs' event timer
+  int sdo_timeout_ms = 500;
+  int start_timeout_ms = 5000;
+  /// Empty: the RSI device on two CiA 401 nodes (node 1: analog 1-8 on ch18..25; node 2:
+  /// analog 1 on ch26, digital inputs 1-5 on ch27..31).
+  std::vector<CanOpenNodeConfig> nodes;
+};
+/// The nodes the canopen backend uses: `c.nodes`, or the RSI default when empty.
+std::vector<CanOpenNodeConfig> canopen_nodes(const CanOpenConfig& c);
+// --- end canopen ---
+
 struct Config {
-  std::string backend = "sim";          ///< sim | socketcan | replay
+  std::string backend = "sim";          ///< sim | socketcan | canopen | replay
   std::string model = "rsi-nominal";    ///< built-in model name
   std::string model_file;               ///< model file (overrides `model`; SIGHUP reloads it)
   double rate = 1000;                   ///< Hz
@@ -63,6 +102,7 @@ struct Config {
   std::string can_if = "can0";
   std::uint32_t can_base_id = 0x180;    ///< CAN ID of the first frame of a sample
   bool can_fd = false;                  ///< every channel in one CAN FD frame (needed for 4 kHz)
+  CanOpenConfig canopen;                ///< the canopen backend (interface: can_if)
 };
 
 /// What the command line asked for besides the configuration.
