@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "parakin/drivers/candump.hpp"
 #include "parakin/drivers/recording.hpp"
 #include "parakin/drivers/replay.hpp"
 #include "parakin/drivers/sim.hpp"
@@ -147,6 +148,73 @@ drivers::CanOpenOptions canopen_options(const Config& c) {
   return o;
 }
 #endif
+
+/// A candump -l log through the CAN decoder `replay_can` names, with the log's time stamps
+/// as arrival times: the same file gives the same frames on every run.
+static std::vector<device::Frame> frames_from_candump(const Config& c, double rate_hz, std::string& log) {
+  const std::vector<drivers::CanLogFrame> input = drivers::read_candump(c.replay);
+  const auto period = std::int64_t(std::llround(1e9 / rate_hz));
+  std::vector<device::Frame> frames;
+  device::Frame f;
+  if (c.replay_can == "socketcan") {
+#ifdef PARAKIN_HAVE_SOCKETCAN
+    drivers::CanLayout layout;
+    layout.base_id = c.can_base_id;
+    layout.fd = c.can_fd;
+    layout.sample_period_ns = period;
+    drivers::CanDecoder decoder(layout);
+    for (const drivers::CanLogFrame& in : input) {
+      decoder.push(in.frame, in.fd, in.t_ns);
+      while (decoder.pop(f)) frames.push_back(f);
+    }
+    decoder.expire(input.back().t_ns + 2 * period);
+    while (decoder.pop(f)) frames.push_back(f);
+#else
+    throw ConfigError("replay_can: socketcan is not available in this build of hcd");
+#endif
+  } else {
+#ifdef PARAKIN_HAVE_CANOPEN
+    drivers::CanOpenOptions o = canopen_options(c);
+    o.sample_period_ns = period;
+    drivers::canopen::DecoderConfig config;
+    try {
+      config = drivers::offline_decoder_config(o);
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(e.what());
+    }
+    // The log's nodes are taken as operational until a heartbeat tells otherwise.
+    for (auto& n : config.nodes) n.heartbeat_ns = 0;
+    drivers::canopen::CanOpenDecoder decoder(config, input.front().t_ns);
+    drivers::canopen::CanOpenEvent event;
+    const auto flush = [&] {
+      if (!decoder.any()) return;
+      decoder.take(f);
+      frames.push_back(f);
+    };
+    std::int64_t next_tick = input.front().t_ns + period;
+    for (const drivers::CanLogFrame& in : input) {
+      const bool sync = !(in.frame.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) &&
+                        in.frame.can_id == drivers::canopen::cob_sync;
+      if (o.sync && sync) {
+        flush();
+        decoder.begin_sample(in.t_ns);
+      } else if (!o.sync && in.t_ns >= next_tick) {
+        flush();
+        next_tick = in.t_ns + period;
+      }
+      decoder.push(in.frame, in.fd, in.t_ns);
+      while (decoder.events().pop(event)) log += "hcd: replay: " + drivers::canopen::format_event(event) + "\n";
+    }
+    flush();
+#else
+    throw ConfigError("replay_can: canopen is not available in this build of hcd");
+#endif
+  }
+  if (frames.empty())
+    throw ConfigError("replay: " + c.replay + ": no sample of the " + c.replay_can + " layout in the candump log (" +
+                      std::to_string(input.size()) + " frames)");
+  return frames;
+}
 // --- end canopen ---
 
 device::ButtonMap button_map(const Config& c) {
@@ -221,6 +289,10 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
     if (o.scripted && c.sim_trajectory != "rest") o.script = load_waypoints(c.sim_trajectory, model.metres_per_unit);
     if (model.four) return std::make_unique<drivers::FourBranchSimSource>(model.four->model, o);
     return std::make_unique<drivers::SimSource>(model.model(), o);
+  }
+  if (c.backend == "replay" && drivers::is_candump_file(c.replay)) {
+    rate_hz = c.replay_rate > 0 ? c.replay_rate : c.rate;
+    return std::make_unique<drivers::ReplaySource>(frames_from_candump(c, rate_hz, log), "replay " + c.replay);
   }
   if (c.backend == "replay") {
     drivers::ReplayLog replay = drivers::load_replay_log(c.replay);

@@ -216,6 +216,14 @@ const std::vector<Key>& keys() {
                               return std::string(b);
                             }),
       boolean("can_fd", "every channel in one CAN FD frame (4 kHz needs it)", &Config::can_fd),
+      scalar<std::string>("replay_can", "decoder of a replayed candump -l log: socketcan (can_base_id, can_fd) | canopen",
+                          &Config::replay_can,
+                          [](const std::string& v) {
+                            if (v != "socketcan" && v != "canopen")
+                              throw Reason("not socketcan or canopen (\"" + v + "\")");
+                            return v;
+                          },
+                          [](const std::string& v) { return v; }),
   };
   return k;
 }
@@ -569,7 +577,7 @@ void validate(const Config& c) {
   if (c.backend != "sim" && (!c.sim_fault.empty() || !c.sim_button.empty()))
     throw ConfigError(std::string(c.sim_fault.empty() ? "sim_button" : "sim_fault") + ": set, but the backend is " +
                       c.backend);
-  if (c.backend != "canopen" && !c.canopen.nodes.empty())
+  if (c.backend != "canopen" && !(c.backend == "replay" && c.replay_can == "canopen") && !c.canopen.nodes.empty())
     throw ConfigError("canopen: a section given, but the backend is " + c.backend);
   if (c.backend == "canopen" && c.rate > 1000)
     throw ConfigError("rate: " + show_number(c.rate) +

@@ -103,6 +103,7 @@ struct Config {
   std::uint32_t can_base_id = 0x180;    ///< CAN ID of the first frame of a sample
   bool can_fd = false;                  ///< every channel in one CAN FD frame (needed for 4 kHz)
   CanOpenConfig canopen;                ///< the canopen backend (interface: can_if)
+  std::string replay_can = "socketcan"; ///< a candump log replayed through: socketcan | canopen (its section)
 };
 
 /// What the command line asked for besides the configuration.

@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # parakin::driver_replay — plays hcd recordings and counts-log CSVs as a device::Source;
-# also the recording format and its writer thread (recording.hpp).
+# also the recording format and its writer thread (recording.hpp), and candump -l logs
+# (candump.hpp; decoded by the CAN backends' decoders in hcd).
 find_package(Threads REQUIRED)
-add_library(parakin_driver_replay recording.cpp replay.cpp)
+add_library(parakin_driver_replay recording.cpp replay.cpp candump.cpp)
 add_library(parakin::driver_replay ALIAS parakin_driver_replay)
 target_include_directories(parakin_driver_replay PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

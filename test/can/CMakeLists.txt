@@ -1,12 +1,14 @@
 # SPDX-License-Identifier: BSD-3-Clause
-# test_canopen_codec: the CANopen messages and decoder (no kernel needed).
+# test_canopen_codec, test_candump: the CANopen messages and decoder, candump -l lines (no
+# kernel needed).
 # socketcan_vcan_vm: the socketcan backend against a real kernel's CAN stack, in a QEMU VM
 # (run_vcan_vm.sh). SKIP (77) only when QEMU or a kernel image is missing. The test program
 # is linked statically (the initramfs has no libraries), which sanitizer builds cannot do.
 if(NOT TARGET parakin_driver_socketcan)
   return()
 endif()
-# The CANopen codec and decoder without a kernel.
+# The CANopen codec and decoder, and candump -l lines, without a kernel.
+parakin_add_test(test_candump LIBS parakin::driver_replay)
 if(TARGET parakin_driver_canopen)
   parakin_add_test(test_canopen_codec LIBS parakin::driver_canopen)
 endif()

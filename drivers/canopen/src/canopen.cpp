@@ -53,6 +53,18 @@ CanOpenNode cia401_node(std::uint8_t id, const std::vector<int>& analog, const s
   return n;
 }
 
+DecoderConfig offline_decoder_config(const CanOpenOptions& options) {
+  DecoderConfig config;
+  config.sync = options.sync;
+  config.max_age_ns = options.max_age_ns > 0 ? options.max_age_ns : 2 * options.sample_period_ns;
+  for (const CanOpenNode& node : options.nodes) {
+    const TpdoMaps maps = cia401_default_mapping(node.id, 12, max_mapped);
+    for (const ChannelSpec& spec : node.channels) config.channels.push_back(resolve_channel(node.id, spec, maps));
+    config.nodes.push_back({node.id, std::int64_t(options.heartbeat_ms) * 1'000'000});
+  }
+  return config;
+}
+
 CanOpenSource::CanOpenSource(const CanOpenOptions& options)
     : options_(options),
       name_("canopen " + options.interface),

@@ -70,6 +70,11 @@ struct CanOpenOptions {
   std::function<void(const std::string&)> log;
 };
 
+/// The decoder's configuration for `options` without a bus (a candump log): every node's
+/// channels resolved against the CiA 401 default mapping (12 analog inputs, 64 digital),
+/// heartbeat_ms as each node's producer time. Throws std::invalid_argument.
+canopen::DecoderConfig offline_decoder_config(const CanOpenOptions& options);
+
 class CanOpenSource final : public device::Source {
  public:
   explicit CanOpenSource(const CanOpenOptions& options);
