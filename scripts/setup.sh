@@ -21,6 +21,7 @@ packages=(
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi
   qemu-system-arm                                         # firmware on an emulated Cortex-M4F (test/firmware)
   qemu-system-x86 linux-image-amd64 busybox-static cpio   # socketcan test in a VM (test/can)
+  can-utils                                               # cansend in the canopen VM test (test/can)
   clang libclang-rt-14-dev                                # libFuzzer (test/fuzz)
 )
 

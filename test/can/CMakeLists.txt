@@ -23,3 +23,14 @@ target_link_options(vcan_test PRIVATE -static)
 add_test(NAME socketcan_vcan_vm
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_vm.sh $<TARGET_FILE:vcan_test> ${CMAKE_CURRENT_BINARY_DIR}/vm)
 set_tests_properties(socketcan_vcan_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 150)
+
+# canopen_vm: hcd's canopen backend against simulated CiA 401 nodes (the Python canopen
+# package from .venv) and the socketcan backend against cansend, in a QEMU VM running the
+# host's programs over 9p (run_canopen_vm.sh). SKIP (77) when QEMU, the kernel image, the
+# package or can-utils is missing.
+if(TARGET hcd AND TARGET parakin_driver_canopen)
+  add_test(NAME canopen_vm
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_canopen_vm.sh $<TARGET_FILE:hcd> ${PARAKIN_VENV_PYTHON}
+                   ${CMAKE_CURRENT_BINARY_DIR}/canopen_vm)
+  set_tests_properties(canopen_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()

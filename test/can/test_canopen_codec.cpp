@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "can/rsi_two_nodes.hpp"
 #include "parakin/drivers/canopen_codec.hpp"
 #include "parakin/sim/random.hpp"
 #include "support/allocation_counter.hpp"
@@ -218,39 +219,8 @@ TEST(CanOpenMapping, ValuesRoundTripAndOverflowCodes) {
   EXPECT_FALSE(overflow);
 }
 
-/// Two CiA 401 nodes like the RSI device's: node 1 pots ch18..25 on analog inputs 1..8,
-/// node 2 the ninth pot on analog input 1 and the five switches on digital inputs 1..5.
 DecoderConfig rsi_config(bool sync, std::int64_t heartbeat_ns) {
-  DecoderConfig c;
-  c.sync = sync;
-  c.nodes = {{1, heartbeat_ns}, {2, heartbeat_ns}};
-  const TpdoMaps m1 = cia401_default_mapping(1, 8, 0), m2 = cia401_default_mapping(2, 1, 1);
-  for (int k = 0; k < 8; ++k) {
-    ChannelSpec s;
-    s.channel = 18 + k;
-    s.object = object_analog_inputs;
-    s.sub = std::uint8_t(k + 1);
-    s.scale = 1.0 / 16;
-    s.offset = 2048;
-    c.channels.push_back(resolve_channel(1, s, m1));
-  }
-  ChannelSpec pot;
-  pot.channel = 26;
-  pot.object = object_analog_inputs;
-  pot.sub = 1;
-  pot.scale = 1.0 / 16;
-  pot.offset = 2048;
-  c.channels.push_back(resolve_channel(2, pot, m2));
-  for (int k = 0; k < 5; ++k) {
-    ChannelSpec s;
-    s.channel = 27 + k;
-    s.object = object_digital_inputs;
-    s.sub = 1;
-    s.bit = k;
-    s.scale = 4095;
-    c.channels.push_back(resolve_channel(2, s, m2));
-  }
-  return c;
+  return fixtures::rsi_two_nodes(sync, heartbeat_ns, heartbeat_ns);
 }
 
 struct Pdos {

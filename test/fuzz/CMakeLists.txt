@@ -60,3 +60,46 @@ add_test(NAME fuzz_can_codec_run
                  ${_scratch} ${_seeds})
 add_test(NAME fuzz_can_codec_replay COMMAND ${_fuzzer} ${_seed_files})
 set_tests_properties(fuzz_can_codec_run fuzz_can_codec_replay PROPERTIES TIMEOUT 120)
+
+# fuzz_canopen: the CANopen parsers (PDO decoding, EMCY, heartbeat, SDO replies) and candump
+# -l lines, built as fuzz_can_codec is.
+#   fuzz_canopen_run     a bounded fuzzing run (200000 inputs or 20 s)
+#   fuzz_canopen_replay  the seed corpus (test/fuzz/corpus/canopen, make_canopen_seeds.py)
+if(TARGET parakin_driver_canopen)
+  set(_canopen_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_canopen.cpp
+                       ${PROJECT_SOURCE_DIR}/drivers/canopen/src/canopen_codec.cpp
+                       ${PROJECT_SOURCE_DIR}/drivers/socketcan/src/can_codec.cpp
+                       ${PROJECT_SOURCE_DIR}/drivers/replay/candump.cpp)
+  set(_canopen_seeds ${CMAKE_CURRENT_SOURCE_DIR}/corpus/canopen)
+  file(GLOB _canopen_seed_files ${_canopen_seeds}/*)
+  set(_canopen_include_dirs ${PROJECT_SOURCE_DIR}/drivers/socketcan/include ${PROJECT_SOURCE_DIR}/drivers/canopen/include
+                            ${PROJECT_SOURCE_DIR}/drivers/replay/include ${PROJECT_SOURCE_DIR}/test)
+  if(_libfuzzer)
+    set(_canopen_includes ${PROJECT_SOURCE_DIR}/include ${_canopen_include_dirs} ${_eigen_includes})
+    list(TRANSFORM _canopen_includes PREPEND -I)
+    file(GLOB_RECURSE _canopen_headers ${PROJECT_SOURCE_DIR}/include/parakin/device/*.hpp
+         ${PROJECT_SOURCE_DIR}/drivers/canopen/include/*.hpp ${PROJECT_SOURCE_DIR}/drivers/replay/include/*.hpp
+         ${PROJECT_SOURCE_DIR}/test/can/rsi_two_nodes.hpp)
+    set(_canopen_fuzzer ${CMAKE_CURRENT_BINARY_DIR}/libfuzzer/fuzz_canopen)
+    add_custom_command(OUTPUT ${_canopen_fuzzer}
+      COMMAND ${PARAKIN_CLANGXX} -std=c++17 -O1 -g -fno-omit-frame-pointer
+              -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
+              ${_canopen_includes} ${_canopen_sources} -o ${_canopen_fuzzer}
+      DEPENDS ${_canopen_sources} ${_canopen_headers}
+      COMMENT "Building fuzz_canopen with clang++ and libFuzzer"
+      VERBATIM)
+    add_custom_target(fuzz_canopen ALL DEPENDS ${_canopen_fuzzer})
+  else()
+    add_executable(fuzz_canopen ${_canopen_sources} replay_main.cpp)
+    target_link_libraries(fuzz_canopen PRIVATE parakin::core parakin_warnings)
+    target_include_directories(fuzz_canopen PRIVATE ${_canopen_include_dirs})
+    set(_canopen_fuzzer $<TARGET_FILE:fuzz_canopen>)
+  endif()
+  set(_canopen_scratch ${CMAKE_CURRENT_BINARY_DIR}/corpus_canopen)
+  file(MAKE_DIRECTORY ${_canopen_scratch})
+  add_test(NAME fuzz_canopen_run
+           COMMAND ${_canopen_fuzzer} -runs=200000 -seed=1 -max_len=2048 -max_total_time=20 -print_final_stats=1
+                   ${_canopen_scratch} ${_canopen_seeds})
+  add_test(NAME fuzz_canopen_replay COMMAND ${_canopen_fuzzer} ${_canopen_seed_files})
+  set_tests_properties(fuzz_canopen_run fuzz_canopen_replay PROPERTIES TIMEOUT 120)
+endif()

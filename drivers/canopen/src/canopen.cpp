@@ -28,26 +28,7 @@ CanOpenNode cia401_node(std::uint8_t id, const std::vector<int>& analog, const s
                         double scale, double offset, double switch_counts) {
   CanOpenNode n;
   n.id = id;
-  for (std::size_t k = 0; k < analog.size(); ++k) {
-    if (analog[k] < 0) continue;
-    ChannelSpec s;
-    s.channel = analog[k];
-    s.object = object_analog_inputs;
-    s.sub = std::uint8_t(k + 1);
-    s.scale = scale;
-    s.offset = offset;
-    n.channels.push_back(s);
-  }
-  for (std::size_t k = 0; k < switches.size(); ++k) {
-    if (switches[k] < 0) continue;
-    ChannelSpec s;
-    s.channel = switches[k];
-    s.object = object_digital_inputs;
-    s.sub = std::uint8_t(1 + k / 8);
-    s.bit = int(k % 8);
-    s.scale = switch_counts;
-    n.channels.push_back(s);
-  }
+  n.channels = cia401_channels(analog, switches, scale, offset, switch_counts);
   n.default_analog_inputs = int(analog.size());
   n.default_digital_groups = int((switches.size() + 7) / 8);
   return n;
@@ -249,6 +230,7 @@ TpdoMaps CanOpenSource::read_mapping(std::uint8_t node) {
     const std::uint32_t count = upload(node, std::uint16_t(0x1A00 + n), 0, tpdo + " mapping count");
     for (std::uint32_t k = 1; k <= count && k <= std::uint32_t(max_mapped); ++k)
       t.mapped.push_back(mapped_object(upload(node, std::uint16_t(0x1A00 + n), std::uint8_t(k), tpdo + " mapping")));
+    t.valid = t.valid && !t.mapped.empty();  // a TPDO that maps nothing carries no channel
   }
   return maps;
 }

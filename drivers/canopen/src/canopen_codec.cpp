@@ -228,6 +228,32 @@ TpdoMaps cia401_default_mapping(int node, int analog_inputs, int digital_groups)
   return t;
 }
 
+std::vector<ChannelSpec> cia401_channels(const std::vector<int>& analog, const std::vector<int>& switches,
+                                         double scale, double offset, double switch_counts) {
+  std::vector<ChannelSpec> specs;
+  for (std::size_t k = 0; k < analog.size(); ++k) {
+    if (analog[k] < 0) continue;
+    ChannelSpec s;
+    s.channel = analog[k];
+    s.object = object_analog_inputs;
+    s.sub = std::uint8_t(k + 1);
+    s.scale = scale;
+    s.offset = offset;
+    specs.push_back(s);
+  }
+  for (std::size_t k = 0; k < switches.size(); ++k) {
+    if (switches[k] < 0) continue;
+    ChannelSpec s;
+    s.channel = switches[k];
+    s.object = object_digital_inputs;
+    s.sub = std::uint8_t(1 + k / 8);
+    s.bit = int(k % 8);
+    s.scale = switch_counts;
+    specs.push_back(s);
+  }
+  return specs;
+}
+
 ChannelMap resolve_channel(int node, const ChannelSpec& spec, const TpdoMaps& tpdos) {
   const std::string where = "canopen: node " + std::to_string(node) + ": channel " + std::to_string(spec.channel) + ": ";
   auto fail = [&](const std::string& reason) { throw std::invalid_argument(where + reason); };

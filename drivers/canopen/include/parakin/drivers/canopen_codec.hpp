@@ -151,6 +151,12 @@ struct ChannelSpec {
   double scale = 1, offset = 0;  ///< counts = scale * value + offset
 };
 
+/// The CiA 401 preset's channels: analog input k (0x6401 sub k) on `analog[k - 1]`, digital
+/// input k (0x6000 sub 1 + (k - 1) / 8, bit (k - 1) % 8) on `switches[k - 1]` (-1: not
+/// used); analog counts = scale * value + offset, a closed switch `switch_counts`.
+std::vector<ChannelSpec> cia401_channels(const std::vector<int>& analog, const std::vector<int>& switches,
+                                         double scale, double offset, double switch_counts);
+
 /// A channel's place, resolved against the node's mapping.
 struct ChannelMap {
   int channel = -1;
