@@ -32,5 +32,5 @@ if(TARGET hcd AND TARGET parakin_driver_canopen)
   add_test(NAME canopen_vm
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_canopen_vm.sh $<TARGET_FILE:hcd> ${PARAKIN_VENV_PYTHON}
                    ${CMAKE_CURRENT_BINARY_DIR}/canopen_vm)
-  set_tests_properties(canopen_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  set_tests_properties(canopen_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endif()

@@ -28,8 +28,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 sys.path.insert(0, os.path.join(ROOT, "apps", "python"))
 import parakin_stream as ps  # noqa: E402
 
-RATE_HZ = 25           # SYNC rate: what the simulated nodes answer in time under TCG on a loaded host
-HEARTBEAT_MS = 100
+RATE_HZ = 10           # SYNC rate: the simulated nodes answer within half a period under TCG on a loaded host
+HEARTBEAT_MS = 200
 POT_CHANNELS = list(range(18, 27))
 SWITCH_CHANNELS = list(range(27, 32))
 SCALE, OFFSET = 1 / 16, 2048  # the preset's: a 16-bit +-10 V input as the thesis' 12-bit counts
@@ -58,6 +58,13 @@ class Module:
         self.layout = None  # the mapping or a transmission type may have changed
 
     def boot(self, heartbeat_ms):
+        """Power-on: the EDS's defaults, then pre-operational with its heartbeat."""
+        self.node.nmt.stop_heartbeat()
+        self.node.data_store.clear()
+        self.silent = False
+        self.layout = None
+        self.abort_on_write = {}
+        self.node.nmt._state = 0  # initialising
         self.node.sdo[0x1017].raw = heartbeat_ms
         self.node.nmt.send_command(0x80)  # initialising -> pre-operational: boot-up, heartbeat
 
@@ -251,6 +258,7 @@ class Cases:
         self.args = args
         self.failures = []
         self.counts = None
+        self.shared_bus = None
 
     def check(self, case, ok, reason):
         if not ok:
@@ -258,30 +266,31 @@ class Cases:
             say("FAIL %s: %s" % (case, reason))
         return ok
 
-    def bus(self, ids=(1, 2)):
-        bus = Bus(self.args.interface, self.args.eds, ids)
-        for m in bus.modules.values():
+    def bus(self):
+        """The two simulated nodes, powered on afresh (one Bus for every case: the package's
+        start-up takes seconds under TCG)."""
+        if self.shared_bus is None:
+            self.shared_bus = Bus(self.args.interface, self.args.eds, (1, 2))
+        for m in self.shared_bus.modules.values():
             m.boot(HEARTBEAT_MS)
-        return bus
+        return self.shared_bus
 
-    def stream(self, case, sync):
+    def stream(self, case, sync, rate_hz):
         """Poses from two nodes' values: every recorded sample equals the modules' inputs,
         the poses are valid and at the rest pose."""
         work = tempfile.mkdtemp(prefix=case)
         bus = self.bus()
         want = load_rest(bus, self.counts)
-        try:
-            hcd = Hcd(self.args, work, rsi_config(sync=sync), 3)
-            rc = hcd.wait()
-        finally:
-            bus.close()
+        duration = 30 / rate_hz
+        hcd = Hcd(self.args, work, rsi_config(sync=sync), duration, extra=["--rate", str(rate_hz)])
+        rc = hcd.wait()
         if not self.check(case, rc == 0, "hcd exit %s: %s" % (rc, hcd.log())):
             return
         self.check(case, hcd.line("canopen: node 1: vendor 0x50414b49 product 0x00000191") is not None,
                    "no identity line: " + hcd.log())
         rows = hcd.recorded()
         good = [r for r in rows if all(ch in r for ch in want)]
-        self.check(case, len(good) >= 0.8 * len(rows) and len(rows) >= 1.5 * RATE_HZ,
+        self.check(case, len(good) >= 0.8 * len(rows) and len(rows) >= 15,
                    "%d of %d samples with every channel ok" % (len(good), len(rows)))
         bad = [r for r in good if any(abs(r[ch] - want[ch]) > 1e-9 for ch in want)]
         self.check(case, not bad, "samples differ from the modules' inputs: %s" % (bad[:1],))
@@ -300,7 +309,8 @@ class Cases:
         work = tempfile.mkdtemp(prefix=case)
         bus = self.bus()
         load_rest(bus, self.counts)
-        hcd = Hcd(self.args, work, rsi_config(), 4)
+        # The monitor off: its latched faults would keep the pose invalid after the node's return.
+        hcd = Hcd(self.args, work, rsi_config(configure=False), 5, extra=["--monitor", "false"])
         hcd.started()
         time.sleep(0.5)
         t_fault = time.monotonic()
@@ -308,16 +318,13 @@ class Cases:
         time.sleep(1.2)
         if heal:
             heal(bus)
-        try:
-            rc = hcd.wait()
-        finally:
-            bus.close()
+        rc = hcd.wait()
         if not self.check(case, rc == 0, "hcd exit %s: %s" % (rc, hcd.log())):
             return
         t = hcd.line(expect)
         if not self.check(case, t is not None, "no log line \"%s\": %s" % (expect, hcd.log())):
             return
-        after = [p for s, p in hcd.poses if t_fault + 0.1 < s < t_fault + 1.1]
+        after = [p for s, p in hcd.poses if t_fault + 2.5 / RATE_HZ < s < t_fault + 1.1]
         self.check(case, after and not any(p.valid for p in after),
                    "%d of %d poses valid after the fault" % (sum(p.valid for p in after), len(after)))
         if expect_after:
@@ -347,13 +354,10 @@ class Cases:
         work = tempfile.mkdtemp(prefix="emcy")
         bus = self.bus()
         load_rest(bus, self.counts)
-        hcd = Hcd(self.args, work, rsi_config(), 2.5)
+        hcd = Hcd(self.args, work, rsi_config(configure=False), 2.5)
         hcd.started()
         bus.modules[2].node.emcy.send(0x3210, 0x05, b"\x01\x02\x03\x04\x05")
-        try:
-            rc = hcd.wait()
-        finally:
-            bus.close()
+        rc = hcd.wait()
         self.check("emcy", rc == 0, "hcd exit %s" % rc)
         self.check("emcy", hcd.line("canopen: node 2: EMCY 0x3210 (voltage), error register 0x05, vendor 01 02 03 04 05")
                    is not None, "no EMCY line: " + hcd.log())
@@ -363,18 +367,15 @@ class Cases:
         bus = self.bus()
         for key, code in abort.items():
             bus.modules[2].abort_on_write[key] = code
-        try:
-            hcd = Hcd(self.args, work, config, 1)
-            rc = hcd.wait()
-        finally:
-            bus.close()
+        hcd = Hcd(self.args, work, config, 1)
+        rc = hcd.wait()
         self.check(case, rc != 0, "hcd started")
         self.check(case, any(l == expect for _, l in hcd.lines), "not the line \"%s\": %s" % (expect, hcd.log()))
 
     def sdo_abort(self):
         self.refused("sdo_abort", rsi_config(), {(0x1017, 0): 0x06010002},
-                     "hcd: canopen: node 2: SDO download 0x1017 sub 0 = 0x0064 (heartbeat producer time): "
-                     "abort 0x06010002 (attempt to write a read-only object)")
+                     "hcd: canopen: node 2: SDO download 0x1017 sub 0 = 0x%04x (heartbeat producer time): "
+                     "abort 0x06010002 (attempt to write a read-only object)" % HEARTBEAT_MS)
 
     def wrong_mapping(self):
         config = ("backend: canopen\ncanopen:\n  nodes:\n"
@@ -385,29 +386,41 @@ class Cases:
                      "(TPDO3 0x382: 0x6401/5 0x6401/6 0x6401/7 0x6401/8)")
 
     def native_cansend(self):
-        """The socketcan backend's layout, encoded from docs/can-frame-layout.md, sent by cansend."""
+        """The socketcan backend's layout, encoded from docs/can-frame-layout.md, sent by
+        can-utils: cansend for one sample, then canplayer for a stream (a process per frame
+        takes longer under TCG than the layout's 1.5-period window for a sample's parts)."""
         case = "native_cansend"
         work = tempfile.mkdtemp(prefix=case)
         rng = random.Random(21)
-        samples = [[rng.randrange(0, 4096) for _ in range(14)] for _ in range(8)]
-        # A slow module (2 Hz) so that one cansend process per frame keeps within a sample period.
-        hcd = Hcd(self.args, work, "backend: socketcan\n", 0, extra=["--rate", "2"])
+        samples = [[rng.randrange(0, 4096) for _ in range(14)] for _ in range(20)]
+
+        def frames(seq, values):
+            for k in range(5):
+                data = bytes([seq]) + b"".join(v.to_bytes(2, "little") for v in values[3 * k:3 * k + 3])
+                yield "%03X#%s" % (0x180 + k, data.hex().upper())
+
+        # The module at 2 Hz, the loop at 4 Hz: every sample is read once.
+        hcd = Hcd(self.args, work, "backend: socketcan\n", 0, extra=["--rate", "4"])
         if not self.check(case, hcd.started(), "hcd did not start: " + hcd.log()):
             hcd.stop()
             return
-        for seq, values in enumerate(samples):
-            for k in range(5):
-                chans = values[3 * k:3 * k + 3]
-                data = bytes([seq]) + b"".join(v.to_bytes(2, "little") for v in chans)
-                subprocess.run(["cansend", self.args.interface, "%03X#%s" % (0x180 + k, data.hex().upper())], check=True)
-            time.sleep(0.6)
+        subprocess.run(["cansend", self.args.interface, next(frames(0, samples[0]))], check=True)
+        log = os.path.join(work, "module.log")
+        with open(log, "w") as f:
+            for seq, values in enumerate(samples):
+                for k, frame in enumerate(frames(seq, values)):
+                    f.write("(%d.%06d) %s %s\n" % (seq // 2, (seq % 2) * 500000 + k * 100, self.args.interface, frame))
+        subprocess.run(["canplayer", "-I", log], check=True)
+        time.sleep(1)
         rc = hcd.stop()
         if not self.check(case, rc == 0, "hcd exit %s: %s" % (rc, hcd.log())):
             return
-        rows = [r for r in hcd.recorded() if all(ch in r for ch in range(18, 32))]
+        recorded = hcd.recorded()
+        rows = [r for r in recorded if all(ch in r for ch in range(18, 32))]
         got = [[int(r[ch]) for ch in range(18, 32)] for r in rows]
-        self.check(case, got == samples[:len(got)] and len(got) >= 6,
-                   "recorded %d samples, %s; sent %s" % (len(got), got[:2], samples[:2]))
+        self.check(case, got == samples[len(samples) - len(got):] and len(got) >= 15,
+                   "recorded %d samples (%d with every channel ok), %s; sent %s: %s" %
+                   (len(recorded), len(got), got[:2], samples[:2], hcd.log()))
         say("%s: %d of %d samples recorded as sent" % (case, len(got), len(samples)))
 
 
@@ -423,8 +436,10 @@ def main():
     work = tempfile.mkdtemp(prefix="rest")
     cases.counts = rest_counts(args, work)
     run = {
-        "sync_stream": lambda: cases.stream("sync_stream", True),
-        "event_stream": lambda: cases.stream("event_stream", False),
+        # SYNC mode wants each SYNC's TPDOs within half a period: the simulated nodes
+        # (Python under TCG on a loaded 2-vCPU host) answer within about 100 ms.
+        "sync_stream": lambda: cases.stream("sync_stream", True, 4),
+        "event_stream": lambda: cases.stream("event_stream", False, RATE_HZ),
         "silent_node": cases.silent,
         "stopped_node": cases.stopped,
         "emcy": cases.emcy,
@@ -439,6 +454,8 @@ def main():
         except Exception as e:  # a harness error fails the case, the others still run
             cases.check(name, False, "%s: %s" % (type(e).__name__, e))
         say("%s done in %.1f s" % (name, time.monotonic() - t))
+    if cases.shared_bus:
+        cases.shared_bus.close()
     say("%d cases in %.1f s" % (len(args.cases or run), time.monotonic() - t0))
     if cases.failures:
         say("FAILED: " + " ".join(cases.failures))

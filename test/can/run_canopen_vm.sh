@@ -59,7 +59,7 @@ read up idle </proc/uptime; echo "canopen-vm: test exit status \$status, guest u
 poweroff -f
 EOF
 chmod +x "$work/root/init"
-vm_boot "$work" 768 280 -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap
+vm_boot "$work" 768 840 -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap
 
 grep -E '^(canopen-test|canopen-vm):' "$work/console.log" || true
 echo "canopen-vm: kernel $version ($(basename "$boot")), accel $accel, boot + test $elapsed s"

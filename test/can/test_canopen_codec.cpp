@@ -380,13 +380,20 @@ TEST(CanOpenDecoder, EmcyForeignMalformedAndErrorFrames) {
   canfd_frame busoff = frame(CAN_ERR_FLAG | CAN_ERR_BUSOFF, {0, 0, 0, 0, 0, 0, 0, 0});
   d.push(busoff, false, 6);
   EXPECT_TRUE(d.bus_off());
+  ASSERT_TRUE(d.events().pop(e));
+  EXPECT_EQ(format_event(e), "canopen: bus-off (error frame): no samples until the controller restarts");
   d.push(frame(0x281, {1, 2, 3, 4, 5, 6, 7, 8}), false, 7);
   EXPECT_FALSE(d.bus_off());
+  ASSERT_TRUE(d.events().pop(e));
+  EXPECT_EQ(e.kind, CanOpenEvent::Kind::bus_on);
+  d.push(busoff, false, 8);
+  d.push(frame(CAN_ERR_FLAG | CAN_ERR_RESTARTED, {0, 0, 0, 0, 0, 0, 0, 0}), false, 9);
+  EXPECT_FALSE(d.bus_off());
+  EXPECT_EQ(d.counters().source.bus_off, 2u);
   EXPECT_EQ(d.counters().emcy, 1u);
   EXPECT_EQ(d.counters().source.foreign, 2u);
   EXPECT_EQ(d.counters().malformed, 2u);
-  EXPECT_EQ(d.counters().source.error_frames, 3u);
-  EXPECT_EQ(d.counters().source.bus_off, 1u);
+  EXPECT_EQ(d.counters().source.error_frames, 5u);
 }
 
 TEST(CanOpenDecoder, ConfigurationErrors) {

@@ -368,7 +368,7 @@ TEST(HcdEndToEnd, BadInputIsOneLineExit2AndNothingStarted) {
     std::string file_text, expected;
   };
   const std::vector<Case> cases = {
-      {{"--backend", "canbus"}, "", "--backend: unknown backend \"canbus\" (sim, socketcan, replay)"},
+      {{"--backend", "canbus"}, "", "--backend: unknown backend \"canbus\" (sim, socketcan, canopen, replay)"},
       {{"--rate", "fast"}, "", "--rate: not a number (\"fast\")"},
       {{"--rate", "0"}, "", "--rate: 0 not in [1, 10000]"},
       {{"--no-such-flag", "1"}, "", "--no-such-flag: unknown flag"},

@@ -158,6 +158,14 @@ CanOpenSource::~CanOpenSource() {
 void CanOpenSource::log_events() {
   CanOpenEvent e;
   while (decoder_->events().pop(e)) options_.log(format_event(e));
+  const std::uint64_t dropped = socket_.dropped();
+  if (dropped > logged_dropped_) {
+    e = CanOpenEvent{};
+    e.kind = CanOpenEvent::Kind::dropped;
+    e.count = dropped - logged_dropped_;
+    options_.log(format_event(e));
+    logged_dropped_ = dropped;
+  }
 }
 
 SdoReply CanOpenSource::sdo(std::uint8_t node, const canfd_frame& request, const std::string& what) {

@@ -372,6 +372,11 @@ std::string format_event(const CanOpenEvent& e) {
                     e.emcy.vendor[1], e.emcy.vendor[2], e.emcy.vendor[3], e.emcy.vendor[4]);
       return "canopen: node " + std::to_string(e.emcy.node) + ": " + b;
     }
+    case CanOpenEvent::Kind::bus_off: return "canopen: bus-off (error frame): no samples until the controller restarts";
+    case CanOpenEvent::Kind::bus_on: return "canopen: the bus works again after bus-off";
+    case CanOpenEvent::Kind::dropped:
+      return "canopen: the kernel dropped " + std::to_string(e.count) +
+             " frame(s) on a full socket queue (SO_RXQ_OVFL): the loop did not read in time";
     case CanOpenEvent::Kind::late_pdos:
       return "canopen: " + std::to_string(e.count) +
              " TPDO(s) came after their SYNC's sample was taken (a node slower than the loop?)";
@@ -445,7 +450,12 @@ int CanOpenDecoder::node_index(std::uint8_t id) const noexcept {
 }
 
 void CanOpenDecoder::push(const canfd_frame& f, bool fd, std::int64_t t_ns) noexcept {
-  if (f.can_id & CAN_ERR_FLAG) return count_error_frame(f, bus_off_, counters_.source, counters_.overflows);
+  const bool was_off = bus_off_;
+  if (f.can_id & CAN_ERR_FLAG) {
+    count_error_frame(f, bus_off_, counters_.source, counters_.overflows);
+    if (bus_off_ != was_off) events_.push(event(bus_off_ ? CanOpenEvent::Kind::bus_off : CanOpenEvent::Kind::bus_on, 0, t_ns));
+    return;
+  }
   std::uint8_t node = 0;
   NmtState state;
   if (decode_heartbeat(f, node, state)) {
@@ -483,6 +493,7 @@ void CanOpenDecoder::push(const canfd_frame& f, bool fd, std::int64_t t_ns) noex
     return;
   }
   bus_off_ = false;
+  if (was_off) events_.push(event(CanOpenEvent::Kind::bus_on, 0, t_ns));
   const std::uint64_t bit = std::uint64_t(1) << p;
   if (sync_ && !open_) {
     ++counters_.source.late;

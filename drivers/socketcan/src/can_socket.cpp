@@ -119,7 +119,7 @@ CanSocket::Receive CanSocket::receive(ReceivedCanFrame& out) noexcept {
       } else if (c->cmsg_type == SO_RXQ_OVFL) {
         std::uint32_t dropped;
         std::memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
-        dropped_ = dropped;
+        dropped_.store(dropped, std::memory_order_relaxed);
       }
     }
     return Receive::frame;

@@ -117,6 +117,7 @@ class CanOpenSource final : public device::Source {
   std::vector<std::uint8_t> node_ids_;
   std::unique_ptr<canopen::CanOpenDecoder> decoder_;
   bool down_ = false;
+  std::uint64_t logged_dropped_ = 0;  ///< the logging thread's
   std::atomic<bool> stop_logging_{false};
   std::thread logger_;
 };

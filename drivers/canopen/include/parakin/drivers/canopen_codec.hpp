@@ -188,6 +188,9 @@ struct CanOpenEvent {
     state,            ///< the node's heartbeat reports `state` (not operational, or operational again)
     emcy,             ///< `emcy`
     late_pdos,        ///< `count` TPDOs came after their sample was delivered (one event per second at most)
+    bus_off,          ///< an error frame reports bus-off
+    bus_on,           ///< ... a restart, error-active again, or a good frame after bus-off
+    dropped,          ///< the kernel dropped `count` frames on a full socket queue (CanOpenSource)
   };
   Kind kind = Kind::state;
   std::uint8_t node = 0;

@@ -7,6 +7,7 @@
 
 #include <linux/can.h>
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -49,7 +50,8 @@ class CanSocket {
 
   bool fd_capable() const noexcept { return fd_capable_; }
   /// Frames the kernel dropped on a full socket queue (known with the next frame queued).
-  std::uint64_t dropped() const noexcept { return dropped_; }
+  /// Any thread.
+  std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
   std::uint64_t errors() const noexcept { return errors_; }
   int fd() const noexcept { return socket_; }
 
@@ -57,7 +59,8 @@ class CanSocket {
   std::string where_;
   int socket_ = -1;
   bool fd_capable_ = false;
-  std::uint64_t dropped_ = 0, errors_ = 0;
+  std::atomic<std::uint64_t> dropped_{0};
+  std::uint64_t errors_ = 0;
 };
 
 }  // namespace parakin::drivers
