@@ -21,6 +21,12 @@ if(TARGET parakin::driver_socketcan)
   target_compile_definitions(parakin_hcd PRIVATE PARAKIN_HAVE_SOCKETCAN)
 endif()
 
+# The canopen backend, where drivers/canopen is part of the build.
+if(TARGET parakin::driver_canopen)
+  target_link_libraries(parakin_hcd PUBLIC parakin::driver_canopen)
+  target_compile_definitions(parakin_hcd PRIVATE PARAKIN_HAVE_CANOPEN)
+endif()
+
 # The ROS 2 topics, where Cyclone DDS is found (ros2/).
 add_subdirectory(ros2)
 

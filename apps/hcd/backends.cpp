@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "parakin/drivers/candump.hpp"
 #include "parakin/drivers/recording.hpp"
 #include "parakin/drivers/replay.hpp"
 #include "parakin/drivers/sim.hpp"
@@ -106,6 +107,116 @@ bool wired_channel(const Config& c, const ModelState& model, int channel) {
 
 }  // namespace
 
+// --- canopen backend ---
+#ifdef PARAKIN_HAVE_CANOPEN
+drivers::CanOpenOptions canopen_options(const Config& c) {
+  namespace co = drivers::canopen;
+  drivers::CanOpenOptions o;
+  o.interface = c.can_if;
+  o.nmt = c.canopen.nmt == "wait" ? drivers::NmtMode::wait : drivers::NmtMode::start;
+  o.sync = c.canopen.sync;
+  o.sample_period_ns = std::llround(1e9 / c.rate);
+  o.configure = c.canopen.configure;
+  o.heartbeat_ms = c.canopen.heartbeat_ms;
+  o.event_timer_ms = c.canopen.event_timer_ms;
+  o.sdo_timeout_ms = c.canopen.sdo_timeout_ms;
+  o.start_timeout_ms = c.canopen.start_timeout_ms;
+  o.log = [](const std::string& line) { std::fprintf(stderr, "hcd: %s\n", line.c_str()); };
+  for (const CanOpenNodeConfig& n : canopen_nodes(c.canopen)) {
+    drivers::CanOpenNode node = n.preset == "cia401"
+                                    ? drivers::cia401_node(std::uint8_t(n.id), n.analog, n.switches, n.scale, n.offset,
+                                                           n.switch_counts)
+                                    : drivers::CanOpenNode{};
+    node.id = std::uint8_t(n.id);
+    for (const CanOpenChannelConfig& ch : n.channels) {
+      co::ChannelSpec s;
+      s.channel = ch.channel;
+      s.object = std::uint16_t(ch.object);
+      s.sub = std::uint8_t(ch.sub);
+      s.pdo = ch.pdo;
+      s.cob_id = ch.cob_id;
+      s.byte = ch.byte;
+      s.type_given = !ch.type.empty();
+      if (s.type_given) co::parse_value_type(ch.type, s.type);
+      s.bit = ch.bit;
+      s.scale = ch.scale;
+      s.offset = ch.offset;
+      node.channels.push_back(s);
+    }
+    o.nodes.push_back(std::move(node));
+  }
+  return o;
+}
+#endif
+
+/// A candump -l log through the CAN decoder `replay_can` names, with the log's time stamps
+/// as arrival times: the same file gives the same frames on every run.
+static std::vector<device::Frame> frames_from_candump(const Config& c, double rate_hz, std::string& log) {
+  const std::vector<drivers::CanLogFrame> input = drivers::read_candump(c.replay);
+  const auto period = std::int64_t(std::llround(1e9 / rate_hz));
+  std::vector<device::Frame> frames;
+  device::Frame f;
+  if (c.replay_can == "socketcan") {
+#ifdef PARAKIN_HAVE_SOCKETCAN
+    drivers::CanLayout layout;
+    layout.base_id = c.can_base_id;
+    layout.fd = c.can_fd;
+    layout.sample_period_ns = period;
+    drivers::CanDecoder decoder(layout);
+    for (const drivers::CanLogFrame& in : input) {
+      decoder.push(in.frame, in.fd, in.t_ns);
+      while (decoder.pop(f)) frames.push_back(f);
+    }
+    decoder.expire(input.back().t_ns + 2 * period);
+    while (decoder.pop(f)) frames.push_back(f);
+#else
+    throw ConfigError("replay_can: socketcan is not available in this build of hcd");
+#endif
+  } else {
+#ifdef PARAKIN_HAVE_CANOPEN
+    drivers::CanOpenOptions o = canopen_options(c);
+    o.sample_period_ns = period;
+    drivers::canopen::DecoderConfig config;
+    try {
+      config = drivers::offline_decoder_config(o);
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(e.what());
+    }
+    // The log's nodes are taken as operational until a heartbeat tells otherwise.
+    for (auto& n : config.nodes) n.heartbeat_ns = 0;
+    drivers::canopen::CanOpenDecoder decoder(config, input.front().t_ns);
+    drivers::canopen::CanOpenEvent event;
+    const auto flush = [&] {
+      if (!decoder.any()) return;
+      decoder.take(f);
+      frames.push_back(f);
+    };
+    std::int64_t next_tick = input.front().t_ns + period;
+    for (const drivers::CanLogFrame& in : input) {
+      const bool sync = !(in.frame.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) &&
+                        in.frame.can_id == drivers::canopen::cob_sync;
+      if (o.sync && sync) {
+        flush();
+        decoder.begin_sample(in.t_ns);
+      } else if (!o.sync && in.t_ns >= next_tick) {
+        flush();
+        next_tick = in.t_ns + period;
+      }
+      decoder.push(in.frame, in.fd, in.t_ns);
+      while (decoder.events().pop(event)) log += "hcd: replay: " + drivers::canopen::format_event(event) + "\n";
+    }
+    flush();
+#else
+    throw ConfigError("replay_can: canopen is not available in this build of hcd");
+#endif
+  }
+  if (frames.empty())
+    throw ConfigError("replay: " + c.replay + ": no sample of the " + c.replay_can + " layout in the candump log (" +
+                      std::to_string(input.size()) + " frames)");
+  return frames;
+}
+// --- end canopen ---
+
 device::ButtonMap button_map(const Config& c) {
   device::ButtonMap map;
   std::copy(c.button_channels.begin(), c.button_channels.end(), map.channel.begin());
@@ -179,6 +290,10 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
     if (model.four) return std::make_unique<drivers::FourBranchSimSource>(model.four->model, o);
     return std::make_unique<drivers::SimSource>(model.model(), o);
   }
+  if (c.backend == "replay" && drivers::is_candump_file(c.replay)) {
+    rate_hz = c.replay_rate > 0 ? c.replay_rate : c.rate;
+    return std::make_unique<drivers::ReplaySource>(frames_from_candump(c, rate_hz, log), "replay " + c.replay);
+  }
   if (c.backend == "replay") {
     drivers::ReplayLog replay = drivers::load_replay_log(c.replay);
     if (!replay.warning.empty()) log += "hcd: warning: " + replay.warning + "\n";
@@ -188,6 +303,15 @@ std::unique_ptr<device::Source> make_source(const Config& c, const ModelState& m
                         " Hz is outside the loop's 1..10000 Hz (set replay_rate)");
     return std::make_unique<drivers::ReplaySource>(std::move(replay.frames), "replay " + c.replay);
   }
+  // --- canopen backend ---
+  if (c.backend == "canopen") {
+#ifdef PARAKIN_HAVE_CANOPEN
+    return std::make_unique<drivers::CanOpenSource>(canopen_options(c));
+#else
+    throw ConfigError("backend: canopen is not available in this build of hcd (drivers/canopen missing)");
+#endif
+  }
+  // --- end canopen ---
 #ifdef PARAKIN_HAVE_SOCKETCAN
   drivers::SocketCanOptions o;  // the module free-runs; the loop samples its newest frame
   o.interface = c.can_if;
@@ -248,6 +372,7 @@ LoopOptions loop_options(const Config& c, double rate_hz) {
   o.rate_hz = rate_hz;
   o.duration_s = c.duration;
   o.device_id = c.device_id;
+  // The stream has no backend value of its own for canopen yet: it reports as a CAN backend.
   o.backend = c.backend == "sim" ? Backend::sim : c.backend == "replay" ? Backend::replay : Backend::socketcan;
   o.T_W0.p = Vector3<double>(c.mount[0], c.mount[1], c.mount[2]);
   o.T_W0.R = rotation_from_rpy(Vector3<double>(c.mount[5], c.mount[4], c.mount[3]));

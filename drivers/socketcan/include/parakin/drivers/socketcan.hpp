@@ -20,6 +20,7 @@
 
 #include "parakin/device/source.hpp"
 #include "parakin/drivers/can_codec.hpp"
+#include "parakin/drivers/can_socket.hpp"
 
 namespace parakin::drivers {
 
@@ -48,9 +49,6 @@ class SocketCanSource final : public device::Source {
   /// Throws std::runtime_error with one line if the interface is missing, down, not CAN, or
   /// not CAN FD capable for an FD layout; std::invalid_argument for an invalid layout.
   explicit SocketCanSource(const SocketCanOptions& options);
-  ~SocketCanSource() override;
-  SocketCanSource(const SocketCanSource&) = delete;
-  SocketCanSource& operator=(const SocketCanSource&) = delete;
 
   device::Pacing pacing() const noexcept override { return pacing_; }
   /// `failed` while the bus is off (until the controller restarts) or the interface is
@@ -64,7 +62,7 @@ class SocketCanSource final : public device::Source {
   /// The layout the module is decoded with.
   const CanLayout& layout() const noexcept { return decoder_.layout(); }
   /// The socket's file descriptor (owned by this source; for poll()).
-  int fd() const noexcept { return socket_; }
+  int fd() const noexcept { return socket_.fd(); }
 
  private:
   /// Feeds the decoder what has arrived (at most a bounded batch); false on a socket error.
@@ -76,11 +74,11 @@ class SocketCanSource final : public device::Source {
   CanDecoder decoder_;
   device::Pacing pacing_;
   std::string name_;
-  int socket_ = -1;
+  CanSocket socket_;
   bool down_ = false;
   device::Frame newest_{};
   bool have_newest_ = false;
-  std::uint64_t superseded_ = 0, socket_dropped_ = 0, socket_errors_ = 0;
+  std::uint64_t superseded_ = 0;
 };
 
 }  // namespace parakin::drivers
