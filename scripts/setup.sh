@@ -55,11 +55,15 @@ fi
 
 # Packages from PyPI (see the requirements file for why each): a failure leaves .venv
 # incomplete and the tests that need it skip, saying so.
-if [[ ! -x .venv/bin/python ]]; then
-  python3 -m venv --system-site-packages .venv
+# Debian's interpreter, the one the python3-* packages above belong to (another python3
+# earlier on PATH, pyenv's say, has none of them): for .venv, the module and the tests.
+python=/usr/bin/python3
+if [[ ! -x .venv/bin/python ]] || ! .venv/bin/python -c 'import numpy' 2>/dev/null; then
+  rm -rf .venv
+  "$python" -m venv --system-site-packages .venv
 fi
 if ! .venv/bin/python -m pip install --quiet --disable-pip-version-check -r scripts/python-requirements.txt; then
   echo "setup: pip could not install scripts/python-requirements.txt into .venv; the tests that need it will skip" >&2
 fi
 
-cmake --preset "$preset"
+cmake --preset "$preset" -DPython_EXECUTABLE="$python" -DPython3_EXECUTABLE="$python"
