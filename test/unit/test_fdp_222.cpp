@@ -64,7 +64,9 @@ Checked check(const Model<double>& m, const Data<double>& d, const Configuration
     EXPECT_LT(sol.residual, 1e-9 * d.length_scale) << what;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
-        if (s[i][j]) EXPECT_EQ(sol.joints[i][j], cfg.q[i][j]) << what;
+        if (s[i][j]) {
+          EXPECT_EQ(sol.joints[i][j], cfg.q[i][j]) << what;
+        }
     const Points p = branch_ends(m, d, sol.joints);
     EXPECT_LT(point_distance(p, sol.points), 1e-9 * d.length_scale) << what;
   }
@@ -166,7 +168,9 @@ TEST(Fdp222, RandomDesignsWithRevoluteAndPrismaticUnsensedJoints) {
     const Checked c = check(ds.model, d, ds.config, s, rng, 200, "design " + std::to_string(n) + " " + unsensed_name(s));
     max_modes[prismatic] = std::max(max_modes[prismatic], c.modes);
     degenerate += c.degenerate;
-    if (prismatic) EXPECT_LE(c.modes, 12) << "design " << n;
+    if (prismatic) {
+      EXPECT_LE(c.modes, 12) << "design " << n;
+    }
     ++designs;
   }
   std::printf("%d designs (%d flagged degenerate): most modes %d (revolute unsensed), %d (with a prismatic one)\n",

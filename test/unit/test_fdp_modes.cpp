@@ -160,8 +160,9 @@ TEST_P(ConstructedDesign, FdpReturnsEveryModeAndNoOther) {
     }
   EXPECT_NEAR((f.data.edge - g.edge).norm(), 0, 1e-12);
   const bool parallel = std::string(e.name).rfind("Parallel", 0) == 0;
-  if (parallel)  // the unsensed axes of branches 0 and 1 (the base z axes) are parallel
+  if (parallel) {  // the unsensed axes of branches 0 and 1 (the base z axes) are parallel
     EXPECT_LT(f.data.T_0B[0].R.col(2).cross(f.data.T_0B[1].R.col(2)).norm(), 1e-14);
+  }
 
   FdpResult<double> r;
   fdp(f.model, f.data, f.q, f.sensed, r);
