@@ -34,7 +34,7 @@ set_tests_properties(mode_tracking_eval_quick PROPERTIES TIMEOUT 300)
 #   build/test/eval/eval_estimator --minutes 10
 add_executable(eval_estimator eval_estimator.cpp)
 target_link_libraries(eval_estimator PRIVATE parakin::core parakin::driver_sim parakin_warnings)
-add_test(NAME estimator_eval_quick COMMAND eval_estimator --minutes 1 --check)
+add_test(NAME estimator_eval_quick COMMAND eval_estimator --minutes 2 --check)  # each fault kind once
 set_tests_properties(estimator_eval_quick PROPERTIES TIMEOUT 300)
 
 # Round trip of the closed-form FDP for every sensing case (table in docs/limits.md): the

@@ -173,29 +173,21 @@ TEST(HcdEndToEnd, SimAt1kHzMatchesRecordedCountsTruthAndButtons) {
   ASSERT_EQ(rc, 0) << err;
   expect_contiguous(rx.poses, 3000);
 
-  // The recorded counts, recomputed here: moving average of the last 5 counts, eq. D.1, FDP.
+  // The recorded counts, recomputed here: the library's estimation pipeline with hcd's
+  // settings, sample by sample (the stream's world frame is F0: no mount configured).
   const drivers::Recording rec = drivers::read_recording(record);
   ASSERT_EQ(rec.error, "");
   ASSERT_EQ(rec.frames.size(), 3000u);
   const Model<double> model = rsi_nominal_model();
-  const Data<double> data(model);
   Config c;
   const std::unique_ptr<ModelState> state = load_model_state(c);
+  estimation::Estimator<double> estimator(estimation_settings(c));
+  estimator.set_model(state.get());
   std::vector<Vector3<double>> recomputed(rec.frames.size());
   for (std::size_t k = 0; k < rec.frames.size(); ++k) {
-    Joints<double> q;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) {
-        const Sensor<double>& s = model.branches[i].sensors[j];
-        double sum = 0;
-        int n = 0;
-        for (std::size_t m = k >= 4 ? k - 4 : 0; m <= k; ++m, ++n) sum += rec.frames[m].counts[s.channel];
-        q[i][j] = s.gain * (sum / n) + s.offset;
-      }
-    FdpResult<double> r;
-    fdp(model, data, q, all_sensed(), r, state->fdp);
-    ASSERT_EQ(r.solutions.size(), 1u) << k;
-    recomputed[k] = 0.0254 * (r.solutions[0].pose * model.T_PE).p;
+    const estimation::Estimate<double>& e = estimator.step(rec.frames[k]);
+    ASSERT_TRUE(e.flags & stream::flag::pose_valid) << k;
+    recomputed[k] = 0.0254 * e.T_0E.p;
   }
 
   // The simulator's truth, from a simulator built as hcd builds it.

@@ -139,10 +139,13 @@ Matrix3<double> exp_so3(const Vector3<double>& theta) {
   return a > 0 ? Matrix3<double>(Eigen::AngleAxisd(a, theta / a)) : Matrix3<double>::Identity();
 }
 
-// The filter on a constant-velocity pose measured with a known, correlated Gaussian noise:
-// the error of its pose against the truth is what its covariance says (mean NEES of each
-// 3-block near 3, 1 kHz, seeded); a jump far beyond the covariance restarts it there.
+// The filter on a pose that moves as its motion model says (constant velocity driven by
+// white linear and angular acceleration of the filter's spectral densities, discretised
+// exactly per axis), measured with a known, correlated Gaussian noise: the error of its pose
+// against the truth is what its covariance says (mean NEES of each 3-block near 3, 1 kHz,
+// seeded); a jump far beyond the covariance restarts it there.
 TEST(PoseFilter, CovarianceMatchesItsErrorAndAJumpRestartsIt) {
+  constexpr double dt = 1e-3, q_linear = 1e-4, q_angular = 1e-3;
   for (const std::uint64_t seed : {1u, 2u, 3u}) {
     std::mt19937_64 rng(seed);
     std::normal_distribution<double> n01;
@@ -151,14 +154,32 @@ TEST(PoseFilter, CovarianceMatchesItsErrorAndAJumpRestartsIt) {
       for (int c = 0; c < 6; ++c) C(r, c) = n01(rng);
     C = 1e-6 * (C * C.transpose() + 0.5 * Eigen::Matrix<double, 6, 6>::Identity());
     const Eigen::Matrix<double, 6, 6> L = C.llt().matrixL();
+    // One axis's (position, velocity) increment of white acceleration of density q over dt:
+    // covariance q [dt^3/3, dt^2/2; dt^2/2, dt], through its Cholesky factor.
+    const auto increment = [&](double q, double& dp, double& dv) {
+      const double a = std::sqrt(q * dt * dt * dt / 3), b = q * dt * dt / 2 / a, c = std::sqrt(q * dt - b * b);
+      const double z1 = n01(rng), z2 = n01(rng);
+      dp = a * z1;
+      dv = b * z1 + c * z2;
+    };
     PoseFilter<double> f;
-    f.set_options(1e-4, 1e-3, 60);
-    const Vector3<double> v(0.01, -0.02, 0.005), w(0.1, 0.05, -0.2);
+    f.set_options(q_linear, q_angular, 60);
+    Vector3<double> v(0.01, -0.02, 0.005), w(0.1, 0.05, -0.2);
+    Transform<double> truth{Matrix3<double>::Identity(), Vector3<double>::Zero()};
     double nees_p = 0, nees_R = 0;
     int n = 0;
     for (int k = 0; k < 20000; ++k) {
-      const double t = 1e-3 * k;
-      Transform<double> truth{exp_so3(w * t), v * t};
+      if (k > 0) {
+        Vector3<double> dp, dv, dtheta, dw;
+        for (int i = 0; i < 3; ++i) {
+          increment(q_linear, dp[i], dv[i]);
+          increment(q_angular, dtheta[i], dw[i]);
+        }
+        truth.p += v * dt + dp;
+        truth.R = exp_so3(w * dt + dtheta) * truth.R;
+        v += dv;
+        w += dw;
+      }
       Eigen::Matrix<double, 6, 1> z;
       for (int i = 0; i < 6; ++i) z[i] = n01(rng);
       z = L * z;
@@ -177,7 +198,7 @@ TEST(PoseFilter, CovarianceMatchesItsErrorAndAJumpRestartsIt) {
     EXPECT_NEAR(nees_R / n, 3, 0.5) << seed;
     EXPECT_EQ(f.restarts(), 1u);
     Transform<double> jumped = f.pose();
-    jumped.p.x() += 0.01;  // 10 sigma of C at least
+    jumped.p.x() += 0.1;  // over 20 sigma of C along any direction
     EXPECT_FALSE(f.update(jumped, C, std::int64_t(20000) * 1000000));
     EXPECT_EQ(f.restarts(), 2u);
     EXPECT_EQ(f.pose().p, jumped.p);
