@@ -16,11 +16,10 @@ add_executable(parakin parakin/main.cpp parakin/command.cpp parakin/kinematics.c
 target_link_libraries(parakin PRIVATE
   parakin::io parakin::analysis parakin::core parakin_cli_numbers CLI11::CLI11 nlohmann_json::nlohmann_json parakin_warnings)
 add_subdirectory(hcd)
-# hcview's stream module (and the fake sender, for trying hcview without hcd), where the
-# installed hcview looks for it: PREFIX/share/parakin/python.
+# The fake sender, for trying hcview without hcd: beside the installed package parakin
+# (PREFIX/share/parakin/python, cmake/parakinInstall.cmake), whose stream module it uses.
 if(PARAKIN_INSTALL AND TARGET hcd)
   include(GNUInstallDirs)
-  install(FILES python/parakin_stream.py DESTINATION ${CMAKE_INSTALL_DATADIR}/parakin/python)
   install(PROGRAMS python/fake_hcd.py DESTINATION ${CMAKE_INSTALL_DATADIR}/parakin/python)
 endif()
 

@@ -67,6 +67,13 @@ endif()
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/parakin/models
         FILES_MATCHING PATTERN "*.yaml")
 
+# The pure-Python parts of the package parakin (python/parakin: parakin.stream, which the
+# installed hcview imports, and parakin.plot), whether or not the compiled module is built;
+# python/CMakeLists.txt installs that one, parakin._parakin, beside them.
+# PYTHONPATH=PREFIX/share/parakin/python imports the package.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/python/parakin DESTINATION ${CMAKE_INSTALL_DATADIR}/parakin/python
+        FILES_MATCHING PATTERN "*.py" PATTERN "*.pyi" PATTERN "py.typed" PATTERN "__pycache__" EXCLUDE)
+
 install(EXPORT parakinTargets
   NAMESPACE parakin::
   FILE parakinTargets.cmake

@@ -1,20 +1,21 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: BSD-3-Clause
 """Receives hcd's pose stream for DURATION seconds on PORT with the Python client
-(parakin_stream, docs/protocol-python.md) and prints the newest pose ten times a second
+(parakin.stream, docs/protocol-python.md) and prints the newest pose ten times a second
 (with its position sigma, sqrt of the covariance's trace: 0 when the stream carries none).
 
-usage: stream_receiver.py [PORT [DURATION]]   (PYTHONPATH: the folder of parakin_stream.py,
-       apps/python in the source tree or PREFIX/share/parakin/python when installed)
+usage: stream_receiver.py [PORT [DURATION]]   (PYTHONPATH: the folder of the package parakin,
+       python/ in the source tree or PREFIX/share/parakin/python when installed; none
+       after pip install)
 """
 import sys
 import time
 
-import parakin_stream
+from parakin import stream
 
-port = int(sys.argv[1]) if len(sys.argv) > 1 else parakin_stream.DEFAULT_PORT
+port = int(sys.argv[1]) if len(sys.argv) > 1 else stream.DEFAULT_PORT
 duration = float(sys.argv[2]) if len(sys.argv) > 2 else 5.0
-with parakin_stream.Receiver("127.0.0.1", port) as rx:
+with stream.Receiver("127.0.0.1", port) as rx:
     end = time.monotonic() + duration
     while time.monotonic() < end:
         rx.poll(0.1)

@@ -44,7 +44,7 @@ if(SKBUILD)
   # pip install .: the wheel's parakin/ holds the module; pyproject.toml adds the .py files.
   install(TARGETS parakin_python LIBRARY DESTINATION parakin)
 elseif(PARAKIN_INSTALL)
-  # cmake --install: beside the pure-Python package (apps/CMakeLists.txt installs it).
+  # cmake --install: beside the pure-Python package (cmake/parakinInstall.cmake installs it).
   include(GNUInstallDirs)
   install(TARGETS parakin_python LIBRARY DESTINATION ${CMAKE_INSTALL_DATADIR}/parakin/python/parakin)
 endif()

@@ -20,8 +20,14 @@ import socket
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import parakin_stream as ps  # noqa: E402
+# The package parakin, for its stream encoder: beside this file where cmake --install puts
+# both (PREFIX/share/parakin/python), python/parakin in the source tree.
+_HERE = os.path.dirname(os.path.realpath(__file__))
+for _folder in (_HERE, os.path.join(_HERE, "..", "..", "python")):
+    if os.path.isfile(os.path.join(_folder, "parakin", "stream.py")):
+        sys.path.insert(0, _folder)
+        break
+from parakin import stream as ps  # noqa: E402
 
 REST_Z_M = -2.666 * 0.0254  # rsi_rest_pose(): z = -2.666 in
 

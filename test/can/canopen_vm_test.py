@@ -25,8 +25,8 @@ import canopen
 from canopen.sdo.exceptions import SdoAbortedError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.join(ROOT, "apps", "python"))
-import parakin_stream as ps  # noqa: E402
+sys.path.insert(0, os.path.join(ROOT, "python"))
+from parakin import stream as ps  # noqa: E402
 
 RATE_HZ = 10           # SYNC rate: the simulated nodes answer within half a period under TCG on a loaded host
 HEARTBEAT_MS = 200

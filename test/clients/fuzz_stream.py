@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: BSD-3-Clause
-"""Seeded random harness for the Python stream decoders (apps/python/parakin_stream.py).
+"""Seeded random harness for the Python stream decoders (parakin.stream, python/parakin/stream.py).
 
 Datagrams: valid pose and stats packets, mutated (bit flips, bytes and fields overwritten
 with edge values, truncated, extended, kinds swapped) and random junk. For each one:
@@ -21,9 +21,8 @@ import struct
 import sys
 import time
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..",
-                                "apps", "python"))
-import parakin_stream as ps  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
+from parakin import stream as ps  # noqa: E402
 
 
 def random_covariance(rnd):

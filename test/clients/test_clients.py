@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: BSD-3-Clause
-"""Tests of the Python stream client (apps/python/parakin_stream.py), the fake sender,
+"""Tests of the Python stream client (parakin.stream, python/parakin/stream.py), the fake sender,
 hcview and a short run of the decoders' random harness (fuzz_stream.py); python3 standard
 library (the plot tests need matplotlib for hcview's interpreter).
 
@@ -24,9 +24,10 @@ import unittest
 import xml.etree.ElementTree as ET
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+sys.path.insert(0, os.path.join(ROOT, "python"))
 sys.path.insert(0, os.path.join(ROOT, "apps", "python"))
 import fake_hcd  # noqa: E402
-import parakin_stream as ps  # noqa: E402
+from parakin import stream as ps  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import fuzz_stream  # noqa: E402
 from fuzz_stream import random_pose, random_stats  # noqa: E402

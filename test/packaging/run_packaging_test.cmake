@@ -2,7 +2,8 @@
 # The packaging test (see CMakeLists.txt). Arguments: BUILD_DIR, WORK_DIR, CONSUMER_DIR,
 # CONFIG, GENERATOR, CXX_COMPILER, EXPECT_VERSION, SANITIZE (the build's sanitizers: a
 # sanitized static parakin::io needs a sanitized consumer), EXAMPLES_DIR (examples/, built
-# and run against the installed package too).
+# and run against the installed package too), PYTHON (where the compiled Python module is
+# built: the interpreter it is for).
 cmake_minimum_required(VERSION 3.25)
 set(stage ${WORK_DIR}/stage)
 set(consumer_build ${WORK_DIR}/consumer-build)
@@ -24,28 +25,40 @@ endif()
 
 message(STATUS "packaging: installing ${BUILD_DIR} into ${stage}")
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${stage} --config ${CONFIG})
+set(python_dir ${stage}/share/parakin/python)
 foreach(f include/parakin/parakin.hpp include/parakin/kinematics/forward.hpp
-    share/parakin/models/rsi-thesis-complete.yaml)
+    share/parakin/models/rsi-thesis-complete.yaml share/parakin/python/parakin/__init__.py
+    share/parakin/python/parakin/stream.py share/parakin/python/parakin/py.typed)
   if(NOT EXISTS ${stage}/${f})
     message(FATAL_ERROR "packaging: ${f} was not installed")
   endif()
 endforeach()
+if(PYTHON)
+  # The installed package with its compiled module beside the pure-Python parts.
+  run(${CMAKE_COMMAND} -E env PYTHONPATH=${python_dir} ${PYTHON} -c
+      "import parakin, parakin.stream\nprint('parakin', parakin.__version__, parakin._parakin.__file__)")
+  string(FIND "${run_output}" "parakin ${EXPECT_VERSION} ${python_dir}/parakin/_parakin" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "packaging: the installed package parakin does not import its compiled module: ${run_output}")
+  endif()
+endif()
 if(EXISTS ${BUILD_DIR}/apps/hcd/hcd)
   foreach(f bin/hcd bin/hcdctl bin/hcview share/parakin/hcd.service
-      share/parakin/python/parakin_stream.py share/man/man1/parakin.1 share/man/man8/hcd.8
+      share/parakin/python/fake_hcd.py share/man/man1/parakin.1 share/man/man8/hcd.8
       share/man/man1/hcdctl.1)
     if(NOT EXISTS ${stage}/${f})
       message(FATAL_ERROR "packaging: ${f} was not installed")
     endif()
   endforeach()
-  # The installed hcview finds its module and receives from the installed fake sender, on a
-  # port of this build tree's own (builds test side by side).
+  # The installed hcview finds the installed package parakin (its stream module) and
+  # receives from the installed fake sender, on a port of this build tree's own (builds test
+  # side by side).
   run(${stage}/bin/hcview --help)
   string(MD5 port_hash "${WORK_DIR}")
   string(SUBSTRING "${port_hash}" 0 3 port_hash)
   math(EXPR port "20000 + 0x${port_hash}")
   execute_process(
-    COMMAND ${stage}/share/parakin/python/fake_hcd.py --dest 127.0.0.1:${port} --rate 200 --duration 3
+    COMMAND ${python_dir}/fake_hcd.py --dest 127.0.0.1:${port} --rate 200 --duration 3
     COMMAND ${stage}/bin/hcview --listen 127.0.0.1:${port} --plain --duration 3
     OUTPUT_VARIABLE out ERROR_VARIABLE err RESULTS_VARIABLE rcs)
   if(NOT rcs STREQUAL "0;0" OR NOT out MATCHES "hcview: summary: [1-9][0-9]* packets")
@@ -142,8 +155,8 @@ if(EXISTS ${stage}/bin/hcd AND EXISTS ${examples_build}/estimate_counts_log)
   math(EXPR receiver_port "${port} + 1")
   foreach(receiver "${examples_build}/stream_receiver" "python3;${EXAMPLES_DIR}/stream_receiver.py")
     execute_process(
-      COMMAND ${stage}/share/parakin/python/fake_hcd.py --dest 127.0.0.1:${receiver_port} --rate 200 --duration 2
-      COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${stage}/share/parakin/python ${receiver} ${receiver_port} 1.5
+      COMMAND ${python_dir}/fake_hcd.py --dest 127.0.0.1:${receiver_port} --rate 200 --duration 2
+      COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${python_dir} ${receiver} ${receiver_port} 1.5
       OUTPUT_VARIABLE out ERROR_VARIABLE err RESULTS_VARIABLE rcs)
     if(NOT rcs STREQUAL "0;0" OR NOT out MATCHES "received [1-9][0-9]* lost 0")
       message(FATAL_ERROR "packaging: ${receiver} receiving from fake_hcd (${rcs}): ${out}${err}")

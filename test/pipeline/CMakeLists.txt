@@ -5,4 +5,4 @@ if(NOT TARGET parakin OR NOT TARGET hcd)
   return()
 endif()
 parakin_add_python_tests(${CMAKE_CURRENT_SOURCE_DIR}/test_same_pipeline.py pipeline_ pipeline 300
-                         $<TARGET_FILE:parakin> $<TARGET_FILE:hcd> ${PROJECT_SOURCE_DIR}/apps/python)
+                         $<TARGET_FILE:parakin> $<TARGET_FILE:hcd> ${PROJECT_SOURCE_DIR}/python)

@@ -9,6 +9,7 @@ gives the handle pose in F0 in the model's unit (inch); hcd streams it in metres
 world frame, which with no mounting transform is F0 (docs/cli.md, docs/protocol.md).
 
 usage: test_same_pipeline.py PARAKIN HCD PYTHON_DIR [--list | NAME]
+       (PYTHON_DIR: the folder of the package parakin, python/ in the source tree)
 """
 import json
 import os
@@ -67,7 +68,7 @@ def monitor_lines(csv):
 
 def replayed_packets(csv, rows):
     """hcd --backend replay of `csv`: its pose packets by seq (one cycle per row)."""
-    import parakin_stream
+    from parakin import stream
     port = free_udp_port()
     rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
@@ -85,8 +86,8 @@ def replayed_packets(csv, rows):
                 if proc.poll() is not None:
                     break
                 continue
-            p = parakin_stream.decode(data)
-            if isinstance(p, parakin_stream.PosePacket):
+            p = stream.decode(data)
+            if isinstance(p, stream.PosePacket):
                 packets[p.seq] = p
     finally:
         out, err = proc.communicate(timeout=60)
