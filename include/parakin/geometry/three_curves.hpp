@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Every placement of three points, one on each of three curves (circles or lines), at
 /// given mutual distances: the 2-2-2 forward displacement (thesis 2.2.6, Table 2.4), where
 /// each branch end is on the circle (or line) of its one unsensed joint and the platform
@@ -33,16 +34,20 @@ namespace parakin {
 /// conditions before any polishing (largest |d_ij^2 - |x_i - x_j|^2| / scale^2).
 template <class Scalar>
 struct ThreeCurvesCandidate {
-  std::array<Vector3<Scalar>, 3> x;
-  double residual = 0;
+  std::array<Vector3<Scalar>, 3> x;  ///< x[i] on curve i (the curves' frame and length unit)
+  double residual = 0;                ///< dimensionless (squared lengths per scale^2)
   bool near_double = false;  ///< from a complex pair close to the real axis (a near tangency)
 };
 
+/// What three_curves() found.
 template <class Scalar>
 struct ThreeCurvesResult {
+  /// Not yet polished; more than fit here set `degenerate`.
   StaticVector<ThreeCurvesCandidate<Scalar>, 128> candidates;
   int degree = 0;           ///< degree of the eliminant that was solved
-  bool degenerate = false;  ///< the eliminant vanished identically (a continuum or a degenerate design)
+  /// The eliminant vanished identically (a continuum or a degenerate design), or more
+  /// candidates than fit in `candidates` (modes may be missing).
+  bool degenerate = false;
 };
 
 namespace detail {

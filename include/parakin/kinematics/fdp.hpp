@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Forward displacement (thesis chapter 2) for every sensing case: 3-3-3, 3-3-2, 3-3-1,
 /// 3-2-2, 3-2-1 in closed form (section 2.3) and 2-2-2 by the eliminant of degree 16 of
 /// three_curves.hpp (2.2.6); any permutation of branches and joints, revolute or prismatic
@@ -22,6 +23,7 @@
 
 namespace parakin {
 
+/// Options of fdp().
 template <class Scalar>
 struct FdpOptions {
   /// Largest RMS platform edge-length error (model unit) of an assembly that is accepted:

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Iterative forward displacement (thesis 1.3.1, 2.2.6): Gauss-Newton with Levenberg-Marquardt
 /// damping over the unsensed main-arm joints, minimising the platform edge-length errors
 ///   e_k = |p_i - p_j| - data.edge[k]   (k the branch opposite the edge i-j),
@@ -390,6 +391,7 @@ NewtonSummary<Scalar> refine_unsensed(const Model<Scalar>& model, const Data<Sca
 template <class Scalar>
 using Evaluation = detail::EdgeEval<Scalar>;
 
+/// Fills out's branch frames and ends (F0) at joints q; its edge errors are left as they are.
 template <class Scalar>
 void evaluate(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q, Evaluation<Scalar>& out) {
   for (int i = 0; i < 3; ++i) detail::eval_branch(model, data, i, q[i], out);
