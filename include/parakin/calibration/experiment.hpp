@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Calibration experiments: the fixture poses of thesis Table 5.2, simulated pose sets
 /// from a known ("true") device, and poses from A/D frames. Header-only, no Ceres.
 /// Setup-time code (allocates, throws CalibrationInputError).
@@ -28,10 +29,11 @@ class CalibrationInputError : public std::invalid_argument {
 /// Thesis Table 5.2: the 48 poses of the RSI calibration fixture, x y z thx thy thz (inch,
 /// rad; R = Rz(thz)); `reachable` as the thesis marks them (43 of 48).
 struct FixturePose {
-  std::array<double, 6> pose;
-  bool reachable;
+  std::array<double, 6> pose;  ///< T_FP as PoseSample::fixture holds it (thx = thy = 0)
+  bool reachable;              ///< the RSI hand controller reaches it, as the thesis marks it
 };
 
+/// The 48 poses in the table's order.
 inline std::vector<FixturePose> thesis_fixture_poses() {
   const double lo = -3.966, mid = -2.666, hi = 0.033;
   const double a = -1.5708, b = 0.7859, c = -1.0472, d = -0.2618, e = 1.0472, f = 1.8326;
@@ -82,11 +84,11 @@ inline PoseSample pose_from_frame(const Model<double>& model, const device::Fram
 
 /// One simulated pose: the frame the electronics deliver (averaged counts) and the truth.
 struct SimulatedPose {
-  device::Frame frame;
-  Pose<double> T_0P;
-  Joints<double> q;
-  bool has_fixture = false;
-  std::array<double, 6> fixture{};
+  device::Frame frame;              ///< the counts as the electronics read them (sim::SensorOptions)
+  Pose<double> T_0P;                ///< the true platform pose in F0 (the model's unit)
+  Joints<double> q;                 ///< the true joint values
+  bool has_fixture = false;         ///< a fixture pose (simulate_fixture_poses)
+  std::array<double, 6> fixture{};  ///< as PoseSample::fixture, with T_0F the identity
 };
 
 /// `count` random reachable poses of `truth` over `ws` (uniform in the box, inside the

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Counts logs: the CSV that recordings export to and that calibration and the monitor read
 /// (thesis chapter 5). A header row, then one row per sample or per pose:
 ///   time_s (optional), ch18 ... ch26 (required; counts, decimals allowed for averaged data),
@@ -26,6 +27,7 @@ namespace parakin {
 /// (LINE 0 and no column when the whole file is at fault).
 class CountsLogError : public std::runtime_error {
  public:
+  /// `line` 0 and an empty `column` leave them out of the message.
   CountsLogError(const std::string& source, int line, const std::string& column, const std::string& reason);
 };
 
@@ -34,14 +36,18 @@ struct CountsRow {
   int line = 0;  ///< 1-based line number in the file
   double time_s = std::numeric_limits<double>::quiet_NaN();  ///< NaN without a time_s column
   device::Frame frame;            ///< counts by channel; t_mono_ns from time_s, seq = row index
-  bool has_fixture = false;
-  std::array<double, 6> fixture{};  ///< x y z thx thy thz
+  bool has_fixture = false;         ///< the log has the fixture columns
+  /// x y z thx thy thz (model unit, rad): calibration's PoseSample::fixture.
+  std::array<double, 6> fixture{};
 };
 
 /// The columns a log has, in file order.
 struct CountsLogColumns {
+  /// A time_s column; the six fixture columns.
+  ///@{
   bool time = false, fixture = false;
-  std::vector<int> channels;
+  ///@}
+  std::vector<int> channels;  ///< the chN columns' N
 };
 
 /// The longest line of a counts log (docs/limits.md).
@@ -54,6 +60,7 @@ class CountsLogReader {
   CountsLogReader(std::istream& in, std::string source);
   /// The next row into `row`; false at the end of the input. Throws CountsLogError.
   bool next(CountsRow& row);
+  /// The columns the header named.
   const CountsLogColumns& columns() const { return columns_; }
 
  private:
@@ -69,14 +76,15 @@ class CountsLogReader {
   std::uint64_t rows_ = 0;
 };
 
+/// A whole counts log in memory.
 struct CountsLog {
-  CountsLogColumns columns;
-  std::vector<CountsRow> rows;
+  CountsLogColumns columns;     ///< also what format_counts_log writes
+  std::vector<CountsRow> rows;  ///< in file order
 };
 
-/// The whole log at `path`; at least one row. Throws CountsLogError.
 /// The largest counts log read (docs/limits.md).
 constexpr std::size_t max_counts_log_bytes = std::size_t(256) << 20;
+/// The whole log at `path`; at least one row. Throws CountsLogError.
 CountsLog load_counts_log(const std::string& path);
 
 /// The CSV text of `log` (its columns; counts with full precision).
