@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// A receiving client of the hcd stream (docs/protocol.md), shaped like the haptic-device
 /// APIs integrators know (Force Dimension DHD, CHAI3D cGenericHapticDevice): open a port,
 /// poll() as often as the application's loop runs, then read position(), orientation(),
@@ -50,9 +51,13 @@ inline std::int64_t monotonic_ns() noexcept {
 struct Status {
   bool valid = false;      ///< the newest pose's pose-valid bit is set and it has not timed out
   bool timed_out = false;  ///< the newest pose arrived more than timeout_ns() ago (none: false)
+  /// The newest pose's flag bits degraded, fault_detected, ambiguous_mode, near_uncertainty
+  /// and stale_input.
+  ///@{
   bool degraded = false, fault = false, ambiguous = false, near_uncertainty = false, stale = false;
+  ///@}
   bool frozen = false;     ///< the deadman switch is released: the pose is held
-  std::uint8_t isolated_channel = no_channel;
+  std::uint8_t isolated_channel = no_channel;  ///< the newest pose's (no_channel: none)
 
   bool overrun = false;                  ///< sticky: a pose packet had the overrun bit
   bool model_reloaded = false;           ///< sticky: a pose packet had the model-reloaded bit
@@ -68,6 +73,9 @@ struct Status {
                                    ///< with a sample time that does not fit the run (gap_fits)
 };
 
+/// The receiving end of the stream: one UDP socket (see the file comment). Before the first
+/// pose packet the pose is at the origin with the identity orientation, and not valid.
+/// One thread at a time.
 class Client {
  public:
   Client() = default;
@@ -102,10 +110,12 @@ class Client {
     return true;
   }
 
+  /// Closes the socket, if open; the newest pose, stats and status are kept.
   void close() noexcept {
     if (fd_ >= 0) ::close(fd_);
     fd_ = -1;
   }
+  /// A socket is open.
   bool is_open() const noexcept { return fd_ >= 0; }
   /// The socket (for select/poll/epoll in the application's own loop).
   int fd() const noexcept { return fd_; }
@@ -146,20 +156,27 @@ class Client {
   Eigen::Quaterniond orientation() const noexcept {
     return {pose_.quaternion[0], pose_.quaternion[1], pose_.quaternion[2], pose_.quaternion[3]};
   }
+  /// The same as a rotation matrix, R_WE.
   Eigen::Matrix3d rotation() const noexcept { return orientation().toRotationMatrix(); }
-  /// Linear velocity, m/s, and angular velocity, rad/s, in the world frame.
+  /// Linear velocity (of the end-effector's origin), m/s, and angular velocity, rad/s, in
+  /// the world frame.
+  ///@{
   Eigen::Vector3d linear_velocity() const noexcept {
     return {pose_.linear_velocity[0], pose_.linear_velocity[1], pose_.linear_velocity[2]};
   }
   Eigen::Vector3d angular_velocity() const noexcept {
     return {pose_.angular_velocity[0], pose_.angular_velocity[1], pose_.angular_velocity[2]};
   }
+  ///@}
   /// Switch i (0 trigger in, 1 trigger out, 2 thumb right, 3 thumb left, 4 grip) pressed.
   bool button(int i) const noexcept { return i >= 0 && i < 8 && ((pose_.buttons >> i) & 1u); }
+  /// Every switch: bit i is button(i).
   std::uint8_t buttons() const noexcept { return pose_.buttons; }
   /// Switch i went down (up) on a pose read since the previous poll().
+  ///@{
   bool pressed(int i) const noexcept { return i >= 0 && i < 8 && ((status_.pressed_since_poll >> i) & 1u); }
   bool released(int i) const noexcept { return i >= 0 && i < 8 && ((status_.released_since_poll >> i) & 1u); }
+  ///@}
   /// The status at `now_ns` (this host's CLOCK_MONOTONIC): `valid` and `timed_out` depend on it.
   Status status(std::int64_t now_ns = monotonic_ns()) const noexcept {
     Status s = status_;
@@ -169,9 +186,12 @@ class Client {
     s.model_reloaded = s.flags_since_poll & flag::model_reloaded;
     return s;
   }
-  /// The age beyond which the newest pose is timed out; 0 never times out.
+  /// The age (ns since its arrival) beyond which the newest pose is timed out; 0 never
+  /// times out. default_timeout_ns until set.
+  ///@{
   void set_timeout_ns(std::int64_t ns) noexcept { timeout_ns_ = ns; }
   std::int64_t timeout_ns() const noexcept { return timeout_ns_; }
+  ///@}
   /// The newest pose packet, raw.
   const PosePacket& pose() const noexcept { return pose_; }
   /// The newest stats packet; false before the first.

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The hcd streaming protocol (docs/protocol.md): UDP datagrams, little-endian, a pose packet
 /// (kind 1) every cycle and a stats packet (kind 2, 232 bytes) every second. Version 2's pose
 /// packet (312 bytes) carries the pose's 6x6 covariance; version 1's (144 bytes) does not.
@@ -17,18 +18,19 @@ namespace parakin::stream {
 /// The newest version, which hcd sends unless configured otherwise; decoders also read
 /// every version from `oldest_protocol_version`.
 inline constexpr std::uint8_t protocol_version = 2;
-inline constexpr std::uint8_t oldest_protocol_version = 1;
+inline constexpr std::uint8_t oldest_protocol_version = 1;  ///< the oldest version decoders read
 /// The UDP port hcd sends to and clients listen on unless configured otherwise.
 inline constexpr std::uint16_t default_port = 45454;
-inline constexpr std::array<std::uint8_t, 4> magic{{'P', 'K', 'H', 'C'}};
+inline constexpr std::array<std::uint8_t, 4> magic{{'P', 'K', 'H', 'C'}};  ///< bytes 0..3 of every packet
 
+/// Byte 5 of every packet.
 enum class PacketKind : std::uint8_t { pose = 1, stats = 2 };
 
 /// Bits of the pose packet's flags (also copied into the stats packet).
 namespace flag {
-inline constexpr std::uint16_t pose_valid = 1u << 0;
+inline constexpr std::uint16_t pose_valid = 1u << 0;        ///< the pose may be used
 inline constexpr std::uint16_t degraded = 1u << 1;          ///< fault-tolerant sensing case in use
-inline constexpr std::uint16_t fault_detected = 1u << 2;
+inline constexpr std::uint16_t fault_detected = 1u << 2;    ///< a reading failed a check or a fault-monitor test
 inline constexpr std::uint16_t ambiguous_mode = 1u << 3;    ///< assembly mode not resolved by continuity
 inline constexpr std::uint16_t near_uncertainty = 1u << 4;  ///< approximate or degenerate solution
 inline constexpr std::uint16_t overrun = 1u << 5;           ///< the previous cycle missed its deadline
@@ -38,12 +40,13 @@ inline constexpr std::uint16_t model_reloaded = 1u << 7;    ///< first packet af
 inline constexpr std::uint16_t pose_frozen = 1u << 8;
 }  // namespace flag
 
+/// PosePacket::isolated_channel when no channel is excluded.
 inline constexpr std::uint8_t no_channel = 255;
 
 /// Kind 1: one cycle's pose. Field order and units as on the wire.
 struct PosePacket {
   std::uint8_t version = protocol_version;  ///< wire version: encode() writes it, decode() sets it
-  std::uint16_t flags = 0;
+  std::uint16_t flags = 0;        ///< flag:: bits
   std::uint64_t seq = 0;          ///< +1 every cycle, valid or not
   std::uint64_t t_mono_ns = 0;    ///< sample time (CLOCK_MONOTONIC of the sending host)
   std::uint64_t t_unix_ns = 0;    ///< CLOCK_REALTIME when the packet was built
@@ -52,7 +55,7 @@ struct PosePacket {
   std::uint8_t buttons = 0;       ///< bit0 trigger in, 1 trigger out, 2 thumb right, 3 thumb left, 4 grip
   std::uint8_t modes = 0;         ///< assembly modes found
   std::uint8_t isolated_channel = no_channel;  ///< A/D channel excluded from the solution
-  std::uint8_t device_id = 0;
+  std::uint8_t device_id = 0;     ///< configured in hcd: one hcd per hand controller
   std::uint32_t compute_ns = 0;   ///< this cycle's computation, frame read to send
   std::array<double, 3> linear_velocity{};   ///< m/s, world frame, of the end-effector origin
   std::array<double, 3> angular_velocity{};  ///< rad/s, world frame
@@ -62,6 +65,7 @@ struct PosePacket {
   std::array<double, 36> covariance{};
 };
 
+/// Buckets of the stats packet's period-jitter histogram (jitter_bucket()).
 inline constexpr int jitter_buckets = 16;
 
 /// Kind 2: the daemon's statistics, every second. The five compute/jitter figures and the
@@ -70,23 +74,34 @@ struct StatsPacket {
   std::uint8_t version = protocol_version;  ///< wire version (the layout is the same in all)
   std::uint16_t flags = 0;        ///< of the latest pose packet
   std::uint64_t seq = 0;          ///< of the latest pose packet
-  std::uint64_t t_mono_ns = 0;
-  std::uint64_t t_unix_ns = 0;
-  std::uint32_t rate_hz = 0;
-  std::uint32_t interval_ms = 0;
+  std::uint64_t t_mono_ns = 0;    ///< when it was built (CLOCK_MONOTONIC of the sending host)
+  std::uint64_t t_unix_ns = 0;    ///< the same time in CLOCK_REALTIME
+  std::uint32_t rate_hz = 0;      ///< the loop's configured rate, rounded
+  std::uint32_t interval_ms = 0;  ///< the time the interval figures cover
+  /// Since start: cycles run, cycles that missed their deadline, input frames lost (gaps in
+  /// the backend's frame sequence), invalid cycles (no fresh frame or no pose).
+  ///@{
   std::uint64_t cycles = 0, overruns = 0, lost_input_frames = 0, invalid_cycles = 0;
+  ///@}
+  /// Over the interval, one cycle's computation (as PosePacket::compute_ns): median, 99th
+  /// percentile, maximum.
+  ///@{
   std::uint32_t compute_p50_ns = 0, compute_p99_ns = 0, compute_max_ns = 0;
+  ///@}
+  /// Over the interval, the period jitter |j| (jitter_bucket()): 99th percentile, maximum.
+  ///@{
   std::uint32_t jitter_p99_ns = 0, jitter_max_ns = 0;
-  std::uint8_t device_id = 0;
+  ///@}
+  std::uint8_t device_id = 0;     ///< as the pose packets'
   std::uint8_t backend = 0;       ///< 0 sim, 1 socketcan, 2 replay
   std::uint64_t model_hash = 0;   ///< FNV-1a 64 of parakin::format_model(model)
   std::array<char, 64> model_name{};  ///< UTF-8, NUL-padded
   std::array<std::uint32_t, jitter_buckets> jitter_histogram{};  ///< see jitter_bucket()
 };
 
-inline constexpr std::size_t pose_packet_size_v1 = 144;
+inline constexpr std::size_t pose_packet_size_v1 = 144;  ///< version 1's pose packet
 inline constexpr std::size_t pose_packet_size = 312;  ///< version 2: version 1's and 21 x f64
-inline constexpr std::size_t stats_packet_size = 232;
+inline constexpr std::size_t stats_packet_size = 232;  ///< every version
 /// The largest datagram of any version: a receive buffer of this size holds every packet.
 inline constexpr std::size_t max_packet_size = pose_packet_size;
 /// The covariance's upper triangle on the wire (row by row: 00 01 .. 05 11 .. 55).
