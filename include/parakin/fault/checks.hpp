@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Hardware-level checks of the nine potentiometer channels, before any kinematics: the
 /// A/D layer's own verdict (missing, stale, out of range), counts outside the pot's span
 /// (a short, or an open supply), a channel frozen while the others move, and physically
@@ -17,7 +18,7 @@ namespace parakin::fault {
 
 /// Why a channel is excluded. Values other than none and consistency are hardware findings.
 enum class Reason : std::uint8_t {
-  none,
+  none,         ///< not excluded
   consistency,  ///< the parity test and the eight-reading solutions point at it
   sequential,   ///< the windowed bias test and the episode sums of the eight-reading tests point at it
   missing,      ///< the A/D layer did not deliver it (or marked it stale)
@@ -26,6 +27,7 @@ enum class Reason : std::uint8_t {
   jump,         ///< changed by more than a joint can move in one sample
 };
 
+/// The enumerator's name, e.g. "out_of_span".
 inline const char* to_string(Reason r) {
   switch (r) {
     case Reason::none: return "none";
@@ -39,8 +41,9 @@ inline const char* to_string(Reason r) {
   return "?";
 }
 
+/// Configuration of ChannelChecks.
 struct ChannelCheckOptions {
-  device::AdSpan span;
+  device::AdSpan span;            ///< the converter's range and the pots' span (counts)
   double span_margin_counts = 8;  ///< readings this far outside [pot_low, pot_high] are out of span
   /// Identical readings in a row that make a channel frozen while another changed within
   /// that window; 0 disables (noise-free data). At 0.7 counts of noise two quantised
@@ -54,14 +57,15 @@ struct ChannelCheckOptions {
 
 /// Per-channel hardware findings of one frame.
 struct ChannelVerdicts {
-  std::array<Reason, joint_count> reason{};  ///< none: the channel passed
-  JointMask failed = 0;
+  std::array<Reason, joint_count> reason{};  ///< joint index order; none: the channel passed
+  JointMask failed = 0;                      ///< the joints whose reason is not none
 };
 
 /// The state the checks keep between frames (last reading, identical-run length).
 class ChannelChecks {
  public:
   ChannelChecks() = default;
+  /// Checks with `options`, no frame seen yet.
   explicit ChannelChecks(const ChannelCheckOptions& options) : options_(options) {}
 
   /// Checks the nine channels of `frame` (their A/D channel numbers in `channel`, joint
@@ -107,6 +111,7 @@ class ChannelChecks {
     return v;
   }
 
+  /// Forgets the previous frames (the options are kept).
   void reset() noexcept { *this = ChannelChecks(options_); }
 
  private:

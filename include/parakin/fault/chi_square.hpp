@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Chi-square tail probabilities and quantiles for the small degrees of freedom the
 /// monitor's tests use (1, 2, 3: the parity dimensions of nine readings for six degrees of
 /// freedom, with up to two readings set aside). Closed forms; no allocation, no exceptions.

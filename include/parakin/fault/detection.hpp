@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The fault monitor's detection statistics beside the single-sample parity test, while all
 /// nine readings are in use (monitor.hpp; docs/fault-monitor.md): the windowed bias test
 /// (window.hpp) and the geometric sensitivity flags (which readings' faults the geometry
@@ -26,11 +27,14 @@ struct Detection {
   JointMask undetectable = 0; ///< the part of `insensitive` that could be missed within ten cycles
 };
 
+/// The Monitor's detection part: the windowed bias test's window and the recent motion the
+/// sensitivity flags weigh.
 template <class Scalar>
 class Detector {
  public:
-  using Real = RealOf<Scalar>;
+  using Real = RealOf<Scalar>;  ///< as Monitor::Real
 
+  /// For the sensor gains of `model` (not kept) with `options` and the monitor's thresholds.
   Detector(const Model<Scalar>& model, const MonitorOptions& options, const MonitorThresholds<Real>& thresholds)
       : windowed_(options.windowed), insensitive_window_(options.insensitive_window),
         insensitive_bias_counts_(Real(options.insensitive_bias_counts)), thresholds_(thresholds),

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The fault monitor's isolation (monitor.hpp; docs/fault-monitor.md, "Isolation"): on an
 /// alarm, which single reading explains it, judged by the eight-reading solutions without
 /// each reading and their parity, summed over the alarm episode (a sequential likelihood
@@ -26,9 +27,10 @@ enum class Explanation : std::uint8_t {
   two_readings,       ///< no single one: `pairs` of one branch explain it, or none do
 };
 
+/// Isolation's finding in one alarm cycle. Readings by joint index.
 template <class Real>
 struct IsolationVerdict {
-  Explanation explanation = Explanation::two_readings;
+  Explanation explanation = Explanation::two_readings;  ///< which of the fields below apply
   int reading = -1;        ///< one_reading: the reading
   bool confirmed = false;  ///< one_reading: isolated confirm_samples cycles in a row (latch it)
   JointMask explains = 0;  ///< the readings whose eight-reading solution explains the alarm
@@ -37,11 +39,14 @@ struct IsolationVerdict {
   std::array<Real, joint_count> statistic{};  ///< eight-reading statistic of each hypothesis
 };
 
+/// The Monitor's isolation part: the episode sums of the single-fault hypotheses and the
+/// run of agreeing isolations.
 template <class Scalar>
 class Isolation {
  public:
-  using Real = RealOf<Scalar>;
+  using Real = RealOf<Scalar>;  ///< as Monitor::Real
 
+  /// With `options` and the monitor's thresholds.
   Isolation(const MonitorOptions& options, const MonitorThresholds<Real>& thresholds)
       : solves_(options.isolation_solves), confirm_samples_(options.confirm_samples), thresholds_(thresholds) {}
 

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// Sensor fault detection, isolation and fault-tolerant pose for three-branch manipulators
 /// with nine sensed main-arm joints (thesis chapter 6, made statistical; docs/fault-monitor.md).
 ///
@@ -38,12 +39,14 @@
 
 namespace parakin::fault {
 
+/// Whether the cycle has a pose, and from which readings.
 enum class Mode : std::uint8_t {
   nominal,   ///< all nine readings agree; maximum-likelihood pose
   degraded,  ///< a reading is set aside (or a fault is being accumulated); pose from the rest
   lost,      ///< no trustworthy pose
 };
 
+/// What the cycle concluded about the readings.
 enum class Status : std::uint8_t {
   consistent,                 ///< the readings used agree
   fault_detected,             ///< inconsistent, not yet attributed (windowed evidence building)
@@ -57,6 +60,7 @@ enum class Status : std::uint8_t {
   unknown_pose,               ///< readings usable but the assembly mode cannot be chosen
 };
 
+/// The enumerator's name, e.g. "degraded".
 inline const char* to_string(Mode m) {
   switch (m) {
     case Mode::nominal: return "nominal";
@@ -66,6 +70,7 @@ inline const char* to_string(Mode m) {
   return "?";
 }
 
+/// The enumerator's name, e.g. "fault_isolated".
 inline const char* to_string(Status s) {
   switch (s) {
     case Status::consistent: return "consistent";
@@ -83,8 +88,8 @@ inline const char* to_string(Status s) {
 /// What one cycle concluded. Fixed size.
 template <class Scalar>
 struct MonitorStatus {
-  Mode mode = Mode::lost;
-  Status status = Status::unknown_pose;
+  Mode mode = Mode::lost;    ///< lost: no pose (pose_valid false)
+  Status status = Status::unknown_pose;  ///< what the readings say
   bool detected = false;     ///< this cycle's tests (parity or windowed) reject the readings in use
   JointMask excluded = 0;    ///< readings set aside this cycle (latched or failed a hardware check)
   JointMask latched = 0;     ///< readings latched as failed (until clear())
@@ -92,12 +97,12 @@ struct MonitorStatus {
   Reason reason = Reason::none;  ///< why `isolated` is set aside
   int suspect_branch = -1;   ///< branch under suspicion (ambiguous cases), -1 none
   JointMask insensitive = 0; ///< readings whose fault of insensitive_bias_counts geometry hides or confuses
-  bool pose_valid = false;
+  bool pose_valid = false;   ///< T_0P holds this cycle's pose
   Pose<Scalar> T_0P;         ///< platform pose in F0 (model unit)
   /// Covariance of (dt, dw): displacement of F_P's origin (model unit) and small rotation
   /// (rad), both in F0. Valid with pose_valid and covariance_valid.
   Matrix6<Scalar> covariance = Matrix6<Scalar>::Zero();
-  bool covariance_valid = false;
+  bool covariance_valid = false;  ///< `covariance` holds the pose's
   int assembly_modes = 0;    ///< assembly modes of the closed form used (1 for nine readings)
   Scalar statistic{0};       ///< parity statistic of the readings used
   int dof = 0;               ///< its degrees of freedom
@@ -116,6 +121,9 @@ struct MonitorStatus {
   }
 };
 
+/// The fault monitor (see the file comment): one update() per cycle, its conclusion in
+/// status(). Joint index k = 3 * branch + joint in every mask and index. Scalar: double or
+/// float.
 template <class Scalar>
 class Monitor {
  public:
@@ -170,13 +178,18 @@ class Monitor {
     detector_.forget();
   }
 
+  /// The last update()'s conclusion (before the first: lost, unknown_pose).
   const MonitorStatus<Scalar>& status() const noexcept { return status_; }
+  /// The model copied at construction, and its Data.
+  ///@{
   const Model<Scalar>& model() const noexcept { return poses_.model(); }
   const Data<Scalar>& data() const noexcept { return poses_.data(); }
+  ///@}
   /// Variance of each reading used by the tests (rad^2 or unit^2).
   const Vector9<Scalar>& variance() const noexcept { return poses_.variance(); }
   /// A/D channel of joint index k.
   int channel(int k) const noexcept { return channel_[k]; }
+  /// Alarm threshold of the parity statistic with `dof` (1..3) degrees of freedom.
   Real detection_threshold(int dof) const noexcept { return thresholds_.detect[dof]; }
   /// The parity noncentrality a fault needs to be detected within ten cycles with 99.9%
   /// probability by the single-sample test (the sensitivity flag's "missed").

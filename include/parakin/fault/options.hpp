@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The fault monitor's options (monitor.hpp), shared by its parts: detection statistics
 /// (detection.hpp), isolation (isolation.hpp) and pose (pose.hpp).
 
@@ -11,6 +12,8 @@
 
 namespace parakin::fault {
 
+/// Configuration of a Monitor: the sensors' noise, the tests' probabilities and the cost
+/// of a cycle. Joint index order k = 3 * branch + joint (parity.hpp).
 struct MonitorOptions {
   /// Standard deviation of one reading of each potentiometer (joint index order), counts.
   std::array<double, joint_count> noise_counts{{0.7, 0.7, 0.7, 0.7, 0.7, 0.7, 0.7, 0.7, 0.7}};
@@ -81,12 +84,15 @@ struct MonitorOptions {
   double mode_ambiguity = 0.5;
   /// Tolerance on the joint limits of solved joints (rad or model unit).
   double limit_tolerance = 0.05;
-  ChannelCheckOptions checks;
-  /// Start-up choice among assembly modes with no tracked pose: the mode nearest `rest`
-  /// when it is nearer than `rest_ratio` times the next one; otherwise the pose is unknown.
+  ChannelCheckOptions checks;  ///< the hardware checks (checks.hpp)
+  /// Start-up choice among assembly modes with no tracked pose: with has_rest, the mode
+  /// nearest `rest` (T_0P, model unit) when it is nearer than `rest_ratio` times the next
+  /// one; otherwise the pose is unknown.
+  ///@{
   bool has_rest = false;
   Pose<double> rest;
   double rest_ratio = 0.5;
+  ///@}
 };
 
 /// Variance of one reading of potentiometer k (joint index order), counts^2: its noise and,

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The loop-closure consistency of nine joint readings, linearised (the mathematics of GNSS
 /// receiver autonomous integrity monitoring, applied to thesis chapter 6):
 ///
@@ -32,31 +33,39 @@
 
 namespace parakin::fault {
 
-inline constexpr int joint_count = 9;
+inline constexpr int joint_count = 9;  ///< sensed joints: joint index k = 0..8
 
 /// A set of joints, bit k = joint index k.
 using JointMask = std::uint16_t;
+/// Joint k is in m.
 inline bool has(JointMask m, int k) { return (m >> k) & 1u; }
+/// The set of joint k alone.
 inline JointMask bit(int k) { return JointMask(1u << k); }
+/// The number of joints in m.
 inline int count(JointMask m) {
   int n = 0;
   for (int k = 0; k < joint_count; ++k) n += has(m, k);
   return n;
 }
 
+/// Nine joint values (or variances) by joint index.
 template <class Scalar>
 using Vector9 = Eigen::Matrix<Scalar, 9, 1>;
+/// A covariance of (dt, dw): position (model unit) then small rotation (rad).
 template <class Scalar>
 using Matrix6 = Eigen::Matrix<Scalar, 6, 6>;
+/// A pose error (dt, dw), as Matrix6.
 template <class Scalar>
 using Vector6 = Eigen::Matrix<Scalar, 6, 1>;
 
+/// q by joint index: q[i][j] is entry 3 * i + j.
 template <class Scalar>
 Vector9<Scalar> stack(const Joints<Scalar>& q) {
   Vector9<Scalar> v;
   for (int i = 0; i < 3; ++i) v.template segment<3>(3 * i) = q[i];
   return v;
 }
+/// The inverse of stack().
 template <class Scalar>
 Joints<Scalar> unstack(const Vector9<Scalar>& v) {
   return {Vector3<Scalar>(v.template segment<3>(0)), Vector3<Scalar>(v.template segment<3>(3)),
@@ -68,10 +77,10 @@ Joints<Scalar> unstack(const Vector9<Scalar>& v) {
 /// (3x3; revolute column z x (p - o), prismatic column z, of the joint's frame).
 template <class Scalar>
 struct Closure {
-  std::array<Vector3<Scalar>, 3> p;
-  Vector3<Scalar> e = Vector3<Scalar>::Zero();
-  Eigen::Matrix<Scalar, 3, 9> J_e_q = Eigen::Matrix<Scalar, 3, 9>::Zero();
-  std::array<Matrix3<Scalar>, 3> J_p_q;
+  std::array<Vector3<Scalar>, 3> p;             ///< branch ends in F0
+  Vector3<Scalar> e = Vector3<Scalar>::Zero();  ///< edge errors, edge k opposite branch k
+  Eigen::Matrix<Scalar, 3, 9> J_e_q = Eigen::Matrix<Scalar, 3, 9>::Zero();  ///< de/dq
+  std::array<Matrix3<Scalar>, 3> J_p_q;         ///< J_p_q[i] = dp_i/dq_i, in F0
 };
 
 /// The closures from the branches' evaluation at q (evaluate(model, data, q, branches)).
@@ -100,6 +109,7 @@ void evaluate_closure(const Model<Scalar>& model, const Data<Scalar>& data, cons
   }
 }
 
+/// The closures at joints q (rad or model unit).
 template <class Scalar>
 void evaluate_closure(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scalar>& q,
                       Closure<Scalar>& c) {
@@ -118,9 +128,12 @@ struct Parity {
   Vector9<Scalar> step = Vector9<Scalar>::Zero();
   /// Per measured joint: numerator a_i = J_i^T M e and information c_i = J_i^T M J_i of its
   /// w-test, w_i^2 = a_i^2 / c_i (the GLR of a bias on reading i; 0 when c_i is zero).
+  ///@{
   Vector9<Scalar> w_numerator = Vector9<Scalar>::Zero(), w_information = Vector9<Scalar>::Zero();
+  ///@}
   Matrix3<Scalar> M = Matrix3<Scalar>::Zero();  ///< S^-1 with the free directions projected out
   bool valid = false;                           ///< S invertible (false: statistic 0)
+  /// w_k^2 (dimensionless; 0 for a free joint or zero information).
   Scalar w2(int k) const { return value_of(w_information[k]) > 0 ? Scalar(square(w_numerator[k]) / w_information[k]) : Scalar(0); }
 };
 

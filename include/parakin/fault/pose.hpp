@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The fault monitor's pose (monitor.hpp; docs/fault-monitor.md, "Pose"): the assembly with
 /// a set of readings set aside, the assembly mode chosen by continuity (the tracked pose, and
 /// the close mode remembered near a fold), and the maximum-likelihood pose with its
@@ -31,35 +32,38 @@ enum class How : std::uint8_t {
 /// One candidate solution with a set of readings set aside.
 template <class Scalar>
 struct Candidate {
-  bool valid = false;
+  bool valid = false;      ///< an assembly was found and its parity is valid
   Joints<Scalar> q;        ///< linearisation point (closed-form assembly)
-  Closure<Scalar> closure;
-  Parity<Scalar> parity;
+  Closure<Scalar> closure;  ///< the loop closures at q
+  Parity<Scalar> parity;    ///< the parity test there of the readings kept
   int modes = 0;           ///< assembly modes of the closed form
   bool ambiguous = false;  ///< several modes and no way to choose
   /// Platform position of the nearest other assembly mode minus the chosen one's: near a
   /// tangency the choice by continuity may be wrong, and the covariance must say so.
   Vector3<Scalar> other_mode = Vector3<Scalar>::Zero();
-  bool has_other_mode = false;
+  bool has_other_mode = false;  ///< `other_mode` holds one
 };
 
 /// A pose with its covariance and the branch ends and joints it rests on.
 template <class Scalar>
 struct PoseEstimate {
-  Pose<Scalar> T_0P;
+  Pose<Scalar> T_0P;  ///< platform pose in F0 (model unit)
   /// Covariance of (dt, dw): displacement of F_P's origin (model unit) and small rotation
   /// (rad), both in F0.
   Matrix6<Scalar> covariance = Matrix6<Scalar>::Zero();
-  std::array<Vector3<Scalar>, 3> p;
-  Joints<Scalar> q;
+  std::array<Vector3<Scalar>, 3> p;  ///< branch ends in F0
+  Joints<Scalar> q;                  ///< joints: the readings corrected, those set aside solved
   bool valid = false;  ///< covariance valid and sqrt(trace) of its position part within max_position_sigma
 };
 
+/// The Monitor's pose part: solves for assemblies with readings set aside, tracks the
+/// assembly mode from cycle to cycle and estimates the pose. Copies the model.
 template <class Scalar>
 class PoseSolver {
  public:
-  using Real = RealOf<Scalar>;
+  using Real = RealOf<Scalar>;  ///< as Monitor::Real
 
+  /// For `model` (copied; not real-time) with `options`.
   PoseSolver(const Model<Scalar>& model, const MonitorOptions& options)
       : model_(model), data_(model), options_(options), mode_ambiguity_(Real(options.mode_ambiguity)),
         max_position_sigma_(Real(options.max_position_sigma)), limit_tolerance_(Scalar(options.limit_tolerance)),
@@ -73,8 +77,11 @@ class PoseSolver {
     for (int i = 0; i < 3; ++i) rest_points_[i] = options.rest.template cast<Scalar>() * model.branches[i].attachment_P;
   }
 
+  /// The model copied at construction, and its Data.
+  ///@{
   const Model<Scalar>& model() const noexcept { return model_; }
   const Data<Scalar>& data() const noexcept { return data_; }
+  ///@}
   /// Variance of each reading (rad^2 or unit^2).
   const Vector9<Scalar>& variance() const noexcept { return variance_; }
 

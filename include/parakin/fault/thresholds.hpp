@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The fault monitor's thresholds and margins, from its false-alarm and miss probabilities
 /// (chi_square.hpp's quantiles; docs/fault-monitor.md). Computed once, at construction.
 

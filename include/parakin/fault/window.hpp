@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The windowed bias test: a constant bias on one reading, with the evidence of the last N
 /// cycles summed coherently (docs/fault-monitor.md, "Windowed bias test").
 ///
@@ -41,12 +42,14 @@ class BasicWindowedBiasTest {
   explicit BasicWindowedBiasTest(int length = 10, Real edge_variance = 0)
       : length_(std::clamp(length, 1, window_capacity)), edge_variance_(edge_variance) {}
 
+  /// Empties the window.
   void reset() noexcept {
     size_ = 0;
     next_ = 0;
     sums_ = Sums{};
   }
 
+  /// The window's length, cycles.
   int length() const noexcept { return length_; }
   /// Cycles in the window now (at most length()).
   int size() const noexcept { return size_; }
@@ -143,6 +146,7 @@ class BasicWindowedBiasTest {
   Sums sums_;
 };
 
+/// The test in double.
 using WindowedBiasTest = BasicWindowedBiasTest<double>;
 
 }  // namespace parakin::fault
