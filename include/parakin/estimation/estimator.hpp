@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The estimation pipeline: one A/D sample in, one cycle's estimate out. Fault monitor
 /// (hardware checks, parity test, isolation) -> moving average of the readings it accepts ->
 /// counts to angles (eq. D.1) -> FDP (3-3-3, or the fault-tolerant case) with assembly-mode
@@ -43,8 +44,9 @@ namespace parakin::estimation {
 /// A four-branch model (3-4 form) and the three-branch views its algorithms use.
 template <class Scalar>
 struct FourBranchKinematics {
-  FourBranchModel<Scalar> model;
-  FourBranchData<Scalar> data;
+  FourBranchModel<Scalar> model;  ///< the model
+  FourBranchData<Scalar> data;    ///< its Data and the three-branch views
+  /// Copies `m` and derives the data (not real-time).
   explicit FourBranchKinematics(const FourBranchModel<Scalar>& m) : model(m), data(model) {}
 };
 
@@ -55,15 +57,16 @@ struct FourBranchKinematics {
 /// Estimator::set_model().
 template <class Scalar>
 struct EstimatorModel {
-  std::unique_ptr<fault::Monitor<Scalar>> monitor;
+  std::unique_ptr<fault::Monitor<Scalar>> monitor;  ///< three branches: the fault monitor; else null
   /// A copy of `monitor` for a warm-up estimator (Estimator::Role::rehearsal), whose state
   /// it changes instead of the live one's.
   std::unique_ptr<fault::Monitor<Scalar>> rehearsal;
-  std::unique_ptr<const FourBranchKinematics<Scalar>> four;
+  std::unique_ptr<const FourBranchKinematics<Scalar>> four;  ///< four branches: the model; else null
+  /// The FDP's options: the miss tolerance from the sensor noise after the moving average.
   FdpOptions<Scalar> fdp;
   bool monitored = false;  ///< every joint of three branches has a sensor: the monitor's redundancy is there
   Pose<Scalar> rest;       ///< T_0P at rest (model unit): the start-up choice of assembly mode
-  double metres_per_unit = 1;
+  double metres_per_unit = 1;  ///< metres in the model's length unit
 
   /// Three branches, with the monitor built from `settings` (monitor_options()).
   EstimatorModel(const Model<Scalar>& m, const Settings& settings)
@@ -96,10 +99,13 @@ struct EstimatorModel {
                                   miss_tolerance_for_noise(four->data.data[1], sigma));
   }
 
+  /// The model's T_PE: the handle frame E in F_P.
   const Transform<Scalar>& T_PE() const noexcept { return four ? four->model.T_PE : monitor->model().T_PE; }
-  /// Three-branch models only (`four` null).
+  /// The model and its Data, as the monitor holds them. Three-branch models only (`four` null).
+  ///@{
   const Model<Scalar>& model() const noexcept { return monitor->model(); }
   const Data<Scalar>& data() const noexcept { return monitor->data(); }
+  ///@}
 
  private:
   /// The standard deviation of a joint value averaged over the filter window, with a floor
@@ -116,12 +122,15 @@ using SensorCounts = std::array<std::array<double, 3>, 4>;
 
 /// What the latest cycle concluded about the readings and the configuration.
 struct Health {
+  /// The monitor's mode and status (without the monitor: from the span checks alone).
+  ///@{
   fault::Mode mode = fault::Mode::lost;
   fault::Status status = fault::Status::unknown_pose;
+  ///@}
   int isolated_channel = -1;   ///< A/D channel set aside or latched last, -1 none
-  fault::Reason reason = fault::Reason::none;
+  fault::Reason reason = fault::Reason::none;  ///< why isolated_channel is set aside
   std::uint32_t latched_channels = 0;  ///< bit per A/D channel latched as failed
-  int suspect_branch = -1;
+  int suspect_branch = -1;     ///< the monitor's branch under suspicion (ambiguous cases), -1 none
   double position_sigma = 0;   ///< sqrt(trace) of the monitor's position covariance, metres (0: unknown)
   bool detected = false;       ///< the monitor's tests raised an alarm this cycle
   double statistic = 0;        ///< the monitor's parity statistic (chi-square 3 without a fault)
@@ -144,9 +153,11 @@ struct Estimate {
   std::uint8_t modes = 0;        ///< assembly modes found
   int isolated_channel = -1;     ///< A/D channel set aside, -1 none
   bool fresh = false;            ///< computed from this cycle's sample (false: the last pose held)
-  Health health;
+  Health health;                 ///< the readings and the monitor this cycle
 };
 
+/// The pipeline (see the file comment): set_model() before the first cycle, then step() or
+/// hold() once per cycle. Not thread-safe; the model is the caller's.
 template <class Scalar>
 class Estimator {
  public:
@@ -174,6 +185,7 @@ class Estimator {
                         options_.innovation_gate);
     filter_.reset();
   }
+  /// The model set last (null before set_model()).
   const EstimatorModel<Scalar>* model() const noexcept { return model_; }
 
   /// Forgets the filter contents, the tracked assembly mode, the velocity history and the
@@ -219,7 +231,9 @@ class Estimator {
     return estimate_;
   }
 
+  /// The settings given at construction.
   const Settings& settings() const noexcept { return options_; }
+  /// The latest cycle's result, as step() or hold() returned it.
   const Estimate<Scalar>& estimate() const noexcept { return estimate_; }
   /// Cycles in a row without a pose computed.
   std::uint64_t invalid_cycles() const noexcept { return invalid_; }

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// The estimation pipeline's configuration (estimator.hpp), in the units a user gives it:
 /// `Settings` is what hcd's configuration and `parakin monitor`'s flags both fill (metres,
 /// radians and counts, whatever the model's unit); monitor_options() derives the fault
-/// monitor's, for a model of a given length unit. valid() checks a
+/// monitor's, for a model of a given length unit. invalid_reason() checks a
 /// Settings once, before anything is built, and says what is wrong. Setup-time code.
 
 #include <array>
@@ -20,6 +21,8 @@ namespace parakin::estimation {
 /// Longest moving average of the readings (samples).
 inline constexpr int max_filter_window = 32;
 
+/// The pipeline's settings, in metres, radians and counts (see the file comment); check
+/// them with invalid_reason().
 struct Settings {
   int filter_window = 5;           ///< moving average over this many samples (thesis D.3), 1..max_filter_window
   device::AdSpan span;             ///< the converter's and the potentiometers' span, counts
@@ -33,16 +36,20 @@ struct Settings {
   std::array<double, 6> rest_pose{{0, 0, -0.0677164, 0, 0, 0}};
   /// The layout whose conditioning sets the near-uncertainty flag: the readings in use
   /// (`layout_in_use`), or a fixed actuation layout (a force-feedback master's motors).
+  ///@{
   bool layout_in_use = true;
   Actuated layout = all_sensed();
+  ///@}
   double near_uncertainty = 0.05;        ///< flag when the conditioning index falls below this
   double near_uncertainty_clear = 0.08;  ///< and clear it when it rises above this (hysteresis)
   double mode_ambiguity_m = 0.002;       ///< another assembly mode this near (m): the ambiguous flag
   /// The streamed pose's motion model (pose_filter.hpp): white linear and angular
   /// acceleration of these spectral densities' square roots, m / s^1.5 and rad / s^1.5
   /// (chosen on the simulated RSI device: docs/estimation.md).
+  ///@{
   double acceleration_noise_m = 0.015;
   double angular_acceleration_noise = 0.3;
+  ///@}
   /// An innovation statistic (chi-square 6) beyond this restarts the filter at the sample.
   double innovation_gate = 60;
   int hold_cycles = 20;      ///< cycles without a pose after which the held pose is no longer valid

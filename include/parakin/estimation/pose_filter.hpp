@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// A constant-velocity Kalman filter over poses with their covariance: the estimator's
 /// streamed pose, velocity and covariance (docs/estimation.md). State: position p, velocity
 /// v, orientation R and angular velocity w, all in one frame; the error state is
@@ -21,13 +22,16 @@
 
 namespace parakin::estimation {
 
+/// The filter (see the file comment). Lengths are in the unit of the poses it is given and
+/// everything is in their frame (the estimator's: T_0E, model unit). set_options() before
+/// the first update().
 template <class Scalar>
 class PoseFilter {
  public:
-  using Matrix12 = Eigen::Matrix<Scalar, 12, 12>;
-  using Matrix6 = Eigen::Matrix<Scalar, 6, 6>;
-  using Vector6 = Eigen::Matrix<Scalar, 6, 1>;
-  using Pose = Transform<Scalar>;
+  using Matrix12 = Eigen::Matrix<Scalar, 12, 12>;  ///< a covariance of the error state (dp, dθ, dv, dw)
+  using Matrix6 = Eigen::Matrix<Scalar, 6, 6>;     ///< a pose covariance, of (dp, dθ)
+  using Vector6 = Eigen::Matrix<Scalar, 6, 1>;     ///< a pose error (dp, dθ)
+  using Pose = Transform<Scalar>;                  ///< a pose in the filter's frame
 
   /// `acceleration_psd`: linear acceleration noise (unit² / s³); `angular_psd`: angular
   /// (rad² / s³); `gate`: innovation statistic beyond which the filter restarts.
@@ -37,10 +41,12 @@ class PoseFilter {
     gate_ = Scalar(gate);
   }
 
+  /// Forgets the state: the next update() starts the filter afresh.
   void reset() noexcept { initialised_ = false; }
   /// The next update takes its pose as it is (the velocity kept): what the filter averaged
   /// may hold a fault.
   void restart_pose() noexcept { restart_pose_ = true; }
+  /// An update() started the filter since construction or reset().
   bool initialised() const noexcept { return initialised_; }
 
   /// Takes the measured pose `T` (covariance `C`, positive definite) at time `t_ns`; false
@@ -72,9 +78,13 @@ class PoseFilter {
     return true;
   }
 
+  /// The state at the latest update(): pose, velocity (unit / s) and angular velocity
+  /// (rad / s).
+  ///@{
   const Pose& pose() const noexcept { return T_; }
   const Vector3<Scalar>& velocity() const noexcept { return v_; }
   const Vector3<Scalar>& angular_velocity() const noexcept { return w_; }
+  ///@}
   /// Covariance of (dp, dθ).
   Matrix6 pose_covariance() const noexcept { return P_.template topLeftCorner<6, 6>(); }
   /// The latest update's innovation statistic (chi-square 6 when the model holds).
