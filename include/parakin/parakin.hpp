@@ -67,3 +67,11 @@
 /// The simulated device: trajectories, electronics, faults (deterministic for a seed).
 /// \namespace parakin::drivers
 /// The A/D backends (libraries parakin::driver_sim, driver_replay, driver_socketcan).
+/// \namespace parakin::stream
+/// hcd's UDP stream: the packets and a receiving client.
+/// \namespace parakin::fault
+/// The fault monitor: sensor fault detection, isolation and the fault-tolerant pose.
+/// \namespace parakin::estimation
+/// The estimation pipeline: one A/D sample in, one cycle's estimate out (not in this umbrella).
+/// \namespace parakin::calibration
+/// Kinematic calibration: parameters, residuals, the solver, experiments (not in this umbrella).
