@@ -2,12 +2,14 @@
 // drivers/canopen codec (docs/canopen.md): NMT, SYNC, heartbeat, EMCY and SDO messages byte
 // for byte (CiA 301), the mapping resolution and its errors, and seeded random streams of
 // TPDOs from several nodes with lost TPDOs, overflow codes, EMCYs, silent and stopped nodes,
-// checked against exact values, statuses and counters; no allocation on the decode path.
+// checked against exact values, statuses and counters; the bus state from error frames; a
+// TPDO from before its SYNC never mixed in; no allocation on the decode path.
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <linux/can/error.h>
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <stdexcept>
 #include <vector>
 
@@ -394,6 +396,74 @@ TEST(CanOpenDecoder, EmcyForeignMalformedAndErrorFrames) {
   EXPECT_EQ(d.counters().source.foreign, 2u);
   EXPECT_EQ(d.counters().malformed, 2u);
   EXPECT_EQ(d.counters().source.error_frames, 5u);
+  EXPECT_EQ(d.counters().bus.error_frames, 3u);  // the malformed TPDOs are not bus errors
+  EXPECT_EQ(d.counters().bus.bus_offs, 2u);
+  EXPECT_EQ(d.counters().bus.restarts, 1u);
+}
+
+// The bus's state from the error frames (the one reader both backends share,
+// apply_error_frame): error-passive keeps the samples coming; bus-off is an event each way.
+TEST(CanOpenDecoder, BusStateFromErrorFrames) {
+  CanOpenDecoder d(rsi_config(true, 0), 0);
+  const auto error = [](canid_t classes, std::uint8_t data1) {
+    return frame(CAN_ERR_FLAG | classes, {0, data1, 0, 0, 0, 0, 0, 0});
+  };
+  d.push(error(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_WARNING), false, 1);
+  d.push(error(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE | CAN_ERR_CRTL_RX_OVERFLOW), false, 2);
+  EXPECT_EQ(d.counters().bus.state, device::BusState::error_passive);
+  EXPECT_FALSE(d.bus_off());
+  CanOpenEvent e;
+  EXPECT_FALSE(d.events().pop(e));
+  const Pdos p = encode_sample({1, 2, 3, 4, 5, 6, 7, 8, 9}, 0);
+  d.begin_sample(10);
+  for (const canfd_frame& f : p.frames) d.push(f, false, 20);
+  EXPECT_TRUE(d.complete());
+  device::Frame out;
+  d.take(out);
+  EXPECT_EQ(out.status[18], ChannelStatus::ok);
+  d.push(error(CAN_ERR_BUSOFF, 0), false, 30);
+  EXPECT_TRUE(d.bus_off());
+  ASSERT_TRUE(d.events().pop(e));
+  EXPECT_EQ(e.kind, CanOpenEvent::Kind::bus_off);
+  d.push(error(CAN_ERR_RESTARTED, 0), false, 40);
+  ASSERT_TRUE(d.events().pop(e));
+  EXPECT_EQ(e.kind, CanOpenEvent::Kind::bus_on);
+  const device::BusCounters& b = d.counters().bus;
+  EXPECT_EQ(b.state, device::BusState::error_active);
+  EXPECT_EQ(b.error_frames, 4u);
+  EXPECT_EQ((std::array<std::uint64_t, 5>{b.warnings, b.passives, b.bus_offs, b.restarts, b.controller_overflows}),
+            (std::array<std::uint64_t, 5>{1, 1, 1, 1, 1}));
+  EXPECT_EQ(d.counters().source.bus_off, 1u);
+}
+
+// A TPDO received before this sample's SYNC answers an earlier SYNC (held up by bus errors,
+// or queued in a node across a restart): late, never part of the sample. After bus-off the
+// first sample is the new SYNC's TPDOs only; the rest stale.
+TEST(CanOpenDecoder, SyncTpdoFromBeforeTheSyncIsNeverMixedIn) {
+  CanOpenDecoder d(rsi_config(true, 0), 0);
+  const Pdos before = encode_sample({1, 1, 1, 1, 1, 1, 1, 1, 1}, 0);
+  const Pdos after = encode_sample({7, 7, 7, 7, 7, 7, 7, 7, 7}, 0);
+  d.begin_sample(1000);
+  for (const canfd_frame& f : before.frames) d.push(f, false, 1100);
+  device::Frame out;
+  d.take(out);
+  d.push(frame(CAN_ERR_FLAG | CAN_ERR_BUSOFF, {0, 0, 0, 0, 0, 0, 0, 0}), false, 1200);
+  d.push(frame(CAN_ERR_FLAG | CAN_ERR_RESTARTED, {0, 0, 0, 0, 0, 0, 0, 0}), false, 1300);
+  d.begin_sample(2000);
+  d.push(before.frames[0], false, 1900);  // received before the SYNC went out
+  d.push(after.frames[1], false, 2100);
+  EXPECT_EQ(d.counters().source.late, 1u);
+  EXPECT_FALSE(d.complete());
+  d.take(out);
+  for (int ch = 18; ch <= 21; ++ch) {  // node 1's TPDO2: not this SYNC's
+    EXPECT_EQ(out.status[std::size_t(ch)], ChannelStatus::stale) << ch;
+    EXPECT_EQ(out.counts[std::size_t(ch)], 1 / 16.0 + 2048) << ch;
+  }
+  for (int ch = 22; ch <= 25; ++ch) {  // node 1's TPDO3: this SYNC's
+    EXPECT_EQ(out.status[std::size_t(ch)], ChannelStatus::ok) << ch;
+    EXPECT_EQ(out.counts[std::size_t(ch)], 7 / 16.0 + 2048) << ch;
+  }
+  EXPECT_EQ(d.counters().partial, 1u);
 }
 
 TEST(CanOpenDecoder, ConfigurationErrors) {

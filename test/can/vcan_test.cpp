@@ -3,7 +3,8 @@
 // /init creates vcan0 with the classic MTU, vcan1 with the CAN FD MTU, and vcan2 left
 // down). A simulated A/D module sends frames through a second raw socket, with lost
 // samples, missing, overtaken and duplicated parts, foreign and malformed frames, error
-// frames and bus-off; the backend's frames and counters are checked. Prints
+// frames, error-passive and bus-off, a flood the socket queue drops (SO_RXQ_OVFL); the
+// backend's frames, counters and bus state (Source::bus()) are checked. Prints
 // "vcan-test: PASS" (exit 0) or "vcan-test: FAIL ..." lines (exit 1).
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <linux/can/error.h>
@@ -225,27 +226,40 @@ void scripted(const char* ifname, CanLayout layout) {
   CHECK(source.counters().foreign == 0);
   CHECK(source.can_counters().codec.malformed == 1);
 
-  // Error frames; bus-off fails reads until the controller restarts.
+  // Error frames (vcan passes a raw socket's on; a real controller's kernel driver sends
+  // them): the bus's state through Source::bus(); error-passive keeps the samples coming,
+  // bus-off fails reads until the controller restarts.
   const std::uint64_t errors = source.counters().error_frames;
+  CHECK(source.bus().state == device::BusState::error_active && source.bus().error_frames == 0);
   module.error(CAN_ERR_PROT);
   module.error(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_OVERFLOW);
   settle();
   CHECK(read_within(source, f, 30) == ReadStatus::timeout);
   CHECK(source.counters().error_frames == errors + 2);
-  CHECK(source.can_counters().codec.overflows == 1);
+  CHECK(source.can_counters().codec.bus.controller_overflows == 1);
+  CHECK(source.bus().controller_overflows == 1 && source.bus().error_frames == 2);
+  module.error(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE);
+  module.sample(12, c = random_counts(rng));
+  CHECK(read_within(source, f, 1000) == ReadStatus::frame);
+  CHECK(f.seq == 12 && same_counts(layout, f, c));
+  CHECK(source.bus().state == device::BusState::error_passive && source.bus().passives == 1);
+  module.error(CAN_ERR_CRTL, CAN_ERR_CRTL_ACTIVE);
   module.error(CAN_ERR_BUSOFF);
   settle();
   CHECK(read_within(source, f, 30) == ReadStatus::failed);
   CHECK(source.counters().bus_off == 1);
+  CHECK(source.bus().state == device::BusState::bus_off && source.bus().bus_offs == 1);
   CHECK(read_within(source, f, 30) == ReadStatus::failed);
   module.error(CAN_ERR_RESTARTED);
-  module.sample(12, c = random_counts(rng));
+  module.sample(13, c = random_counts(rng));
   CHECK(read_within(source, f, 1000) == ReadStatus::frame);
-  CHECK(f.seq == 12 && same_counts(layout, f, c));
+  CHECK(f.seq == 13 && same_counts(layout, f, c));
+  CHECK(source.bus().state == device::BusState::error_active && source.bus().restarts == 1);
+  CHECK(source.bus().rx_queue_dropped == 0);
 
   // A flood the loop does not read: the kernel drops on the full socket queue and says so
   // with the first frame queued after the drops.
-  for (std::uint64_t s = 13; s < 13 + 2000; ++s) module.sample(s, c);
+  for (std::uint64_t s = 14; s < 14 + 2000; ++s) module.sample(s, c);
   settle();
   std::uint64_t newest = 0;
   while (read_within(source, f, 30) == ReadStatus::frame) newest = f.seq;
@@ -256,6 +270,7 @@ void scripted(const char* ifname, CanLayout layout) {
   std::printf("vcan-test: %s flood of 2000 samples: %llu frames dropped by the socket\n", ifname,
               (unsigned long long)k.socket_dropped);
   CHECK(k.socket_dropped > 0);
+  CHECK(source.bus().rx_queue_dropped == k.socket_dropped);  // what hcd's stats packet carries
 
   // The interface goes down under the backend, and up again.
   ifreq ifr{};

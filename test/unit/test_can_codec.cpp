@@ -1,12 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // drivers/socketcan codec (docs/can-frame-layout.md): layout, round trips, and seeded random
 // streams with lost samples, missing parts, duplicates, reorders, foreign, malformed and error
-// frames, checked against exact expected counters and values; no allocation on the decode path.
+// frames, checked against exact expected counters and values; the bus state from error frames;
+// no sample from mixed samples whatever is dropped; no allocation on the decode path.
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <linux/can/error.h>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <limits>
 #include <map>
 #include <stdexcept>
 #include <vector>
@@ -417,7 +420,7 @@ TEST(CanCodec, ErrorFramesAndBusOff) {
   const CanLayout l;
   CanDecoder decoder(l);
   decoder.push(error_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_OVERFLOW).f, false, 0);
-  EXPECT_EQ(decoder.counters().overflows, 1u);
+  EXPECT_EQ(decoder.counters().bus.controller_overflows, 1u);
   EXPECT_FALSE(decoder.bus_off());
   decoder.push(error_frame(CAN_ERR_BUSOFF).f, false, 1);
   decoder.push(error_frame(CAN_ERR_BUSOFF).f, false, 2);
@@ -431,6 +434,151 @@ TEST(CanCodec, ErrorFramesAndBusOff) {
   EXPECT_FALSE(decoder.bus_off());
   EXPECT_EQ(decoder.counters().source.error_frames, 5u);
   EXPECT_EQ(decoder.counters().source.frames, 1u);
+  const device::BusCounters& bus = decoder.counters().bus;
+  EXPECT_EQ(bus.state, device::BusState::error_active);
+  EXPECT_EQ(bus.error_frames, 5u);
+  EXPECT_EQ(bus.bus_offs, 2u);
+  EXPECT_EQ(bus.restarts, 1u);  // the second bus-off ended with a module frame, no restart frame
+}
+
+// The controller's state as Linux's error frames report it (linux/can/error.h,
+// can_change_state): each transition, entries counted once, overflows beside the state.
+TEST(CanBus, StateAndCountersFollowTheErrorFrames) {
+  using device::BusState;
+  device::BusCounters bus = bus_at_open;
+  EXPECT_EQ(bus.state, BusState::error_active);
+  const auto apply = [&](canid_t classes, std::uint8_t data1 = 0) {
+    return apply_error_frame(error_frame(classes, data1).f, bus);
+  };
+  EXPECT_FALSE(apply(CAN_ERR_PROT | CAN_ERR_TRX));  // a protocol error: counted, no state
+  EXPECT_EQ(bus.state, BusState::error_active);
+  EXPECT_TRUE(apply(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_WARNING));
+  EXPECT_EQ(bus.state, BusState::error_warning);
+  EXPECT_FALSE(apply(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_WARNING | CAN_ERR_CRTL_RX_WARNING));  // repeated: one entry
+  EXPECT_EQ(bus.warnings, 1u);
+  EXPECT_TRUE(apply(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE));
+  EXPECT_EQ(bus.state, BusState::error_passive);
+  EXPECT_FALSE(apply(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_OVERFLOW));  // an overflow is not a state
+  EXPECT_EQ(bus.state, BusState::error_passive);
+  EXPECT_EQ(bus.controller_overflows, 1u);
+  EXPECT_TRUE(apply(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_WARNING));  // back down: not a new entry
+  EXPECT_EQ(bus.state, BusState::error_warning);
+  EXPECT_EQ(bus.warnings, 1u);
+  EXPECT_TRUE(apply(CAN_ERR_CRTL, CAN_ERR_CRTL_ACTIVE));
+  EXPECT_EQ(bus.state, BusState::error_active);
+  EXPECT_TRUE(apply(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_OVERFLOW));  // straight to passive
+  EXPECT_EQ(bus.passives, 2u);
+  EXPECT_EQ(bus.warnings, 1u);
+  EXPECT_EQ(bus.controller_overflows, 2u);
+  EXPECT_TRUE(apply(CAN_ERR_BUSOFF));
+  EXPECT_FALSE(apply(CAN_ERR_BUSOFF));
+  EXPECT_EQ(bus.state, BusState::bus_off);
+  EXPECT_EQ(bus.bus_offs, 1u);
+  EXPECT_TRUE(apply(CAN_ERR_RESTARTED));
+  EXPECT_EQ(bus.state, BusState::error_active);
+  EXPECT_EQ(bus.restarts, 1u);
+  EXPECT_TRUE(apply(CAN_ERR_BUSOFF));
+  EXPECT_TRUE(bus_heard(bus));  // frames again: the restart's error frame was not seen
+  EXPECT_EQ(bus.state, BusState::error_active);
+  EXPECT_FALSE(bus_heard(bus));
+  EXPECT_EQ(bus.bus_offs, 2u);
+  EXPECT_EQ(bus.restarts, 1u);
+  EXPECT_EQ(bus.error_frames, 12u);
+  EXPECT_EQ(bus.rx_queue_dropped, 0u);  // the socket's
+  // A controller frame too short to say what it reports: counted only.
+  canfd_frame short_crtl = error_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE).f;
+  short_crtl.len = 1;
+  EXPECT_FALSE(apply_error_frame(short_crtl, bus));
+  EXPECT_EQ(bus.state, BusState::error_active);
+  EXPECT_EQ(bus.error_frames, 13u);
+}
+
+// The decoder's bus view and the source counters agree; while error-passive the module's
+// samples still come (the controller still receives).
+TEST(CanBus, DecoderFollowsTheBusAndKeepsDecodingWhenPassive) {
+  const CanLayout l;
+  CanDecoder decoder(l);
+  sim::Random rng(3);
+  decoder.push(error_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_PASSIVE).f, false, 0);
+  EXPECT_EQ(decoder.counters().bus.state, device::BusState::error_passive);
+  const RawCounts c = random_counts(rng);
+  const std::vector<device::Frame> f = decode(decoder, encode_sample(l, 0, c, 1));
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0].status[18], ChannelStatus::ok);
+  EXPECT_EQ(decoder.counters().bus.state, device::BusState::error_passive);  // a frame is no recovery
+  decoder.push(error_frame(CAN_ERR_BUSOFF).f, false, 2);
+  EXPECT_EQ(decoder.counters().source.bus_off, decoder.counters().bus.bus_offs);
+  EXPECT_EQ(decoder.counters().source.error_frames, decoder.counters().bus.error_frames);
+  EXPECT_EQ(decoder.counters().bus.passives, 1u);
+}
+
+// Never a sample from mixed samples: whatever is lost to the socket queue or the
+// controller (bursts of consecutive frames, as SO_RXQ_OVFL drops them) and however the bus
+// goes off and restarts in between, every channel a decoded sample marks ok carries that
+// sample's own reading; the rest are stale (the last ok reading) or missing.
+TEST(CanBus, DroppedFramesAndBusOffNeverMixSamples) {
+  for (const CanLayout& l : {CanLayout{}, fd_layout()}) {
+    SCOPED_TRACE(l.fd ? "CAN FD" : "classic");
+    sim::Random rng(l.fd ? 41 : 40);
+    const int samples = 4000;
+    std::vector<RawCounts> sent(samples);
+    std::vector<Wire> wires;
+    std::uint64_t dropped = 0, bus_offs = 0;
+    std::int64_t t = 0;
+    for (int s = 0; s < samples; ++s) {
+      sent[s] = random_counts(rng);
+      t = std::int64_t(s) * l.sample_period_ns;
+      if (rng.uniform() < 0.01) {  // bus-off: silent for a while (the module's samples lost), restarted
+        wires.push_back(error_frame(CAN_ERR_BUSOFF, 0, t));
+        ++bus_offs;
+        s = std::min(samples - 1, s + int(rng.next() % 90));
+        t = std::int64_t(s) * l.sample_period_ns;
+        wires.push_back(error_frame(CAN_ERR_RESTARTED, 0, t));
+        sent[s] = random_counts(rng);
+      }
+      for (const Wire& w : encode_sample(l, std::uint64_t(s), sent[s], t)) wires.push_back(w);
+    }
+    // Bursts of consecutive frames dropped anywhere, error frames included.
+    std::vector<Wire> received;
+    for (std::size_t i = 0; i < wires.size(); ++i) {
+      if (rng.uniform() < 0.02) {
+        const std::size_t burst = 1 + rng.next() % 12;
+        dropped += std::min(burst, wires.size() - i);
+        i += burst - 1;
+        continue;
+      }
+      received.push_back(wires[i]);
+    }
+    EXPECT_GT(dropped, l.fd ? 150u : 1000u);
+    EXPECT_GT(bus_offs, 20u);
+    CanDecoder decoder(l);
+    const std::vector<device::Frame> frames = decode(decoder, received);
+    decoder.expire(std::numeric_limits<std::int64_t>::max());
+    if (!l.fd) {
+      EXPECT_GT(decoder.counters().partial, 50u);  // one CAN FD frame is never partial
+    }
+    std::array<double, device::max_channels> last_ok{};
+    std::array<bool, device::max_channels> seen{};
+    std::uint64_t previous = 0;
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      const device::Frame& f = frames[i];
+      if (i > 0) {
+        ASSERT_GT(f.seq, previous);
+      }
+      previous = f.seq;
+      ASSERT_LT(f.seq, std::uint64_t(samples));
+      for (int ch = l.first_channel; ch < l.first_channel + l.channel_count; ++ch) {
+        if (f.status[ch] == ChannelStatus::ok) {
+          ASSERT_EQ(f.counts[ch], sent[f.seq][ch]) << "seq " << f.seq << " ch " << ch;
+          last_ok[ch] = f.counts[ch];
+          seen[ch] = true;
+        } else {
+          ASSERT_EQ(f.status[ch], seen[ch] ? ChannelStatus::stale : ChannelStatus::missing) << f.seq;
+          EXPECT_EQ(f.counts[ch], last_ok[ch]);
+        }
+      }
+    }
+  }
 }
 
 TEST(CanCodec, RawCountsFromAFrame) {

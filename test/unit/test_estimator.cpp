@@ -1,14 +1,15 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The estimation pipeline as a library part (parakin/estimation/): its settings checked once
 // with a message naming what is wrong, the same estimate in float as in double on the
-// simulated RSI device, the start-up mode choice from the rest pose, and a real-time step
-// (no allocation) for both scalars.
+// simulated RSI device, the start-up mode choice from the rest pose, a real-time step (no
+// allocation) for both scalars, and stale channels kept out of the pose.
 #define EIGEN_RUNTIME_NO_MALLOC
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <random>
 
@@ -214,6 +215,48 @@ TEST(Estimator, StreamedPoseCarriesACovariance) {
       EXPECT_EQ(e.covariance, at_release) << k;
     }
   }
+}
+
+// A channel stale in a frame (its CAN part lost to the socket queue, the controller or a
+// bus-off) never enters the pose: fed with an older sample's reading marked stale, the
+// estimator gives, cycle by cycle, exactly the estimate it gives with that channel missing.
+TEST(Estimator, StaleChannelsNeverEnterThePose) {
+  const Model<double> truth = rsi_nominal_model();
+  drivers::SimOptions o;
+  o.seed = 8;
+  drivers::SimSource sim(truth, o);
+  const Settings settings;
+  EstimatorModel<double> model_a(truth, settings), model_b(truth, settings);  // a monitor each
+  Estimator<double> with_stale(settings), with_missing(settings);
+  with_stale.set_model(&model_a);
+  with_missing.set_model(&model_b);
+  device::Frame f, older;
+  int degraded = 0;
+  for (int k = 0; k < 1500; ++k) {
+    sim.read(0, f);
+    if (k % 50 == 0) older = f;
+    device::Frame stale = f, missing = f;
+    // One pot, then the three of one classic CAN part (ch24..26), lost for a while.
+    std::vector<int> lost;
+    if (k >= 300 && k < 500) lost = {24};
+    if (k >= 800 && k < 900) lost = {24, 25, 26};
+    if (k >= 1100 && k < 1400 && k % 3 == 0) lost = {19};
+    for (int ch : lost) {
+      stale.status[ch] = device::ChannelStatus::stale;
+      stale.counts[ch] = older.counts[ch] + 40;  // another sample's reading
+      missing.status[ch] = device::ChannelStatus::missing;
+      missing.counts[ch] = 0;
+    }
+    const Estimate<double>& a = with_stale.step(stale);
+    const Estimate<double>& b = with_missing.step(missing);
+    ASSERT_EQ(a.flags, b.flags) << k;
+    ASSERT_EQ(a.T_0E.p, b.T_0E.p) << k;
+    ASSERT_EQ(a.T_0E.R, b.T_0E.R) << k;
+    ASSERT_EQ(a.covariance, b.covariance) << k;
+    ASSERT_EQ(a.isolated_channel, b.isolated_channel) << k;
+    if (!lost.empty()) degraded += (a.flags & stream::flag::degraded) != 0;
+  }
+  EXPECT_GT(degraded, 200);  // one pot lost: the pose from the eight others
 }
 
 struct Modes {

@@ -450,10 +450,12 @@ int CanOpenDecoder::node_index(std::uint8_t id) const noexcept {
 }
 
 void CanOpenDecoder::push(const canfd_frame& f, bool fd, std::int64_t t_ns) noexcept {
-  const bool was_off = bus_off_;
+  const bool was_off = bus_off();
   if (f.can_id & CAN_ERR_FLAG) {
-    count_error_frame(f, bus_off_, counters_.source, counters_.overflows);
-    if (bus_off_ != was_off) events_.push(event(bus_off_ ? CanOpenEvent::Kind::bus_off : CanOpenEvent::Kind::bus_on, 0, t_ns));
+    apply_error_frame(f, counters_.bus);
+    ++counters_.source.error_frames;
+    counters_.source.bus_off = counters_.bus.bus_offs;
+    if (bus_off() != was_off) events_.push(event(was_off ? CanOpenEvent::Kind::bus_on : CanOpenEvent::Kind::bus_off, 0, t_ns));
     return;
   }
   std::uint8_t node = 0;
@@ -492,10 +494,11 @@ void CanOpenDecoder::push(const canfd_frame& f, bool fd, std::int64_t t_ns) noex
     ++counters_.source.error_frames;
     return;
   }
-  bus_off_ = false;
-  if (was_off) events_.push(event(CanOpenEvent::Kind::bus_on, 0, t_ns));
+  if (bus_heard(counters_.bus)) events_.push(event(CanOpenEvent::Kind::bus_on, 0, t_ns));
   const std::uint64_t bit = std::uint64_t(1) << p;
-  if (sync_ && !open_) {
+  // SYNC mode: a TPDO received before this sample's SYNC answers an earlier one (it was
+  // held up, by bus errors or a restart): late, never part of this sample.
+  if (sync_ && (!open_ || t_ns < sample_t_)) {
     ++counters_.source.late;
     ++late_;
     if (t_ns - late_event_t_ >= 1'000'000'000) {

@@ -107,26 +107,41 @@ void CanDecoder::push(const canfd_frame& f, bool fd, std::int64_t t_ns) noexcept
   push_part(part, f, t_ns);
 }
 
-void count_error_frame(const canfd_frame& f, bool& bus_off, device::SourceCounters& c,
-                       std::uint64_t& overflows) noexcept {
-  ++c.error_frames;
-  if ((f.can_id & CAN_ERR_BUSOFF) && !bus_off) {
-    bus_off = true;
-    ++c.bus_off;
-  }
-  if (f.can_id & CAN_ERR_RESTARTED) bus_off = false;
+bool apply_error_frame(const canfd_frame& f, device::BusCounters& bus) noexcept {
+  using device::BusState;
+  const BusState before = bus.state;
+  const auto enter = [&](BusState s) {
+    if (s > bus.state) {
+      if (s == BusState::error_warning) ++bus.warnings;
+      if (s == BusState::error_passive) ++bus.passives;
+      if (s == BusState::bus_off) ++bus.bus_offs;
+    }
+    bus.state = s;
+  };
+  ++bus.error_frames;
   if ((f.can_id & CAN_ERR_CRTL) && f.len >= 2) {
-    if (f.data[1] & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) ++overflows;
-    if (f.data[1] & CAN_ERR_CRTL_ACTIVE) bus_off = false;
+    const std::uint8_t d = f.data[1];
+    if (d & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) ++bus.controller_overflows;
+    if (d & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) enter(BusState::error_passive);
+    else if (d & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) enter(BusState::error_warning);
+    else if (d & CAN_ERR_CRTL_ACTIVE) enter(BusState::error_active);
   }
+  if (f.can_id & CAN_ERR_BUSOFF) enter(BusState::bus_off);
+  if (f.can_id & CAN_ERR_RESTARTED) {
+    ++bus.restarts;
+    bus.state = BusState::error_active;
+  }
+  return bus.state != before;
 }
 
 void CanDecoder::push_error(const canfd_frame& f) noexcept {
-  count_error_frame(f, bus_off_, counters_.source, counters_.overflows);
+  apply_error_frame(f, counters_.bus);
+  ++counters_.source.error_frames;
+  counters_.source.bus_off = counters_.bus.bus_offs;
 }
 
 void CanDecoder::push_part(int part, const canfd_frame& f, std::int64_t t_ns) noexcept {
-  bus_off_ = false;  // a good frame from the module: the bus works
+  bus_heard(counters_.bus);  // a good frame from the module: the bus works
   const std::uint8_t seq8 = f.data[0];
   std::uint64_t seq;
   if (!have_head_) {

@@ -36,8 +36,33 @@ struct SourceCounters {
   std::uint64_t foreign = 0;         ///< frames from an unexpected sender, ignored
 };
 
-/// An A/D backend (drivers/sim, drivers/socketcan, drivers/replay). Not thread-safe: one
-/// thread (the loop) calls it. Opening it (the backend's constructor) may allocate and throw.
+/// A CAN controller's fault-confinement state (ISO 11898-1) as its kernel error frames
+/// report it; `none` for a backend without a bus (sim, replay). The values are the stats
+/// packet's bus state byte (docs/protocol.md).
+enum class BusState : std::uint8_t {
+  none = 0,           ///< no bus
+  error_active = 1,   ///< both error counters below 96: the controller takes part normally
+  error_warning = 2,  ///< an error counter at 96 or more
+  error_passive = 3,  ///< an error counter at 128 or more: it sends passive error flags only
+  bus_off = 4,        ///< the transmit error counter passed 255: off the bus until restarted
+};
+
+/// The bus as a CAN backend sees it: the state now and monotonic counters since the
+/// backend was opened. All zero (state none) for a backend without a bus.
+struct BusCounters {
+  BusState state = BusState::none;
+  std::uint64_t error_frames = 0;          ///< kernel error frames (CAN_ERR_FLAG), every class
+  std::uint64_t warnings = 0;              ///< entries into error-warning (from error-active)
+  std::uint64_t passives = 0;              ///< entries into error-passive (from active or warning)
+  std::uint64_t bus_offs = 0;              ///< bus-off events
+  std::uint64_t restarts = 0;              ///< controller restarts after bus-off (CAN_ERR_RESTARTED)
+  std::uint64_t rx_queue_dropped = 0;      ///< frames the kernel dropped on the full socket queue (SO_RXQ_OVFL)
+  std::uint64_t controller_overflows = 0;  ///< error frames reporting a controller RX/TX buffer overflow
+};
+
+/// An A/D backend (drivers/sim, drivers/socketcan, drivers/canopen, drivers/replay). Not
+/// thread-safe: one thread (the loop) calls it. Opening it (the backend's constructor) may
+/// allocate and throw.
 class Source {
  public:
   virtual ~Source() = default;
@@ -47,6 +72,8 @@ class Source {
   virtual ReadStatus read(std::int64_t deadline_ns, Frame& out) noexcept = 0;
   /// The counters since the source was opened. Real-time safe.
   virtual SourceCounters counters() const noexcept = 0;
+  /// The bus's state and counters (a CAN backend); the default has no bus. Real-time safe.
+  virtual BusCounters bus() const noexcept { return {}; }
   /// A short name for logs ("sim", "socketcan can0", "replay FILE").
   virtual const char* name() const noexcept = 0;
 };

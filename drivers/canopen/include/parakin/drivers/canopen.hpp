@@ -86,6 +86,8 @@ class CanOpenSource final : public device::Source {
   /// `failed` while the bus is off or the interface is down.
   device::ReadStatus read(std::int64_t deadline_ns, device::Frame& out) noexcept override;
   device::SourceCounters counters() const noexcept override { return decoder_->counters().source; }
+  /// The bus's state from its error frames, their counters and the socket's drops.
+  device::BusCounters bus() const noexcept override { return socket_.bus(decoder_->counters().bus); }
   const char* name() const noexcept override { return name_.c_str(); }
 
   const canopen::CanOpenCounters& canopen_counters() const noexcept { return decoder_->counters(); }

@@ -23,6 +23,7 @@
 
 #include "parakin/device/frame.hpp"
 #include "parakin/device/source.hpp"
+#include "parakin/drivers/can_codec.hpp"
 
 namespace parakin::drivers::canopen {
 
@@ -243,9 +244,11 @@ struct CanOpenCounters {
   std::uint64_t emcy = 0;            ///< emergency messages (error resets included)
   std::uint64_t heartbeat_lost = 0;  ///< times a node fell silent
   std::uint64_t not_operational = 0; ///< heartbeats reporting a node stopped, pre-operational or booting
-  std::uint64_t overflows = 0;       ///< error frames reporting a controller RX/TX overflow
   std::uint64_t superseded = 0;      ///< TPDOs replaced by a newer one before their sample was taken
   std::uint64_t sync_sent = 0;
+  /// The bus as its error frames report it (apply_error_frame, can_codec.hpp;
+  /// rx_queue_dropped is the socket's, added by the source).
+  device::BusCounters bus = bus_at_open;
 };
 
 /// Builds device::Frames from the TPDOs of several nodes and supervises the nodes by their
@@ -272,7 +275,7 @@ class CanOpenDecoder {
   /// The node `id` is operational and heard.
   bool node_ok(std::uint8_t id) const noexcept;
   /// Between a bus-off error frame and a restart or a good frame.
-  bool bus_off() const noexcept { return bus_off_; }
+  bool bus_off() const noexcept { return counters_.bus.state == device::BusState::bus_off; }
   /// Nodes whose heartbeat reported a boot-up since the last call (bit per node index).
   std::uint32_t take_booted() noexcept;
   const CanOpenCounters& counters() const noexcept { return counters_; }
@@ -320,7 +323,6 @@ class CanOpenDecoder {
   std::int64_t late_event_t_ = 0;
   std::uint32_t booted_ = 0;
   bool open_ = false;  ///< SYNC mode: between begin_sample() and take()
-  bool bus_off_ = false;
   CanOpenCounters counters_;
   EventRing events_;
 };

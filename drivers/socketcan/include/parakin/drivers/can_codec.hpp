@@ -78,11 +78,25 @@ RawCounts raw_counts_from_frame(const device::Frame& f) noexcept;
 void encode_part(const CanLayout& layout, int part, std::uint64_t seq, const RawCounts& counts,
                  canfd_frame& out) noexcept;
 
-/// A kernel error frame (CAN_ERR_FLAG) counted into `c` (error_frames, bus_off once per
-/// event) and `overflows` (controller RX/TX overflow); `bus_off` set by CAN_ERR_BUSOFF and
-/// cleared by CAN_ERR_RESTARTED or CAN_ERR_CRTL_ACTIVE. Real-time safe.
-void count_error_frame(const canfd_frame& f, bool& bus_off, device::SourceCounters& c,
-                       std::uint64_t& overflows) noexcept;
+/// A CAN backend's bus before any error frame: error-active, nothing counted.
+inline constexpr device::BusCounters bus_at_open{device::BusState::error_active};
+
+/// One kernel error frame (CAN_ERR_FLAG, linux/can/error.h) applied to `bus`, the one
+/// place both CAN backends read error frames: counted in error_frames. CAN_ERR_CRTL: data[1]
+/// names the controller's new state (a passive bit: error-passive; else a warning bit:
+/// error-warning; else CAN_ERR_CRTL_ACTIVE: error-active) and its RX/TX buffer overflows
+/// (controller_overflows). CAN_ERR_BUSOFF: bus-off. CAN_ERR_RESTARTED: a restart, and
+/// error-active. Entries into warning, passive and bus-off are counted when the state rises
+/// to them (a repeated report counts once). Returns whether the state changed. Real-time safe.
+bool apply_error_frame(const canfd_frame& f, device::BusCounters& bus) noexcept;
+
+/// A good frame from the module after bus-off: the bus works, the controller is
+/// error-active again (its restart's error frame was not seen). Real-time safe.
+inline bool bus_heard(device::BusCounters& bus) noexcept {
+  if (bus.state != device::BusState::bus_off) return false;
+  bus.state = device::BusState::error_active;
+  return true;
+}
 
 /// What the decoder has seen. `source` is what device::Source::counters() reports; the
 /// rest say why a frame was not used as it came.
@@ -91,14 +105,19 @@ struct CanCounters {
   std::uint64_t partial = 0;     ///< samples delivered with parts missing (those channels stale)
   std::uint64_t duplicates = 0;  ///< parts received a second time, ignored
   std::uint64_t malformed = 0;   ///< module IDs with a wrong length or frame type (also in source.error_frames)
-  std::uint64_t overflows = 0;   ///< error frames reporting a controller RX/TX buffer overflow
   std::uint64_t resyncs = 0;     ///< sequence resolved from time after a long silence
   std::uint64_t overwritten = 0; ///< decoded samples dropped because pop() was not called
+  /// The bus as its error frames report it (apply_error_frame; rx_queue_dropped is the
+  /// socket's, added by the source).
+  device::BusCounters bus = bus_at_open;
 };
 
 /// Assembles device::Frames from a module's CAN frames; detects lost samples (sequence
 /// gaps), parts that are missing, late (after their sample was closed), from the past
-/// (out of order), duplicated, malformed or foreign, error frames and bus-off.
+/// (out of order), duplicated, malformed or foreign, and the bus's state from its error
+/// frames. A sample's channels come from that sample's parts only: a part of another
+/// sample, or one lost with the frames the socket or the controller dropped, never fills
+/// them (those channels are stale).
 ///
 /// Two samples are assembled at once (the newest and the one before), so a part overtaken
 /// by the next sample's first frame is still used. A sample is delivered when all its parts
@@ -126,7 +145,7 @@ class CanDecoder {
   int ready() const noexcept { return queue_size_; }
   /// Between an error frame reporting bus-off and one reporting a restart (or recovery to
   /// error-active, or a good module frame).
-  bool bus_off() const noexcept { return bus_off_; }
+  bool bus_off() const noexcept { return counters_.bus.state == device::BusState::bus_off; }
   /// Counters since construction.
   const CanCounters& counters() const noexcept { return counters_; }
   /// The layout it decodes, as given to the constructor.
@@ -163,7 +182,6 @@ class CanDecoder {
   bool have_head_ = false;
   std::uint64_t head_ = 0;      ///< newest sequence seen
   std::int64_t last_t_ = 0;     ///< arrival of the newest accepted module frame
-  bool bus_off_ = false;
   CanCounters counters_;
 };
 

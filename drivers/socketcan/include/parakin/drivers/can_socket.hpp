@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "parakin/device/source.hpp"
+
 namespace parakin::drivers {
 
 /// CLOCK_MONOTONIC now, ns.
@@ -52,6 +54,12 @@ class CanSocket {
   /// Frames the kernel dropped on a full socket queue (known with the next frame queued).
   /// Any thread.
   std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
+  /// A decoder's view of the bus (its error frames) with this socket's drops as
+  /// rx_queue_dropped: what a CAN backend's device::Source::bus() reports.
+  device::BusCounters bus(device::BusCounters decoded) const noexcept {
+    decoded.rx_queue_dropped = dropped();
+    return decoded;
+  }
   std::uint64_t errors() const noexcept { return errors_; }
   int fd() const noexcept { return socket_; }
 

@@ -55,6 +55,8 @@ class SocketCanSource final : public device::Source {
   /// down or gone (until a frame arrives again).
   device::ReadStatus read(std::int64_t deadline_ns, device::Frame& out) noexcept override;
   device::SourceCounters counters() const noexcept override { return decoder_.counters().source; }
+  /// The bus's state from its error frames, their counters and the socket's drops.
+  device::BusCounters bus() const noexcept override { return socket_.bus(decoder_.counters().bus); }
   const char* name() const noexcept override { return name_.c_str(); }
 
   /// The decoder's and the socket's counters. Real-time safe.
