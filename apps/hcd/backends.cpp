@@ -372,8 +372,10 @@ LoopOptions loop_options(const Config& c, double rate_hz) {
   o.rate_hz = rate_hz;
   o.duration_s = c.duration;
   o.device_id = c.device_id;
-  // The stream has no backend value of its own for canopen yet: it reports as a CAN backend.
-  o.backend = c.backend == "sim" ? Backend::sim : c.backend == "replay" ? Backend::replay : Backend::socketcan;
+  o.backend = c.backend == "sim"      ? Backend::sim
+              : c.backend == "replay"  ? Backend::replay
+              : c.backend == "canopen" ? Backend::canopen
+                                       : Backend::socketcan;
   o.T_W0.p = Vector3<double>(c.mount[0], c.mount[1], c.mount[2]);
   o.T_W0.R = rotation_from_rpy(Vector3<double>(c.mount[5], c.mount[4], c.mount[3]));
   o.realtime = c.realtime;

@@ -167,7 +167,7 @@ const std::vector<Key>& keys() {
       real("rate", "loop rate, Hz", &Config::rate, 1, 10000),
       list("dest", "HOST:PORT to send to (repeatable; unicast or multicast)", &Config::dest,
            [](const std::string& v) { UdpSender::resolve(v); }),
-      integer("stream_version", "protocol version of the packets sent: 2, or 1 for clients without the covariance",
+      integer("stream_version", "protocol version of the packets sent: 3; 2 for clients without the bus state, 1 without the covariance",
               &Config::stream_version, stream::oldest_protocol_version, stream::protocol_version),
       real("duration", "stop after S seconds (0: run until SIGTERM/SIGINT)", &Config::duration, 0, 1e9),
       scalar<std::uint8_t>("device_id", "device id in every packet, 0..255", &Config::device_id,

@@ -67,7 +67,7 @@ struct Config {
   std::string model_file;               ///< model file (overrides `model`; SIGHUP reloads it)
   double rate = 1000;                   ///< Hz
   std::vector<std::string> dest{"127.0.0.1:45454"};  ///< HOST:PORT destinations
-  int stream_version = stream::protocol_version;  ///< of the packets sent (1: no covariance)
+  int stream_version = stream::protocol_version;  ///< of the packets sent (2: no bus state, 1: no covariance)
   double duration = 0;                  ///< s; 0: until SIGTERM / SIGINT
   std::uint8_t device_id = 0;
   int filter_window = 5;

@@ -121,12 +121,16 @@ std::string status_line(const Loop& loop, const drivers::RecordingWriter* record
   char b[512];
   stream::StatsPacket s;
   const bool have = loop.latest_stats(s);
+  // The CAN bus's state, once a stats packet has it (not for a backend without a bus).
+  const std::string bus = have && s.bus_state != stream::BusState::none
+                              ? std::string(" bus ") + stream::bus_state_name(s.bus_state)
+                              : std::string();
   std::snprintf(b, sizeof b,
                 "ok model %s hash %016" PRIx64 " cycles %" PRIu64 " overruns %" PRIu64 " flags 0x%04x invalid %" PRIu64
-                " compute_p99_us %.1f jitter_p99_us %.1f recording %s",
+                " compute_p99_us %.1f jitter_p99_us %.1f%s recording %s",
                 m->name().c_str(), m->hash, loop.cycles(), have ? s.overruns : 0, loop.latest_flags(),
                 have ? s.invalid_cycles : 0, have ? s.compute_p99_ns / 1e3 : 0.0, have ? s.jitter_p99_ns / 1e3 : 0.0,
-                recorder ? recorder->path().c_str() : "off");
+                bus.c_str(), recorder ? recorder->path().c_str() : "off");
   Health h;
   return std::string(b) + " monitor " + (loop.latest_health(h) ? describe(h) : "no frame yet");
 }

@@ -86,6 +86,16 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
   const device::ReadStatus status = source_.read(read_deadline_ns, frame_);
   if (status == device::ReadStatus::end_of_stream) return false;
   const std::int64_t t0 = device::monotonic_ns();
+  // The bus: passive or off now, or it went off or dropped frames since the previous cycle.
+  const device::BusCounters bus = source_.bus();
+  const bool bus_fault = bus.state >= device::BusState::error_passive || bus.bus_offs > bus_.bus_offs ||
+                         bus.rx_queue_dropped > bus_.rx_queue_dropped ||
+                         bus.controller_overflows > bus_.controller_overflows;
+  bus_ = bus;
+  if (bus_fault) {
+    extra |= stream::flag::bus_fault;
+    ++bus_fault_cycles_;
+  }
   const bool fresh = status == device::ReadStatus::frame;
   // A cycle starts when the loop wakes, or, when the source paces, when its frame arrives.
   last_start_ns_ = source_.pacing() == device::Pacing::loop ? wake_ns : t0;
@@ -115,7 +125,7 @@ bool Loop::cycle(std::int64_t wake_ns, std::int64_t read_deadline_ns) noexcept {
     events_.input_lost.fetch_add(1, std::memory_order_release);
   }
   to_packet(e, options_.T_W0, model_->metres_per_unit, packet_);
-  packet_.flags = std::uint16_t(packet_.flags | extra);
+  packet_.flags = std::uint16_t((packet_.flags | extra) & stream::flags_of_version(options_.stream_version));
 
   packet_.seq = n;
   packet_.device_id = options_.device_id;
@@ -188,7 +198,17 @@ void Loop::emit_stats(std::int64_t now_ns) noexcept {
   s.jitter_p99_ns = order_statistic(jitter_ns_, jitter_n_, jitter_n_ * 99 / 100);
   s.jitter_max_ns = jitter_max_;
   s.device_id = options_.device_id;
-  s.backend = std::uint8_t(options_.backend);
+  s.backend = std::uint8_t(options_.backend == Backend::canopen && s.version < 3 ? Backend::socketcan : options_.backend);
+  static_assert(std::uint8_t(device::BusState::bus_off) == std::uint8_t(stream::BusState::bus_off));
+  s.bus_state = stream::BusState(std::uint8_t(bus_.state));
+  s.bus_error_frames = bus_.error_frames;
+  s.bus_warnings = bus_.warnings;
+  s.bus_passives = bus_.passives;
+  s.bus_offs = bus_.bus_offs;
+  s.bus_restarts = bus_.restarts;
+  s.rx_queue_dropped = bus_.rx_queue_dropped;
+  s.controller_overflows = bus_.controller_overflows;
+  s.bus_fault_cycles = bus_fault_cycles_;
   const ModelState* m = model_;
   s.model_hash = m->hash;
   s.model_name.fill('\0');
@@ -198,7 +218,7 @@ void Loop::emit_stats(std::int64_t now_ns) noexcept {
     --name_size;
   std::memcpy(s.model_name.data(), m->name().data(), name_size);
   s.jitter_histogram = histogram_;
-  std::uint8_t buffer[stream::stats_packet_size];
+  std::uint8_t buffer[stream::max_packet_size];
   sender_.send(buffer, stream::encode(s, buffer));
   published_stats_.store(s);
   interval_n_ = jitter_n_ = 0;

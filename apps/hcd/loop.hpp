@@ -21,7 +21,8 @@
 
 namespace parakin::hcd {
 
-enum class Backend : std::uint8_t { sim = 0, socketcan = 1, replay = 2 };
+/// The stats packet's backend byte (canopen from protocol version 3; a CAN backend, 1, before).
+enum class Backend : std::uint8_t { sim = 0, socketcan = 1, replay = 2, canopen = 3 };
 
 /// A value one thread (the loop) publishes and others read, through a sequence lock: the
 /// writer never waits; a reader retries while a write is under way.
@@ -73,8 +74,9 @@ struct LoopOptions {
   /// (Estimator::Role::rehearsal), outputs discarded: the live step that follows finds its
   /// code and data in the caches. About twice the CPU per cycle for a shorter read-to-send.
   bool warm_up = true;
-  /// The stream's protocol version (stream::oldest_protocol_version..protocol_version):
-  /// 1 for clients that predate the covariance.
+  /// The stream's protocol version (stream::oldest_protocol_version..protocol_version): 2
+  /// for clients that predate the bus state and the bus-fault flag, 1 for those that
+  /// predate the covariance. A packet carries only the flags and values its version defines.
   std::uint8_t stream_version = stream::protocol_version;
 };
 
@@ -165,6 +167,8 @@ class Loop {
   bool last_fresh_ = false;          ///< the latest cycle had a fresh frame
   bool have_frame_seq_ = false;
   std::uint64_t last_frame_seq_ = 0;
+  device::BusCounters bus_;           ///< the source's bus at the latest cycle's read
+  std::uint64_t bus_fault_cycles_ = 0;
 
   // Totals and the current stats interval (buffers sized before the loop).
   std::uint64_t overruns_ = 0, lost_input_ = 0, invalid_cycles_ = 0;

@@ -38,7 +38,15 @@ std::string stats_line(const stream::StatsPacket& s) {
                 ", invalid %" PRIu64 ", compute p50/p99/max %.1f/%.1f/%.1f us, jitter p99/max %.1f/%.1f us, flags 0x%04x",
                 s.seq, s.cycles, s.rate_hz, s.overruns, s.lost_input_frames, s.invalid_cycles, s.compute_p50_ns / 1e3,
                 s.compute_p99_ns / 1e3, s.compute_max_ns / 1e3, s.jitter_p99_ns / 1e3, s.jitter_max_ns / 1e3, s.flags);
-  return b;
+  if (s.bus_state == stream::BusState::none) return b;
+  char bus[320];
+  std::snprintf(bus, sizeof bus,
+                ", bus %s: error frames %" PRIu64 ", error-warning %" PRIu64 ", error-passive %" PRIu64
+                ", bus-off %" PRIu64 ", restarts %" PRIu64 ", dropped %" PRIu64 " (socket queue) %" PRIu64
+                " (controller), bus-fault cycles %" PRIu64,
+                stream::bus_state_name(s.bus_state), s.bus_error_frames, s.bus_warnings, s.bus_passives, s.bus_offs,
+                s.bus_restarts, s.rx_queue_dropped, s.controller_overflows, s.bus_fault_cycles);
+  return std::string(b) + bus;
 }
 
 /// Reports what the loop signalled since the last call (one loud line per event).

@@ -6,11 +6,14 @@ scripted loss, reordering, duplicates and malformed datagrams. Python standard l
 
 usage: fake_hcd.py --dest HOST:PORT [--dest ...] [--rate HZ] (--duration S | --count N)
                    [--drop SEQ,..] [--drop-every N] [--swap SEQ,..] [--duplicate SEQ,..]
-                   [--garbage SEQ,..] [--invalid FROM:TO] [--start-seq N] [--device-id N]
-                   [--no-stats]
+                   [--garbage SEQ,..] [--invalid FROM:TO] [--bus-off FROM:TO]
+                   [--start-seq N] [--device-id N] [--stream-version N] [--no-stats]
 --swap S sends S+1 before S; --garbage S sends a truncated packet in S's slot after it;
 --invalid sends seq FROM..TO-1 as lost poses (valid bit clear, stale input,
-position and velocity zero, identity orientation).
+position and velocity zero, identity orientation); --bus-off makes the sender a CAN
+backend whose bus is off for seq FROM..TO-1 (those poses with the bus-fault and stale-input
+flags, the stats packets with the bus's state and counters; version 3) and restarted after.
+--stream-version sends an older protocol version (1 or 2).
 """
 
 import argparse
@@ -33,16 +36,18 @@ def _waves(t, amplitudes, freqs):
     return values, rates
 
 
-def pose_at(seq, rate_hz, t0_mono_ns, t0_unix_ns, device_id=1, first_seq=0, valid=True):
+def pose_at(seq, rate_hz, t0_mono_ns, t0_unix_ns, device_id=1, first_seq=0, valid=True,
+            bus_off=False, version=ps.VERSION):
     """The pose packet of `seq`: sample time t = (seq - first_seq) / rate after t0, smooth
     and deterministic; not valid: stale input, position and velocity zero, identity
-    orientation (hcd sends a unit quaternion in every pose packet)."""
+    orientation (hcd sends a unit quaternion in every pose packet); bus_off: with the
+    stale-input and (version 3) bus-fault flags."""
     t = (seq - first_seq) / rate_hz
     dt_ns = round(t * 1e9)
     if not valid:
         return ps.PosePacket(flags=int(ps.PoseFlags.STALE_INPUT), seq=seq,
                              t_mono_ns=t0_mono_ns + dt_ns, t_unix_ns=t0_unix_ns + dt_ns,
-                             device_id=device_id, compute_ns=900)
+                             device_id=device_id, compute_ns=900, version=version)
     (x, y, z), v = _waves(t, (0.010, 0.008, 0.004), (0.5, 0.3, 0.7))
     (phi, theta, psi), (dphi, dtheta, dpsi) = _waves(t, (0.30, 0.20, 0.10), (0.2, 0.25, 0.4))
     # world angular velocity of R = Rz(phi) Ry(theta) Rx(psi)
@@ -51,6 +56,8 @@ def pose_at(seq, rate_hz, t0_mono_ns, t0_unix_ns, device_id=1, first_seq=0, vali
         (math.cos(phi) * math.cos(theta), math.sin(phi) * math.cos(theta), -math.sin(theta))))
     ambiguous = 2.0 <= t % 5.0 < 2.5
     flags = ps.PoseFlags.POSE_VALID | (ps.PoseFlags.AMBIGUOUS_MODE if ambiguous else 0)
+    if bus_off:
+        flags |= ps.PoseFlags.STALE_INPUT | (ps.PoseFlags.BUS_FAULT if version >= 3 else 0)
     buttons = ((1 << ps.Button.TRIGGER_IN) * (0.5 <= t % 2.0 < 1.0)
                | (1 << ps.Button.GRIP) * (t % 4.0 < 3.0))
     return ps.PosePacket(
@@ -58,7 +65,7 @@ def pose_at(seq, rate_hz, t0_mono_ns, t0_unix_ns, device_id=1, first_seq=0, vali
         position=(x, y, REST_Z_M + z), quaternion=ps.quaternion_from_rpy((phi, theta, psi)),
         buttons=buttons, modes_found=2 if ambiguous else 1, isolated_channel=ps.NO_CHANNEL,
         device_id=device_id, compute_ns=3000 + seq % 500, linear_velocity=v,
-        angular_velocity=omega)
+        angular_velocity=omega, version=version)
 
 
 def send_order(seqs, drop=(), swap=(), duplicate=(), garbage=()):
@@ -86,12 +93,16 @@ def send_order(seqs, drop=(), swap=(), duplicate=(), garbage=()):
 class Sender:
     """Paces the schedule to absolute deadlines (time.monotonic) and sends to every dest."""
 
-    def __init__(self, dests, rate_hz, device_id=1, stats=True, invalid=range(0)):
+    def __init__(self, dests, rate_hz, device_id=1, stats=True, invalid=range(0),
+                 bus_off=None, version=ps.VERSION):
         self.dests = dests
         self.rate_hz = rate_hz
         self.device_id = device_id
         self.stats = stats
         self.invalid = invalid
+        self.bus_off = bus_off      # None: no bus (a sim backend); else the seq range it is off
+        self.version = version
+        self.bus_fault_cycles = 0
         family = socket.AF_INET6 if any(":" in h for h, _ in dests) else socket.AF_INET
         self.sock = socket.socket(family, socket.SOCK_DGRAM)
         if family == socket.AF_INET:
@@ -114,14 +125,22 @@ class Sender:
             us = ns / 1000
             hist[0 if us < 1 else min(15, int(math.log2(us)) + 1)] += 1
         self._late_ns = []
+        bus = {}
+        if self.bus_off is not None and self.version >= 3:
+            off, after = pose.seq in self.bus_off, pose.seq >= self.bus_off.stop
+            bus = dict(bus_state=ps.BusState.BUS_OFF if off else ps.BusState.ERROR_ACTIVE,
+                       bus_error_frames=int(off or after) + int(after),
+                       bus_offs=int(off or after), bus_restarts=int(after),
+                       bus_fault_cycles=self.bus_fault_cycles)
         return ps.StatsPacket(
             flags=pose.flags, seq=pose.seq, t_mono_ns=time.monotonic_ns(),
             t_unix_ns=time.time_ns(), rate_hz=int(self.rate_hz), interval_ms=1000,
             cycles=cycles, jitter_p99_ns=min(late[int(0.99 * (len(late) - 1))], 2**32 - 1),
             jitter_max_ns=min(late[-1], 2**32 - 1), compute_p50_ns=3250, compute_p99_ns=3495,
-            compute_max_ns=3499, device_id=self.device_id, backend=ps.Backend.SIM,
+            compute_max_ns=3499, device_id=self.device_id,
+            backend=ps.Backend.SIM if self.bus_off is None else ps.Backend.SOCKETCAN,
             model_hash=0x5EED_0000_0000_0001, model_name="fake-rsi-nominal",
-            jitter_histogram=tuple(hist))
+            jitter_histogram=tuple(hist), version=self.version, **bus)
 
     def run(self, order, first_seq=0):
         """Send the schedule; a seq goes out at its sample time (first_seq at once, one period
@@ -137,13 +156,15 @@ class Sender:
                 time.sleep((due_ns - now_ns) / 1e9)
             if what == "pose" and seq - first_seq >= cycles:  # in order: its period's lateness
                 self._late_ns.append(max(0, time.monotonic_ns() - due_ns))
+            bus_off = self.bus_off is not None and seq in self.bus_off
             pose = pose_at(seq, self.rate_hz, t0_mono, t0_unix, self.device_id, first_seq,
-                           valid=seq not in self.invalid)
+                           valid=seq not in self.invalid, bus_off=bus_off, version=self.version)
             if what == "garbage":
                 self._send(pose.encode()[:100])
                 continue
             self._send(pose.encode())
             self.sent += 1
+            self.bus_fault_cycles += bool(pose.flags & ps.PoseFlags.BUS_FAULT)
             cycles = max(cycles, seq - first_seq + 1)
             if self.stats and due_ns >= next_stats_ns:
                 next_stats_ns += 1_000_000_000
@@ -181,6 +202,10 @@ def main(argv=None):
     ap.add_argument("--duplicate", type=_seq_list, default=[])
     ap.add_argument("--garbage", type=_seq_list, default=[])
     ap.add_argument("--invalid", type=_seq_range, default=range(0), metavar="FROM:TO")
+    ap.add_argument("--bus-off", type=_seq_range, default=None, metavar="FROM:TO",
+                    help="a CAN backend whose bus is off for these seq")
+    ap.add_argument("--stream-version", type=int, default=ps.VERSION,
+                    choices=range(ps.OLDEST_VERSION, ps.VERSION + 1))
     ap.add_argument("--no-stats", action="store_true")
     args = ap.parse_args(argv)
     try:
@@ -194,7 +219,7 @@ def main(argv=None):
     drop = set(args.drop) | ({s for s in seqs if (s + 1) % args.drop_every == 0}
                              if args.drop_every > 0 else set())
     sender = Sender(dests, args.rate, args.device_id, stats=not args.no_stats,
-                    invalid=args.invalid)
+                    invalid=args.invalid, bus_off=args.bus_off, version=args.stream_version)
     sender.run(send_order(seqs, drop, args.swap, args.duplicate, args.garbage), seqs.start)
     print(f"fake_hcd: sent {sender.sent} pose packets (seq {seqs.start}..{seqs.stop - 1}, "
           f"{len(drop)} dropped), {sender.sent_stats} stats packets", file=sys.stderr)

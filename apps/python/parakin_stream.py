@@ -25,7 +25,7 @@ import time
 from dataclasses import dataclass, field, fields
 
 MAGIC = b"PKHC"
-VERSION = 2          # the newest protocol version: its pose packet carries the covariance
+VERSION = 3          # the newest protocol version: the CAN bus in the stats packet, the bus-fault flag
 OLDEST_VERSION = 1   # decode() reads every version from this one
 KIND_POSE = 1
 KIND_STATS = 2
@@ -36,7 +36,8 @@ QUATERNION_NORM_TOLERANCE = 1e-6  # a pose's | |q| - 1 | above this is malformed
 
 
 class PoseFlags(enum.IntFlag):
-    """Bits of the u16 flags field; bits 9..15 are reserved (kept, named "bitN")."""
+    """Bits of the u16 flags field; bits 10..15 are reserved (kept, named "bitN"), bit 9 is
+    defined from version 3."""
 
     POSE_VALID = 1 << 0
     DEGRADED = 1 << 1
@@ -47,6 +48,8 @@ class PoseFlags(enum.IntFlag):
     STALE_INPUT = 1 << 6
     MODEL_RELOADED = 1 << 7
     POSE_FROZEN = 1 << 8        # deadman (grip) released: the pose is held
+    BUS_FAULT = 1 << 9          # version 3: the CAN bus is error-passive or bus-off, or it went
+    #                             bus-off or dropped frames since the previous cycle
 
 
 class Button(enum.IntEnum):
@@ -63,6 +66,22 @@ class Backend(enum.IntEnum):
     SIM = 0
     SOCKETCAN = 1
     REPLAY = 2
+    CANOPEN = 3      # version 3 (a canopen hcd reports SOCKETCAN in versions 1 and 2)
+
+
+class BusState(enum.IntEnum):
+    """The stats packet's bus state (version 3): the CAN controller's error state."""
+
+    NONE = 0           # no bus (sim, replay), or a version 1 or 2 packet
+    ERROR_ACTIVE = 1
+    ERROR_WARNING = 2
+    ERROR_PASSIVE = 3
+    BUS_OFF = 4
+
+    @property
+    def label(self):
+        """"none", "error-active", "error-warning", "error-passive", "bus-off"."""
+        return self.name.lower().replace("_", "-")
 
 
 _FLAG_NAMES = {f.value.bit_length() - 1: f.name.lower() for f in PoseFlags}
@@ -91,6 +110,10 @@ _STATS = (("rate_hz", "I"), ("interval_ms", "I"), ("cycles", "Q"), ("overruns", 
           ("compute_p99_ns", "I"), ("compute_max_ns", "I"), ("jitter_p99_ns", "I"),
           ("jitter_max_ns", "I"), ("device_id", "B"), ("backend", "B"), ("reserved", "H"),
           ("model_hash", "Q"), ("model_name", "64s"), ("jitter_histogram", "16I"))
+_STATS_BUS = (("bus_state", "B"), ("bus_reserved", "7s"), ("bus_error_frames", "Q"),  # version 3
+              ("bus_warnings", "Q"), ("bus_passives", "Q"), ("bus_offs", "Q"), ("bus_restarts", "Q"),
+              ("rx_queue_dropped", "Q"), ("controller_overflows", "Q"), ("bus_fault_cycles", "Q"))
+_BUS_FIELDS = tuple(name for name, _ in _STATS_BUS if name != "bus_reserved")
 _INT_BITS = {"B": 8, "H": 16, "I": 32, "Q": 64}
 
 
@@ -135,9 +158,11 @@ _HEADER_LAYOUT = _Layout(_HEADER)
 _POSE_LAYOUT = _Layout(_POSE)
 _POSE_LAYOUT_V2 = _Layout(_POSE + _COVARIANCE)
 _STATS_LAYOUT = _Layout(_STATS)
+_STATS_LAYOUT_V3 = _Layout(_STATS + _STATS_BUS)
 POSE_SIZE_V1 = _HEADER_LAYOUT.size + _POSE_LAYOUT.size     # 144
-POSE_SIZE = _HEADER_LAYOUT.size + _POSE_LAYOUT_V2.size     # 312, version 2
-STATS_SIZE = _HEADER_LAYOUT.size + _STATS_LAYOUT.size      # 232, every version
+POSE_SIZE = _HEADER_LAYOUT.size + _POSE_LAYOUT_V2.size     # 312, versions 2 and 3
+STATS_SIZE_V1 = _HEADER_LAYOUT.size + _STATS_LAYOUT.size   # 232, versions 1 and 2
+STATS_SIZE = _HEADER_LAYOUT.size + _STATS_LAYOUT_V3.size   # 304, version 3
 _UPPER = tuple((r, c) for r in range(6) for c in range(r, 6))  # the wire's covariance entries
 _POSE_OFFSETS = {"position": 32, "quaternion": 56, "linear_velocity": 96,
                  "angular_velocity": 120, "covariance": 144}
@@ -195,8 +220,8 @@ class _Packet:
 
 @dataclass(frozen=True)
 class PosePacket(_Packet):
-    """Kind 1, 312 bytes (version 2) or 144 (version 1): one loop cycle's pose (valid or not,
-    see flags) and, in version 2, its covariance."""
+    """Kind 1, 312 bytes (versions 2 and 3) or 144 (version 1): one loop cycle's pose (valid
+    or not, see flags) and, from version 2, its covariance."""
 
     KIND = KIND_POSE
     NAME = "pose"
@@ -247,7 +272,8 @@ class PosePacket(_Packet):
 
 @dataclass(frozen=True)
 class StatsPacket(_Packet):
-    """Kind 2, 232 bytes: the daemon's statistics, once a second (flags/seq: latest pose)."""
+    """Kind 2, 304 bytes (version 3) or 232 (versions 1 and 2): the daemon's statistics,
+    once a second (flags/seq: latest pose); from version 3 with the CAN bus."""
 
     KIND = KIND_STATS
     NAME = "stats"
@@ -274,8 +300,24 @@ class StatsPacket(_Packet):
     model_name: str = ""
     # bucket 0: |jitter| < 1 us; k = 1..14: 2^(k-1) <= |jitter| < 2^k us; 15: >= 16384 us
     jitter_histogram: tuple = (0,) * HISTOGRAM_BUCKETS
+    # version 3: the CAN bus, totals since start (all zero, state NONE, without a bus and in
+    # versions 1 and 2)
+    bus_state: int = BusState.NONE
+    bus_error_frames: int = 0       # kernel CAN error frames
+    bus_warnings: int = 0           # entries into error-warning
+    bus_passives: int = 0           # entries into error-passive
+    bus_offs: int = 0               # bus-off events
+    bus_restarts: int = 0           # controller restarts after bus-off
+    rx_queue_dropped: int = 0       # frames dropped on the full socket receive queue (SO_RXQ_OVFL)
+    controller_overflows: int = 0   # controller RX/TX buffer overflows
+    bus_fault_cycles: int = 0       # pose packets sent with the bus-fault flag
     reserved: int = field(default=0, repr=False)
-    version: int = VERSION      # the same layout in every version
+    bus_reserved: bytes = field(default=bytes(7), repr=False)
+    version: int = VERSION
+
+    @classmethod
+    def _layout(cls, version):
+        return _STATS_LAYOUT_V3 if version >= 3 else _STATS_LAYOUT
 
     def _encode_fields(self, values):
         name = self.model_name.encode("utf-8")
@@ -284,6 +326,21 @@ class StatsPacket(_Packet):
                              "UTF-8 bytes or holds a NUL")
         values["model_name"] = name
         values["backend"] = int(self.backend)
+        if self.bus_state not in BusState.__members__.values():
+            raise ValueError(f"stats packet: bus_state {self.bus_state!r} is not 0..4")
+        values["bus_state"] = int(self.bus_state)
+        if self.version < 3:
+            carried = [n for n in _BUS_FIELDS if getattr(self, n)]
+            if carried:
+                raise ValueError(f"stats packet: {carried[0]} {getattr(self, carried[0])!r} needs "
+                                 f"version 3 (version {self.version} has no bus fields)")
+        if not isinstance(self.bus_reserved, bytes) or len(self.bus_reserved) != 7:
+            raise ValueError(f"stats packet: bus_reserved {self.bus_reserved!r} is not 7 bytes")
+
+    @property
+    def bus_state_label(self):
+        """"none", "error-active", "error-warning", "error-passive", "bus-off"."""
+        return BusState(self.bus_state).label
 
 
 def decode(data):
@@ -301,7 +358,7 @@ def decode(data):
     if kind == KIND_POSE:
         cls, size = PosePacket, POSE_SIZE if version >= 2 else POSE_SIZE_V1
     elif kind == KIND_STATS:
-        cls, size = StatsPacket, STATS_SIZE
+        cls, size = StatsPacket, STATS_SIZE if version >= 3 else STATS_SIZE_V1
     else:
         raise PacketError(f"kind {kind} at offset 5, expected {KIND_POSE} (pose) or "
                           f"{KIND_STATS} (stats)")
@@ -330,6 +387,10 @@ def decode(data):
         except UnicodeDecodeError as e:
             raise PacketError(f"model_name at offset 104: not UTF-8 ({e.reason} at byte "
                               f"{e.start})") from None
+        state = values.get("bus_state", BusState.NONE)
+        if state not in BusState.__members__.values():
+            raise PacketError(f"bus_state at offset 232: {state} is not 0..4")
+        values["bus_state"] = BusState(state)
     return cls(**values)
 
 
@@ -698,7 +759,7 @@ class Receiver:
     def status(self):
         """Status of the latest pose: flags decoded by name, monitor and solver figures."""
         p = self._latest()
-        return Status(flags=PoseFlags(p.flags & 0x1FF), raw_flags=p.flags,
+        return Status(flags=PoseFlags(p.flags & 0x3FF), raw_flags=p.flags,
                       names=flag_names(p.flags), valid=p.valid, seq=p.seq,
                       modes_found=p.modes_found,
                       isolated_channel=None if p.isolated_channel == NO_CHANNEL

@@ -38,9 +38,9 @@ def random_covariance(rnd):
 def random_pose(rnd):
     q = [rnd.uniform(-1, 1) for _ in range(4)]
     n = math.sqrt(sum(c * c for c in q))
-    version = rnd.choice([1, 2])
+    version = rnd.choice([1, 2, 3])
     return ps.PosePacket(
-        version=version, covariance=random_covariance(rnd) if version == 2 else (0.0,) * 36,
+        version=version, covariance=random_covariance(rnd) if version >= 2 else (0.0,) * 36,
         flags=rnd.getrandbits(16), seq=rnd.getrandbits(64), t_mono_ns=rnd.getrandbits(64),
         t_unix_ns=rnd.getrandbits(64), position=tuple(rnd.uniform(-1, 1) for _ in range(3)),
         quaternion=tuple(c / n for c in q), buttons=rnd.getrandbits(5),
@@ -50,15 +50,27 @@ def random_pose(rnd):
         angular_velocity=tuple(rnd.gauss(0, 1) for _ in range(3)))
 
 
+def random_bus(rnd):
+    """Version 3's bus fields: a state and counters."""
+    return dict(bus_state=rnd.choice(list(ps.BusState)),
+                **{name: rnd.choice((0, 1, rnd.getrandbits(20), rnd.getrandbits(64)))
+                   for name in ("bus_error_frames", "bus_warnings", "bus_passives", "bus_offs",
+                                "bus_restarts", "rx_queue_dropped", "controller_overflows",
+                                "bus_fault_cycles")})
+
+
 def random_stats(rnd):
+    version = rnd.choice([1, 2, 3])
     return ps.StatsPacket(
+        version=version, **(random_bus(rnd) if version >= 3 else {}),
         flags=rnd.getrandbits(16), seq=rnd.getrandbits(64), t_mono_ns=rnd.getrandbits(64),
         t_unix_ns=rnd.getrandbits(64), rate_hz=rnd.choice([1000, 4000]), interval_ms=1000,
         cycles=rnd.getrandbits(64), overruns=rnd.getrandbits(20), lost_input_frames=7,
         invalid_cycles=rnd.getrandbits(64), compute_p50_ns=rnd.getrandbits(32),
         compute_p99_ns=rnd.getrandbits(32), compute_max_ns=rnd.getrandbits(32),
         jitter_p99_ns=rnd.getrandbits(32), jitter_max_ns=rnd.getrandbits(32),
-        device_id=rnd.getrandbits(8), backend=rnd.randrange(3), model_hash=rnd.getrandbits(64),
+        device_id=rnd.getrandbits(8), backend=rnd.randrange(4 if version >= 3 else 3),
+        model_hash=rnd.getrandbits(64),
         model_name=rnd.choice(["", "rsi-nominal", "étalonné-2026", "x" * 64, "ü" * 32]),
         jitter_histogram=tuple(rnd.getrandbits(32) for _ in range(16)))
 
@@ -99,7 +111,9 @@ def _integers(rnd):
     """A header or stats integer field set to an edge value of its width."""
     d = _valid(rnd)
     offset, width = rnd.choice([(6, 2), (8, 8), (16, 8), (24, 8)] + (
-        [(32, 4), (40, 8), (72, 4), (92, 1), (93, 1), (94, 2), (96, 8)] if d[5] == 2 else
+        [(32, 4), (40, 8), (72, 4), (92, 1), (93, 1), (94, 2), (96, 8)]
+        + ([(232, 1), (233, 1), (240, 8), (264, 8), (296, 8)] if len(d) == ps.STATS_SIZE else [])
+        if d[5] == 2 else
         [(88, 1), (89, 1), (90, 1), (91, 1), (92, 4)]))
     value = rnd.choice(EDGE_INTS) & ((1 << 8 * width) - 1)
     d[offset:offset + width] = value.to_bytes(width, "little")

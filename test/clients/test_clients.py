@@ -66,7 +66,7 @@ POSE_VECTOR_V2_HEX = ("504b4843" "02" + POSE_VECTOR_HEX[10:] +
 # The same bytes as the C++ test and docs/protocol.md give.
 POSE_VECTOR_V2_DOC_HEX = "504b4843020109002a00000000000000cb04fb711f01000000001d254b9d8018a60a462575028a3f1fa2d11dc4ce64bf772167abdc55b1bf468d32cf6b90ed3f0000000000000000000000000000000063a9aea6e27dd83f1102ff01c40900009a9999999999b93f9a9999999999c9bf333333333333d33f00000000000000000000000000000000000000000000f83f8dedb5a0f7c6b03e8dedb5a0f7c6a03e00000000000000000000000000000000000000000000000000000000000000008dedb5a0f7c6d03e00000000000000000000000000000000000000000000000000000000000000003fabcc94d6dfe23e00000000000000000000000000000000f168e388b5f8f4be2d431cebe2361a3f000000000000000000000000000000002d431cebe2363a3f000000000000000092cb7f48bf7d4d3f"
 
-# Stats vector of the Python side (not yet cross-checked against the C++ encoder).
+# Stats vector of the Python side, version 1 (its values differ from docs/protocol.md's).
 STATS_VECTOR_HEX = (
     "504b4843" "01" "02" "0100" "e703000000000000"   # 0 header, flags 0x0001, seq 999
     "00b421501f010000" "0065ea424b9d8018"             # 16 t_mono_ns, t_unix_ns
@@ -84,6 +84,27 @@ STATS_VECTOR = dict(version=1, flags=1, seq=999, t_mono_ns=1234000000000, t_unix
                     jitter_max_ns=120000, device_id=1, backend=0,
                     model_hash=0x0123456789ABCDEF, model_name="rsi-nominal",
                     jitter_histogram=(0, 0, 0, 0, 0, 3, 120, 700, 150, 20, 5, 2, 0, 0, 0, 0))
+
+# docs/protocol.md's version 3 stats vector, the bytes the C++ test checks: the version 1
+# vector's fields from a socketcan hcd, flags valid + bus fault, and the bus.
+STATS_VECTOR_V3 = dict(version=3, flags=0x0201, seq=999, t_mono_ns=2000000000,
+                       t_unix_ns=1765584001000000000, rate_hz=1000, interval_ms=1000, cycles=1000,
+                       overruns=3, lost_input_frames=2, invalid_cycles=1, compute_p50_ns=4100,
+                       compute_p99_ns=7900, compute_max_ns=15000, jitter_p99_ns=21000,
+                       jitter_max_ns=48000, device_id=1, backend=ps.Backend.SOCKETCAN,
+                       model_hash=0x0123456789ABCDEF, model_name="rsi-nominal",
+                       jitter_histogram=tuple(range(100, 116)),
+                       bus_state=ps.BusState.ERROR_PASSIVE, bus_error_frames=120, bus_warnings=2,
+                       bus_passives=1, bus_offs=1, bus_restarts=1, rx_queue_dropped=37,
+                       controller_overflows=4, bus_fault_cycles=250)
+STATS_VECTOR_V3_DOC_HEX = (
+    "504b484303020102e703000000000000009435770000000000cab7604b9d8018e8030000e8030000e803000000000000"
+    "03000000000000000200000000000000010000000000000004100000dc1e0000983a00000852000080bb000001010000"
+    "efcdab89674523017273692d6e6f6d696e616c0000000000000000000000000000000000000000000000000000000000"
+    "000000000000000000000000000000000000000000000000640000006500000066000000670000006800000069000000"
+    "6a0000006b0000006c0000006d0000006e0000006f000000700000007100000072000000730000000300000000000000"
+    "780000000000000002000000000000000100000000000000010000000000000001000000000000002500000000000000"
+    "0400000000000000fa00000000000000")
 
 SUMMARY = re.compile(r"^hcview: summary: (\d+) packets \((\d+) pose, (\d+) stats\), lost (\d+) "
                      r"\(([\d.]+)%\), reordered (\d+), duplicates (\d+), malformed (\d+), "
@@ -152,6 +173,17 @@ class Codec(unittest.TestCase):
         v1 = ps.decode(bytes.fromhex(POSE_VECTOR_HEX))
         self.assertEqual((v1.version, v1.covariance, v1.position_sigma), (1, (0.0,) * 36, 0.0))
 
+    def test_version_3_pose_is_version_2_with_the_bus_fault_flag(self):
+        fields = dict(POSE_VECTOR_V2, version=3, flags=0x0209)
+        data = ps.PosePacket(**fields).encode()
+        # docs/protocol.md: version 2's bytes with bytes 4 (version) and 6..7 (flags) changed
+        self.assertEqual(data.hex(), POSE_VECTOR_V2_DOC_HEX[:8] + "03" + POSE_VECTOR_V2_DOC_HEX[10:12]
+                         + "0902" + POSE_VECTOR_V2_DOC_HEX[16:])
+        p = ps.decode(data)
+        self.assertEqual(p, ps.PosePacket(**fields))
+        self.assertEqual(p.flag_names, ("pose_valid", "ambiguous_mode", "bus_fault"))
+        self.assertTrue(p.flags & ps.PoseFlags.BUS_FAULT)
+
     def test_pose_vector_decodes_from_the_hex(self):
         p = ps.decode(bytes.fromhex(POSE_VECTOR_HEX))
         self.assertIsInstance(p, ps.PosePacket)
@@ -185,19 +217,51 @@ class Codec(unittest.TestCase):
         self.assertEqual(struct.unpack_from("<BBHQ", b, 92), (1, 0, 0, 0x0123456789ABCDEF))
         self.assertEqual(b[104:115], b"rsi-nominal")
         self.assertEqual(struct.unpack_from("<16I", b, 168), STATS_VECTOR["jitter_histogram"])
+        self.assertEqual((s.bus_state, s.bus_state_label, s.bus_offs), (ps.BusState.NONE, "none", 0))
+
+    def test_version_3_stats_vector_both_ways(self):
+        b = bytes.fromhex(STATS_VECTOR_V3_DOC_HEX)
+        self.assertEqual(len(b), ps.STATS_SIZE)
+        self.assertEqual(ps.STATS_SIZE, 304)
+        self.assertEqual(ps.StatsPacket(**STATS_VECTOR_V3).encode(), b)
+        s = ps.decode(b)
+        self.assertEqual(s, ps.StatsPacket(**STATS_VECTOR_V3))
+        self.assertEqual(s.bus_state_label, "error-passive")
+        self.assertEqual(ps.flag_names(s.flags), ("pose_valid", "bus_fault"))
+        # the bus at its documented offsets, with plain struct calls
+        self.assertEqual(struct.unpack_from("<B7s8Q", b, 232),
+                         (3, bytes(7), 120, 2, 1, 1, 1, 37, 4, 250))
+        # the rest is version 1's layout
+        self.assertEqual(struct.unpack_from("<IIQQQQ", b, 32), (1000, 1000, 1000, 3, 2, 1))
+        self.assertEqual(struct.unpack_from("<BBHQ", b, 92), (1, 1, 0, 0x0123456789ABCDEF))
+
+    def test_older_stats_versions_decode_without_the_bus(self):
+        for version in (1, 2):
+            fields = {k: v for k, v in STATS_VECTOR_V3.items()
+                      if not k.startswith("bus_") and k not in ("rx_queue_dropped",
+                                                               "controller_overflows")}
+            data = ps.StatsPacket(**dict(fields, version=version)).encode()
+            self.assertEqual(len(data), ps.STATS_SIZE_V1)
+            self.assertEqual(data, bytes.fromhex(STATS_VECTOR_V3_DOC_HEX)[:4] + bytes((version,))
+                             + bytes.fromhex(STATS_VECTOR_V3_DOC_HEX)[5:232])
+            s = ps.decode(data)
+            self.assertEqual((s.version, s.bus_state, s.bus_offs, s.rx_queue_dropped),
+                             (version, ps.BusState.NONE, 0, 0))
 
     def test_random_packets_round_trip(self):
         rnd = random.Random(20261213)
         for _ in range(300):
             for packet in (random_pose(rnd), random_stats(rnd)):
                 data = packet.encode()
-                self.assertEqual(len(data), (ps.POSE_SIZE if packet.version == 2 else ps.POSE_SIZE_V1)
-                                 if isinstance(packet, ps.PosePacket) else ps.STATS_SIZE)
+                self.assertEqual(len(data), (ps.POSE_SIZE if packet.version >= 2 else ps.POSE_SIZE_V1)
+                                 if isinstance(packet, ps.PosePacket) else
+                                 ps.STATS_SIZE if packet.version >= 3 else ps.STATS_SIZE_V1)
                 self.assertEqual(ps.decode(data), packet)
 
     def test_strict_decoding_names_the_field(self):
         pose = bytes.fromhex(POSE_VECTOR_HEX)
         stats = bytes.fromhex(STATS_VECTOR_HEX)
+        stats3 = bytes.fromhex(STATS_VECTOR_V3_DOC_HEX)
 
         def at(data, offset, value):
             return data[:offset] + value + data[offset + len(value):]
@@ -206,7 +270,7 @@ class Codec(unittest.TestCase):
             (b"", "length 0"),
             (pose[:5], "length 5"),
             (at(pose, 0, b"PKHX"), "magic b'PKHX' at offset 0"),
-            (at(pose, 4, b"\x03"), "version 3 at offset 4, expected 1..2"),
+            (at(pose, 4, b"\x04"), "version 4 at offset 4, expected 1..3"),
             (at(pose, 4, b"\x00"), "version 0 at offset 4"),
             (at(pose, 4, b"\x02"), "length 144 bytes for a pose packet (kind 1, version 2), expected 312"),
             (at(pose, 5, b"\x03"), "kind 3 at offset 5"),
@@ -218,6 +282,11 @@ class Codec(unittest.TestCase):
             (at(stats, 5, b"\x01"), "length 232 bytes for a pose packet"),
             (at(stats, 104, b"\xff\xfe"), "model_name at offset 104: not UTF-8"),
             (at(stats, 120, b"x"), "model_name at offset 104: bytes after the first NUL"),
+            (at(stats, 4, b"\x03"), "length 232 bytes for a stats packet (kind 2, version 3), "
+                                     "expected 304"),
+            (at(stats3, 4, b"\x02"), "length 304 bytes for a stats packet (kind 2, version 2), "
+                                      "expected 232"),
+            (at(stats3, 232, b"\x05"), "bus_state at offset 232: 5 is not 0..4"),
         ]
         for data, message in cases:
             with self.assertRaises(ps.PacketError, msg=message) as cm:
@@ -255,11 +324,16 @@ class Codec(unittest.TestCase):
             ps.StatsPacket(model_name="é" * 33).encode()
         with self.assertRaisesRegex(ValueError, "model_name"):
             ps.StatsPacket(model_name="a\0b").encode()
+        with self.assertRaisesRegex(ValueError, "stats packet: bus_offs 1 needs version 3"):
+            ps.StatsPacket(version=2, bus_offs=1).encode()
+        with self.assertRaisesRegex(ValueError, "stats packet: bus_state 7 is not 0..4"):
+            ps.StatsPacket(bus_state=7).encode()
 
     def test_flag_names(self):
         self.assertEqual(ps.flag_names(0), ())
-        self.assertEqual(ps.flag_names(0x01FF), tuple(f.name.lower() for f in ps.PoseFlags))
-        self.assertEqual(ps.flag_names(0x8204), ("fault_detected", "bit9", "bit15"))
+        self.assertEqual(ps.flag_names(0x03FF), tuple(f.name.lower() for f in ps.PoseFlags))
+        self.assertEqual(ps.flag_names(0x8204), ("fault_detected", "bus_fault", "bit15"))
+        self.assertEqual(ps.flag_names(0x0404), ("fault_detected", "bit10"))
 
     def test_orientation_of_the_vector_is_45_degrees_about_z(self):
         R = ps.rotation_from_quaternion(POSE_VECTOR["quaternion"])
@@ -490,7 +564,7 @@ class Receiver(unittest.TestCase):
             while rx.link.packets + rx.link.malformed < 3 and time.monotonic() < end:
                 rx.poll(0.1)
             self.assertEqual((rx.link.malformed, rx.link.poses), (2, 1))
-            self.assertIn("version 2", rx.link.last_error)
+            self.assertIn("version 2", rx.link.last_error)  # a version 2 header, version 1's size
             self.assertEqual(rx.status().names, ("pose_valid", "ambiguous_mode"))
             self.assertEqual(rx.status().modes_found, 2)
 
@@ -556,6 +630,30 @@ class Hcview(unittest.TestCase):
         axes = [g for g in root.iter("{http://www.w3.org/2000/svg}g")
                 if g.get("id", "").startswith("axes_")]
         self.assertEqual(len(axes), 4)
+
+    def test_plain_lines_show_the_bus_off_and_its_restart(self):
+        lines, m = self.run_with_sender(["--duration", "4", "--interval", "0.2"],
+                                        ["--rate", "500", "--duration", "2.5", "--bus-off",
+                                         "300:700"])
+        self.check_summary(m, 1250, 0, 0, 0)
+        poses = [l for l in lines if l.startswith("seq ")]
+        # the stats packet at 1 s (seq 500) says bus-off, the one at 2 s error-active again
+        off = [l for l in poses if " | bus bus-off dropped 0" in l]
+        self.assertTrue(off, poses)
+        self.assertTrue(any("flags pose_valid,stale_input,bus_fault " in l for l in off), off)
+        self.assertTrue(any(" | bus error-active dropped 0" in l for l in poses), poses)
+        self.assertLess(poses.index(off[0]),
+                        max(i for i, l in enumerate(poses) if " | bus error-active" in l))
+
+    def test_an_older_stream_version_shows_no_bus(self):
+        lines, m = self.run_with_sender(["--duration", "3", "--interval", "0.2"],
+                                        ["--rate", "500", "--duration", "1.5", "--bus-off",
+                                         "300:600", "--stream-version", "2"])
+        self.check_summary(m, 750, 0, 0, 0)
+        poses = [l for l in lines if l.startswith("seq ")]
+        self.assertTrue(poses)
+        self.assertFalse(any(" | bus " in l or "bus_fault" in l for l in poses), poses)
+        self.assertTrue(any("flags pose_valid,stale_input " in l for l in poses), poses)
 
     def test_no_packets_says_waiting_and_exits_0(self):
         proc = start_hcview("--listen", "127.0.0.1:0", "--plain", "--duration", "2.2")
@@ -627,8 +725,10 @@ class Hcview(unittest.TestCase):
             os.close(master)
         text = screen.decode("utf-8", "replace")
         self.assertEqual(proc.returncode, 0, proc.stderr.read())
-        for word in ("position", "buttons", "[X] grip", "fake-rsi-nominal"):
+        for word in ("position", "buttons", "[X] grip", "fake-rsi-nominal",
+                     f"protocol version {ps.VERSION}"):
             self.assertIn(word, text)
+        self.assertNotIn("bus-off", text)  # the fake's sim backend has no bus
         self.assertIn("hcview: summary: 1500 packets (1499 pose, 1 stats), lost 1 (0.067%)", text)
 
     def test_impossible_poses_are_counted_malformed_not_shown(self):

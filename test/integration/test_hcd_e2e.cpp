@@ -4,7 +4,8 @@
 // from the recorded counts (moving average of the last 5 counts -> eq. D.1 -> FDP) and lie
 // within the stated error of the simulator's truth; buttons follow the scripted events; an
 // injected fault sets the flags at once; SIGHUP reloads with no missed cycle; SIGTERM
-// flushes the recording; bad input exits 2 with one line, nothing started.
+// flushes the recording; bad input exits 2 with one line, nothing started; the sim backend's
+// stats packets carry a zero bus.
 
 #include <gtest/gtest.h>
 #include <fcntl.h>
@@ -16,6 +17,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstring>
@@ -236,6 +238,32 @@ TEST(HcdEndToEnd, SimAt1kHzMatchesRecordedCountsTruthAndButtons) {
   std::remove(record.c_str());
 }
 
+// The sim backend has no bus: version 3 stats packets (304 bytes) with the bus block all
+// zero, state none, and no pose with the bus-fault flag; SIGUSR1's line names no bus.
+TEST(HcdEndToEnd, SimStatsCarryZeroBusCounters) {
+  Listener rx;
+  const auto [rc, err] = run_hcd({"--duration", "2.2", "--dest", rx.dest(), "--control-socket", "none"});
+  rx.finish();
+  ASSERT_EQ(rc, 0) << err;
+  ASSERT_GE(rx.stats.size(), 2u);
+  for (const StatsPacket& s : rx.stats) {
+    EXPECT_EQ(s.version, stream::protocol_version);
+    EXPECT_EQ(s.version, 3);
+    EXPECT_EQ(s.backend, 0);
+    EXPECT_EQ(s.bus_state, stream::BusState::none);
+    EXPECT_EQ((std::array<std::uint64_t, 8>{s.bus_error_frames, s.bus_warnings, s.bus_passives, s.bus_offs,
+                                            s.bus_restarts, s.rx_queue_dropped, s.controller_overflows,
+                                            s.bus_fault_cycles}),
+              (std::array<std::uint64_t, 8>{}));
+  }
+  ASSERT_GE(rx.poses.size(), 2000u);
+  for (const PosePacket& p : rx.poses) {
+    ASSERT_EQ(p.version, 3);
+    ASSERT_FALSE(p.flags & stream::flag::bus_fault) << p.seq;
+  }
+  EXPECT_EQ(err.find(", bus "), std::string::npos) << err;
+}
+
 TEST(HcdEndToEnd, InjectedFaultSetsTheFlagsAndKeepsThePose) {
   Listener rx;
   const auto [rc, err] = run_hcd({"--duration", "2", "--dest", rx.dest(), "--sim-fault", "21:open:1:1.0",
@@ -429,7 +457,7 @@ std::pair<int, std::string> run_hcdctl(const std::vector<std::string>& args) {
 
 // --version names the release and the formats: hcd and hcdctl alike, exit 0.
 TEST(HcdEndToEnd, VersionNamesTheReleaseAndTheFormats) {
-  const std::string formats = " (model file version 1, stream protocol version 1)";
+  const std::string formats = " (model file version 1, stream protocol version 3)";
   auto [rc, out] = run_hcdctl({"--version"});
   EXPECT_EQ(rc, 0);
   EXPECT_EQ(out, "hcdctl " PARAKIN_VERSION + formats + "\n");

@@ -54,14 +54,15 @@ struct Receiver {
   }
   ~Receiver() { ::close(fd); }
   std::string dest() const { return "127.0.0.1:" + std::to_string(port); }
-  /// Pose datagrams waiting (raw bytes), in arrival order.
-  std::vector<std::vector<std::uint8_t>> poses() {
+  /// Datagrams of `kind` waiting (raw bytes), in arrival order; the others are dropped.
+  std::vector<std::vector<std::uint8_t>> take(int kind) {
     std::vector<std::vector<std::uint8_t>> out;
     std::uint8_t b[512];
     for (ssize_t n; (n = ::recv(fd, b, sizeof b, 0)) > 0;)
-      if (stream::packet_kind(b, std::size_t(n)) == 1) out.emplace_back(b, b + n);
+      if (stream::packet_kind(b, std::size_t(n)) == kind) out.emplace_back(b, b + n);
     return out;
   }
+  std::vector<std::vector<std::uint8_t>> poses() { return take(1); }
 };
 
 /// A port nobody listens on (ICMP port unreachable comes back).
@@ -647,6 +648,103 @@ TEST(HcdLoop, StreamVersionSetsTheDatagramAndLatestPoseIsTheLastOneSent) {
     EXPECT_EQ(stats.version, version);
     if (version == 1) EXPECT_EQ(last.covariance, (std::array<double, 36>{}));
     else EXPECT_EQ(last.covariance, latest.covariance);
+  }
+}
+
+/// The sim's frames behind a scripted CAN bus, by read: error-passive for reads 100..149,
+/// error-warning from 150, 5 frames dropped by the socket queue at 200, bus-off for reads
+/// 250..299 (read fails, as a CAN backend's does), restarted at 300, a controller overflow
+/// at 400.
+class ScriptedBusSource final : public device::Source {
+ public:
+  explicit ScriptedBusSource(device::Source& inner) : inner_(inner) { bus_.state = device::BusState::error_active; }
+  device::Pacing pacing() const noexcept override { return device::Pacing::loop; }
+  device::ReadStatus read(std::int64_t d, device::Frame& out) noexcept override {
+    using device::BusState;
+    switch (n_++) {
+      case 100: bus_.state = BusState::error_passive, ++bus_.warnings, ++bus_.passives, bus_.error_frames += 2; break;
+      case 150: bus_.state = BusState::error_warning, ++bus_.error_frames; break;
+      case 200: bus_.rx_queue_dropped += 5; break;
+      case 250: bus_.state = BusState::bus_off, ++bus_.bus_offs, ++bus_.error_frames; break;
+      case 300: bus_.state = BusState::error_active, ++bus_.restarts, ++bus_.error_frames; break;
+      case 400: ++bus_.controller_overflows, ++bus_.error_frames; break;
+      default: break;
+    }
+    if (bus_.state == BusState::bus_off) return device::ReadStatus::failed;
+    return inner_.read(d, out);
+  }
+  device::SourceCounters counters() const noexcept override { return inner_.counters(); }
+  device::BusCounters bus() const noexcept override { return bus_; }
+  const char* name() const noexcept override { return "scripted bus"; }
+
+ private:
+  device::Source& inner_;
+  device::BusCounters bus_;
+  int n_ = 0;
+};
+
+// The bus-fault flag cycle by cycle: while error-passive or bus-off, and on the cycle that
+// learns of dropped frames; during bus-off the pose is the last good one held (stale input,
+// the valid bit clear after invalid_limit cycles), never a pose from another sample. The
+// stats packet carries the bus; a version 2 stream carries neither (232-byte stats, bit 9
+// clear).
+TEST(HcdLoop, BusFaultFlagAndBusCountersFollowTheBackend) {
+  for (const int version : {3, 2}) {
+    SCOPED_TRACE(version);
+    Config c = sim_config();
+    c.stream_version = version;
+    Receiver rx;
+    Rig rig(c, rx.dest());
+    ScriptedBusSource bus(*rig.source);
+    LoopOptions o = loop_options(c, rig.rate);
+    o.backend = Backend::canopen;
+    Loop loop(bus, *rig.model, estimation_settings(c), o, rig.sender);
+    std::vector<PosePacket> p;
+    for (int k = 0; k < 1000; ++k) {
+      loop.cycle(device::monotonic_ns(), 0);
+      p.push_back(loop.last_packet());
+    }
+    const auto faulty = [](int k) { return (k >= 100 && k < 150) || k == 200 || (k >= 250 && k < 300) || k == 400; };
+    for (int k = 0; k < 1000; ++k) {
+      const bool flagged = p[std::size_t(k)].flags & stream::flag::bus_fault;
+      ASSERT_EQ(flagged, version >= 3 && faulty(k)) << k;
+    }
+    for (int k = 100; k < 150; ++k) {  // error-passive: frames still come, the pose is live
+      EXPECT_TRUE(p[std::size_t(k)].flags & stream::flag::pose_valid) << k;
+      EXPECT_FALSE(p[std::size_t(k)].flags & stream::flag::stale_input) << k;
+    }
+    EXPECT_NE(p[149].position, p[100].position);
+    const PosePacket& last_good = p[249];
+    EXPECT_FALSE(last_good.flags & stream::flag::stale_input);
+    for (int k = 250; k < 300; ++k) {  // bus-off: the last good pose, held
+      const PosePacket& q = p[std::size_t(k)];
+      EXPECT_TRUE(q.flags & stream::flag::stale_input) << k;
+      EXPECT_EQ(q.position, last_good.position) << k;
+      EXPECT_EQ(q.quaternion, last_good.quaternion) << k;
+      EXPECT_EQ(q.t_mono_ns, last_good.t_mono_ns) << k;
+      EXPECT_EQ(q.linear_velocity, (std::array<double, 3>{})) << k;
+      EXPECT_EQ(bool(q.flags & stream::flag::pose_valid), k < 250 + c.invalid_limit - 1) << k;
+    }
+    EXPECT_FALSE(p[320].flags & stream::flag::stale_input);  // frames again after the restart
+    EXPECT_TRUE(p[320].flags & stream::flag::pose_valid);
+
+    stream::StatsPacket s;
+    ASSERT_TRUE(loop.latest_stats(s));
+    EXPECT_EQ(s.backend, version >= 3 ? 3 : 1);  // canopen from version 3, a CAN backend before
+    EXPECT_EQ(s.bus_state, stream::BusState::error_active);
+    EXPECT_EQ((std::array<std::uint64_t, 8>{s.bus_error_frames, s.bus_warnings, s.bus_passives, s.bus_offs,
+                                            s.bus_restarts, s.rx_queue_dropped, s.controller_overflows,
+                                            s.bus_fault_cycles}),
+              (std::array<std::uint64_t, 8>{6, 1, 1, 1, 1, 5, 1, 102}));
+    usleep(2000);
+    const std::vector<std::vector<std::uint8_t>> sent = rx.take(2);
+    ASSERT_EQ(sent.size(), 1u);
+    ASSERT_EQ(sent[0].size(), stream::stats_packet_size_of(std::uint8_t(version)));
+    stream::StatsPacket wire;
+    ASSERT_TRUE(stream::decode(sent[0].data(), sent[0].size(), wire));
+    EXPECT_EQ(wire.backend, s.backend);
+    EXPECT_EQ(wire.bus_offs, version >= 3 ? 1u : 0u);
+    EXPECT_EQ(wire.bus_fault_cycles, version >= 3 ? 102u : 0u);
   }
 }
 

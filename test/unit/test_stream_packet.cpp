@@ -32,8 +32,8 @@ std::vector<std::uint8_t> bytes(const std::string& h) {
   return b;
 }
 
-// docs/protocol.md, "Test vectors": the pose packet, version 1 and version 2 (the same
-// fields, with a covariance).
+// docs/protocol.md, "Test vectors": the pose packet, version 1, version 2 (the same
+// fields, with a covariance) and version 3 (version 2's with the bus-fault flag).
 const char* const pose_vector_v1 =
     "504b4843010109002a00000000000000cb04fb711f01000000001d254b9d8018a60a462575028a3f1fa2d11dc4ce64bf"
     "772167abdc55b1bf468d32cf6b90ed3f0000000000000000000000000000000063a9aea6e27dd83f1102ff01c4090000"
@@ -48,10 +48,18 @@ const char* const pose_vector_v2 =
     "00000000000000000000000000000000f168e388b5f8f4be2d431cebe2361a3f00000000000000000000000000000000"
     "2d431cebe2363a3f000000000000000092cb7f48bf7d4d3f";
 
+/// Version 2's bytes with version 3 and flags 0x0209 (bytes 4, 6 and 7).
+std::string pose_vector_v3() {
+  std::string v = pose_vector_v2;
+  v.replace(8, 2, "03");
+  v.replace(12, 4, "0902");
+  return v;
+}
+
 PosePacket vector_pose(std::uint8_t version = protocol_version) {
   PosePacket p;
   p.version = version;
-  p.flags = 0x0009;
+  p.flags = version >= 3 ? 0x0209 : 0x0009;
   p.seq = 42;
   p.t_mono_ns = 1234567890123ull;
   p.t_unix_ns = 1765584000000000000ull;
@@ -73,13 +81,22 @@ PosePacket vector_pose(std::uint8_t version = protocol_version) {
   return p;
 }
 
-// docs/protocol.md, "Test vectors": the stats packet.
+// docs/protocol.md, "Test vectors": the stats packet, version 1 and version 3.
 const char* const stats_vector =
     "504b484301020100e703000000000000009435770000000000cab7604b9d8018e8030000e8030000e803000000000000"
     "03000000000000000200000000000000010000000000000004100000dc1e0000983a00000852000080bb000001000000"
     "efcdab89674523017273692d6e6f6d696e616c0000000000000000000000000000000000000000000000000000000000"
     "000000000000000000000000000000000000000000000000640000006500000066000000670000006800000069000000"
     "6a0000006b0000006c0000006d0000006e0000006f00000070000000710000007200000073000000";
+
+const char* const stats_vector_v3 =
+    "504b484303020102e703000000000000009435770000000000cab7604b9d8018e8030000e8030000e803000000000000"
+    "03000000000000000200000000000000010000000000000004100000dc1e0000983a00000852000080bb000001010000"
+    "efcdab89674523017273692d6e6f6d696e616c0000000000000000000000000000000000000000000000000000000000"
+    "000000000000000000000000000000000000000000000000640000006500000066000000670000006800000069000000"
+    "6a0000006b0000006c0000006d0000006e0000006f000000700000007100000072000000730000000300000000000000"
+    "780000000000000002000000000000000100000000000000010000000000000001000000000000002500000000000000"
+    "0400000000000000fa00000000000000";
 
 StatsPacket vector_stats() {
   StatsPacket s;
@@ -108,10 +125,37 @@ StatsPacket vector_stats() {
   return s;
 }
 
+/// A stats packet's eight bus counters, in wire order.
+std::array<std::uint64_t, 8> bus_counters(const StatsPacket& s) {
+  return {s.bus_error_frames, s.bus_warnings,     s.bus_passives,         s.bus_offs,
+          s.bus_restarts,     s.rx_queue_dropped, s.controller_overflows, s.bus_fault_cycles};
+}
+
+/// Version 3's vector: version 1's fields from a socketcan hcd, flags 0x0201 (valid, bus
+/// fault), and its bus: error-passive, 120 error frames, 2 warning, 1 passive, 1 bus-off
+/// and 1 restart entries, 37 frames dropped by the socket queue, 4 controller overflows, 250
+/// bus-fault cycles.
+StatsPacket vector_stats_v3() {
+  StatsPacket s = vector_stats();
+  s.version = 3;
+  s.flags = 0x0201;
+  s.backend = 1;
+  s.bus_state = BusState::error_passive;
+  s.bus_error_frames = 120;
+  s.bus_warnings = 2;
+  s.bus_passives = 1;
+  s.bus_offs = 1;
+  s.bus_restarts = 1;
+  s.rx_queue_dropped = 37;
+  s.controller_overflows = 4;
+  s.bus_fault_cycles = 250;
+  return s;
+}
+
 TEST(StreamPacket, PoseTestVectors) {
-  for (const std::uint8_t version : {std::uint8_t(1), std::uint8_t(2)}) {
+  for (const std::uint8_t version : {std::uint8_t(1), std::uint8_t(2), std::uint8_t(3)}) {
     SCOPED_TRACE(int(version));
-    const char* const vector = version == 1 ? pose_vector_v1 : pose_vector_v2;
+    const std::string vector = version == 1 ? pose_vector_v1 : version == 2 ? pose_vector_v2 : pose_vector_v3();
     std::uint8_t b[max_packet_size];
     ASSERT_EQ(encode(vector_pose(version), b), pose_packet_size_of(version));
     EXPECT_EQ(hex(b, pose_packet_size_of(version)), vector);
@@ -121,7 +165,7 @@ TEST(StreamPacket, PoseTestVectors) {
     ASSERT_TRUE(decode(v.data(), v.size(), d));
     EXPECT_EQ(d.version, version);
     EXPECT_EQ(d.seq, 42u);
-    EXPECT_EQ(d.flags, 0x0009);
+    EXPECT_EQ(d.flags, version >= 3 ? 0x0209 : 0x0009);
     EXPECT_EQ(d.position[2], -0.0677164);
     EXPECT_EQ(d.quaternion[3], 0.3826834323650898);
     EXPECT_EQ(d.buttons, 0b10001);
@@ -132,10 +176,10 @@ TEST(StreamPacket, PoseTestVectors) {
   }
 }
 
-TEST(StreamPacket, StatsTestVector) {
+TEST(StreamPacket, StatsTestVectors) {
   std::uint8_t b[stats_packet_size];
-  encode(vector_stats(), b);
-  EXPECT_EQ(hex(b, sizeof b), stats_vector);
+  ASSERT_EQ(encode(vector_stats(), b), stats_packet_size_v1);
+  EXPECT_EQ(hex(b, stats_packet_size_v1), stats_vector);
   StatsPacket d;
   const std::vector<std::uint8_t> v = bytes(stats_vector);
   ASSERT_EQ(packet_kind(v.data(), v.size()), 2);
@@ -144,6 +188,23 @@ TEST(StreamPacket, StatsTestVector) {
   EXPECT_EQ(std::string(d.model_name.data()), "rsi-nominal");
   EXPECT_EQ(d.jitter_histogram[15], 115u);
   EXPECT_EQ(d.compute_p99_ns, 7900u);
+  EXPECT_EQ(d.bus_state, BusState::none);
+  EXPECT_EQ(d.rx_queue_dropped, 0u);
+
+  ASSERT_EQ(encode(vector_stats_v3(), b), stats_packet_size);
+  EXPECT_EQ(hex(b, stats_packet_size), stats_vector_v3);
+  const std::vector<std::uint8_t> v3 = bytes(stats_vector_v3);
+  ASSERT_EQ(v3.size(), 304u);
+  ASSERT_EQ(packet_kind(v3.data(), v3.size()), 2);
+  ASSERT_TRUE(decode(v3.data(), v3.size(), d));
+  EXPECT_EQ(d.version, 3);
+  EXPECT_EQ(d.flags & flag::bus_fault, flag::bus_fault);
+  EXPECT_EQ(d.backend, 1);
+  EXPECT_EQ(d.bus_state, BusState::error_passive);
+  EXPECT_STREQ(bus_state_name(d.bus_state), "error-passive");
+  EXPECT_EQ(bus_counters(d), (std::array<std::uint64_t, 8>{120, 2, 1, 1, 1, 37, 4, 250}));
+  EXPECT_EQ(std::string(d.model_name.data()), "rsi-nominal");
+  EXPECT_EQ(d.jitter_histogram[15], 115u);
 }
 
 TEST(StreamPacket, RandomRoundTrips) {
@@ -167,7 +228,7 @@ TEST(StreamPacket, RandomRoundTrips) {
     // A symmetric covariance: the wire carries its upper triangle.
     for (int r = 0; r < 6; ++r)
       for (int c = r; c < 6; ++c) p.covariance[std::size_t(6 * r + c)] = p.covariance[std::size_t(6 * c + r)] = u(rng);
-    p.version = std::uint8_t(1 + n % 2);
+    p.version = std::uint8_t(1 + n % 3);
     std::uint8_t b[max_packet_size], b2[max_packet_size];
     const std::size_t size = encode(p, b);
     ASSERT_EQ(size, pose_packet_size_of(p.version));
@@ -178,14 +239,15 @@ TEST(StreamPacket, RandomRoundTrips) {
     EXPECT_EQ(d.version, p.version);
     EXPECT_EQ(d.seq, p.seq);
     EXPECT_EQ(d.position, p.position);
-    if (p.version == 2) EXPECT_EQ(d.covariance, p.covariance);
+    EXPECT_EQ(d.flags, p.flags);
+    if (p.version >= 2) EXPECT_EQ(d.covariance, p.covariance);
     else EXPECT_EQ(d.covariance, (std::array<double, 36>{}));
   }
 }
 
 TEST(StreamPacket, RejectsMalformedDatagrams) {
   std::uint8_t b[max_packet_size + 1] = {};
-  for (const std::uint8_t version : {std::uint8_t(1), std::uint8_t(2)}) {
+  for (const std::uint8_t version : {std::uint8_t(1), std::uint8_t(2), std::uint8_t(3)}) {
     SCOPED_TRACE(int(version));
     const std::size_t size = encode(vector_pose(version), b);
     PosePacket d;
@@ -193,10 +255,10 @@ TEST(StreamPacket, RejectsMalformedDatagrams) {
     EXPECT_FALSE(decode(b, size - 1, d));                // short
     EXPECT_FALSE(decode(b, size + 1, d));                // long
     EXPECT_FALSE(decode(b, size, s));                    // a pose is not stats
-    b[4] = std::uint8_t(3 - version);                    // the other version's size
+    b[4] = std::uint8_t(version == 1 ? 2 : 1);           // a version of another size
     EXPECT_FALSE(decode(b, size, d));
     EXPECT_EQ(packet_kind(b, size), 0);
-    b[4] = 3;                                            // an unknown version
+    b[4] = 4;                                            // an unknown version
     EXPECT_FALSE(decode(b, size, d));
     b[4] = 0;
     EXPECT_FALSE(decode(b, size, d));
@@ -206,21 +268,67 @@ TEST(StreamPacket, RejectsMalformedDatagrams) {
     EXPECT_FALSE(decode(b, size, d));
   }
   PosePacket unknown;
-  unknown.version = 3;
+  unknown.version = 4;
   EXPECT_EQ(encode(unknown, b), 0u);
+  StatsPacket unknown_stats;
+  unknown_stats.version = 4;
+  EXPECT_EQ(encode(unknown_stats, b), 0u);
 }
 
-TEST(StreamPacket, StatsPacketOfEitherVersion) {
-  StatsPacket s = vector_stats();
-  std::uint8_t b[stats_packet_size];
-  for (const std::uint8_t version : {std::uint8_t(1), std::uint8_t(2)}) {
+// Versions 1 and 2: 232 bytes, the bus fields not on the wire (decoded as zero, state
+// none); version 3: 304 bytes with them. A stats datagram of one version's size under
+// another's version byte is malformed.
+TEST(StreamPacket, StatsPacketOfEveryVersion) {
+  StatsPacket s = vector_stats_v3();
+  std::uint8_t b[max_packet_size];
+  for (const std::uint8_t version : {std::uint8_t(1), std::uint8_t(2), std::uint8_t(3)}) {
+    SCOPED_TRACE(int(version));
     s.version = version;
-    ASSERT_EQ(encode(s, b), stats_packet_size);
+    const std::size_t size = encode(s, b);
+    ASSERT_EQ(size, stats_packet_size_of(version));
+    EXPECT_EQ(size, version >= 3 ? 304u : 232u);
     EXPECT_EQ(b[4], version);
     StatsPacket d;
-    ASSERT_TRUE(decode(b, sizeof b, d));
+    d.bus_offs = 99;
+    ASSERT_TRUE(decode(b, size, d));
     EXPECT_EQ(d.version, version);
+    EXPECT_EQ(d.model_hash, s.model_hash);
+    EXPECT_EQ(d.bus_state, version >= 3 ? BusState::error_passive : BusState::none);
+    EXPECT_EQ(d.bus_offs, version >= 3 ? 1u : 0u);
+    EXPECT_EQ(d.bus_fault_cycles, version >= 3 ? 250u : 0u);
+    b[4] = std::uint8_t(version >= 3 ? 2 : 3);
+    EXPECT_FALSE(decode(b, size, d));
+    EXPECT_EQ(packet_kind(b, size), 0);
   }
+  // Random bus fields round trip in version 3.
+  std::mt19937_64 rng(9);
+  for (int n = 0; n < 200; ++n) {
+    s.version = 3;
+    s.bus_state = BusState(rng() % 5);
+    for (std::uint64_t* x : {&s.bus_error_frames, &s.bus_warnings, &s.bus_passives, &s.bus_offs, &s.bus_restarts,
+                             &s.rx_queue_dropped, &s.controller_overflows, &s.bus_fault_cycles})
+      *x = rng();
+    std::uint8_t b2[max_packet_size];
+    ASSERT_EQ(encode(s, b), stats_packet_size);
+    StatsPacket d;
+    ASSERT_TRUE(decode(b, stats_packet_size, d));
+    ASSERT_EQ(encode(d, b2), stats_packet_size);
+    ASSERT_EQ(hex(b, stats_packet_size), hex(b2, stats_packet_size));
+    EXPECT_EQ(d.bus_state, s.bus_state);
+    EXPECT_EQ(bus_counters(d), bus_counters(s));
+  }
+}
+
+TEST(StreamPacket, FlagsOfEachVersion) {
+  EXPECT_EQ(flags_of_version(1), 0x01FF);
+  EXPECT_EQ(flags_of_version(2), 0x01FF);
+  EXPECT_EQ(flags_of_version(3), 0x03FF);
+  EXPECT_EQ(flag::bus_fault, 0x0200);
+  EXPECT_STREQ(bus_state_name(BusState::none), "none");
+  EXPECT_STREQ(bus_state_name(BusState::bus_off), "bus-off");
+  EXPECT_STREQ(bus_state_name(BusState(9)), "unknown");
+  EXPECT_GE(max_packet_size, stats_packet_size);
+  EXPECT_GE(max_packet_size, pose_packet_size);
 }
 
 TEST(StreamPacket, JitterBuckets) {
@@ -257,6 +365,11 @@ TEST(StreamClient, CountsLossAndReorderingAndDecodesState) {
   EXPECT_TRUE(c.status().valid);
   EXPECT_TRUE(c.status().ambiguous);
   EXPECT_FALSE(c.status().stale);
+  EXPECT_TRUE(c.status().bus_fault);  // the version 3 vector's flags 0x0209
+  p.flags = flag::pose_valid;
+  p.seq = 16;
+  c.accept(p);
+  EXPECT_FALSE(c.status().bus_fault);
   EXPECT_TRUE(c.button(0));
   EXPECT_TRUE(c.button(4));
   EXPECT_FALSE(c.button(1));
@@ -445,6 +558,21 @@ TEST(StreamClient, ReceivesOverLoopback) {
   StatsPacket s;
   EXPECT_TRUE(c.stats(s));
   EXPECT_EQ(s.overruns, 3u);
+  EXPECT_EQ(s.version, 1);
+  // A version 3 stats packet, the largest datagram: the bus as sent.
+  {
+    const LoopbackSender to(39217);
+    std::uint8_t b[max_packet_size];
+    ASSERT_TRUE(to.send(b, encode(vector_stats_v3(), b)));
+  }
+  for (int k = 0; k < 100 && s.version != 3; ++k) {
+    c.poll();
+    c.stats(s);
+    usleep(1000);
+  }
+  EXPECT_EQ(s.version, 3);
+  EXPECT_EQ(s.bus_state, BusState::error_passive);
+  EXPECT_EQ(s.rx_queue_dropped, 37u);
 }
 
 // The reload bit on the first of three packets read by one poll() (the application polls

@@ -284,7 +284,7 @@ void Publisher::run() {
     std::uint8_t level = 0;  // DiagnosticStatus OK, WARN, ERROR, STALE
     if (!have_seq) level = 3;
     else if (!(f & pose_valid) || ((f & fault_detected) && !(f & degraded))) level = 2;  // no pose, or not isolated
-    else if ((f & (degraded | fault_detected | ambiguous_mode | near_uncertainty | stale_input)) ||
+    else if ((f & (degraded | fault_detected | ambiguous_mode | near_uncertainty | stale_input | bus_fault)) ||
              (have_health && h.latched_channels))
       level = 1;
     d.diag_message = !have_seq ? "no pose yet"
@@ -305,6 +305,7 @@ void Publisher::run() {
     add("near_uncertainty", yes_no(f & near_uncertainty));
     add("stale_input", yes_no(f & stale_input));
     add("pose_frozen", yes_no(f & pose_frozen));
+    add("bus_fault", yes_no(f & bus_fault));
     std::snprintf(b, sizeof b, "0x%02x", have_seq ? p.buttons : 0);
     add("buttons", b);
     if (have_health) {
@@ -328,6 +329,12 @@ void Publisher::run() {
       add("compute_p99_us", b);
       std::snprintf(b, sizeof b, "%.1f", s.jitter_p99_ns / 1e3);
       add("jitter_p99_us", b);
+      if (s.bus_state != stream::BusState::none) {
+        add("bus_state", stream::bus_state_name(s.bus_state));
+        add("bus_error_frames", std::to_string(s.bus_error_frames));
+        add("bus_off_events", std::to_string(s.bus_offs));
+        add("bus_dropped_frames", std::to_string(s.rx_queue_dropped + s.controller_overflows));
+      }
     }
     add("ros2_published", std::to_string(published()));
     add("ros2_skipped", std::to_string(skipped()));

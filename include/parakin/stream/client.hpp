@@ -52,6 +52,7 @@ struct Status {
   bool timed_out = false;  ///< the newest pose arrived more than timeout_ns() ago (none: false)
   bool degraded = false, fault = false, ambiguous = false, near_uncertainty = false, stale = false;
   bool frozen = false;     ///< the deadman switch is released: the pose is held
+  bool bus_fault = false;  ///< version 3: the CAN bus is passive or off, or dropped frames (flag::bus_fault)
   std::uint8_t isolated_channel = no_channel;
 
   bool overrun = false;                  ///< sticky: a pose packet had the overrun bit
@@ -174,7 +175,8 @@ class Client {
   std::int64_t timeout_ns() const noexcept { return timeout_ns_; }
   /// The newest pose packet, raw.
   const PosePacket& pose() const noexcept { return pose_; }
-  /// The newest stats packet; false before the first.
+  /// The newest stats packet (of any version; the bus fields from version 3); false before
+  /// the first.
   bool stats(StatsPacket& out) const noexcept {
     if (have_stats_) out = stats_;
     return have_stats_;
@@ -208,6 +210,7 @@ class Client {
     status_.near_uncertainty = p.flags & flag::near_uncertainty;
     status_.stale = p.flags & flag::stale_input;
     status_.frozen = p.flags & flag::pose_frozen;
+    status_.bus_fault = p.flags & flag::bus_fault;
     status_.isolated_channel = p.isolated_channel;
   }
 

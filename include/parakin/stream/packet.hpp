@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 /// The hcd streaming protocol (docs/protocol.md): UDP datagrams, little-endian, a pose packet
-/// (kind 1) every cycle and a stats packet (kind 2, 232 bytes) every second. Version 2's pose
-/// packet (312 bytes) carries the pose's 6x6 covariance; version 1's (144 bytes) does not.
+/// (kind 1) every cycle and a stats packet (kind 2) every second. Version 3 adds the CAN
+/// bus's state and counters to the stats packet (304 bytes; 232 before) and the bus-fault
+/// flag; version 2's pose packet (312 bytes, as version 3's) carries the pose's 6x6
+/// covariance; version 1's (144 bytes) does not.
 /// Positions in metres, velocities in m/s and rad/s, quaternion (w, x, y, z), all in the
 /// world frame given by hcd's mounting transform (ROS REP 103: right-handed, metres).
 /// Encoding and decoding are header-only, allocation-free and exception-free: real-time safe.
@@ -16,7 +18,7 @@ namespace parakin::stream {
 
 /// The newest version, which hcd sends unless configured otherwise; decoders also read
 /// every version from `oldest_protocol_version`.
-inline constexpr std::uint8_t protocol_version = 2;
+inline constexpr std::uint8_t protocol_version = 3;
 inline constexpr std::uint8_t oldest_protocol_version = 1;
 /// The UDP port hcd sends to and clients listen on unless configured otherwise.
 inline constexpr std::uint16_t default_port = 45454;
@@ -36,7 +38,35 @@ inline constexpr std::uint16_t stale_input = 1u << 6;       ///< no fresh frame 
 inline constexpr std::uint16_t model_reloaded = 1u << 7;    ///< first packet after a model reload
 /// The deadman (grip) switch is released: the pose is held where it was (velocity zero).
 inline constexpr std::uint16_t pose_frozen = 1u << 8;
+/// Version 3: the CAN bus is error-passive or bus-off, or since the previous cycle it went
+/// bus-off or frames were dropped (socket receive queue, controller overflow).
+inline constexpr std::uint16_t bus_fault = 1u << 9;
 }  // namespace flag
+
+/// The flags `version` defines (a sender clears the others).
+inline constexpr std::uint16_t flags_of_version(std::uint8_t version) noexcept {
+  return version >= 3 ? 0x03FF : 0x01FF;
+}
+
+/// The stats packet's bus state (version 3; device::BusState's values).
+enum class BusState : std::uint8_t {
+  none = 0,  ///< no bus (sim, replay), or a version 1 or 2 packet
+  error_active = 1,
+  error_warning = 2,
+  error_passive = 3,
+  bus_off = 4,
+};
+/// "none", "error-active", "error-warning", "error-passive", "bus-off" ("unknown" otherwise).
+inline const char* bus_state_name(BusState s) noexcept {
+  switch (s) {
+    case BusState::none: return "none";
+    case BusState::error_active: return "error-active";
+    case BusState::error_warning: return "error-warning";
+    case BusState::error_passive: return "error-passive";
+    case BusState::bus_off: return "bus-off";
+  }
+  return "unknown";
+}
 
 inline constexpr std::uint8_t no_channel = 255;
 
@@ -67,7 +97,7 @@ inline constexpr int jitter_buckets = 16;
 /// Kind 2: the daemon's statistics, every second. The five compute/jitter figures and the
 /// histogram cover the last `interval_ms`; the counters are totals since start.
 struct StatsPacket {
-  std::uint8_t version = protocol_version;  ///< wire version (the layout is the same in all)
+  std::uint8_t version = protocol_version;  ///< wire version: encode() writes it, decode() sets it
   std::uint16_t flags = 0;        ///< of the latest pose packet
   std::uint64_t seq = 0;          ///< of the latest pose packet
   std::uint64_t t_mono_ns = 0;
@@ -78,23 +108,40 @@ struct StatsPacket {
   std::uint32_t compute_p50_ns = 0, compute_p99_ns = 0, compute_max_ns = 0;
   std::uint32_t jitter_p99_ns = 0, jitter_max_ns = 0;
   std::uint8_t device_id = 0;
-  std::uint8_t backend = 0;       ///< 0 sim, 1 socketcan, 2 replay
+  std::uint8_t backend = 0;       ///< 0 sim, 1 socketcan, 2 replay, 3 canopen (version 3)
   std::uint64_t model_hash = 0;   ///< FNV-1a 64 of parakin::format_model(model)
   std::array<char, 64> model_name{};  ///< UTF-8, NUL-padded
   std::array<std::uint32_t, jitter_buckets> jitter_histogram{};  ///< see jitter_bucket()
+  /// Version 3: the CAN bus, totals since start (all zero, state none, without a bus or in
+  /// versions 1 and 2).
+  BusState bus_state = BusState::none;
+  std::uint64_t bus_error_frames = 0;     ///< kernel CAN error frames
+  std::uint64_t bus_warnings = 0;         ///< entries into error-warning
+  std::uint64_t bus_passives = 0;         ///< entries into error-passive
+  std::uint64_t bus_offs = 0;             ///< bus-off events
+  std::uint64_t bus_restarts = 0;         ///< controller restarts after bus-off
+  std::uint64_t rx_queue_dropped = 0;     ///< frames dropped on the full socket receive queue (SO_RXQ_OVFL)
+  std::uint64_t controller_overflows = 0; ///< controller RX/TX buffer overflows
+  std::uint64_t bus_fault_cycles = 0;     ///< pose packets sent with the bus-fault flag
 };
 
 inline constexpr std::size_t pose_packet_size_v1 = 144;
-inline constexpr std::size_t pose_packet_size = 312;  ///< version 2: version 1's and 21 x f64
-inline constexpr std::size_t stats_packet_size = 232;
+inline constexpr std::size_t pose_packet_size = 312;  ///< versions 2 and 3: version 1's and 21 x f64
+inline constexpr std::size_t stats_packet_size_v1 = 232;  ///< versions 1 and 2
+inline constexpr std::size_t stats_packet_size = 304;  ///< version 3: version 1's, the bus state, 8 x u64
 /// The largest datagram of any version: a receive buffer of this size holds every packet.
-inline constexpr std::size_t max_packet_size = pose_packet_size;
+inline constexpr std::size_t max_packet_size = pose_packet_size > stats_packet_size ? pose_packet_size
+                                                                                    : stats_packet_size;
 /// The covariance's upper triangle on the wire (row by row: 00 01 .. 05 11 .. 55).
 inline constexpr int covariance_entries = 21;
 
 /// The pose packet's size in `version` (0 for a version this code does not know).
 inline constexpr std::size_t pose_packet_size_of(std::uint8_t version) noexcept {
-  return version == 1 ? pose_packet_size_v1 : version == 2 ? pose_packet_size : 0;
+  return version == 1 ? pose_packet_size_v1 : version == 2 || version == 3 ? pose_packet_size : 0;
+}
+/// The stats packet's size in `version` (0 for a version this code does not know).
+inline constexpr std::size_t stats_packet_size_of(std::uint8_t version) noexcept {
+  return version == 1 || version == 2 ? stats_packet_size_v1 : version == 3 ? stats_packet_size : 0;
 }
 
 /// Histogram bucket of a period jitter |j| (ns): 0 below 1 us, k in 1..14 for
@@ -166,7 +213,7 @@ inline std::uint8_t header_version(const std::uint8_t* b, std::size_t size, Pack
   if (size < 6 || std::memcmp(b, magic.data(), 4) != 0 || b[5] != std::uint8_t(kind)) return 0;
   const std::uint8_t version = b[4];
   if (version < oldest_protocol_version || version > protocol_version) return 0;
-  const std::size_t expected = kind == PacketKind::pose ? pose_packet_size_of(version) : stats_packet_size;
+  const std::size_t expected = kind == PacketKind::pose ? pose_packet_size_of(version) : stats_packet_size_of(version);
   return size == expected ? version : 0;
 }
 /// Row and column of the covariance's upper-triangle entry k (0..20).
@@ -203,11 +250,13 @@ inline std::size_t encode(const PosePacket& p, std::uint8_t* out) noexcept {
   return size;
 }
 
-/// Writes `s` into the 232 bytes at `out` (version s.version; the layout is the same in all).
-/// Returns the size written, 0 for an unknown version. Real-time safe.
+/// Writes `s` in its version (stats_packet_size_of(s.version) bytes, at most max_packet_size;
+/// versions 1 and 2 without the bus fields) at `out`; returns the size written, 0 for an
+/// unknown version. Real-time safe.
 inline std::size_t encode(const StatsPacket& s, std::uint8_t* out) noexcept {
   using namespace detail;
-  if (s.version < oldest_protocol_version || s.version > protocol_version) return 0;
+  const std::size_t size = stats_packet_size_of(s.version);
+  if (size == 0) return 0;
   put_header(out, s.version, PacketKind::stats, s.flags, s.seq, s.t_mono_ns, s.t_unix_ns);
   put_le(out, 32, s.rate_hz);
   put_le(out, 36, s.interval_ms);
@@ -226,7 +275,14 @@ inline std::size_t encode(const StatsPacket& s, std::uint8_t* out) noexcept {
   put_le(out, 96, s.model_hash);
   std::memcpy(out + 104, s.model_name.data(), 64);
   for (int k = 0; k < jitter_buckets; ++k) put_le(out, 168 + 4 * std::size_t(k), s.jitter_histogram[k]);
-  return stats_packet_size;
+  if (s.version >= 3) {
+    put_u8(out, 232, std::uint8_t(s.bus_state));
+    std::memset(out + 233, 0, 7);
+    const std::uint64_t bus[] = {s.bus_error_frames, s.bus_warnings, s.bus_passives, s.bus_offs, s.bus_restarts,
+                                 s.rx_queue_dropped, s.controller_overflows, s.bus_fault_cycles};
+    for (std::size_t k = 0; k < 8; ++k) put_le(out, 240 + 8 * k, bus[k]);
+  }
+  return size;
 }
 
 /// The kind of a datagram if it is a well-formed packet of a known protocol version (magic,
@@ -268,8 +324,8 @@ inline bool decode(const std::uint8_t* in, std::size_t size, PosePacket& p) noex
   return true;
 }
 
-/// Decodes a stats datagram of any known version; false (and `s` untouched) unless it is
-/// one. Real-time safe.
+/// Decodes a stats datagram of any known version (versions 1 and 2: the bus fields zero,
+/// state none); false (and `s` untouched) unless it is one. Real-time safe.
 inline bool decode(const std::uint8_t* in, std::size_t size, StatsPacket& s) noexcept {
   using namespace detail;
   const std::uint8_t version = header_version(in, size, PacketKind::stats);
@@ -295,6 +351,12 @@ inline bool decode(const std::uint8_t* in, std::size_t size, StatsPacket& s) noe
   s.model_hash = get_le<std::uint64_t>(in, 96);
   std::memcpy(s.model_name.data(), in + 104, 64);
   for (int k = 0; k < jitter_buckets; ++k) s.jitter_histogram[k] = get_le<std::uint32_t>(in, 168 + 4 * std::size_t(k));
+  const bool bus = version >= 3;
+  s.bus_state = bus ? BusState(in[232]) : BusState::none;
+  std::uint64_t* const fields[] = {&s.bus_error_frames, &s.bus_warnings,     &s.bus_passives,
+                                   &s.bus_offs,         &s.bus_restarts,     &s.rx_queue_dropped,
+                                   &s.controller_overflows, &s.bus_fault_cycles};
+  for (std::size_t k = 0; k < 8; ++k) *fields[k] = bus ? get_le<std::uint64_t>(in, 240 + 8 * k) : 0;
   return true;
 }
 
