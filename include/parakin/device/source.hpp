@@ -50,7 +50,7 @@ enum class BusState : std::uint8_t {
 /// The bus as a CAN backend sees it: the state now and monotonic counters since the
 /// backend was opened. All zero (state none) for a backend without a bus.
 struct BusCounters {
-  BusState state = BusState::none;
+  BusState state = BusState::none;         ///< now
   std::uint64_t error_frames = 0;          ///< kernel error frames (CAN_ERR_FLAG), every class
   std::uint64_t warnings = 0;              ///< entries into error-warning (from error-active)
   std::uint64_t passives = 0;              ///< entries into error-passive (from active or warning)

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
+/// \file
 /// drivers/socketcan: a Linux raw CAN / CAN FD socket, the one both CAN backends
 /// (socketcan.hpp, canopen.hpp) open and read through. Opening checks the interface and
 /// throws std::runtime_error with one line ("socketcan: interface can0: No such device");
@@ -22,13 +23,15 @@ std::int64_t can_monotonic_ns() noexcept;
 /// One frame as received: the kernel's receive time (SO_TIMESTAMPNS, converted to
 /// CLOCK_MONOTONIC) and whether it came as a CAN FD frame.
 struct ReceivedCanFrame {
-  canfd_frame frame{};
-  bool fd = false;
-  std::int64_t t_mono_ns = 0;
+  canfd_frame frame{};         ///< a classic frame is read into it as well
+  bool fd = false;             ///< it came as a CAN FD frame (CANFD_MTU bytes)
+  std::int64_t t_mono_ns = 0;  ///< the kernel's receive time, CLOCK_MONOTONIC
 };
 
+/// A raw CAN socket bound to one interface, non-blocking. Not copyable.
 class CanSocket {
  public:
+  /// What receive() found: a frame, nothing queued, or a socket error.
   enum class Receive : std::uint8_t { frame, empty, error };
 
   /// `who` prefixes every error ("socketcan", "canopen"). `need_fd`: the interface must
@@ -50,6 +53,7 @@ class CanSocket {
   /// Waits for a frame until `until_ns` (CLOCK_MONOTONIC); false on a poll error (counted).
   bool wait(std::int64_t until_ns) noexcept;
 
+  /// The interface carries CAN FD (its MTU is CANFD_MTU).
   bool fd_capable() const noexcept { return fd_capable_; }
   /// Frames the kernel dropped on a full socket queue (known with the next frame queued).
   /// Any thread.
@@ -60,7 +64,9 @@ class CanSocket {
     decoded.rx_queue_dropped = dropped();
     return decoded;
   }
+  /// Failed receives and polls (the interface down or gone).
   std::uint64_t errors() const noexcept { return errors_; }
+  /// The socket's file descriptor (owned; for poll()).
   int fd() const noexcept { return socket_; }
 
  private:
