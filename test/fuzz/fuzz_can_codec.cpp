@@ -124,6 +124,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     FUZZ_CHECK(c.partial <= c.source.frames);
     FUZZ_CHECK(c.malformed <= c.source.error_frames);
     FUZZ_CHECK(c.source.bus_off <= c.source.error_frames);
+    // The bus: every kernel error frame counted once, beside the malformed module frames;
+    // at most three state events per error frame (CRTL, BUSOFF, RESTARTED); a state the
+    // wire knows.
+    FUZZ_CHECK(c.bus.error_frames + c.malformed == c.source.error_frames);
+    FUZZ_CHECK(c.bus.bus_offs == c.source.bus_off);
+    FUZZ_CHECK(c.bus.warnings + c.bus.passives + c.bus.bus_offs + c.bus.restarts <= 3 * c.bus.error_frames);
+    FUZZ_CHECK(c.bus.controller_overflows <= c.bus.error_frames && c.bus.rx_queue_dropped == 0);
+    FUZZ_CHECK(c.bus.state >= device::BusState::error_active && c.bus.state <= device::BusState::bus_off);
+    FUZZ_CHECK(decoder.bus_off() == (c.bus.state == device::BusState::bus_off));
   }
   return 0;
 }

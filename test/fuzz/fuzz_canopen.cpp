@@ -120,6 +120,10 @@ void check_stream(const std::uint8_t* data, std::size_t size, bool sync) {
   FUZZ_CHECK(c.source.frames == samples);
   FUZZ_CHECK(c.partial <= samples);
   FUZZ_CHECK(c.malformed <= c.source.error_frames);
+  FUZZ_CHECK(c.bus.error_frames + c.malformed == c.source.error_frames);
+  FUZZ_CHECK(c.bus.bus_offs == c.source.bus_off);
+  FUZZ_CHECK(c.bus.state >= device::BusState::error_active && c.bus.state <= device::BusState::bus_off);
+  FUZZ_CHECK(d.bus_off() == (c.bus.state == device::BusState::bus_off));
 }
 
 }  // namespace
