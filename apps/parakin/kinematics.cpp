@@ -4,7 +4,8 @@
 //   parakin fdp   (--model NAME | --model-file FILE) [--noise RAD | --noise-counts C | --miss-tolerance X]
 //                 [--no-joint-limits]
 //                 (a four-branch, 3-4 form model file: joints and sensed 4 x 3)
-//   parakin ik    (--model NAME | --model-file FILE) [--no-joint-limits]
+//   parakin ik    (--model NAME | --model-file FILE) [--noise RAD | --noise-counts C | --miss-tolerance X]
+//                 [--no-joint-limits]
 //   parakin model (--model NAME | --model-file FILE) [--out FILE]
 //
 // fdp and ik read one JSON object per line on stdin and write one JSON line per input
@@ -129,7 +130,7 @@ void add_result(const Result& result, Json& out) {
 
 // --- commands -----------------------------------------------------------------------
 
-struct FdpSettings {
+struct SolveSettings {
   double miss_tolerance = -1;  ///< < 0: from the noise
   double noise = -1;           ///< one sigma of a reading (rad, or model unit for a prismatic joint); < 0: not given
   double noise_counts = -1;    ///< one sigma of a reading in counts, through the model's gains; < 0: not given
@@ -151,12 +152,12 @@ double largest_gain(const Branches& branches) {
 /// hcd's estimator derives it (estimation/estimator.hpp). 0 for a model without sensors
 /// and neither option: readings taken as exact.
 template <class Branches>
-double joint_noise(const FdpSettings& settings, const Branches& branches) {
+double joint_noise(const SolveSettings& settings, const Branches& branches) {
   if (settings.noise >= 0) return settings.noise;
   const double gain = largest_gain(branches);
   if (gain == 0) {
     if (settings.noise_counts >= 0)
-      throw UsageError("fdp: --noise-counts: the model has no sensors wired (no gains); give --noise in radians");
+      throw UsageError("--noise-counts: the model has no sensors wired (no gains); give --noise in radians");
     return 0;
   }
   fault::MonitorOptions o;
@@ -166,12 +167,12 @@ double joint_noise(const FdpSettings& settings, const Branches& branches) {
 
 /// The miss tolerance: --miss-tolerance, else from the joint noise (miss_tolerance_for_noise);
 /// exact readings: 1e-6 of the device's size (typed-in values carry a few digits only).
-double miss_tolerance(const FdpSettings& settings, const Data<double>& data, double noise) {
+double miss_tolerance(const SolveSettings& settings, const Data<double>& data, double noise) {
   if (settings.miss_tolerance >= 0) return settings.miss_tolerance;
   return noise > 0 ? miss_tolerance_for_noise(data, noise) : 1e-6 * data.length_scale;
 }
 
-FdpOptions<double> fdp_options(const FdpSettings& settings, double miss) {
+FdpOptions<double> fdp_options(const SolveSettings& settings, double miss) {
   FdpOptions<double> options;
   options.miss_tolerance = miss;
   options.apply_joint_limits = !settings.no_joint_limits;
@@ -221,7 +222,7 @@ void check_every_branch_sensed(const Branches& branches, const Sensing& s) {
 }
 
 /// Answers one parsed fdp line.
-Json fdp_line(const Model<double>& model, const Data<double>& data, const FdpSettings& settings, const Json& in) {
+Json fdp_line(const Model<double>& model, const Data<double>& data, const SolveSettings& settings, const Json& in) {
   check_keys(in, {"joints", "sensed", "id"});
   const Sensed s = read_sensed<3>(in);
   const Joints<double> q = read_joints(in, s);
@@ -242,7 +243,7 @@ Json fdp_line(const Model<double>& model, const Data<double>& data, const FdpSet
 
 /// Answers one parsed fdp line for a four-branch (3-4 form) model.
 Json fdp_four_line(const FourBranchModel<double>& model, const FourBranchData<double>& data,
-                   const FdpSettings& settings, const Json& in) {
+                   const SolveSettings& settings, const Json& in) {
   check_keys(in, {"joints", "sensed", "id"});
   const FourSensed s = read_sensed<4>(in);
   const FourJoints<double> q = read_joints(in, s);
@@ -267,7 +268,9 @@ Json fdp_four_line(const FourBranchModel<double>& model, const FourBranchData<do
   return out;
 }
 
-Json ik_line(const Model<double>& model, const Data<double>& data, bool joint_limits, const Json& in) {
+/// Answers one parsed ik line: each branch's solutions reaching its point within `miss`,
+/// with how far each one's branch end lies from it.
+Json ik_line(const Model<double>& model, const Data<double>& data, bool joint_limits, double miss, const Json& in) {
   check_keys(in, {"rpy", "position", "id"});
   Pose<double> T_0P;
   T_0P.R = rotation_from_rpy(vector3(require(in, "rpy"), "rpy"));
@@ -278,16 +281,46 @@ Json ik_line(const Model<double>& model, const Data<double>& data, bool joint_li
     Json b;
     b["name"] = model.branches[i].name;
     b["point"] = to_json(p_0);
-    Json solutions = Json::array();
+    Json solutions = Json::array(), misses = Json::array();
     StaticVector<Vector3<double>, 8> q;
-    branch_inverse(model, data, i, p_0, q, joint_limits);
-    for (const Vector3<double>& qi : q) solutions.push_back(to_json(qi));
+    branch_inverse(model, data, i, p_0, q, joint_limits, miss);
+    for (const Vector3<double>& qi : q) {
+      solutions.push_back(to_json(qi));
+      misses.push_back((branch_end(model, data, i, qi) - p_0).norm());
+    }
     b["solutions"] = std::move(solutions);
+    b["misses"] = std::move(misses);
     branches.push_back(std::move(b));
   }
   Json out;
   out["branches"] = std::move(branches);
+  out["miss_tolerance"] = miss;
   return out;
+}
+
+/// --noise, --noise-counts and --miss-tolerance (`miss_help`: what the tolerance bounds) of
+/// fdp and ik.
+void add_noise_options(CLI::App* cmd, SolveSettings& settings, const std::string& miss_help) {
+  CLI::Option* noise =
+      cmd->add_option("--noise", settings.noise,
+                      "One sigma of each sensed reading, rad (model unit for a prismatic joint); the miss "
+                      "tolerance is 4 sigmas of branch-end error as in hcd")
+          ->type_name("RAD")
+          ->default_str("none")
+          ->check(finite_non_negative);
+  CLI::Option* noise_counts =
+      cmd->add_option("--noise-counts", settings.noise_counts,
+                      "One sigma of each reading, counts, through the model's largest gain (default for a model "
+                      "with sensors: hcd's noise_counts, 0.7)")
+          ->type_name("C")
+          ->check(finite_non_negative);
+  CLI::Option* miss = cmd->add_option("--miss-tolerance", settings.miss_tolerance,
+                                      miss_help + "; default from the noise, or 1e-6 of the model's size for a model "
+                                                  "without sensors and no --noise")
+                          ->type_name("X")
+                          ->check(finite_non_negative);
+  noise->excludes(noise_counts);
+  miss->excludes(noise)->excludes(noise_counts);
 }
 
 }  // namespace
@@ -295,8 +328,7 @@ Json ik_line(const Model<double>& model, const Data<double>& data, bool joint_li
 void add_kinematics_commands(CLI::App& app, Subcommands& out) {
   struct Options {
     ModelChoice fdp_model, ik_model, model_model;
-    FdpSettings fdp;
-    bool ik_no_limits = false;
+    SolveSettings fdp, ik;
     std::string model_out;
   };
   auto o = std::make_shared<Options>();
@@ -306,27 +338,8 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
       "Forward displacement (closed form, every assembly mode). In: {\"joints\": 3x3, \"sensed\": 3x3}; "
       "4x3 for a four-branch (3-4 form) model file");
   add_model_options(fdp_cmd, o->fdp_model);
-  CLI::Option* noise =
-      fdp_cmd->add_option("--noise", o->fdp.noise,
-                          "One sigma of each sensed reading, rad (model unit for a prismatic joint); the miss "
-                          "tolerance is 4 sigmas of branch-end error as in hcd")
-          ->type_name("RAD")
-          ->default_str("none")
-          ->check(finite_non_negative);
-  CLI::Option* noise_counts =
-      fdp_cmd->add_option("--noise-counts", o->fdp.noise_counts,
-                          "One sigma of each reading, counts, through the model's largest gain (default for a model "
-                          "with sensors: hcd's noise_counts, 0.7)")
-          ->type_name("C")
-          ->check(finite_non_negative);
-  CLI::Option* miss = fdp_cmd->add_option("--miss-tolerance", o->fdp.miss_tolerance,
-                          "Largest RMS platform edge-length error (model length unit) of an accepted assembly; "
-                          "default from the noise, or 1e-6 of the model's size for a model without sensors "
-                          "and no --noise")
-      ->type_name("X")
-      ->check(finite_non_negative);
-  noise->excludes(noise_counts);
-  miss->excludes(noise)->excludes(noise_counts);
+  add_noise_options(fdp_cmd, o->fdp,
+                    "Largest RMS platform edge-length error (model length unit) of an accepted assembly");
   fdp_cmd->add_flag("--no-joint-limits", o->fdp.no_joint_limits, "Keep solutions outside the joint limits");
   out.push_back({fdp_cmd, [o] {
                    const AnyModel any = load_any_model(o->fdp_model, "fdp");
@@ -345,12 +358,14 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
   CLI::App* ik_cmd = app.add_subcommand(
       "ik", "Inverse displacement of each branch. In: {\"rpy\": [phi_z, theta_y, psi_x], \"position\": [x, y, z]}");
   add_model_options(ik_cmd, o->ik_model);
-  ik_cmd->add_flag("--no-joint-limits", o->ik_no_limits, "Keep solutions outside the joint limits");
+  add_noise_options(ik_cmd, o->ik, "Largest distance (model length unit) of a branch end from its point");
+  ik_cmd->add_flag("--no-joint-limits", o->ik.no_joint_limits, "Keep solutions outside the joint limits");
   out.push_back({ik_cmd, [o] {
                    const Model<double> model = load_model(o->ik_model, "ik");
                    const Data<double> data(model);
+                   const double miss = miss_tolerance(o->ik, data, joint_noise(o->ik, model.branches));
                    return run_lines(std::cin, [&](const Json& in) {
-                     return ik_line(model, data, !o->ik_no_limits, in);
+                     return ik_line(model, data, !o->ik.no_joint_limits, miss, in);
                    });
                  }});
 

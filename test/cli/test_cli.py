@@ -303,6 +303,38 @@ def test_ik_rsi_rest_pose():
         check(close(b["solutions"][0], [0.420, -1.971, 1.571], 1e-3), b)
 
 
+def test_ik_near_the_edge_of_reach():
+    """A branch point just outside its reach (or at the tangency that bounds it) is answered
+    within the miss tolerance, with each solution's miss; exact, it is answered []."""
+    def ik(z, *args):
+        rc, out, err = run(["ik", "--model", "example", "--no-joint-limits", *args],
+                           lines_in([{"rpy": POSE[:3], "position": POSE[3:5] + [z]}]))
+        check(rc == 0, err)
+        return json.loads(out)
+    # Raise the platform until branch 1 loses its solutions: the edge of its reach, bisected.
+    inside, outside = POSE[5], POSE[5] + 10
+    check(ik(inside, "--miss-tolerance", "0")["branches"][0]["solutions"], "the test pose is out of reach")
+    check(not ik(outside, "--miss-tolerance", "0")["branches"][0]["solutions"], "10 in up is still in reach")
+    for _ in range(50):
+        mid = 0.5 * (inside + outside)
+        if ik(mid, "--miss-tolerance", "0")["branches"][0]["solutions"]:
+            inside = mid
+        else:
+            outside = mid
+    beyond = outside + 1e-4
+    exact = ik(beyond, "--miss-tolerance", "0")
+    check(exact["branches"][0]["solutions"] == [] and exact["miss_tolerance"] == 0, exact)
+    noisy = ik(beyond, "--noise", "0.003")
+    tol = noisy["miss_tolerance"]
+    b = noisy["branches"][0]
+    check(tol > 1e-4, f"--noise 0.003 gives a miss tolerance of {tol}")
+    check(b["solutions"] and len(b["misses"]) == len(b["solutions"]), b)
+    check(all(0 < m <= tol for m in b["misses"]), f"misses {b['misses']} against the tolerance {tol}")
+    # At the edge itself the default tolerance answers what round-off would lose.
+    edge = ik(inside)["branches"][0]
+    check(edge["solutions"] and all(m <= ik(inside)["miss_tolerance"] for m in edge["misses"]), edge)
+
+
 def test_model_command():
     """`parakin model` writes the shipped files; --out writes atomically; files load back."""
     for name in ("example", "rsi-nominal"):

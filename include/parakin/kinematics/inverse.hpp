@@ -28,11 +28,14 @@ Scalar wrap_angle(const Scalar& q, const Joint<Scalar>& joint) {
 
 /// Every joint solution of branch i reaching p (in F0), at most eight, as joint values (rad
 /// or model unit; revolute angles wrapped by wrap_angle); with `apply_limits` only those
-/// inside the joint limits. A design whose joint-1 axis passes through p has a
-/// continuum of solutions and none is listed.
+/// inside the joint limits. `miss` (model unit): a p up to this far outside the branch's
+/// reach, or at a tangency where round-off splits a double root, is answered with the
+/// joints whose branch end comes closest (within `miss` of p); 0: exact meetings only. A
+/// design whose joint-1 axis passes through p has a continuum of solutions and none is
+/// listed.
 template <class Scalar>
 void branch_inverse(const Model<Scalar>& model, const Data<Scalar>& data, int i, const Vector3<Scalar>& p,
-                    StaticVector<Vector3<Scalar>, 8>& solutions, bool apply_limits = true) {
+                    StaticVector<Vector3<Scalar>, 8>& solutions, bool apply_limits = true, double miss = 0) {
   solutions.clear();
   const double zero = value_of(Constants<Scalar>::tiny()) * 1e-1 * data.length_scale;
   Locus<Scalar> L;
@@ -44,6 +47,7 @@ void branch_inverse(const Model<Scalar>& model, const Data<Scalar>& data, int i,
   Intersection<Scalar> hits;
   Tolerance tol;
   tol.zero = zero;
+  tol.miss = miss;
   if (revolute) {
     const Circle<Scalar> c = Circle<Scalar>::about_axis(o, e, p);
     if (value_of(c.radius) <= zero) return;
@@ -51,7 +55,7 @@ void branch_inverse(const Model<Scalar>& model, const Data<Scalar>& data, int i,
   } else {
     intersect(Curve<Scalar>(Line<Scalar>{p, -e}), L, hits, tol);
   }
-  const double accept = 1e4 * zero;
+  const double accept = 1e4 * zero + miss;
   for (const Hit<Scalar>& h : hits.hits) {
     Vector3<Scalar> q = L.joints(h, false);
     q[0] = revolute ? detail::revolve_angle(o, e, h.point, p) : e.dot(p - h.point);
