@@ -9,6 +9,7 @@ import json
 import math
 import random
 import os
+import re
 import select
 import subprocess
 import sys
@@ -408,7 +409,9 @@ def test_monitor_bad_log():
 
 def test_version():
     rc, out, err = run(["--version"], "")
-    check(rc == 0 and out.startswith("parakin ") and "(model file version 1, stream protocol version 1)" in out,
+    with open(os.path.join(os.path.dirname(__file__), "..", "..", "include", "parakin", "stream", "packet.hpp")) as f:
+        stream = re.search(r"protocol_version = (\d+);", f.read()).group(1)
+    check(rc == 0 and out.startswith("parakin ") and f"(model file version 1, stream protocol version {stream})" in out,
           "--version: %d %r %r" % (rc, out, err))
 
 
