@@ -5,6 +5,7 @@
 /// tolerances in one place, and the precondition macro of the math layer.
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
@@ -68,6 +69,16 @@ auto value_of(const Jet& x) -> decltype(value_of(x.a)) {
 /// FPU), double for double and for Jets of double.
 template <class Scalar>
 using RealOf = decltype(value_of(std::declval<Scalar>()));
+
+/// Seconds from `from_ns` to `to_ns` in Real (negative if earlier). Within +-2.1 s the
+/// difference converts from 32 bits, which a single-precision FPU does in hardware; for
+/// double the result is 1e-9 * double(to_ns - from_ns).
+template <class Real>
+Real seconds_between(std::int64_t from_ns, std::int64_t to_ns) noexcept {
+  const std::int64_t d = to_ns - from_ns;
+  const bool narrow = d >= std::numeric_limits<std::int32_t>::min() && d <= std::numeric_limits<std::int32_t>::max();
+  return (narrow ? Real(std::int32_t(d)) : Real(d)) * Real(1e-9);
+}
 
 /// x * x, keeping derivatives.
 template <class Scalar>

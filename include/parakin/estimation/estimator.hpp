@@ -111,22 +111,27 @@ struct EstimatorModel {
 
 /// The moving-averaged counts of each joint's sensor (branch-major, three or four branches;
 /// NaN where the channel is not ok or out of the potentiometer's span this cycle), also of
-/// readings the monitor sets aside.
-using SensorCounts = std::array<std::array<double, 3>, 4>;
+/// readings the monitor sets aside. In the estimator's plain value type (RealOf<Scalar>).
+template <class Real>
+using SensorCountsOf = std::array<std::array<Real, 3>, 4>;
+using SensorCounts = SensorCountsOf<double>;
 
-/// What the latest cycle concluded about the readings and the configuration.
-struct Health {
+/// What the latest cycle concluded about the readings and the configuration; its numbers in
+/// the estimator's plain value type (`Health`: double).
+template <class Real>
+struct BasicHealth {
   fault::Mode mode = fault::Mode::lost;
   fault::Status status = fault::Status::unknown_pose;
   int isolated_channel = -1;   ///< A/D channel set aside or latched last, -1 none
   fault::Reason reason = fault::Reason::none;
   std::uint32_t latched_channels = 0;  ///< bit per A/D channel latched as failed
   int suspect_branch = -1;
-  double position_sigma = 0;   ///< sqrt(trace) of the monitor's position covariance, metres (0: unknown)
+  Real position_sigma{0};      ///< sqrt(trace) of the monitor's position covariance, metres (0: unknown)
   bool detected = false;       ///< the monitor's tests raised an alarm this cycle
-  double statistic = 0;        ///< the monitor's parity statistic (chi-square 3 without a fault)
-  double conditioning = 1;     ///< conditioning index of the layout judged (1 when not computed)
+  Real statistic{0};           ///< the monitor's parity statistic (chi-square 3 without a fault)
+  Real conditioning{1};        ///< conditioning index of the layout judged (1 when not computed)
 };
+using Health = BasicHealth<double>;
 
 /// One cycle's result. Pose and velocity of the handle frame E in F0, model unit.
 template <class Scalar>
@@ -144,7 +149,7 @@ struct Estimate {
   std::uint8_t modes = 0;        ///< assembly modes found
   int isolated_channel = -1;     ///< A/D channel set aside, -1 none
   bool fresh = false;            ///< computed from this cycle's sample (false: the last pose held)
-  Health health;
+  BasicHealth<RealOf<Scalar>> health;
 };
 
 template <class Scalar>
@@ -155,8 +160,15 @@ class Estimator {
   /// code and the model's data into the caches for the live step.
   enum class Role : std::uint8_t { live, rehearsal };
 
+  /// The plain value type of the cycle's own arithmetic: float for float, so that a
+  /// single-precision FPU runs the whole step without software double routines.
+  using Real = RealOf<Scalar>;
+
   /// `options` must be valid (options.hpp: invalid_reason() empty).
-  explicit Estimator(const Settings& options, Role role = Role::live) : options_(options), role_(role) {}
+  explicit Estimator(const Settings& options, Role role = Role::live)
+      : options_(options), role_(role), span_(options.span.cast<Real>()), buttons_(options.buttons.cast<Real>()),
+        near_uncertainty_(Real(options.near_uncertainty)),
+        near_uncertainty_clear_(Real(options.near_uncertainty_clear)) {}
 
   /// Switches to `m` (kept alive by the caller; its monitor is used by this estimator alone)
   /// at a cycle boundary; the filters and the assembly-mode tracking carry on, the velocity
@@ -173,6 +185,7 @@ class Estimator {
     filter_.set_options(square(options_.acceleration_noise_m) / unit2, square(options_.angular_acceleration_noise),
                         options_.innovation_gate);
     filter_.reset();
+    metres_per_unit_ = Real(m->metres_per_unit);
   }
   const EstimatorModel<Scalar>* model() const noexcept { return model_; }
 
@@ -187,13 +200,15 @@ class Estimator {
     if (model_->monitor) monitor().reset();
   }
 
-  /// One cycle on a fresh sample. Real-time safe.
-  const Estimate<Scalar>& step(const device::Frame& frame) noexcept {
+  /// One cycle on a fresh sample: a device::Frame, or a frame of float counts
+  /// (device::BasicFrame<float>) for a single-precision MCU. Real-time safe.
+  template <class Count>
+  const Estimate<Scalar>& step(const device::BasicFrame<Count>& frame) noexcept {
     Estimate<Scalar>& e = estimate_;
-    e.buttons = device::buttons(options_.buttons, frame);
+    e.buttons = device::buttons(buttons_, frame);
     e.t_ns = frame.t_mono_ns;
     e.fresh = true;
-    e.health = Health{};
+    e.health = {};
     e.v_0.setZero();
     e.w_0.setZero();
     e.covariance.setZero();
@@ -224,7 +239,7 @@ class Estimator {
   /// Cycles in a row without a pose computed.
   std::uint64_t invalid_cycles() const noexcept { return invalid_; }
   /// The filtered counts of the latest step().
-  const SensorCounts& filtered_counts() const noexcept { return counts_; }
+  const SensorCountsOf<Real>& filtered_counts() const noexcept { return counts_; }
   /// The closed form's T_0E on the moving-averaged readings of the latest step that found
   /// one, which the mode tracking and the flags judge (the monitor's mixture when the
   /// readings are geometrically insensitive); the streamed pose where the filter does not run.
@@ -243,17 +258,17 @@ class Estimator {
   class ChannelFilter {
    public:
     void reset() noexcept { size_ = next_ = 0; }
-    double push(double x, int window) noexcept {
+    Real push(Real x, int window) noexcept {
       samples_[next_] = x;
       next_ = (next_ + 1) % window;
       if (size_ < window) ++size_;
-      double sum = 0;
+      Real sum(0);
       for (int k = 0; k < size_; ++k) sum += samples_[k];
-      return sum / size_;
+      return sum / Real(size_);
     }
 
    private:
-    std::array<double, max_filter_window> samples_{};
+    std::array<Real, max_filter_window> samples_{};
     int size_ = 0, next_ = 0;
   };
 
@@ -291,14 +306,15 @@ class Estimator {
     }
   }
 
-  bool step_three(const device::Frame& frame, Estimate<Scalar>& e) noexcept {
+  template <class Count>
+  bool step_three(const device::BasicFrame<Count>& frame, Estimate<Scalar>& e) noexcept {
     const Model<Scalar>& model = model_->model();
     e.flags = 0;
     fault::JointMask excluded = 0;
     const bool monitored = options_.monitor && model_->monitored;
     const fault::MonitorStatus<Scalar>* verdict = nullptr;
     if (monitored) {
-      verdict = &monitor().update(frame, 1e-9 * double(frame.t_mono_ns));
+      verdict = &monitor().update(frame);
       excluded = verdict->excluded;
       note_monitor(*verdict, e);
     }
@@ -341,8 +357,8 @@ class Estimator {
     // Nine readings in use cannot lose rank (thesis Table 3.1): not computed then.
     const bool near = layout == all_sensed()
                           ? clear_near()
-                          : near_uncertainty(double(
-                                conditioning_index(model, model_->data(), chosen.joints, layout, wrenches_)), e);
+                          : near_uncertainty(
+                                Real(conditioning_index(model, model_->data(), chosen.joints, layout, wrenches_)), e);
     if (near || result_.degenerate || merged) e.flags |= stream::flag::near_uncertainty;
     previous_joints_ = chosen.joints;
     e.T_0E = closed_form_T_0E_ = chosen.pose * model_->T_PE();
@@ -357,7 +373,8 @@ class Estimator {
 
   /// The 3-4 form: fdp_four on the readings that pass the plain checks, its modes tracked
   /// by their platform triangle p_01 p_2 p_3 (branch 1's end is branch 0's).
-  bool step_four(const device::Frame& frame, Estimate<Scalar>& e) noexcept {
+  template <class Count>
+  bool step_four(const device::BasicFrame<Count>& frame, Estimate<Scalar>& e) noexcept {
     const FourBranchKinematics<Scalar>& k = *model_->four;
     e.flags = 0;
     FourJoints<Scalar> q{};
@@ -384,7 +401,7 @@ class Estimator {
     if (mode < 0) return no_pose();
     const FourBranchSolution<Scalar>& chosen = result_four_.solutions[mode];
     const bool near =
-        near_uncertainty(double(conditioning_index(k.model, k.data, chosen.joints, sensed, wrenches_four_)), e);
+        near_uncertainty(Real(conditioning_index(k.model, k.data, chosen.joints, sensed, wrenches_four_)), e);
     if (near || result_four_.degenerate) e.flags |= stream::flag::near_uncertainty;
     e.T_0E = closed_form_T_0E_ = chosen.pose * model_->T_PE();
     update_velocity(chosen.pose, chosen.points, chosen.joints, k.model.branches, frame.t_mono_ns, e,
@@ -405,20 +422,20 @@ class Estimator {
 
   /// Each sensor's reading through the span check and its moving average, to joint values
   /// (eq. D.1); sensed where it passed and the monitor did not set it aside.
-  template <std::size_t N>
-  Rejected read_sensors(const device::Frame& frame, const std::array<Branch<Scalar>, N>& branches,
+  template <std::size_t N, class Count>
+  Rejected read_sensors(const device::BasicFrame<Count>& frame, const std::array<Branch<Scalar>, N>& branches,
                         fault::JointMask excluded, BranchJoints<N>& q, BranchSensed<N>& sensed) noexcept {
     Rejected r;
     for (std::size_t i = 0; i < N; ++i)
       for (int j = 0; j < 3; ++j) {
         const Sensor<Scalar>& s = branches[i].sensors[j];
         ChannelFilter& filter = filters_[i][j];
-        if (device::reading_in_span(frame, s.channel, options_.span)) {
-          counts_[i][j] = filter.push(frame.counts[s.channel], options_.filter_window);
+        if (device::reading_in_span(frame, s.channel, span_)) {
+          counts_[i][j] = filter.push(Real(frame.counts[s.channel]), options_.filter_window);
           q[i][j] = device::joint_value(s, counts_[i][j]);
         } else {
           filter.reset();
-          counts_[i][j] = std::numeric_limits<double>::quiet_NaN();
+          counts_[i][j] = std::numeric_limits<Real>::quiet_NaN();
         }
         sensed[i][j] = !fault::has(excluded, int(3 * i) + j) && std::isfinite(counts_[i][j]);
         if (!sensed[i][j] && device::channel_valid(s.channel)) {
@@ -476,26 +493,26 @@ class Estimator {
 
   void note_monitor(const fault::MonitorStatus<Scalar>& m, Estimate<Scalar>& e) noexcept {
     const fault::Monitor<Scalar>& monitor = this->monitor();
-    Health& h = e.health;
+    BasicHealth<Real>& h = e.health;
     h.mode = m.mode;
     h.status = m.status;
     h.reason = m.reason;
     h.suspect_branch = m.suspect_branch;
     h.detected = m.detected;
-    h.statistic = double(m.statistic);
+    h.statistic = Real(m.statistic);
     h.isolated_channel = m.isolated >= 0 ? monitor.channel(m.isolated) : -1;
     for (int k = 0; k < fault::joint_count; ++k)
       if (fault::has(m.latched, k)) h.latched_channels |= 1u << monitor.channel(k);
-    if (m.covariance_valid) h.position_sigma = model_->metres_per_unit * double(m.position_sigma());
+    if (m.covariance_valid) h.position_sigma = metres_per_unit_ * Real(m.position_sigma());
     if (m.status != fault::Status::consistent || m.detected) e.flags |= stream::flag::fault_detected;
     if (m.mode == fault::Mode::degraded) e.flags |= stream::flag::degraded;
   }
 
   /// The conditioning index of the judged layout at the chosen pose, through the hysteresis band.
-  bool near_uncertainty(double conditioning, Estimate<Scalar>& e) noexcept {
+  bool near_uncertainty(Real conditioning, Estimate<Scalar>& e) noexcept {
     e.health.conditioning = conditioning;
-    if (conditioning < options_.near_uncertainty) near_ = true;
-    if (conditioning > options_.near_uncertainty_clear) near_ = false;
+    if (conditioning < near_uncertainty_) near_ = true;
+    if (conditioning > near_uncertainty_clear_) near_ = false;
     return near_;
   }
   bool clear_near() noexcept { return near_ = false; }
@@ -504,7 +521,7 @@ class Estimator {
   /// ambiguous flag where continuity cannot decide.
   template <class Solutions>
   int choose_mode(const Solutions& sols, Estimate<Scalar>& e) noexcept {
-    const ModeTrack t = tracker_.update(sols);
+    const BasicModeTrack<Real> t = tracker_.update(sols);
     if (t.verdict != ModeVerdict::tracked && t.verdict != ModeVerdict::none) e.flags |= stream::flag::ambiguous_mode;
     return t.index;
   }
@@ -536,7 +553,7 @@ class Estimator {
     if (history_size_ <= window) ++history_size_;
     if (history_size_ <= window) return;
     const Sample& old = history_[(slot + 1) % (window + 1)];
-    const Scalar dt = Scalar(1e-9 * double(t_ns - old.t_ns));
+    const Scalar dt(seconds_between<Real>(old.t_ns, t_ns));
     if (!(dt > Scalar(0))) return;
     BranchJoints<N> v_points;
     Vector3<Scalar> v_c = Vector3<Scalar>::Zero(), c = Vector3<Scalar>::Zero();
@@ -581,6 +598,10 @@ class Estimator {
 
   Settings options_;
   Role role_;
+  device::BasicAdSpan<Real> span_;        ///< options_.span, in Real
+  device::BasicButtonMap<Real> buttons_;  ///< options_.buttons, in Real
+  Real near_uncertainty_, near_uncertainty_clear_;
+  Real metres_per_unit_{1};
   EstimatorModel<Scalar>* model_ = nullptr;
   Estimate<Scalar> estimate_;
   Estimate<Scalar> held_;         ///< the last pose computed
@@ -592,7 +613,7 @@ class Estimator {
   WrenchSystem<Scalar, 4> wrenches_four_;
   bool near_ = false;
   std::array<std::array<ChannelFilter, 3>, 4> filters_;
-  SensorCounts counts_{};
+  SensorCountsOf<Real> counts_{};
   FdpResult<Scalar> result_;
   FourBranchFdpResult<Scalar> result_four_;
   StaticVector<PlatformPoints, 16> platforms_;  ///< the 3-4 form's modes by their platform points

@@ -47,6 +47,9 @@ struct Settings {
   double innovation_gate = 60;
   int hold_cycles = 20;      ///< cycles without a pose after which the held pose is no longer valid
   int deadman_button = -1;   ///< button bit whose release freezes the pose; -1: none
+  /// The monitor's heavy work of a faulty episode spread over cycles, for a small target's
+  /// worst cycle (fault::MonitorOptions::bounded_cycle; firmware).
+  bool bounded_cycle = false;
 };
 
 /// The rest pose T_0P in the model's unit.
@@ -66,6 +69,7 @@ inline fault::MonitorOptions monitor_options(const Settings& s, double metres_pe
   o.has_rest = true;
   o.rest = rest_pose(s, metres_per_unit);
   o.checks.span = s.span;
+  o.bounded_cycle = s.bounded_cycle;
   // Below about a third of a count two healthy readings agree too often for the frozen check.
   if (s.noise_counts < 0.3) o.checks.frozen_samples = 0;
   return o;

@@ -46,7 +46,7 @@ class PoseFilter {
   /// Takes the measured pose `T` (covariance `C`, positive definite) at time `t_ns`; false
   /// when the filter (re)started there. Real-time safe.
   bool update(const Pose& T, const Matrix6& C, std::int64_t t_ns) noexcept {
-    const Scalar dt = Scalar(1e-9 * double(t_ns - t_ns_));
+    const Scalar dt(seconds_between<RealOf<Scalar>>(t_ns_, t_ns));
     if (!initialised_ || !(dt > Scalar(0)) || dt > Scalar(max_gap_s)) return restart(T, C, t_ns, false);
     predict(dt);
     if (restart_pose_) return restart(T, C, t_ns, true);

@@ -58,17 +58,37 @@ struct ChannelVerdicts {
   JointMask failed = 0;
 };
 
-/// The state the checks keep between frames (last reading, identical-run length).
-class ChannelChecks {
+/// The state the checks keep between frames (last reading, identical-run length), with
+/// its arithmetic in Real: `ChannelChecks` in double; float on a single-precision MCU,
+/// the options converted once at construction.
+template <class Real>
+class BasicChannelChecks {
  public:
-  ChannelChecks() = default;
-  explicit ChannelChecks(const ChannelCheckOptions& options) : options_(options) {}
+  BasicChannelChecks() : BasicChannelChecks(ChannelCheckOptions{}) {}
+  explicit BasicChannelChecks(const ChannelCheckOptions& options)
+      : options_(options), span_(options.span.cast<Real>()), span_margin_(Real(options.span_margin_counts)),
+        max_counts_per_s_(Real(options.max_counts_per_s)), jump_noise_(Real(options.jump_noise_counts)) {}
 
   /// Checks the nine channels of `frame` (their A/D channel numbers in `channel`, joint
-  /// index order) at time t (s). Real-time safe.
+  /// index order) at the frame's time t_mono_ns. Real-time safe.
+  template <class Count>
+  ChannelVerdicts check(const device::BasicFrame<Count>& frame, const std::array<int, joint_count>& channel) noexcept {
+    return check(frame, channel, frame.t_mono_ns);
+  }
+  /// The same at time t (s).
   ChannelVerdicts check(const device::Frame& frame, const std::array<int, joint_count>& channel, double t) noexcept {
+    return check(frame, channel, std::int64_t(std::llround(t * 1e9)));
+  }
+
+  void reset() noexcept { *this = BasicChannelChecks(options_); }
+
+ private:
+  template <class Count>
+  ChannelVerdicts check(const device::BasicFrame<Count>& frame, const std::array<int, joint_count>& channel,
+                        std::int64_t t_ns) noexcept {
     ChannelVerdicts v;
-    const double dt = have_last_ ? std::max(t - last_t_, 0.0) : 0.0;
+    using std::max;
+    const Real dt = have_last_ ? max(seconds_between<Real>(last_t_ns_, t_ns), Real(0)) : Real(0);
     int moving = 0;
     for (int k = 0; k < joint_count; ++k) {
       const int ch = channel[k];
@@ -79,11 +99,11 @@ class ChannelChecks {
         seen_[k] = false;
         continue;
       }
-      const double x = frame.counts[ch];
-      if (!std::isfinite(x) || !device::within_span(options_.span, x, options_.span_margin_counts)) {
+      const Real x = Real(frame.counts[ch]);
+      using std::abs;
+      if (!std::isfinite(x) || !device::within_span(span_, x, span_margin_)) {
         v.reason[k] = Reason::out_of_span;
-      } else if (seen_[k] && have_last_ &&
-                 std::abs(x - last_[k]) > options_.max_counts_per_s * dt + options_.jump_noise_counts) {
+      } else if (seen_[k] && have_last_ && abs(x - last_[k]) > max_counts_per_s_ * dt + jump_noise_) {
         v.reason[k] = Reason::jump;
       }
       if (seen_[k] && x == last_[k]) {
@@ -102,20 +122,20 @@ class ChannelChecks {
         v.reason[k] = Reason::frozen;
       if (v.reason[k] != Reason::none) v.failed = JointMask(v.failed | bit(k));
     }
-    last_t_ = t;
+    last_t_ns_ = t_ns;
     have_last_ = true;
     return v;
   }
 
-  void reset() noexcept { *this = ChannelChecks(options_); }
-
- private:
   ChannelCheckOptions options_;
-  std::array<double, joint_count> last_{};
+  device::BasicAdSpan<Real> span_;
+  Real span_margin_, max_counts_per_s_, jump_noise_;
+  std::array<Real, joint_count> last_{};
   std::array<int, joint_count> same_{};
   std::array<bool, joint_count> seen_{};
-  double last_t_ = 0;
+  std::int64_t last_t_ns_ = 0;
   bool have_last_ = false;
 };
+using ChannelChecks = BasicChannelChecks<double>;
 
 }  // namespace parakin::fault

@@ -140,6 +140,17 @@ class Monitor {
     return run(z, v);
   }
 
+  /// One cycle from an A/D frame at its time t_mono_ns; counts of any type (float on a
+  /// single-precision MCU: no double arithmetic). Real-time safe.
+  template <class Count>
+  const MonitorStatus<Scalar>& update(const device::BasicFrame<Count>& frame) noexcept {
+    Joints<Scalar> z;
+    Sensed have;
+    device::joints_from_frame(model(), frame, z, have);
+    const ChannelVerdicts v = checks_.check(frame, channel_);
+    return run(z, v);
+  }
+
   /// One cycle from joint readings (rad or model unit) and their validity; no hardware
   /// checks beyond validity. Real-time safe.
   const MonitorStatus<Scalar>& update(const Joints<Scalar>& z, const Sensed& have) noexcept {
@@ -407,7 +418,7 @@ class Monitor {
   }
 
   MonitorOptions options_;
-  ChannelChecks checks_;
+  BasicChannelChecks<Real> checks_;
   std::array<int, joint_count> channel_{};
   MonitorThresholds<Real> thresholds_;
   PoseSolver<Scalar> poses_;

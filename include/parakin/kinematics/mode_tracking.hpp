@@ -43,33 +43,43 @@ inline const char* to_string(ModeVerdict v) {
   return "none";
 }
 
-/// Options of track_mode (model length unit).
-struct ModeTrackingOptions {
+/// Options of track_mode (model length unit), in Real: `ModeTrackingOptions` in double;
+/// a tracker of float points keeps a float copy (no double arithmetic per cycle).
+template <class Real>
+struct BasicModeTrackingOptions {
   /// Two modes whose branch ends come within this of each other are indistinguishable by
   /// continuity: set it above the branch-end motion per cycle plus the sensor noise (the
   /// miss tolerance). Also ambiguous: a second mode no farther than this beyond the nearest
   /// one from the previous pose.
-  double ambiguity_distance = 0.05;
+  Real ambiguity_distance = Real(0.05);
   /// Largest plausible branch-end motion per cycle; <= 0: unlimited.
-  double max_step = 0;
+  Real max_step = Real(0);
   /// ModeTracker: compare with the constant-velocity prediction 2 p_k - p_(k-1) instead of
   /// the previous pose. Through an uncertainty configuration the true mode passes its
   /// partner, which the previous pose alone then mistakes for the continuation
   /// (test/bench/RESULTS.md: the previous pose was silently wrong on such crossings, the
   /// prediction never).
   bool extrapolate = true;
-};
 
-/// What track_mode chose.
-struct ModeTrack {
+  template <class To>
+  BasicModeTrackingOptions<To> cast() const {
+    return {To(ambiguity_distance), To(max_step), extrapolate};
+  }
+};
+using ModeTrackingOptions = BasicModeTrackingOptions<double>;
+
+/// What track_mode chose (distances in Real; `ModeTrack` in double).
+template <class Real>
+struct BasicModeTrack {
   int index = -1;  ///< the chosen mode (nearest the previous pose), -1 if none
   ModeVerdict verdict = ModeVerdict::none;  ///< whether continuity decided it
-  double step = std::numeric_limits<double>::infinity();  ///< its distance from the previous pose
+  Real step = std::numeric_limits<Real>::infinity();  ///< its distance from the previous pose
   /// Distance from the chosen mode to the nearest other mode (infinity if it is the only one).
-  double separation = std::numeric_limits<double>::infinity();
+  Real separation = std::numeric_limits<Real>::infinity();
   /// The nearest other mode's distance from the previous pose, minus `step` (infinity if none).
-  double margin = std::numeric_limits<double>::infinity();
+  Real margin = std::numeric_limits<Real>::infinity();
 };
+using ModeTrack = BasicModeTrack<double>;
 
 /// Largest distance between corresponding points of two point sets (in the points' plain
 /// scalar: float for float points).
@@ -81,14 +91,16 @@ auto point_set_distance(const Points& a, const Points& b) {
 }
 
 /// The mode of `solutions` continuous with `previous` (branch ends in F0 at the previous
-/// cycle), and whether continuity decides it (see ModeVerdict). Real-time safe.
-template <class Solutions, class Points>
-ModeTrack track_mode(const Solutions& solutions, const Points& previous, const ModeTrackingOptions& options = {}) {
-  ModeTrack t;
+/// cycle), and whether continuity decides it (see ModeVerdict); distances in the options'
+/// Real. Real-time safe.
+template <class Solutions, class Points, class Real>
+BasicModeTrack<Real> track_mode(const Solutions& solutions, const Points& previous,
+                                const BasicModeTrackingOptions<Real>& options) {
+  BasicModeTrack<Real> t;
   const int n = int(solutions.size());
-  double second = std::numeric_limits<double>::infinity();
+  Real second = std::numeric_limits<Real>::infinity();
   for (int k = 0; k < n; ++k) {
-    const double d = point_set_distance(solutions[k].points, previous);
+    const Real d = Real(point_set_distance(solutions[k].points, previous));
     if (d < t.step) {
       second = t.step;
       t.step = d;
@@ -100,7 +112,7 @@ ModeTrack track_mode(const Solutions& solutions, const Points& previous, const M
   if (t.index < 0) return t;
   for (int k = 0; k < n; ++k)
     if (k != t.index)
-      t.separation = std::min(t.separation, double(point_set_distance(solutions[k].points, solutions[t.index].points)));
+      t.separation = std::min(t.separation, Real(point_set_distance(solutions[k].points, solutions[t.index].points)));
   t.margin = second - t.step;
   if (options.max_step > 0 && t.step > options.max_step) {
     t.verdict = ModeVerdict::jumped;
@@ -110,6 +122,11 @@ ModeTrack track_mode(const Solutions& solutions, const Points& previous, const M
     t.verdict = ModeVerdict::tracked;
   }
   return t;
+}
+/// The same with the default options.
+template <class Solutions, class Points>
+ModeTrack track_mode(const Solutions& solutions, const Points& previous) {
+  return track_mode(solutions, previous, ModeTrackingOptions{});
 }
 
 /// The tracker the estimator (estimation/estimator.hpp) runs: the last two chosen point
@@ -125,9 +142,11 @@ template <class Scalar, int N>
 class ModeTracker {
  public:
   using Points = std::array<Vector3<Scalar>, N>;  ///< one mode's branch ends in F0 (model unit)
+  using Real = RealOf<Scalar>;  ///< the distances' arithmetic (float for float)
 
   /// A tracker with no history and no start reference.
-  explicit ModeTracker(const ModeTrackingOptions& options = {}) : options_(options) {
+  explicit ModeTracker(const ModeTrackingOptions& options = {})
+      : options_(options), real_options_(options.template cast<Real>()) {
     for (int i = 0; i < N; ++i) last_[i] = before_[i] = start_[i] = Vector3<Scalar>::Zero();
   }
 
@@ -139,7 +158,7 @@ class ModeTracker {
   /// The reference the first update() after clear() starts from (e.g. the rest pose).
   void start_from(const Points& reference, double start_ratio = 0.5) {
     start_ = reference;
-    start_ratio_ = start_ratio;
+    start_ratio_ = Real(start_ratio);
     has_start_ = true;
   }
   /// Forget the history (the next update starts afresh).
@@ -153,15 +172,18 @@ class ModeTracker {
   /// The options in use; set_options() applies from the next update(), history kept.
   ///@{
   const ModeTrackingOptions& options() const { return options_; }
-  void set_options(const ModeTrackingOptions& options) { options_ = options; }
+  void set_options(const ModeTrackingOptions& options) {
+    options_ = options;
+    real_options_ = options.template cast<Real>();
+  }
   ///@}
 
   /// Chooses the mode of `solutions` (any sequence whose elements have `points`, N branch
   /// ends in F0) continuous with the history, as described above, and records it. The
   /// returned index is into `solutions`; -1 when none is taken.
   template <class Solutions>
-  ModeTrack update(const Solutions& solutions) {
-    ModeTrack t;
+  BasicModeTrack<Real> update(const Solutions& solutions) {
+    BasicModeTrack<Real> t;
     if (count_ == 0 && !has_start_) {
       if (solutions.size() == 0) return t;
       t.index = 0;
@@ -169,8 +191,8 @@ class ModeTracker {
       reset(solutions[0].points);
       return t;
     }
-    ModeTrackingOptions o = options_;
-    if (count_ < 2) o.max_step = 0;  // no prediction to bound the step from
+    BasicModeTrackingOptions<Real> o = real_options_;
+    if (count_ < 2) o.max_step = Real(0);  // no prediction to bound the step from
     Points reference = count_ == 0 ? start_ : last_;
     if (options_.extrapolate && count_ > 1)
       for (int i = 0; i < N; ++i) reference[i] = Scalar(2) * last_[i] - before_[i];
@@ -194,8 +216,9 @@ class ModeTracker {
 
  private:
   ModeTrackingOptions options_;
+  BasicModeTrackingOptions<Real> real_options_;
   Points last_, before_, start_;
-  double start_ratio_ = 0.5;
+  Real start_ratio_ = Real(0.5);
   bool has_start_ = false;
   int count_ = 0;
 };
@@ -220,10 +243,11 @@ bool add_continued_mode(const Model<Scalar>& model, const Data<Scalar>& data, co
   if (!(value_of(residual) <= value_of(Scalar(miss_tolerance)))) return false;
   std::array<Vector3<Scalar>, 3> p;
   for (int i = 0; i < 3; ++i) p[i] = branch_end(model, data, i, q[i]);
-  const double same = 1e-3 * double(value_of(data.length_scale));
+  using Real = RealOf<Scalar>;
+  const Real same = Real(1e-3) * Real(data.length_scale);
   for (const FdpSolution<Scalar>& sol : result.solutions) {
-    double d = 0;
-    for (int i = 0; i < 3; ++i) d = std::max(d, double(value_of((sol.points[i] - p[i]).norm())));
+    Real d(0);
+    for (int i = 0; i < 3; ++i) d = std::max(d, Real(value_of((sol.points[i] - p[i]).norm())));
     if (d < same) return false;
   }
   if (!result.solutions.grow()) return false;
