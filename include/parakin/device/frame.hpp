@@ -35,7 +35,7 @@ struct BasicFrame {
   std::array<Count, max_channels> counts{};          ///< indexed by A/D channel; averaged data may be fractional
   std::array<ChannelStatus, max_channels> status{};  ///< missing unless the backend filled the channel
 };
-using Frame = BasicFrame<double>;
+using Frame = BasicFrame<double>;  ///< counts as double: the host's frame
 
 /// The 12-bit converter over +-10 V with the pots on +-5 V (appendix D): 0..4095 counts,
 /// potentiometers on 1024..3072, rest reading 2048. `AdSpan` in double (configuration);
@@ -47,12 +47,13 @@ struct BasicAdSpan {
   ///@{
   Real pot_low = Real(1024), pot_high = Real(3072);
   ///@}
+  /// The same span in another value type.
   template <class To>
   BasicAdSpan<To> cast() const {
     return {To(converter_max), To(pot_low), To(pot_high)};
   }
 };
-using AdSpan = BasicAdSpan<double>;
+using AdSpan = BasicAdSpan<double>;  ///< in double: the host's
 
 /// The hand controller's switches (Table D.1): bit i of the button byte is channel[i],
 /// pressed when its reading is above `threshold` counts. Bit order is the wire format's:
@@ -62,12 +63,13 @@ struct BasicButtonMap {
   static constexpr int count = 5;  ///< switches: the bits of the button byte
   std::array<int, count> channel{{27, 28, 29, 30, 31}};  ///< -1: not wired
   Real threshold = Real(2560);  ///< counts; above it a switch is pressed
+  /// The same map in another value type.
   template <class To>
   BasicButtonMap<To> cast() const {
     return {channel, To(threshold)};
   }
 };
-using ButtonMap = BasicButtonMap<double>;
+using ButtonMap = BasicButtonMap<double>;  ///< in double: the host's
 
 /// 0 <= channel < max_channels (a sensor's -1, "none", is not valid).
 inline bool channel_valid(int channel) { return channel >= 0 && channel < max_channels; }

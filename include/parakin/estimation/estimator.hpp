@@ -120,7 +120,7 @@ struct EstimatorModel {
 /// readings the monitor sets aside. In the estimator's plain value type (RealOf<Scalar>).
 template <class Real>
 using SensorCountsOf = std::array<std::array<Real, 3>, 4>;
-using SensorCounts = SensorCountsOf<double>;
+using SensorCounts = SensorCountsOf<double>;  ///< in double: the host's
 
 /// What the latest cycle concluded about the readings and the configuration; its numbers in
 /// the estimator's plain value type (`Health`: double).
@@ -140,7 +140,7 @@ struct BasicHealth {
   Real statistic{0};           ///< the monitor's parity statistic (chi-square 3 without a fault)
   Real conditioning{1};        ///< conditioning index of the layout judged (1 when not computed)
 };
-using Health = BasicHealth<double>;
+using Health = BasicHealth<double>;  ///< in double: the host's
 
 /// One cycle's result. Pose and velocity of the handle frame E in F0, model unit.
 template <class Scalar>

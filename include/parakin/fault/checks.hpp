@@ -142,6 +142,6 @@ class BasicChannelChecks {
   std::int64_t last_t_ns_ = 0;
   bool have_last_ = false;
 };
-using ChannelChecks = BasicChannelChecks<double>;
+using ChannelChecks = BasicChannelChecks<double>;  ///< in double: the host's
 
 }  // namespace parakin::fault

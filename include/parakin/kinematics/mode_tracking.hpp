@@ -61,12 +61,13 @@ struct BasicModeTrackingOptions {
   /// prediction never).
   bool extrapolate = true;
 
+  /// The same options in another value type.
   template <class To>
   BasicModeTrackingOptions<To> cast() const {
     return {To(ambiguity_distance), To(max_step), extrapolate};
   }
 };
-using ModeTrackingOptions = BasicModeTrackingOptions<double>;
+using ModeTrackingOptions = BasicModeTrackingOptions<double>;  ///< in double: the host's
 
 /// What track_mode chose (distances in Real; `ModeTrack` in double).
 template <class Real>
@@ -79,7 +80,7 @@ struct BasicModeTrack {
   /// The nearest other mode's distance from the previous pose, minus `step` (infinity if none).
   Real margin = std::numeric_limits<Real>::infinity();
 };
-using ModeTrack = BasicModeTrack<double>;
+using ModeTrack = BasicModeTrack<double>;  ///< in double: the host's
 
 /// Largest distance between corresponding points of two point sets (in the points' plain
 /// scalar: float for float points).
