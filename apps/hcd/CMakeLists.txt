@@ -8,7 +8,7 @@ else()
   set(HCD_YAML yaml-cpp)
 endif()
 
-add_library(parakin_hcd STATIC loop.cpp config.cpp backends.cpp control.cpp)
+add_library(parakin_hcd STATIC loop.cpp config.cpp backends.cpp control.cpp request.cpp)
 target_include_directories(parakin_hcd PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(parakin_hcd
   PUBLIC parakin::core parakin::io parakin::driver_sim parakin::driver_replay Threads::Threads

@@ -11,6 +11,7 @@
 
 #include "config.hpp"
 #include "loop.hpp"
+#include "request.hpp"
 
 namespace parakin::hcd {
 
@@ -18,15 +19,6 @@ namespace parakin::hcd {
 /// $XDG_RUNTIME_DIR/hcd.sock, or /tmp/hcd-UID.sock without XDG_RUNTIME_DIR; hcd-N.sock and
 /// hcd-UID-N.sock for a device id N other than 0 (one hcd per hand controller).
 std::string control_socket_path(const std::string& configured, int device_id);
-
-/// One control request line, parsed (no I/O).
-struct Request {
-  enum class Kind { status, reload, clear_fault, tare, record_start, record_stop, invalid };
-  Kind kind = Kind::invalid;
-  std::string file;   ///< record-start's FILE
-  std::string error;  ///< for `invalid`: the reply's text after "error "
-};
-Request parse_request(const std::string& line);
 
 class Control {
  public:

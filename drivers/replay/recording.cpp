@@ -61,17 +61,21 @@ Recording read_recording(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(errno_text("cannot open", path));
   const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (bytes.size() < recording_header_size || std::memcmp(bytes.data(), recording_magic, 4) != 0)
-    throw std::runtime_error(path + ": not an hcd recording (no PKRC header)");
-  if (get_le<std::uint32_t>(bytes.data(), 4) != recording_version)
-    throw std::runtime_error(path + ": recording version " + std::to_string(get_le<std::uint32_t>(bytes.data(), 4)) +
+  return parse_recording(bytes.data(), bytes.size(), path);
+}
+
+Recording parse_recording(const unsigned char* data, std::size_t size, const std::string& source) {
+  if (size < recording_header_size || std::memcmp(data, recording_magic, 4) != 0)
+    throw std::runtime_error(source + ": not an hcd recording (no PKRC header)");
+  if (get_le<std::uint32_t>(data, 4) != recording_version)
+    throw std::runtime_error(source + ": recording version " + std::to_string(get_le<std::uint32_t>(data, 4)) +
                              " not supported (1 is)");
-  if (get_le<std::uint32_t>(bytes.data(), 12) != recording_record_size)
-    throw std::runtime_error(path + ": record size " + std::to_string(get_le<std::uint32_t>(bytes.data(), 12)) +
+  if (get_le<std::uint32_t>(data, 12) != recording_record_size)
+    throw std::runtime_error(source + ": record size " + std::to_string(get_le<std::uint32_t>(data, 12)) +
                              " is not 312");
   Recording r;
-  r.rate_hz = get_le<std::uint32_t>(bytes.data(), 8);
-  const std::size_t body = bytes.size() - recording_header_size;
+  r.rate_hz = get_le<std::uint32_t>(data, 8);
+  const std::size_t body = size - recording_header_size;
   const std::size_t whole = body / recording_record_size;
   r.frames.reserve(whole);
   // Records are fixed-size and checked one by one: a corrupt one is skipped (its frame
@@ -79,7 +83,7 @@ Recording read_recording(const std::string& path) {
   std::size_t corrupt = 0, first_corrupt = 0;
   for (std::size_t k = 0; k < whole; ++k) {
     device::Frame f;
-    if (decode_record(bytes.data() + recording_header_size + k * recording_record_size, f)) {
+    if (decode_record(data + recording_header_size + k * recording_record_size, f)) {
       r.frames.push_back(f);
     } else if (corrupt++ == 0) {
       first_corrupt = k;
@@ -94,7 +98,7 @@ Recording read_recording(const std::string& path) {
     problems += (problems.empty() ? "" : "; ") + std::string("torn tail: record ") + std::to_string(whole) + " has " +
                 std::to_string(body % recording_record_size) + " of 312 bytes";
   if (!problems.empty())
-    r.error = path + ": " + problems + "; " + std::to_string(r.frames.size()) + " of " +
+    r.error = source + ": " + problems + "; " + std::to_string(r.frames.size()) + " of " +
               std::to_string(whole + (body % recording_record_size != 0)) + " records used";
   return r;
 }

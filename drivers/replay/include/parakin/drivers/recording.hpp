@@ -46,6 +46,9 @@ bool is_recording_file(const std::string& path);
 /// not a recording's; a torn tail ends the read, a corrupt record is skipped, and both are
 /// reported in `error`.
 Recording read_recording(const std::string& path);
+/// The same, on a recording's bytes already in memory; `source` (usually the path) names it
+/// in errors.
+Recording parse_recording(const unsigned char* data, std::size_t size, const std::string& source);
 
 /// Appends frames to a new recording file from a writer thread.
 class RecordingWriter {
