@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "request.hpp"
 
+#include <algorithm>
+#include <cstdio>
+
 namespace parakin::hcd {
 
 Request parse_request(const std::string& line) {
@@ -13,8 +16,23 @@ Request parse_request(const std::string& line) {
   else if (line == "record-stop") r.kind = Kind::record_stop;
   else if (line == "record-start" || line.rfind("record-start ", 0) == 0) {
     r.file = line.size() > 13 ? line.substr(13) : "";
-    if (r.file.empty()) r.error = "record-start: needs a FILE";
-    else r.kind = Kind::record_start;
+    // A NUL would cut the name the file system sees short of the one in the reply; the
+    // other control characters would garble the reply and hcd's log.
+    const auto control = std::find_if(r.file.begin(), r.file.end(), [](char ch) {
+      const auto c = static_cast<unsigned char>(ch);
+      return c < 0x20 || c == 0x7f;
+    });
+    if (r.file.empty()) {
+      r.error = "record-start: needs a FILE";
+    } else if (control != r.file.end()) {
+      char b[80];
+      std::snprintf(b, sizeof b, "record-start: FILE has a control character (0x%02x, byte %zu of FILE)",
+                    unsigned(static_cast<unsigned char>(*control)), std::size_t(control - r.file.begin()) + 1);
+      r.error = b;
+      r.file.clear();
+    } else {
+      r.kind = Kind::record_start;
+    }
   } else {
     std::string shown;
     for (const char ch : line.substr(0, 80)) shown += (ch >= 0x20 && ch < 0x7f) ? ch : '?';
@@ -23,6 +41,5 @@ Request parse_request(const std::string& line) {
   }
   return r;
 }
-
 
 }  // namespace parakin::hcd

@@ -11,7 +11,7 @@ namespace parakin::hcd {
 struct Request {
   enum class Kind { status, reload, clear_fault, tare, record_start, record_stop, invalid };
   Kind kind = Kind::invalid;
-  std::string file;   ///< record-start's FILE
+  std::string file;   ///< record-start's FILE: the rest of the line, without control characters
   std::string error;  ///< for `invalid`: the reply's text after "error " (one line, printable ASCII)
 };
 Request parse_request(const std::string& line);

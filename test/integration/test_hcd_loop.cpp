@@ -1056,5 +1056,23 @@ TEST(HcdRecording, FullRingDropsAndCounts) {
   std::remove(file.c_str());
 }
 
+TEST(HcdControl, RequestLinesParse) {
+  using Kind = Request::Kind;
+  EXPECT_EQ(parse_request("status").kind, Kind::status);
+  EXPECT_EQ(parse_request("clear-fault").kind, Kind::clear_fault);
+  EXPECT_EQ(parse_request("record-start /tmp/a b.pkrc").file, "/tmp/a b.pkrc");
+  EXPECT_EQ(parse_request("record-start").error, "record-start: needs a FILE");
+  EXPECT_EQ(parse_request("status ").error,
+            "unknown request \"status \" (status, reload, clear-fault, tare, record-start FILE, record-stop)");
+  // A NUL in FILE would record to a file other than the one the reply names (fuzz_control_request).
+  const Request nul = parse_request(std::string("record-start /tmp/a\0b", 21));
+  EXPECT_EQ(nul.kind, Kind::invalid);
+  EXPECT_EQ(nul.file, "");
+  EXPECT_EQ(nul.error, "record-start: FILE has a control character (0x00, byte 7 of FILE)");
+  EXPECT_EQ(parse_request("record-start /tmp/\x1b[2Jx").error,
+            "record-start: FILE has a control character (0x1b, byte 6 of FILE)");
+  EXPECT_EQ(parse_request("record-start /tmp/\xc3\xa9t\xc3\xa9").file, "/tmp/\xc3\xa9t\xc3\xa9");  // UTF-8 is fine
+}
+
 }  // namespace
 }  // namespace parakin::hcd
