@@ -398,6 +398,17 @@ TEST(ModelFile, BadDocuments) {
       << message(tagged);
   std::string no_T_PE = text.substr(0, text.find("T_PE:"));
   expect_same(parse_model(no_T_PE, "doc.yaml"), example_model());  // T_PE defaults to identity
+  // A ',' outside a flow collection, alone or after a document (fuzz_model_file: yaml-cpp's
+  // LoadAll loops on it for ever, filling the memory).
+  EXPECT_EQ(message(","), "doc.yaml:1: YAML syntax error: ',' outside a flow sequence or mapping (column 1)");
+  EXPECT_EQ(message(",~"), "doc.yaml:1: YAML syntax error: ',' outside a flow sequence or mapping (column 1)");
+  EXPECT_EQ(message("[a],"), "doc.yaml:1: YAML syntax error: ',' outside a flow sequence or mapping (column 4)");
+  EXPECT_EQ(message("{version: 1},\n"),
+            "doc.yaml:1: YAML syntax error: ',' outside a flow sequence or mapping (column 13)");
+  EXPECT_EQ(message("- a\n,\n"), "doc.yaml:2: YAML syntax error: ',' outside a flow sequence or mapping (column 1)");
+  const int after_text = int(std::count(text.begin(), text.end(), '\n')) + 1;
+  EXPECT_EQ(message(text + "---\n---\n"),
+            "doc.yaml:" + std::to_string(after_text) + ": more than one YAML document (one model per file)");
 }
 
 // --- The four-branch (3-4) form --------------------------------------------------------
