@@ -43,6 +43,8 @@ bool parse_candump_line(const char* line, std::size_t size, CanLogFrame& out, co
     scale /= 10;
   }
   if (digits == 0 || p == end || *p++ != ')') return reason = "time stamp not closed by ')'", false;
+  // t_ns (int64 nanoseconds) holds up to 9223372036.854775807 s.
+  if (seconds > 9'223'372'035) return reason = "time stamp beyond 9223372035 s", false;
   out.t_ns = seconds * 1'000'000'000 + ns;
   // interface
   if (p == end || *p++ != ' ') return reason = "no interface after the time stamp", false;

@@ -129,6 +129,9 @@ bool CountsLogReader::next(CountsRow& row) {
       if (r.ec != std::errc() || r.ptr != end) throw CountsLogError(source_, line_, names_[k], "not a number (\"" + v + "\")");
       if (!std::isfinite(x)) throw CountsLogError(source_, line_, names_[k], "not a finite number (\"" + v + "\")");
       if (field == Field::time) {
+        if (!(std::abs(x) <= max_counts_time_s))
+          throw CountsLogError(source_, line_, names_[k],
+                               "beyond +-" + number(max_counts_time_s) + " s, the nanosecond clock's range (" + v + ")");
         row.time_s = x;
         row.frame.t_mono_ns = std::int64_t(std::llround(x * 1e9));
       } else if (field >= 0) {

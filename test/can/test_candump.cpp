@@ -93,6 +93,14 @@ TEST(Candump, MalformedLinesAreRefused) {
   EXPECT_EQ(refused("(1.5) can0 180##1" + std::string(18, '0')), std::string("CAN FD data length not 0..8, 12, 16, 20, 24, 32, 48 or 64"));
   EXPECT_EQ(refused("(1.5) can0 180#00 xyz"), std::string("unexpected characters after the data"));
   EXPECT_EQ(refused("(1.5) can0"), std::string("no frame after the interface"));
+  // Seconds whose nanoseconds overflow t_ns (fuzz_canopen).
+  EXPECT_EQ(refused("(14365049052.249713) vcan0 180#2A"), std::string("time stamp beyond 9223372035 s"));
+  EXPECT_EQ(refused("(9223372036.000000) vcan0 180#2A"), std::string("time stamp beyond 9223372035 s"));
+  CanLogFrame f;
+  const char* reason = "";
+  const std::string last = "(9223372035.999999999) vcan0 180#2A";
+  ASSERT_TRUE(parse_candump_line(last.data(), last.size(), f, reason)) << reason;
+  EXPECT_EQ(f.t_ns, 9'223'372'035'999'999'999);
 }
 
 }  // namespace

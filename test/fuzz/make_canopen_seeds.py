@@ -40,6 +40,7 @@ seeds = {
     "line_fd": b"\x00(1.500000) can1 180##1" + b"AB" * 32,
     "line_error": b"\x00(1.5) can0 20000040#0000000000000000",
     "line_remote": b"\x00(1.5) can0 123#R4 T",
+    "line_late": b"\x00(14365049052.249713) vcan0 180#2A",
 }
 for name, data in seeds.items():
     with open(os.path.join(out, name), "wb") as f:

@@ -87,6 +87,10 @@ TEST(CountsLog, MalformedInputNamesLineAndColumn) {
   EXPECT_EQ(error_of(header + "\n0,1,2,3,4,1e308,6,7,8,9\n"),
             "log.csv:2: ch22: counts beyond the converter's span 0..4095 (1e308)");
   EXPECT_EQ(error_of(header + "\r\n0,1,2,3,4,4095,6,7,8,9\r\n"), "");
+  // A time whose nanoseconds overflow t_mono_ns (fuzz_counts_log).
+  EXPECT_EQ(error_of(header + "\n1e10,1,2,3,4,5,6,7,8,9\n"),
+            "log.csv:2: time_s: beyond +-9200000000 s, the nanosecond clock's range (1e10)");
+  EXPECT_EQ(error_of(header + "\n-9.2e9,1,2,3,4,5,6,7,8,9\n"), "");
   EXPECT_EQ(error_of(header + "\n" + std::string(100000, '1') + "\n"), "log.csv:2: longer than 65536 bytes");
   EXPECT_EQ(error_of(std::string(100, '\0')), "log.csv:1: a NUL byte: not a text file");
   EXPECT_THROW(load_counts_log("/nonexistent/log.csv"), CountsLogError);

@@ -46,6 +46,8 @@ struct CountsLogColumns {
 
 /// The longest line of a counts log (docs/limits.md).
 constexpr std::size_t max_counts_line_bytes = std::size_t(64) << 10;
+/// The largest |time_s| of a counts log, s: its t_mono_ns (int64 nanoseconds) holds it.
+constexpr double max_counts_time_s = 9.2e9;
 
 /// Reads a log row by row (the monitor streams stdin through it).
 class CountsLogReader {
