@@ -70,4 +70,4 @@ add_subdirectory(clients)      # clients_* (Python stream client, fake hcd, hcvi
 add_subdirectory(ros2)         # test_ros2_publisher, ros2_* (hcd's ROS 2 topics; with Cyclone DDS)
 add_subdirectory(python)       # python_* (the Python package: pytest, the example, pip install .)
 add_subdirectory(can)          # socketcan_vcan_vm (the socketcan backend in a QEMU VM)
-add_subdirectory(fuzz)         # fuzz_can_codec_run, fuzz_can_codec_replay (libFuzzer with clang)
+add_subdirectory(fuzz)         # fuzz_<parser>_run, fuzz_<parser>_replay (libFuzzer with clang)

@@ -15,37 +15,14 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "fuzz_support.hpp"
 #include "parakin/drivers/can_codec.hpp"
 
 namespace {
 
 using namespace parakin;
 using device::ChannelStatus;
-
-#define FUZZ_CHECK(cond) \
-  do {                   \
-    if (!(cond)) std::abort(); \
-  } while (0)
-
-class Input {
- public:
-  Input(const std::uint8_t* data, std::size_t size) : data_(data), size_(size) {}
-  bool empty() const { return pos_ >= size_; }
-  std::uint8_t byte() { return pos_ < size_ ? data_[pos_++] : 0; }
-  std::uint16_t u16() { return std::uint16_t(byte() | byte() << 8); }
-  std::uint32_t u32() { return std::uint32_t(u16()) | std::uint32_t(u16()) << 16; }
-  /// The next `n` bytes (zeros past the end).
-  void bytes(std::uint8_t* out, std::size_t n) {
-    const std::size_t have = pos_ < size_ ? std::min(n, size_ - pos_) : 0;
-    std::memcpy(out, data_ + pos_, have);
-    std::memset(out + have, 0, n - have);
-    pos_ += have;
-  }
-
- private:
-  const std::uint8_t* data_;
-  std::size_t size_, pos_ = 0;
-};
+using fuzz::Input;
 
 }  // namespace
 

@@ -19,6 +19,7 @@
 
 #include "parakin/drivers/candump.hpp"
 #include "can/rsi_two_nodes.hpp"
+#include "fuzz_support.hpp"
 #include "parakin/drivers/canopen_codec.hpp"
 
 namespace {
@@ -26,11 +27,6 @@ namespace {
 using namespace parakin;
 using namespace parakin::drivers::canopen;
 using device::ChannelStatus;
-
-#define FUZZ_CHECK(cond)       \
-  do {                         \
-    if (!(cond)) std::abort(); \
-  } while (0)
 
 void check_line(const std::uint8_t* data, std::size_t size) {
   drivers::CanLogFrame f;

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Stand-in for libFuzzer's driver where only GCC is available: runs the target on every file
 // named (directories: every file in them) and, with -runs=N, on N inputs of a seeded random
-// generator (-seed=S, default 1) built from the corpus files' bytes and random ones. Other
-// -flags are libFuzzer's and ignored.
+// generator (-seed=S, default 1) built from the corpus files' bytes and random ones, stopping
+// early after -max_total_time=T seconds. Other -flags are libFuzzer's and ignored.
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -27,12 +28,15 @@ std::vector<std::uint8_t> read_file(const std::filesystem::path& p) {
 
 int main(int argc, char** argv) {
   long runs = 0;
+  double max_seconds = 0;
   std::uint64_t seed = 1;
   std::vector<std::vector<std::uint8_t>> corpus;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg.rfind("-runs=", 0) == 0) {
       runs = std::strtol(arg.c_str() + 6, nullptr, 10);
+    } else if (arg.rfind("-max_total_time=", 0) == 0) {
+      max_seconds = std::strtod(arg.c_str() + 16, nullptr);
     } else if (arg.rfind("-seed=", 0) == 0) {
       seed = std::strtoull(arg.c_str() + 6, nullptr, 10);
     } else if (arg[0] == '-') {
@@ -49,7 +53,12 @@ int main(int argc, char** argv) {
   // Mutations of the corpus: random byte flips, insertions and truncations.
   parakin::sim::Random rng(seed);
   std::vector<std::uint8_t> input;
-  for (long r = 0; r < runs; ++r) {
+  const auto start = std::chrono::steady_clock::now();
+  long r = 0;
+  for (; r < runs; ++r) {
+    if (max_seconds > 0 && r % 256 == 0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > max_seconds)
+      break;
     if (!corpus.empty() && rng.uniform() < 0.8) {
       input = corpus[rng.next() % corpus.size()];
     } else {
@@ -67,6 +76,6 @@ int main(int argc, char** argv) {
     }
     LLVMFuzzerTestOneInput(input.data(), input.size());
   }
-  std::printf("ran %ld generated inputs (seed %llu)\n", runs, (unsigned long long)seed);
+  std::printf("ran %ld generated inputs (seed %llu)\n", r, (unsigned long long)seed);
   return 0;
 }
