@@ -4,11 +4,12 @@
 // chooses what the rest is:
 //   0  one datagram. At most one kind decodes, as packet_kind() says, only at that version's
 //      exact size; a decoded packet re-encodes to the same bytes (a stats packet's reserved
-//      bytes 94..95 as zero), a pose's covariance is symmetric and all zero in version 1;
+//      bytes 94..95, and 233..239 from version 3, as zero), a pose's covariance is symmetric and all zero in version 1;
 //      a refused datagram leaves the packet untouched.
-//   1  a pose packet's fields (version 1 or 2): decode(encode(p)) == p bit for bit, the
+//   1  a pose packet's fields (any version): decode(encode(p)) == p bit for bit, the
 //      covariance as its symmetrised upper triangle.
-//   2  a stats packet's fields: decode(encode(s)) == s bit for bit.
+//   2  a stats packet's fields: decode(encode(s)) == s bit for bit (no bus fields before
+//      version 3).
 //   3  a run of (seq, t_mono_ns, flags, buttons) poses fed to Client::accept: every one is
 //      received or out of order, restarts start runs, and the lost count is the sum over
 //      runs of the seqs between a run's first and newest pose that were not received.
@@ -53,7 +54,11 @@ bool same(const StatsPacket& a, const StatsPacket& b) {
          a.compute_p99_ns == b.compute_p99_ns && a.compute_max_ns == b.compute_max_ns &&
          a.jitter_p99_ns == b.jitter_p99_ns && a.jitter_max_ns == b.jitter_max_ns && a.device_id == b.device_id &&
          a.backend == b.backend && a.model_hash == b.model_hash && a.model_name == b.model_name &&
-         a.jitter_histogram == b.jitter_histogram;
+         a.jitter_histogram == b.jitter_histogram && a.bus_state == b.bus_state &&
+         a.bus_error_frames == b.bus_error_frames && a.bus_warnings == b.bus_warnings &&
+         a.bus_passives == b.bus_passives && a.bus_offs == b.bus_offs && a.bus_restarts == b.bus_restarts &&
+         a.rx_queue_dropped == b.rx_queue_dropped && a.controller_overflows == b.controller_overflows &&
+         a.bus_fault_cycles == b.bus_fault_cycles;
 }
 
 void datagram(const std::uint8_t* in, std::size_t size) {
@@ -79,11 +84,19 @@ void datagram(const std::uint8_t* in, std::size_t size) {
     FUZZ_CHECK(same(pose, pose_before));
   }
   if (is_stats) {
-    FUZZ_CHECK(size == stats_packet_size);
     FUZZ_CHECK(stats.version >= oldest_protocol_version && stats.version <= protocol_version);
+    FUZZ_CHECK(size == stats_packet_size_of(stats.version));
     FUZZ_CHECK(encode(stats, out) == size);
-    FUZZ_CHECK(std::memcmp(out, in, 94) == 0 && out[94] == 0 && out[95] == 0 &&
-               std::memcmp(out + 96, in + 96, size - 96) == 0);
+    // Padding written as zero: bytes 94..95, and 233..239 from version 3.
+    FUZZ_CHECK(std::memcmp(out, in, 94) == 0 && out[94] == 0 && out[95] == 0);
+    if (stats.version >= 3) {
+      FUZZ_CHECK(std::memcmp(out + 96, in + 96, 233 - 96) == 0);
+      for (std::size_t k = 233; k < 240; ++k) FUZZ_CHECK(out[k] == 0);
+      FUZZ_CHECK(std::memcmp(out + 240, in + 240, size - 240) == 0);
+    } else {
+      FUZZ_CHECK(std::memcmp(out + 96, in + 96, size - 96) == 0);
+      FUZZ_CHECK(stats.bus_state == BusState::none && stats.bus_error_frames == 0 && stats.bus_fault_cycles == 0);
+    }
   } else {
     FUZZ_CHECK(same(stats, stats_before));
   }
@@ -142,7 +155,18 @@ void stats_fields(Input& in) {
   s.model_hash = in.get<std::uint64_t>();
   for (char& c : s.model_name) c = char(in.byte());
   for (std::uint32_t& h : s.jitter_histogram) h = in.u32();
-  round_trip(s, s, stats_packet_size);
+  s.bus_state = BusState(in.byte());
+  for (std::uint64_t* x : {&s.bus_error_frames, &s.bus_warnings, &s.bus_passives, &s.bus_offs, &s.bus_restarts,
+                           &s.rx_queue_dropped, &s.controller_overflows, &s.bus_fault_cycles})
+    *x = in.get<std::uint64_t>();
+  // What the wire carries: no bus fields before version 3.
+  StatsPacket wire = s;
+  if (s.version < 3) {
+    wire.bus_state = BusState::none;
+    wire.bus_error_frames = wire.bus_warnings = wire.bus_passives = wire.bus_offs = wire.bus_restarts =
+        wire.rx_queue_dropped = wire.controller_overflows = wire.bus_fault_cycles = 0;
+  }
+  round_trip(s, wire, stats_packet_size_of(s.version));
 }
 
 void client_run(Input& in) {

@@ -7,10 +7,10 @@ control_request (request lines) and packet (a mode byte, then a datagram or fiel
 fuzz_packet.cpp). Stream packets are encoded by the Python stream module.
 
 usage: make_parser_seeds.py   (rewrites every corpus directory it makes)"""
-import importlib.util
 import os
 import random
 import struct
+import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.join(HERE, "..", "..")
@@ -18,15 +18,10 @@ rng = random.Random(1)
 
 
 def stream_module():
-    """The Python stream module, wherever this checkout keeps it."""
-    for path in (os.path.join(ROOT, "python", "parakin", "stream.py"),
-                 os.path.join(ROOT, "apps", "python", "parakin_stream.py")):
-        if os.path.exists(path):
-            spec = importlib.util.spec_from_file_location("parakin_stream", path)
-            module = importlib.util.module_from_spec(spec)
-            spec.loader.exec_module(module)
-            return module
-    raise SystemExit("make_parser_seeds.py: no Python stream module found")
+    """The package parakin's stream module (standard library only)."""
+    sys.path.insert(0, os.path.join(ROOT, "python"))
+    from parakin import stream
+    return stream
 
 
 def write(corpus, seeds):
