@@ -59,7 +59,7 @@ def test_same_answers_as_the_cli(example):
     assert len(out) == len(inputs)
     for (q, s), line in zip(inputs, out):
         cli = json.loads(line)
-        py = parakin.fdp(example, q, s)
+        py = parakin.fdp(example, q, s, miss_tolerance=cli["miss_tolerance"])  # the tool's: 1e-6 of the size
         assert (py.sensing_case, py.status, len(py)) == (cli["case"], cli["status"], len(cli["solutions"]))
         for k, sol in enumerate(cli["solutions"]):
             assert np.allclose(py.poses[k][:3, 3], sol["position"], atol=1e-12)
