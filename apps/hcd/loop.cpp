@@ -155,11 +155,12 @@ void to_packet(const estimation::Estimate<double>& e, const Transform<double>& T
   }
   for (int k = 0; k < 4; ++k) out.quaternion[k] = q_WE[k];
   // The covariance to the world frame and metres: position by metres_per_unit, both blocks
-  // rotated by R_W0.
+  // rotated by R_W0; exactly symmetric, as the wire's upper triangle gives it back.
   Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
   J.topLeftCorner<3, 3>() = metres_per_unit * T_W0.R;
   J.bottomRightCorner<3, 3>() = T_W0.R;
-  Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(out.covariance.data()) = J * e.covariance * J.transpose();
+  const Eigen::Matrix<double, 6, 6> C_W = J * e.covariance * J.transpose();
+  Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(out.covariance.data()) = 0.5 * (C_W + C_W.transpose());
   out.flags = e.flags;
   out.t_mono_ns = std::uint64_t(e.t_ns);
   out.buttons = e.buttons;
