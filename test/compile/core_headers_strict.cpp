@@ -106,7 +106,7 @@ Scalar exercise() {
   classify_thesis(ws, thesis);
   ModeTracker<Scalar, 3> tracker;
   tracker.reset(p);
-  const ModeTrack track = tracker.update(result.solutions);
+  const auto track = tracker.update(result.solutions);
 
   return index4 + Scalar(track.index) + Scalar(four_result.solutions.size()) + index + V.sum() + F.sum() + Scalar(cases.size()) + Scalar(cases4.size()) + Scalar(thesis.size()) + analysis.index +
          Scalar(converged) + s.residual + Scalar(inverse.size()) + T_0E.p.sum() + wxyz.sum() +
