@@ -169,7 +169,10 @@ TEST(PoseFilter, CovarianceMatchesItsErrorAndAJumpRestartsIt) {
     Transform<double> truth{Matrix3<double>::Identity(), Vector3<double>::Zero()};
     double nees_p = 0, nees_R = 0;
     int n = 0;
-    for (int k = 0; k < 20000; ++k) {
+    // 100 s: the error is correlated over the filter's time constant, and the mean NEES of a
+    // shorter run strays by more than the tolerance's 0.5 (20 s: 3.52 for one seed).
+    constexpr int samples = 100000;
+    for (int k = 0; k < samples; ++k) {
       if (k > 0) {
         Vector3<double> dp, dv, dtheta, dw;
         for (int i = 0; i < 3; ++i) {
@@ -200,7 +203,7 @@ TEST(PoseFilter, CovarianceMatchesItsErrorAndAJumpRestartsIt) {
     EXPECT_EQ(f.restarts(), 1u);
     Transform<double> jumped = f.pose();
     jumped.p.x() += 0.1;  // over 20 sigma of C along any direction
-    EXPECT_FALSE(f.update(jumped, C, std::int64_t(20000) * 1000000));
+    EXPECT_FALSE(f.update(jumped, C, std::int64_t(samples) * 1000000));
     EXPECT_EQ(f.restarts(), 2u);
     EXPECT_EQ(f.pose().p, jumped.p);
   }
