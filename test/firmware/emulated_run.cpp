@@ -1,15 +1,12 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The emulator test's image: runs the estimation pipeline (estimation::Estimator<float>)
-// on every frame of counts.bin (host file, read through semihosting) and prints, per cycle,
-// the estimate (flags, isolated channel, modes, pose, covariance, velocity; floats as IEEE
-// bits in hex, exact), the instructions the cycle took, its calls to software double
-// routines and its stack use; at the end the calls by routine and by calling address.
-// firmware_host compares the output with the double reference. Line formats:
-// firmware_host.cpp.
+// The emulator test's image: runs the estimation cycle in float on every sample of
+// counts.bin (host file, read through semihosting) and prints, per cycle, the verdict, the
+// pose (IEEE bits in hex, exact), the instructions the cycle took, its calls to software
+// double routines and its stack use. firmware_host compares the output with the double
+// reference. Line formats: firmware_host.cpp.
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
-#include <malloc.h>
 
 #include "estimation_cycle.hpp"
 #include "instruction_clock.hpp"
@@ -46,8 +43,6 @@ std::uint32_t bits(float x) {
   return b;
 }
 
-std::uint32_t heap_in_use() { return std::uint32_t(mallinfo().uordblks); }
-
 std::uint32_t soft_double_total() {
   std::uint32_t n = 0;
   for (int k = 0; k < parakin::firmware::soft_double_routines; ++k) n += soft_double_calls[k];
@@ -71,19 +66,11 @@ int main() {
     std::printf("emulated_run: cannot open counts.bin (semihosting, QEMU's working directory)\n");
     return 1;
   }
-  // Set-up, not counted: the model in float, the estimator's model (its fault monitor and
-  // the rehearsal copy) and the estimator, on the heap.
-  const estimation::Settings settings = firmware::settings();
-  const std::uint32_t heap_before = heap_in_use();
-  auto* model = new estimation::EstimatorModel<float>(rsi_nominal_model().cast<float>(), settings);
-  auto* estimator = new estimation::Estimator<float>(settings);
-  estimator->set_model(model);
-  std::printf("M %u %u %u %" PRIu32 "\n", unsigned(sizeof(estimation::Estimator<float>)),
-              unsigned(sizeof(fault::Monitor<float>)), unsigned(sizeof(estimation::EstimatorModel<float>)),
-              heap_in_use() - heap_before);
+  // Set-up, not counted: the model in float and the monitor.
+  const Model<float> model = rsi_nominal_model().cast<float>();
+  auto* monitor = new fault::Monitor<float>(model, firmware::monitor_options());
 
   std::uint32_t soft_calls_by_routine[firmware::soft_double_routines] = {};
-  for (int k = 0; k < 2 * firmware::soft_double_caller_slots; ++k) soft_double_callers[k] = 0;
   firmware::Sample sample;
   std::uint32_t* sp = stack_pointer();
   std::uint32_t* touched = &__stack_limit;
@@ -92,30 +79,23 @@ int main() {
     const std::uint32_t soft_before = soft_double_total();
     for (int k = 0; k < firmware::soft_double_routines; ++k) soft_calls_by_routine[k] -= soft_double_calls[k];
     const std::uint32_t t0 = InstructionClock::now();
-    const estimation::Estimate<float>& e = firmware::estimation_cycle(*estimator, sample);
+    const fault::MonitorStatus<float>& s = firmware::estimation_cycle(*monitor, sample);
     const std::uint32_t t1 = InstructionClock::now();
     const std::uint32_t soft = soft_double_total() - soft_before;
     for (int k = 0; k < firmware::soft_double_routines; ++k) soft_calls_by_routine[k] += soft_double_calls[k];
     touched = lowest_touched(sp);
-    const fault::MonitorStatus<float>& m = model->monitor->status();
-    const estimation::BasicHealth<float>& h = e.health;
-    std::printf("C %d %" PRIu32 " %" PRIu32 " %u %u %d %u %d %d %d %" PRIu32, cycle,
-                InstructionClock::instructions_between(t0, t1), soft, unsigned((sp - touched) * 4), unsigned(e.flags),
-                e.isolated_channel, unsigned(e.modes), int(h.mode), int(h.status), int(h.detected),
-                h.latched_channels);
-    for (int k = 0; k < 3; ++k) std::printf(" %08" PRIx32, bits(e.T_0E.p[k]));
-    for (int k = 0; k < 9; ++k) std::printf(" %08" PRIx32, bits(e.T_0E.R(k / 3, k % 3)));
-    for (int k = 0; k < 6; ++k) std::printf(" %08" PRIx32, bits(e.covariance(k, k)));
-    for (int k = 0; k < 3; ++k) std::printf(" %08" PRIx32, bits(e.v_0[k]));
-    for (int k = 0; k < 3; ++k) std::printf(" %08" PRIx32, bits(e.w_0[k]));
-    std::printf(" %08" PRIx32 " %08" PRIx32 " %08" PRIx32 " %08" PRIx32 "\n", bits(m.statistic), bits(m.threshold),
-                bits(m.window_statistic), bits(h.conditioning));
+    std::printf("C %d %" PRIu32 " %" PRIu32 " %u %d %d %d %d %d %d %d %d", cycle,
+                InstructionClock::instructions_between(t0, t1), soft, unsigned((sp - touched) * 4), int(s.mode),
+                int(s.status), int(s.detected), s.isolated, int(s.excluded), int(s.latched), int(s.insensitive),
+                int(s.pose_valid));
+    for (int k = 0; k < 3; ++k) std::printf(" %08" PRIx32, bits(s.T_0P.p[k]));
+    for (int k = 0; k < 9; ++k) std::printf(" %08" PRIx32, bits(s.T_0P.R(k / 3, k % 3)));
+    std::printf(" %08" PRIx32 " %08" PRIx32 " %08" PRIx32 "\n", bits(s.statistic), bits(s.threshold),
+                bits(s.window_statistic));
   }
   std::fclose(in);
   for (int k = 0; k < firmware::soft_double_routines; ++k)
     if (soft_calls_by_routine[k] != 0)
       std::printf("D %s %" PRIu32 "\n", firmware::soft_double_names[k], soft_calls_by_routine[k]);
-  for (int k = 0; k < firmware::soft_double_caller_slots && soft_double_callers[2 * k] != 0; ++k)
-    std::printf("S %08" PRIx32 " %" PRIu32 "\n", soft_double_callers[2 * k], soft_double_callers[2 * k + 1]);
   return 0;
 }

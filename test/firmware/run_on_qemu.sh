@@ -13,7 +13,6 @@ host=$1 inc=$2 eigen=$3 example=$4 out=$5 max_text=$6
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 cxx=${ARM_NONE_EABI_GXX:-arm-none-eabi-g++}
 size=${ARM_NONE_EABI_SIZE:-arm-none-eabi-size}
-addr2line=${ARM_NONE_EABI_ADDR2LINE:-arm-none-eabi-addr2line}
 qemu=${QEMU_SYSTEM_ARM:-qemu-system-arm}
 
 for tool in "$cxx" "$size" "$qemu"; do
@@ -33,13 +32,13 @@ mkdir -p "$out"
 # -flto: link-time inlining across the monitor's layers (fewer instructions per cycle, a
 # smaller .text and stack than without). -Os with a little inlining of Eigen's small
 # expression functions: half the instructions of plain -Os within the .text budget (README.md).
-opt=(-Os --param=max-inline-insns-size=20 --param=early-inlining-insns=6 -flto)
-cxxflags=("${opt[@]}" -g -std=c++17 -fno-exceptions -fno-rtti -fno-threadsafe-statics -ffunction-sections -fdata-sections
+opt=(-Os --param=max-inline-insns-size=12 --param=early-inlining-insns=6 -flto)
+cxxflags=("${opt[@]}" -std=c++17 -fno-exceptions -fno-rtti -fno-threadsafe-statics -ffunction-sections -fdata-sections
           -DEIGEN_NO_DEBUG -DNDEBUG -Wall -Wextra -Wdouble-promotion -Wno-psabi
           -I"$inc" -I"$example" -I"$here" -isystem "$eigen")
 wraps=()
 while read -r name; do wraps+=("-Wl,--wrap=$name"); done < <(sed -n 's/^ *counted \([a-z_0-9]*\),.*/\1/p' "$here/soft_double.S")
-ldflags=("${opt[@]}" -g -flto-partition=none -T "$here/mps2_an386.ld" --specs=nano.specs --specs=rdimon.specs -nostartfiles -Wl,--gc-sections
+ldflags=("${opt[@]}" -flto-partition=none -T "$here/mps2_an386.ld" --specs=nano.specs --specs=rdimon.specs -nostartfiles -Wl,--gc-sections
          "${wraps[@]}" -Wl,--start-group -lc -lrdimon -lm -Wl,--end-group)
 
 objs=()
@@ -59,19 +58,7 @@ echo "firmware_qemu: image .text=$text .data=$data .bss=$bss bytes (budget $max_
 "$host" sequence "$out/counts.bin"
 ( cd "$out" && timeout 600 "$qemu" -M mps2-an386 -nographic -monitor none -serial none \
     -semihosting-config enable=on,target=native -icount shift=0 -kernel emulated_run.elf ) >"$out/target.log"
-status=0
-"$host" compare "$out/counts.bin" "$out/target.log" || status=$?
-
-# Where the software double routines were called from (return addresses the image counted).
-if grep -q '^S ' "$out/target.log" && command -v "$addr2line" >/dev/null 2>&1; then
-  echo "firmware_qemu: software double routines called from (calls over the run, function, source line):"
-  sort -k3,3nr <(grep '^S ' "$out/target.log") | head -n 40 | while read -r _ addr calls; do
-    at=$(printf '%x' $(( 0x$addr - 5 )))  # the call before the (Thumb) return address
-    where=$("$addr2line" -f -C -i -e "$out/emulated_run.elf" "$at" | paste -sd' ' | cut -c1-240)
-    echo "  $calls  $where"
-  done
-fi
-(( status == 0 )) || exit "$status"
+"$host" compare "$out/counts.bin" "$out/target.log"
 
 if (( text > max_text )); then
   echo "firmware_qemu: .text $text exceeds the budget of $max_text bytes" >&2
