@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Host side of the emulator test (firmware_qemu).
 //   firmware_host sequence OUT        writes the frame sequence: simulated nominal motion of
-//                                     the RSI device at 1 kHz with a bias injected mid-run
+//                                     the RSI device at 1 kHz with a drifting pot from mid-run
 //   firmware_host compare COUNTS LOG  runs the same frames through the double estimator
 //                                     and compares every cycle of the image's output
 // The image's lines (emulated_run.cpp), fields separated by one space, floats as IEEE bits:
@@ -34,8 +34,11 @@ using namespace parakin;
 
 constexpr int cycles = 1000;     // 1 s at 1 kHz
 constexpr double rate_hz = 1000;
+// A pot drifting at 200 counts/s (0.2 counts a sample: no jump for the hardware checks):
+// the windowed test's alarm, evidence building, the geometrically insensitive episode and
+// the isolation all come in the first 50 ms; then the reading is latched.
 constexpr int fault_channel = 22;  // branch B, joint 2
-constexpr double fault_bias_counts = 25;
+constexpr double fault_drift_counts_per_s = 200;
 constexpr double fault_at_s = 0.5;
 
 // Tolerances (justified in README.md): float's unit roundoff 6e-8 on the ~12 in of links
@@ -63,8 +66,8 @@ int write_sequence(const char* path) {
   sim::DeviceSimulator device(truth, sim::Trajectory(sim::rsi_workspace(), 17), sim::SensorOptions{}, 17);
   sim::Fault f;
   f.channel = fault_channel;
-  f.kind = sim::FaultKind::bias;
-  f.size = fault_bias_counts;
+  f.kind = sim::FaultKind::drift;
+  f.size = fault_drift_counts_per_s;
   f.at_s = fault_at_s;
   device.sensors().add_fault(f);
   std::FILE* out = std::fopen(path, "wb");
@@ -80,8 +83,8 @@ int write_sequence(const char* path) {
     std::fwrite(&s, sizeof s, 1, out);
   }
   std::fclose(out);
-  std::printf("firmware_host: %d cycles at %.0f Hz (seed 17), bias of %+.0f counts on channel %d from %.1f s: %s\n",
-              cycles, rate_hz, fault_bias_counts, fault_channel, fault_at_s, path);
+  std::printf("firmware_host: %d cycles at %.0f Hz (seed 17), drift of %+.0f counts/s on channel %d from %.1f s: %s\n",
+              cycles, rate_hz, fault_drift_counts_per_s, fault_channel, fault_at_s, path);
   return 0;
 }
 
@@ -125,6 +128,31 @@ bool parse_cycle(const std::string& line, TargetCycle& c) {
 
 bool near_threshold(double statistic, double threshold) {
   return std::abs(statistic - threshold) <= threshold_margin * threshold;
+}
+
+/// Whether the closed form on the estimator's moving-averaged readings (those the monitor
+/// did not set aside) has a mode whose RMS edge residual lies within the margin of the miss
+/// tolerance: float may keep or drop that mode (the estimator's mode count).
+bool mode_near_miss_tolerance(const estimation::Estimator<double>& estimator,
+                              const estimation::EstimatorModel<double>& model) {
+  const Model<double>& m = model.model();
+  const estimation::SensorCounts& counts = estimator.filtered_counts();
+  const fault::JointMask excluded = model.monitor->status().excluded;
+  Joints<double> q{};
+  Sensed sensed{};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      sensed[i][j] = !fault::has(excluded, 3 * i + j) && std::isfinite(counts[i][j]);
+      q[i][j] = sensed[i][j] ? device::joint_value(m.branches[i].sensors[j], counts[i][j]) : 0.0;
+    }
+  if (sensing_case(sensed) == SensingCase::s333 || sensing_case(sensed) == SensingCase::invalid) return false;
+  FdpOptions<double> wide = model.fdp;
+  wide.miss_tolerance = (1 + threshold_margin) * model.fdp.miss_tolerance;
+  FdpResult<double> r;
+  fdp(m, model.data(), q, sensed, r, wide);
+  for (const FdpSolution<double>& s : r.solutions)
+    if (near_threshold(s.residual, model.fdp.miss_tolerance)) return true;
+  return false;
 }
 
 /// The double frame of the image's float one (whole counts: the same values).
@@ -208,7 +236,8 @@ int compare(const char* counts_path, const char* log_path) {
     const bool excused = near_threshold(m.statistic, m.threshold) ||
                          (m.window_statistic > 0 && near_threshold(m.window_statistic, window_threshold)) ||
                          near_threshold(hd.conditioning, settings.near_uncertainty) ||
-                         near_threshold(hd.conditioning, settings.near_uncertainty_clear);
+                         near_threshold(hd.conditioning, settings.near_uncertainty_clear) ||
+                         mode_near_miss_tolerance(estimator, model);
     near += excused;
     near_differ += excused && !flags_equal;
     if (!flags_equal && !excused) {
@@ -267,8 +296,8 @@ int compare(const char* counts_path, const char* log_path) {
               "parity statistic's float error up to %.3g of its threshold\n",
               poses, worst_p, position_tolerance, worst_r, rotation_tolerance, worst_cov, covariance_tolerance,
               worst_v, velocity_tolerance, worst_stat);
-  std::printf("flags, isolated channel, modes: %d of %d cycles differ outside the margin; %d cycles have a statistic "
-              "or conditioning within %.0f%% of its threshold, %d of them differ (excused there)\n",
+  std::printf("flags, isolated channel, modes: %d of %d cycles differ outside the margin; %d cycles have a statistic, "
+              "conditioning or mode residual within %.0f%% of its threshold, %d of them differ (excused there)\n",
               flag_mismatch, compared, near, 100 * threshold_margin, near_differ);
   const bool ok = clock_ok && flag_mismatch == 0 && pose_mismatch == 0;
   std::printf("firmware_qemu: %s\n", ok ? "ok" : "FAILED");

@@ -136,9 +136,32 @@ TEST(SinCos, WithinTwoUlpOfTheLongDoubleReference) {
   sin_cos(1e7, s, c);
   EXPECT_EQ(s, std::sin(1e7));
   EXPECT_EQ(c, std::cos(1e7));
-  float sf, cf;
-  sin_cos(0.5f, sf, cf);
-  EXPECT_EQ(sf, std::sin(0.5f));
+}
+
+// The float sin_cos (single-precision arithmetic only) against double references: within
+// 2 ulp of the value (1.5 ulp of 1 absolute) where it reduces the argument itself, the
+// standard functions beyond.
+TEST(SinCos, FloatWithinTwoUlpOfTheDoubleReference) {
+  std::mt19937_64 rng(11);
+  for (float range : {3.2f, 100.0f, 9999.0f}) {
+    std::uniform_real_distribution<float> u(-range, range);
+    for (int n = 0; n < 200000; ++n) {
+      const float x = u(rng);
+      float s, c;
+      sin_cos(x, s, c);
+      const double S = std::sin(double(x)), C = std::cos(double(x));
+      const auto tol = [](double v) { return 2 * 1.1920929e-7 * std::max(1e-3, std::abs(v)); };
+      ASSERT_LE(std::abs(s - S), tol(S)) << "sin " << x;
+      ASSERT_LE(std::abs(c - C), tol(C)) << "cos " << x;
+      ASSERT_LE(std::abs(s - S), 1.5 * 1.1920929e-7) << x;
+    }
+  }
+  float s, c;
+  sin_cos(std::nanf(""), s, c);
+  EXPECT_TRUE(std::isnan(s) && std::isnan(c));
+  sin_cos(2e4f, s, c);
+  EXPECT_EQ(s, std::sin(2e4f));
+  EXPECT_EQ(c, std::cos(2e4f));
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <type_traits>
 #include <utility>
 
 /// Precondition check of the math headers: aborts with file and line (no exceptions, so it
@@ -48,7 +49,7 @@ struct Constants<float> {
   ///@{
   static float epsilon() { return std::numeric_limits<float>::epsilon(); }
   static float tiny() { return 1e-4f; }
-  static double agreement() { return 1e-4; }
+  static float agreement() { return 1e-4f; }
   static float pi() { return 3.14159265358979f; }
   static float infinity() { return std::numeric_limits<float>::infinity(); }
   ///@}
@@ -69,6 +70,18 @@ auto value_of(const Jet& x) -> decltype(value_of(x.a)) {
 /// FPU), double for double and for Jets of double.
 template <class Scalar>
 using RealOf = decltype(value_of(std::declval<Scalar>()));
+
+/// A tolerance for the plain value type Real: `for_double` for double (and Jets of double),
+/// `for_float` for float, where round-off is 2^29 times coarser. Constant-folded: no double
+/// arithmetic in a float build.
+template <class Real>
+constexpr Real by_precision(double for_double, float for_float) {
+  if constexpr (std::is_same_v<Real, float>) {
+    return for_float;
+  } else {
+    return Real(for_double);
+  }
+}
 
 /// Seconds from `from_ns` to `to_ns` in Real (negative if earlier). Within +-2.1 s the
 /// difference converts from 32 bits, which a single-precision FPU does in hardware; for

@@ -340,12 +340,41 @@ class Estimator {
       return true;
     }
 
-    fdp(model, model_->data(), q, sensed, result_, model_->fdp);
-    const bool continued = tracker_.initialised() && result_.sensing_case != SensingCase::s333 &&
-                           result_.sensing_case != SensingCase::invalid &&
-                           add_continued_mode(model, model_->data(), sensed, q, previous_joints_,
-                                              model_->fdp.miss_tolerance, result_);
-    e.modes = std::uint8_t(result_.solutions.size());
+    const SensingCase sensing = sensing_case(sensed);
+    const bool continuable = tracker_.initialised() && sensing != SensingCase::s333 && sensing != SensingCase::invalid;
+    // bounded_cycle, a reading set aside and the mode tracked: the tracked mode continued by
+    // least squares, the closed form (every mode) only as a refresh, due refresh_cycles
+    // cycles after the last or when the readings set aside change, and run on a cycle where
+    // the monitor did none of its heavy work (an alarm's isolation, its own closed form).
+    bool held = false;
+    if (options_.bounded_cycle && continuable) {
+      if (sensed != refreshed_sensed_) {
+        refreshed_sensed_ = sensed;
+        since_refresh_ = refresh_cycles;  // due; until then one mode known, no verdicts
+        refresh_modes_ = 1;
+        refresh_flags_ = 0;
+      }
+      const bool monitor_heavy = verdict && (verdict->detected || verdict->closed_form);
+      if (since_refresh_ < refresh_cycles || monitor_heavy) {
+        result_.solutions.clear();
+        result_.status = FdpStatus::no_solution;
+        result_.degenerate = false;
+        result_.sensing_case = sensing;
+        held = add_continued_mode(model, model_->data(), sensed, q, previous_joints_, model_->fdp.miss_tolerance,
+                                  result_);
+      }
+    }
+    bool continued = false;
+    if (held) {
+      ++since_refresh_;
+    } else {
+      fdp(model, model_->data(), q, sensed, result_, model_->fdp);
+      continued = continuable && add_continued_mode(model, model_->data(), sensed, q, previous_joints_,
+                                                    model_->fdp.miss_tolerance, result_);
+      refreshed_sensed_ = sensed;
+      since_refresh_ = 0;
+    }
+    e.modes = std::uint8_t(held ? refresh_modes_ : result_.solutions.size());
     if (result_.status != FdpStatus::ok || result_.solutions.empty()) return no_pose();
     const int mode = choose_mode(result_.solutions, e);
     if (mode < 0) return no_pose();
@@ -353,6 +382,15 @@ class Estimator {
     // A tracked mode the closed form no longer finds has merged with another: at an
     // uncertainty configuration (thesis 2.3), as are coincident loci (degenerate).
     const bool merged = continued && mode == int(result_.solutions.size()) - 1;
+    // Between refreshes the last refresh's mode count and verdicts (ambiguous mode, modes
+    // merged or degenerate) hold.
+    if (held) {
+      e.flags = std::uint16_t(e.flags | refresh_flags_);
+    } else {
+      refresh_modes_ = e.modes;
+      refresh_flags_ = std::uint16_t((e.flags & stream::flag::ambiguous_mode) |
+                                     (result_.degenerate || merged ? stream::flag::near_uncertainty : 0));
+    }
     const Actuated& layout = options_.layout_in_use ? sensed : options_.layout;
     // Nine readings in use cannot lose rank (thesis Table 3.1): not computed then.
     const bool near = layout == all_sensed()
@@ -415,6 +453,9 @@ class Estimator {
   /// How far (in miss tolerances) a four-branch mode may move in a cycle before it is
   /// taken for another.
   static constexpr double max_step_tolerances = 3;
+  /// bounded_cycle: cycles between closed-form refreshes while a reading is set aside (the
+  /// monitor's mode_refresh_cycles).
+  static constexpr int refresh_cycles = 20;
 
   struct Rejected {
     int count = 0, channel = -1;  ///< readings with a sensor not used this cycle; the last one's channel
@@ -467,6 +508,7 @@ class Estimator {
     history_size_ = 0;
     tracker_.clear();
     filter_.reset();
+    refreshed_sensed_ = Sensed{};
   }
 
   /// The streamed pose and its covariance: the monitor's per-sample maximum-likelihood pose
@@ -622,6 +664,10 @@ class Estimator {
   Pose<Scalar> closed_form_T_0E_;
   fault::JointMask filtered_excluded_ = 0;      ///< the readings set aside when the filter last ran
   Joints<Scalar> previous_joints_{};
+  Sensed refreshed_sensed_{};       ///< bounded_cycle: the readings in use at the last refresh
+  int since_refresh_ = 0;           ///< cycles continued since it
+  std::uint8_t refresh_modes_ = 0;  ///< its mode count
+  std::uint16_t refresh_flags_ = 0; ///< its ambiguous_mode and near_uncertainty verdicts
   std::array<Sample, max_filter_window + 1> history_{};
   std::uint64_t history_count_ = 0;
   int history_size_ = 0;

@@ -47,8 +47,11 @@ struct Settings {
   double innovation_gate = 60;
   int hold_cycles = 20;      ///< cycles without a pose after which the held pose is no longer valid
   int deadman_button = -1;   ///< button bit whose release freezes the pose; -1: none
-  /// The monitor's heavy work of a faulty episode spread over cycles, for a small target's
-  /// worst cycle (fault::MonitorOptions::bounded_cycle; firmware).
+  /// The heavy work of a faulty episode spread over cycles, for a small target's worst
+  /// cycle (firmware): the monitor's (fault::MonitorOptions::bounded_cycle), and the
+  /// estimator's own closed form while a reading is set aside: the tracked mode is then
+  /// continued by least squares, the closed form refreshed every 20 cycles on a cycle where
+  /// the monitor did no heavy work (docs/estimation.md, "Cycle schedule").
   bool bounded_cycle = false;
 };
 

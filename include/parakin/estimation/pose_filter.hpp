@@ -56,18 +56,37 @@ class PoseFilter {
     const Matrix6 S = P_.template topLeftCorner<6, 6>() + C;
     const Eigen::LLT<Matrix6> llt(S);
     if (llt.info() != Eigen::Success) return restart(T, C, t_ns, false);
-    Matrix6 S_inv;
-    for (int c = 0; c < 6; ++c) S_inv.col(c) = llt.solve(Vector6::Unit(c));
-    statistic_ = z.dot(S_inv * z);
+    // With S = L L^T: u = L^-1 z and W = L^-1 P(pose, :) by forward substitution; then the
+    // statistic z^T S^-1 z = |u|^2, the update K z = W^T u and K P(pose, :) = W^T W, with
+    // K = P(:, pose) S^-1 the gain (P is symmetric).
+    const Matrix6 L = llt.matrixL();
+    Vector6 inv_diag, u = z;
+    Eigen::Matrix<Scalar, 6, 12> W = P_.template topRows<6>();
+    for (int i = 0; i < 6; ++i) {
+      inv_diag[i] = Scalar(1) / L(i, i);
+      for (int k = 0; k < i; ++k) u[i] -= L(i, k) * u[k];
+      u[i] *= inv_diag[i];
+    }
+    for (int c = 0; c < 12; ++c)
+      for (int i = 0; i < 6; ++i) {
+        Scalar w = W(i, c);
+        for (int k = 0; k < i; ++k) w -= L(i, k) * W(k, c);
+        W(i, c) = w * inv_diag[i];
+      }
+    statistic_ = u.squaredNorm();
     if (!(statistic_ <= gate_)) return restart(T, C, t_ns, true);
-    const Eigen::Matrix<Scalar, 12, 6> K = P_.template leftCols<6>() * S_inv;
-    const Eigen::Matrix<Scalar, 12, 1> dx = K * z;
+    const Eigen::Matrix<Scalar, 12, 1> dx = W.transpose() * u;
     T_.p += dx.template segment<3>(0);
     T_.R = rotation_exp(Vector3<Scalar>(dx.template segment<3>(3))) * T_.R;
     v_ += dx.template segment<3>(6);
     w_ += dx.template segment<3>(9);
-    const Matrix12 P = P_ - K * P_.template topRows<6>();
-    P_ = Scalar(0.5) * (P + P.transpose());
+    // P - W^T W, symmetric by construction: its upper triangle, mirrored.
+    for (int col = 0; col < 12; ++col)
+      for (int row = 0; row <= col; ++row) {
+        const Scalar v = P_(row, col) - W.col(row).dot(W.col(col));
+        P_(row, col) = v;
+        P_(col, row) = v;
+      }
     t_ns_ = t_ns;
     return true;
   }

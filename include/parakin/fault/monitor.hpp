@@ -108,6 +108,10 @@ struct MonitorStatus {
   /// The part of `insensitive` where the bias could be missed within ten cycles (the
   /// rest of it: confused with another reading).
   JointMask undetectable = 0;
+  /// This cycle ran the closed form for the pose (a refresh of the tracked mode, or the
+  /// first choice of the modes with readings set aside): the heavy part of a latched cycle,
+  /// which a caller with a bounded cycle keeps its own heavy work away from.
+  bool closed_form = false;
 
   /// sqrt(trace) of the position covariance (model unit).
   Scalar position_sigma() const {
@@ -411,6 +415,7 @@ class Monitor {
 
   void finish(MonitorStatus<Scalar>& s) {
     s.latched = latched_;
+    s.closed_form = poses_.closed_form_ran();
     if (s.mode == Mode::lost) s.pose_valid = false;
     if (!s.pose_valid) s.covariance_valid = false;
     status_ = s;

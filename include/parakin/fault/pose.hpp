@@ -170,7 +170,7 @@ class PoseSolver {
     }
     // Near a tangency the closed form may return only one of two close modes, and not the
     // one the device is in: the tracked one continued by least squares.
-    if (choose && tracked_) add_continued_mode(model_, data_, sensed, z, tracked_q_, double(value_of(miss)), fdp_);
+    if (choose && tracked_) add_continued_mode(model_, data_, sensed, z, tracked_q_, miss, fdp_);
     out.modes = int(fdp_.solutions.size());
     if (choose && fdp_.degenerate) {
       // A locus coincides with another (thesis 6.3.1): the pose is not determined.

@@ -54,7 +54,9 @@ struct Circle {
   }
   /// A unit vector orthogonal to unit n.
   static Vector3<Scalar> any_orthogonal(const Vector3<Scalar>& n) {
-    const Vector3<Scalar> t = std::abs(value_of(n.x())) < 0.6 ? Vector3<Scalar>::UnitX() : Vector3<Scalar>::UnitY();
+    using std::abs;
+    const Vector3<Scalar> t =
+        abs(value_of(n.x())) < RealOf<Scalar>(0.6) ? Vector3<Scalar>::UnitX() : Vector3<Scalar>::UnitY();
     return (t - n * n.dot(t)).normalized();
   }
 };
@@ -78,13 +80,15 @@ struct Line {
 template <class Scalar>
 class Curve {
  public:
+  using Real = RealOf<Scalar>;  ///< tolerances and bands (float for float)
+
   /// Circle `c` with its half-angle origin at angle `sigma0` (rad): u = tan((sigma - sigma0)/2).
   explicit Curve(const Circle<Scalar>& c, const Scalar& sigma0 = Scalar(0))
       : circle_(true), sigma0_(sigma0), as_circle_(c) {
     using std::cos;
     using std::sin;
     c_ = c.centre;
-    if (value_of(sigma0) == 0.0) {
+    if (value_of(sigma0) == 0) {
       e1_ = c.radius * c.u;
       e2_ = c.radius * c.v;
     } else {
@@ -98,7 +102,7 @@ class Curve {
     c_ = l.point;
     e1_ = l.direction;
     e2_.setZero();
-    scale_ = 1.0;
+    scale_ = Real(1);
   }
 
   /// Which curve this is, and the curve as given (only the one of its kind is set).
@@ -112,10 +116,11 @@ class Curve {
     return circle_ ? as_circle_.angle_of(x) : as_line_.direction.dot(x - as_line_.point);
   }
   /// Whether the whole curve lies in the plane through p with unit normal n (to `zero`).
-  bool lies_in_plane(const Vector3<Scalar>& p, const Vector3<Scalar>& n, double zero) const {
-    if (std::abs(value_of(n.dot(c_ - p))) > zero) return false;
+  bool lies_in_plane(const Vector3<Scalar>& p, const Vector3<Scalar>& n, Real zero) const {
+    using std::abs;
+    if (abs(value_of(n.dot(c_ - p))) > zero) return false;
     if (circle_) return value_of(n.cross(as_circle_.normal()).norm() * as_circle_.radius) <= zero;
-    return std::abs(value_of(n.dot(e1_))) <= parallel_tolerance<Scalar>();
+    return abs(value_of(n.dot(e1_))) <= parallel_tolerance<Scalar>();
   }
   /// The same circle with its half-angle origin moved by `delta`.
   Curve rotated(const Scalar& delta) const {
@@ -161,13 +166,13 @@ class Curve {
     return circle_ ? sigma0_ + Scalar(2) * atan(u) : u;
   }
   /// Converts a distance along the curve into parameter units (for near-miss bands).
-  double band(double distance) const { return distance / scale_; }
+  Real band(Real distance) const { return distance / scale_; }
 
  private:
   bool circle_;
   Scalar sigma0_{0};
   Vector3<Scalar> c_, e1_, e2_;
-  double scale_ = 1.0;
+  Real scale_{1};
   Circle<Scalar> as_circle_;
   Line<Scalar> as_line_;
 };
@@ -178,16 +183,18 @@ class Curve {
 /// Returns the curve the roots refer to. `band`: the near-miss band of real_roots().
 template <class Scalar, class Equation>
 Curve<Scalar> roots_on_curve(const Curve<Scalar>& curve, Equation&& equation, PolyRoots<Scalar>& roots,
-                             double band) {
+                             RealOf<Scalar> band) {
+  using Real = RealOf<Scalar>;
+  using std::abs;
   auto poly = equation(curve);
   constexpr int N = int(std::tuple_size<decltype(poly.c)>::value) - 1;  // the formal degree
   Curve<Scalar> used = curve;
   if (curve.is_circle()) {
-    const double lead = std::abs(value_of(poly.c[N]));
-    if (lead < 1e-3 * poly.scale()) {
-      const Curve<Scalar> turned = curve.rotated(Scalar(Constants<double>::pi() / 2));
+    const Real lead = abs(value_of(poly.c[N]));
+    if (lead < Real(1e-3) * poly.scale()) {
+      const Curve<Scalar> turned = curve.rotated(Scalar(Constants<Real>::pi() / 2));
       const auto poly2 = equation(turned);
-      if (std::abs(value_of(poly2.c[N])) * poly.scale() > lead * poly2.scale()) {
+      if (abs(value_of(poly2.c[N])) * poly.scale() > lead * poly2.scale()) {
         poly = poly2;
         used = turned;
       }

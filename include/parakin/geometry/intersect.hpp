@@ -102,10 +102,10 @@ struct Torus {
   }
   /// Which of the four forms this is; `zero` (length unit) is the offset or radius below
   /// which a form degenerates, directions are compared to parallel_tolerance().
-  TorusKind kind(double zero) const {
+  TorusKind kind(RealOf<Scalar> zero) const {
     const Vector3<Scalar> n = generator.normal();
     const Vector3<Scalar> qo = generator.centre - axis_foot();
-    const double offaxis = value_of((qo - n * n.dot(qo)).norm());
+    const RealOf<Scalar> offaxis = value_of((qo - n * n.dot(qo)).norm());
     if (value_of(axis.cross(n).norm()) <= parallel_tolerance<Scalar>()) {
       return value_of((qo - axis * axis.dot(qo)).norm()) <= zero ? TorusKind::circle : TorusKind::ring;
     }
@@ -131,10 +131,11 @@ struct Cylinder {
 
   /// Which of the four forms this is; `zero` (length unit) is the radius below which it is
   /// a line, directions are compared to parallel_tolerance().
-  CylinderKind kind(double zero) const {
+  CylinderKind kind(RealOf<Scalar> zero) const {
+    using std::abs;
     if (value_of(generator.radius) <= zero) return CylinderKind::line;
     const Vector3<Scalar> n = generator.normal();
-    if (std::abs(value_of(n.dot(direction))) <= parallel_tolerance<Scalar>()) return CylinderKind::planar;
+    if (abs(value_of(n.dot(direction))) <= parallel_tolerance<Scalar>()) return CylinderKind::planar;
     return value_of(n.cross(direction).norm()) <= parallel_tolerance<Scalar>() ? CylinderKind::right : CylinderKind::oblique;
   }
 };
@@ -154,11 +155,12 @@ struct ConeFrustum {
   /// Which of the four forms this is; `zero` (length unit) is the distance from the axis
   /// below which a parallel generator is the axis line, directions are compared to
   /// parallel_tolerance().
-  ConeKind kind(double zero) const {
+  ConeKind kind(RealOf<Scalar> zero) const {
+    using std::abs;
     const Vector3<Scalar> qo = generator.point - axis_point;
     const bool parallel = value_of(axis.cross(generator.direction).norm()) <= parallel_tolerance<Scalar>();
     if (parallel) return value_of((qo - axis * axis.dot(qo)).norm()) <= zero ? ConeKind::line : ConeKind::cylinder;
-    return std::abs(value_of(axis.dot(generator.direction))) <= parallel_tolerance<Scalar>() ? ConeKind::ring : ConeKind::frustum;
+    return abs(value_of(axis.dot(generator.direction))) <= parallel_tolerance<Scalar>() ? ConeKind::ring : ConeKind::frustum;
   }
 };
 
@@ -186,20 +188,26 @@ struct Intersection {
 };
 
 /// Tolerances of an intersection: `miss`, the largest distance by which two loci may miss
-/// each other and still count (noise); `zero`, the length treated as exactly zero.
-struct Tolerance {
-  double miss = 0.0;    ///< length unit; 0: exact meetings only
-  double zero = 1e-12;  ///< length unit
+/// each other and still count (noise); `zero`, the length treated as exactly zero. In the
+/// curve scalar's plain value type (intersect() takes ToleranceOf<Scalar>):
+/// `Tolerance` in double.
+template <class Real>
+struct BasicTolerance {
+  Real miss{0};                   ///< length unit; 0: exact meetings only
+  Real zero = Real(1e-12);        ///< length unit
   /// Candidates of a circle-circle or circle-line near miss are taken up to this multiple
   /// of `miss`: the point found in the other's plane is not the closest approach, which the
   /// caller's least-squares polish then finds.
-  double gate = 10.0;
+  Real gate = Real(10);
 };
+using Tolerance = BasicTolerance<double>;
+template <class Scalar>
+using ToleranceOf = BasicTolerance<RealOf<Scalar>>;
 
 namespace detail {
 
 template <class Scalar>
-bool within(const Scalar& s, const Scalar& lo, const Scalar& hi, double tol) {
+bool within(const Scalar& s, const Scalar& lo, const Scalar& hi, RealOf<Scalar> tol) {
   return !(value_of(s) < value_of(lo) - tol) && !(value_of(s) > value_of(hi) + tol);
 }
 
@@ -220,28 +228,30 @@ Scalar revolve_angle(const Vector3<Scalar>& o, const Vector3<Scalar>& e, const V
 /// Solutions of A cos t + B sin t = C: t = atan2(B, A) +- acos(C / rho). Writes 0, 1 or 2
 /// angles; |C| may exceed rho by `slack` (a near miss, clamped).
 template <class Scalar>
-int solve_harmonic(const Scalar& A, const Scalar& B, const Scalar& C, double slack, Scalar (&t)[2], bool& near) {
+int solve_harmonic(const Scalar& A, const Scalar& B, const Scalar& C, RealOf<Scalar> slack, Scalar (&t)[2],
+                   bool& near) {
+  using std::abs;
   using std::acos;
   using std::atan2;
   using std::sqrt;
   const Scalar rho = sqrt(A * A + B * B);
   near = false;
-  if (value_of(rho) == 0.0) return 0;
+  if (value_of(rho) == 0) return 0;
   Scalar c = C / rho;
-  if (std::abs(value_of(c)) > 1.0) {
-    if (std::abs(value_of(C)) - value_of(rho) > slack) return 0;
-    c = Scalar(value_of(c) > 0 ? 1.0 : -1.0);
+  if (abs(value_of(c)) > 1) {
+    if (abs(value_of(C)) - value_of(rho) > slack) return 0;
+    c = value_of(c) > 0 ? Scalar(1) : Scalar(-1);
     near = true;
   }
   const Scalar phi = atan2(B, A), a = acos(c);
   t[0] = phi + a;
   t[1] = phi - a;
-  return value_of(a) == 0.0 ? 1 : 2;
+  return value_of(a) == 0 ? 1 : 2;
 }
 
 /// Solutions of s^2 - 2 b s + c = 0, allowing a discriminant short by `slack` (near miss).
 template <class Scalar>
-int solve_monic_quadratic(const Scalar& b, const Scalar& c, double slack, Scalar (&s)[2], bool& near) {
+int solve_monic_quadratic(const Scalar& b, const Scalar& c, RealOf<Scalar> slack, Scalar (&s)[2], bool& near) {
   using std::sqrt;
   Scalar disc = b * b - c;
   near = false;
@@ -253,14 +263,15 @@ int solve_monic_quadratic(const Scalar& b, const Scalar& c, double slack, Scalar
   const Scalar r = sqrt(disc);
   s[0] = b - r;
   s[1] = b + r;
-  return value_of(r) == 0.0 ? 1 : 2;
+  return value_of(r) == 0 ? 1 : 2;
 }
 
 }  // namespace detail
 
 /// Curve and plane: up to two points (one for a line). s1 = s2 = 0.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Plane<Scalar>& plane, Intersection<Scalar>& out, const Tolerance& tol) {
+void intersect(const Curve<Scalar>& curve, const Plane<Scalar>& plane,
+               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
   out.clear();
   if (curve.lies_in_plane(plane.point, plane.normal, tol.zero)) {
     out.degenerate = true;
@@ -274,13 +285,15 @@ void intersect(const Curve<Scalar>& curve, const Plane<Scalar>& plane, Intersect
 
 /// Curve and sphere (B.3): up to two points. A circle lying on the sphere is degenerate.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Sphere<Scalar>& sphere, Intersection<Scalar>& out, const Tolerance& tol) {
+void intersect(const Curve<Scalar>& curve, const Sphere<Scalar>& sphere,
+               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
+  using std::abs;
   out.clear();
   if (curve.is_circle()) {
     const Circle<Scalar>& c = curve.circle();
     const Vector3<Scalar> d = c.centre - sphere.centre;
     if (value_of(d.cross(c.normal()).norm()) <= tol.zero &&
-        std::abs(value_of(d.squaredNorm() + c.radius * c.radius - sphere.radius * sphere.radius)) <=
+        abs(value_of(d.squaredNorm() + c.radius * c.radius - sphere.radius * sphere.radius)) <=
             tol.zero * value_of(sphere.radius)) {
       out.degenerate = true;
       return;
@@ -298,10 +311,11 @@ namespace detail {
 
 /// Distance from x to a circle.
 template <class Scalar>
-double distance_to_circle(const Vector3<Scalar>& x, const Circle<Scalar>& c) {
+RealOf<Scalar> distance_to_circle(const Vector3<Scalar>& x, const Circle<Scalar>& c) {
+  using std::hypot;
   const Vector3<Scalar> d = x - c.centre, n = c.normal();
-  const double h = value_of(n.dot(d)), rho = value_of((d - n * n.dot(d)).norm());
-  return std::hypot(h, rho - value_of(c.radius));
+  const RealOf<Scalar> h = value_of(n.dot(d)), rho = value_of((d - n * n.dot(d)).norm());
+  return hypot(h, rho - value_of(c.radius));
 }
 
 /// Points of `curve` on a circle given as plane and sphere. Every exact meeting lies on
@@ -311,14 +325,15 @@ double distance_to_circle(const Vector3<Scalar>& x, const Circle<Scalar>& c) {
 /// sphere route's points are added. Candidates are kept within the gate of the circle.
 template <class Scalar>
 void on_circle(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Intersection<Scalar>& cand,
-               const Tolerance& tol) {
+               const ToleranceOf<Scalar>& tol) {
   cand.clear();
-  const double gate = tol.gate * tol.miss + tol.zero, same = tol.miss + 1e3 * tol.zero;
+  using Real = RealOf<Scalar>;
+  const Real gate = tol.gate * tol.miss + tol.zero, same = tol.miss + Real(1e3) * tol.zero;
   bool exact = false;
   const auto keep = [&](const Intersection<Scalar>& set) {
     if (set.degenerate) return;
     for (const Hit<Scalar>& h : set.hits) {
-      const double miss = distance_to_circle(h.point, circle);
+      const Real miss = distance_to_circle(h.point, circle);
       if (miss > gate) continue;
       bool duplicate = false;
       for (const Hit<Scalar>& o : cand.hits) duplicate = duplicate || value_of((o.point - h.point).norm()) <= same;
@@ -344,7 +359,8 @@ void on_circle(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Interse
 /// Curve and circle (B.2): the curve's points on the circle's plane and sphere, each kept
 /// within the gate (see on_circle); two equal circles are degenerate. s1 = angle on the circle.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Intersection<Scalar>& out, const Tolerance& tol) {
+void intersect(const Curve<Scalar>& curve, const Circle<Scalar>& circle,
+               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
   Intersection<Scalar> cand;
   detail::on_circle(curve, circle, cand, tol);
   out.clear();
@@ -355,7 +371,8 @@ void intersect(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Interse
 /// Circle and line (Table 2.1's C n L): the line's points on the circle's plane and sphere
 /// (see on_circle). s1 = line parameter. A line query meets a line at its closest point.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Line<Scalar>& line, Intersection<Scalar>& out, const Tolerance& tol) {
+void intersect(const Curve<Scalar>& curve, const Line<Scalar>& line,
+               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
   out.clear();
   if (!curve.is_circle()) {  // line and line: the closest point, if within the miss distance
     const Line<Scalar>& a = curve.line();
@@ -364,7 +381,7 @@ void intersect(const Curve<Scalar>& curve, const Line<Scalar>& line, Intersectio
     const Vector3<Scalar> w0 = a.point - line.point;
     const Scalar sa = (b * line.direction.dot(w0) - a.direction.dot(w0)) / denom;
     const Scalar sl = (line.direction.dot(w0) - b * a.direction.dot(w0)) / denom;
-    const double miss = value_of((a.at(sa) - line.at(sl)).norm());
+    const RealOf<Scalar> miss = value_of((a.at(sa) - line.at(sl)).norm());
     if (miss <= tol.miss + tol.zero && detail::within(sl, line.lower, line.upper, tol.miss + tol.zero))
       detail::add_hit(out, a.at(sa), sl, Scalar(0), miss > tol.zero);
     return;
@@ -380,7 +397,8 @@ void intersect(const Curve<Scalar>& curve, const Line<Scalar>& line, Intersectio
 
 /// Curve and ring (B.4). s1 = angle about the normal from an arbitrary origin, s2 = radius.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Ring<Scalar>& ring, Intersection<Scalar>& out, const Tolerance& tol) {
+void intersect(const Curve<Scalar>& curve, const Ring<Scalar>& ring,
+               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
   Intersection<Scalar> cand;
   intersect(curve, Plane<Scalar>{ring.centre, ring.normal}, cand, tol);
   out.clear();
@@ -395,7 +413,8 @@ void intersect(const Curve<Scalar>& curve, const Ring<Scalar>& ring, Intersectio
 
 /// Curve and parallelogram PG. s1, s2 = the two translations.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Parallelogram<Scalar>& pg, Intersection<Scalar>& out, const Tolerance& tol) {
+void intersect(const Curve<Scalar>& curve, const Parallelogram<Scalar>& pg,
+               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
   const Vector3<Scalar> nc = pg.d1.cross(pg.d2);
   out.clear();
   if (value_of(nc.norm()) <= parallel_tolerance<Scalar>()) {  // parallel sides: not a region (thesis 2.2.3, P-pairs (ii))
@@ -406,7 +425,7 @@ void intersect(const Curve<Scalar>& curve, const Parallelogram<Scalar>& pg, Inte
   intersect(curve, Plane<Scalar>{pg.point, nc.normalized()}, cand, tol);
   out.degenerate = cand.degenerate;
   const Scalar c = pg.d1.dot(pg.d2), det = Scalar(1) - c * c;
-  const double slack = tol.miss + tol.zero;
+  const RealOf<Scalar> slack = tol.miss + tol.zero;
   for (const auto& h : cand.hits) {
     const Vector3<Scalar> y = h.point - pg.point;
     const Scalar r1 = pg.d1.dot(y), r2 = pg.d2.dot(y);
@@ -421,7 +440,8 @@ void intersect(const Curve<Scalar>& curve, const Parallelogram<Scalar>& pg, Inte
 /// same distance from the axis foot o: two equations linear in (cos t, sin t); eliminating t
 /// leaves one quartic on the curve. s1 = revolve angle, s2 = generator angle t.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus, Intersection<Scalar>& out, const Tolerance& tol) {
+void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus,
+               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
   out.clear();
   const Circle<Scalar>& g = torus.generator;
   const Vector3<Scalar>& e = torus.axis;
@@ -429,7 +449,7 @@ void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus, Intersect
   const Vector3<Scalar> r0 = g.radius * g.u, r1 = g.radius * g.v, qo = g.centre - o;
   const Scalar A1 = e.dot(r0), B1 = e.dot(r1), A2 = Scalar(2) * qo.dot(r0), B2 = Scalar(2) * qo.dot(r1);
   const Scalar K = qo.squaredNorm() + g.radius * g.radius;
-  const double slack_len = tol.miss + tol.zero;
+  const RealOf<Scalar> slack_len = tol.miss + tol.zero;
   const auto emit = [&](const Vector3<Scalar>& x, const Scalar& t, bool near) {
     const Vector3<Scalar> gx = g.at(t);
     detail::add_hit(out, x, detail::revolve_angle(o, e, gx, x), t, near);
@@ -461,7 +481,7 @@ void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus, Intersect
     intersect(curve, Plane<Scalar>{g.centre, e}, cand, tol);
     for (const auto& h : cand.hits) {
       const Scalar P = (h.point - o).squaredNorm() - K;
-      const int n = detail::solve_harmonic(A2, B2, P, 4.0 * value_of(qo.norm()) * slack_len, ts, near);
+      const int n = detail::solve_harmonic(A2, B2, P, RealOf<Scalar>(4) * value_of(qo.norm()) * slack_len, ts, near);
       for (int k = 0; k < n; ++k) emit(h.point, ts[k], near || h.near_miss);
     }
     return;
@@ -500,11 +520,12 @@ void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus, Intersect
 /// Curve and cylinder (right RC, oblique OC, planar PC, or a line). s1 = translation,
 /// s2 = generator angle.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Cylinder<Scalar>& cyl, Intersection<Scalar>& out, const Tolerance& tol) {
+void intersect(const Curve<Scalar>& curve, const Cylinder<Scalar>& cyl,
+               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
   out.clear();
   const Circle<Scalar>& g = cyl.generator;
   const Vector3<Scalar> n = g.normal(), &e = cyl.direction;
-  const double slack = tol.miss + tol.zero;
+  const RealOf<Scalar> slack = tol.miss + tol.zero;
   const auto emit = [&](const Vector3<Scalar>& x, const Scalar& s, bool near) {
     if (detail::within(s, cyl.lower, cyl.upper, slack)) detail::add_hit(out, x, s, g.angle_of(x - s * e), near);
   };
@@ -528,7 +549,7 @@ void intersect(const Curve<Scalar>& curve, const Cylinder<Scalar>& cyl, Intersec
       for (const auto& h : cand.hits) {
         const Vector3<Scalar> y = h.point - g.centre;
         const int k = detail::solve_monic_quadratic(e.dot(y), y.squaredNorm() - g.radius * g.radius,
-                                                    2.0 * value_of(g.radius) * slack, s, near);
+                                                    RealOf<Scalar>(2) * value_of(g.radius) * slack, s, near);
         for (int i = 0; i < k; ++i) emit(h.point, s[i], near || h.near_miss);
       }
       return;
@@ -554,14 +575,15 @@ void intersect(const Curve<Scalar>& curve, const Cylinder<Scalar>& cyl, Intersec
 /// Curve and the surface of a revolved segment (cone frustum FC, hyperboloid band, ring,
 /// right cylinder, or the axis line). s1 = revolve angle, s2 = generator parameter.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const ConeFrustum<Scalar>& cone, Intersection<Scalar>& out, const Tolerance& tol) {
+void intersect(const Curve<Scalar>& curve, const ConeFrustum<Scalar>& cone,
+               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
   out.clear();
   const Line<Scalar>& g = cone.generator;
   const Vector3<Scalar>& e = cone.axis;
   const Vector3<Scalar> o = cone.axis_point + e * e.dot(g.point - cone.axis_point);
   const Vector3<Scalar> qo = g.point - o;
   const Scalar b = g.direction.dot(qo);
-  const double slack = tol.miss + tol.zero;
+  const RealOf<Scalar> slack = tol.miss + tol.zero;
   const auto emit = [&](const Vector3<Scalar>& x, const Scalar& t, bool near) {
     if (detail::within(t, g.lower, g.upper, slack))
       detail::add_hit(out, x, detail::revolve_angle(o, e, g.at(t), x), t, near);
@@ -586,7 +608,7 @@ void intersect(const Curve<Scalar>& curve, const ConeFrustum<Scalar>& cone, Inte
     for (const auto& h : cand.hits) {
       // |q - o + t d|^2 = |x - o|^2  ->  t^2 + 2 b t + |q-o|^2 - |x-o|^2 = 0
       const int k = detail::solve_monic_quadratic(-b, qo.squaredNorm() - (h.point - o).squaredNorm(),
-                                                  2.0 * value_of((h.point - o).norm()) * slack, t, near);
+                                                  RealOf<Scalar>(2) * value_of((h.point - o).norm()) * slack, t, near);
       for (int i = 0; i < k; ++i) emit(h.point, t[i], near || h.near_miss);
     }
     return;

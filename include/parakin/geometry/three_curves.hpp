@@ -16,7 +16,9 @@
 /// polished by Newton on the series itself (companion eigenvalues lose accuracy where
 /// roots bunch), and a near-real pair, which two nearly coincident roots can become, gives
 /// seeds about its angle. Each root is carried back to u_1 and u_2; callers refine the
-/// candidates on the original equations.
+/// candidates on the original equations. The eliminant is computed in double for every
+/// scalar (its roots crowd below single precision near a branch singularity); only the
+/// 2-2-2 sensing, three readings missing, comes here.
 /// Real-time safe: fixed-size matrices, no allocation.
 
 #include <complex>
@@ -74,9 +76,9 @@ QuadraticCurve<Scalar> quadratic_curve(const Curve<Scalar>& curve, const Eigen::
     const Poly2<Scalar> w = curve.w(), S = curve.squared_distance(o.cast<Scalar>());
     for (int k = 0; k < 3; ++k) {
       q.w[k] = value_of(w.c[k]);
-      q.S[k] = value_of(S.c[k]) / (scale * scale);
+      q.S[k] = double(value_of(S.c[k])) / (scale * scale);
       for (int axis = 0; axis < 3; ++axis)
-        q.X[k][axis] = value_of(curve.linear(Vector3<Scalar>::Unit(axis), Scalar(-o[axis])).c[k]) / scale;
+        q.X[k][axis] = double(value_of(curve.linear(Vector3<Scalar>::Unit(axis), Scalar(-o[axis])).c[k])) / scale;
     }
     return q;
   }
@@ -86,8 +88,8 @@ QuadraticCurve<Scalar> quadratic_curve(const Curve<Scalar>& curve, const Eigen::
   q.line_step = l.direction * Scalar(reach);
   Eigen::Vector3d x0, x1;
   for (int axis = 0; axis < 3; ++axis) {
-    x0[axis] = value_of(q.line_origin[axis] - o_s[axis]) / scale;
-    x1[axis] = value_of(q.line_step[axis]) / scale;
+    x0[axis] = double(value_of(q.line_origin[axis] - o_s[axis])) / scale;
+    x1[axis] = double(value_of(q.line_step[axis])) / scale;
   }
   q.X = {x0, x1, Eigen::Vector3d::Zero()};
   q.w = {1, 0, 0};
@@ -218,19 +220,19 @@ void three_curves(const std::array<Curve<Scalar>, 3>& c, const Vector3<Scalar>& 
   Eigen::Vector3d o = Eigen::Vector3d::Zero();
   for (int i = 0; i < 3; ++i) {
     const Vector3<Scalar> x = c[i].is_circle() ? c[i].circle().centre : c[i].line().point;
-    for (int k = 0; k < 3; ++k) o[k] += value_of(x[k]) / 3.0;
+    for (int k = 0; k < 3; ++k) o[k] += double(value_of(x[k])) / 3.0;
   }
-  double reach = std::max({value_of(d[0]), value_of(d[1]), value_of(d[2])});
+  double reach = double(std::max({value_of(d[0]), value_of(d[1]), value_of(d[2])}));
   for (int i = 0; i < 3; ++i)
     if (c[i].is_circle()) {
       const Vector3<Scalar> x = c[i].circle().centre;
       double dist = 0;
-      for (int k = 0; k < 3; ++k) dist += square(value_of(x[k]) - o[k]);
-      reach = std::max(reach, std::sqrt(dist) + value_of(c[i].circle().radius));
+      for (int k = 0; k < 3; ++k) dist += square(double(value_of(x[k])) - o[k]);
+      reach = std::max(reach, std::sqrt(dist) + double(value_of(c[i].circle().radius)));
     }
   detail::QuadraticCurve<Scalar> q[3];
   for (int i = 0; i < 3; ++i) q[i] = detail::quadratic_curve(c[i], o, scale, reach);
-  const auto d2 = [&](int k) { return square(value_of(d[k]) / scale); };
+  const auto d2 = [&](int k) { return square(double(value_of(d[k])) / scale); };
   const detail::Biquadratic F01 = detail::distance_condition(q[0], q[1], d2(2));
   const detail::Biquadratic F02 = detail::distance_condition(q[0], q[2], d2(1));
   const detail::Biquadratic F12 = detail::distance_condition(q[1], q[2], d2(0));

@@ -22,8 +22,16 @@ using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
 /// A rigid transform T_AB: maps coordinates in frame B to frame A (x_A = R x_B + p).
 template <class Scalar>
 struct Transform {
-  Matrix3<Scalar> R = Matrix3<Scalar>::Identity();  ///< R_AB: B's axes as columns in A
-  Vector3<Scalar> p = Vector3<Scalar>::Zero();      ///< B's origin in A
+  Matrix3<Scalar> R;  ///< R_AB: B's axes as columns in A
+  Vector3<Scalar> p;  ///< B's origin in A
+
+  /// The identity. A constructor of its own rather than member initializers: arrays of
+  /// transforms are then set element by element, not cleared with memset first (GCC -Os).
+  Transform() {
+    R.setIdentity();
+    p.setZero();
+  }
+  Transform(const Matrix3<Scalar>& R_AB, const Vector3<Scalar>& p_AB) : R(R_AB), p(p_AB) {}
 
   /// T_AA (also what a default-constructed Transform is).
   static Transform identity() { return {}; }

@@ -20,6 +20,20 @@
 #include "parakin/kinematics/newton.hpp"
 #include "parakin/kinematics/solution.hpp"
 
+/// The 2-2-2 closed form (three_curves.hpp) computes its eliminant of degree 16 in double
+/// for every scalar. A float build for a target whose FPU has no double precision (__ARM_FP
+/// without bit 3: a Cortex-M4F) leaves it out, so that the image carries no software double
+/// routine: fdp<float> then returns no solution for 2-2-2 (three readings missing, one per
+/// branch), with `degenerate` set, and a tracking caller continues the mode it had
+/// (add_continued_mode). Define PARAKIN_FDP_222_IN_FLOAT to 1 or 0 to choose otherwise.
+#ifndef PARAKIN_FDP_222_IN_FLOAT
+#if defined(__ARM_FP) && !(__ARM_FP & 8)
+#define PARAKIN_FDP_222_IN_FLOAT 0
+#else
+#define PARAKIN_FDP_222_IN_FLOAT 1
+#endif
+#endif
+
 namespace parakin {
 
 template <class Scalar>
@@ -43,16 +57,19 @@ Scalar miss_tolerance_for_noise(const Data<Scalar>& data, const Scalar& joint_si
 
 namespace detail {
 
+/// The closed forms' state; tolerances in the plain value type (float for float: no double
+/// arithmetic on a single-precision FPU).
 template <class Scalar>
 struct FdpContext {
+  using Real = RealOf<Scalar>;
   const Model<Scalar>& model;
   const Data<Scalar>& data;
   const Sensed& sensed;
   const FdpOptions<Scalar>& options;
   FdpResult<Scalar>& result;
-  Tolerance tol;
-  double exact;   ///< residual below which an assembly counts as exact (not approximate)
-  double polish;  ///< residual above which a candidate is refined by least squares
+  ToleranceOf<Scalar> tol;
+  Real exact;   ///< residual below which an assembly counts as exact (not approximate)
+  Real polish;  ///< residual above which a candidate is refined by least squares
   std::array<Vector3<Scalar>, 3> sensed_end;  ///< branch ends of the fully sensed branches
 };
 
@@ -61,6 +78,7 @@ struct FdpContext {
 template <class Scalar>
 void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss, std::array<Vector3<Scalar>, 3> p,
                    std::array<bool, 3> known) {
+  using Real = RealOf<Scalar>;
   const auto& branches = c.model.branches;
   const auto wrap_unsensed = [&]() {
     for (int i = 0; i < 3; ++i)
@@ -68,22 +86,34 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss, std:
         if (!c.sensed[i][j] && branches[i].joints[j].type == JointType::revolute)
           q[i][j] = wrap_angle(q[i][j], branches[i].joints[j]);
   };
-  wrap_unsensed();
-  for (int i = 0; i < 3; ++i)
-    if (!known[i] || near_miss) p[i] = branch_end(c.model, c.data, i, q[i]);
   const auto rms_edge = [&]() {
     using std::sqrt;
     const Scalar e0 = (p[1] - p[2]).norm() - c.data.edge[0], e1 = (p[0] - p[2]).norm() - c.data.edge[1],
                  e2 = (p[0] - p[1]).norm() - c.data.edge[2];
     return sqrt((e0 * e0 + e1 * e1 + e2 * e2) / Scalar(3));
   };
-  Scalar residual = rms_edge();
-  // 3-3-3 has nothing to polish: its residual is the sensors' disagreement.
+  wrap_unsensed();
+  // 3-3-3 has nothing to polish: its residual is the sensors' disagreement. A near miss is
+  // polished whatever its residual.
   const bool polishable = c.result.sensing_case != SensingCase::s333;
+  Scalar residual(0);
+  if (!(polishable && near_miss)) {
+    for (int i = 0; i < 3; ++i)
+      if (!known[i] || near_miss)
+        p[i] = sensed_count(c.sensed, i) == 3 ? c.sensed_end[i] : branch_end(c.model, c.data, i, q[i]);
+    residual = rms_edge();
+  }
   if (polishable && (near_miss || value_of(residual) > c.polish)) {
-    refine_unsensed(c.model, c.data, c.sensed, q, 12, Scalar(1e-13));
+    // Least squares over the unsensed joints, from the branches that have some evaluated
+    // here and the fully sensed ones' known ends; it returns the branch ends it reached.
+    const Unknowns u = unknowns_of(c.sensed);
+    EdgeEval<Scalar> at;
+    for (int i = 0; i < 3; ++i) {
+      if (u.per_branch[i] > 0) eval_branch(c.model, c.data, i, q[i], at);
+      else at.p[i] = c.sensed_end[i];
+    }
+    refine(c.model, c.data, c.sensed, q, 12, Real(1e-13), std::numeric_limits<Real>::infinity(), &p, &at);
     wrap_unsensed();
-    for (int i = 0; i < 3; ++i) p[i] = branch_end(c.model, c.data, i, q[i]);
     residual = rms_edge();
   }
   if (!(value_of(residual) <= c.tol.miss)) return;
@@ -92,10 +122,11 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss, std:
       for (int j = 0; j < 3; ++j)
         if (!c.sensed[i][j] && !branches[i].joints[j].within_limits(q[i][j], Scalar(1e-9))) return;
   }
-  const double merge = c.tol.miss + c.exact;
+  using Real = RealOf<Scalar>;
+  const Real merge = c.tol.miss + c.exact;
   for (const auto& s : c.result.solutions) {
-    double d = 0;
-    for (int i = 0; i < 3; ++i) d = std::max(d, double(value_of((s.points[i] - p[i]).norm())));
+    Real d(0);
+    for (int i = 0; i < 3; ++i) d = std::max(d, Real(value_of((s.points[i] - p[i]).norm())));
     if (d <= merge) return;
   }
   if (!c.result.solutions.grow()) return;
@@ -180,18 +211,18 @@ void solve_222(FdpContext<Scalar>& c, const Joints<Scalar>& q0) {
   for (int b = 0; b < 3; ++b) {
     branch_locus(c.model, c.data, b, q0[b], c.sensed[b], L[b], c.tol.zero);
     if (L[b].kind == LocusKind::circle) {
-      const double r = value_of(L[b].circle.radius);
+      const RealOf<Scalar> r = value_of(L[b].circle.radius);
       if (!(r > c.tol.zero)) {
         c.result.degenerate = true;  // the branch end is on its unsensed axis: it does not move
         return;
       }
       // Near that branch singularity the eliminant's roots crowd below double precision:
       // modes a hair apart may come back as one.
-      if (r < 1e-2 * c.data.length_scale) c.result.degenerate = true;
+      if (r < RealOf<Scalar>(1e-2) * c.data.length_scale) c.result.degenerate = true;
     }
   }
   ThreeCurvesResult<Scalar> found;
-  three_curves<Scalar>({L[0].curve(), L[1].curve(), L[2].curve()}, c.data.edge, c.data.length_scale, found);
+  three_curves<Scalar>({L[0].curve(), L[1].curve(), L[2].curve()}, c.data.edge, double(c.data.length_scale), found);
   c.result.degenerate = c.result.degenerate || found.degenerate;
   for (const ThreeCurvesCandidate<Scalar>& cand : found.candidates) {
     Joints<Scalar> q = q0;
@@ -204,26 +235,59 @@ void solve_222(FdpContext<Scalar>& c, const Joints<Scalar>& q0) {
   }
 }
 
+/// Singular values of the 3 x n matrix with columns `a` (n <= 3): one-sided Jacobi
+/// rotations orthogonalise the columns, whose norms are then the singular values. Works on
+/// the matrix itself, not on a^T a, so a small singular value keeps the accuracy of the
+/// scalar's round-off relative to the largest (float resolves 1e-6 of it, not 3e-4).
+template <class Real>
+Real smallest_singular_value(std::array<Eigen::Matrix<Real, 3, 1>, 3> a, int n) {
+  using std::abs;
+  using std::sqrt;
+  const Real eps = std::numeric_limits<Real>::epsilon();
+  for (int sweep = 0; sweep < 8; ++sweep) {
+    bool rotated = false;
+    for (int p = 0; p < n; ++p)
+      for (int q = p + 1; q < n; ++q) {
+        const Real alpha = a[p].squaredNorm(), beta = a[q].squaredNorm(), gamma = a[p].dot(a[q]);
+        if (!(abs(gamma) > eps * sqrt(alpha * beta))) continue;
+        const Real zeta = (beta - alpha) / (2 * gamma);
+        const Real t = (zeta >= 0 ? Real(1) : Real(-1)) / (abs(zeta) + sqrt(1 + zeta * zeta));
+        const Real cs = 1 / sqrt(1 + t * t), sn = cs * t;
+        const Eigen::Matrix<Real, 3, 1> ap = a[p];
+        a[p] = cs * ap - sn * a[q];
+        a[q] = sn * ap + cs * a[q];
+        rotated = true;
+      }
+    if (!rotated) break;
+  }
+  Real smallest = std::numeric_limits<Real>::infinity();
+  for (int m = 0; m < n; ++m) smallest = std::min(smallest, a[m].norm());
+  return smallest;
+}
+
 /// Smallest singular value of the loop equations' Jacobian with respect to the unsensed
-/// joints at a mode (revolute columns per length scale, so dimensionless): zero at a double
-/// root, where two modes meet.
+/// joints at a mode (revolute columns per length scale, so dimensionless; at most 1, the
+/// padding of fewer than three unknowns): zero at a double root, where two modes meet.
 template <class Scalar>
-double mode_conditioning(const FdpContext<Scalar>& c, const FdpSolution<Scalar>& s) {
-  Vector3<Scalar> e;
-  Matrix3<Scalar> J;
-  const int n = edge_errors(c.model, c.data, c.sensed, s.joints, e, J);
-  if (n == 0) return 1;
+RealOf<Scalar> mode_conditioning(const FdpContext<Scalar>& c, const FdpSolution<Scalar>& s) {
+  using Real = RealOf<Scalar>;
   const Unknowns u = unknowns_of(c.sensed);
-  Eigen::Matrix3d A = Eigen::Matrix3d::Identity();
-  Eigen::Matrix<double, 3, 3> Jd = Eigen::Matrix3d::Zero();
+  const int n = u.n;
+  if (n == 0) return 1;
+  // The Jacobian at the mode's branch ends: the joint frames of the branches with unknowns.
+  EdgeEval<Scalar> ev;
+  ev.p = s.points;
+  for (int i = 0; i < 3; ++i)
+    if (u.per_branch[i] > 0) branch_frames(c.model, c.data, i, s.joints[i], ev.frames[i]);
+  Matrix3<Scalar> J;
+  edge_jacobian(c.model, u, ev, J);
+  std::array<Eigen::Matrix<Real, 3, 1>, 3> columns;
   for (int m = 0; m < n; ++m) {
     const bool revolute = c.model.branches[u.branch[m]].joints[u.joint[m]].type == JointType::revolute;
-    for (int r = 0; r < 3; ++r) Jd(r, m) = double(value_of(J(r, m))) / (revolute ? c.data.length_scale : 1.0);
+    for (int r = 0; r < 3; ++r) columns[m][r] = Real(value_of(J(r, m))) / (revolute ? c.data.length_scale : Real(1));
   }
-  A.topLeftCorner(n, n) = Jd.leftCols(n).transpose() * Jd.leftCols(n);
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-  eig.computeDirect(A, Eigen::EigenvaluesOnly);
-  return std::sqrt(std::max(0.0, eig.eigenvalues()[0]));
+  const Real smallest = smallest_singular_value(columns, n);
+  return n < 3 ? std::min(smallest, Real(1)) : smallest;
 }
 
 /// A mode at (or within round-off of) a double root whose twin is not listed beside it:
@@ -231,15 +295,16 @@ double mode_conditioning(const FdpContext<Scalar>& c, const FdpSolution<Scalar>&
 /// is flagged degenerate.
 template <class Scalar>
 void flag_lone_double_roots(FdpContext<Scalar>& c) {
+  using Real = RealOf<Scalar>;
   const auto& list = c.result.solutions;
-  const double twin = 1e-3 * c.data.length_scale;
+  const Real twin = Real(1e-3) * c.data.length_scale;
   for (std::size_t a = 0; a < list.size(); ++a) {
-    if (mode_conditioning(c, list[a]) > 1e-5) continue;
+    if (mode_conditioning(c, list[a]) > Real(1e-5)) continue;
     bool paired = false;
     for (std::size_t b = 0; b < list.size(); ++b) {
       if (b == a) continue;
-      double d = 0;
-      for (int i = 0; i < 3; ++i) d = std::max(d, double(value_of((list[a].points[i] - list[b].points[i]).norm())));
+      Real d(0);
+      for (int i = 0; i < 3; ++i) d = std::max(d, Real(value_of((list[a].points[i] - list[b].points[i]).norm())));
       paired = paired || d <= twin;
     }
     if (!paired) c.result.degenerate = true;
@@ -277,18 +342,26 @@ void fdp(const Model<Scalar>& model, const Data<Scalar>& data, const Joints<Scal
     for (int b = a + 1; b < 3; ++b)
       if (sensed_count(sensed, order[b]) > sensed_count(sensed, order[a])) std::swap(order[a], order[b]);
   const int i = order[0], j = order[1], k = order[2];
-  detail::FdpContext<Scalar> c{model, data, sensed, options, result, Tolerance{}, 0.0, 0.0, {}};
+  using Real = RealOf<Scalar>;
+  detail::FdpContext<Scalar> c{model, data, sensed, options, result, ToleranceOf<Scalar>{}, Real(0), Real(0), {}};
   for (int b = 0; b < 3; ++b)
     if (sensed_count(sensed, b) == 3) c.sensed_end[b] = branch_end(model, data, b, q0[b]);
-  c.tol.zero = 1e-1 * value_of(Constants<Scalar>::tiny()) * data.length_scale;
+  c.tol.zero = Real(1e-1) * value_of(Constants<Scalar>::tiny()) * data.length_scale;
   c.exact = Constants<Scalar>::agreement() * data.length_scale;
-  c.polish = 1e3 * value_of(Constants<Scalar>::epsilon()) * data.length_scale;
+  // Round-off level of an exact assembly's residual: 1e3 epsilon for double; 16 epsilon
+  // for float (newton.hpp's residual floor), whose 1e3 epsilon, 2e-3 of the length scale,
+  // would leave candidates unpolished at the sensors' noise.
+  c.polish = by_precision<Real>(1e3, 16.0f) * value_of(Constants<Scalar>::epsilon()) * data.length_scale;
   c.tol.miss = value_of(options.miss_tolerance) < 0 ? c.exact : value_of(options.miss_tolerance);
 
   if (result.sensing_case == SensingCase::s333) {
     detail::add_candidate(c, q0, false, c.sensed_end, std::array<bool, 3>{true, true, true});
   } else if (result.sensing_case == SensingCase::s222) {
-    detail::solve_222(c, q0);
+    if constexpr (PARAKIN_FDP_222_IN_FLOAT || !std::is_same_v<Real, float>) {
+      detail::solve_222(c, q0);
+    } else {
+      result.degenerate = true;  // not solved in this build (see PARAKIN_FDP_222_IN_FLOAT)
+    }
   } else {
     detail::solve_unknown(c, i, j, k, q0);
   }

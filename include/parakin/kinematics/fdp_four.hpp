@@ -87,10 +87,10 @@ struct FourBranchFdpResult {
 namespace detail {
 
 template <class Scalar>
-void add_four_mode(FourBranchFdpResult<Scalar>& result, const FourBranchSolution<Scalar>& s, double merge) {
+void add_four_mode(FourBranchFdpResult<Scalar>& result, const FourBranchSolution<Scalar>& s, RealOf<Scalar> merge) {
   for (const FourBranchSolution<Scalar>& t : result.solutions) {
-    double d = 0;
-    for (int i = 0; i < 4; ++i) d = std::max(d, double(value_of((s.points[i] - t.points[i]).norm())));
+    RealOf<Scalar> d(0);
+    for (int i = 0; i < 4; ++i) d = std::max(d, RealOf<Scalar>(value_of((s.points[i] - t.points[i]).norm())));
     if (d <= merge) return;
   }
   result.solutions.push_back(s);
@@ -122,11 +122,12 @@ void fdp_four(const FourBranchModel<Scalar>& model, const FourBranchData<Scalar>
       }
       q0[i][j] = sensed[i][j] ? q[i][j] : Scalar(0);
     }
-  const double exact = Constants<Scalar>::agreement() * data.length_scale;
-  Tolerance tol;
-  tol.zero = 1e-1 * value_of(Constants<Scalar>::tiny()) * data.length_scale;
+  using Real = RealOf<Scalar>;
+  const Real exact = Constants<Scalar>::agreement() * data.length_scale;
+  ToleranceOf<Scalar> tol;
+  tol.zero = Real(1e-1) * value_of(Constants<Scalar>::tiny()) * data.length_scale;
   tol.miss = value_of(options.miss_tolerance) < 0 ? exact : value_of(options.miss_tolerance);
-  const double merge = tol.miss + exact;
+  const Real merge = tol.miss + exact;
   FdpResult<Scalar> view;
 
   if (result.method == FourBranchMethod::concurrent) {
@@ -171,11 +172,11 @@ void fdp_four(const FourBranchModel<Scalar>& model, const FourBranchData<Scalar>
     fdp(data.views[1], data.data[1], view_joints(q0, 1), view_sensed(sensed, 1), other, options);
     result.degenerate = view.degenerate || other.degenerate;
     // The same mode seen by both views: the noise moves each by up to the miss tolerance.
-    const double match = std::max(2 * tol.miss, 1e3 * exact);
+    const Real match = std::max(2 * tol.miss, Real(1e3) * exact);
     for (const FdpSolution<Scalar>& a : view.solutions)
       for (const FdpSolution<Scalar>& b : other.solutions) {
-        double d = 0;
-        for (int i = 0; i < 3; ++i) d = std::max(d, double(value_of((a.points[i] - b.points[i]).norm())));
+        Real d(0);
+        for (int i = 0; i < 3; ++i) d = std::max(d, Real(value_of((a.points[i] - b.points[i]).norm())));
         if (!(d <= match)) continue;
         FourBranchSolution<Scalar> m;
         m.pose = a.pose;

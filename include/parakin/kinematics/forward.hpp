@@ -132,14 +132,16 @@ Data<Scalar>::Data(const Model<Scalar>& model) {
   edge = {(a[1].attachment_P - a[2].attachment_P).norm(), (a[0].attachment_P - a[2].attachment_P).norm(),
           (a[0].attachment_P - a[1].attachment_P).norm()};
   T_canonical_P = canonical_frame(a[0].attachment_P, a[1].attachment_P, a[2].attachment_P).inverse();
-  length_scale = 0.0;
+  using Real = RealOf<Scalar>;
+  using std::abs;
+  length_scale = Real(0);
   for (const Branch<Scalar>& b : a) {
-    double reach = std::abs(value_of(b.base.r_b)) + std::abs(value_of(b.base.z_b)) + value_of(b.centre_3.norm()) +
-                   value_of(b.attachment_P.norm());
-    for (const Joint<Scalar>& jt : b.joints) reach += std::abs(value_of(jt.a)) + std::abs(value_of(jt.d));
+    Real reach = abs(value_of(b.base.r_b)) + abs(value_of(b.base.z_b)) + value_of(b.centre_3.norm()) +
+                 value_of(b.attachment_P.norm());
+    for (const Joint<Scalar>& jt : b.joints) reach += abs(value_of(jt.a)) + abs(value_of(jt.d));
     length_scale = std::max(length_scale, reach);
   }
-  if (!(length_scale > 0.0)) length_scale = 1.0;
+  if (!(length_scale > 0)) length_scale = Real(1);
 }
 
 }  // namespace parakin

@@ -15,11 +15,10 @@ namespace parakin {
 /// [lower, upper] when that is possible.
 template <class Scalar>
 Scalar wrap_angle(const Scalar& q, const Joint<Scalar>& joint) {
-  using std::atan2;
-  using std::cos;
-  using std::sin;
-  const double two_pi = 2 * Constants<double>::pi();
-  Scalar w = q - Scalar(two_pi * std::round(value_of(q) / two_pi));
+  using Real = RealOf<Scalar>;
+  using std::round;
+  const Real two_pi = 2 * Constants<Real>::pi();
+  Scalar w = q - Scalar(two_pi * round(value_of(q) / two_pi));
   if (value_of(w) < value_of(joint.lower)) w = w + Scalar(two_pi);
   if (value_of(w) > value_of(joint.upper)) w = w - Scalar(two_pi);
   if (value_of(w) < value_of(joint.lower) && value_of(w) + two_pi <= value_of(joint.upper)) w = w + Scalar(two_pi);
@@ -34,7 +33,8 @@ template <class Scalar>
 void branch_inverse(const Model<Scalar>& model, const Data<Scalar>& data, int i, const Vector3<Scalar>& p,
                     StaticVector<Vector3<Scalar>, 8>& solutions, bool apply_limits = true) {
   solutions.clear();
-  const double zero = value_of(Constants<Scalar>::tiny()) * 1e-1 * data.length_scale;
+  using Real = RealOf<Scalar>;
+  const Real zero = value_of(Constants<Scalar>::tiny()) * Real(1e-1) * data.length_scale;
   Locus<Scalar> L;
   branch_locus(model, data, i, Vector3<Scalar>(Vector3<Scalar>::Zero()), std::array<bool, 3>{true, false, false}, L, zero);
   const Transform<Scalar>& F0 = data.T_0B[i];
@@ -42,7 +42,7 @@ void branch_inverse(const Model<Scalar>& model, const Data<Scalar>& data, int i,
   const auto& joints = model.branches[i].joints;
   const bool revolute = joints[0].type == JointType::revolute;
   Intersection<Scalar> hits;
-  Tolerance tol;
+  ToleranceOf<Scalar> tol;
   tol.zero = zero;
   if (revolute) {
     const Circle<Scalar> c = Circle<Scalar>::about_axis(o, e, p);
@@ -51,7 +51,7 @@ void branch_inverse(const Model<Scalar>& model, const Data<Scalar>& data, int i,
   } else {
     intersect(Curve<Scalar>(Line<Scalar>{p, -e}), L, hits, tol);
   }
-  const double accept = 1e4 * zero;
+  const Real accept = Real(1e4) * zero;
   for (const Hit<Scalar>& h : hits.hits) {
     Vector3<Scalar> q = L.joints(h, false);
     q[0] = revolute ? detail::revolve_angle(o, e, h.point, p) : e.dot(p - h.point);
@@ -62,7 +62,7 @@ void branch_inverse(const Model<Scalar>& model, const Data<Scalar>& data, int i,
     }
     if (!ok || value_of((branch_end(model, data, i, q) - p).norm()) > accept) continue;
     bool duplicate = false;
-    for (const auto& s : solutions) duplicate = duplicate || value_of((s - q).norm()) <= 1e-7;
+    for (const auto& s : solutions) duplicate = duplicate || value_of((s - q).norm()) <= Real(1e-7);
     if (!duplicate) solutions.push_back(q);
   }
 }

@@ -81,7 +81,7 @@ struct Locus {
 /// the degenerate shapes are told apart. At least one joint must be sensed (asserted).
 template <class Scalar>
 void branch_locus(const Model<Scalar>& model, const Data<Scalar>& data, int i, const Vector3<Scalar>& q,
-                  const std::array<bool, 3>& sensed, Locus<Scalar>& L, double zero) {
+                  const std::array<bool, 3>& sensed, Locus<Scalar>& L, RealOf<Scalar> zero) {
   L = Locus<Scalar>{};
   for (int j = 0; j < 3; ++j) {
     L.q_ref[j] = sensed[j] ? q[j] : Scalar(0);
@@ -147,7 +147,8 @@ void branch_locus(const Model<Scalar>& model, const Data<Scalar>& data, int i, c
 
 /// Intersection of a query curve with a branch locus of one or two unsensed joints.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Locus<Scalar>& L, Intersection<Scalar>& out, const Tolerance& tol) {
+void intersect(const Curve<Scalar>& curve, const Locus<Scalar>& L, Intersection<Scalar>& out,
+               const ToleranceOf<Scalar>& tol) {
   out.clear();
   if (L.free_count == 1) {
     if (L.kind == LocusKind::line) intersect(curve, L.line, out, tol);

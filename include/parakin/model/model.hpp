@@ -214,7 +214,7 @@ struct Data {
   Transform<Scalar> T_canonical_P;
   /// A characteristic length of the device (model unit): the longest branch reach plus the
   /// platform size. Tolerances that must be scale-free are relative to it.
-  double length_scale = 1.0;
+  RealOf<Scalar> length_scale{1};
 
   Data() = default;
   /// Derives everything above from `model` (not real-time; the model may then be destroyed).
