@@ -75,7 +75,7 @@ struct Trace {
 /// The simulated RSI device (0.7-count noise, a stuck pot from cycle 1500) through an
 /// estimator of `Scalar`.
 template <class Scalar>
-Trace simulate(int cycles) {
+Trace simulate(int cycles, bool bounded_cycle = false) {
   const Model<double> truth = rsi_nominal_model();
   drivers::SimOptions o;
   o.seed = 5;
@@ -85,7 +85,8 @@ Trace simulate(int cycles) {
   stuck.at_s = 1.5;
   o.faults.push_back(stuck);
   drivers::SimSource sim(truth, o);
-  const Settings settings;
+  Settings settings;
+  settings.bounded_cycle = bounded_cycle;
   EstimatorModel<Scalar> model(truth.template cast<Scalar>(), settings);
   Estimator<Scalar> estimator(settings);
   estimator.set_model(&model);
@@ -130,6 +131,28 @@ TEST(Estimator, FloatFollowsDoubleOnTheSimulatedDevice) {
   // measured on this trajectory).
   EXPECT_LT(worst, 2e-4);
   std::printf("float against double: %d of %d cycles differ in flags or channel; position %.2e in at most\n",
+              differing, cycles, worst);
+}
+
+// The bounded cycle (firmware) spreads the closed form over cycles: the same flags and
+// isolated channel in all but a handful of cycles, the same pose within the monitor's noise.
+TEST(Estimator, BoundedCycleFollowsTheFullCycle) {
+  const int cycles = 3000;
+  const Trace full = simulate<double>(cycles);
+  const Trace bounded = simulate<double>(cycles, true);
+  EXPECT_EQ(bounded.allocations, 0);
+  int differing = 0, isolated = 0;
+  double worst = 0;
+  for (int k = 0; k < cycles; ++k) {
+    differing += full.flags[k] != bounded.flags[k] || full.isolated[k] != bounded.isolated[k];
+    isolated += bounded.isolated[k] == 21;
+    if (full.flags[k] & bounded.flags[k] & stream::flag::pose_valid)
+      worst = std::max(worst, (full.p[k] - bounded.p[k]).norm());
+  }
+  EXPECT_GT(isolated, 1000);
+  EXPECT_LE(differing, cycles / 100);
+  EXPECT_LT(worst, 0.01);  // in: the pose's own noise is 0.008 in RMS
+  std::printf("bounded against full cycle: %d of %d cycles differ in flags or channel; position %.2e in at most\n",
               differing, cycles, worst);
 }
 

@@ -392,11 +392,15 @@ class Estimator {
                                      (result_.degenerate || merged ? stream::flag::near_uncertainty : 0));
     }
     const Actuated& layout = options_.layout_in_use ? sensed : options_.layout;
-    // Nine readings in use cannot lose rank (thesis Table 3.1): not computed then.
-    const bool near = layout == all_sensed()
-                          ? clear_near()
-                          : near_uncertainty(
-                                Real(conditioning_index(model, model_->data(), chosen.joints, layout, wrenches_)), e);
+    // Nine readings in use cannot lose rank (thesis Table 3.1): not computed then. A
+    // bounded cycle's refresh keeps the conditioning of the cycle before (same layout).
+    const bool keep = options_.bounded_cycle && !held && continuable && layout == conditioning_layout_;
+    conditioning_layout_ = layout;
+    const bool near = layout == all_sensed() ? clear_near()
+                      : keep                 ? near_uncertainty(conditioning_, e)
+                                             : near_uncertainty(Real(conditioning_index(model, model_->data(),
+                                                                                        chosen.joints, layout, wrenches_)),
+                                                                e);
     if (near || result_.degenerate || merged) e.flags |= stream::flag::near_uncertainty;
     previous_joints_ = chosen.joints;
     e.T_0E = closed_form_T_0E_ = chosen.pose * model_->T_PE();
@@ -552,7 +556,7 @@ class Estimator {
 
   /// The conditioning index of the judged layout at the chosen pose, through the hysteresis band.
   bool near_uncertainty(Real conditioning, Estimate<Scalar>& e) noexcept {
-    e.health.conditioning = conditioning;
+    e.health.conditioning = conditioning_ = conditioning;
     if (conditioning < near_uncertainty_) near_ = true;
     if (conditioning > near_uncertainty_clear_) near_ = false;
     return near_;
@@ -668,6 +672,8 @@ class Estimator {
   int since_refresh_ = 0;           ///< cycles continued since it
   std::uint8_t refresh_modes_ = 0;  ///< its mode count
   std::uint16_t refresh_flags_ = 0; ///< its ambiguous_mode and near_uncertainty verdicts
+  Actuated conditioning_layout_{};  ///< the layout of conditioning_
+  Real conditioning_{1};            ///< the last conditioning index computed
   std::array<Sample, max_filter_window + 1> history_{};
   std::uint64_t history_count_ = 0;
   int history_size_ = 0;

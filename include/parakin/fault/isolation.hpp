@@ -43,7 +43,8 @@ class Isolation {
   using Real = RealOf<Scalar>;
 
   Isolation(const MonitorOptions& options, const MonitorThresholds<Real>& thresholds)
-      : solves_(options.isolation_solves), confirm_samples_(options.confirm_samples), thresholds_(thresholds) {}
+      : solves_(options.isolation_solves), confirm_samples_(options.confirm_samples), bounded_(options.bounded_cycle),
+        thresholds_(thresholds) {}
 
   /// The alarm of this cycle (readings z, `base` already set aside, at most one; `current`
   /// the solution with base set aside; `sample_alarm`: the single-sample test fired).
@@ -59,7 +60,9 @@ class Isolation {
     // reading explains the alarm that way (a fault too large for the nearest assembly).
     // The least-squares pass solves only the hypotheses the linearised test at the current
     // point does not already reject: the `isolation_solves` smallest T - w_k^2 and any below
-    // twice the explanation threshold; the others keep that linear statistic.
+    // twice the explanation threshold; the others keep that linear statistic. With
+    // bounded_cycle, an alarm of the windowed test alone (evidence building: a fault still
+    // small, where the linearised statistics hold) solves only the `isolation_solves` best.
     JointMask& explains = v.explains;
     std::array<Real, joint_count>& T = v.statistic;
     const Real cap = 1e3;
@@ -71,7 +74,8 @@ class Isolation {
       if (has(base, k)) continue;
       int rank = 0;
       for (int l = 0; l < joint_count; ++l) rank += !has(base, l) && (T[l] < T[k] || (T[l] == T[k] && l < k));
-      if (rank < solves_ || T[k] < linear_gate) screened = JointMask(screened | bit(k));
+      const bool gate = !(bounded_ && !sample_alarm) && T[k] < linear_gate;
+      if (rank < solves_ || gate) screened = JointMask(screened | bit(k));
     }
     poses.nominal_closure(z);
     for (How how : {How::test, How::exact}) {
@@ -160,6 +164,7 @@ class Isolation {
 
  private:
   int solves_, confirm_samples_;
+  bool bounded_;
   MonitorThresholds<Real> thresholds_;
   int pending_ = -1, pending_count_ = 0;
   std::array<Real, joint_count> episode_{};  ///< sums of the eight-reading statistics over the alarm

@@ -103,7 +103,7 @@ Vector3<Scalar> rpy_from_rotation(const Matrix3<Scalar>& R) {
   using std::atan2;
   using std::sqrt;
   const Scalar cy = sqrt(R(0, 0) * R(0, 0) + R(1, 0) * R(1, 0));
-  if (value_of(cy) > 1e-12) {
+  if (value_of(cy) > RealOf<Scalar>(1e-12)) {
     return {atan2(R(1, 0), R(0, 0)), atan2(-R(2, 0), cy), atan2(R(2, 1), R(2, 2))};
   }
   return {atan2(-R(0, 1), R(1, 1)), atan2(-R(2, 0), cy), Scalar(0)};
