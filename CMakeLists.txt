@@ -58,6 +58,7 @@ if(PARAKIN_BUILD_APPS)
   add_subdirectory(docs/man)
 endif()
 include(cmake/api_reference.cmake)
+include(cmake/style.cmake)
 
 # Last: install rules look at which targets the subdirectories defined.
 if(PARAKIN_INSTALL)

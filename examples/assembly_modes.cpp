@@ -17,11 +17,10 @@ int main() {
   const Sensed sensed{{{true, true, true}, {true, true, false}, {false, false, true}}};  // 3-2-1
   FdpResult<double> result;
   fdp(model, data, q, sensed, result);  // every assembly mode; allocates nothing
-  std::printf("%s: %s, %zu modes\n", to_string(result.sensing_case), to_string(result.status),
-              result.solutions.size());
+  std::printf("%s: %s, %zu modes\n", to_string(result.sensing_case), to_string(result.status), result.solutions.size());
   for (const FdpSolution<double>& s : result.solutions) {
     const Vector3<double> rpy = rpy_from_rotation(s.pose.R);
-    std::printf("rpy %7.3f %7.3f %7.3f  p %7.3f %7.3f %7.3f in\n", rpy[0], rpy[1], rpy[2], s.pose.p[0],
-                s.pose.p[1], s.pose.p[2]);
+    std::printf("rpy %7.3f %7.3f %7.3f  p %7.3f %7.3f %7.3f in\n", rpy[0], rpy[1], rpy[2], s.pose.p[0], s.pose.p[1],
+                s.pose.p[2]);
   }
 }

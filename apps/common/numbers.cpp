@@ -49,7 +49,8 @@ double parse_real(const std::string& text) {
   if (!decimal_syntax(text)) throw std::invalid_argument("not a number " + quoted(text));
   errno = 0;
   const double x = std::strtod(text.c_str(), nullptr);
-  if (!std::isfinite(x) || (errno == ERANGE && std::fabs(x) > 1)) throw std::invalid_argument("not a number " + quoted(text) + ": beyond a double's range");
+  if (!std::isfinite(x) || (errno == ERANGE && std::fabs(x) > 1))
+    throw std::invalid_argument("not a number " + quoted(text) + ": beyond a double's range");
   return x;
 }
 
@@ -67,8 +68,8 @@ long long parse_integer(const std::string& text, long long lo, long long hi) {
   errno = 0;
   const long long x = std::strtoll(text.c_str(), nullptr, 10);
   if (errno == ERANGE || x < lo || x > hi)
-    throw std::invalid_argument((errno == ERANGE ? text : std::to_string(x)) + " not in [" + std::to_string(lo) +
-                                ", " + std::to_string(hi) + "]");
+    throw std::invalid_argument((errno == ERANGE ? text : std::to_string(x)) + " not in [" + std::to_string(lo) + ", " +
+                                std::to_string(hi) + "]");
   return x;
 }
 

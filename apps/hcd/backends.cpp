@@ -37,7 +37,8 @@ std::array<std::array<bool, 3>, N> wired(const std::array<Branch<double>, N>& br
   return s;
 }
 
-std::unique_ptr<ModelState> four_branch_state(const Config& c, const FourBranchModel<double>& m, const std::string& from) {
+std::unique_ptr<ModelState> four_branch_state(const Config& c, const FourBranchModel<double>& m,
+                                              const std::string& from) {
   const FourSensed sensors = wired(m.branches);
   if (four_branch_method(sensors) == FourBranchMethod::invalid) {
     char name[8];
@@ -47,8 +48,9 @@ std::unique_ptr<ModelState> four_branch_state(const Config& c, const FourBranchM
                       "view a closed-form case: 2-2-2-2, 3-3-1-1 and more)");
   }
   if (c.uncertainty_layout != "in-use")
-    throw ConfigError("uncertainty_layout: a fixed layout is for three-branch models; a four-branch model is judged "
-                      "by the readings in use");
+    throw ConfigError(
+        "uncertainty_layout: a fixed layout is for three-branch models; a four-branch model is judged "
+        "by the readings in use");
   return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, estimation_settings(c));
 }
 
@@ -59,8 +61,8 @@ void check_button_channels(const Config& c, const Branches& branches) {
     for (int j = 0; j < 3; ++j)
       for (int ch : c.button_channels)
         if (ch >= 0 && branches[i].sensors[j].channel == ch)
-          throw ConfigError("button_channels: channel " + std::to_string(ch) + " is also branch " +
-                            branches[i].name + "'s joint " + std::to_string(j + 1) + " sensor in the model");
+          throw ConfigError("button_channels: channel " + std::to_string(ch) + " is also branch " + branches[i].name +
+                            "'s joint " + std::to_string(j + 1) + " sensor in the model");
 }
 
 /// `--sim-trajectory FILE`: waypoints t_s,x,y,z,roll,pitch,yaw (m, rad; offsets from the
@@ -123,10 +125,9 @@ drivers::CanOpenOptions canopen_options(const Config& c) {
   o.start_timeout_ms = c.canopen.start_timeout_ms;
   o.log = [](const std::string& line) { std::fprintf(stderr, "hcd: %s\n", line.c_str()); };
   for (const CanOpenNodeConfig& n : canopen_nodes(c.canopen)) {
-    drivers::CanOpenNode node = n.preset == "cia401"
-                                    ? drivers::cia401_node(std::uint8_t(n.id), n.analog, n.switches, n.scale, n.offset,
-                                                           n.switch_counts)
-                                    : drivers::CanOpenNode{};
+    drivers::CanOpenNode node = n.preset == "cia401" ? drivers::cia401_node(std::uint8_t(n.id), n.analog, n.switches,
+                                                                            n.scale, n.offset, n.switch_counts)
+                                                     : drivers::CanOpenNode{};
     node.id = std::uint8_t(n.id);
     for (const CanOpenChannelConfig& ch : n.channels) {
       co::ChannelSpec s;
@@ -357,9 +358,8 @@ std::unique_ptr<ModelState> tared_model(const Config& c, const ModelState& curre
   const estimation::Settings o = estimation_settings(c);
   const std::string from = current.source + " (tared)";
   if (current.four) {
-    const FourBranchModel<double> m =
-        tared<FourBranchModel<double>, FourBranchData<double>, FourJoints<double>>(current.four->model,
-                                                                                  current.four->data, rest, at_rest);
+    const FourBranchModel<double> m = tared<FourBranchModel<double>, FourBranchData<double>, FourJoints<double>>(
+        current.four->model, current.four->data, rest, at_rest);
     return std::make_unique<ModelState>(m, model_hash(format_model(m)), from, o);
   }
   const Model<double> m =
@@ -372,7 +372,7 @@ LoopOptions loop_options(const Config& c, double rate_hz) {
   o.rate_hz = rate_hz;
   o.duration_s = c.duration;
   o.device_id = c.device_id;
-  o.backend = c.backend == "sim"      ? Backend::sim
+  o.backend = c.backend == "sim"       ? Backend::sim
               : c.backend == "replay"  ? Backend::replay
               : c.backend == "canopen" ? Backend::canopen
                                        : Backend::socketcan;
@@ -391,7 +391,8 @@ std::string export_csv(const std::string& recording, const std::string& csv) {
   if (same_file(recording, csv))
     throw std::runtime_error(csv + ": is the recording itself (" + recording + "): choose another output");
   drivers::Recording r = drivers::read_recording(recording);
-  if (r.frames.empty()) throw std::runtime_error(recording + ": no records" + (r.error.empty() ? "" : " (" + r.error + ")"));
+  if (r.frames.empty())
+    throw std::runtime_error(recording + ": no records" + (r.error.empty() ? "" : " (" + r.error + ")"));
   CountsLog log;
   log.columns.time = true;
   for (int ch = 0; ch < device::max_channels; ++ch)

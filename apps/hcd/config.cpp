@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "config.hpp"
 
-#include <CLI/CLI.hpp>
 #include <yaml-cpp/yaml.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <cctype>
@@ -61,22 +61,28 @@ struct Key {
 template <class T>
 Key scalar(const char* name, const char* help, T Config::*field, std::function<T(const std::string&)> parse,
            std::function<std::string(const T&)> show) {
-  return {name, help, false, [=](Config& c, const std::string& v) { c.*field = parse(v); },
-          [=](const Config& c) { return std::vector<std::string>{show(c.*field)}; }, nullptr};
+  return {name,
+          help,
+          false,
+          [=](Config& c, const std::string& v) { c.*field = parse(v); },
+          [=](const Config& c) { return std::vector<std::string>{show(c.*field)}; },
+          nullptr};
 }
 
 Key text(const char* name, const char* help, std::string Config::*field) {
-  return scalar<std::string>(name, help, field, [](const std::string& v) { return v; },
-                             [](const std::string& v) { return v; });
+  return scalar<std::string>(
+      name, help, field, [](const std::string& v) { return v; }, [](const std::string& v) { return v; });
 }
 
 Key real(const char* name, const char* help, double Config::*field, double lo, double hi) {
-  return scalar<double>(name, help, field, [=](const std::string& v) { return parse_real(v, lo, hi); }, show_number);
+  return scalar<double>(
+      name, help, field, [=](const std::string& v) { return parse_real(v, lo, hi); }, show_number);
 }
 
 Key integer(const char* name, const char* help, int Config::*field, int lo, int hi) {
-  return scalar<int>(name, help, field, [=](const std::string& v) { return int(parse_integer(v, lo, hi)); },
-                     [](const int& v) { return std::to_string(v); });
+  return scalar<int>(
+      name, help, field, [=](const std::string& v) { return int(parse_integer(v, lo, hi)); },
+      [](const int& v) { return std::to_string(v); });
 }
 
 Key boolean(const char* name, const char* help, bool Config::*field) {
@@ -145,34 +151,43 @@ Key ros_name(const char* name, const char* help, std::string Config::*field) {
 
 Key list(const char* name, const char* help, std::vector<std::string> Config::*field,
          std::function<void(const std::string&)> check) {
-  return {name, help, true,
+  return {name,
+          help,
+          true,
           [=](Config& c, const std::string& v) {
             check(v);
             (c.*field).push_back(v);
           },
-          [=](const Config& c) { return c.*field; }, [=](Config& c) { (c.*field).clear(); }};
+          [=](const Config& c) { return c.*field; },
+          [=](Config& c) { (c.*field).clear(); }};
 }
 
 const std::vector<Key>& keys() {
   static const std::vector<Key> k = {
-      scalar<std::string>("backend", "sim | socketcan | canopen | replay", &Config::backend,
-                          [](const std::string& v) {
-                            if (v != "sim" && v != "socketcan" && v != "canopen" && v != "replay")
-                              throw Reason("unknown backend \"" + v + "\" (sim, socketcan, canopen, replay)");
-                            return v;
-                          },
-                          [](const std::string& v) { return v; }),
-      text("model", "model by name: built in (rsi-nominal) or shipped in models/ (rsi-thesis-complete, ...); other devices: model_file", &Config::model),
+      scalar<std::string>(
+          "backend", "sim | socketcan | canopen | replay", &Config::backend,
+          [](const std::string& v) {
+            if (v != "sim" && v != "socketcan" && v != "canopen" && v != "replay")
+              throw Reason("unknown backend \"" + v + "\" (sim, socketcan, canopen, replay)");
+            return v;
+          },
+          [](const std::string& v) { return v; }),
+      text("model",
+           "model by name: built in (rsi-nominal) or shipped in models/ (rsi-thesis-complete, ...); other devices: "
+           "model_file",
+           &Config::model),
       text("model_file", "model file (overrides model; SIGHUP reloads it)", &Config::model_file),
       real("rate", "loop rate, Hz", &Config::rate, 1, 10000),
       list("dest", "HOST:PORT to send to (repeatable; unicast or multicast)", &Config::dest,
            [](const std::string& v) { UdpSender::resolve(v); }),
-      integer("stream_version", "protocol version of the packets sent: 3; 2 for clients without the bus state, 1 without the covariance",
+      integer("stream_version",
+              "protocol version of the packets sent: 3; 2 for clients without the bus state, 1 without the covariance",
               &Config::stream_version, stream::oldest_protocol_version, stream::protocol_version),
       real("duration", "stop after S seconds (0: run until SIGTERM/SIGINT)", &Config::duration, 0, 1e9),
-      scalar<std::uint8_t>("device_id", "device id in every packet, 0..255", &Config::device_id,
-                           [](const std::string& v) { return std::uint8_t(parse_integer(v, 0, 255)); },
-                           [](const std::uint8_t& v) { return std::to_string(v); }),
+      scalar<std::uint8_t>(
+          "device_id", "device id in every packet, 0..255", &Config::device_id,
+          [](const std::string& v) { return std::uint8_t(parse_integer(v, 0, 255)); },
+          [](const std::uint8_t& v) { return std::to_string(v); }),
       integer("filter_window", "moving-average window, samples (thesis D.3)", &Config::filter_window, 1, 32),
       integer("invalid_limit", "consecutive invalid cycles before the valid bit clears", &Config::invalid_limit, 1,
               1000000),
@@ -186,20 +201,22 @@ const std::vector<Key>& keys() {
       integer("deadman_button", "button bit (0..4) whose release freezes the pose; -1 none", &Config::deadman_button,
               -1, 4),
       boolean("monitor", "run the fault monitor (false: plain per-channel checks only)", &Config::monitor),
-      real("noise_counts", "the device's sensor noise, counts (one sigma per sample)", &Config::noise_counts, 0.01, 1000),
+      real("noise_counts", "the device's sensor noise, counts (one sigma per sample)", &Config::noise_counts, 0.01,
+           1000),
       real("false_alarm", "the monitor's per-sample false-alarm probability", &Config::false_alarm, 1e-15, 0.1),
       real("edge_sigma", "model error of a platform edge closure, m (one sigma)", &Config::edge_sigma, 0, 1),
-      scalar<std::string>("uncertainty_layout", "layout judged for near-uncertainty: in-use | 111/110/011",
-                          &Config::uncertainty_layout,
-                          [](const std::string& v) {
-                            Sensed layout;
-                            if (v != "in-use" && !parse_sensed_pattern(v, layout))
-                              throw Reason("not in-use or three groups of three 0/1 like 111/110/011 (\"" + v + "\")");
-                            return v;
-                          },
-                          [](const std::string& v) { return v; }),
+      scalar<std::string>(
+          "uncertainty_layout", "layout judged for near-uncertainty: in-use | 111/110/011", &Config::uncertainty_layout,
+          [](const std::string& v) {
+            Sensed layout;
+            if (v != "in-use" && !parse_sensed_pattern(v, layout))
+              throw Reason("not in-use or three groups of three 0/1 like 111/110/011 (\"" + v + "\")");
+            return v;
+          },
+          [](const std::string& v) { return v; }),
       real("near_uncertainty", "near-uncertainty flag below this conditioning index", &Config::near_uncertainty, 0, 1),
-      real("near_uncertainty_clear", "and cleared above this index (hysteresis)", &Config::near_uncertainty_clear, 0, 1),
+      real("near_uncertainty_clear", "and cleared above this index (hysteresis)", &Config::near_uncertainty_clear, 0,
+           1),
       real("mode_ambiguity", "another assembly mode this near (m) sets the ambiguous flag", &Config::mode_ambiguity, 0,
            10),
       boolean("realtime", "try SCHED_FIFO, mlockall and the CPU affinity", &Config::realtime),
@@ -209,9 +226,10 @@ const std::vector<Key>& keys() {
       boolean("warm_up", "run the cycle on a copy of its state before each read (a shorter read-to-send)",
               &Config::warm_up),
       text("control_socket", "Unix socket for hcdctl (\"\": default path, \"none\": off)", &Config::control_socket),
-      scalar<std::uint64_t>("sim_seed", "simulator seed", &Config::sim_seed,
-                            [](const std::string& v) { return std::uint64_t(parse_integer(v, 0, INT64_MAX)); },
-                            [](const std::uint64_t& v) { return std::to_string(v); }),
+      scalar<std::uint64_t>(
+          "sim_seed", "simulator seed", &Config::sim_seed,
+          [](const std::string& v) { return std::uint64_t(parse_integer(v, 0, INT64_MAX)); },
+          [](const std::uint64_t& v) { return std::to_string(v); }),
       text("sim_trajectory",
            "smooth (random, seeded) | rest (held still) | FILE (CSV t_s,x,y,z,roll,pitch,yaw from rest_pose, m, rad)",
            &Config::sim_trajectory),
@@ -224,33 +242,35 @@ const std::vector<Key>& keys() {
       text("replay", "recording or counts-log CSV to replay", &Config::replay),
       real("replay_rate", "replay rate, Hz (0: the recorded rate)", &Config::replay_rate, 0, 10000),
       text("can_if", "CAN interface of the socketcan and canopen backends", &Config::can_if),
-      scalar<std::uint32_t>("can_base_id", "CAN ID of a sample's first frame (0x... or decimal)", &Config::can_base_id,
-                            [](const std::string& v) {
-                              char* end = nullptr;
-                              const unsigned long id = std::strtoul(v.c_str(), &end, 0);
-                              if (v.empty() || *end != '\0' || id > 0x1FFFFFFFul)
-                                throw Reason("not a CAN ID 0..0x1FFFFFFF (\"" + v + "\")");
-                              return std::uint32_t(id);
-                            },
-                            [](const std::uint32_t& v) {
-                              char b[16];
-                              std::snprintf(b, sizeof b, "0x%x", v);
-                              return std::string(b);
-                            }),
+      scalar<std::uint32_t>(
+          "can_base_id", "CAN ID of a sample's first frame (0x... or decimal)", &Config::can_base_id,
+          [](const std::string& v) {
+            char* end = nullptr;
+            const unsigned long id = std::strtoul(v.c_str(), &end, 0);
+            if (v.empty() || *end != '\0' || id > 0x1FFFFFFFul)
+              throw Reason("not a CAN ID 0..0x1FFFFFFF (\"" + v + "\")");
+            return std::uint32_t(id);
+          },
+          [](const std::uint32_t& v) {
+            char b[16];
+            std::snprintf(b, sizeof b, "0x%x", v);
+            return std::string(b);
+          }),
       boolean("can_fd", "every channel in one CAN FD frame (4 kHz needs it)", &Config::can_fd),
-      scalar<std::string>("replay_can", "decoder of a replayed candump -l log: socketcan (can_base_id, can_fd) | canopen",
-                          &Config::replay_can,
-                          [](const std::string& v) {
-                            if (v != "socketcan" && v != "canopen")
-                              throw Reason("not socketcan or canopen (\"" + v + "\")");
-                            return v;
-                          },
-                          [](const std::string& v) { return v; }),
+      scalar<std::string>(
+          "replay_can", "decoder of a replayed candump -l log: socketcan (can_base_id, can_fd) | canopen",
+          &Config::replay_can,
+          [](const std::string& v) {
+            if (v != "socketcan" && v != "canopen") throw Reason("not socketcan or canopen (\"" + v + "\")");
+            return v;
+          },
+          [](const std::string& v) { return v; }),
       // The ros2: section (docs/ros2.md).
       boolean("ros2_enable", "publish ROS 2 topics over DDS (docs/ros2.md)", &Config::ros2_enable),
       integer("ros2_domain_id", "DDS domain, as ROS_DOMAIN_ID: 0..232", &Config::ros2_domain_id, 0, 232),
       ros_name("ros2_namespace", "topic namespace: /NS/pose, /NS/twist, ...", &Config::ros2_namespace),
-      ros_name("ros2_world_frame", "frame_id of the pose and twist: the stream's world frame", &Config::ros2_world_frame),
+      ros_name("ros2_world_frame", "frame_id of the pose and twist: the stream's world frame",
+               &Config::ros2_world_frame),
       ros_name("ros2_handle_frame", "child frame of /tf: the handle", &Config::ros2_handle_frame),
       real("ros2_rate", "pose, twist and joy rate, Hz (0: every cycle, up to 2 kHz)", &Config::ros2_rate, 0, 10000),
       real("ros2_diagnostics_rate", "/diagnostics rate, Hz", &Config::ros2_diagnostics_rate, 0.1, 100),
@@ -292,8 +312,8 @@ class CanOpenSection {
   explicit CanOpenSection(const std::string& path) : path_(path) {}
 
   void read(const YAML::Node& n, CanOpenConfig& c) {
-    map(n, "canopen", {"nmt", "sync", "configure", "heartbeat_ms", "event_timer_ms", "sdo_timeout_ms",
-                       "start_timeout_ms", "nodes"});
+    map(n, "canopen",
+        {"nmt", "sync", "configure", "heartbeat_ms", "event_timer_ms", "sdo_timeout_ms", "start_timeout_ms", "nodes"});
     if (n["nmt"]) {
       c.nmt = scalar(n["nmt"], "canopen: nmt");
       if (c.nmt != "start" && c.nmt != "wait") fail(n["nmt"], "canopen: nmt", "not start or wait (\"" + c.nmt + "\")");
@@ -308,7 +328,8 @@ class CanOpenSection {
     c.nodes.clear();
     if (const YAML::Node nodes = n["nodes"]) {
       if (!nodes.IsSequence()) fail(nodes, "canopen: nodes", "must be a list of nodes");
-      for (std::size_t i = 0; i < nodes.size(); ++i) c.nodes.push_back(node(nodes[i], "canopen: nodes[" + std::to_string(i) + "]"));
+      for (std::size_t i = 0; i < nodes.size(); ++i)
+        c.nodes.push_back(node(nodes[i], "canopen: nodes[" + std::to_string(i) + "]"));
     }
   }
 
@@ -380,7 +401,8 @@ class CanOpenSection {
       for (std::size_t i = 0; i < list.size(); ++i)
         c.channels.push_back(channel(list[i], key + ": channels[" + std::to_string(i) + "]"));
     }
-    if (c.preset.empty() && c.channels.empty()) fail(n, key, "no channel (give preset: cia401 with analog/switches, or channels)");
+    if (c.preset.empty() && c.channels.empty())
+      fail(n, key, "no channel (give preset: cia401 with analog/switches, or channels)");
     return c;
   }
   CanOpenChannelConfig channel(const YAML::Node& n, const std::string& key) const {
@@ -398,7 +420,8 @@ class CanOpenSection {
       c.type = scalar(n["type"], key + ": type");
 #ifdef PARAKIN_HAVE_CANOPEN
       drivers::canopen::ValueType t;
-      if (!drivers::canopen::parse_value_type(c.type, t)) fail(n["type"], key + ": type", "not u8 i8 u16 i16 u32 i32 bit");
+      if (!drivers::canopen::parse_value_type(c.type, t))
+        fail(n["type"], key + ": type", "not u8 i8 u16 i16 u32 i32 bit");
 #endif
     }
     if (n["scale"]) c.scale = real(n["scale"], key + ": scale");
@@ -517,7 +540,8 @@ void load_config_file(const std::string& path, Config& c) {
   std::function<void(const YAML::Node&, const std::string&)> read_map = [&](const YAML::Node& map,
                                                                             const std::string& section) {
     for (const auto& entry : map) {
-      const std::string name = section.empty() ? entry.first.as<std::string>() : section + "_" + entry.first.as<std::string>();
+      const std::string name =
+          section.empty() ? entry.first.as<std::string>() : section + "_" + entry.first.as<std::string>();
       const std::string where = path + ":" + yaml_line(entry.first) + ": " + (section.empty() ? "" : section + ": ") +
                                 entry.first.as<std::string>() + ": ";
       if (section.empty() && name == "canopen") {  // the canopen backend's structured section
@@ -537,8 +561,8 @@ void load_config_file(const std::string& path, Config& c) {
       const Key* key = find_key(name);
       const std::string section_prefix = std::string(section_ros2) + "_";
       if (section.empty() && key && name.rfind(section_prefix, 0) == 0)
-        throw ConfigError(where + "unknown key (under " + section_ros2 + ": it is " + name.substr(section_prefix.size()) +
-                          ")");
+        throw ConfigError(where + "unknown key (under " + section_ros2 + ": it is " +
+                          name.substr(section_prefix.size()) + ")");
       if (!key) throw ConfigError(where + "unknown key");
       if (std::find(seen.begin(), seen.end(), name) != seen.end()) throw ConfigError(where + "duplicate key");
       seen.push_back(name);
@@ -627,7 +651,8 @@ bool same_file(const std::string& a, const std::string& b) {
 void validate(const Config& c) {
   if (c.backend == "replay" && c.replay.empty()) throw ConfigError("replay: the replay backend needs --replay FILE");
   if (c.backend != "replay" && !c.replay.empty()) throw ConfigError("replay: set, but the backend is " + c.backend);
-  if (c.backend != "replay" && c.replay_rate > 0) throw ConfigError("replay_rate: set, but the backend is " + c.backend);
+  if (c.backend != "replay" && c.replay_rate > 0)
+    throw ConfigError("replay_rate: set, but the backend is " + c.backend);
   if (c.backend == "socketcan" && !c.can_fd && c.rate > 1000)
     throw ConfigError("can_fd: a sample is 5 classic CAN frames, more than a 1 Mbit/s bus carries at " +
                       show_number(c.rate) + " Hz: set can_fd: true");
@@ -644,8 +669,9 @@ void validate(const Config& c) {
     throw ConfigError("dest: at most " + std::to_string(UdpSender::max_destinations) + " destinations");
   if (c.model_file.empty() && c.model.empty()) throw ConfigError("model: no model (give model or model_file)");
   if (c.near_uncertainty_clear < c.near_uncertainty)
-    throw ConfigError("near_uncertainty_clear: " + show_number(c.near_uncertainty_clear) + " is below near_uncertainty " +
-                      show_number(c.near_uncertainty) + " (the flag would never clear)");
+    throw ConfigError("near_uncertainty_clear: " + show_number(c.near_uncertainty_clear) +
+                      " is below near_uncertainty " + show_number(c.near_uncertainty) +
+                      " (the flag would never clear)");
   if (!c.record.empty()) {
     if (same_file(c.record, c.replay)) throw ConfigError("record: would overwrite the replayed file " + c.replay);
     if (same_file(c.record, c.model_file)) throw ConfigError("record: would overwrite the model file " + c.model_file);
@@ -676,18 +702,16 @@ Invocation parse_command_line(const std::vector<std::string>& args) {
   app.add_option("--export-csv", export_files)->expected(2);
   std::vector<std::pair<const CLI::Option*, const Key*>> options;
   for (const Key& k : keys())
-    options.emplace_back(app.add_option("--" + flag_name(k.name))
-                             ->expected(1)
-                             ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll),
-                         &k);
+    options.emplace_back(
+        app.add_option("--" + flag_name(k.name))->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll),
+        &k);
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
     app.parse(reversed);
   } catch (const CLI::ArgumentMismatch& e) {
     const std::string what = e.what();
-    throw ConfigError(what.substr(0, what.find(':')) + (what.rfind("--export-csv", 0) == 0
-                                                             ? ": needs RECORDING CSV"
-                                                             : ": needs a value"));
+    throw ConfigError(what.substr(0, what.find(':')) +
+                      (what.rfind("--export-csv", 0) == 0 ? ": needs RECORDING CSV" : ": needs a value"));
   } catch (const CLI::ParseError& e) {
     throw ConfigError(e.what());
   }

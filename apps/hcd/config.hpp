@@ -62,58 +62,58 @@ std::vector<CanOpenNodeConfig> canopen_nodes(const CanOpenConfig& c);
 // --- end canopen ---
 
 struct Config {
-  std::string backend = "sim";          ///< sim | socketcan | canopen | replay
-  std::string model = "rsi-nominal";    ///< built-in model name
-  std::string model_file;               ///< model file (overrides `model`; SIGHUP reloads it)
-  double rate = 1000;                   ///< Hz
+  std::string backend = "sim";                       ///< sim | socketcan | canopen | replay
+  std::string model = "rsi-nominal";                 ///< built-in model name
+  std::string model_file;                            ///< model file (overrides `model`; SIGHUP reloads it)
+  double rate = 1000;                                ///< Hz
   std::vector<std::string> dest{"127.0.0.1:45454"};  ///< HOST:PORT destinations
-  int stream_version = stream::protocol_version;  ///< of the packets sent (2: no bus state, 1: no covariance)
-  double duration = 0;                  ///< s; 0: until SIGTERM / SIGINT
+  int stream_version = stream::protocol_version;     ///< of the packets sent (2: no bus state, 1: no covariance)
+  double duration = 0;                               ///< s; 0: until SIGTERM / SIGINT
   std::uint8_t device_id = 0;
   int filter_window = 5;
   int invalid_limit = 20;
-  std::vector<double> mount{0, 0, 0, 0, 0, 0};  ///< world from F0: x y z (m) roll pitch yaw (rad)
+  std::vector<double> mount{0, 0, 0, 0, 0, 0};               ///< world from F0: x y z (m) roll pitch yaw (rad)
   std::vector<double> rest_pose{0, 0, -0.0677164, 0, 0, 0};  ///< platform in F0 at rest: x y z (m) roll pitch yaw (rad)
-  std::vector<int> button_channels{27, 28, 29, 30, 31};  ///< switches (Table D.1), bit order of the wire format
-  double button_threshold = 2560;       ///< counts: pressed above
+  std::vector<int> button_channels{27, 28, 29, 30, 31};      ///< switches (Table D.1), bit order of the wire format
+  double button_threshold = 2560;                            ///< counts: pressed above
   int deadman_button = -1;
-  bool monitor = true;                  ///< run the fault monitor (false: plain per-channel checks only)
-  double noise_counts = 0.7;            ///< the device's sensor noise, counts (one sigma per sample)
-  double false_alarm = 1e-7;            ///< the monitor's per-sample false-alarm probability
-  double edge_sigma = 0;                ///< model error of a platform edge closure, m (one sigma)
+  bool monitor = true;                        ///< run the fault monitor (false: plain per-channel checks only)
+  double noise_counts = 0.7;                  ///< the device's sensor noise, counts (one sigma per sample)
+  double false_alarm = 1e-7;                  ///< the monitor's per-sample false-alarm probability
+  double edge_sigma = 0;                      ///< model error of a platform edge closure, m (one sigma)
   std::string uncertainty_layout = "in-use";  ///< layout judged for near-uncertainty: in-use | 111/110/011
-  double near_uncertainty = 0.05;       ///< flag below this conditioning index
-  double near_uncertainty_clear = 0.08; ///< clear above this index
-  double mode_ambiguity = 0.002;        ///< m: another assembly mode this near sets the ambiguous flag
+  double near_uncertainty = 0.05;             ///< flag below this conditioning index
+  double near_uncertainty_clear = 0.08;       ///< clear above this index
+  double mode_ambiguity = 0.002;              ///< m: another assembly mode this near sets the ambiguous flag
   bool realtime = true;
   int priority = 80;
   bool spin = false;
-  bool warm_up = true;                  ///< LoopOptions::warm_up
+  bool warm_up = true;  ///< LoopOptions::warm_up
   int cpu = -1;
-  std::string control_socket;           ///< Unix socket path; "" = $XDG_RUNTIME_DIR/hcd.sock (or /tmp/hcd-UID.sock); "none": off
+  std::string control_socket;  ///< Unix socket path; "" = $XDG_RUNTIME_DIR/hcd.sock (or /tmp/hcd-UID.sock); "none": off
   std::uint64_t sim_seed = 1;
   std::string sim_trajectory = "smooth";  ///< smooth | rest | CSV file of waypoints (load_waypoints)
-  double sim_noise = 0.7;               ///< counts, one standard deviation
-  std::vector<std::string> sim_fault;   ///< CH:KIND:SIZE:AT_S[:FOR_S] (parse_fault)
-  std::vector<std::string> sim_button;  ///< BIT:AT_S[:FOR_S] (parse_button)
-  std::string record;                   ///< record raw frames to this file
-  std::string replay;                   ///< recording or counts-log CSV to replay
-  double replay_rate = 0;               ///< Hz; 0: the recorded rate
+  double sim_noise = 0.7;                 ///< counts, one standard deviation
+  std::vector<std::string> sim_fault;     ///< CH:KIND:SIZE:AT_S[:FOR_S] (parse_fault)
+  std::vector<std::string> sim_button;    ///< BIT:AT_S[:FOR_S] (parse_button)
+  std::string record;                     ///< record raw frames to this file
+  std::string replay;                     ///< recording or counts-log CSV to replay
+  double replay_rate = 0;                 ///< Hz; 0: the recorded rate
   std::string can_if = "can0";
-  std::uint32_t can_base_id = 0x180;    ///< CAN ID of the first frame of a sample
-  bool can_fd = false;                  ///< every channel in one CAN FD frame (needed for 4 kHz)
-  CanOpenConfig canopen;                ///< the canopen backend (interface: can_if)
-  std::string replay_can = "socketcan"; ///< a candump log replayed through: socketcan | canopen (its section)
+  std::uint32_t can_base_id = 0x180;     ///< CAN ID of the first frame of a sample
+  bool can_fd = false;                   ///< every channel in one CAN FD frame (needed for 4 kHz)
+  CanOpenConfig canopen;                 ///< the canopen backend (interface: can_if)
+  std::string replay_can = "socketcan";  ///< a candump log replayed through: socketcan | canopen (its section)
 
   // The ros2: section (YAML `ros2: {enable: true, ...}`, flags --ros2-*): docs/ros2.md.
   bool ros2_enable = false;
-  int ros2_domain_id = 0;                           ///< ROS_DOMAIN_ID
-  std::string ros2_namespace = "hand_controller";   ///< topics /NS/pose, ...
-  std::string ros2_world_frame = "world";           ///< frame_id of pose, twist, /tf
+  int ros2_domain_id = 0;                                    ///< ROS_DOMAIN_ID
+  std::string ros2_namespace = "hand_controller";            ///< topics /NS/pose, ...
+  std::string ros2_world_frame = "world";                    ///< frame_id of pose, twist, /tf
   std::string ros2_handle_frame = "hand_controller_handle";  ///< child frame of /tf
-  double ros2_rate = 0;                             ///< Hz, pose, twist, joy; 0: every cycle (up to 2 kHz)
-  double ros2_diagnostics_rate = 1;                 ///< Hz
-  bool ros2_tf = false;                             ///< publish /tf
+  double ros2_rate = 0;                                      ///< Hz, pose, twist, joy; 0: every cycle (up to 2 kHz)
+  double ros2_diagnostics_rate = 1;                          ///< Hz
+  bool ros2_tf = false;                                      ///< publish /tf
 };
 
 /// What the command line asked for besides the configuration.

@@ -9,9 +9,9 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cmath>
 #include <chrono>
 #include <cinttypes>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
@@ -25,7 +25,8 @@ std::string control_socket_path(const std::string& configured, int device_id) {
   if (configured == "none") return "";
   if (!configured.empty()) return configured;
   const std::string device = device_id == 0 ? "" : "-" + std::to_string(device_id);
-  if (const char* dir = std::getenv("XDG_RUNTIME_DIR"); dir && *dir) return std::string(dir) + "/hcd" + device + ".sock";
+  if (const char* dir = std::getenv("XDG_RUNTIME_DIR"); dir && *dir)
+    return std::string(dir) + "/hcd" + device + ".sock";
   return "/tmp/hcd-" + std::to_string(::getuid()) + device + ".sock";
 }
 
@@ -42,7 +43,7 @@ Control::Control(const std::string& configured, int device_id) : path_(control_s
     ::close(fd_);
     throw std::runtime_error("control_socket: " + path_ + " is in use by a running hcd");
   }
-  struct stat st{};
+  struct stat st {};
   if (::lstat(path_.c_str(), &st) == 0) {
     if (!S_ISSOCK(st.st_mode)) {
       ::close(fd_);
@@ -145,8 +146,8 @@ std::string reload_model(const Config& c, Loop& loop, std::vector<std::unique_pt
   }
   const auto form = [](const ModelState& s) { return s.four ? "four-branch (3-4 form)" : "three-branch"; };
   if (bool(m->four) != bool(loop.model()->four))
-    return std::string("error reload failed, keeping the current model: ") + c.model_file + " now holds a " +
-           form(*m) + " model and the device runs a " + form(*loop.model()) + " one (restart hcd to change it)";
+    return std::string("error reload failed, keeping the current model: ") + c.model_file + " now holds a " + form(*m) +
+           " model and the device runs a " + form(*loop.model()) + " one (restart hcd to change it)";
   models.push_back(std::move(m));
   loop.offer_model(models.back().get());
   char b[64];
@@ -198,7 +199,7 @@ std::string Control::handle(const std::string& line, Loop& loop, const Config& c
   if (request.kind == Kind::record_start) {
     if (recorder) return "error record-start: already recording to " + recorder->path();
     const std::string& file = request.file;
-    struct stat st{};
+    struct stat st {};
     if (::stat(file.c_str(), &st) == 0) return "error record-start: " + file + " exists (choose another name)";
     recorder = std::make_unique<drivers::RecordingWriter>(file, unsigned(std::lround(loop.rate_hz())));
     loop.set_recorder(recorder.get());

@@ -10,8 +10,8 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -74,10 +74,12 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hcdctl: --socket: bad path \"%s\"\n", path.c_str());
     return 2;
   }
-  struct stat st{};
+  struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && !S_ISSOCK(st.st_mode)) {
     std::fprintf(stderr, "hcdctl: %s: not a socket (%s; is this hcd's control socket?)\n", path.c_str(),
-                 S_ISDIR(st.st_mode) ? "a directory" : S_ISREG(st.st_mode) ? "a regular file" : "not a socket file");
+                 S_ISDIR(st.st_mode)   ? "a directory"
+                 : S_ISREG(st.st_mode) ? "a regular file"
+                                       : "not a socket file");
     return 2;
   }
   std::memcpy(a.sun_path, path.c_str(), path.size() + 1);
@@ -99,7 +101,8 @@ int main(int argc, char** argv) {
   while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) reply.append(buf, std::size_t(n));
   ::close(fd);
   if (n < 0 && reply.empty()) {
-    std::fprintf(stderr, "hcdctl: no reply from %s within 5 s (%s): is hcd stopped?\n", path.c_str(), std::strerror(errno));
+    std::fprintf(stderr, "hcdctl: no reply from %s within 5 s (%s): is hcd stopped?\n", path.c_str(),
+                 std::strerror(errno));
     return 2;
   }
   std::fputs(reply.c_str(), stdout);

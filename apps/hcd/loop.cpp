@@ -19,8 +19,7 @@ namespace {
 
 void sleep_until(std::int64_t t_ns) noexcept {
   timespec ts{time_t(t_ns / 1000000000), long(t_ns % 1000000000)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {}
 }
 
 /// Busy-waits to t_ns: the core never idles, so it wakes with no exit from an idle state
@@ -49,8 +48,12 @@ std::uint32_t order_statistic(std::vector<std::uint32_t>& v, std::size_t n, std:
 
 Loop::Loop(device::Source& source, ModelState& model, const estimation::Settings& estimation,
            const LoopOptions& options, UdpSender& sender)
-    : source_(source), model_(&model), estimator_(estimation),
-      rehearsal_(estimation, estimation::Estimator<double>::Role::rehearsal), options_(options), sender_(sender) {
+    : source_(source),
+      model_(&model),
+      estimator_(estimation),
+      rehearsal_(estimation, estimation::Estimator<double>::Role::rehearsal),
+      options_(options),
+      sender_(sender) {
   period_ns_ = std::int64_t(std::llround(1e9 / options.rate_hz));
   cycle_limit_ = options.duration_s > 0
                      ? std::max<std::uint64_t>(1, std::uint64_t(std::llround(options.duration_s * options.rate_hz)))
@@ -199,7 +202,8 @@ void Loop::emit_stats(std::int64_t now_ns) noexcept {
   s.jitter_p99_ns = order_statistic(jitter_ns_, jitter_n_, jitter_n_ * 99 / 100);
   s.jitter_max_ns = jitter_max_;
   s.device_id = options_.device_id;
-  s.backend = std::uint8_t(options_.backend == Backend::canopen && s.version < 3 ? Backend::socketcan : options_.backend);
+  s.backend =
+      std::uint8_t(options_.backend == Backend::canopen && s.version < 3 ? Backend::socketcan : options_.backend);
   static_assert(std::uint8_t(device::BusState::bus_off) == std::uint8_t(stream::BusState::bus_off));
   s.bus_state = stream::BusState(std::uint8_t(bus_.state));
   s.bus_error_frames = bus_.error_frames;

@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
+#include "model_state.hpp"
 #include "parakin/device/source.hpp"
 #include "parakin/drivers/recording.hpp"
 #include "parakin/stream/packet.hpp"
-#include "model_state.hpp"
 #include "udp.hpp"
 
 namespace parakin::hcd {
@@ -60,13 +60,13 @@ inline constexpr double min_rate_hz = 1, max_rate_hz = 10000;
 
 struct LoopOptions {
   double rate_hz = 1000;
-  double duration_s = 0;   ///< stop after round(duration_s * rate_hz) cycles; 0: until stop()
+  double duration_s = 0;  ///< stop after round(duration_s * rate_hz) cycles; 0: until stop()
   std::uint8_t device_id = 0;
   Backend backend = Backend::sim;
-  Transform<double> T_W0;   ///< mounting: F0 in the world frame of the stream, metres
-  bool realtime = true;     ///< try SCHED_FIFO (and the CPU below) in run()
-  int priority = 80;        ///< SCHED_FIFO priority
-  int cpu = -1;             ///< pin the loop thread to this CPU; -1: no affinity
+  Transform<double> T_W0;  ///< mounting: F0 in the world frame of the stream, metres
+  bool realtime = true;    ///< try SCHED_FIFO (and the CPU below) in run()
+  int priority = 80;       ///< SCHED_FIFO priority
+  int cpu = -1;            ///< pin the loop thread to this CPU; -1: no affinity
   /// Busy-wait to each deadline instead of sleeping: for a core given to hcd alone (`cpu`,
   /// isolcpus), which it then keeps 100% busy. Loop-paced sources only.
   bool spin = false;
@@ -82,9 +82,9 @@ struct LoopOptions {
 
 /// What the loop reports to the thread that logs (monotonic counters and the latest values).
 struct LoopEvents {
-  std::atomic<std::uint64_t> input_lost{0};       ///< times invalid_limit consecutive invalid cycles were reached
-  std::atomic<std::uint64_t> input_lost_seq{0};   ///< seq of the latest such cycle
-  std::atomic<std::uint64_t> recovered{0};        ///< times a valid pose came back after that
+  std::atomic<std::uint64_t> input_lost{0};      ///< times invalid_limit consecutive invalid cycles were reached
+  std::atomic<std::uint64_t> input_lost_seq{0};  ///< seq of the latest such cycle
+  std::atomic<std::uint64_t> recovered{0};       ///< times a valid pose came back after that
   std::atomic<std::uint64_t> recovered_seq{0};
   std::atomic<std::uint64_t> recovered_after{0};  ///< invalid cycles of the latest outage
   std::atomic<std::uint64_t> model_applied{0};    ///< models switched to at a cycle boundary
@@ -167,7 +167,7 @@ class Loop {
   bool last_fresh_ = false;          ///< the latest cycle had a fresh frame
   bool have_frame_seq_ = false;
   std::uint64_t last_frame_seq_ = 0;
-  device::BusCounters bus_;           ///< the source's bus at the latest cycle's read
+  device::BusCounters bus_;  ///< the source's bus at the latest cycle's read
   std::uint64_t bus_fault_cycles_ = 0;
 
   // Totals and the current stats interval (buffers sized before the loop).

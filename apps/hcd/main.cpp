@@ -35,7 +35,8 @@ std::string stats_line(const stream::StatsPacket& s) {
   char b[320];
   std::snprintf(b, sizeof b,
                 "hcd: stats: seq %" PRIu64 " cycles %" PRIu64 " at %u Hz, overruns %" PRIu64 ", lost input %" PRIu64
-                ", invalid %" PRIu64 ", compute p50/p99/max %.1f/%.1f/%.1f us, jitter p99/max %.1f/%.1f us, flags 0x%04x",
+                ", invalid %" PRIu64
+                ", compute p50/p99/max %.1f/%.1f/%.1f us, jitter p99/max %.1f/%.1f us, flags 0x%04x",
                 s.seq, s.cycles, s.rate_hz, s.overruns, s.lost_input_frames, s.invalid_cycles, s.compute_p50_ns / 1e3,
                 s.compute_p99_ns / 1e3, s.compute_max_ns / 1e3, s.jitter_p99_ns / 1e3, s.jitter_max_ns / 1e3, s.flags);
   if (s.bus_state == stream::BusState::none) return b;
@@ -112,12 +113,14 @@ int run(const Invocation& inv) {
   }
 #else
   if (c.ros2_enable)
-    throw ConfigError("ros2: enable: this hcd was built without Cyclone DDS (install cyclonedds-dev and "
-                      "cyclonedds-tools, then rebuild)");
+    throw ConfigError(
+        "ros2: enable: this hcd was built without Cyclone DDS (install cyclonedds-dev and "
+        "cyclonedds-tools, then rebuild)");
 #endif
   // Last of all that can fail: an existing recording is replaced only by a run that starts.
   std::unique_ptr<drivers::RecordingWriter> recorder;
-  if (!c.record.empty()) recorder = std::make_unique<drivers::RecordingWriter>(c.record, unsigned(std::lround(rate_hz)));
+  if (!c.record.empty())
+    recorder = std::make_unique<drivers::RecordingWriter>(c.record, unsigned(std::lround(rate_hz)));
   loop.set_recorder(recorder.get());
 
   // Signals go to this thread only (sigtimedwait below); the loop thread inherits the mask.
@@ -163,8 +166,10 @@ int run(const Invocation& inv) {
       loop.stop();
     } else if (sig == SIGUSR1) {
       stream::StatsPacket s;
-      if (loop.latest_stats(s)) std::fprintf(stderr, "%s\n", stats_line(s).c_str());
-      else std::fprintf(stderr, "hcd: stats: none yet (the first after one second)\n");
+      if (loop.latest_stats(s))
+        std::fprintf(stderr, "%s\n", stats_line(s).c_str());
+      else
+        std::fprintf(stderr, "hcd: stats: none yet (the first after one second)\n");
     } else if (sig == SIGHUP) {
       std::fprintf(stderr, "hcd: SIGHUP: %s\n", reload_model(c, loop, models).c_str());
     }

@@ -9,11 +9,16 @@ namespace parakin::hcd {
 Request parse_request(const std::string& line) {
   Request r;
   using Kind = Request::Kind;
-  if (line == "status") r.kind = Kind::status;
-  else if (line == "reload") r.kind = Kind::reload;
-  else if (line == "clear-fault") r.kind = Kind::clear_fault;
-  else if (line == "tare") r.kind = Kind::tare;
-  else if (line == "record-stop") r.kind = Kind::record_stop;
+  if (line == "status")
+    r.kind = Kind::status;
+  else if (line == "reload")
+    r.kind = Kind::reload;
+  else if (line == "clear-fault")
+    r.kind = Kind::clear_fault;
+  else if (line == "tare")
+    r.kind = Kind::tare;
+  else if (line == "record-stop")
+    r.kind = Kind::record_stop;
   else if (line == "record-start" || line.rfind("record-start ", 0) == 0) {
     r.file = line.size() > 13 ? line.substr(13) : "";
     // A NUL would cut the name the file system sees short of the one in the reply; the

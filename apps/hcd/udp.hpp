@@ -51,7 +51,8 @@ class UdpSender {
     const std::string host = host_port.substr(0, colon), port = host_port.substr(colon + 1);
     char* end = nullptr;
     const long p = std::strtol(port.c_str(), &end, 10);
-    if (port.empty() || *end != '\0' || p < 1 || p > 65535) throw std::invalid_argument("port \"" + port + "\" not in 1..65535");
+    if (port.empty() || *end != '\0' || p < 1 || p > 65535)
+      throw std::invalid_argument("port \"" + port + "\" not in 1..65535");
     addrinfo hints{}, *res = nullptr;
     hints.ai_family = AF_INET;
     hints.ai_socktype = SOCK_DGRAM;

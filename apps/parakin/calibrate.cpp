@@ -63,7 +63,8 @@ double pose_noise_counts(double noise_counts, int samples) {
 }
 
 Json score_json(const Score& s) {
-  return {{"source", s.source}, {"poses", s.poses}, {"rms", s.rms}, {"noise_floor", s.floor}, {"floor_ratio", s.ratio()}};
+  return {
+      {"source", s.source}, {"poses", s.poses}, {"rms", s.rms}, {"noise_floor", s.floor}, {"floor_ratio", s.ratio()}};
 }
 
 Json verdict_json(const Model<double>& start, const Verdict& v) {
@@ -276,16 +277,19 @@ Verdict make_verdict(const Model<double>& start, const Result& r, const Calibrat
 
   // What to do next.
   if (!v.warnings.empty() || v.undetermined_count > 0) {
-    v.next.push_back("record more poses: at least " + std::to_string(2 * std::max(v.rank, r.free_count - v.gauge_count)) +
+    v.next.push_back("record more poses: at least " +
+                     std::to_string(2 * std::max(v.rank, r.free_count - v.gauge_count)) +
                      " for this level, held still, spread over the whole workspace");
     const auto cover = coverage(poses);
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
         if (cover[i][j] < min_coverage)
-          v.next.push_back("move joint " + start.branches[i].name + std::to_string(j + 1) + " over more of its range (" +
-                           show_number(std::round(100 * cover[i][j])) + "% of its pot's span so far)");
+          v.next.push_back("move joint " + start.branches[i].name + std::to_string(j + 1) +
+                           " over more of its range (" + show_number(std::round(100 * cover[i][j])) +
+                           "% of its pot's span so far)");
     if (!v.warnings.empty() && a.level != "original")
-      v.next.push_back("or calibrate fewer parameters: --level " + std::string(a.level == "complete" ? "improved" : "original"));
+      v.next.push_back("or calibrate fewer parameters: --level " +
+                       std::string(a.level == "complete" ? "improved" : "original"));
   } else if (v.fit.ratio() > max_fit_ratio) {
     v.next.push_back(a.level == "complete"
                          ? std::string("the residual stays above the noise floor at the complete level: check "
@@ -294,13 +298,13 @@ Verdict make_verdict(const Model<double>& start, const Result& r, const Calibrat
                                std::string(a.level == "original" ? "improved" : "complete"));
   }
   if (v.warnings.empty()) {
-    if (v.held_out.empty()) v.next.push_back("score it on poses it was not fitted to: --validate LOG (another recording) or --folds 5");
+    if (v.held_out.empty())
+      v.next.push_back("score it on poses it was not fitted to: --validate LOG (another recording) or --folds 5");
     v.next.push_back("use it: hcd --model-file " + a.out + " --noise-counts " + show_number(v.noise_counts) +
                      " --edge-sigma " + three_digits(v.edge_sigma_m));
   }
   return v;
 }
-
 
 /// Three edge lengths AB,BC,AC, each in (0, max_edge] model units.
 Vector3<double> parse_edges(const std::string& text) {
@@ -336,10 +340,14 @@ int run_calibrate(const CalibrateArgs& a) {
   }
   o.objective = a.fixture ? Objective::both : Objective::distances;
   if (!a.objective.empty()) {
-    if (a.objective == "distances") o.objective = Objective::distances;
-    else if (a.objective == "fixture") o.objective = Objective::fixture;
-    else if (a.objective == "both") o.objective = Objective::both;
-    else throw UsageError("calibrate: --objective: expected distances, fixture or both, got \"" + a.objective + "\"");
+    if (a.objective == "distances")
+      o.objective = Objective::distances;
+    else if (a.objective == "fixture")
+      o.objective = Objective::fixture;
+    else if (a.objective == "both")
+      o.objective = Objective::both;
+    else
+      throw UsageError("calibrate: --objective: expected distances, fixture or both, got \"" + a.objective + "\"");
   }
   o.fixture_mount = a.mount;
   o.orientation_weight = a.orientation_weight;
@@ -365,7 +373,8 @@ int run_calibrate(const CalibrateArgs& a) {
     for (const PoseSample& s : poses) any = any || s.has_fixture;
     if (!any) throw UsageError("calibrate: " + a.log + ": --fixture needs the fixture columns x y z thx thy thz");
   }
-  const std::vector<PoseSample> validation = a.validate.empty() ? std::vector<PoseSample>{} : read_poses(start, a.validate);
+  const std::vector<PoseSample> validation =
+      a.validate.empty() ? std::vector<PoseSample>{} : read_poses(start, a.validate);
   if (a.folds > int(poses.size()))
     throw UsageError("calibrate: --folds " + std::to_string(a.folds) + ": more folds than the " +
                      std::to_string(poses.size()) + " poses of " + a.log);
@@ -396,12 +405,13 @@ int run_calibrate(const CalibrateArgs& a) {
   const std::string date = utc_now();
   Json summary = summary_json(start, r, a.level, poses.size());
   summary["verdict"] = verdict_json(start, verdict);
-  summary["provenance"] = {{"model", r.model.name},     {"source_model", start.name}, {"log", a.log},
-                           {"log_fnv1a64", file_hash(a.log)}, {"level", a.level},     {"date", date}};
+  summary["provenance"] = {{"model", r.model.name},           {"source_model", start.name}, {"log", a.log},
+                           {"log_fnv1a64", file_hash(a.log)}, {"level", a.level},           {"date", date}};
   std::cout << verdict.text();
   flush_stdout();
   if (!verdict.warnings.empty()) {
-    for (const std::string& w : verdict.warnings) std::cerr << "parakin: calibrate: WARNING: over-fitting: " << w << "\n";
+    for (const std::string& w : verdict.warnings)
+      std::cerr << "parakin: calibrate: WARNING: over-fitting: " << w << "\n";
     if (!a.force) {
       std::cerr << "parakin: calibrate: nothing written (--force writes it anyway)\n";
       return exit_incomplete;
@@ -410,8 +420,8 @@ int run_calibrate(const CalibrateArgs& a) {
   try {
     std::ostringstream head;
     head << "# Calibrated by parakin calibrate, " << date << ": model " << start.name << " at level " << a.level << " ("
-         << r.free_count << " free, rank " << r.identifiability.rank << "),\n# from " << a.log << " ("
-         << poses.size() << " poses, FNV-1a 64 " << file_hash(a.log) << "). Branch-end distance error RMS "
+         << r.free_count << " free, rank " << r.identifiability.rank << "),\n# from " << a.log << " (" << poses.size()
+         << " poses, FNV-1a 64 " << file_hash(a.log) << "). Branch-end distance error RMS "
          << three_digits(rms(r.errors_before)) << " -> " << three_digits(verdict.fit.rms) << " " << verdict.unit << ", "
          << three_digits(verdict.fit.ratio()) << " x the noise floor.\n";
     for (const Score& h : verdict.held_out)
@@ -492,7 +502,8 @@ int run_simulate(const SimulateArgs& a) {
     throw UsageError(e.what());
   }
   if (skipped > 0)
-    std::cerr << "parakin: simulate: " << skipped << " fixture poses of Table 5.2 are out of reach of the model, skipped\n";
+    std::cerr << "parakin: simulate: " << skipped
+              << " fixture poses of Table 5.2 are out of reach of the model, skipped\n";
   return 0;
 }
 
@@ -529,15 +540,19 @@ int run_capture(const CaptureArgs& a) {
   std::vector<device::Frame> frames;
   for (const CountsRow& row : log.rows) {
     frames.push_back(row.frame);
-    if (a.rate_hz > 0) frames.back().t_mono_ns = std::int64_t(std::llround(double(frames.size() - 1) / a.rate_hz * 1e9));
+    if (a.rate_hz > 0)
+      frames.back().t_mono_ns = std::int64_t(std::llround(double(frames.size() - 1) / a.rate_hz * 1e9));
   }
   const int first_line = log.rows.front().line;
   const std::vector<PoseSample> still = still_poses(model, frames, a.hold_s, a.still, first_line);
   const std::vector<PoseSample> poses = spread_poses(still, a.max_poses, a.separation);
   int free = 0;
   for (bool f : o.free) free += f;
-  Json verdict = {{"frames", frames.size()}, {"still_poses", still.size()}, {"poses", poses.size()},
-                  {"level", a.level}, {"free", free}};
+  Json verdict = {{"frames", frames.size()},
+                  {"still_poses", still.size()},
+                  {"poses", poses.size()},
+                  {"level", a.level},
+                  {"free", free}};
   Json advice = Json::array();
   bool good = int(poses.size()) >= free;
   if (!good)
@@ -613,7 +628,8 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   CLI::App* cal = app.add_subcommand("calibrate", "Kinematic calibration from a counts log (docs/calibration.md)");
   add_model_options(cal, c->model);
   cal->add_option("--level", c->level, "Model level: original (29 free), improved (44), complete (59)")->required();
-  cal->add_option("--free", c->free, "Also free these parameters (names, globs like zb_*, or pots/gains/offsets/geometry)");
+  cal->add_option("--free", c->free,
+                  "Also free these parameters (names, globs like zb_*, or pots/gains/offsets/geometry)");
   cal->add_option("--fix", c->fix, "Fix these parameters (same syntax)");
   cal->add_option("--log", c->log, "Counts log (CSV: ch18..ch26, optional fixture x y z thx thy thz)")->required();
   cal->add_flag("--fixture", c->fixture, "Add the fixture pose error (eq. 5.6) to the distance errors");
@@ -626,13 +642,16 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   cal->add_option("--huber", c->huber, "Huber loss with this scale (model unit); 0: none")->check(finite_non_negative);
   cal->add_option("--max-iterations", c->max_iterations, "Levenberg-Marquardt iterations per solve")
       ->check(integer_in(1, 1000000));
-  cal->add_option("--starts", c->starts, "Most starts to try (1: plain Levenberg-Marquardt)")->check(integer_in(1, 1000000));
+  cal->add_option("--starts", c->starts, "Most starts to try (1: plain Levenberg-Marquardt)")
+      ->check(integer_in(1, 1000000));
   cal->add_option("--out", c->out, "Calibrated model file (YAML)")->required();
   cal->add_option("--summary", c->summary, "Summary (JSON)")->required();
   cal->add_option("--report", c->report, "HTML report");
-  cal->add_option("--noise-counts", c->noise_counts, "Sensor noise of one sample, counts (one sigma): sets the noise floor")
+  cal->add_option("--noise-counts", c->noise_counts,
+                  "Sensor noise of one sample, counts (one sigma): sets the noise floor")
       ->check(real_in(0.01, 1000));
-  cal->add_option("--samples-per-pose", c->samples_per_pose, "Samples averaged into each pose of the log (capture: the hold)")
+  cal->add_option("--samples-per-pose", c->samples_per_pose,
+                  "Samples averaged into each pose of the log (capture: the hold)")
       ->check(integer_in(1, 100000000));
   cal->add_option("--validate", c->validate, "Score the calibrated model on this counts log too (poses not fitted)");
   cal->add_option("--folds", c->folds, "Score by k-fold cross-validation (K more calibrations); 0: none")
@@ -663,8 +682,9 @@ void add_calibration_commands(CLI::App& app, Subcommands& out) {
   cap->add_option("--log", k->log, "Recording (counts log, one row per sample)")->required();
   cap->add_option("--out", k->out, "Selected poses (counts log, averaged)")->required();
   cap->add_option("--hold", k->hold_s, "Least time a still pose lasts, s")->check(real_in(1e-3, 1e6));
-  cap->add_option("--rate", k->rate_hz, "Sample rate, Hz, of a log without a time_s column (hcd records at its rate, "
-                                        "default 1000)")
+  cap->add_option("--rate", k->rate_hz,
+                  "Sample rate, Hz, of a log without a time_s column (hcd records at its rate, "
+                  "default 1000)")
       ->default_str("from time_s")
       ->check(real_in(1e-3, 1e9));
   cap->add_option("--still-counts", k->still, "Largest change of any pot within a still pose, counts")

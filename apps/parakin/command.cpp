@@ -21,7 +21,8 @@ std::string one_line(std::string s) {
 
 void flush_stdout() {
   std::cout.flush();  // errno: from the write that failed, here or in an earlier << or printf
-  if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) throw UsageError(std::string("cannot write to stdout") + (errno ? ": " + std::string(std::strerror(errno)) : ""));
+  if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))
+    throw UsageError(std::string("cannot write to stdout") + (errno ? ": " + std::string(std::strerror(errno)) : ""));
 }
 
 void show_defaults(CLI::App& app) {
@@ -47,8 +48,7 @@ void add_model_options(CLI::App* cmd, ModelChoice& c) {
 }
 
 AnyModel load_any_model(const ModelChoice& c, const std::string& command) {
-  if (c.name.empty() == c.file.empty())
-    throw UsageError(command + ": give one of --model NAME or --model-file FILE");
+  if (c.name.empty() == c.file.empty()) throw UsageError(command + ": give one of --model NAME or --model-file FILE");
   try {
     return c.file.empty() ? load_named_model(c.name) : load_any_model_file(c.file);
   } catch (const ModelFileError& e) {
@@ -59,7 +59,8 @@ AnyModel load_any_model(const ModelChoice& c, const std::string& command) {
 Model<double> load_model(const ModelChoice& c, const std::string& command) {
   const AnyModel m = load_any_model(c, command);
   if (m.four_branch)
-    throw UsageError((c.file.empty() ? c.name : c.file) + ": a four-branch 3-4 model; " + command + " takes a three-branch model");
+    throw UsageError((c.file.empty() ? c.name : c.file) + ": a four-branch 3-4 model; " + command +
+                     " takes a three-branch model");
   return m.model;
 }
 

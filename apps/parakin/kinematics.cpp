@@ -36,7 +36,6 @@
 namespace parakin::cli {
 namespace {
 
-
 std::string index(const char* key, int i, int j) {
   return std::string(key) + "[" + std::to_string(i) + "][" + std::to_string(j) + "]";
 }
@@ -92,7 +91,6 @@ std::array<Vector3<double>, N> read_joints(const Json& in, const std::array<std:
 
 // --- JSON out -----------------------------------------------------------------------
 
-
 /// An FdpSolution or a FourBranchSolution.
 template <class Solution>
 Json solution_json(const Solution& s) {
@@ -116,9 +114,11 @@ template <class Result>
 void add_result(const Result& result, Json& out) {
   switch (result.status) {
     case FdpStatus::ok:
-    case FdpStatus::no_solution: break;
+    case FdpStatus::no_solution:
+      break;
     case FdpStatus::invalid_sensing:
-    case FdpStatus::invalid_input: throw LineError(std::string("solver: ") + to_string(result.status));
+    case FdpStatus::invalid_input:
+      throw LineError(std::string("solver: ") + to_string(result.status));
   }
   Json solutions = Json::array();
   for (const auto& sol : result.solutions) solutions.push_back(solution_json(sol));
@@ -126,7 +126,6 @@ void add_result(const Result& result, Json& out) {
   out["degenerate"] = result.degenerate;
   out["status"] = to_string(result.status);
 }
-
 
 // --- commands -----------------------------------------------------------------------
 
@@ -261,7 +260,8 @@ Json fdp_four_line(const FourBranchModel<double>& model, const FourBranchData<do
   out["case"] = name;
   out["method"] = to_string(method);
   const double noise = joint_noise(settings, model.branches);
-  const double miss = std::max(miss_tolerance(settings, data.data[0], noise), miss_tolerance(settings, data.data[1], noise));
+  const double miss =
+      std::max(miss_tolerance(settings, data.data[0], noise), miss_tolerance(settings, data.data[1], noise));
   solve_reporting_miss<FourBranchFdpResult<double>>(
       [&](double tol, FourBranchFdpResult<double>& r) { fdp_four(model, data, q, s, r, fdp_options(settings, tol)); },
       miss, 1e3 * data.length_scale, false, out);
@@ -315,8 +315,9 @@ void add_noise_options(CLI::App* cmd, SolveSettings& settings, const std::string
           ->type_name("C")
           ->check(finite_non_negative);
   CLI::Option* miss = cmd->add_option("--miss-tolerance", settings.miss_tolerance,
-                                      miss_help + "; default from the noise, or 1e-6 of the model's size for a model "
-                                                  "without sensors and no --noise")
+                                      miss_help +
+                                          "; default from the noise, or 1e-6 of the model's size for a model "
+                                          "without sensors and no --noise")
                           ->type_name("X")
                           ->check(finite_non_negative);
   noise->excludes(noise_counts);
@@ -345,14 +346,11 @@ void add_kinematics_commands(CLI::App& app, Subcommands& out) {
                    const AnyModel any = load_any_model(o->fdp_model, "fdp");
                    if (any.four_branch) {
                      const FourBranchData<double> data(any.four);
-                     return run_lines(std::cin, [&](const Json& in) {
-                       return fdp_four_line(any.four, data, o->fdp, in);
-                     });
+                     return run_lines(std::cin,
+                                      [&](const Json& in) { return fdp_four_line(any.four, data, o->fdp, in); });
                    }
                    const Data<double> data(any.model);
-                   return run_lines(std::cin, [&](const Json& in) {
-                     return fdp_line(any.model, data, o->fdp, in);
-                   });
+                   return run_lines(std::cin, [&](const Json& in) { return fdp_line(any.model, data, o->fdp, in); });
                  }});
 
   CLI::App* ik_cmd = app.add_subcommand(

@@ -7,14 +7,15 @@
 #include <string>
 
 #include "command.hpp"
-#include "version.hpp"
 #include "parakin/io/model_file.hpp"
+#include "version.hpp"
 
 int main(int argc, char** argv) {
   using namespace parakin::cli;
-  CLI::App app{"parakin: kinematics of three-branch parallel manipulators and the RSI hand controller.\n"
-               "Lengths are in the model's unit, angles in radians (docs/cli.md).",
-               "parakin"};
+  CLI::App app{
+      "parakin: kinematics of three-branch parallel manipulators and the RSI hand controller.\n"
+      "Lengths are in the model's unit, angles in radians (docs/cli.md).",
+      "parakin"};
   app.require_subcommand(1);
   app.set_version_flag("--version", version_line("parakin"));
 

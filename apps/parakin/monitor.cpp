@@ -83,7 +83,8 @@ int run_monitor(MonitorSettings& o) {
   const Model<double> model = load_model(o.model, "monitor");
   o.estimation.edge_sigma_m = o.edge_sigma * metres_per(model.unit);
   if (!o.rest_pose.empty()) std::copy(o.rest_pose.begin(), o.rest_pose.end(), o.estimation.rest_pose.begin());
-  if (const std::string why = estimation::invalid_reason(o.estimation); !why.empty()) throw UsageError("monitor: " + why);
+  if (const std::string why = estimation::invalid_reason(o.estimation); !why.empty())
+    throw UsageError("monitor: " + why);
   estimation::EstimatorModel<double> state(model, o.estimation);
   estimation::Estimator<double> estimator(o.estimation);
   estimator.set_model(&state);
@@ -112,10 +113,12 @@ void add_monitor_commands(CLI::App& app, Subcommands& out) {
   CLI::App* cmd = app.add_subcommand(
       "monitor", "The estimation pipeline hcd runs, over a counts log (CSV on stdin); one JSON status line per row");
   add_model_options(cmd, o->model);
-  cmd->add_option("--noise-counts", o->estimation.noise_counts, "Standard deviation of one reading, counts (default 0.7)")
+  cmd->add_option("--noise-counts", o->estimation.noise_counts,
+                  "Standard deviation of one reading, counts (default 0.7)")
       ->type_name("S")
       ->check(finite_non_negative);
-  cmd->add_option("--false-alarm", o->estimation.false_alarm, "Per-sample false-alarm probability of each test (default 1e-7)")
+  cmd->add_option("--false-alarm", o->estimation.false_alarm,
+                  "Per-sample false-alarm probability of each test (default 1e-7)")
       ->type_name("P")
       ->check(real_in(1e-15, 0.1));
   cmd->add_option("--rate", o->rate_hz, "Sample rate when the log has no time_s column, Hz (default 1000)")

@@ -20,10 +20,14 @@ const char* const colours[2] = {"#c0392b", "#2471a3"};  // before, after
 std::string escape(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else
+      o += c;
   }
   return o;
 }
@@ -60,8 +64,8 @@ std::string pose_plot(const Result& r, int edge, double limit, const std::string
   s << "<svg class=\"plot\" width=\"" << W << "\" height=\"" << H << "\" viewBox=\"0 0 " << W << " " << H << "\">";
   s << "<line x1=\"" << x0 << "\" y1=\"" << bottom / 2 << "\" x2=\"" << W << "\" y2=\"" << bottom / 2
     << "\" stroke=\"#bbb\"/>";
-  s << axes(W, H, x0, "pose (log order)", std::string(edge_names[edge]) + " error (" + unit + ")", "1", std::to_string(n),
-            "-" + fmt(limit, 3), "+" + fmt(limit, 3));
+  s << axes(W, H, x0, "pose (log order)", std::string(edge_names[edge]) + " error (" + unit + ")", "1",
+            std::to_string(n), "-" + fmt(limit, 3), "+" + fmt(limit, 3));
   for (int series = 0; series < 2; ++series) {
     const auto& e = series == 0 ? r.errors_before : r.errors_after;
     s << "<polyline fill=\"none\" stroke=\"" << colours[series] << "\" stroke-width=\"1.2\" points=\"";
@@ -97,8 +101,9 @@ std::string histogram(const std::vector<std::array<double, 3>>& errors, int edge
       << fmt(double(W - x0) / bins - 1, 4) << "\" height=\"" << fmt(h, 5) << "\" fill=\"" << colours[series]
       << "\" fill-opacity=\"0.7\"/>";
   }
-  s << axes(W, H, x0, std::string(edge_names[edge]) + " error " + (series == 0 ? "before" : "after") + " (" + unit + ")",
-            "poses", "-" + fmt(half, 3), "+" + fmt(half, 3), "0", std::to_string(most))
+  s << axes(W, H, x0,
+            std::string(edge_names[edge]) + " error " + (series == 0 ? "before" : "after") + " (" + unit + ")", "poses",
+            "-" + fmt(half, 3), "+" + fmt(half, 3), "0", std::to_string(most))
     << "</svg>";
   return s.str();
 }
@@ -116,8 +121,9 @@ std::string spectrum_plot(const Identifiability& id) {
     const double v = std::log10(std::max(1e-300, id.singular_values[std::size_t(k)]));
     const double h = (base - 5) * std::clamp((v - bottom) / (top - bottom), 0.0, 1.0);
     s << "<rect x=\"" << fmt(x0 + k * double(W - x0) / n, 5) << "\" y=\"" << fmt(base - h, 5) << "\" width=\""
-      << fmt(double(W - x0) / n - 1, 4) << "\" height=\"" << fmt(h, 5) << "\" fill=\"" << (k < id.rank ? "#2471a3" : "#c0392b")
-      << "\"><title>s" << k + 1 << " = " << fmt(id.singular_values[std::size_t(k)], 4) << "</title></rect>";
+      << fmt(double(W - x0) / n - 1, 4) << "\" height=\"" << fmt(h, 5) << "\" fill=\""
+      << (k < id.rank ? "#2471a3" : "#c0392b") << "\"><title>s" << k + 1 << " = "
+      << fmt(id.singular_values[std::size_t(k)], 4) << "</title></rect>";
   }
   s << "</svg>";
   return s.str();
@@ -127,9 +133,12 @@ std::string spectrum_plot(const Identifiability& id) {
 
 const char* unit_name(LengthUnit u) {
   switch (u) {
-    case LengthUnit::inch: return "inch";
-    case LengthUnit::millimetre: return "millimetre";
-    case LengthUnit::metre: return "metre";
+    case LengthUnit::inch:
+      return "inch";
+    case LengthUnit::millimetre:
+      return "millimetre";
+    case LengthUnit::metre:
+      return "metre";
   }
   return "inch";
 }
@@ -139,11 +148,11 @@ std::string three_digits(double x) { return fmt(x, 3); }
 std::string Verdict::text() const {
   std::ostringstream t;
   const auto score = [&](const Score& s) {
-    return three_digits(s.ratio()) + " x the noise floor (RMS " + three_digits(s.rms) + " against " + three_digits(s.floor) +
-           " " + unit + ")";
+    return three_digits(s.ratio()) + " x the noise floor (RMS " + three_digits(s.rms) + " against " +
+           three_digits(s.floor) + " " + unit + ")";
   };
-  t << "calibrated " << model << " at level " << level << ": " << poses << " poses, " << free << " free parameters, unit "
-    << unit << "\n";
+  t << "calibrated " << model << " at level " << level << ": " << poses << " poses, " << free
+    << " free parameters, unit " << unit << "\n";
   t << "  residual   " << score(fit) << "; noise " << three_digits(noise_counts) << " counts per sample, "
     << samples_per_pose << " samples per pose\n";
   for (const Score& h : held_out) t << "  held out   " << h.source << ", " << h.poses << " poses: " << score(h) << "\n";
@@ -151,13 +160,15 @@ std::string Verdict::text() const {
   t << "  parameters " << free - gauge_count - undetermined_count << " determined, " << gauge_count
     << " gauge (fixed by convention: the data type cannot see them, kept at the start), " << undetermined_count
     << " not determined by these poses\n";
-  t << "  for hcd    noise_counts " << three_digits(noise_counts) << ", edge_sigma " << three_digits(edge_sigma_m) << " m\n";
+  t << "  for hcd    noise_counts " << three_digits(noise_counts) << ", edge_sigma " << three_digits(edge_sigma_m)
+    << " m\n";
   t << "  verdict    " << (warnings.empty() ? "usable" : "over-fitted") << "\n";
   for (const std::string& n : next) t << "  next       " << n << "\n";
   return t.str();
 }
 
-std::string calibration_report_html(const Model<double>& start, const Result& r, const Verdict& v, const std::string& log) {
+std::string calibration_report_html(const Model<double>& start, const Result& r, const Verdict& v,
+                                    const std::string& log) {
   double limit = 1e-9;
   for (const auto& e : r.errors_before)
     for (double x : e) limit = std::max(limit, std::abs(x));
@@ -166,11 +177,13 @@ std::string calibration_report_html(const Model<double>& start, const Result& r,
   h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>parakin calibration: "
     << escape(start.name) << "</title><style>body{font-family:sans-serif;margin:2em;max-width:1000px}"
     << "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
-    << ".undetermined{background:#fde2e2}.gauge{background:#eef}.key span{display:inline-block;width:1em;height:0.6em;margin:0 4px}"
+    << ".undetermined{background:#fde2e2}.gauge{background:#eef}.key "
+       "span{display:inline-block;width:1em;height:0.6em;margin:0 4px}"
     << ".verdict{border:2px solid " << (v.warnings.empty() ? "#2471a3" : "#c0392b") << ";padding:0.5em 1em}"
     << ".warning{color:#c0392b;font-weight:bold}</style>"
     << "</head><body>\n<h1>Calibration of " << escape(start.name) << " at level " << escape(v.level) << "</h1>\n";
-  h << "<div class=\"verdict\" id=\"verdict\"><h2>Verdict: " << (v.warnings.empty() ? "usable" : "over-fitted") << "</h2>\n";
+  h << "<div class=\"verdict\" id=\"verdict\"><h2>Verdict: " << (v.warnings.empty() ? "usable" : "over-fitted")
+    << "</h2>\n";
   for (const std::string& w : v.warnings) h << "<p class=\"warning\">Over-fitting: " << escape(w) << "</p>\n";
   h << "<ul><li>Level <b>" << escape(v.level) << "</b>, unit <b>" << escape(v.unit) << "</b>, " << v.poses << " poses, "
     << v.free << " free parameters.</li>\n<li>Residual " << fmt(v.fit.ratio(), 3) << " &times; the noise floor (RMS "
@@ -189,15 +202,17 @@ std::string calibration_report_html(const Model<double>& start, const Result& r,
     << " free parameters, rank " << id.rank << ". " << (r.converged ? "Converged" : "<b>Did not converge</b>") << " ("
     << escape(r.message) << "), " << r.iterations << " iterations, " << r.starts << " starts. Cost "
     << fmt(r.initial_cost) << " &rarr; " << fmt(r.final_cost) << " (" << escape(v.unit) << "&sup2;).</p>\n";
-  h << "<p class=\"key\"><span style=\"background:" << colours[0] << "\"></span>before <span style=\"background:"
-    << colours[1] << "\"></span>after</p>\n";
-  h << "<h2>Branch-end distance errors (" << escape(v.unit) << ")</h2>\n<table><tr><th>edge</th><th></th><th>min</th>"
+  h << "<p class=\"key\"><span style=\"background:" << colours[0]
+    << "\"></span>before <span style=\"background:" << colours[1] << "\"></span>after</p>\n";
+  h << "<h2>Branch-end distance errors (" << escape(v.unit)
+    << ")</h2>\n<table><tr><th>edge</th><th></th><th>min</th>"
        "<th>max</th><th>mean</th><th>std</th></tr>\n";
   for (int k = 0; k < 3; ++k)
     for (int b = 0; b < 2; ++b) {
       const EdgeStats& s = b == 0 ? r.before[k] : r.after[k];
       h << "<tr><td>" << edge_names[k] << "</td><td>" << (b == 0 ? "before" : "after") << "</td><td>" << fmt(s.min, 4)
-        << "</td><td>" << fmt(s.max, 4) << "</td><td>" << fmt(s.mean, 4) << "</td><td>" << fmt(s.std, 4) << "</td></tr>\n";
+        << "</td><td>" << fmt(s.max, 4) << "</td><td>" << fmt(s.mean, 4) << "</td><td>" << fmt(s.std, 4)
+        << "</td></tr>\n";
     }
   h << "</table>\n";
   for (int k = 0; k < 3; ++k)
@@ -205,7 +220,8 @@ std::string calibration_report_html(const Model<double>& start, const Result& r,
       << histogram(r.errors_before, k, 0, v.unit) << histogram(r.errors_after, k, 1, v.unit) << "</div>\n";
   h << "<h2>Identifiability</h2>\n<p>Condition number " << fmt(id.condition_number, 4) << ", O1 " << fmt(id.O1, 4)
     << ", O2 " << fmt(id.O2, 4) << ", O3 " << fmt(id.O3, 4) << ", O4 (noise amplification) " << fmt(id.O4, 4)
-    << ". Singular values of the column-scaled Jacobian (red: null):</p>\n" << spectrum_plot(id) << "\n";
+    << ". Singular values of the column-scaled Jacobian (red: null):</p>\n"
+    << spectrum_plot(id) << "\n";
   if (!id.not_identifiable.empty()) {
     h << "<p>Directions the data do not determine (kept at the start along them):</p><ul>\n";
     for (const std::string& s : id.not_identifiable) h << "<li><code>" << escape(s) << "</code></li>\n";
@@ -220,7 +236,10 @@ std::string calibration_report_html(const Model<double>& start, const Result& r,
     const char* cls = v.gauge[i] ? " class=\"gauge\"" : v.undetermined[i] ? " class=\"undetermined\"" : "";
     h << "<tr" << cls << "><td>" << escape(parameter_name(start, i)) << "</td><td>" << fmt(parameter(start, i), 7)
       << "</td><td>" << fmt(r.values[i], 7) << "</td><td>" << fmt(r.std_errors[i], 3) << "</td><td>"
-      << (v.gauge[i] ? "gauge" : v.undetermined[i] ? "no: not by these poses" : "yes") << "</td></tr>\n";
+      << (v.gauge[i]          ? "gauge"
+          : v.undetermined[i] ? "no: not by these poses"
+                              : "yes")
+      << "</td></tr>\n";
   }
   h << "</table>\n</body></html>\n";
   return h.str();

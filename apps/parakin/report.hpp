@@ -40,8 +40,8 @@ struct Verdict {
   std::string model, level, unit;
   std::size_t poses = 0;
   int free = 0, rank = 0;
-  Score fit;                         ///< floor: after fitting `rank` parameters (fewer degrees of freedom)
-  std::vector<Score> held_out;       ///< --validate, --folds
+  Score fit;                    ///< floor: after fitting `rank` parameters (fewer degrees of freedom)
+  std::vector<Score> held_out;  ///< --validate, --folds
   double condition_number = 0;
   /// Per parameter: fixed by convention (null on any pose set: the data type cannot see
   /// it), or not determined by these poses (more or other poses would).

@@ -34,18 +34,30 @@ namespace {
 /// What a line-dependency case means, in words (screw/cases.hpp, docs/screw-theory.md).
 const char* case_meaning(LineCase c) {
   switch (c) {
-    case LineCase::c1: return "Case 1: lines of the dependent set are collinear";
-    case LineCase::c2b: return "Case 2b: lines of the dependent set lie in one plane through one point (a flat pencil)";
-    case LineCase::c3a: return "Case 3a: lines of the dependent set lie on one ruling of a hyperboloid (a regulus)";
-    case LineCase::c3b: return "Case 3b: lines of the dependent set form two flat pencils sharing a line";
-    case LineCase::c3c: return "Case 3c: lines of the dependent set pass through one point (a bundle)";
-    case LineCase::c3d: return "Case 3d: lines of the dependent set lie in one plane (a planar field)";
-    case LineCase::c4a: return "Case 4a: lines of the dependent set form a general congruence (they meet no two real lines)";
-    case LineCase::c4b: return "Case 4b: lines of the dependent set all meet two skew lines";
-    case LineCase::c4c: return "Case 4c: lines of the dependent set form a parabolic congruence (two met lines coincide)";
-    case LineCase::c4d: return "Case 4d: lines of the dependent set lie in one plane or pass through one point of it";
-    case LineCase::c5a: return "Case 5a: the lines are reciprocal to one screw of non-zero pitch (a general complex)";
-    case LineCase::c5b: return "Case 5b: the lines all meet one line, or are parallel to one plane (a special complex)";
+    case LineCase::c1:
+      return "Case 1: lines of the dependent set are collinear";
+    case LineCase::c2b:
+      return "Case 2b: lines of the dependent set lie in one plane through one point (a flat pencil)";
+    case LineCase::c3a:
+      return "Case 3a: lines of the dependent set lie on one ruling of a hyperboloid (a regulus)";
+    case LineCase::c3b:
+      return "Case 3b: lines of the dependent set form two flat pencils sharing a line";
+    case LineCase::c3c:
+      return "Case 3c: lines of the dependent set pass through one point (a bundle)";
+    case LineCase::c3d:
+      return "Case 3d: lines of the dependent set lie in one plane (a planar field)";
+    case LineCase::c4a:
+      return "Case 4a: lines of the dependent set form a general congruence (they meet no two real lines)";
+    case LineCase::c4b:
+      return "Case 4b: lines of the dependent set all meet two skew lines";
+    case LineCase::c4c:
+      return "Case 4c: lines of the dependent set form a parabolic congruence (two met lines coincide)";
+    case LineCase::c4d:
+      return "Case 4d: lines of the dependent set lie in one plane or pass through one point of it";
+    case LineCase::c5a:
+      return "Case 5a: the lines are reciprocal to one screw of non-zero pitch (a general complex)";
+    case LineCase::c5b:
+      return "Case 5b: the lines all meet one line, or are parallel to one plane (a special complex)";
   }
   return "";
 }
@@ -71,8 +83,8 @@ std::string index_against_hcd(double index) {
 Actuated parse_joints_layout(const std::string& s) {
   Actuated a{};
   if (!parse_sensed_pattern(s, a))
-    throw UsageError("--actuated-joints: expected three groups of three 0/1 separated by '/', e.g. 111/110/011, got \"" +
-                     s + "\"");
+    throw UsageError(
+        "--actuated-joints: expected three groups of three 0/1 separated by '/', e.g. 111/110/011, got \"" + s + "\"");
   return a;
 }
 
@@ -94,14 +106,16 @@ Actuated resolve_layout(const std::string& counts, const std::string& joints) {
       throw UsageError("--actuated: expected n1-n2-n3 with each n in 1..3, e.g. 3-3-2, got \"" + counts + "\"");
     for (int i = 0; i < 3; ++i) {
       const char c = counts[2 * i];
-      if (c < '1' || c > '3') throw UsageError("--actuated: branch count '" + std::string(1, c) + "' is not 1, 2 or 3 in \"" + counts + "\"");
+      if (c < '1' || c > '3')
+        throw UsageError("--actuated: branch count '" + std::string(1, c) + "' is not 1, 2 or 3 in \"" + counts + "\"");
       for (int j = 0; j < c - '0'; ++j) a[i][j] = true;
     }
   } else {
     throw UsageError("screws: give --actuated n1-n2-n3 or --actuated-joints 111/110/011");
   }
   if (!joints.empty() && !counts.empty() && counts_name(a) != counts)
-    throw UsageError("--actuated " + counts + " disagrees with --actuated-joints " + joints + " (" + counts_name(a) + ")");
+    throw UsageError("--actuated " + counts + " disagrees with --actuated-joints " + joints + " (" + counts_name(a) +
+                     ")");
   for (int i = 0; i < 3; ++i)
     if (sensed_count(a, i) == 0)
       throw UsageError("actuation " + layout_name(a) + ": branch " + std::to_string(i) +
@@ -193,13 +207,20 @@ int column_of(const Actuated& a) {
   std::sort(n.begin(), n.end());
   const int key = 100 * n[2] + 10 * n[1] + n[0];
   switch (key) {
-    case 222: return 0;
-    case 321: return 1;
-    case 322: return 2;
-    case 331: return 3;
-    case 332: return 4;
-    case 333: return 5;
-    default: return -1;
+    case 222:
+      return 0;
+    case 321:
+      return 1;
+    case 322:
+      return 2;
+    case 331:
+      return 3;
+    case 332:
+      return 4;
+    case 333:
+      return 5;
+    default:
+      return -1;
   }
 }
 
@@ -264,15 +285,18 @@ struct Tally {
     const int ct = print_table(a.c_str(), columns, thesis, thesis_found, surveyed);
     std::printf("%-8s", "min idx");
     for (std::size_t c = 0; c < columns.size(); ++c) {
-      if (surveyed[c]) std::printf(" | %-7.1e", min_index[c]);
-      else std::printf(" | %-7s", "");
+      if (surveyed[c])
+        std::printf(" | %-7.1e", min_index[c]);
+      else
+        std::printf(" | %-7s", "");
     }
     std::printf("\n\n");
     const int cm = print_table(b.c_str(), columns, thesis, found, surveyed);
-    std::printf("\nFound where %s says impossible: %d cell(s) named as the thesis does, %d by minimal sets. "
-                "Dependencies reached but named differently at tolerances 1e-6 and 1e-3 (not counted): %d.\n\n"
-                "Witnesses (first per layout):\n",
-                table, ct, cm, ambiguous);
+    std::printf(
+        "\nFound where %s says impossible: %d cell(s) named as the thesis does, %d by minimal sets. "
+        "Dependencies reached but named differently at tolerances 1e-6 and 1e-3 (not counted): %d.\n\n"
+        "Witnesses (first per layout):\n",
+        table, ct, cm, ambiguous);
     for (std::size_t c = 0; c < columns.size(); ++c)
       for (const std::string& w : witnesses[c]) std::printf("  %s: %s\n", columns[c].c_str(), w.c_str());
     std::fflush(stdout);
@@ -309,9 +333,10 @@ int run_survey_34(const Model<double>& model, const SurveySettings& settings) {
     tally.add(0, name, survey_four_layout(four, data, a, opt));
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("Survey of the 3-4 form of model \"%s\" (a fourth branch concurrent with branch %s, its base turned by "
-              "pi): %zu layouts of 2-2-2-2 actuation, %d starts per search, seed %llu, %.0f s\n\n",
-              model.name.c_str(), model.branches[0].name.c_str(), layouts.size(), settings.starts, settings.seed, seconds);
+  std::printf(
+      "Survey of the 3-4 form of model \"%s\" (a fourth branch concurrent with branch %s, its base turned by "
+      "pi): %zu layouts of 2-2-2-2 actuation, %d starts per search, seed %llu, %.0f s\n\n",
+      model.name.c_str(), model.branches[0].name.c_str(), layouts.size(), settings.starts, settings.seed, seconds);
   tally.print({"3-4"}, {kThesisTable34, kThesisTable34 + kCases}, "Table 4.1");
   flush_stdout();
   return 0;
@@ -324,7 +349,8 @@ int run_survey(const Model<double>& model, const SurveySettings& settings) {
   if (settings.quick) {
     // The layouts of the examples of 3.3.2: first and third joints everywhere (Cases 1,
     // 2b, 3c, 3d, 4b, 5b), the 3-2-1 of Case 4d, and one each of 3-3-2 and 3-3-3.
-    for (const char* s : {"101/101/101", "111/110/010", "111/111/101", "111/111/111"}) layouts.push_back(parse_joints_layout(s));
+    for (const char* s : {"101/101/101", "111/110/010", "111/111/101", "111/111/111"})
+      layouts.push_back(parse_joints_layout(s));
   } else {
     for (int bits = 0; bits < 512; ++bits) {
       Actuated a{};
@@ -342,11 +368,13 @@ int run_survey(const Model<double>& model, const SurveySettings& settings) {
   opt.seed = settings.seed;
   Tally tally(kColumns);
   const auto t0 = std::chrono::steady_clock::now();
-  for (const Actuated& a : layouts) tally.add(std::size_t(column_of(a)), layout_name(a), survey_layout(model, data, a, opt));
+  for (const Actuated& a : layouts)
+    tally.add(std::size_t(column_of(a)), layout_name(a), survey_layout(model, data, a, opt));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("Survey of model \"%s\": %zu actuation layouts, %d starts per search, seed %llu, %.0f s\n"
-              "(x possible, - impossible, . not surveyed)\n\n",
-              model.name.c_str(), layouts.size(), settings.starts, settings.seed, seconds);
+  std::printf(
+      "Survey of model \"%s\": %zu actuation layouts, %d starts per search, seed %llu, %.0f s\n"
+      "(x possible, - impossible, . not surveyed)\n\n",
+      model.name.c_str(), layouts.size(), settings.starts, settings.seed, seconds);
   tally.print({kColumnNames, kColumnNames + kColumns}, {kThesisTable, kThesisTable + kCases}, "Table 3.1");
   flush_stdout();
   return 0;
@@ -364,8 +392,9 @@ void add_screw_commands(CLI::App& app, Subcommands& out) {
   auto o = std::make_shared<Options>();
 
   CLI::App* cmd = app.add_subcommand(
-      "screws", "Uncertainty analysis of an actuation layout (rank, singular values, index, cases, unconstrained "
-                "twists). In: {\"rpy\": [...], \"position\": [...]} or {\"joints\": 3x3}");
+      "screws",
+      "Uncertainty analysis of an actuation layout (rank, singular values, index, cases, unconstrained "
+      "twists). In: {\"rpy\": [...], \"position\": [...]} or {\"joints\": 3x3}");
   add_model_options(cmd, o->screws_model);
   cmd->add_option("--actuated", o->actuated, "Actuated joints per branch n1-n2-n3 (the first n_i joints), e.g. 3-3-2")
       ->type_name("N-N-N");
@@ -380,9 +409,8 @@ void add_screw_commands(CLI::App& app, Subcommands& out) {
                    const Actuated layout = resolve_layout(o->actuated, o->actuated_joints);
                    const Model<double> model = load_model(o->screws_model, "screws");
                    const Data<double> data(model);
-                   return run_lines(std::cin, [&](const Json& in) {
-                     return screws_line(model, data, layout, o->tolerance, in);
-                   });
+                   return run_lines(std::cin,
+                                    [&](const Json& in) { return screws_line(model, data, layout, o->tolerance, in); });
                  }});
 
   CLI::App* survey = app.add_subcommand(
@@ -390,10 +418,11 @@ void add_screw_commands(CLI::App& app, Subcommands& out) {
   add_model_options(survey, o->survey_model);
   survey->add_flag("--quick", o->survey.quick,
                    "Only the layouts of the examples of thesis 3.3.2 (with --form 3-4: two layouts)");
-  survey->add_option("--form", o->survey.form,
-                     "3 (default): the three-branch layouts, Table 3.1; 3-4: the 3-4 form built from the model "
-                     "(a fourth branch sharing branch 1's spherical joint, its base turned by pi), 2-2-2-2 actuation, "
-                     "Table 4.1")
+  survey
+      ->add_option("--form", o->survey.form,
+                   "3 (default): the three-branch layouts, Table 3.1; 3-4: the 3-4 form built from the model "
+                   "(a fourth branch sharing branch 1's spherical joint, its base turned by pi), 2-2-2-2 actuation, "
+                   "Table 4.1")
       ->type_name("FORM")
       ->check(CLI::IsMember({"3", "3-4"}));
   survey->add_flag("--symmetric", o->survey.symmetric,
@@ -402,7 +431,9 @@ void add_screw_commands(CLI::App& app, Subcommands& out) {
   survey->add_option("--starts", o->survey.starts, "Random starts per search (default 2)")
       ->type_name("N")
       ->check(integer_in(1, 1000));
-  survey->add_option("--seed", o->survey.seed, "Random seed (default 1)")->type_name("S")->check(integer_in(0, LLONG_MAX));
+  survey->add_option("--seed", o->survey.seed, "Random seed (default 1)")
+      ->type_name("S")
+      ->check(integer_in(0, LLONG_MAX));
   out.push_back({survey, [o] { return run_survey(load_model(o->survey_model, "survey"), o->survey); }});
 }
 

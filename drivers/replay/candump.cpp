@@ -96,7 +96,7 @@ bool parse_candump_line(const char* line, std::size_t size, CanLogFrame& out, co
   if (!(out.frame.can_id & CAN_RTR_FLAG)) out.frame.len = std::uint8_t(n);
   if (out.fd && !valid_fd_length(n)) return reason = "CAN FD data length not 0..8, 12, 16, 20, 24, 32, 48 or 64", false;
   if (!out.fd && p + 1 < end && *p == '_' && hex_digit(p[1]) >= 9) p += 2;  // len8_dlc
-  if (p < end && *p == ' ') {  // direction, newer can-utils
+  if (p < end && *p == ' ') {                                               // direction, newer can-utils
     ++p;
     if (p < end && (*p == 'T' || *p == 'R')) ++p;
   }

@@ -142,15 +142,18 @@ std::size_t RecordingWriter::drain(std::vector<unsigned char>& buffer) {
   std::size_t n = 0;
   while (tail != head) {
     const std::size_t batch = std::min<std::size_t>(head - tail, buffer.size() / recording_record_size);
-    for (std::size_t k = 0; k < batch; ++k) encode_record(ring_[(tail + k) & mask_], buffer.data() + k * recording_record_size);
+    for (std::size_t k = 0; k < batch; ++k)
+      encode_record(ring_[(tail + k) & mask_], buffer.data() + k * recording_record_size);
     tail_.store(tail + batch, std::memory_order_release);
     tail += batch;
     std::size_t off = 0, len = batch * recording_record_size;
     while (off < len && error_.load() == 0) {
       const ssize_t w = ::write(fd_, buffer.data() + off, len - off);
       if (w < 0 && errno == EINTR) continue;
-      if (w < 0) error_.store(errno);
-      else off += std::size_t(w);
+      if (w < 0)
+        error_.store(errno);
+      else
+        off += std::size_t(w);
     }
     if (error_.load() == 0) written_.fetch_add(batch, std::memory_order_relaxed);
     n += batch;

@@ -30,8 +30,8 @@ ReplayLog load_replay_log(const std::string& path) {
       if (step > 0) log.rate_hz = 1.0 / step;
     }
   }
-  if (log.frames.empty()) throw std::runtime_error(path + ": no frames to replay" +
-                                                   (log.warning.empty() ? "" : " (" + log.warning + ")"));
+  if (log.frames.empty())
+    throw std::runtime_error(path + ": no frames to replay" + (log.warning.empty() ? "" : " (" + log.warning + ")"));
   return log;
 }
 

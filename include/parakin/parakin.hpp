@@ -2,9 +2,9 @@
 #pragma once
 /// \file
 /// Umbrella header of parakin::core: every public header of the Eigen-only layers
-/// (core, geometry, model, kinematics, screw, device, sim, stream, fault). Model files (parakin/io/) need parakin::io and
-/// yaml-cpp and are not included here. The ctest `umbrella_header_complete` fails when a
-/// header under those directories is missing from this list.
+/// (core, geometry, model, kinematics, screw, device, sim, stream, fault). Model files (parakin/io/) need parakin::io
+/// and yaml-cpp and are not included here. The ctest `umbrella_header_complete` fails when a header under those
+/// directories is missing from this list.
 
 #include "parakin/core/scalar.hpp"
 #include "parakin/core/sincos.hpp"

@@ -36,10 +36,14 @@ Options options_of(const Model<double>& start, const std::string& level, const s
   } catch (const std::invalid_argument& e) {
     value_error("calibrate", e.what());
   }
-  if (objective == "distances") o.objective = Objective::distances;
-  else if (objective == "fixture") o.objective = Objective::fixture;
-  else if (objective == "both") o.objective = Objective::both;
-  else value_error("calibrate", "objective: expected distances, fixture or both, got \"" + objective + "\"");
+  if (objective == "distances")
+    o.objective = Objective::distances;
+  else if (objective == "fixture")
+    o.objective = Objective::fixture;
+  else if (objective == "both")
+    o.objective = Objective::both;
+  else
+    value_error("calibrate", "objective: expected distances, fixture or both, got \"" + objective + "\"");
   return o;
 }
 
@@ -118,7 +122,8 @@ distance errors AB, BC, AC (model unit). Raises CalibrationError for input it ca
 #else
   m.attr("HAVE_CALIBRATION") = false;
   m.def(
-      "calibrate", [](const py::args&, const py::kwargs&) {
+      "calibrate",
+      [](const py::args&, const py::kwargs&) {
         throw std::runtime_error("calibrate: this parakin was built without parakin::calibration (Ceres not found)");
       },
       "Not available: this parakin was built without Ceres.");

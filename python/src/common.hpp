@@ -75,14 +75,14 @@ Transform<double> as_pose(const py::handle& obj, const std::string& where);
 
 /// A counts log or recording as NumPy arrays (parakin.Log): N frames of the A/D channels.
 struct LogObject {
-  py::object counts;   ///< (N, 32) float64 counts by channel, NaN where the channel is missing
-  py::object status;   ///< (N, 32) uint8 device::ChannelStatus (0 missing, 1 ok, 2 stale, 3 out of range)
-  py::object t_s;      ///< (N,) sample time, s (NaN: unknown)
-  py::object fixture;  ///< (N, 6) fixture poses x y z thx thy thz, or None
-  py::object joints;   ///< (N, 3, 3) true joint values of a simulation, or None
-  py::object poses;    ///< (N, 4, 4) true T_0P of a simulation, or None
-  double rate_hz = 0;  ///< recorded rate, 0 unknown
-  std::string warning; ///< what ended a recording's read early ("" if nothing)
+  py::object counts;    ///< (N, 32) float64 counts by channel, NaN where the channel is missing
+  py::object status;    ///< (N, 32) uint8 device::ChannelStatus (0 missing, 1 ok, 2 stale, 3 out of range)
+  py::object t_s;       ///< (N,) sample time, s (NaN: unknown)
+  py::object fixture;   ///< (N, 6) fixture poses x y z thx thy thz, or None
+  py::object joints;    ///< (N, 3, 3) true joint values of a simulation, or None
+  py::object poses;     ///< (N, 4, 4) true T_0P of a simulation, or None
+  double rate_hz = 0;   ///< recorded rate, 0 unknown
+  std::string warning;  ///< what ended a recording's read early ("" if nothing)
 };
 
 /// The frames of a log (t_mono_ns from t_s, seq = row index); ValueError naming `where`.

@@ -132,7 +132,8 @@ void save_log(const LogObject& log, const std::string& path) {
     row.frame = frames[n];
     row.time_s = double(frames[n].t_mono_ns) * 1e-9;
     row.has_fixture = fixture_of(log, py::ssize_t(n), row.fixture);
-    if (csv.columns.fixture && !row.has_fixture) value_error("Log.save", "a CSV has fixture poses on every row or none");
+    if (csv.columns.fixture && !row.has_fixture)
+      value_error("Log.save", "a CSV has fixture poses on every row or none");
     csv.rows.push_back(row);
   }
   save_counts_log(csv, path);
@@ -143,8 +144,9 @@ void require_sensors(const Model<double>& m, const char* where) {
   for (const auto& b : m.branches)
     for (const auto& s : b.sensors) wired += device::channel_valid(s.channel);
   if (wired == 0)
-    value_error(where, "model " + m.name + " has no sensors wired (no joint has an A/D channel); use a device model "
-                       "such as rsi-nominal");
+    value_error(where, "model " + m.name +
+                           " has no sensors wired (no joint has an A/D channel); use a device model "
+                           "such as rsi-nominal");
 }
 
 LogObject simulate(const ModelObject& o, int poses, bool fixture, double noise_counts, int samples_averaged,
@@ -165,7 +167,8 @@ LogObject simulate(const ModelObject& o, int poses, bool fixture, double noise_c
     return log_of(frames, std::vector<const std::array<double, 6>*>(frames.size(), nullptr));
   }
   const std::vector<calibration::SimulatedPose> sim =
-      fixture ? calibration::simulate_fixture_poses(o.model, so, seed) : calibration::simulate_random_poses(o.model, poses, so, seed);
+      fixture ? calibration::simulate_fixture_poses(o.model, so, seed)
+              : calibration::simulate_random_poses(o.model, poses, so, seed);
   std::vector<device::Frame> frames;
   std::vector<const std::array<double, 6>*> fix;
   const py::ssize_t N = py::ssize_t(sim.size());
@@ -244,9 +247,10 @@ struct ColumnSink {
       out.resize(at + 16);
       write_pose(v, out.data() + at);
     } else {  // a fixed-size Eigen matrix, row-major
-      std::vector<double>& out = next(name, Column::real, v.cols() == 1 ? std::vector<py::ssize_t>{v.rows()}
-                                                                         : std::vector<py::ssize_t>{v.rows(), v.cols()})
-                                     .values;
+      std::vector<double>& out =
+          next(name, Column::real,
+               v.cols() == 1 ? std::vector<py::ssize_t>{v.rows()} : std::vector<py::ssize_t>{v.rows(), v.cols()})
+              .values;
       for (int r = 0; r < v.rows(); ++r)
         for (int c = 0; c < v.cols(); ++c) out.push_back(v(r, c));
     }
@@ -286,8 +290,10 @@ struct ColumnSink {
           break;
         }
       }
-      if (single && c.kind == Column::code) a = py::str(c.name(std::uint8_t(c.values[0])));
-      else if (single) a = c.shape.empty() ? a.attr("item")(0) : a.attr("__getitem__")(0);
+      if (single && c.kind == Column::code)
+        a = py::str(c.name(std::uint8_t(c.values[0])));
+      else if (single)
+        a = c.shape.empty() ? a.attr("item")(0) : a.attr("__getitem__")(0);
       d[name] = a;
     }
     return d;
@@ -367,14 +373,16 @@ and for simulated poses the truth: joints (N, 3, 3) and poses (N, 4, 4) T_0P.)do
       .def_readonly("counts", &LogObject::counts, "(N, 32) float64: counts by A/D channel, NaN where missing.")
       .def_readonly("status", &LogObject::status, "(N, 32) uint8: 0 missing, 1 ok, 2 stale, 3 out of range.")
       .def_readonly("t_s", &LogObject::t_s, "(N,) float64: sample time, s (NaN: the log has none).")
-      .def_readonly("fixture", &LogObject::fixture, "(N, 6) fixture poses x y z thx thy thz (model unit, rad), or None.")
+      .def_readonly("fixture", &LogObject::fixture,
+                    "(N, 6) fixture poses x y z thx thy thz (model unit, rad), or None.")
       .def_readonly("joints", &LogObject::joints, "(N, 3, 3) true joint values of simulated poses, or None.")
       .def_readonly("poses", &LogObject::poses, "(N, 4, 4) true T_0P of simulated poses, or None.")
       .def_readonly("rate_hz", &LogObject::rate_hz, "A recording's rate (Hz), 0 if unknown.")
       .def_readonly("warning", &LogObject::warning, "What ended a recording's read early ('' if nothing).")
       .def("save", &save_log, py::arg("path"),
            "Writes the log as a counts-log CSV (io/counts_log.hpp) atomically. Raises CountsLogError.")
-      .def("__len__", [](const LogObject& l) { return Array::ensure(l.counts).shape(0); }, "N, the number of rows.")
+      .def(
+          "__len__", [](const LogObject& l) { return Array::ensure(l.counts).shape(0); }, "N, the number of rows.")
       .def("__repr__", [](const LogObject& l) {
         return "<parakin.Log " + std::to_string(Array::ensure(l.counts).shape(0)) + " rows>";
       });
@@ -434,7 +442,8 @@ sets any attribute by keyword.)doc")
                      "Flag near_uncertainty when the conditioning index falls below this.")
       .def_readwrite("near_uncertainty_clear", &Settings::near_uncertainty_clear, "... and clear it above this.")
       .def_readwrite("mode_ambiguity_m", &Settings::mode_ambiguity_m, "Another assembly mode this near (m): ambiguous.")
-      .def_readwrite("hold_cycles", &Settings::hold_cycles, "Cycles without a pose after which the held one is invalid.")
+      .def_readwrite("hold_cycles", &Settings::hold_cycles,
+                     "Cycles without a pose after which the held one is invalid.")
       .def_readwrite("deadman_button", &Settings::deadman_button, "Button bit whose release freezes the pose; -1 none.")
       .def_property(
           "layout",
@@ -451,7 +460,9 @@ sets any attribute by keyword.)doc")
       .def_property(
           "span",
           [](const Settings& s) { return py::make_tuple(s.span.converter_max, s.span.pot_low, s.span.pot_high); },
-          [](Settings& s, const std::array<double, 3>& v) { s.span = {v[0], v[1], v[2]}; },
+          [](Settings& s, const std::array<double, 3>& v) {
+            s.span = {v[0], v[1], v[2]};
+          },
           "(converter_max, pot_low, pot_high), counts.")
       .def_property(
           "button_channels", [](const Settings& s) { return s.buttons.channel; },
@@ -491,13 +502,15 @@ conditioning.)doc")
           },
           py::arg("counts"), py::arg("t_s") = 0.0, py::arg("status") = py::none(),
           "One cycle on a sample: counts (32,) by channel (NaN: missing), its time t_s. Returns the estimate (dict).")
-      .def("hold", [](EstimatorObject& o) { return one(o.estimator->hold()); },
-           "One cycle without a sample: the last pose held. Returns the estimate (dict).")
+      .def(
+          "hold", [](EstimatorObject& o) { return one(o.estimator->hold()); },
+          "One cycle without a sample: the last pose held. Returns the estimate (dict).")
       .def("run", &run, py::arg("log"),
            "step() over every row of a Log, without the GIL: a dict of arrays, each (N,) + the field's shape "
            "(integers int64, codes uint8, flags as bits of stream flag).")
-      .def("reset", [](EstimatorObject& o) { o.estimator->reset(); },
-           "Forgets the filters, the tracked assembly mode and the monitor's latched faults.")
+      .def(
+          "reset", [](EstimatorObject& o) { o.estimator->reset(); },
+          "Forgets the filters, the tracked assembly mode and the monitor's latched faults.")
       .def_property_readonly(
           "filtered_counts",
           [](const EstimatorObject& o) {
@@ -507,12 +520,13 @@ conditioning.)doc")
             return out;
           },
           "(4, 3): the moving-averaged counts of each joint's sensor in the latest step (NaN: not ok).")
-      .def_property_readonly("settings", [](const EstimatorObject& o) { return o.settings; }, "The settings (a copy).");
+      .def_property_readonly(
+          "settings", [](const EstimatorObject& o) { return o.settings; }, "The settings (a copy).");
 
   m.attr("FAULT_MODES") = py::make_tuple("nominal", "degraded", "lost");
-  m.attr("FAULT_STATUSES") = py::make_tuple("consistent", "fault_detected", "fault_isolated",
-                                            "geometrically_insensitive", "two_faults_one_branch", "two_branches",
-                                            "too_many_faults", "unknown_pose");
+  m.attr("FAULT_STATUSES") =
+      py::make_tuple("consistent", "fault_detected", "fault_isolated", "geometrically_insensitive",
+                     "two_faults_one_branch", "two_branches", "too_many_faults", "unknown_pose");
   m.attr("FAULT_REASONS") =
       py::make_tuple("none", "consistency", "sequential", "missing", "out_of_span", "frozen", "jump");
   py::dict flags;

@@ -113,8 +113,10 @@ struct Batch {
 
 template <class Result>
 py::ssize_t sensing_code(const Result& r) {
-  if constexpr (std::is_same_v<Result, FdpResult<double>>) return py::ssize_t(r.sensing_case);
-  else return py::ssize_t(r.method);
+  if constexpr (std::is_same_v<Result, FdpResult<double>>)
+    return py::ssize_t(r.sensing_case);
+  else
+    return py::ssize_t(r.method);
 }
 
 /// Runs `solve(n, result)` for n in [0, N) without the GIL and collects the answers.
@@ -166,7 +168,9 @@ Batch run_batch(py::ssize_t N, const Solve& solve) {
 template <std::size_t B>
 struct BatchSensing {
   std::vector<std::array<std::array<bool, 3>, B>> each;
-  const std::array<std::array<bool, 3>, B>& operator[](py::ssize_t n) const { return each.size() == 1 ? each[0] : each[n]; }
+  const std::array<std::array<bool, 3>, B>& operator[](py::ssize_t n) const {
+    return each.size() == 1 ? each[0] : each[n];
+  }
 };
 template <std::size_t B>
 BatchSensing<B> as_batch_sensing(const py::handle& obj, py::ssize_t N, const std::string& where) {
@@ -214,7 +218,8 @@ void answer_properties(C& c) {
       .def_property_readonly(
           "approximate", [](const A& a) { return columns_of(a.result).approximate_array(); },
           "(M,) bool: the loci missed each other (noise) and the closest point was returned.")
-      .def("__len__", [](const A& a) { return a.result.solutions.size(); }, "M, the number of assembly modes.");
+      .def(
+          "__len__", [](const A& a) { return a.result.solutions.size(); }, "M, the number of assembly modes.");
 }
 
 }  // namespace
@@ -255,7 +260,8 @@ SENSING_CASES (three branches) or FOUR_BRANCH_METHODS (the 3-4 form).)doc")
       .def_readonly("joints", &Batch::joints, "(M, B, 3): every joint value (rad or model unit).")
       .def_readonly("residuals", &Batch::residuals, "(M,): RMS edge-length error (model unit).")
       .def_readonly("approximate", &Batch::approximate, "(M,) bool: closest-point modes.")
-      .def("__len__", [](const Batch& b) { return b.samples; }, "N, the number of samples.")
+      .def(
+          "__len__", [](const Batch& b) { return b.samples; }, "N, the number of samples.")
       .def(
           "modes",
           [](const Batch& b, py::ssize_t n) {
@@ -342,7 +348,9 @@ see miss_tolerance_for_noise); joint_limits: drop modes outside the joint limits
 
   m.def(
       "miss_tolerance_for_noise",
-      [](const ModelObject& o, double joint_sigma, double k) { return miss_tolerance_for_noise(o.data, joint_sigma, k); },
+      [](const ModelObject& o, double joint_sigma, double k) {
+        return miss_tolerance_for_noise(o.data, joint_sigma, k);
+      },
       py::arg("model"), py::arg("joint_sigma"), py::arg("k") = 4.0,
       "A miss tolerance (model unit) for joint readings of standard deviation joint_sigma (rad or model unit): "
       "k sigmas of branch-end error over the model's length scale.");

@@ -94,12 +94,15 @@ void common_properties(Class& c) {
       .def_property_readonly(
           "T_PE", [](const Object& o) { return pose_array(o.model.T_PE); },
           "(4, 4): the end-effector frame E in the platform frame F_P.")
-      .def("to_yaml", [](const Object& o) { return format_model(o.model); },
-           "The model-file text (docs/model-file.md); from_yaml() reads it back exactly.")
-      .def("save", [](const Object& o, const std::string& path) { save_model_file(o.model, path); },
-           py::arg("path"), "Writes the model file to `path` atomically. Raises ModelFileError.")
+      .def(
+          "to_yaml", [](const Object& o) { return format_model(o.model); },
+          "The model-file text (docs/model-file.md); from_yaml() reads it back exactly.")
+      .def(
+          "save", [](const Object& o, const std::string& path) { save_model_file(o.model, path); }, py::arg("path"),
+          "Writes the model file to `path` atomically. Raises ModelFileError.")
       .def("__copy__", [](const Object& o) { return Object(o); })
-      .def("__deepcopy__", [](const Object& o, py::dict) { return Object(o); }, py::arg("memo"))
+      .def(
+          "__deepcopy__", [](const Object& o, py::dict) { return Object(o); }, py::arg("memo"))
       .def("__eq__", [](const Object& a, const Object& b) { return format_model(a.model) == format_model(b.model); })
       .def("__repr__", [](const Object& o) {
         return "<parakin." + std::string(Object::python_name) + " '" + o.model.name + "' (" + to_string(o.model.unit) +
@@ -119,13 +122,16 @@ Lengths in `unit`, angles in radians. Build one with Model.builtin("example"),
 Model.from_file(path), Model.from_yaml(text) or load_model(name_or_path). Calibration
 parameters are read and set by name: model["g_A"], model["gain_B2"] = -0.0029 (names:
 parameter_names(); a set rebuilds the derived data). Models pickle and copy exactly.)doc");
-  model.def(py::init([](const ModelObject& other) { return ModelObject(other); }), py::arg("other"), "A copy of `other`.")
+  model
+      .def(py::init([](const ModelObject& other) { return ModelObject(other); }), py::arg("other"),
+           "A copy of `other`.")
       .def_static(
           "builtin",
           [](const std::string& name) {
             Model<double> out;
             if (!builtin_model(name, out))
-              throw py::value_error("Model.builtin: no built-in model \"" + name + "\" (built in: example, rsi-nominal)");
+              throw py::value_error("Model.builtin: no built-in model \"" + name +
+                                    "\" (built in: example, rsi-nominal)");
             return ModelObject(out);
           },
           py::arg("name"), "A built-in model: 'example' (thesis 2.4) or 'rsi-nominal' (the RSI hand controller).")
@@ -137,26 +143,30 @@ parameter_names(); a set rebuilds the derived data). Models pickle and copy exac
           [](const std::string& text, const std::string& source) { return ModelObject(parse_model(text, source)); },
           py::arg("text"), py::arg("source") = "<string>",
           "Parses model-file text; `source` names it in errors. Raises ModelFileError.")
-      .def("parameter_names",
-           [](const ModelObject& o) {
-             std::vector<std::string> names;
-             for (int k = 0; k < calibration::parameter_count; ++k)
-               names.push_back(calibration::parameter_name(o.model, k));
-             return names;
-           },
-           "The 60 calibration parameter names (thesis Table 5.1): per branch X, g_X h_X rb_X phi_X zb_X alphab_X "
-           "l_X k_X n_X m_X alpha1_X beta1_X alpha2_X alpha3_X gain_X1 offset_X1 gain_X2 offset_X2 gain_X3 offset_X3.")
-      .def("parameters",
-           [](const ModelObject& o) {
-             py::dict d;
-             for (int k = 0; k < calibration::parameter_count; ++k)
-               d[py::str(calibration::parameter_name(o.model, k))] = calibration::parameter(o.model, k);
-             return d;
-           },
-           "Every calibration parameter by name (dict, in parameter_names() order).")
+      .def(
+          "parameter_names",
+          [](const ModelObject& o) {
+            std::vector<std::string> names;
+            for (int k = 0; k < calibration::parameter_count; ++k)
+              names.push_back(calibration::parameter_name(o.model, k));
+            return names;
+          },
+          "The 60 calibration parameter names (thesis Table 5.1): per branch X, g_X h_X rb_X phi_X zb_X alphab_X "
+          "l_X k_X n_X m_X alpha1_X beta1_X alpha2_X alpha3_X gain_X1 offset_X1 gain_X2 offset_X2 gain_X3 offset_X3.")
+      .def(
+          "parameters",
+          [](const ModelObject& o) {
+            py::dict d;
+            for (int k = 0; k < calibration::parameter_count; ++k)
+              d[py::str(calibration::parameter_name(o.model, k))] = calibration::parameter(o.model, k);
+            return d;
+          },
+          "Every calibration parameter by name (dict, in parameter_names() order).")
       .def(
           "__getitem__",
-          [](const ModelObject& o, const std::string& name) { return calibration::parameter(o.model, parameter_index(o.model, name)); },
+          [](const ModelObject& o, const std::string& name) {
+            return calibration::parameter(o.model, parameter_index(o.model, name));
+          },
           py::arg("name"), "A calibration parameter's value (model unit, rad, or rad per count).")
       .def(
           "__setitem__",
@@ -197,12 +207,14 @@ load_model(name_or_path); view(c) is the three-branch model of branches (c, 2, 3
       .def(
           "view",
           [](const FourModelObject& o, int c) {
-            if (c != 0 && c != 1) throw py::value_error("FourBranchModel.view: c must be 0 or 1, got " + std::to_string(c));
+            if (c != 0 && c != 1)
+              throw py::value_error("FourBranchModel.view: c must be 0 or 1, got " + std::to_string(c));
             return ModelObject(o.model.view(c));
           },
           py::arg("c"), "The three-branch model of branches (c, 2, 3), c = 0 or 1.")
-      .def(py::pickle([](const FourModelObject& o) { return format_model(o.model); },
-                      [](const std::string& text) { return FourModelObject(parse_four_branch_model(text, "<pickle>")); }));
+      .def(py::pickle(
+          [](const FourModelObject& o) { return format_model(o.model); },
+          [](const std::string& text) { return FourModelObject(parse_four_branch_model(text, "<pickle>")); }));
   common_properties<FourModelObject>(four);
 
   m.def(

@@ -5,9 +5,9 @@
 #include <sstream>
 
 #include "common.hpp"
+#include "parakin/calibration/experiment.hpp"
 #include "parakin/io/counts_log.hpp"
 #include "parakin/io/model_file.hpp"
-#include "parakin/calibration/experiment.hpp"
 
 namespace parakin::python {
 
@@ -29,8 +29,10 @@ std::string wanted_text(std::initializer_list<py::ssize_t> shape) {
   std::size_t k = 0;
   for (py::ssize_t d : shape) {
     s << (k++ ? ", " : "");
-    if (d < 0) s << 'N';
-    else s << d;
+    if (d < 0)
+      s << 'N';
+    else
+      s << d;
   }
   s << (shape.size() == 1 ? ",)" : ")");
   return s.str();
@@ -120,8 +122,9 @@ Transform<double> as_pose(const py::handle& obj, const std::string& where) {
 PYBIND11_MODULE(_parakin, m) {
   namespace py = pybind11;
   using namespace parakin::python;
-  m.doc() = "The compiled part of parakin: the C++ library's kinematics, screws, estimation and calibration "
-            "(docs/python.md). Import `parakin`, not this module.";
+  m.doc() =
+      "The compiled part of parakin: the C++ library's kinematics, screws, estimation and calibration "
+      "(docs/python.md). Import `parakin`, not this module.";
   m.attr("__version__") = PARAKIN_VERSION;
   // C++ errors arrive with their one-line message.
   py::register_exception<parakin::ModelFileError>(m, "ModelFileError", PyExc_ValueError).doc() =

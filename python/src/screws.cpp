@@ -26,16 +26,19 @@ void check(ScrewStatus s, const char* where) {
   if (s == ScrewStatus::invalid_layout)
     value_error(where, "invalid layout (fewer than six joints, or a branch with none)");
   if (s != ScrewStatus::ok)
-    throw SingularityError(std::string(where) + ": " + to_string(s) +
-                           (s == ScrewStatus::uncertain ? " (the wrench system has order < 6)"
-                                                        : " (a branch Jacobian is singular)"));
+    throw SingularityError(
+        std::string(where) + ": " + to_string(s) +
+        (s == ScrewStatus::uncertain ? " (the wrench system has order < 6)" : " (a branch Jacobian is singular)"));
 }
 
 const char* kind_name(WrenchKind k) {
   switch (k) {
-    case WrenchKind::actuated: return "actuated";
-    case WrenchKind::structural: return "structural";
-    case WrenchKind::combined: return "combined";
+    case WrenchKind::actuated:
+      return "actuated";
+    case WrenchKind::structural:
+      return "structural";
+    case WrenchKind::combined:
+      return "combined";
   }
   return "actuated";
 }
@@ -58,7 +61,8 @@ void system_properties(C& c) {
           [](const S& s) {
             py::list out;
             for (int l = 0; l < s.ws.count; ++l)
-              out.append(py::make_tuple(int(s.ws.labels[l].branch), int(s.ws.labels[l].joint), kind_name(s.ws.labels[l].kind)));
+              out.append(py::make_tuple(int(s.ws.labels[l].branch), int(s.ws.labels[l].joint),
+                                        kind_name(s.ws.labels[l].kind)));
             return out;
           },
           "K tuples (branch, joint, kind) naming each line: kind 'actuated' (joint: its actuated joint), "
@@ -71,8 +75,7 @@ void system_properties(C& c) {
       .def_property_readonly(
           "length", [](const S& s) { return s.ws.length; }, "L: RMS distance of the branch ends from c (model unit).")
       .def_property_readonly(
-          "degenerate",
-          [](const S& s) { return std::vector<bool>(s.ws.degenerate.begin(), s.ws.degenerate.end()); },
+          "degenerate", [](const S& s) { return std::vector<bool>(s.ws.degenerate.begin(), s.ws.degenerate.end()); },
           "Per branch: its Jacobian J_p_q is rank deficient (thesis 3.4).")
       .def_property_readonly(
           "rank", [](const S& s) { return s.analysis.rank; }, "Order of the wrench system (6: no uncertainty).")
@@ -98,7 +101,8 @@ void bind_screws(py::module_& m) {
   py::register_exception<SingularityError>(m, "SingularityError", PyExc_ArithmeticError).doc() =
       "The quantity is not defined at this configuration: an uncertainty configuration or a singular branch.";
 
-  py::class_<System<3>> three(m, "WrenchSystem", "The wrench system of an actuation layout and its analysis (thesis 3.1-3.4).");
+  py::class_<System<3>> three(m, "WrenchSystem",
+                              "The wrench system of an actuation layout and its analysis (thesis 3.1-3.4).");
   system_properties<3>(three);
   py::class_<System<4>> four(m, "FourBranchWrenchSystem", "The wrench system of the 3-4 form (6 x 12).");
   system_properties<4>(four);
@@ -115,7 +119,8 @@ void bind_screws(py::module_& m) {
       },
       py::arg("model"), py::arg("q"), py::arg("actuated"),
       (std::string("The wrench system at joint values q (3, 3), with its rank, singular values, index and twists.") +
-       layout_doc).c_str());
+       layout_doc)
+          .c_str());
   m.def(
       "wrench_system",
       [](const FourModelObject& o, const py::handle& q, const py::handle& actuated) {
@@ -212,8 +217,8 @@ void bind_screws(py::module_& m) {
         Screw<double> V;
         WrenchSystem<double> ws;
         check(forward_velocity(o.model, o.data, as_joints<3>(q, "forward_velocity: q"),
-                               as_joints<3>(qdot, "forward_velocity: qdot"), as_sensed<3>(sensed, "forward_velocity: sensed"),
-                               V, ws),
+                               as_joints<3>(qdot, "forward_velocity: qdot"),
+                               as_sensed<3>(sensed, "forward_velocity: sensed"), V, ws),
               "forward_velocity");
         return Eigen::VectorXd(V);
       },
@@ -225,8 +230,8 @@ void bind_screws(py::module_& m) {
       [](const ModelObject& o, const py::handle& q, const py::handle& actuated, const py::handle& tau) {
         Screw<double> F;
         check(forward_statics(o.model, o.data, as_joints<3>(q, "forward_statics: q"),
-                              as_sensed<3>(actuated, "forward_statics: actuated"), as_joints<3>(tau, "forward_statics: tau"),
-                              F),
+                              as_sensed<3>(actuated, "forward_statics: actuated"),
+                              as_joints<3>(tau, "forward_statics: tau"), F),
               "forward_statics");
         return Eigen::VectorXd(F);
       },

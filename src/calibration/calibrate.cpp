@@ -9,8 +9,8 @@
 #include <memory>
 #include <sstream>
 
-#include <Eigen/SVD>
 #include <ceres/ceres.h>
+#include <Eigen/SVD>
 
 namespace parakin::calibration {
 namespace {
@@ -23,7 +23,8 @@ using Vector = std::array<double, solver_size>;
 /// coordinates); the parameters outside it stay where they started.
 class SubspaceManifold : public ceres::Manifold {
  public:
-  explicit SubspaceManifold(MatrixXd B) : B_(std::move(B)), pinv_(B_.completeOrthogonalDecomposition().pseudoInverse()) {}
+  explicit SubspaceManifold(MatrixXd B)
+      : B_(std::move(B)), pinv_(B_.completeOrthogonalDecomposition().pseudoInverse()) {}
   int AmbientSize() const override { return int(B_.rows()); }
   int TangentSize() const override { return int(B_.cols()); }
   bool Plus(const double* x, const double* delta, double* out) const override {
@@ -32,7 +33,8 @@ class SubspaceManifold : public ceres::Manifold {
     return true;
   }
   bool PlusJacobian(const double*, double* jacobian) const override {
-    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobian, B_.rows(), B_.cols()) = B_;
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobian, B_.rows(), B_.cols()) =
+        B_;
     return true;
   }
   bool Minus(const double* y, const double* x, double* out) const override {
@@ -68,8 +70,8 @@ struct Residuals {
       double* jacs[] = {jac.data()};
       b->Evaluate(params, r.data() + row, J ? jacs : nullptr);
       if (J)
-        J->middleRows(row, n) =
-            Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jac.data(), n, solver_size);
+        J->middleRows(row, n) = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+            jac.data(), n, solver_size);
       row += n;
     }
   }
@@ -97,8 +99,10 @@ Coordinates coordinates(const std::array<bool, parameter_count>& free, bool moun
     c.E(i, Eigen::Index(k)) = 1;
     c.U(i, Eigen::Index(k)) = 1;
     if (i < parameter_count && is_gain(kind_of(i))) {
-      if (free[i + 1]) c.U(i + 1, Eigen::Index(k)) = -pivot;  // mid-span angle kept: offset moves
-      else c.E(i + 1, Eigen::Index(k)) = pivot;               // offset kept: mid-span angle moves
+      if (free[i + 1])
+        c.U(i + 1, Eigen::Index(k)) = -pivot;  // mid-span angle kept: offset moves
+      else
+        c.E(i + 1, Eigen::Index(k)) = pivot;  // offset kept: mid-span angle moves
     }
   }
   return c;
@@ -232,7 +236,8 @@ Identifiability identify(const MatrixXd& J, const Coordinates& c, const Options&
     const int lead = c.user[std::size_t(pivots[std::size_t(r)])];
     const double norm = du[lead];
     double biggest = 0;
-    for (Eigen::Index i = 0; i < du.size(); ++i) biggest = std::max(biggest, std::abs(du[i]) / typical(int(i), o.pivot_counts));
+    for (Eigen::Index i = 0; i < du.size(); ++i)
+      biggest = std::max(biggest, std::abs(du[i]) / typical(int(i), o.pivot_counts));
     std::string text = user_name(m, lead);
     for (Eigen::Index i = 0; i < du.size(); ++i) {
       if (i == lead || std::abs(du[i]) / typical(int(i), o.pivot_counts) < 1e-3 * biggest) continue;
@@ -319,7 +324,8 @@ Setup prepare(const Model<double>& start, const std::vector<PoseSample>& poses, 
     double mean_gain = 0;
     if (use_distances) {
       for (const PoseSample& s : poses) {
-        const Eigen::Matrix<double, 3, 9> G = distance_count_jacobian({start, s.counts, edges, o.pivot_counts}, y.data());
+        const Eigen::Matrix<double, 3, 9> G =
+            distance_count_jacobian({start, s.counts, edges, o.pivot_counts}, y.data());
         const Matrix3<double> C = G * G.transpose() + 1e-12 * Matrix3<double>::Identity();
         mean_gain += std::sqrt(C.trace() / 3);
         weights.push_back(Eigen::LLT<Matrix3<double>>(C).matrixL().solve(Matrix3<double>::Identity()));
@@ -351,8 +357,9 @@ Setup prepare(const Model<double>& start, const std::vector<PoseSample>& poses, 
   const int nfree = int(setup.coords.user.size());
   if (nfree == 0) throw CalibrationError("no free parameters");
   if (res.rows <= nfree)
-    throw CalibrationError("too few poses: " + std::to_string(poses.size()) + " poses give " + std::to_string(res.rows) +
-                           " residuals for " + std::to_string(nfree) + " free parameters (need more residuals than parameters)");
+    throw CalibrationError("too few poses: " + std::to_string(poses.size()) + " poses give " +
+                           std::to_string(res.rows) + " residuals for " + std::to_string(nfree) +
+                           " free parameters (need more residuals than parameters)");
 
   return setup;
 }
@@ -393,7 +400,8 @@ Result calibrate(const Model<double>& start, const std::vector<PoseSample>& pose
   // own identifiable subspace; the result is carried back into the starting gauge and
   // polished there.
   const auto usable = [&](const Run& run) {
-    return (run.summary.termination_type == ceres::CONVERGENCE || run.summary.termination_type == ceres::USER_SUCCESS) &&
+    return (run.summary.termination_type == ceres::CONVERGENCE ||
+            run.summary.termination_type == ceres::USER_SUCCESS) &&
            physical(run.y, y0, nullptr, start);
   };
   Run best = solve(res, y0, B0, o);
@@ -416,7 +424,8 @@ Result calibrate(const Model<double>& start, const std::vector<PoseSample>& pose
       y = solve(res, y, subspace(c, spectrum(Js, c, o.rank_tolerance)), o).y;
     }
     ++out.starts;
-    const VectorXd dy = Eigen::Map<const VectorXd>(y.data(), solver_size) - Eigen::Map<const VectorXd>(y0.data(), solver_size);
+    const VectorXd dy =
+        Eigen::Map<const VectorXd>(y.data(), solver_size) - Eigen::Map<const VectorXd>(y0.data(), solver_size);
     const VectorXd z = B0.completeOrthogonalDecomposition().solve(dy);
     Vector yp;
     Eigen::Map<VectorXd>(yp.data(), solver_size) = Eigen::Map<const VectorXd>(y0.data(), solver_size) + B0 * z;
@@ -435,7 +444,8 @@ Result calibrate(const Model<double>& start, const std::vector<PoseSample>& pose
   }
   std::string why;
   const bool best_ok = physical(best.y, y0, &why, start);
-  const bool solver_ok = best.summary.termination_type == ceres::CONVERGENCE || best.summary.termination_type == ceres::USER_SUCCESS;
+  const bool solver_ok =
+      best.summary.termination_type == ceres::CONVERGENCE || best.summary.termination_type == ceres::USER_SUCCESS;
   out.converged = solver_ok && best_ok;
   out.message = best_ok ? best.summary.message : "not physical: " + why;
   out.iterations = int(best.summary.iterations.size()) - 1;
@@ -456,7 +466,8 @@ Result calibrate(const Model<double>& start, const std::vector<PoseSample>& pose
   const int dof = res.rows - int(B0.cols());
   const double sigma2 = dof > 0 ? 2 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
   const MatrixXd M = coords.U * s0.scale.cwiseInverse().asDiagonal() * s0.svd.matrixV().leftCols(s0.rank);
-  const MatrixXd cov = M * (Jb.transpose() * Jb).completeOrthogonalDecomposition().pseudoInverse() * M.transpose() * sigma2;
+  const MatrixXd cov =
+      M * (Jb.transpose() * Jb).completeOrthogonalDecomposition().pseudoInverse() * M.transpose() * sigma2;
   for (int i = 0; i < parameter_count; ++i)
     if (o.free[i]) out.std_errors[i] = std::sqrt(std::max(0.0, cov(i, i)));
 

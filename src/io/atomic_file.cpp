@@ -44,8 +44,10 @@ LineRead read_line(std::istream& in, std::string& line, std::size_t max_bytes) {
     if (c == '\n') return too_long ? LineRead::too_long : LineRead::line;
     if (c == '\0') return LineRead::binary;
     any = true;
-    if (line.size() < max_bytes) line.push_back(char(c));
-    else too_long = true;
+    if (line.size() < max_bytes)
+      line.push_back(char(c));
+    else
+      too_long = true;
   }
 }
 
@@ -122,7 +124,8 @@ void check_outputs(const std::vector<std::string>& paths) {
   }
   for (std::size_t i = 0; i < targets.size(); ++i)
     for (std::size_t j = 0; j < i; ++j) {
-      struct stat a {}, b {};
+      struct stat a {
+      }, b{};
       const bool both_exist = ::stat(targets[i].c_str(), &a) == 0 && ::stat(targets[j].c_str(), &b) == 0;
       if (targets[i] == targets[j] || (both_exist && a.st_dev == b.st_dev && a.st_ino == b.st_ino))
         throw std::runtime_error(paths[i] + ": the same file as the other output " + paths[j]);
@@ -142,8 +145,8 @@ void write_file_atomically(const std::string& requested, const std::string& text
   std::string tmp;
   int fd = -1;
   for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
-    tmp = (dir == "/" ? "" : dir) + "/." + base + ".tmp." + std::to_string(::getpid()) + "." +
-          std::to_string(counter++);
+    tmp =
+        (dir == "/" ? "" : dir) + "/." + base + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
     fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd < 0 && errno != EEXIST) write_error("cannot create a temporary file in " + dir, errno);
   }

@@ -90,8 +90,7 @@ CountsLogReader::CountsLogReader(std::istream& in, std::string source) : in_(in)
         }
     }
     for (int earlier : fields_)
-      if (field != Field::ignored && earlier == field)
-        throw CountsLogError(source_, 1, name, "duplicate column");
+      if (field != Field::ignored && earlier == field) throw CountsLogError(source_, 1, name, "duplicate column");
     fields_.push_back(field);
   }
   for (int ch = 18; ch <= 26; ++ch) {
@@ -126,20 +125,22 @@ bool CountsLogReader::next(CountsRow& row) {
       const char* end = v.data() + v.size();
       const auto r = std::from_chars(v.data(), end, x);
       if (v.empty()) throw CountsLogError(source_, line_, names_[k], "empty field");
-      if (r.ec != std::errc() || r.ptr != end) throw CountsLogError(source_, line_, names_[k], "not a number (\"" + v + "\")");
+      if (r.ec != std::errc() || r.ptr != end)
+        throw CountsLogError(source_, line_, names_[k], "not a number (\"" + v + "\")");
       if (!std::isfinite(x)) throw CountsLogError(source_, line_, names_[k], "not a finite number (\"" + v + "\")");
       if (field == Field::time) {
         if (!(std::abs(x) <= max_counts_time_s))
-          throw CountsLogError(source_, line_, names_[k],
-                               "beyond +-" + number(max_counts_time_s) + " s, the nanosecond clock's range (" + v + ")");
+          throw CountsLogError(
+              source_, line_, names_[k],
+              "beyond +-" + number(max_counts_time_s) + " s, the nanosecond clock's range (" + v + ")");
         row.time_s = x;
         row.frame.t_mono_ns = std::int64_t(std::llround(x * 1e9));
       } else if (field >= 0) {
         if (x < 0) throw CountsLogError(source_, line_, names_[k], "negative counts (" + v + ")");
         if (x > device::AdSpan{}.converter_max)
-          throw CountsLogError(source_, line_, names_[k],
-                               "counts beyond the converter's span 0.." + number(device::AdSpan{}.converter_max) +
-                                   " (" + v + ")");
+          throw CountsLogError(
+              source_, line_, names_[k],
+              "counts beyond the converter's span 0.." + number(device::AdSpan{}.converter_max) + " (" + v + ")");
         row.frame.counts[field] = x;
         row.frame.status[field] = device::ChannelStatus::ok;
       } else {

@@ -2,8 +2,8 @@
 // Model files (YAML): reader, writer and atomic save. Format: docs/model-file.md.
 
 #include "parakin/io/model_file.hpp"
-#include "parakin/io/atomic_file.hpp"
 #include "parakin/device/frame.hpp"
+#include "parakin/io/atomic_file.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -30,8 +30,7 @@ namespace parakin {
 
 namespace {
 
-std::string make_message(const std::string& source, int line, const std::string& key,
-                         const std::string& reason) {
+std::string make_message(const std::string& source, int line, const std::string& key, const std::string& reason) {
   std::string m = source.empty() ? std::string("<model>") : source;
   if (line > 0) m += ":" + std::to_string(line);
   m += ": ";
@@ -110,11 +109,21 @@ std::string quoted(const std::string& s) {
   for (const char ch : s) {
     const unsigned char c = static_cast<unsigned char>(ch);
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
       default:
         if (c < 0x20 || c == 0x7f) {
           char buf[8];
@@ -129,27 +138,26 @@ std::string quoted(const std::string& s) {
 }
 
 /// A scalar's text as it may appear in a message: quoted, at most 40 characters.
-std::string shown(const std::string& s) {
-  return s.size() <= 40 ? quoted(s) : quoted(s.substr(0, 37) + "...");
-}
+std::string shown(const std::string& s) { return s.size() <= 40 ? quoted(s) : quoted(s.substr(0, 37) + "..."); }
 
 const char* kind_of(const YAML::Node& n) {
   switch (n.Type()) {
-    case YAML::NodeType::Null: return "an empty value";
-    case YAML::NodeType::Sequence: return "a sequence";
-    case YAML::NodeType::Map: return "a mapping";
-    case YAML::NodeType::Scalar: return "a scalar";
-    case YAML::NodeType::Undefined: return "nothing";
+    case YAML::NodeType::Null:
+      return "an empty value";
+    case YAML::NodeType::Sequence:
+      return "a sequence";
+    case YAML::NodeType::Map:
+      return "a mapping";
+    case YAML::NodeType::Scalar:
+      return "a scalar";
+    case YAML::NodeType::Undefined:
+      return "nothing";
   }
   return "nothing";
 }
 
-std::string at(const std::string& path, const std::string& key) {
-  return path.empty() ? key : path + "." + key;
-}
-std::string at(const std::string& path, std::size_t index) {
-  return path + "[" + std::to_string(index) + "]";
-}
+std::string at(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
+std::string at(const std::string& path, std::size_t index) { return path + "[" + std::to_string(index) + "]"; }
 
 // ---------------------------------------------------------------------------------------
 // Reader: every check names the key path and the line of the offending node.
@@ -178,8 +186,7 @@ class Reader {
       const int line = line_of(kv.first, line_of(node, fallback_line));
       if (!kv.first.IsScalar()) fail(kv.first, line, path, "a key must be a plain name");
       const std::string& k = kv.first.Scalar();
-      if (std::find(seen.begin(), seen.end(), k) != seen.end())
-        fail(kv.first, line, at(path, k), "duplicate key");
+      if (std::find(seen.begin(), seen.end(), k) != seen.end()) fail(kv.first, line, at(path, k), "duplicate key");
       seen.push_back(k);
       bool known = false;
       for (const char* a : allowed) known = known || k == a;
@@ -192,8 +199,7 @@ class Reader {
   }
 
   /// map[key], which must be present and not empty.
-  YAML::Node require(const YAML::Node& map, int fallback_line, const std::string& path,
-                     const char* key) const {
+  YAML::Node require(const YAML::Node& map, int fallback_line, const std::string& path, const char* key) const {
     const YAML::Node n = map[key];
     if (!n.IsDefined()) fail(map, fallback_line, at(path, key), "missing key");
     return n;
@@ -206,9 +212,12 @@ class Reader {
       fail(n, fallback_line, path, "not a number (tagged " + n.Tag() + ")");
     double x = 0;
     switch (parse_number(n.Scalar(), x)) {
-      case NumberParse::ok: return x;
-      case NumberParse::out_of_range: fail(n, fallback_line, path, "number out of range (" + n.Scalar() + ")");
-      case NumberParse::not_a_number: break;
+      case NumberParse::ok:
+        return x;
+      case NumberParse::out_of_range:
+        fail(n, fallback_line, path, "number out of range (" + n.Scalar() + ")");
+      case NumberParse::not_a_number:
+        break;
     }
     fail(n, fallback_line, path, "not a number (" + shown(n.Scalar()) + ")");
   }
@@ -248,11 +257,11 @@ class Reader {
   }
 
   /// A sequence of exactly `count` elements.
-  void check_sequence(const YAML::Node& n, int fallback_line, const std::string& path,
-                      std::size_t count, const char* what) const {
+  void check_sequence(const YAML::Node& n, int fallback_line, const std::string& path, std::size_t count,
+                      const char* what) const {
     if (!n.IsSequence())
-      fail(n, fallback_line, path, std::string("expected a sequence of ") + std::to_string(count) + " " +
-                                       what + ", got " + kind_of(n));
+      fail(n, fallback_line, path,
+           std::string("expected a sequence of ") + std::to_string(count) + " " + what + ", got " + kind_of(n));
     if (n.size() != count)
       fail(n, fallback_line, path,
            "wrong sequence length: expected " + std::to_string(count) + " " + what + ", got " +
@@ -289,7 +298,8 @@ class Reader {
       fail(v, line, "version", "not an integer (" + (v.IsScalar() ? shown(v.Scalar()) : std::string(kind_of(v))) + ")");
     if (v.Scalar() != std::to_string(model_file_version))
       fail(v, line, "version",
-           "unsupported version " + v.Scalar() + " (this build reads version " + std::to_string(model_file_version) + ")");
+           "unsupported version " + v.Scalar() + " (this build reads version " + std::to_string(model_file_version) +
+               ")");
 
     check_map(root, line, "", {"version", "name", "unit", "angle_unit", "branches", "T_PE"});
     AnyModel out;
@@ -339,7 +349,8 @@ class Reader {
           const int channel = b[i].sensors[j].channel;
           if (channel < 0 || b[k / 3].sensors[k % 3].channel != channel) continue;
           const YAML::Node sensor = bs[i]["sensors"][j];
-          fail(sensor["channel"], line_of(sensor, line_of(bs[i], line)), at(at(at("branches", i), "sensors"), j) + ".channel",
+          fail(sensor["channel"], line_of(sensor, line_of(bs[i], line)),
+               at(at(at("branches", i), "sensors"), j) + ".channel",
                "duplicate channel " + std::to_string(channel) + " (also " +
                    at(at(at("branches", k / 3), "sensors"), k % 3) + ")");
         }
@@ -356,8 +367,9 @@ class Reader {
     const std::string last = at(at("branches", first + 1), "attachment_P");
     if (!(span > 1e-9 * size * size))
       fail(bs[first + 1]["attachment_P"], line, last,
-           out.four_branch ? "the attachment_P points of branches 0, 2 and 3 are collinear (the platform frame is undefined)"
-                           : "the three attachment_P points are collinear (the platform frame is undefined)");
+           out.four_branch
+               ? "the attachment_P points of branches 0, 2 and 3 are collinear (the platform frame is undefined)"
+               : "the three attachment_P points are collinear (the platform frame is undefined)");
 
     const YAML::Node t = root["T_PE"];
     if (t.IsDefined()) m.T_PE = transform(t, line, "T_PE");
@@ -430,12 +442,14 @@ class Reader {
     if (n["lower"].IsDefined()) {
       jt.lower = number(n["lower"], line, at(path, "lower"));
       if (std::isnan(jt.lower) || jt.lower == std::numeric_limits<double>::infinity())
-        fail(n["lower"], line, at(path, "lower"), "non-finite number (" + n["lower"].Scalar() + "; a lower limit is finite or -.inf)");
+        fail(n["lower"], line, at(path, "lower"),
+             "non-finite number (" + n["lower"].Scalar() + "; a lower limit is finite or -.inf)");
     }
     if (n["upper"].IsDefined()) {
       jt.upper = number(n["upper"], line, at(path, "upper"));
       if (std::isnan(jt.upper) || jt.upper == -std::numeric_limits<double>::infinity())
-        fail(n["upper"], line, at(path, "upper"), "non-finite number (" + n["upper"].Scalar() + "; an upper limit is finite or .inf)");
+        fail(n["upper"], line, at(path, "upper"),
+             "non-finite number (" + n["upper"].Scalar() + "; an upper limit is finite or .inf)");
     }
     for (const char* key : {"lower", "upper"}) {
       const double x = key[0] == 'l' ? jt.lower : jt.upper;
@@ -445,7 +459,8 @@ class Reader {
                  ", or infinite)");
     }
     if (jt.lower > jt.upper)
-      fail(n, line, path, "lower limit " + format_number(jt.lower) + " is above upper limit " + format_number(jt.upper));
+      fail(n, line, path,
+           "lower limit " + format_number(jt.lower) + " is above upper limit " + format_number(jt.upper));
     return jt;
   }
 
@@ -492,8 +507,9 @@ class Reader {
     }
     const double err = (T.R.transpose() * T.R - Matrix3<double>::Identity()).norm();
     if (!(err < 1e-6) || T.R.determinant() < 0)
-      fail(rot, line, rp, "not a rotation matrix (|R^T R - I| = " + format_number(err) +
-                              ", det R = " + format_number(T.R.determinant()) + ")");
+      fail(rot, line, rp,
+           "not a rotation matrix (|R^T R - I| = " + format_number(err) +
+               ", det R = " + format_number(T.R.determinant()) + ")");
     return T;
   }
 
@@ -536,12 +552,12 @@ YAML::Node single_document(const std::string& yaml_text, const std::string& sour
   std::istringstream in(yaml_text);
   YAML::Parser parser(in);
   DocumentStarts starts;
-  while (starts.marks.size() < 3 && parser.HandleNextDocument(starts)) {
-  }
+  while (starts.marks.size() < 3 && parser.HandleNextDocument(starts)) {}
   const std::vector<YAML::Mark>& m = starts.marks;
   for (std::size_t k = 1; k < m.size(); ++k)
     if (m[k].pos == m[k - 1].pos) {
-      const bool comma = m[k].pos >= 0 && std::size_t(m[k].pos) < yaml_text.size() && yaml_text[std::size_t(m[k].pos)] == ',';
+      const bool comma =
+          m[k].pos >= 0 && std::size_t(m[k].pos) < yaml_text.size() && yaml_text[std::size_t(m[k].pos)] == ',';
       throw ModelFileError(source_name, m[k].line + 1, "",
                            std::string("YAML syntax error: ") +
                                (comma ? "',' outside a flow sequence or mapping" : "a token that begins no value") +
@@ -557,8 +573,7 @@ AnyModel parse_document(const std::string& yaml_text, const std::string& source_
   try {
     root = single_document(yaml_text, source_name);
   } catch (const YAML::ParserException& e) {
-    throw ModelFileError(source_name, e.mark.is_null() ? 0 : e.mark.line + 1, "",
-                         "YAML syntax error: " + e.msg);
+    throw ModelFileError(source_name, e.mark.is_null() ? 0 : e.mark.line + 1, "", "YAML syntax error: " + e.msg);
   } catch (const YAML::Exception& e) {
     throw ModelFileError(source_name, e.mark.is_null() ? 0 : e.mark.line + 1, "", "YAML error: " + e.msg);
   }
@@ -605,7 +620,8 @@ std::string format_parts(const std::string& name, LengthUnit unit, const Branch<
   };
   std::ostringstream o;
   o << "# parakin model file (docs/model-file.md). Lengths in `unit`, angles in radians.\n"
-    << "# T_0B = Rz(phi) Tz(z_b) Tx(-r_b) Rx(alpha_b); joint j: T = Rz(theta [+ q]) Tz(d [+ q]) Tx(a) Rx(alpha) Ry(beta).\n"
+    << "# T_0B = Rz(phi) Tz(z_b) Tx(-r_b) Rx(alpha_b); joint j: T = Rz(theta [+ q]) Tz(d [+ q]) Tx(a) Rx(alpha) "
+       "Ry(beta).\n"
     << (count == 4 ? "# The 3-4 form (thesis chapter 4): branches 0 and 1 are concurrent (equal attachment_P).\n" : "")
     << "version: " << model_file_version << "\n"
     << "name: " << quoted(name) << "\n"

@@ -62,13 +62,16 @@ bool two_pencils(const LineSet& s, unsigned mask, double tol) {
 
 LineCase name_set(const LineSet& s, unsigned mask, int rank, double tol) {
   switch (rank) {
-    case 1: return LineCase::c1;
-    case 2: return LineCase::c2b;
+    case 1:
+      return LineCase::c1;
+    case 2:
+      return LineCase::c2b;
     case 3:
       if (concurrent(s, mask, tol)) return LineCase::c3c;
       if (coplanar(s, mask, tol)) return LineCase::c3d;
       return two_pencils(s, mask, tol) ? LineCase::c3b : LineCase::c3a;
-    default: break;
+    default:
+      break;
   }
   // Twists reciprocal to the set, in scaled coordinates {v_c; L omega}: the left singular
   // vectors of {f; m/L} with zero singular value (u . W = u_f . f + u_m . m / L = 0).
@@ -85,7 +88,7 @@ LineCase name_set(const LineSet& s, unsigned mask, int rank, double tol) {
   }
   const Eigen::Matrix<double, 6, 1> x = U.col(5);
   const double w = x.tail<3>().norm();
-  if (w < tol) return LineCase::c5b;                                      // a translation
+  if (w < tol) return LineCase::c5b;  // a translation
   return std::abs(x.head<3>().dot(x.tail<3>())) / (w * w) < tol ? LineCase::c5b : LineCase::c5a;
 }
 
@@ -182,7 +185,8 @@ double coplanarity_residual(const LineSet& all, unsigned mask) {
   const Eigen::Vector3d normal = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(M).eigenvectors().col(0);
   double worst = 0;
   for (int l = 0; l < s.n; ++l)
-    worst = std::max({worst, std::abs(normal.dot(s.dir.col(l))), std::abs(normal.dot(s.point.col(l) - s.point.col(first)))});
+    worst = std::max(
+        {worst, std::abs(normal.dot(s.dir.col(l))), std::abs(normal.dot(s.point.col(l) - s.point.col(first)))});
   return worst;
 }
 
@@ -216,7 +220,8 @@ void classify_lines(const LineSet& s, bool thesis, double tolerance, StaticVecto
     out.push_back(whole);
     return;
   }
-  for (const CaseReport& c : sets) add_kind(out, s.n == 7 && combines_smaller(s, c.lines, c.rank, tolerance) ? whole : c);
+  for (const CaseReport& c : sets)
+    add_kind(out, s.n == 7 && combines_smaller(s, c.lines, c.rank, tolerance) ? whole : c);
 }
 
 }  // namespace parakin::detail

@@ -49,8 +49,8 @@ bool stable_names(const WrenchSystem<double, B>& ws, bool thesis, const SurveyOp
 
 /// Minimises f over R^6 from x0 (Nelder-Mead, restarted from the best vertex with a smaller
 /// simplex when it stalls). Returns the best value; x0 receives the minimiser.
-double nelder_mead(const std::function<double(const Eigen::Matrix<double, 6, 1>&)>& f,
-                   Eigen::Matrix<double, 6, 1>& x0, double step, int budget, double stop) {
+double nelder_mead(const std::function<double(const Eigen::Matrix<double, 6, 1>&)>& f, Eigen::Matrix<double, 6, 1>& x0,
+                   double step, int budget, double stop) {
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   std::array<Vec6, 7> x;
   std::array<double, 7> y;
@@ -80,7 +80,10 @@ double nelder_mead(const std::function<double(const Eigen::Matrix<double, 6, 1>&
         const Vec6 e = c + 2.0 * (c - x[w]);
         const double fe = f(e);
         ++used;
-        if (fe < fr) x[w] = e, y[w] = fe; else x[w] = r, y[w] = fr;
+        if (fe < fr)
+          x[w] = e, y[w] = fe;
+        else
+          x[w] = r, y[w] = fr;
       } else if (fr < y[o[5]]) {
         x[w] = r, y[w] = fr;
       } else {
@@ -103,7 +106,6 @@ double nelder_mead(const std::function<double(const Eigen::Matrix<double, 6, 1>&
   }
   return best;
 }
-
 
 /// The survey of one mechanism and layout (see the file comment).
 template <int B>
@@ -173,15 +175,19 @@ SurveyResultOf<B> survey(const SurveyMechanism<B>& m, const SurveyOptions& opt) 
     s = std::sqrt(s / vanish);
     const Eigen::Matrix<double, 6, 6> U = svd.matrixU();
     switch (target) {
-      case LineCase::c3c: return concurrency_residual(lines, mask);
-      case LineCase::c3d: return coplanarity_residual(lines, mask);
+      case LineCase::c3c:
+        return concurrency_residual(lines, mask);
+      case LineCase::c3d:
+        return coplanarity_residual(lines, mask);
       case LineCase::c4c:
       case LineCase::c4d: {
         const Eigen::Matrix2d P = pitch_matrix(U.col(4), U.col(5));
         return s + (target == LineCase::c4d ? P.norm() : std::abs(P.determinant()));
       }
-      case LineCase::c5b: return s + std::abs(pitch_form(U.col(5), U.col(5)));
-      default: return s;
+      case LineCase::c5b:
+        return s + std::abs(pitch_form(U.col(5), U.col(5)));
+      default:
+        return s;
     }
   };
 
@@ -194,7 +200,8 @@ SurveyResultOf<B> survey(const SurveyMechanism<B>& m, const SurveyOptions& opt) 
     searches.push_back({mask, LineCase::c1});
     const int rho = popcount(mask) - need;
     if (rho == 3) searches.push_back({mask, LineCase::c3c}), searches.push_back({mask, LineCase::c3d});
-    if (rho == 4 && popcount(mask) <= 6) searches.push_back({mask, LineCase::c4c}), searches.push_back({mask, LineCase::c4d});
+    if (rho == 4 && popcount(mask) <= 6)
+      searches.push_back({mask, LineCase::c4c}), searches.push_back({mask, LineCase::c4d});
     if (rho == 5 || popcount(mask) > 6) searches.push_back({mask, LineCase::c5b});
   }
   for (const Search& search : searches) {

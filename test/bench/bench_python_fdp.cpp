@@ -6,9 +6,9 @@
 // calls), loop_ns (per sample of one pass over all N samples, best of REPEATS), modes (the
 // pass's total). CPU time of the process (CLOCK_PROCESS_CPUTIME_ID), as bench_python.py's.
 #include <algorithm>
-#include <ctime>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <vector>
 

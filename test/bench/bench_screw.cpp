@@ -49,10 +49,14 @@ const Workload& workload() {
 
 Actuated layout_of(int k) {
   switch (k) {
-    case 0: return {{{true, false, true}, {true, false, true}, {true, false, true}}};    // 2-2-2
-    case 1: return {{{true, true, true}, {true, true, false}, {false, true, false}}};    // 3-2-1
-    case 2: return {{{true, true, true}, {true, true, true}, {true, true, false}}};      // 3-3-2
-    default: return all_sensed();                                                        // 3-3-3
+    case 0:
+      return {{{true, false, true}, {true, false, true}, {true, false, true}}};  // 2-2-2
+    case 1:
+      return {{{true, true, true}, {true, true, false}, {false, true, false}}};  // 3-2-1
+    case 2:
+      return {{{true, true, true}, {true, true, true}, {true, true, false}}};  // 3-3-2
+    default:
+      return all_sensed();  // 3-3-3
   }
 }
 const char* const kNames[] = {"2-2-2", "3-2-1", "3-3-2", "3-3-3"};
@@ -90,7 +94,8 @@ void ForwardVelocity(benchmark::State& state) {
   const Workload& w = workload();
   const Actuated a = layout_of(int(state.range(0)));
   WrenchSystem<double> ws;
-  Joints<double> qdot{Vector3<double>(0.1, -0.2, 0.3), Vector3<double>(0.2, 0.1, -0.1), Vector3<double>(-0.3, 0.2, 0.1)};
+  Joints<double> qdot{Vector3<double>(0.1, -0.2, 0.3), Vector3<double>(0.2, 0.1, -0.1),
+                      Vector3<double>(-0.3, 0.2, 0.1)};
   Screw<double> V;
   std::size_t n = 0;
   for (auto _ : state) {

@@ -72,8 +72,10 @@ void measure(const Config& base, bool ros2) {
       const ssize_t n = ::recv(fd, b, sizeof b, 0);
       stream::PosePacket p;
       stream::StatsPacket s;
-      if (n > 0 && stream::decode(b, std::size_t(n), p)) compute.push_back(p.compute_ns);
-      else if (n > 0 && stream::decode(b, std::size_t(n), s)) stats.push_back(s);
+      if (n > 0 && stream::decode(b, std::size_t(n), p))
+        compute.push_back(p.compute_ns);
+      else if (n > 0 && stream::decode(b, std::size_t(n), s))
+        stats.push_back(s);
     }
   });
 #ifdef PARAKIN_HAVE_ROS2
@@ -120,12 +122,15 @@ void measure(const Config& base, bool ros2) {
     subscriber.join();
     dds_delete(participant);
     std::fprintf(stderr, "ros2: %llu poses published, %llu taken by the subscriber\n",
-                 static_cast<unsigned long long>(publisher->published()), static_cast<unsigned long long>(taken.load()));
+                 static_cast<unsigned long long>(publisher->published()),
+                 static_cast<unsigned long long>(taken.load()));
   }
 #endif
 
   std::sort(compute.begin(), compute.end());
-  const auto at = [&](double q) { return compute.empty() ? 0.0 : compute[std::size_t(q * double(compute.size() - 1))] / 1e3; };
+  const auto at = [&](double q) {
+    return compute.empty() ? 0.0 : compute[std::size_t(q * double(compute.size() - 1))] / 1e3;
+  };
   std::array<std::uint64_t, stream::jitter_buckets> hist{};
   std::uint32_t jitter_max = 0;
   for (const stream::StatsPacket& s : stats) {
@@ -142,9 +147,8 @@ void measure(const Config& base, bool ros2) {
       break;
     }
   }
-  std::printf("| %s | %.0f Hz | %.0f s | %zu / %llu | %.1f | %.1f | %.1f | < %d | %.1f | %llu |\n",
-              ros2 ? "on" : "off", rate, seconds,
-              compute.size(), static_cast<unsigned long long>(loop.cycles()), at(0.5), at(0.99),
+  std::printf("| %s | %.0f Hz | %.0f s | %zu / %llu | %.1f | %.1f | %.1f | < %d | %.1f | %llu |\n", ros2 ? "on" : "off",
+              rate, seconds, compute.size(), static_cast<unsigned long long>(loop.cycles()), at(0.5), at(0.99),
               compute.empty() ? 0.0 : compute.back() / 1e3, 1 << p99_bucket, jitter_max / 1e3,
               static_cast<unsigned long long>(loop.overruns()));
   std::printf("jitter histogram (bucket 0: < 1 us, k: 2^(k-1)..2^k us):");
@@ -162,7 +166,8 @@ int main(int argc, char** argv) {
   c.spin = argc > 3 && std::string(argv[3]) == "spin";
   c.cpu = argc > 4 ? std::atoi(argv[4]) : -1;
   c.warm_up = !(argc > 5 && std::string(argv[5]) == "cold");
-  std::printf("| ROS 2 | rate | run | packets / cycles | compute p50 (us) | p99 | max | jitter p99 (us) | max | overruns |\n");
+  std::printf(
+      "| ROS 2 | rate | run | packets / cycles | compute p50 (us) | p99 | max | jitter p99 (us) | max | overruns |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   measure(c, false);
 #ifdef PARAKIN_HAVE_ROS2

@@ -90,7 +90,8 @@ TEST(Candump, MalformedLinesAreRefused) {
   EXPECT_EQ(refused("(1.5) can0 800#00"), std::string("11-bit CAN ID above 0x7FF"));
   EXPECT_EQ(refused("(1.5) can0 180#0"), std::string("odd number of data hex digits"));
   EXPECT_EQ(refused("(1.5) can0 180#000000000000000000"), std::string("more than 8 data bytes"));
-  EXPECT_EQ(refused("(1.5) can0 180##1" + std::string(18, '0')), std::string("CAN FD data length not 0..8, 12, 16, 20, 24, 32, 48 or 64"));
+  EXPECT_EQ(refused("(1.5) can0 180##1" + std::string(18, '0')),
+            std::string("CAN FD data length not 0..8, 12, 16, 20, 24, 32, 48 or 64"));
   EXPECT_EQ(refused("(1.5) can0 180#00 xyz"), std::string("unexpected characters after the data"));
   EXPECT_EQ(refused("(1.5) can0"), std::string("no frame after the interface"));
   // Seconds whose nanoseconds overflow t_ns (fuzz_canopen).

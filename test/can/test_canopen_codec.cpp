@@ -199,13 +199,27 @@ TEST(CanOpenMapping, ValuesRoundTripAndOverflowCodes) {
     const double got = decode_value(data, byte, bit, type, overflow);
     double want = 0;
     switch (type) {
-      case ValueType::u8: want = std::uint8_t(v); break;
-      case ValueType::i8: want = std::int8_t(v); break;
-      case ValueType::u16: want = std::uint16_t(v); break;
-      case ValueType::i16: want = std::int16_t(v); break;
-      case ValueType::u32: want = std::uint32_t(v); break;
-      case ValueType::i32: want = std::int32_t(v); break;
-      case ValueType::bit: want = double(v & 1); break;
+      case ValueType::u8:
+        want = std::uint8_t(v);
+        break;
+      case ValueType::i8:
+        want = std::int8_t(v);
+        break;
+      case ValueType::u16:
+        want = std::uint16_t(v);
+        break;
+      case ValueType::i16:
+        want = std::int16_t(v);
+        break;
+      case ValueType::u32:
+        want = std::uint32_t(v);
+        break;
+      case ValueType::i32:
+        want = std::int32_t(v);
+        break;
+      case ValueType::bit:
+        want = double(v & 1);
+        break;
     }
     EXPECT_EQ(got, want);
   }
@@ -268,8 +282,10 @@ TEST(CanOpenDecoder, SeededSyncStreamsMatchTheNodesValues) {
       std::array<bool, 4> sent{};
       for (std::size_t k = 0; k < p.frames.size(); ++k) {
         sent[k] = rng.next() % 40 != 0;
-        if (sent[k]) d.push(p.frames[k], false, t + 100'000 * std::int64_t(k + 1));
-        else ++lost_pdos;
+        if (sent[k])
+          d.push(p.frames[k], false, t + 100'000 * std::int64_t(k + 1));
+        else
+          ++lost_pdos;
       }
       if (!d.any()) continue;
       if (!d.complete()) ++partial;
@@ -281,7 +297,8 @@ TEST(CanOpenDecoder, SeededSyncStreamsMatchTheNodesValues) {
         // than max_age (two periods).
         if (sent[pdo]) {
           const double want = ch <= 26 ? a[std::size_t(ch - 18)] / 16.0 + 2048 : 4095.0 * (switches >> (ch - 27) & 1);
-          const bool overflow = ch <= 26 && (a[std::size_t(ch - 18)] == INT16_MAX || a[std::size_t(ch - 18)] == INT16_MIN);
+          const bool overflow =
+              ch <= 26 && (a[std::size_t(ch - 18)] == INT16_MAX || a[std::size_t(ch - 18)] == INT16_MIN);
           EXPECT_EQ(f.status[std::size_t(ch)], overflow ? ChannelStatus::out_of_range : ChannelStatus::ok) << ch;
           EXPECT_DOUBLE_EQ(f.counts[std::size_t(ch)], want) << ch;
           last[std::size_t(ch)] = want;
@@ -377,7 +394,7 @@ TEST(CanOpenDecoder, EmcyForeignMalformedAndErrorFrames) {
   EXPECT_EQ(e.emcy.code, 0x5000);
   d.push(frame(0x085, {0x00, 0x50, 0x11, 0, 0, 0, 0, 0}), false, 5);  // a node not configured
   d.push(frame(0x123, {1, 2}), false, 5);
-  d.push(frame(0x281, {1, 2, 3}), false, 5);  // shorter than its mapping
+  d.push(frame(0x281, {1, 2, 3}), false, 5);                // shorter than its mapping
   d.push(frame(0x281, {1, 2, 3, 4, 5, 6, 7, 8}), true, 5);  // FD
   canfd_frame busoff = frame(CAN_ERR_FLAG | CAN_ERR_BUSOFF, {0, 0, 0, 0, 0, 0, 0, 0});
   d.push(busoff, false, 6);

@@ -29,21 +29,21 @@
 namespace {
 
 using namespace parakin;
+using device::ChannelStatus;
+using device::ReadStatus;
 using drivers::CanLayout;
 using drivers::RawCounts;
 using drivers::SocketCanOptions;
 using drivers::SocketCanSource;
-using device::ChannelStatus;
-using device::ReadStatus;
 
 int failures = 0;
 
-#define CHECK(cond)                                                             \
-  do {                                                                          \
-    if (!(cond)) {                                                              \
-      std::printf("vcan-test: FAIL %s:%d: %s\n", __FILE__, __LINE__, #cond);    \
-      ++failures;                                                               \
-    }                                                                           \
+#define CHECK(cond)                                                          \
+  do {                                                                       \
+    if (!(cond)) {                                                           \
+      std::printf("vcan-test: FAIL %s:%d: %s\n", __FILE__, __LINE__, #cond); \
+      ++failures;                                                            \
+    }                                                                        \
   } while (0)
 
 std::int64_t now_ns() {
@@ -144,7 +144,8 @@ void configuration_errors() {
   expect_message(o, "socketcan: interface vcan2: is down (ip link set vcan2 up)");
   o.interface = "vcan0";
   o.layout.fd = true;
-  expect_message(o, "socketcan: interface vcan0: not CAN FD capable (MTU 16, CAN FD needs 72) but the layout is CAN FD");
+  expect_message(o,
+                 "socketcan: interface vcan0: not CAN FD capable (MTU 16, CAN FD needs 72) but the layout is CAN FD");
   std::printf("vcan-test: configuration errors done\n");
 }
 
@@ -362,7 +363,10 @@ void random_stream(const char* ifname, CanLayout layout, std::uint64_t seed) {
   CHECK(k.codec.duplicates == duplicates);
   CHECK(k.superseded == 0 && k.socket_dropped == 0);
   std::printf("vcan-test: %s %s random stream: %zu samples, %llu lost, %llu partial, %llu duplicates\n", ifname,
-              layout.fd ? "CAN FD" : layout.extended_id ? "29-bit classic" : "classic", got.size(), (unsigned long long)lost, (unsigned long long)partial, (unsigned long long)duplicates);
+              layout.fd            ? "CAN FD"
+              : layout.extended_id ? "29-bit classic"
+                                   : "classic",
+              got.size(), (unsigned long long)lost, (unsigned long long)partial, (unsigned long long)duplicates);
 }
 
 }  // namespace

@@ -108,9 +108,9 @@ Scalar exercise() {
   tracker.reset(p);
   const auto track = tracker.update(result.solutions);
 
-  return index4 + Scalar(track.index) + Scalar(four_result.solutions.size()) + index + V.sum() + F.sum() + Scalar(cases.size()) + Scalar(cases4.size()) + Scalar(thesis.size()) + analysis.index +
-         Scalar(converged) + s.residual + Scalar(inverse.size()) + T_0E.p.sum() + wxyz.sum() +
-         frames[3].p.sum() + Scalar(roots.size()) +
+  return index4 + Scalar(track.index) + Scalar(four_result.solutions.size()) + index + V.sum() + F.sum() +
+         Scalar(cases.size()) + Scalar(cases4.size()) + Scalar(thesis.size()) + analysis.index + Scalar(converged) +
+         s.residual + Scalar(inverse.size()) + T_0E.p.sum() + wxyz.sum() + frames[3].p.sum() + Scalar(roots.size()) +
          Scalar(narrowed.branches[0].joints[0].a) + Scalar(to_string(result.status)[0]) +
          Scalar(to_string(result.sensing_case)[0]) + Scalar(metres_per(model.unit));
 }

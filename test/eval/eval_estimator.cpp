@@ -247,11 +247,16 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
-    if (a == "--check") check = true;
-    else if (a == "--minutes" && has_value) minutes = number("--minutes", argv[++i]);
-    else if (a == "--seed" && has_value) seed = std::uint64_t(number("--seed", argv[++i]));
-    else if (a == "--acceleration-noise" && has_value) settings.acceleration_noise_m = number(a.c_str(), argv[++i]);
-    else if (a == "--angular-noise" && has_value) settings.angular_acceleration_noise = number(a.c_str(), argv[++i]);
+    if (a == "--check")
+      check = true;
+    else if (a == "--minutes" && has_value)
+      minutes = number("--minutes", argv[++i]);
+    else if (a == "--seed" && has_value)
+      seed = std::uint64_t(number("--seed", argv[++i]));
+    else if (a == "--acceleration-noise" && has_value)
+      settings.acceleration_noise_m = number(a.c_str(), argv[++i]);
+    else if (a == "--angular-noise" && has_value)
+      settings.angular_acceleration_noise = number(a.c_str(), argv[++i]);
     else {
       std::fprintf(stderr, "eval_estimator: unknown or incomplete argument \"%s\"\n", a.c_str());
       return 2;
@@ -265,12 +270,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "eval_estimator: %s\n", why.c_str());
     return 2;
   }
-  std::printf("Simulated RSI hand controller, 1 kHz, 0.7-count noise, %.1f min per run, seed %llu; "
-              "acceleration noise %g m/s^1.5, angular %g rad/s^1.5.\n\n",
-              minutes, (unsigned long long)seed, settings.acceleration_noise_m, settings.angular_acceleration_noise);
-  std::printf("| run | estimate | RMS position error (mm) | RMS orientation error (deg) | lag (ms) | "
-              "RMS at that lag (mm) | mean NEES position | mean NEES orientation | beyond 99.9%% position | "
-              "beyond 99.9%% orientation |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "Simulated RSI hand controller, 1 kHz, 0.7-count noise, %.1f min per run, seed %llu; "
+      "acceleration noise %g m/s^1.5, angular %g rad/s^1.5.\n\n",
+      minutes, (unsigned long long)seed, settings.acceleration_noise_m, settings.angular_acceleration_noise);
+  std::printf(
+      "| run | estimate | RMS position error (mm) | RMS orientation error (deg) | lag (ms) | "
+      "RMS at that lag (mm) | mean NEES position | mean NEES orientation | beyond 99.9%% position | "
+      "beyond 99.9%% orientation |\n|---|---|---|---|---|---|---|---|---|---|\n");
   bool ok = true;
   for (const bool faults : {false, true}) {
     const Run r = run(minutes, seed, faults, settings);

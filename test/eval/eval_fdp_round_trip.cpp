@@ -108,10 +108,8 @@ Tally three_branch_case(std::array<int, 3> counts, bool prismatic, long poses, u
     const Sensed s = random_pattern(rng, counts);
     fdp(ds.model, d, hide_unsensed(ds.config.q, s), s, r, opt);
     double best = std::numeric_limits<double>::infinity();
-    for (const FdpSolution<double>& sol : r.solutions)
-      best = std::min(best, pose_error(sol.pose, ds.config.T_0P));
-    count(t, best, r.degenerate, tol,
-          "pose " + std::to_string(n) + " " + unsensed_name(s));
+    for (const FdpSolution<double>& sol : r.solutions) best = std::min(best, pose_error(sol.pose, ds.config.T_0P));
+    count(t, best, r.degenerate, tol, "pose " + std::to_string(n) + " " + unsensed_name(s));
   }
   t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return t;
@@ -173,18 +171,23 @@ int main(int argc, char** argv) {
   };
   const Case cases[] = {{"3-3-3", {3, 3, 3}}, {"3-3-2", {3, 3, 2}}, {"3-3-1", {3, 3, 1}},
                         {"3-2-2", {3, 2, 2}}, {"3-2-1", {3, 2, 1}}, {"2-2-2", {2, 2, 2}}};
-  std::printf("| case | design | poses | found | excused (degenerate, answered once) | missed | flagged degenerate | us per pose |\n");
+  std::printf(
+      "| case | design | poses | found | excused (degenerate, answered once) | missed | flagged degenerate | us per "
+      "pose |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   long worst = 0;
   const auto row = [&](const std::string& name, const char* design, const Tally& t) {
     std::printf("| %s | %s | %ld | %ld | %ld | %ld | %ld | %.1f |\n", name.c_str(), design, t.poses, t.found, t.excused,
                 t.missed, t.degenerate, 1e6 * t.seconds / std::max(1L, t.poses));
-    if (!t.first_miss.empty()) std::fprintf(stderr, "%s %s: first miss: %s\n", name.c_str(), design, t.first_miss.c_str());
+    if (!t.first_miss.empty())
+      std::fprintf(stderr, "%s %s: first miss: %s\n", name.c_str(), design, t.first_miss.c_str());
     worst = std::max(worst, t.missed);
   };
   unsigned k = 0;
   for (const Case& c : cases)
-    for (const bool prismatic : {false, true}) row(c.name, prismatic ? "with prismatic" : "revolute", three_branch_case(c.counts, prismatic, poses, seed * 100 + k++, tol));
+    for (const bool prismatic : {false, true})
+      row(c.name, prismatic ? "with prismatic" : "revolute",
+          three_branch_case(c.counts, prismatic, poses, seed * 100 + k++, tol));
   row("2-2-2-2", "3-4 form", four_branch_case(true, poses, seed * 100 + k++, tol));
   row("3-3-1-1", "3-4 form", four_branch_case(false, poses, seed * 100 + k++, tol));
   return check && worst > max_misses ? 1 : 0;

@@ -249,12 +249,14 @@ int main(int argc, char** argv) {
   const double steps[] = {0.001, 0.004, 0.016};
   const double passes[] = {0.0, 0.002, 0.01, 0.04};  // 0: crossing
   const double half_length = 0.15;
-  std::printf("RSI nominal model, 2-2-2 sensing (joint 2 unsensed), %d uncertainty configurations, "
-              "%d trajectories each per row; ambiguity distance 2.5 x the largest branch-end motion per step.\n\n",
-              int(found.size()), per_configuration);
-  std::printf("| trajectory | step (in, rad) | trajectories | samples | ambiguity (in) | Newton wrong / silent (traj) | "
-              "Newton wrong samples | CF+previous wrong / silent (traj) | CF+previous flagged samples | "
-              "CF+extrapolated wrong / silent (traj) | CF+extrapolated flagged samples |\n");
+  std::printf(
+      "RSI nominal model, 2-2-2 sensing (joint 2 unsensed), %d uncertainty configurations, "
+      "%d trajectories each per row; ambiguity distance 2.5 x the largest branch-end motion per step.\n\n",
+      int(found.size()), per_configuration);
+  std::printf(
+      "| trajectory | step (in, rad) | trajectories | samples | ambiguity (in) | Newton wrong / silent (traj) | "
+      "Newton wrong samples | CF+previous wrong / silent (traj) | CF+previous flagged samples | "
+      "CF+extrapolated wrong / silent (traj) | CF+extrapolated flagged samples |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   bool ok = true;
   int newton_wrong_crossing = 0;
@@ -271,14 +273,15 @@ int main(int argc, char** argv) {
             if (pass == 0) {
               Vec6 v = random_unit(prng);
               if (std::abs(v.dot(u.normal)) < 0.3) v = (v + 0.5 * u.normal).normalized();
-              ok_path = truth_along(s, u, [&](double t) { return Vec6(u.x + t * v); }, half_length, step, truth);
+              ok_path = truth_along(
+                  s, u, [&](double t) { return Vec6(u.x + t * v); }, half_length, step, truth);
             } else {
               Vec6 v = random_unit(prng);
               v = (v - v.dot(u.normal) * u.normal).normalized();
               const double side = prng.uniform() < 0.5 ? -1 : 1;
               ok_path = truth_along(
-                  s, u, [&](double t) { return Vec6(u.x + t * v + side * (pass + 2 * t * t) * u.normal); },
-                  half_length, step, truth);
+                  s, u, [&](double t) { return Vec6(u.x + t * v + side * (pass + 2 * t * t) * u.normal); }, half_length,
+                  step, truth);
             }
           }
           if (ok_path) paths.push_back(truth);
@@ -286,7 +289,8 @@ int main(int argc, char** argv) {
       }
       Tally t;
       for (const auto& p : paths)
-        for (std::size_t k = 1; k < p.size(); ++k) t.motion = std::max(t.motion, point_set_distance(p[k].p, p[k - 1].p));
+        for (std::size_t k = 1; k < p.size(); ++k)
+          t.motion = std::max(t.motion, point_set_distance(p[k].p, p[k - 1].p));
       const double ambiguity = 2.5 * t.motion;
       for (const auto& p : paths) run(s, p, ambiguity, t);
       const auto pct = [](double a, double b) { return b > 0 ? 100.0 * a / b : 0.0; };

@@ -111,17 +111,18 @@ PositionError position_error(const fault::MonitorStatus<double>& s, const Pose<d
 /// poses of 20-sample averages of 0.7-count noise, branch-end distances, from rsi-nominal.
 struct Calibrated {
   Model<double> model;
-  double edge_sigma = 0;                      ///< model-error sigma of an edge closure (from residuals)
-  double residual_rms = 0, noise_rms = 0;     ///< per edge, at the calibration poses
-  double residual_max = 0;                    ///< largest edge-closure residual at the calibration poses
+  double edge_sigma = 0;                   ///< model-error sigma of an edge closure (from residuals)
+  double residual_rms = 0, noise_rms = 0;  ///< per edge, at the calibration poses
+  double residual_max = 0;                 ///< largest edge-closure residual at the calibration poses
   /// Model error for the windowed test: the sigma for which the largest residual is a
   /// 3-sigma value (about sigma for Gaussian errors; larger for heavy tails), at least edge_sigma.
   double window_edge_sigma = 0;
   int poses = 0, rank = 0, free = 0;
   bool converged = false;
   Gauge gauge;
-  double held_out_rms = 0, held_out_max = 0;  ///< true edge-closure error, noise-free held-out poses (truth: report only)
-  double branch_end_rms = 0;                  ///< branch ends vs the device's after the alignment (report only)
+  double held_out_rms = 0,
+         held_out_max = 0;    ///< true edge-closure error, noise-free held-out poses (truth: report only)
+  double branch_end_rms = 0;  ///< branch ends vs the device's after the alignment (report only)
 };
 
 Calibrated calibrate_device(const Model<double>& truth, const std::string& level_name, int poses, std::uint64_t seed) {
@@ -181,8 +182,7 @@ Calibrated calibrate_device(const Model<double>& truth, const std::string& level
   const Eigen::Matrix4d T = Eigen::umeyama(pe, pt, false);
   out.gauge.R = T.topLeftCorner<3, 3>();
   out.gauge.t = T.topRightCorner<3, 1>();
-  out.branch_end_rms =
-      std::sqrt(((out.gauge.R * pe).colwise() + out.gauge.t - pt).colwise().squaredNorm().mean());
+  out.branch_end_rms = std::sqrt(((out.gauge.R * pe).colwise() + out.gauge.t - pt).colwise().squaredNorm().mean());
 
   // What the monitor cannot know: the calibrated model's true closure error, noise-free poses.
   sim::SensorOptions exact;
@@ -215,19 +215,32 @@ int main(int argc, char** argv) {
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     const bool has_value = a + 1 < argc;
-    if (arg == "--trials" && has_value) trials = std::atoi(argv[++a]);
-    else if (arg == "--hours" && has_value) hours = std::atof(argv[++a]);
-    else if (arg == "--model-error" && has_value) model_error = std::atof(argv[++a]);
-    else if (arg == "--edge-sigma" && has_value) edge_sigma = std::atof(argv[++a]);
-    else if (arg == "--seed" && has_value) seed = std::strtoull(argv[++a], nullptr, 10);
-    else if (arg == "--device-model" && has_value) device_model = argv[++a];
-    else if (arg == "--calibrate" && has_value) calibrate_level = argv[++a];
-    else if (arg == "--calibration-poses" && has_value) calibration_poses = std::atoi(argv[++a]);
-    else if (arg == "--no-jump-check") jump_check = false;
-    else if (arg == "--insensitive-window" && has_value) insensitive_window = std::atoi(argv[++a]);
-    else if (arg == "--window" && has_value) window = std::atoi(argv[++a]);
-    else if (arg == "--window-edge-sigma" && has_value) window_edge_sigma = std::atof(argv[++a]);
-    else if (arg == "--check") check = true;
+    if (arg == "--trials" && has_value)
+      trials = std::atoi(argv[++a]);
+    else if (arg == "--hours" && has_value)
+      hours = std::atof(argv[++a]);
+    else if (arg == "--model-error" && has_value)
+      model_error = std::atof(argv[++a]);
+    else if (arg == "--edge-sigma" && has_value)
+      edge_sigma = std::atof(argv[++a]);
+    else if (arg == "--seed" && has_value)
+      seed = std::strtoull(argv[++a], nullptr, 10);
+    else if (arg == "--device-model" && has_value)
+      device_model = argv[++a];
+    else if (arg == "--calibrate" && has_value)
+      calibrate_level = argv[++a];
+    else if (arg == "--calibration-poses" && has_value)
+      calibration_poses = std::atoi(argv[++a]);
+    else if (arg == "--no-jump-check")
+      jump_check = false;
+    else if (arg == "--insensitive-window" && has_value)
+      insensitive_window = std::atoi(argv[++a]);
+    else if (arg == "--window" && has_value)
+      window = std::atoi(argv[++a]);
+    else if (arg == "--window-edge-sigma" && has_value)
+      window_edge_sigma = std::atof(argv[++a]);
+    else if (arg == "--check")
+      check = true;
     else {
       std::fprintf(stderr, "eval_monitor: unknown argument %s\n", arg.c_str());
       return 2;
@@ -253,17 +266,19 @@ int main(int argc, char** argv) {
         options.window_edge_sigma = cal.window_edge_sigma;
         gauge = cal.gauge;
         char buf[1600];
-        std::snprintf(buf, sizeof buf,
-                      "Device simulated from %s; monitor given its %s-level calibration from rsi-nominal (%d poses of\n"
-                      "20-sample averages, %d free parameters, rank %d, %s). Calibration residual RMS per edge %.5f in,\n"
-                      "of which the averaged readings' noise explains %.5f in: model-error edge sigma %.5f in (given to\n"
-                      "the monitor); largest residual %.5f in, a third of it %.5f in the model error the windowed test\n"
-                      "allows for (fully correlated over its window). Truth, for the report only: the calibrated model's edge-closure error on 1000\n"
-                      "noise-free poses RMS %.5f in, largest %.5f in; branch ends %.5f in RMS from the device's after one\n"
-                      "rigid alignment of the base (applied to every pose error below).",
-                      device_model.empty() ? "rsi-nominal" : device_model.c_str(), calibrate_level.c_str(),
-                      cal.poses, cal.free, cal.rank, cal.converged ? "converged" : "NOT converged", cal.residual_rms,
-                      cal.noise_rms, cal.edge_sigma, cal.residual_max, cal.window_edge_sigma, cal.held_out_rms, cal.held_out_max, cal.branch_end_rms);
+        std::snprintf(
+            buf, sizeof buf,
+            "Device simulated from %s; monitor given its %s-level calibration from rsi-nominal (%d poses of\n"
+            "20-sample averages, %d free parameters, rank %d, %s). Calibration residual RMS per edge %.5f in,\n"
+            "of which the averaged readings' noise explains %.5f in: model-error edge sigma %.5f in (given to\n"
+            "the monitor); largest residual %.5f in, a third of it %.5f in the model error the windowed test\n"
+            "allows for (fully correlated over its window). Truth, for the report only: the calibrated model's "
+            "edge-closure error on 1000\n"
+            "noise-free poses RMS %.5f in, largest %.5f in; branch ends %.5f in RMS from the device's after one\n"
+            "rigid alignment of the base (applied to every pose error below).",
+            device_model.empty() ? "rsi-nominal" : device_model.c_str(), calibrate_level.c_str(), cal.poses, cal.free,
+            cal.rank, cal.converged ? "converged" : "NOT converged", cal.residual_rms, cal.noise_rms, cal.edge_sigma,
+            cal.residual_max, cal.window_edge_sigma, cal.held_out_rms, cal.held_out_max, cal.branch_end_rms);
         model_note = buf;
       } else {
         model_note = "Device simulated from " + device_model + "; monitor given rsi-nominal.";
@@ -431,69 +446,82 @@ int main(int argc, char** argv) {
   const bool with_model_error = model_error > 0 || !model_note.empty();
   std::printf("## Fault monitor evaluation (%s%s)\n\n", with_model_error ? "model error" : "true model",
               jump_check ? "" : ", jump check off");
-  std::printf("Simulated RSI hand controller, 1 kHz, 0.7-count noise (quantised), trajectory over the\n"
-              "workspace (+-1.5 in, +-0.6 rad about rest); %d trials per kind and channel (%d per kind);\n"
-              "false-alarm probability 1e-7 per sample per test.",
-              trials, trials * fault::joint_count);
+  std::printf(
+      "Simulated RSI hand controller, 1 kHz, 0.7-count noise (quantised), trajectory over the\n"
+      "workspace (+-1.5 in, +-0.6 rad about rest); %d trials per kind and channel (%d per kind);\n"
+      "false-alarm probability 1e-7 per sample per test.",
+      trials, trials * fault::joint_count);
   if (model_error > 0)
-    std::printf(" Device simulated from a perturbed model (lengths N(0, %.3g in), angles N(0, %.3g rad));\n"
-                "monitor given the nominal model and an edge sigma of %.3g in.",
-                model_error, model_error / 4, options.edge_sigma);
+    std::printf(
+        " Device simulated from a perturbed model (lengths N(0, %.3g in), angles N(0, %.3g rad));\n"
+        "monitor given the nominal model and an edge sigma of %.3g in.",
+        model_error, model_error / 4, options.edge_sigma);
   if (!model_note.empty()) std::printf("\n%s", model_note.c_str());
   std::printf("\n\n");
-  std::printf("Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour; raised by the single-sample test %ld,\n"
-              "the windowed test %ld), %ld latched isolations.\n",
-              sim_hours, alarm_events, double(alarm_events) / sim_hours, sample_events, window_events, latch_events);
+  std::printf(
+      "Fault-free run: %.2f h simulated, %ld alarm events (%.2f per hour; raised by the single-sample test %ld,\n"
+      "the windowed test %ld), %ld latched isolations.\n",
+      sim_hours, alarm_events, double(alarm_events) / sim_hours, sample_events, window_events, latch_events);
   if (nees_n > 0)
-    std::printf("Nominal pose: RMS position error %.4f in (maximum likelihood) vs %.4f in (3-3-3 construction);\n"
-                "predicted (Cramer-Rao) %.4f in; mean NEES (position, 3 dof) %.3f.\n",
-                std::sqrt(ml_error2 / nees_n), std::sqrt(plain_error2 / nees_n), std::sqrt(predicted2 / nees_n),
-                nees_sum / nees_n);
-  std::printf("Samples flagged geometrically insensitive (%.0f-count bias, %d cycles of evidence, per reading):", options.insensitive_bias_counts, options.insensitive_window);
-  for (int k = 0; k < fault::joint_count; ++k) std::printf(" %s%d %.1f%%", nominal.branches[k / 3].name.c_str(), k % 3 + 1, 100.0 * flagged[k] / samples);
+    std::printf(
+        "Nominal pose: RMS position error %.4f in (maximum likelihood) vs %.4f in (3-3-3 construction);\n"
+        "predicted (Cramer-Rao) %.4f in; mean NEES (position, 3 dof) %.3f.\n",
+        std::sqrt(ml_error2 / nees_n), std::sqrt(plain_error2 / nees_n), std::sqrt(predicted2 / nees_n),
+        nees_sum / nees_n);
+  std::printf("Samples flagged geometrically insensitive (%.0f-count bias, %d cycles of evidence, per reading):",
+              options.insensitive_bias_counts, options.insensitive_window);
+  for (int k = 0; k < fault::joint_count; ++k)
+    std::printf(" %s%d %.1f%%", nominal.branches[k / 3].name.c_str(), k % 3 + 1, 100.0 * flagged[k] / samples);
   std::printf("; any reading %.1f%%.\nOf which a bias could be missed within 10 ms:", 100.0 * flagged_any / samples);
-  for (int k = 0; k < fault::joint_count; ++k) std::printf(" %s%d %.1f%%", nominal.branches[k / 3].name.c_str(), k % 3 + 1, 100.0 * missed[k] / samples);
+  for (int k = 0; k < fault::joint_count; ++k)
+    std::printf(" %s%d %.1f%%", nominal.branches[k / 3].name.c_str(), k % 3 + 1, 100.0 * missed[k] / samples);
   std::printf(".\n");
   if (options.windowed) {
     std::printf("Windowed bias statistic (%d cycles) beyond its per-sample", options.window_cycles);
     for (std::size_t l = 0; l < window_levels.size(); ++l)
-      std::printf("%s %.0e threshold in %.2e", l == 0 ? "" : ",", window_levels[l], double(window_beyond[l]) / double(samples));
+      std::printf("%s %.0e threshold in %.2e", l == 0 ? "" : ",", window_levels[l],
+                  double(window_beyond[l]) / double(samples));
     std::printf(" of the samples (at most the level if honest).\n");
   } else {
     std::printf("Windowed bias test off.\n");
   }
   std::printf("\n");
 
-  std::printf("| fault | trials | flagged at onset | detected <= 10 ms | <= 10 ms, unflagged | <= 50 ms | ever | mean delay (ms) | "
-              "isolated right | wrong | right, unflagged | mean isolation delay (ms) | pose returned | "
-              "FT RMS error (in) | FT NEES, > chi2_3(0.95), > chi2_3(0.999) | insensitive: samples, RMS (in), NEES, > chi2_3(0.95) |\n"
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| fault | trials | flagged at onset | detected <= 10 ms | <= 10 ms, unflagged | <= 50 ms | ever | mean delay "
+      "(ms) | "
+      "isolated right | wrong | right, unflagged | mean isolation delay (ms) | pose returned | "
+      "FT RMS error (in) | FT NEES, > chi2_3(0.95), > chi2_3(0.999) | insensitive: samples, RMS (in), NEES, > "
+      "chi2_3(0.95) |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   bool ok = alarm_events <= std::max(1.0, sim_hours) * 1.0 + 1;
   for (std::size_t ki = 0; ki < kinds.size(); ++ki) {
     const Row& r = rows[ki];
     const auto pct = [](int a, int b) { return b > 0 ? 100.0 * a / b : 0.0; };
-    std::printf("| %s | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f | %.1f%% | %.1f%% | %.1f%% | %.1f | %.3f%% (%ld missing) | %.4f | %.2f, %.1f%%, %.2f%% | %ld, %.4f, %.2f, %.1f%% |\n",
-                kinds[ki].label, r.trials, pct(r.flagged, r.trials), pct(r.detected_10ms, r.trials),
-                pct(r.unflagged_detected_10ms, r.unflagged),
-                pct(r.detected_50ms, r.trials), pct(r.detected, r.trials),
-                r.detected > 0 ? 1e3 * r.delay_sum / r.detected : 0.0, pct(r.isolated_right, r.trials),
-                pct(r.isolated_wrong, r.trials), pct(r.unflagged_isolated, r.unflagged),
-                r.isolated_right > 0 ? 1e3 * r.isolation_delay_sum / r.isolated_right : 0.0,
-                r.pose_samples > 0 ? 100.0 * double(r.pose_valid) / double(r.pose_samples) : 0.0, r.pose_samples - r.pose_valid,
-                r.ft_samples > 0 ? std::sqrt(r.ft_error2 / double(r.ft_samples)) : 0.0,
-                r.ft_samples > 0 ? r.ft_nees / double(r.ft_samples) : 0.0,
-                r.ft_samples > 0 ? 100.0 * double(r.ft_tail) / double(r.ft_samples) : 0.0,
-                r.ft_samples > 0 ? 100.0 * double(r.ft_far_tail) / double(r.ft_samples) : 0.0, r.mix_samples,
-                r.mix_samples > 0 ? std::sqrt(r.mix_error2 / double(r.mix_samples)) : 0.0,
-                r.mix_samples > 0 ? r.mix_nees / double(r.mix_samples) : 0.0,
-                r.mix_samples > 0 ? 100.0 * double(r.mix_tail) / double(r.mix_samples) : 0.0);
+    std::printf(
+        "| %s | %d | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f%% | %.1f | %.1f%% | %.1f%% | %.1f%% | %.1f | %.3f%% (%ld "
+        "missing) | %.4f | %.2f, %.1f%%, %.2f%% | %ld, %.4f, %.2f, %.1f%% |\n",
+        kinds[ki].label, r.trials, pct(r.flagged, r.trials), pct(r.detected_10ms, r.trials),
+        pct(r.unflagged_detected_10ms, r.unflagged), pct(r.detected_50ms, r.trials), pct(r.detected, r.trials),
+        r.detected > 0 ? 1e3 * r.delay_sum / r.detected : 0.0, pct(r.isolated_right, r.trials),
+        pct(r.isolated_wrong, r.trials), pct(r.unflagged_isolated, r.unflagged),
+        r.isolated_right > 0 ? 1e3 * r.isolation_delay_sum / r.isolated_right : 0.0,
+        r.pose_samples > 0 ? 100.0 * double(r.pose_valid) / double(r.pose_samples) : 0.0, r.pose_samples - r.pose_valid,
+        r.ft_samples > 0 ? std::sqrt(r.ft_error2 / double(r.ft_samples)) : 0.0,
+        r.ft_samples > 0 ? r.ft_nees / double(r.ft_samples) : 0.0,
+        r.ft_samples > 0 ? 100.0 * double(r.ft_tail) / double(r.ft_samples) : 0.0,
+        r.ft_samples > 0 ? 100.0 * double(r.ft_far_tail) / double(r.ft_samples) : 0.0, r.mix_samples,
+        r.mix_samples > 0 ? std::sqrt(r.mix_error2 / double(r.mix_samples)) : 0.0,
+        r.mix_samples > 0 ? r.mix_nees / double(r.mix_samples) : 0.0,
+        r.mix_samples > 0 ? 100.0 * double(r.mix_tail) / double(r.mix_samples) : 0.0);
     if (kinds[ki].size >= 20 && kinds[ki].kind == sim::FaultKind::bias)
       ok = ok && r.detected_10ms == r.trials && r.isolated_wrong == 0;
     ok = ok && r.pose_valid == r.pose_samples;
   }
   std::printf("\nBias 20 counts, correct isolation by channel:");
   for (int k = 0; k < fault::joint_count; ++k)
-    std::printf(" %s%d %d/%d", nominal.branches[k / 3].name.c_str(), k % 3 + 1, bias20_channel[k][0], bias20_channel[k][1]);
+    std::printf(" %s%d %d/%d", nominal.branches[k / 3].name.c_str(), k % 3 + 1, bias20_channel[k][0],
+                bias20_channel[k][1]);
   std::printf("\n");
   if (check && !ok) {
     std::fprintf(stderr, "eval_monitor: targets not met\n");

@@ -32,10 +32,10 @@ using test::CurveSpec;
 namespace {
 
 struct Score {
-  int modes = 0;           // distinct real placements
-  int crossings = 0;       // sign changes of the eliminant over the circle of u_0
-  double near = 0;         // 0..1: how close a non-crossing extremum of it comes to zero
-  double separation = 0;   // smallest distance between two placements (largest of the 3 points)
+  int modes = 0;          // distinct real placements
+  int crossings = 0;      // sign changes of the eliminant over the circle of u_0
+  double near = 0;        // 0..1: how close a non-crossing extremum of it comes to zero
+  double separation = 0;  // smallest distance between two placements (largest of the 3 points)
   double value() const { return 4.0 * modes + 0.5 * crossings + near; }
 };
 
@@ -150,8 +150,7 @@ void print(const CurveGeometry& g, const Score& s, const char* label) {
     const CurveSpec& c = g.curves[i];
     const Vector3<double> n = c.axis.normalized();
     std::printf("%s{%s, {%.17g, %.17g, %.17g}, {%.17g, %.17g, %.17g}, %.17g}", i ? ",\n   " : "",
-                c.revolute ? "true" : "false", c.point.x(), c.point.y(), c.point.z(), n.x(), n.y(), n.z(),
-                c.radius);
+                c.revolute ? "true" : "false", c.point.x(), c.point.y(), c.point.z(), n.x(), n.y(), n.z(), c.radius);
   }
   std::printf("}},\n  {%.17g, %.17g, %.17g}}\n", g.edge[0], g.edge[1], g.edge[2]);
   std::fflush(stdout);
@@ -165,10 +164,14 @@ int main(int argc, char** argv) {
   double seconds = 60;
   int target = 16;
   for (int a = 1; a + 1 < argc; a += 2) {
-    if (!std::strcmp(argv[a], "--kind")) kind = argv[a + 1];
-    else if (!std::strcmp(argv[a], "--seed")) seed = std::strtoul(argv[a + 1], nullptr, 10);
-    else if (!std::strcmp(argv[a], "--seconds")) seconds = std::atof(argv[a + 1]);
-    else if (!std::strcmp(argv[a], "--target")) target = std::atoi(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--kind"))
+      kind = argv[a + 1];
+    else if (!std::strcmp(argv[a], "--seed"))
+      seed = std::strtoul(argv[a + 1], nullptr, 10);
+    else if (!std::strcmp(argv[a], "--seconds"))
+      seconds = std::atof(argv[a + 1]);
+    else if (!std::strcmp(argv[a], "--target"))
+      target = std::atoi(argv[a + 1]);
     else {
       std::fprintf(stderr, "search_modes: unknown option %s\n", argv[a]);
       return 2;

@@ -6,10 +6,10 @@
 // routines and its stack use; at the end the calls by routine and by calling address.
 // firmware_host compares the output with the double reference. Line formats:
 // firmware_host.cpp.
+#include <malloc.h>
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
-#include <malloc.h>
 
 #include "estimation_cycle.hpp"
 #include "instruction_clock.hpp"
@@ -101,8 +101,7 @@ int main() {
     const estimation::BasicHealth<float>& h = e.health;
     std::printf("C %d %" PRIu32 " %" PRIu32 " %u %u %d %u %d %d %d %" PRIu32, cycle,
                 InstructionClock::instructions_between(t0, t1), soft, unsigned((sp - touched) * 4), unsigned(e.flags),
-                e.isolated_channel, unsigned(e.modes), int(h.mode), int(h.status), int(h.detected),
-                h.latched_channels);
+                e.isolated_channel, unsigned(e.modes), int(h.mode), int(h.status), int(h.detected), h.latched_channels);
     for (int k = 0; k < 3; ++k) std::printf(" %08" PRIx32, bits(e.T_0E.p[k]));
     for (int k = 0; k < 9; ++k) std::printf(" %08" PRIx32, bits(e.T_0E.R(k / 3, k % 3)));
     for (int k = 0; k < 6; ++k) std::printf(" %08" PRIx32, bits(e.covariance(k, k)));

@@ -10,9 +10,8 @@
 namespace {
 
 // Joint values (rad), branch-major: the test vector of Tables 2.6/2.7.
-volatile float g_joints[9] = {1.473550925f, -2.203317106f, 1.813900369f,
-                              1.365411446f, -2.159415481f, 1.601548489f,
-                              1.512361271f, -2.431260684f, 1.638358332f};
+volatile float g_joints[9] = {1.473550925f, -2.203317106f, 1.813900369f,  1.365411446f, -2.159415481f,
+                              1.601548489f, 1.512361271f,  -2.431260684f, 1.638358332f};
 // Sensing pattern, row per branch (3-2-1 here); any pattern the closed forms handle.
 volatile bool g_sensed[9] = {true, true, true, true, true, false, false, false, true};
 volatile float g_pose[6];

@@ -32,7 +32,7 @@ namespace {
 
 using namespace parakin;
 
-constexpr int cycles = 1000;     // 1 s at 1 kHz
+constexpr int cycles = 1000;  // 1 s at 1 kHz
 constexpr double rate_hz = 1000;
 // A pot drifting at 200 counts/s (0.2 counts a sample: no jump for the hardware checks):
 // the windowed test's alarm, evidence building, the geometrically insensitive episode and
@@ -45,8 +45,8 @@ constexpr double fault_at_s = 0.5;
 // of a branch gives ~1e-6 in per evaluation; the Gauss-Newton pose amplifies it by the
 // readings' conditioning (sigma of the pose / sigma of the readings, up to ~30 here), and
 // the pose filter averages over its time constant.
-constexpr double position_tolerance = 1e-4;  // in: a hundredth of the pose's own noise
-constexpr double rotation_tolerance = 1e-4;  // rad
+constexpr double position_tolerance = 1e-4;    // in: a hundredth of the pose's own noise
+constexpr double rotation_tolerance = 1e-4;    // rad
 constexpr double covariance_tolerance = 1e-2;  // relative, each diagonal entry
 constexpr double velocity_tolerance = 1e-2;    // in/s and rad/s
 // A statistic within this relative margin of its threshold may fall either side of it in
@@ -79,7 +79,8 @@ int write_sequence(const char* path) {
     s.seq = frame.seq;
     s.t_mono_ns = frame.t_mono_ns;
     s.status = frame.status;
-    for (int ch = 0; ch < device::max_channels; ++ch) s.counts[std::size_t(ch)] = float(std::round(frame.counts[std::size_t(ch)]));
+    for (int ch = 0; ch < device::max_channels; ++ch)
+      s.counts[std::size_t(ch)] = float(std::round(frame.counts[std::size_t(ch)]));
     std::fwrite(&s, sizeof s, 1, out);
   }
   std::fclose(out);
@@ -242,13 +243,14 @@ int compare(const char* counts_path, const char* log_path) {
     near_differ += excused && !flags_equal;
     if (!flags_equal && !excused) {
       ++flag_mismatch;
-      std::printf("cycle %d: differ: float flags %#x isolated %d modes %u mode %s status %s detected %d latched %#lx"
-                  " | double flags %#x isolated %d modes %u mode %s status %s detected %d latched %#x"
-                  " (statistic %.4g / %.4g)\n",
-                  t.cycle, t.flags, t.isolated, t.modes, fault::to_string(fault::Mode(t.mode)),
-                  fault::to_string(fault::Status(t.status)), t.detected, t.latched, unsigned(d.flags),
-                  d.isolated_channel, unsigned(d.modes), fault::to_string(hd.mode), fault::to_string(hd.status),
-                  int(hd.detected), hd.latched_channels, m.statistic, m.threshold);
+      std::printf(
+          "cycle %d: differ: float flags %#x isolated %d modes %u mode %s status %s detected %d latched %#lx"
+          " | double flags %#x isolated %d modes %u mode %s status %s detected %d latched %#x"
+          " (statistic %.4g / %.4g)\n",
+          t.cycle, t.flags, t.isolated, t.modes, fault::to_string(fault::Mode(t.mode)),
+          fault::to_string(fault::Status(t.status)), t.detected, t.latched, unsigned(d.flags), d.isolated_channel,
+          unsigned(d.modes), fault::to_string(hd.mode), fault::to_string(hd.status), int(hd.detected),
+          hd.latched_channels, m.statistic, m.threshold);
     }
     if ((t.flags & d.flags & stream::flag::pose_valid) != 0) {
       ++poses;
@@ -273,32 +275,37 @@ int compare(const char* counts_path, const char* log_path) {
     }
   }
   std::fclose(counts);
-  if (compared != cycles) return bad_input(std::string(log_path) + ": " + std::to_string(compared) + " cycles, expected " + std::to_string(cycles));
+  if (compared != cycles)
+    return bad_input(std::string(log_path) + ": " + std::to_string(compared) + " cycles, expected " +
+                     std::to_string(cycles));
   if (loops.size() != 2) return bad_input(std::string(log_path) + ": expected two K lines (known loop)");
 
   // The known loop runs 2 n + 1 instructions: the difference of two runs is 2 dn exactly.
   const long executed = 2 * (loops[1].first - loops[0].first), counted = loops[1].second - loops[0].second;
   const bool clock_ok = std::abs(counted - executed) <= 80;
-  std::printf("instruction clock (SysTick at 25 MHz on QEMU's icount clock, 1 ns per instruction: 40 per tick): "
-              "known_loop(%ld) - known_loop(%ld) = %ld instructions executed, %ld counted (%+ld; resolution 40)%s\n",
-              loops[1].first, loops[0].first, executed, counted, counted - executed, clock_ok ? "" : "  DISAGREES");
-  std::printf("instructions per cycle: all readings agree max %ld (cycle %d; target %ld: %s), any cycle max %ld "
-              "(cycle %d; target %ld: %s); at 168 MHz, 1-1.5 cycles per instruction: %.0f-%.0f us\n",
-              max_agree, max_agree_cycle, agree_target, max_agree <= agree_target ? "met" : "NOT met", max_any,
-              max_any_cycle, any_target, max_any <= any_target ? "met" : "NOT met", max_any / 168.0,
-              1.5 * max_any / 168.0);
+  std::printf(
+      "instruction clock (SysTick at 25 MHz on QEMU's icount clock, 1 ns per instruction: 40 per tick): "
+      "known_loop(%ld) - known_loop(%ld) = %ld instructions executed, %ld counted (%+ld; resolution 40)%s\n",
+      loops[1].first, loops[0].first, executed, counted, counted - executed, clock_ok ? "" : "  DISAGREES");
+  std::printf(
+      "instructions per cycle: all readings agree max %ld (cycle %d; target %ld: %s), any cycle max %ld "
+      "(cycle %d; target %ld: %s); at 168 MHz, 1-1.5 cycles per instruction: %.0f-%.0f us\n",
+      max_agree, max_agree_cycle, agree_target, max_agree <= agree_target ? "met" : "NOT met", max_any, max_any_cycle,
+      any_target, max_any <= any_target ? "met" : "NOT met", max_any / 168.0, 1.5 * max_any / 168.0);
   std::printf("soft-double calls per cycle: max %ld, %ld over %d cycles (target 0: %s)%s%s\n", max_soft, soft_total,
               compared, max_soft == 0 ? "met" : "NOT met", routines.empty() ? "" : "; by routine:", routines.c_str());
   std::printf("stack of the cycle (painted): %ld bytes\n", max_stack);
   if (!sizes.empty()) std::printf("RAM: %s\n", sizes.c_str());
-  std::printf("estimates compared: %d; largest difference %.3g in (tolerance %.0e), %.3g rad (tolerance %.0e), "
-              "covariance %.3g relative (tolerance %.0e), velocity %.3g in/s or rad/s (tolerance %.0e); "
-              "parity statistic's float error up to %.3g of its threshold\n",
-              poses, worst_p, position_tolerance, worst_r, rotation_tolerance, worst_cov, covariance_tolerance,
-              worst_v, velocity_tolerance, worst_stat);
-  std::printf("flags, isolated channel, modes: %d of %d cycles differ outside the margin; %d cycles have a statistic, "
-              "conditioning or mode residual within %.0f%% of its threshold, %d of them differ (excused there)\n",
-              flag_mismatch, compared, near, 100 * threshold_margin, near_differ);
+  std::printf(
+      "estimates compared: %d; largest difference %.3g in (tolerance %.0e), %.3g rad (tolerance %.0e), "
+      "covariance %.3g relative (tolerance %.0e), velocity %.3g in/s or rad/s (tolerance %.0e); "
+      "parity statistic's float error up to %.3g of its threshold\n",
+      poses, worst_p, position_tolerance, worst_r, rotation_tolerance, worst_cov, covariance_tolerance, worst_v,
+      velocity_tolerance, worst_stat);
+  std::printf(
+      "flags, isolated channel, modes: %d of %d cycles differ outside the margin; %d cycles have a statistic, "
+      "conditioning or mode residual within %.0f%% of its threshold, %d of them differ (excused there)\n",
+      flag_mismatch, compared, near, 100 * threshold_margin, near_differ);
   const bool ok = clock_ok && flag_mismatch == 0 && pose_mismatch == 0;
   std::printf("firmware_qemu: %s\n", ok ? "ok" : "FAILED");
   return ok ? 0 : 1;

@@ -25,9 +25,7 @@ void _fini() {}
   std::exit(main());
 }
 
-[[noreturn]] void Default_Handler() {
-  std::_Exit(3);
-}
+[[noreturn]] void Default_Handler() { std::_Exit(3); }
 
 __attribute__((section(".vectors"), used)) const void* const vector_table[16] = {
     &__stack_top,

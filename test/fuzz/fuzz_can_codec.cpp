@@ -88,10 +88,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const bool carried = ch >= l.first_channel && ch < l.first_channel + l.channel_count;
         if (!carried) FUZZ_CHECK(f.status[ch] == ChannelStatus::missing && f.counts[ch] == 0);
         switch (f.status[ch]) {
-          case ChannelStatus::missing: FUZZ_CHECK(f.counts[ch] == 0); break;
+          case ChannelStatus::missing:
+            FUZZ_CHECK(f.counts[ch] == 0);
+            break;
           case ChannelStatus::ok:
-          case ChannelStatus::stale: FUZZ_CHECK(f.counts[ch] <= l.max_count); break;
-          case ChannelStatus::out_of_range: FUZZ_CHECK(f.counts[ch] > l.max_count); break;
+          case ChannelStatus::stale:
+            FUZZ_CHECK(f.counts[ch] <= l.max_count);
+            break;
+          case ChannelStatus::out_of_range:
+            FUZZ_CHECK(f.counts[ch] > l.max_count);
+            break;
         }
       }
     }

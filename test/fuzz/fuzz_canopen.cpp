@@ -17,9 +17,9 @@
 #include <cstdint>
 #include <cstdlib>
 
-#include "parakin/drivers/candump.hpp"
 #include "can/rsi_two_nodes.hpp"
 #include "fuzz_support.hpp"
+#include "parakin/drivers/candump.hpp"
 #include "parakin/drivers/canopen_codec.hpp"
 
 namespace {
@@ -65,8 +65,8 @@ void check_sample(const device::Frame& f) {
 }
 
 void check_stream(const std::uint8_t* data, std::size_t size, bool sync) {
-  static const std::uint32_t ids[] = {0x000, 0x080, 0x081, 0x082, 0x181, 0x182, 0x281, 0x282, 0x381, 0x382,
-                                      0x481, 0x581, 0x582, 0x701, 0x702, 0x703, 0x7FF};
+  static const std::uint32_t ids[] = {0x000, 0x080, 0x081, 0x082, 0x181, 0x182, 0x281, 0x282, 0x381,
+                                      0x382, 0x481, 0x581, 0x582, 0x701, 0x702, 0x703, 0x7FF};
   CanOpenDecoder d(fixtures::rsi_two_nodes(sync, 100'000'000, 0), 0);
   std::int64_t t = 0;
   std::uint64_t samples = 0;
@@ -126,7 +126,9 @@ void check_stream(const std::uint8_t* data, std::size_t size, bool sync) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
-  if (data[0] % 2 == 0) check_line(data + 1, size - 1);
-  else check_stream(data + 1, size - 1, data[0] & 2);
+  if (data[0] % 2 == 0)
+    check_line(data + 1, size - 1);
+  else
+    check_stream(data + 1, size - 1, data[0] & 2);
   return 0;
 }

@@ -34,7 +34,8 @@ void check_branches(const Branch<double>* b, int count) {
     FUZZ_CHECK(within(b[i].base.phi, max_model_angle) && within(b[i].base.alpha_b, max_model_angle));
     FUZZ_CHECK(within(b[i].base.r_b, max_model_length) && within(b[i].base.z_b, max_model_length));
     for (const Joint<double>& j : b[i].joints) {
-      FUZZ_CHECK(within(j.theta, max_model_angle) && within(j.alpha, max_model_angle) && within(j.beta, max_model_angle));
+      FUZZ_CHECK(within(j.theta, max_model_angle) && within(j.alpha, max_model_angle) &&
+                 within(j.beta, max_model_angle));
       FUZZ_CHECK(within(j.d, max_model_length) && within(j.a, max_model_length));
       const double limit = j.type == JointType::revolute ? max_model_angle : max_model_length;
       FUZZ_CHECK(j.lower <= j.upper);  // no NaN

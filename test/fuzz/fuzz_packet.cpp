@@ -42,8 +42,9 @@ bool same(const PosePacket& a, const PosePacket& b) {
   return a.version == b.version && a.flags == b.flags && a.seq == b.seq && a.t_mono_ns == b.t_mono_ns &&
          a.t_unix_ns == b.t_unix_ns && same_bits(a.position, b.position) && same_bits(a.quaternion, b.quaternion) &&
          a.buttons == b.buttons && a.modes == b.modes && a.isolated_channel == b.isolated_channel &&
-         a.device_id == b.device_id && a.compute_ns == b.compute_ns && same_bits(a.linear_velocity, b.linear_velocity) &&
-         same_bits(a.angular_velocity, b.angular_velocity) && same_bits(a.covariance, b.covariance);
+         a.device_id == b.device_id && a.compute_ns == b.compute_ns &&
+         same_bits(a.linear_velocity, b.linear_velocity) && same_bits(a.angular_velocity, b.angular_velocity) &&
+         same_bits(a.covariance, b.covariance);
 }
 
 bool same(const StatsPacket& a, const StatsPacket& b) {
@@ -216,10 +217,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   Input in(data + 1, size - 1);
   switch (data[0] & 3) {
-    case 0: datagram(data + 1, size - 1); break;
-    case 1: pose_fields(in); break;
-    case 2: stats_fields(in); break;
-    case 3: client_run(in); break;
+    case 0:
+      datagram(data + 1, size - 1);
+      break;
+    case 1:
+      pose_fields(in);
+      break;
+    case 2:
+      stats_fields(in);
+      break;
+    case 3:
+      client_run(in);
+      break;
   }
   return 0;
 }

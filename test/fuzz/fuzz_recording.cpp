@@ -54,7 +54,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::memcpy(bytes.data(), header, 8);
     stream::detail::put_le(bytes.data(), 12, std::uint32_t(recording_record_size));
   }
-  const std::size_t whole = bytes.size() < recording_header_size ? 0 : (bytes.size() - recording_header_size) / recording_record_size;
+  const std::size_t whole =
+      bytes.size() < recording_header_size ? 0 : (bytes.size() - recording_header_size) / recording_record_size;
   if (repair & 2)
     for (std::size_t k = 0; k < whole; ++k) {
       std::uint8_t* record = bytes.data() + recording_header_size + k * recording_record_size;
@@ -88,7 +89,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     FUZZ_CHECK(std::memcmp(encoded, record, recording_record_size) == 0);
   }
   FUZZ_CHECK(next == r.frames.size() && next + bad == whole);
-  const bool torn = bytes.size() > recording_header_size && (bytes.size() - recording_header_size) % recording_record_size != 0;
+  const bool torn =
+      bytes.size() > recording_header_size && (bytes.size() - recording_header_size) % recording_record_size != 0;
   FUZZ_CHECK(r.error.empty() == (bad == 0 && !torn));
   if (!r.error.empty()) FUZZ_CHECK(one_line_about_input(r.error));
   return 0;

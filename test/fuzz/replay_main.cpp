@@ -69,9 +69,15 @@ int main(int argc, char** argv) {
     for (int e = 0; e < edits && !input.empty(); ++e) {
       const std::size_t at = rng.next() % input.size();
       switch (rng.next() % 3) {
-        case 0: input[at] = std::uint8_t(rng.next()); break;
-        case 1: input.insert(input.begin() + std::ptrdiff_t(at), std::uint8_t(rng.next())); break;
-        case 2: input.resize(at + 1); break;
+        case 0:
+          input[at] = std::uint8_t(rng.next());
+          break;
+        case 1:
+          input.insert(input.begin() + std::ptrdiff_t(at), std::uint8_t(rng.next()));
+          break;
+        case 2:
+          input.resize(at + 1);
+          break;
       }
     }
     LLVMFuzzerTestOneInput(input.data(), input.size());

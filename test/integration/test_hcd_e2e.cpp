@@ -7,8 +7,8 @@
 // flushes the recording; bad input exits 2 with one line, nothing started; the sim backend's
 // stats packets carry a zero bus.
 
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/resource.h>
@@ -20,8 +20,8 @@
 #include <array>
 #include <atomic>
 #include <chrono>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -73,8 +73,10 @@ class Listener {
         const ssize_t n = ::recv(fd_, b, sizeof b, 0);
         PosePacket p;
         StatsPacket s;
-        if (n > 0 && stream::decode(b, std::size_t(n), p)) poses.push_back(p);
-        else if (n > 0 && stream::decode(b, std::size_t(n), s)) stats.push_back(s);
+        if (n > 0 && stream::decode(b, std::size_t(n), p))
+          poses.push_back(p);
+        else if (n > 0 && stream::decode(b, std::size_t(n), s))
+          stats.push_back(s);
       }
     });
   }
@@ -153,8 +155,10 @@ void expect_contiguous(const std::vector<PosePacket>& poses, std::uint64_t expec
   ASSERT_FALSE(poses.empty());
   std::uint64_t gaps = 0, back = 0;
   for (std::size_t k = 1; k < poses.size(); ++k) {
-    if (poses[k].seq <= poses[k - 1].seq) ++back;
-    else gaps += poses[k].seq - poses[k - 1].seq - 1;
+    if (poses[k].seq <= poses[k - 1].seq)
+      ++back;
+    else
+      gaps += poses[k].seq - poses[k - 1].seq - 1;
   }
   EXPECT_EQ(back, 0u);
   EXPECT_EQ(poses.front().seq, 0u);
@@ -168,9 +172,9 @@ Vector3<double> position(const PosePacket& p) { return {p.position[0], p.positio
 TEST(HcdEndToEnd, SimAt1kHzMatchesRecordedCountsTruthAndButtons) {
   Listener rx;
   const std::string record = temp("run.pkrc");
-  const auto [rc, err] = run_hcd({"--duration", "3", "--rate", "1000", "--dest", rx.dest(), "--record", record,
-                                  "--sim-seed", "5", "--sim-button", "0:0.5:1.0", "--sim-button", "4:1.2",
-                                  "--control-socket", "none"});
+  const auto [rc, err] =
+      run_hcd({"--duration", "3", "--rate", "1000", "--dest", rx.dest(), "--record", record, "--sim-seed", "5",
+               "--sim-button", "0:0.5:1.0", "--sim-button", "4:1.2", "--control-socket", "none"});
   rx.finish();
   ASSERT_EQ(rc, 0) << err;
   expect_contiguous(rx.poses, 3000);
@@ -223,10 +227,11 @@ TEST(HcdEndToEnd, SimAt1kHzMatchesRecordedCountsTruthAndButtons) {
   EXPECT_EQ(s.model_hash, stream::fnv1a64(text.data(), text.size()));
   EXPECT_EQ(std::string(s.model_name.data()), "rsi-nominal");
   EXPECT_EQ(s.invalid_cycles, 0u);
-  std::printf("1 kHz, 3 s: %zu of 3000 packets; max |pose - recomputed| %.2e m, max |pose - truth| %.3f mm; "
-              "last stats: compute p99 %.1f us, jitter p99 %.1f us, overruns %llu\n",
-              rx.poses.size(), worst_recomputed, 1e3 * worst_truth, s.compute_p99_ns / 1e3, s.jitter_p99_ns / 1e3,
-              static_cast<unsigned long long>(s.overruns));
+  std::printf(
+      "1 kHz, 3 s: %zu of 3000 packets; max |pose - recomputed| %.2e m, max |pose - truth| %.3f mm; "
+      "last stats: compute p99 %.1f us, jitter p99 %.1f us, overruns %llu\n",
+      rx.poses.size(), worst_recomputed, 1e3 * worst_truth, s.compute_p99_ns / 1e3, s.jitter_p99_ns / 1e3,
+      static_cast<unsigned long long>(s.overruns));
   std::remove(record.c_str());
 }
 
@@ -243,10 +248,10 @@ TEST(HcdEndToEnd, SimStatsCarryZeroBusCounters) {
     EXPECT_EQ(s.version, 3);
     EXPECT_EQ(s.backend, 0);
     EXPECT_EQ(s.bus_state, stream::BusState::none);
-    EXPECT_EQ((std::array<std::uint64_t, 8>{s.bus_error_frames, s.bus_warnings, s.bus_passives, s.bus_offs,
-                                            s.bus_restarts, s.rx_queue_dropped, s.controller_overflows,
-                                            s.bus_fault_cycles}),
-              (std::array<std::uint64_t, 8>{}));
+    EXPECT_EQ(
+        (std::array<std::uint64_t, 8>{s.bus_error_frames, s.bus_warnings, s.bus_passives, s.bus_offs, s.bus_restarts,
+                                      s.rx_queue_dropped, s.controller_overflows, s.bus_fault_cycles}),
+        (std::array<std::uint64_t, 8>{}));
   }
   ASSERT_GE(rx.poses.size(), 2000u);
   for (const PosePacket& p : rx.poses) {
@@ -258,8 +263,8 @@ TEST(HcdEndToEnd, SimStatsCarryZeroBusCounters) {
 
 TEST(HcdEndToEnd, InjectedFaultSetsTheFlagsAndKeepsThePose) {
   Listener rx;
-  const auto [rc, err] = run_hcd({"--duration", "2", "--dest", rx.dest(), "--sim-fault", "21:open:1:1.0",
-                                  "--control-socket", "none"});
+  const auto [rc, err] =
+      run_hcd({"--duration", "2", "--dest", rx.dest(), "--sim-fault", "21:open:1:1.0", "--control-socket", "none"});
   rx.finish();
   ASSERT_EQ(rc, 0) << err;
   expect_contiguous(rx.poses, 2000);
@@ -317,8 +322,8 @@ TEST(HcdEndToEnd, SighupReloadsTheModelWithoutMissingACycle) {
   Listener rx;
   const std::string model_file = temp("model.yaml");
   save_model_file(rsi_nominal_model(), model_file);
-  Process p = spawn_hcd({"--duration", "2.5", "--dest", rx.dest(), "--model-file", model_file, "--control-socket",
-                         "none"});
+  Process p =
+      spawn_hcd({"--duration", "2.5", "--dest", rx.dest(), "--model-file", model_file, "--control-socket", "none"});
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   Model<double> m = rsi_nominal_model();
   m.name = "rsi-recalibrated";
@@ -358,8 +363,8 @@ TEST(HcdEndToEnd, UnreachableDestinationDoesNotStopTheLoop) {
     Listener gone;
     closed = gone.dest();
   }
-  const auto [rc, err] = run_hcd({"--duration", "1", "--dest", closed, "--dest", "192.0.2.1:9", "--dest", rx.dest(),
-                                  "--control-socket", "none"});
+  const auto [rc, err] = run_hcd(
+      {"--duration", "1", "--dest", closed, "--dest", "192.0.2.1:9", "--dest", rx.dest(), "--control-socket", "none"});
   rx.finish();
   ASSERT_EQ(rc, 0) << err;
   expect_contiguous(rx.poses, 1000);
@@ -372,8 +377,8 @@ TEST(HcdEndToEnd, ReplayOfATornRecordingUsesTheGoodPrefix) {
             0);
   ::truncate(record.c_str(), off_t(drivers::recording_header_size + 300 * drivers::recording_record_size + 7));
   Listener rx2;
-  const auto [rc, err] = run_hcd({"--backend", "replay", "--replay", record, "--dest", rx2.dest(), "--control-socket",
-                                  "none"});
+  const auto [rc, err] =
+      run_hcd({"--backend", "replay", "--replay", record, "--dest", rx2.dest(), "--control-socket", "none"});
   rx2.finish();
   EXPECT_EQ(rc, 0) << err;
   EXPECT_NE(err.find("torn tail: record 300 has 7 of 312 bytes"), std::string::npos) << err;
@@ -509,9 +514,9 @@ TEST(HcdEndToEnd, AFailedStartLeavesFilesAsTheyWere) {
 // latched, within the stated error of the truth.
 TEST(HcdEndToEnd, ASignalLostBrieflyComesBackWithoutTheOperator) {
   Listener rx;
-  const auto [rc, err] = run_hcd({"--duration", "1.2", "--dest", rx.dest(), "--control-socket", "none", "--sim-fault",
-                                  "21:open:0:0.2:0.1", "--sim-fault", "22:open:0:0.2:0.1", "--sim-fault",
-                                  "23:open:0:0.2:0.1"});
+  const auto [rc, err] =
+      run_hcd({"--duration", "1.2", "--dest", rx.dest(), "--control-socket", "none", "--sim-fault", "21:open:0:0.2:0.1",
+               "--sim-fault", "22:open:0:0.2:0.1", "--sim-fault", "23:open:0:0.2:0.1"});
   rx.finish();
   ASSERT_EQ(rc, 0) << err;
   expect_contiguous(rx.poses, 1200);
@@ -568,8 +573,8 @@ TEST(HcdEndToEnd, ScriptedTrajectoryIsFollowed) {
   const Vector3<double> rest(0, 0, -0.0677164);
   for (const std::string& trajectory : {std::string("rest"), script}) {
     Listener rx;
-    const auto [rc, err] = run_hcd({"--duration", "1", "--dest", rx.dest(), "--control-socket", "none",
-                                    "--sim-trajectory", trajectory});
+    const auto [rc, err] =
+        run_hcd({"--duration", "1", "--dest", rx.dest(), "--control-socket", "none", "--sim-trajectory", trajectory});
     rx.finish();
     ASSERT_EQ(rc, 0) << err;
     expect_contiguous(rx.poses, 1000);
@@ -588,7 +593,7 @@ TEST(HcdEndToEnd, ScriptedTrajectoryIsFollowed) {
 TEST(HcdEndToEnd, TareNeedsTheDeviceStillAtItsRestPose) {
   const std::string sock = temp("tare.sock"), turning = temp("turning.csv"), away = temp("away.csv");
   std::ofstream(turning) << "0,0,0,0,0,0,0\n3,0,0,0.06,0,0,0\n";  // rising at 2 cm/s past the run's end
-  std::ofstream(away) << "0,0,0,0.02,0,0,0\n";                     // 2 cm above the rest pose
+  std::ofstream(away) << "0,0,0,0.02,0,0,0\n";                    // 2 cm above the rest pose
   struct Case {
     std::string trajectory, reply;
     int rc;
@@ -596,8 +601,8 @@ TEST(HcdEndToEnd, TareNeedsTheDeviceStillAtItsRestPose) {
   for (const Case& c : {Case{"rest", "ok tare", 0}, Case{turning, "error tare: the device moved", 1},
                         Case{away, "not at its rest pose", 1}}) {
     Listener rx;
-    Process p = spawn_hcd({"--duration", "1.5", "--dest", rx.dest(), "--control-socket", sock, "--sim-trajectory",
-                           c.trajectory});
+    Process p = spawn_hcd(
+        {"--duration", "1.5", "--dest", rx.dest(), "--control-socket", sock, "--sim-trajectory", c.trajectory});
     std::this_thread::sleep_for(std::chrono::milliseconds(600));
     const auto [rc, out] = run_hcdctl({"--socket", sock, "tare"});
     EXPECT_EQ(rc, c.rc) << out;
@@ -618,8 +623,8 @@ TEST(HcdEndToEnd, MulticastToTheReceivingClient) {
   stream::Client client;
   const std::uint16_t port = std::uint16_t(40000 + ::getpid() % 20000);
   if (!client.open(port, "239.255.77.1")) GTEST_SKIP() << "no multicast here: " << std::strerror(errno);
-  Process p = spawn_hcd({"--duration", "1.5", "--dest", "239.255.77.1:" + std::to_string(port), "--sim-button",
-                         "4:0.5", "--control-socket", "none"});
+  Process p = spawn_hcd({"--duration", "1.5", "--dest", "239.255.77.1:" + std::to_string(port), "--sim-button", "4:0.5",
+                         "--control-socket", "none"});
   bool grip_seen = false, valid_seen = false;
   Vector3<double> first = Vector3<double>::Zero();
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(4);
@@ -649,8 +654,8 @@ TEST(HcdEndToEnd, SigusrOneLogsStatsAndHcdctlControlsTheDaemon) {
   Listener rx;
   const std::string sock = temp("ctl.sock"), record = temp("ctl.pkrc");
   // A bias from 0.5 s to 1.0 s: latched by the monitor until hcdctl clears it.
-  Process p = spawn_hcd({"--duration", "4", "--dest", rx.dest(), "--control-socket", sock, "--sim-fault",
-                         "19:bias:9:0.5:0.5"});
+  Process p =
+      spawn_hcd({"--duration", "4", "--dest", rx.dest(), "--control-socket", sock, "--sim-fault", "19:bias:9:0.5:0.5"});
   std::this_thread::sleep_for(std::chrono::milliseconds(1300));
   ::kill(p.pid, SIGUSR1);
   struct stat st {};
@@ -725,8 +730,9 @@ TEST(HcdEndToEnd, PrintConfigReadsBackAsTheSameConfig) {
     p.wait();
   }
   // A config with every kind of value, printed, then read back and printed again.
-  std::ofstream(cfg) << "rate: 4000\ndest: [\"127.0.0.1:7001\", \"127.0.0.1:7002\"]\nmount: [0.1, 0, 0.5, 0, 0, 1.5707963267948966]\n"
-                        "sim_fault: \"20:drift:3:1.5:2\"\nsim_noise: 0.7\nrealtime: false\n";
+  std::ofstream(cfg)
+      << "rate: 4000\ndest: [\"127.0.0.1:7001\", \"127.0.0.1:7002\"]\nmount: [0.1, 0, 0.5, 0, 0, 1.5707963267948966]\n"
+         "sim_fault: \"20:drift:3:1.5:2\"\nsim_noise: 0.7\nrealtime: false\n";
   Invocation a = parse_command_line({"--config", cfg, "--device-id", "3"});
   std::ofstream(out) << format_config(a.config);
   Invocation b = parse_command_line({"--config", out});

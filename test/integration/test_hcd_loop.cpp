@@ -71,9 +71,7 @@ std::string closed_port() {
   return r.dest();  // closed when r goes out of scope
 }
 
-std::string temp(const std::string& name) {
-  return ::testing::TempDir() + std::to_string(::getpid()) + "_" + name;
-}
+std::string temp(const std::string& name) { return ::testing::TempDir() + std::to_string(::getpid()) + "_" + name; }
 
 Config sim_config() {
   Config c;
@@ -405,8 +403,8 @@ TEST(HcdLoop, TwoTwoTwoSensingTracksTheTrueAssemblyMode) {
   EXPECT_GE(first, 0);
   EXPECT_GE(most_modes, 2);
   EXPECT_LT(worst, 2e-3);
-  std::printf("2-2-2: up to %d modes per cycle; mode chosen at cycle %d, then worst error %.2f mm\n", most_modes,
-              first, 1e3 * worst);
+  std::printf("2-2-2: up to %d modes per cycle; mode chosen at cycle %d, then worst error %.2f mm\n", most_modes, first,
+              1e3 * worst);
 }
 
 Config four_branch_config() {
@@ -560,8 +558,8 @@ TEST(HcdLoop, FourBranchAmbiguityFlagAndVelocity) {
   EXPECT_GT(worst.speed, 0.01);
   EXPECT_LT(worst.v, 0.002);
   EXPECT_LT(worst.w, 0.02);
-  std::printf("3-4 form: %d cycles with several modes, all flagged; velocity max error %.4f m/s, %.4f rad/s\n",
-              several, worst.v, worst.w);
+  std::printf("3-4 form: %d cycles with several modes, all flagged; velocity max error %.4f m/s, %.4f rad/s\n", several,
+              worst.v, worst.w);
 }
 
 TEST(HcdLoop, LostInputHoldsThenClearsValidThenRecovers) {
@@ -646,8 +644,10 @@ TEST(HcdLoop, StreamVersionSetsTheDatagramAndLatestPoseIsTheLastOneSent) {
     stream::StatsPacket stats;
     ASSERT_TRUE(rig.loop->latest_stats(stats));
     EXPECT_EQ(stats.version, version);
-    if (version == 1) EXPECT_EQ(last.covariance, (std::array<double, 36>{}));
-    else EXPECT_EQ(last.covariance, latest.covariance);
+    if (version == 1)
+      EXPECT_EQ(last.covariance, (std::array<double, 36>{}));
+    else
+      EXPECT_EQ(last.covariance, latest.covariance);
   }
 }
 
@@ -662,13 +662,26 @@ class ScriptedBusSource final : public device::Source {
   device::ReadStatus read(std::int64_t d, device::Frame& out) noexcept override {
     using device::BusState;
     switch (n_++) {
-      case 100: bus_.state = BusState::error_passive, ++bus_.warnings, ++bus_.passives, bus_.error_frames += 2; break;
-      case 150: bus_.state = BusState::error_warning, ++bus_.error_frames; break;
-      case 200: bus_.rx_queue_dropped += 5; break;
-      case 250: bus_.state = BusState::bus_off, ++bus_.bus_offs, ++bus_.error_frames; break;
-      case 300: bus_.state = BusState::error_active, ++bus_.restarts, ++bus_.error_frames; break;
-      case 400: ++bus_.controller_overflows, ++bus_.error_frames; break;
-      default: break;
+      case 100:
+        bus_.state = BusState::error_passive, ++bus_.warnings, ++bus_.passives, bus_.error_frames += 2;
+        break;
+      case 150:
+        bus_.state = BusState::error_warning, ++bus_.error_frames;
+        break;
+      case 200:
+        bus_.rx_queue_dropped += 5;
+        break;
+      case 250:
+        bus_.state = BusState::bus_off, ++bus_.bus_offs, ++bus_.error_frames;
+        break;
+      case 300:
+        bus_.state = BusState::error_active, ++bus_.restarts, ++bus_.error_frames;
+        break;
+      case 400:
+        ++bus_.controller_overflows, ++bus_.error_frames;
+        break;
+      default:
+        break;
     }
     if (bus_.state == BusState::bus_off) return device::ReadStatus::failed;
     return inner_.read(d, out);
@@ -732,10 +745,10 @@ TEST(HcdLoop, BusFaultFlagAndBusCountersFollowTheBackend) {
     ASSERT_TRUE(loop.latest_stats(s));
     EXPECT_EQ(s.backend, version >= 3 ? 3 : 1);  // canopen from version 3, a CAN backend before
     EXPECT_EQ(s.bus_state, stream::BusState::error_active);
-    EXPECT_EQ((std::array<std::uint64_t, 8>{s.bus_error_frames, s.bus_warnings, s.bus_passives, s.bus_offs,
-                                            s.bus_restarts, s.rx_queue_dropped, s.controller_overflows,
-                                            s.bus_fault_cycles}),
-              (std::array<std::uint64_t, 8>{6, 1, 1, 1, 1, 5, 1, 102}));
+    EXPECT_EQ(
+        (std::array<std::uint64_t, 8>{s.bus_error_frames, s.bus_warnings, s.bus_passives, s.bus_offs, s.bus_restarts,
+                                      s.rx_queue_dropped, s.controller_overflows, s.bus_fault_cycles}),
+        (std::array<std::uint64_t, 8>{6, 1, 1, 1, 1, 5, 1, 102}));
     usleep(2000);
     const std::vector<std::vector<std::uint8_t>> sent = rx.take(2);
     ASSERT_EQ(sent.size(), 1u);
@@ -759,7 +772,7 @@ TEST(HcdLoop, DeadmanReleaseFreezesThePose) {
     rig.step();
     p.push_back(rig.loop->last_packet());
   }
-  EXPECT_EQ(p[100].position, p[0].position);  // released from the start: frozen at the first pose
+  EXPECT_EQ(p[100].position, p[0].position);    // released from the start: frozen at the first pose
   EXPECT_NE(p[300].position, p[250].position);  // held: moving
   EXPECT_TRUE(p[300].buttons & 0x10);
   EXPECT_FALSE(p[600].buttons & 0x10);
@@ -787,8 +800,12 @@ TEST(HcdLoop, TareAtTheRestPoseRemovesOffsetErrors) {
   miscalibrated.fdp = truth->fdp;
   Loop loop(sim, miscalibrated, estimation_settings(c), loop_options(c, 1000), sender);
   const Vector3<double> rest = 0.0254 * sim::rsi_rest_pose().p;
-  const auto error = [&] { return (Vector3<double>(loop.last_packet().position[0], loop.last_packet().position[1],
-                                                   loop.last_packet().position[2]) - rest).norm(); };
+  const auto error = [&] {
+    return (Vector3<double>(loop.last_packet().position[0], loop.last_packet().position[1],
+                            loop.last_packet().position[2]) -
+            rest)
+        .norm();
+  };
   SensorCounts mean{};
   for (int k = 0; k < 200; ++k) {
     loop.cycle(device::monotonic_ns(), 0);

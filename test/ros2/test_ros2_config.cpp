@@ -30,16 +30,17 @@ std::string error_of(const std::vector<std::string>& args) {
 }
 
 TEST(Ros2Config, SectionAndFlagsSetTheSameKeys) {
-  const std::string f = write_file("ros2.yaml", "ros2:\n  enable: true\n  domain_id: 7\n  namespace: /left_hand/\n"
-                                                "  tf: true\n  rate: 250\n");
+  const std::string f = write_file("ros2.yaml",
+                                   "ros2:\n  enable: true\n  domain_id: 7\n  namespace: /left_hand/\n"
+                                   "  tf: true\n  rate: 250\n");
   const Config c = parse_command_line({"--config", f}).config;
   EXPECT_TRUE(c.ros2_enable);
   EXPECT_EQ(c.ros2_domain_id, 7);
   EXPECT_EQ(c.ros2_namespace, "left_hand");  // the slashes dropped
   EXPECT_TRUE(c.ros2_tf);
   EXPECT_EQ(c.ros2_rate, 250);
-  const Config d = parse_command_line({"--ros2-enable", "true", "--ros2-domain-id", "7", "--ros2-namespace", "left_hand",
-                                       "--ros2-tf=true", "--ros2-rate", "250"})
+  const Config d = parse_command_line({"--ros2-enable", "true", "--ros2-domain-id", "7", "--ros2-namespace",
+                                       "left_hand", "--ros2-tf=true", "--ros2-rate", "250"})
                        .config;
   EXPECT_EQ(format_config(c), format_config(d));
   // A flag overrides the file.

@@ -46,16 +46,15 @@ struct SolutionTolerances {
   double residual = 1e-7;  ///< reported residual of an exact solution
   bool allow_approximate = false;
   double max_residual = 1e-4;  ///< largest residual of an approximate solution
-  double limits = 1e-9;    ///< unsensed joints within their limits
+  double limits = 1e-9;        ///< unsensed joints within their limits
 };
 
 /// Every property a returned assembly mode must have; empty string if it has them all,
 /// otherwise what is wrong. `q_in` are the joint values given to fdp (sensed ones are
 /// reproduced exactly).
 template <class Scalar>
-std::string check_solution(const Model<double>& m, const Data<double>& d, const Joints<double>& q_in,
-                           const Sensed& s, const FdpSolution<Scalar>& sol_in, bool check_limits,
-                           const SolutionTolerances& tol = {}) {
+std::string check_solution(const Model<double>& m, const Data<double>& d, const Joints<double>& q_in, const Sensed& s,
+                           const FdpSolution<Scalar>& sol_in, bool check_limits, const SolutionTolerances& tol = {}) {
   std::ostringstream err;
   err.precision(3);
   Joints<double> q;
@@ -116,8 +115,8 @@ inline std::string format_vec(const Vec3& v) {
 inline std::string format_pose(const Pose<double>& T) {
   const Vec3 rpy = rpy_from_rotation(T.R);
   char buf[200];
-  std::snprintf(buf, sizeof buf, "rpy (%.6f, %.6f, %.6f) position (%.6f, %.6f, %.6f)", rpy[0], rpy[1], rpy[2],
-                T.p[0], T.p[1], T.p[2]);
+  std::snprintf(buf, sizeof buf, "rpy (%.6f, %.6f, %.6f) position (%.6f, %.6f, %.6f)", rpy[0], rpy[1], rpy[2], T.p[0],
+                T.p[1], T.p[2]);
   return buf;
 }
 
@@ -133,9 +132,9 @@ inline std::string dump_model(const Model<double>& m) {
       << format_vec(b.attachment_P) << "\n";
     for (int j = 0; j < 3; ++j) {
       const Joint<double>& jt = b.joints[j];
-      o << "    joint " << j << (jt.type == JointType::revolute ? " R" : " P") << " theta " << jt.theta << " d "
-        << jt.d << " a " << jt.a << " alpha " << jt.alpha << " beta " << jt.beta << " limits [" << jt.lower << ", "
-        << jt.upper << "]\n";
+      o << "    joint " << j << (jt.type == JointType::revolute ? " R" : " P") << " theta " << jt.theta << " d " << jt.d
+        << " a " << jt.a << " alpha " << jt.alpha << " beta " << jt.beta << " limits [" << jt.lower << ", " << jt.upper
+        << "]\n";
     }
   }
   return o.str();
@@ -145,8 +144,8 @@ inline std::string dump_model(const Model<double>& m) {
 inline std::string reproducer(const std::string& model_label, const Joints<double>& q, const Sensed& s,
                               const Pose<double>& expected) {
   std::ostringstream o;
-  o << model_label << ", sensing " << to_string(sensing_case(s)) << " unsensed " << unsensed_name(s)
-    << "\n  q = {" << format_vec(q[0]) << ", " << format_vec(q[1]) << ", " << format_vec(q[2]) << "}"
+  o << model_label << ", sensing " << to_string(sensing_case(s)) << " unsensed " << unsensed_name(s) << "\n  q = {"
+    << format_vec(q[0]) << ", " << format_vec(q[1]) << ", " << format_vec(q[2]) << "}"
     << "\n  expected pose " << format_pose(expected);
   return o.str();
 }

@@ -166,14 +166,12 @@ struct DesignSample {
 namespace detail {
 
 inline std::string random_layout(std::mt19937& rng) {
-  static const char* const layouts[] = {"RRR", "RRR", "RRR", "RPR", "PRR", "RRP",
-                                        "RRP", "PRP", "RPP", "PPR"};
+  static const char* const layouts[] = {"RRR", "RRR", "RRR", "RPR", "PRR", "RRP", "RRP", "PRP", "RPP", "PPR"};
   return layouts[std::uniform_int_distribution<int>(0, 9)(rng)];
 }
 
 /// Smallest sine of the angle between two prismatic axes of branch i over a few joint values.
-inline double min_prismatic_sine(const Model<double>& m, const Data<double>& d, int i,
-                                 std::mt19937& rng) {
+inline double min_prismatic_sine(const Model<double>& m, const Data<double>& d, int i, std::mt19937& rng) {
   const Branch<double>& b = m.branches[i];
   double worst = 1.0;
   for (int trial = 0; trial < 64; ++trial) {
@@ -234,8 +232,10 @@ inline DesignSample random_design_sample(std::mt19937& rng, const DesignOptions&
     bool ok = true;
     for (int i = 0; i < 3 && ok; ++i) {
       const Vec3 u = a[(i + 1) % 3] - a[i], v = a[(i + 2) % 3] - a[i];
-      if (u.norm() < 1.5 || v.norm() < 1.5) ok = false;
-      else if (u.cross(v).norm() / (u.norm() * v.norm()) < std::sin(25 * kPi / 180)) ok = false;
+      if (u.norm() < 1.5 || v.norm() < 1.5)
+        ok = false;
+      else if (u.cross(v).norm() / (u.norm() * v.norm()) < std::sin(25 * kPi / 180))
+        ok = false;
     }
     if (ok) break;
   }
@@ -265,11 +265,15 @@ inline DesignSample random_design_sample(std::mt19937& rng, const DesignOptions&
         const bool next_prismatic = j < 2 && layout[j + 1] == 'P';
         if (j < 2 && std::bernoulli_distribution(opt.special_probability)(rng)) {
           switch (std::uniform_int_distribution<int>(0, 2)(rng)) {
-            case 0: jt.a = 0; break;  // axis j+1 meets axis j
-            case 1:                   // axis j+1 parallel to axis j (never two prismatic)
+            case 0:
+              jt.a = 0;
+              break;  // axis j+1 meets axis j
+            case 1:   // axis j+1 parallel to axis j (never two prismatic)
               if (!(jt.type == JointType::prismatic && next_prismatic)) jt.alpha = jt.beta = 0;
               break;
-            default: jt.alpha = std::bernoulli_distribution(0.5)(rng) ? kPi / 2 : -kPi / 2; jt.beta = 0;
+            default:
+              jt.alpha = std::bernoulli_distribution(0.5)(rng) ? kPi / 2 : -kPi / 2;
+              jt.beta = 0;
           }
         }
         if (jt.type == JointType::prismatic) {
@@ -300,8 +304,8 @@ inline DesignSample random_design_sample(std::mt19937& rng, const DesignOptions&
       const Vec3 p_B = branch_end(tmp, d, i, q);
       // Keep the branch away from a singular configuration (rank-deficient Jacobian).
       const Mat3 J = branch_jacobian(tmp, d, i, q);
-      const double det = std::abs(J.determinant()) /
-                         std::max(1e-12, J.col(0).norm() * J.col(1).norm() * J.col(2).norm());
+      const double det =
+          std::abs(J.determinant()) / std::max(1e-12, J.col(0).norm() * J.col(1).norm() * J.col(2).norm());
       if (det < 0.05 && attempt < 50) continue;
       detail::place_base(b, p_B, out.config.T_0P * a[i], rng);
       out.config.q[i] = q;
@@ -346,8 +350,8 @@ inline bool fit_limits(const Branch<double>& b, Vec3& q, double tol = 1e-9) {
 
 /// All joint solutions of branch i reaching p_0 (F0) found by Levenberg-Marquardt from a
 /// grid of starts; revolute values wrapped to [-pi, pi) (or moved into the limits).
-inline std::vector<Vec3> numeric_branch_inverse(const Model<double>& m, const Data<double>& d, int i,
-                                                const Vec3& p_0, bool apply_limits) {
+inline std::vector<Vec3> numeric_branch_inverse(const Model<double>& m, const Data<double>& d, int i, const Vec3& p_0,
+                                                bool apply_limits) {
   const Branch<double>& b = m.branches[i];
   std::vector<Vec3> sols;
   const double grid[3] = {-2.0, 0.0, 2.0};
@@ -409,8 +413,8 @@ inline PoseBox rsi_box() { return {Vec3(0, 0, -2.666), Vec3(1.5, 1.5, 1.5), Vec3
 /// A random configuration of a fixed model: a pose drawn from the box, and for each branch
 /// one of its inverse solutions (chosen at random; inside the joint limits if the model has
 /// any). Redraws the pose until every branch reaches; false after max_tries.
-inline bool random_configuration(const Model<double>& m, const Data<double>& d, const PoseBox& box,
-                                 std::mt19937& rng, Configuration& out, int max_tries = 1000) {
+inline bool random_configuration(const Model<double>& m, const Data<double>& d, const PoseBox& box, std::mt19937& rng,
+                                 Configuration& out, int max_tries = 1000) {
   for (int t = 0; t < max_tries; ++t) {
     Vec3 rpy, pos;
     for (int k = 0; k < 3; ++k) {

@@ -65,7 +65,8 @@ inline FourSample design_through(const std::array<CurveSpec, 4>& spec, const Vec
                                  const Vec3& q_sensed_1 = Vec3(0, 0.7, -1.1)) {
   const Vec3 edge((p2 - p3).norm(), (p01 - p3).norm(), (p01 - p2).norm());
   const std::array<Vec3, 3> q_sensed{Vec3(0, 0.7, -1.1), Vec3(0, -0.4, 0.9), Vec3(0, 1.3, 0.2)};
-  const std::array<std::array<double, 4>, 3> links{{{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
+  const std::array<std::array<double, 4>, 3> links{
+      {{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
   Joints<double> q0, q1;
   const Model<double> m0 = model_from_curves({{{spec[0], spec[2], spec[3]}}, edge}, q_sensed, links, q0);
   const Model<double> m1 = model_from_curves({{{spec[1], spec[2], spec[3]}}, edge},
@@ -104,13 +105,12 @@ inline FourSample design_through(const std::array<CurveSpec, 4>& spec, const Vec
 inline FourSample mirror_design(bool prismatic) {
   const Vec3 p01(0.4, 0.9, 0.2), p2(2.3, 0.7, -0.3), p3(1.1, 1.1, 1.9);
   const Vec3 y = Vec3::UnitY();
-  return design_through({locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true),
-                         locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true),
-                         prismatic ? locus_through(p2, p2, y, false)
-                                   : locus_through(p2, Vec3(2, 0, 0), Vec3(0.3, 0, 1), true),
-                         prismatic ? locus_through(p3, p3, y, false)
-                                   : locus_through(p3, Vec3(1, 0, 2), Vec3(1, 0, -0.4), true)},
-                        p01, p2, p3);
+  return design_through(
+      {locus_through(p01, Vec3(0, 0, 0), Vec3(1, 0, 0.3), true),
+       locus_through(p01, Vec3(0.5, 0, -1), Vec3(0.2, 0, 1), true),
+       prismatic ? locus_through(p2, p2, y, false) : locus_through(p2, Vec3(2, 0, 0), Vec3(0.3, 0, 1), true),
+       prismatic ? locus_through(p3, p3, y, false) : locus_through(p3, Vec3(1, 0, 2), Vec3(1, 0, -0.4), true)},
+      p01, p2, p3);
 }
 
 /// Four modes with every unsensed joint prismatic, the bound of 4.2.2: the concurrent lines
@@ -123,10 +123,10 @@ inline FourSample prismatic_four_design() {
   const Vec3 d2 = Vec3(0.3, -0.2, 1).normalized();
   const Vec3 h = (p2 - p01) - d2 * d2.dot(p2 - p01);
   const Vec3 p3 = p01 + 1.7 * d2.cross(Vec3(1, 1, 0)).normalized();
-  return design_through({locus_through(p01, p01, Vec3(1, 0.2, 0.3), false),
-                         locus_through(p01, p01, Vec3(0.1, 1, -0.5), false), locus_through(p2, p2, d2, false),
-                         locus_through(p3, p3, h.cross(d2), false)},
-                        p01, p2, p3);
+  return design_through(
+      {locus_through(p01, p01, Vec3(1, 0.2, 0.3), false), locus_through(p01, p01, Vec3(0.1, 1, -0.5), false),
+       locus_through(p2, p2, d2, false), locus_through(p3, p3, h.cross(d2), false)},
+      p01, p2, p3);
 }
 
 /// Eight modes, the bound of 4.2.1-4.2.3 for revolute concurrent unsensed joints: the

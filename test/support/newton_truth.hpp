@@ -36,7 +36,7 @@ inline Pose<double> thesis_pose() {
 
 // Numeric branch inverse (Gauss-Newton on branch_end), only to build test configurations.
 inline bool local_branch_inverse(const Model<double>& m, const Data<double>& d, int i, const Vector3<double>& target,
-                          Vector3<double>& q) {
+                                 Vector3<double>& q) {
   for (int it = 0; it < 50; ++it) {
     std::array<Transform<double>, 4> F;
     branch_frames(m, d, i, q, F);

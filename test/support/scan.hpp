@@ -35,15 +35,15 @@ namespace parakin {
 namespace test {
 
 struct ScanOptions {
-  int grid = 720;                 ///< cells per unsensed joint in the 2-D scan
-  int samples = 7200;             ///< samples in a 1-D scan
-  double prismatic_range = 3.0;   ///< half range of an unlimited prismatic joint
-  double min_conditioning = 0.02; ///< normalised |derivative| / |det| below which a root is "tangential"
-  double min_separation = 0.02;   ///< modes closer than this (branch-end distance) are "not separated"
-  double limit_margin = 1e-3;     ///< a root this close to a joint limit is "not separated"
-  double accept = 1e-9;           ///< 2-D Newton: edge-length error (length) accepted as a root
+  int grid = 720;                    ///< cells per unsensed joint in the 2-D scan
+  int samples = 7200;                ///< samples in a 1-D scan
+  double prismatic_range = 3.0;      ///< half range of an unlimited prismatic joint
+  double min_conditioning = 0.02;    ///< normalised |derivative| / |det| below which a root is "tangential"
+  double min_separation = 0.02;      ///< modes closer than this (branch-end distance) are "not separated"
+  double limit_margin = 1e-3;        ///< a root this close to a joint limit is "not separated"
+  double accept = 1e-9;              ///< 2-D Newton: edge-length error (length) accepted as a root
   double accept_second_edge = 1e-5;  ///< 3-3-2: miss of the edge not scanned accepted as a mode
-  double near_miss = 2e-3;        ///< a local minimum of the edge error below this is a near-tangency
+  double near_miss = 2e-3;           ///< a local minimum of the edge error below this is a near-tangency
 };
 
 struct ScanMode {
@@ -110,8 +110,10 @@ class Scanner {
   ScanResult run() {
     int full[3], nfull = 0, partial[3], npartial = 0;
     for (int i = 0; i < 3; ++i) {
-      if (sensed_count(s_, i) == 3) full[nfull++] = i;
-      else partial[npartial++] = i;
+      if (sensed_count(s_, i) == 3)
+        full[nfull++] = i;
+      else
+        partial[npartial++] = i;
     }
     const SensingCase c = sensing_case(s_);
     if (c == SensingCase::invalid || c == SensingCase::s222) {
@@ -229,8 +231,16 @@ class Scanner {
       if ((fa < 0) != (fb < 0) && fb != 0) {
         for (int it = 0; it < 200 && b - a > 1e-15 * std::max(1.0, std::abs(a)); ++it) {
           const double c = 0.5 * (a + b), fc = eval(c);
-          if (fc == 0) { a = b = c; break; }
-          if ((fc < 0) == (fa < 0)) { a = c; fa = fc; } else { b = c; }
+          if (fc == 0) {
+            a = b = c;
+            break;
+          }
+          if ((fc < 0) == (fa < 0)) {
+            a = c;
+            fa = fc;
+          } else {
+            b = c;
+          }
         }
         push_root(branch, u, q0, 0.5 * (a + b), sp, r, roots, conds);
       } else {
@@ -296,8 +306,8 @@ class Scanner {
           // tangent planes.
           const Mat3 J = branch_jacobian(m_, d_, k, qr[k]);
           const Vec3 t = J.col(u[0]).normalized();
-          const double c = std::max(std::abs(t.dot((pr[k] - p[i]).normalized())),
-                                    std::abs(t.dot((pr[k] - p[j]).normalized())));
+          const double c =
+              std::max(std::abs(t.dot((pr[k] - p[i]).normalized())), std::abs(t.dot((pr[k] - p[j]).normalized())));
           add_mode(pr, qr, std::min(cond_in, c));
         } else if (miss < opt_.near_miss) {
           flag("near miss of the second edge");
@@ -309,8 +319,8 @@ class Scanner {
   }
 
   /// Two unsensed joints a < b of branch k.
-  void solve_2d(int i, int j, int k, int a, int b, const Points& p, const Joints<double>& q, double e_ik,
-                double e_jk, double cond_in) {
+  void solve_2d(int i, int j, int k, int a, int b, const Points& p, const Joints<double>& q, double e_ik, double e_jk,
+                double cond_in) {
     const Range ra = joint_range(m_.branches[k].joints[a], opt_);
     const Range rb = joint_range(m_.branches[k].joints[b], opt_);
     const int n = opt_.grid;
@@ -358,8 +368,10 @@ class Scanner {
         for (int ds = 0; ds < 2; ++ds)
           for (int dt = 0; dt < 2; ++dt) {
             const float v1 = at(F1, s + ds, t + dt), v2 = at(F2, s + ds, t + dt);
-            lo1 = std::min(lo1, v1); hi1 = std::max(hi1, v1);
-            lo2 = std::min(lo2, v2); hi2 = std::max(hi2, v2);
+            lo1 = std::min(lo1, v1);
+            hi1 = std::max(hi1, v1);
+            lo2 = std::min(lo2, v2);
+            hi2 = std::max(hi2, v2);
           }
         bool candidate = lo1 <= 0 && hi1 >= 0 && lo2 <= 0 && hi2 >= 0;
         if (!candidate) {
@@ -417,8 +429,8 @@ class Scanner {
 
   /// Damped Newton on (|p - p_i|^2 - e_i^2, |p - p_j|^2 - e_j^2) = 0 over joints a, b.
   /// res: the larger edge-length error at the end; cond: the normalised determinant.
-  void newton_2d(int k, int a, int b, const Vec3& pi, const Vec3& pj, double ei2, double ej2, Vec3& q,
-                 double& res, double& cond) {
+  void newton_2d(int k, int a, int b, const Vec3& pi, const Vec3& pj, double ei2, double ej2, Vec3& q, double& res,
+                 double& cond) {
     auto eval = [&](const Vec3& qq, Eigen::Vector2d& F, Eigen::Matrix2d& J) {
       Vec3 p;
       const Mat3 Jp = branch_jacobian(m_, d_, k, qq, &p);
@@ -475,8 +487,8 @@ class Scanner {
 
 /// All assembly modes of the sensing case by dense scan (see the file comment). Only the
 /// sensed entries of q are read.
-inline ScanResult scan_fdp(const Model<double>& m, const Data<double>& d, const Joints<double>& q,
-                           const Sensed& s, const ScanOptions& opt = {}) {
+inline ScanResult scan_fdp(const Model<double>& m, const Data<double>& d, const Joints<double>& q, const Sensed& s,
+                           const ScanOptions& opt = {}) {
   return detail::Scanner(m, d, q, s, opt).run();
 }
 

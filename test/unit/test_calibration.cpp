@@ -102,8 +102,10 @@ TEST(CalibrationResiduals, JetDerivativesMatchFiniteDifferences) {
     dist(ym.data(), dm);
     pose(yp.data(), pp);
     pose(ym.data(), pm);
-    for (int r = 0; r < 3; ++r) EXPECT_NEAR(rd[r].v[k], (dp[r] - dm[r]) / (2 * h), 1e-6 * (1 + std::abs(rd[r].v[k]))) << k;
-    for (int r = 0; r < 6; ++r) EXPECT_NEAR(rp[r].v[k], (pp[r] - pm[r]) / (2 * h), 1e-6 * (1 + std::abs(rp[r].v[k]))) << k;
+    for (int r = 0; r < 3; ++r)
+      EXPECT_NEAR(rd[r].v[k], (dp[r] - dm[r]) / (2 * h), 1e-6 * (1 + std::abs(rd[r].v[k]))) << k;
+    for (int r = 0; r < 6; ++r)
+      EXPECT_NEAR(rp[r].v[k], (pp[r] - pm[r]) / (2 * h), 1e-6 * (1 + std::abs(rp[r].v[k]))) << k;
   }
 }
 
@@ -130,7 +132,8 @@ struct Recovery {
   std::array<EdgeStats, 3> floor;
 };
 
-Recovery recover(const std::string& level, int poses, std::uint64_t seed, const Model<double>& start = rsi_nominal_model()) {
+Recovery recover(const std::string& level, int poses, std::uint64_t seed,
+                 const Model<double>& start = rsi_nominal_model()) {
   Recovery rec;
   rec.truth = thesis_device(level);
   rec.poses = pose_samples(rec.truth, simulate_random_poses(rec.truth, poses, thesis_noise(), seed));
@@ -212,7 +215,8 @@ TEST(CalibrationRecovery, HeldOutPosesCloseTheLoops) {
   const Data<double> dt(rec.truth), de(rec.result.model);
   Eigen::Matrix3Xd pt(3, 3 * held_out.size()), pe(3, 3 * held_out.size());
   for (std::size_t n = 0; n < held_out.size(); ++n) {
-    const auto a = branch_ends(rec.truth, dt, held_out[n].counts), b = branch_ends(rec.result.model, de, held_out[n].counts);
+    const auto a = branch_ends(rec.truth, dt, held_out[n].counts),
+               b = branch_ends(rec.result.model, de, held_out[n].counts);
     for (int i = 0; i < 3; ++i) {
       pt.col(Eigen::Index(3 * n) + i) = a[i];
       pe.col(Eigen::Index(3 * n) + i) = b[i];
@@ -230,10 +234,11 @@ TEST(CalibrationRecovery, HeldOutPosesCloseTheLoops) {
       for (int i = 0; i < 3; ++i) pn.col(Eigen::Index(3 * n) + i) = c[i];
     }
     const Eigen::Matrix4d Tn = Eigen::umeyama(pn, pt, false);
-    return std::sqrt((((Tn.topLeftCorner<3, 3>() * pn).colwise() + Tn.topRightCorner<3, 1>()) - pt).colwise().squaredNorm().mean());
+    return std::sqrt(
+        (((Tn.topLeftCorner<3, 3>() * pn).colwise() + Tn.topRightCorner<3, 1>()) - pt).colwise().squaredNorm().mean());
   }();
-  std::cout << "branch ends vs truth after one rigid alignment (rms): calibrated " << rms << ", nominal "
-            << rms_nominal << "\n";
+  std::cout << "branch ends vs truth after one rigid alignment (rms): calibrated " << rms << ", nominal " << rms_nominal
+            << "\n";
   EXPECT_LT(rms, 1.5 * rec.floor[0].std) << rms;
   EXPECT_GT(rms_nominal, 8 * rms) << rms_nominal;
 }

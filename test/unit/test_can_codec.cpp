@@ -201,7 +201,8 @@ void random_stream_test(const CanLayout& l, std::uint64_t seed) {
     if ((fault == Fault::lose_part || fault == Fault::reorder) && l.parts() < 2) fault = Fault::none;
     if (fault == Fault::reorder && faults[s + 1] != Fault::none) fault = Fault::none;
     switch (fault) {
-      case Fault::none: break;
+      case Fault::none:
+        break;
       case Fault::lose_sample:
         w.clear();
         ++expected.source.lost;
@@ -217,11 +218,13 @@ void random_stream_test(const CanLayout& l, std::uint64_t seed) {
         ++expected.duplicates;
         break;
       }
-      case Fault::reorder: ++expected.source.out_of_order; break;  // last part after the next sample's first
+      case Fault::reorder:
+        ++expected.source.out_of_order;
+        break;  // last part after the next sample's first
       case Fault::foreign: {
         Wire extra = w[0];
-        extra.f.can_id = rng.next() % 2 ? canid_t(l.base_id + l.parts() + rng.next() % 16)
-                                         : canid_t(l.base_id) | CAN_RTR_FLAG;
+        extra.f.can_id =
+            rng.next() % 2 ? canid_t(l.base_id + l.parts() + rng.next() % 16) : canid_t(l.base_id) | CAN_RTR_FLAG;
         w.insert(w.begin() + std::ptrdiff_t(rng.next() % w.size()), extra);
         ++expected.source.foreign;
         break;
@@ -337,7 +340,8 @@ TEST(CanCodec, GarbageNeverBreaksTheInvariants) {
           ASSERT_GT(f.seq, previous);
         }
         previous = f.seq;
-        for (int ch = 0; ch < device::max_channels; ++ch) ASSERT_LE(int(f.status[ch]), int(ChannelStatus::out_of_range));
+        for (int ch = 0; ch < device::max_channels; ++ch)
+          ASSERT_LE(int(f.status[ch]), int(ChannelStatus::out_of_range));
       }
     }
     EXPECT_EQ(decoder.counters().source.frames, delivered);

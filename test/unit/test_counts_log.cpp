@@ -19,8 +19,7 @@ std::string error_of(const std::string& text) {
   try {
     CountsLogReader reader(in, "log.csv");
     CountsRow row;
-    while (reader.next(row)) {
-    }
+    while (reader.next(row)) {}
   } catch (const CountsLogError& e) {
     return e.what();
   }
@@ -59,8 +58,9 @@ TEST(CountsLog, FormatThenReadIsTheIdentity) {
 }
 
 TEST(CountsLog, UnknownColumnsAndBlankLinesAreIgnored) {
-  std::istringstream in("note,ch18,ch19,ch20,ch21,ch22,ch23,ch24,ch25,ch26,ch30\n"
-                        "hello,1,2,3,4,5,6,7,8,9,3000.5\n\n");
+  std::istringstream in(
+      "note,ch18,ch19,ch20,ch21,ch22,ch23,ch24,ch25,ch26,ch30\n"
+      "hello,1,2,3,4,5,6,7,8,9,3000.5\n\n");
   CountsLogReader reader(in, "x");
   CountsRow row;
   ASSERT_TRUE(reader.next(row));

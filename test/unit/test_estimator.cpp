@@ -126,13 +126,13 @@ TEST(Estimator, FloatFollowsDoubleOnTheSimulatedDevice) {
     }
   }
   EXPECT_GT(posed, cycles * 9 / 10);
-  EXPECT_GT(isolated, 1000);        // the stuck pot is found and kept out
+  EXPECT_GT(isolated, 1000);  // the stuck pot is found and kept out
   EXPECT_LE(differing, cycles / 100);
   // float: 6e-8 relative on ~3 in lengths, amplified by the solve's conditioning (2e-5 in
   // measured on this trajectory).
   EXPECT_LT(worst, 2e-4);
-  std::printf("float against double: %d of %d cycles differ in flags or channel; position %.2e in at most\n",
-              differing, cycles, worst);
+  std::printf("float against double: %d of %d cycles differ in flags or channel; position %.2e in at most\n", differing,
+              cycles, worst);
 }
 
 // The bounded cycle (firmware) spreads the closed form over cycles: the same flags and
@@ -331,9 +331,9 @@ TEST(ModeTracker, StartsFromTheRestPoseAndRefusesAJump) {
   EXPECT_FALSE(t.initialised());
   m = t.update(modes_at({0.6, 0.2}));
   EXPECT_EQ(m.index, 1);
-  EXPECT_EQ(t.update(modes_at({0.21, 0.8})).index, 0);   // one cycle of history: no bound yet
-  EXPECT_EQ(t.update(modes_at({0.22, 0.8})).index, 0);   // the prediction 0.22
-  m = t.update(modes_at({0.33, 0.9}));                   // 0.11 from the prediction 0.23
+  EXPECT_EQ(t.update(modes_at({0.21, 0.8})).index, 0);  // one cycle of history: no bound yet
+  EXPECT_EQ(t.update(modes_at({0.22, 0.8})).index, 0);  // the prediction 0.22
+  m = t.update(modes_at({0.33, 0.9}));                  // 0.11 from the prediction 0.23
   EXPECT_EQ(m.index, -1);
   EXPECT_EQ(m.verdict, ModeVerdict::jumped);
   EXPECT_FALSE(t.initialised());

@@ -96,10 +96,10 @@ TEST(ChannelChecks, EachCheckNamesItsReason) {
     }
   }
   f = b.frame();
-  f.counts[channel[0]] = 4095;                               // open supply: the rail
-  f.counts[channel[1]] += 60;                                // impossible in 1 ms
-  f.status[channel[2]] = device::ChannelStatus::missing;     // dropped
-  f.counts[channel[3]] = 900;                                // below the pot's span
+  f.counts[channel[0]] = 4095;                            // open supply: the rail
+  f.counts[channel[1]] += 60;                             // impossible in 1 ms
+  f.status[channel[2]] = device::ChannelStatus::missing;  // dropped
+  f.counts[channel[3]] = 900;                             // below the pot's span
   const ChannelVerdicts v = checks.check(f, channel, 20 * kDt);
   EXPECT_EQ(v.reason[0], Reason::out_of_span);
   EXPECT_EQ(v.reason[1], Reason::jump);
@@ -461,8 +461,7 @@ TEST(Monitor, InsensitivityFlagJudgesTheRecentMotion) {
   Bench b({0.0, 0.0, 0.0}, {0.0, 0.0, 0.0});
   Monitor<double> m(b.model, b.options);
   MonitorStatus<double> s = b.run(m, 600);
-  for (int k = 0; k < joint_count; ++k)
-    EXPECT_EQ(has(s.insensitive, k), k % 3 != 2) << "held level, reading " << k;
+  for (int k = 0; k < joint_count; ++k) EXPECT_EQ(has(s.insensitive, k), k % 3 != 2) << "held level, reading " << k;
 
   int crossings = 0, flagged_at_crossings = 0;
   for (int i = 0; i < 2000; ++i) {
@@ -627,7 +626,7 @@ TEST(Monitor, CycleDoesNotAllocate) {
     window = std::max(window, m.status().window_statistic);
   }
   EXPECT_EQ(worst, 0);
-  EXPECT_TRUE(isolated);  // the isolation path (nine closed-form solves) ran too
+  EXPECT_TRUE(isolated);                    // the isolation path (nine closed-form solves) ran too
   EXPECT_GT(window, m.window_threshold());  // and the windowed test's ring, to an alarm
   EXPECT_EQ(test::allocations_in([&] { m.reset(); }), 0);
 }

@@ -25,7 +25,8 @@ TEST(ChiSquare, QuantilesOfTheTables) {
   EXPECT_NEAR(chi_square_threshold(0.05, 3), 7.8147, 1e-4);
   EXPECT_NEAR(chi_square_threshold(0.001, 3), 16.266, 1e-3);
   for (int dof = 1; dof <= 3; ++dof)
-    for (double p : {1e-2, 1e-5, 1e-7, 1e-9}) EXPECT_NEAR(chi_square_tail(chi_square_threshold(p, dof), dof) / p, 1, 1e-8);
+    for (double p : {1e-2, 1e-5, 1e-7, 1e-9})
+      EXPECT_NEAR(chi_square_tail(chi_square_threshold(p, dof), dof) / p, 1, 1e-8);
 }
 
 TEST(Parity, ClosureJacobianEqualsFiniteDifferences) {
@@ -139,7 +140,6 @@ TEST(MonitorPose, NineReadingPoseAtTheCramerRaoBound) {
     EXPECT_LT(ml2, plain2);
   }
 }
-
 
 // Each branch's three signatures lie in the plane of its two edges; joints 1 and 2 (parallel
 // axes z) become indistinguishable (rho^2 = 1) exactly where the platform plane contains z:

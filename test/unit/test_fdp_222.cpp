@@ -82,7 +82,7 @@ Checked check(const Model<double>& m, const Data<double>& d, const Configuration
       for (int j = 0; j < 3; ++j)
         if (!s[i][j])
           q0[i][j] = m.branches[i].joints[j].type == JointType::revolute ? uniform(rng, -3.14159, 3.14159)
-                                                                          : uniform(rng, -3.0, 3.0);
+                                                                         : uniform(rng, -3.0, 3.0);
     FdpSolution<double> sol;
     if (!newton_fdp(m, d, q0, s, sol, nopt) || sol.residual > 1e-10 * d.length_scale) continue;
     bool seen = false;
@@ -164,8 +164,10 @@ TEST(Fdp222, RandomDesignsWithRevoluteAndPrismaticUnsensedJoints) {
     const Sensed s = all[std::uniform_int_distribution<int>(0, 26)(rng)];
     bool prismatic = false;
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) prismatic = prismatic || (!s[i][j] && ds.model.branches[i].joints[j].type == JointType::prismatic);
-    const Checked c = check(ds.model, d, ds.config, s, rng, 200, "design " + std::to_string(n) + " " + unsensed_name(s));
+      for (int j = 0; j < 3; ++j)
+        prismatic = prismatic || (!s[i][j] && ds.model.branches[i].joints[j].type == JointType::prismatic);
+    const Checked c =
+        check(ds.model, d, ds.config, s, rng, 200, "design " + std::to_string(n) + " " + unsensed_name(s));
     max_modes[prismatic] = std::max(max_modes[prismatic], c.modes);
     degenerate += c.degenerate;
     if (prismatic) {

@@ -120,16 +120,18 @@ TEST(FdpFour, Sensing2222RandomDesigns) {
     bool both_prismatic = true;
     for (int c = 0; c < 2; ++c)
       for (int j = 0; j < 3; ++j)
-        if (!sensed[c][j]) both_prismatic = both_prismatic && s.model.branches[c].joints[j].type == JointType::prismatic;
+        if (!sensed[c][j])
+          both_prismatic = both_prismatic && s.model.branches[c].joints[j].type == JointType::prismatic;
     EXPECT_LE(modes, both_prismatic ? 4 : 8) << what;
     max_modes[both_prismatic] = std::max(max_modes[both_prismatic], modes);
 
     // Independent: the two views' 2-2-2 mode sets (eliminant), intersected.
     EXPECT_EQ(modes_common_to_views(s, fd, sensed, r, what, opt), modes) << what;
   }
-  std::printf("2-2-2-2: %d designs (%d degenerate): most modes %d (a revolute concurrent unsensed joint), %d (both "
-              "prismatic)\n",
-              designs, degenerate, max_modes[0], max_modes[1]);
+  std::printf(
+      "2-2-2-2: %d designs (%d degenerate): most modes %d (a revolute concurrent unsensed joint), %d (both "
+      "prismatic)\n",
+      designs, degenerate, max_modes[0], max_modes[1]);
   EXPECT_GE(designs, 120);
 }
 
@@ -164,7 +166,8 @@ TEST(FdpFour, Sensing3311RandomDesignsAgainstDenseScan) {
     ++designs;
     std::vector<std::array<Vec3, 4>> expected;
     for (const auto& m : r.solutions) expected.push_back(m.points);
-    EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-4 * fd.length_scale, what), modes) << what << " (scan modes " << v[0].size() << ", " << v[1].size() << ")";
+    EXPECT_EQ(common_modes(v[0], v[1], expected, 1e-4 * fd.length_scale, what), modes)
+        << what << " (scan modes " << v[0].size() << ", " << v[1].size() << ")";
   }
   std::printf("3-3-1-1: %d designs checked against the scan; most modes %d\n", designs, max_modes);
   EXPECT_GE(designs, 10);
@@ -182,13 +185,9 @@ void expect_design_modes(const FourSample& s, const char* label, int n) {
   EXPECT_EQ(modes_common_to_views(s, fd, sensed, r, label), n);
 }
 
-TEST(FdpFour, RevoluteConcurrentDesignReachesEight) {
-  expect_design_modes(revolute_eight_design(), "revolute 8", 8);
-}
+TEST(FdpFour, RevoluteConcurrentDesignReachesEight) { expect_design_modes(revolute_eight_design(), "revolute 8", 8); }
 
-TEST(FdpFour, PrismaticDesignReachesFour) {
-  expect_design_modes(prismatic_four_design(), "prismatic 4", 4);
-}
+TEST(FdpFour, PrismaticDesignReachesFour) { expect_design_modes(prismatic_four_design(), "prismatic 4", 4); }
 
 /// fdp_four with 3-3-1-1 sensing finds `n` modes, each closing, and they are the modes the
 /// two views' dense scans (test/support/scan.hpp, independent of fdp()) have in common.
@@ -230,8 +229,8 @@ TEST(FdpFour, Sensing3311CoaxialDesignHasFour) {
     for (const FourBranchSolution<double>& k : r.solutions)
       if (&k != &m) separation = std::min(separation, (k.points[0] - m.points[0]).norm());
   }
-  std::printf("3-3-1-1 coaxial: sphere radius %.4f in about O, smallest p_01 separation %.4f in\n",
-              (s.p[0] - O).norm(), separation);
+  std::printf("3-3-1-1 coaxial: sphere radius %.4f in about O, smallest p_01 separation %.4f in\n", (s.p[0] - O).norm(),
+              separation);
 }
 
 // The counting bound: a concurrent branch that repeats the other (same axes, links and sensed
@@ -258,7 +257,8 @@ TEST(FdpFour, MirrorDesignsHaveEachModesMirror) {
   for (bool prismatic : {false, true}) {
     const FourSample s = mirror_design(prismatic);
     const FourBranchData<double> fd(s.model);
-    ASSERT_LT(distance4(s.p, {Vec3(0.4, 0.9, 0.2), Vec3(0.4, 0.9, 0.2), Vec3(2.3, 0.7, -0.3), Vec3(1.1, 1.1, 1.9)}), 1e-12);
+    ASSERT_LT(distance4(s.p, {Vec3(0.4, 0.9, 0.2), Vec3(0.4, 0.9, 0.2), Vec3(2.3, 0.7, -0.3), Vec3(1.1, 1.1, 1.9)}),
+              1e-12);
     FourSensed sensed;
     for (int i = 0; i < 4; ++i) sensed[i] = {false, true, true};
     FourBranchFdpResult<double> r;

@@ -34,7 +34,8 @@ struct Fixture {
 Fixture build(const CurveGeometry& g) {
   const std::array<Vector3<double>, 3> q_sensed{Vector3<double>(0, 0.7, -1.1), Vector3<double>(0, -0.4, 0.9),
                                                 Vector3<double>(0, 1.3, 0.2)};
-  const std::array<std::array<double, 4>, 3> links{{{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
+  const std::array<std::array<double, 4>, 3> links{
+      {{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
   Fixture f;
   f.model = model_from_curves(g, q_sensed, links, f.q);
   f.data = Data<double>(f.model);
@@ -111,8 +112,10 @@ std::vector<Points> scan_placements(const CurveGeometry& g, int samples) {
             const double tm = 0.5 * (t0 + t1);
             double fm;
             if (!closure(tm, a, b, fm, p)) break;
-            if ((fm < 0) == (f0 < 0)) t0 = tm, f0 = fm;
-            else t1 = tm;
+            if ((fm < 0) == (f0 < 0))
+              t0 = tm, f0 = fm;
+            else
+              t1 = tm;
           }
           double fm;
           closure(0.5 * (t0 + t1), a, b, fm, p);
@@ -184,7 +187,8 @@ TEST_P(ConstructedDesign, FdpReturnsEveryModeAndNoOther) {
       const int i = k == 0 ? 1 : 0, j = k == 2 ? 1 : 2;
       EXPECT_NEAR((s.points[i] - s.points[j]).norm(), f.data.edge[k], 1e-9 * scale) << e.name;
     }
-    for (std::size_t b = 0; b < a; ++b) separation = std::min(separation, point_distance(s.points, r.solutions[b].points));
+    for (std::size_t b = 0; b < a; ++b)
+      separation = std::min(separation, point_distance(s.points, r.solutions[b].points));
   }
   EXPECT_GT(separation, 1e-2 * scale) << e.name << ": modes must be well apart";
 
@@ -206,8 +210,7 @@ TEST_P(ConstructedDesign, FdpReturnsEveryModeAndNoOther) {
   std::vector<Points> found;
   for (int n = 0; n < 3000; ++n) {
     Joints<double> q0 = f.q;
-    for (int i = 0; i < 3; ++i)
-      q0[i][0] = g.curves[i].revolute ? uniform(rng, -kPi, kPi) : uniform(rng, -12.0, 12.0);
+    for (int i = 0; i < 3; ++i) q0[i][0] = g.curves[i].revolute ? uniform(rng, -kPi, kPi) : uniform(rng, -12.0, 12.0);
     FdpSolution<double> s;
     if (!newton_fdp(f.model, f.data, q0, f.sensed, s, opt) || s.residual > 1e-10 * scale) continue;
     ++converged;
@@ -217,8 +220,8 @@ TEST_P(ConstructedDesign, FdpReturnsEveryModeAndNoOther) {
     if (!seen) found.push_back(s.points);
   }
   EXPECT_GT(converged, 100) << e.name;
-  std::printf("%s: fdp %d modes (separation %.3g in), scan %d, multi-start LM %d distinct of %d converged\n",
-              e.name, int(r.solutions.size()), separation, int(scanned.size()), int(found.size()), converged);
+  std::printf("%s: fdp %d modes (separation %.3g in), scan %d, multi-start LM %d distinct of %d converged\n", e.name,
+              int(r.solutions.size()), separation, int(scanned.size()), int(found.size()), converged);
 }
 
 INSTANTIATE_TEST_SUITE_P(Table2_4, ConstructedDesign,

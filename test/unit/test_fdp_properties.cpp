@@ -8,8 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <string>
 #include <vector>
@@ -322,7 +322,8 @@ TEST(FdpSoundness, RsiModelWithoutJointLimitsIsSuperset) {
             if (!s[i][j]) inside = inside && m.branches[i].joints[j].within_limits(sol.joints[i][j], 1e-9);
         if (!inside) ++extra;
       }
-      if (!err.empty()) failures.add(reproducer("rsi-nominal model", c.q, s, c.T_0P) + "\n " + err + solutions_text(all));
+      if (!err.empty())
+        failures.add(reproducer("rsi-nominal model", c.q, s, c.T_0P) + "\n " + err + solutions_text(all));
     }
   }
   EXPECT_GT(extra, 100);  // the limits do remove modes
@@ -345,10 +346,10 @@ void soundness_on_designs(const DesignOptions& opt, unsigned seed, int designs, 
       ++calls;
       const std::string err = check_sound(ds.model, d, ds.config, s, r, &near_misses);
       if (!err.empty())
-        failures.add(reproducer(std::string(label) + " design " + std::to_string(n) + " (seed " +
-                                    std::to_string(seed) + ")",
-                                ds.config.q, s, ds.config.T_0P) +
-                     "\n " + err + solutions_text(r) + "\n" + dump_model(ds.model));
+        failures.add(
+            reproducer(std::string(label) + " design " + std::to_string(n) + " (seed " + std::to_string(seed) + ")",
+                       ds.config.q, s, ds.config.T_0P) +
+            "\n " + err + solutions_text(r) + "\n" + dump_model(ds.model));
     }
   }
   ::testing::Test::RecordProperty("near_misses", near_misses);
@@ -403,8 +404,7 @@ struct CompletenessStats {
 /// The closed form's modes vs the scan's: the counts agree when the scan calls the case well
 /// separated, and every well-conditioned scan mode is among the closed-form modes.
 void compare_with_scan(const Model<double>& m, const Data<double>& d, const Configuration& c, const Sensed& s,
-                       const ScanOptions& so, const std::string& label, Failures& failures,
-                       CompletenessStats& stats) {
+                       const ScanOptions& so, const std::string& label, Failures& failures, CompletenessStats& stats) {
   FdpResult<double> r;
   fdp(m, d, hide_unsensed(c.q, s), s, r);
   const ScanResult scan = scan_fdp(m, d, c.q, s, so);
@@ -413,7 +413,8 @@ void compare_with_scan(const Model<double>& m, const Data<double>& d, const Conf
     if (md.conditioning < so.min_conditioning) continue;
     double best = 1e9;
     for (const auto& sol : r.solutions) best = std::min(best, points_distance(sol.points, md.p));
-    if (!(best < 1e-6)) err += "\n  scan mode " + format_pose(md.pose) + " missing (closest " + std::to_string(best) + ")";
+    if (!(best < 1e-6))
+      err += "\n  scan mode " + format_pose(md.pose) + " missing (closest " + std::to_string(best) + ")";
   }
   if (scan.well_separated) {
     ++stats.compared;
@@ -447,7 +448,8 @@ TEST(FdpCompleteness, ScanFindsTrueConfiguration) {
       const ScanResult scan = scan_fdp(ds.model, d, ds.config.q, s, so);
       double best = 1e9;
       for (const ScanMode& md : scan.modes) best = std::min(best, points_distance(md.p, ds.config.p));
-      if (!(best < 1e-6)) failures.add(reproducer("random design " + std::to_string(n), ds.config.q, s, ds.config.T_0P));
+      if (!(best < 1e-6))
+        failures.add(reproducer("random design " + std::to_string(n), ds.config.q, s, ds.config.T_0P));
     }
   }
 }
@@ -473,8 +475,7 @@ TEST(FdpCompleteness, ThesisTestVectorAllPatterns) {
 // Random poses of a built-in model, a random sample of the sensing patterns at each,
 // compared with the dense scan.
 template <class Box>
-void completeness_on_model(const Model<double>& m, const Box& box, unsigned seed, int poses,
-                           const std::string& label) {
+void completeness_on_model(const Model<double>& m, const Box& box, unsigned seed, int poses, const std::string& label) {
   const Data<double> d(m);
   std::mt19937 rng(seed);
   const std::string what = label + " vs scan";
@@ -520,10 +521,10 @@ void completeness_on_designs(unsigned seed, const DesignOptions& opt, int design
     const Data<double> d(ds.model);
     for (int k = 0; k < 10; ++k) {
       const Sensed& s = patterns[std::uniform_int_distribution<std::size_t>(0, patterns.size() - 1)(rng)];
-      compare_with_scan(ds.model, d, ds.config, s, so,
-                        label + " " + std::to_string(n) + " (seed " + std::to_string(seed) + ")\n" +
-                            dump_model(ds.model),
-                        failures, stats);
+      compare_with_scan(
+          ds.model, d, ds.config, s, so,
+          label + " " + std::to_string(n) + " (seed " + std::to_string(seed) + ")\n" + dump_model(ds.model), failures,
+          stats);
     }
   }
   ::testing::Test::RecordProperty("compared", stats.compared);
@@ -653,8 +654,8 @@ TEST(FdpNoise, SmallPerturbationStillSolves) {
       if (!(best < 0.05)) err += " no solution near the true pose (closest " + std::to_string(best) + ")";
       if (!err.empty())
         failures.add(reproducer("example model, noisy", noisy, s, c.T_0P) + "\n " + err + "\n  conditioning " +
-                     std::to_string(assembly_conditioning(m, d, c.q, s)) + ", RMS edge error at the true unsensed joints " +
-                     std::to_string(witness_rms) + solutions_text(r));
+                     std::to_string(assembly_conditioning(m, d, c.q, s)) +
+                     ", RMS edge error at the true unsensed joints " + std::to_string(witness_rms) + solutions_text(r));
     }
   }
   EXPECT_GT(tested, 15000);

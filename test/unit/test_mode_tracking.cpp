@@ -82,7 +82,8 @@ TEST(ModeTracker, ExtrapolatesAndStartsOnlyFromOneMode) {
 Model<double> sixteen_mode_model(Joints<double>& q) {
   const std::array<Vector3<double>, 3> q_sensed{Vector3<double>(0, 0.7, -1.1), Vector3<double>(0, -0.4, 0.9),
                                                 Vector3<double>(0, 1.3, 0.2)};
-  const std::array<std::array<double, 4>, 3> links{{{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
+  const std::array<std::array<double, 4>, 3> links{
+      {{1.2, 0.9, 0.6, -0.4}, {0.8, 1.1, -0.9, 0.3}, {1.0, 0.7, 1.2, 0.5}}};
   return model_from_curves(rrr_16(), q_sensed, links, q);
 }
 
@@ -112,7 +113,8 @@ TEST(ModeTracker, FollowsEachOfSixteenModes) {
     for (int k = 1; k <= 100 && followed; ++k) {
       for (int sub = 1; sub <= 10; ++sub) {
         Joints<double> qs = truth;
-        for (int i = 0; i < 3; ++i) qs[i] = Vector3<double>(truth[i][0], q[i][1], q[i][2]) + (k - 1 + sub / 10.0) * rate;
+        for (int i = 0; i < 3; ++i)
+          qs[i] = Vector3<double>(truth[i][0], q[i][1], q[i][2]) + (k - 1 + sub / 10.0) * rate;
         FdpSolution<double> next;
         followed = newton_fdp(m, d, qs, s, next, nopt);
         if (!followed) break;  // the mode met another one and left (a fold)
@@ -217,8 +219,8 @@ TEST(ModeTracker, FollowsTheEightModeDesignPastMeetingModes) {
   EXPECT_NEAR(closest, 0.02, 1e-6);  // the mirror partner at the nearest point
   EXPECT_GT(ambiguous, 10);
   EXPECT_GT(tracked, K);
-  std::printf("eight-mode 3-4 design: %d of %d samples ambiguous, %d tracked far from other modes\n", ambiguous,
-              2 * K, tracked);
+  std::printf("eight-mode 3-4 design: %d of %d samples ambiguous, %d tracked far from other modes\n", ambiguous, 2 * K,
+              tracked);
 
   // Real-time safe with fdp_four: no allocation in the solve-and-track cycle.
   EXPECT_EQ(allocations_in([&] {

@@ -4,10 +4,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <dirent.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <dirent.h>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -233,8 +233,8 @@ TEST(ModelSource, EveryNameLoadsAndAnUnknownOneListsThem) {
 
 TEST(ModelFile, OnlyRegularFilesWithinTheSizeLimitAreRead) {
   const std::string dir = ::testing::TempDir();
-  for (const auto& [path, kind] : {std::pair<std::string, std::string>{"/dev/zero", "a character device"},
-                                   {dir, "a directory"}}) {
+  for (const auto& [path, kind] :
+       {std::pair<std::string, std::string>{"/dev/zero", "a character device"}, {dir, "a directory"}}) {
     try {
       load_model_file(path);
       ADD_FAILURE() << path << " accepted";
@@ -286,24 +286,31 @@ struct BadFile {
 // attachment_P +7, sensors[j] +9+j.
 const BadFile bad_files[] = {
     {"name: \"2\"", 5, ", alpha: 1.5707963267948966", "", "branches[1].joints[2].alpha: missing key"},
-    {"name: \"2\"", 5, "alpha: 1.5707963267948966", "alpha: 1.5x", "branches[1].joints[2].alpha: not a number (\"1.5x\")"},
-    {"name: \"2\"", 5, "alpha: 1.5707963267948966", "alpha: \"1.57\"", "branches[1].joints[2].alpha: not a number (quoted"},
-    {"name: \"2\"", 5, "alpha: 1.5707963267948966", "alpha: [1, 2]", "branches[1].joints[2].alpha: not a number (got a sequence)"},
-    {"name: \"2\"", 5, "alpha: 1.5707963267948966", "alpah: 1.5707963267948966", "branches[1].joints[2].alpah: unknown key"},
+    {"name: \"2\"", 5, "alpha: 1.5707963267948966", "alpha: 1.5x",
+     "branches[1].joints[2].alpha: not a number (\"1.5x\")"},
+    {"name: \"2\"", 5, "alpha: 1.5707963267948966", "alpha: \"1.57\"",
+     "branches[1].joints[2].alpha: not a number (quoted"},
+    {"name: \"2\"", 5, "alpha: 1.5707963267948966", "alpha: [1, 2]",
+     "branches[1].joints[2].alpha: not a number (got a sequence)"},
+    {"name: \"2\"", 5, "alpha: 1.5707963267948966", "alpah: 1.5707963267948966",
+     "branches[1].joints[2].alpah: unknown key"},
     {"name: \"2\"", 5, ", a: 0", ", a: .nan", "branches[1].joints[2].a: non-finite number (.nan)"},
     {"name: \"2\"", 3, "a: 3.2", "a: -.inf", "branches[1].joints[0].a: non-finite number (-.inf)"},
     {"name: \"2\"", 3, "a: 3.2", "a: 1e999", "branches[1].joints[0].a: number out of range"},
     {"name: \"2\"", 4, "type: revolute", "type: revolut", "branches[1].joints[1].type: unknown joint type \"revolut\""},
     {"name: \"2\"", 4, "lower: -.inf", "lower: .inf", "branches[1].joints[1].lower: non-finite number (.inf"},
-    {"name: \"2\"", 4, "lower: -.inf, upper: .inf", "lower: 1, upper: 0.5", "branches[1].joints[1]: lower limit 1 is above upper limit 0.5"},
+    {"name: \"2\"", 4, "lower: -.inf, upper: .inf", "lower: 1, upper: 0.5",
+     "branches[1].joints[1]: lower limit 1 is above upper limit 0.5"},
     {"name: \"2\"", 4, "d: 0", "d: 0, d: 1", "branches[1].joints[1].d: duplicate key"},
     {"name: \"2\"", 6, "[0, 0, 4]", "[0, 4]", "branches[1].centre_3: wrong sequence length: expected 3 numbers, got 2"},
-    {"name: \"2\"", 7, "attachment_P: [-1.299038105676658, -0.75, 0]", "attachment_P: {x: 1}", "branches[1].attachment_P: expected a sequence of 3 numbers, got a mapping"},
+    {"name: \"2\"", 7, "attachment_P: [-1.299038105676658, -0.75, 0]", "attachment_P: {x: 1}",
+     "branches[1].attachment_P: expected a sequence of 3 numbers, got a mapping"},
     {"name: \"2\"", 1, "r_b: 4.5", "r_b: yes", "branches[1].base.r_b: not a number (\"yes\")"},
     {"name: \"2\"", 1, ", z_b: 0", "", "branches[1].base.z_b: missing key"},
     {"name: \"2\"", 9, "channel: -1", "channel: 1.5", "branches[1].sensors[0].channel: not an integer (\"1.5\")"},
     {"name: \"2\"", 9, "channel: -1", "channel: -2", "branches[1].sensors[0].channel: channel -2 out of range"},
-    {"name: \"2\"", 9, "channel: -1", "channel: 32", "branches[1].sensors[0].channel: channel 32 out of range (-1 for none, else 0..31)"},
+    {"name: \"2\"", 9, "channel: -1", "channel: 32",
+     "branches[1].sensors[0].channel: channel 32 out of range (-1 for none, else 0..31)"},
     {"name: \"2\"", 0, "name: \"2\"", "name: \"1\"", "branches[1].name: duplicate branch \"1\""},
     {"name: \"2\"", 0, "name: \"2\"", "name: \"\"", "branches[1].name: empty branch name"},
     {"name: \"2\"", 0, "name: \"2\"", "nam: \"2\"", "branches[1].nam: unknown key"},
@@ -314,17 +321,22 @@ const BadFile bad_files[] = {
     {"version: 1", 0, "1", "one", "version: not an integer"},
     {"version: 1", 0, "version: 1", "verison: 1", "version: missing key"},
     {"position: [0, 0, 0]", 0, "position", "positoin", "T_PE.positoin: unknown key"},
-    {"rpy: [0, 0, 0]", 0, "rpy: [0, 0, 0]", "rotation: [[1, 0, 0], [0, 1, 0], [0, 0, 2]]", "T_PE.rotation: not a rotation matrix"},
-    {"rpy: [0, 0, 0]", 0, "rpy: [0, 0, 0]", "rotation: [[1, 0, 0], [0, 1, 0]]", "T_PE.rotation: wrong sequence length: expected 3 rows, got 2"},
+    {"rpy: [0, 0, 0]", 0, "rpy: [0, 0, 0]", "rotation: [[1, 0, 0], [0, 1, 0], [0, 0, 2]]",
+     "T_PE.rotation: not a rotation matrix"},
+    {"rpy: [0, 0, 0]", 0, "rpy: [0, 0, 0]", "rotation: [[1, 0, 0], [0, 1, 0]]",
+     "T_PE.rotation: wrong sequence length: expected 3 rows, got 2"},
     {"rpy: [0, 0, 0]", 0, "rpy: [0, 0, 0]", "rpy: [0, 0, x]", "T_PE.rpy[2]: not a number (\"x\")"},
-    {"name: \"3\"", 7, "attachment_P: [1.299038105676658, -0.75, 0]", "attachment_P: [1.299038105676658, 3.75, 0]", "branches[2].attachment_P: the three attachment_P points are collinear"},
+    {"name: \"3\"", 7, "attachment_P: [1.299038105676658, -0.75, 0]", "attachment_P: [1.299038105676658, 3.75, 0]",
+     "branches[2].attachment_P: the three attachment_P points are collinear"},
     {"name: \"2\"", 1, "base: {", "base: {phi: [", "YAML syntax error"},
     {"name: \"2\"", 3, "a: 3.2", "a: 1e308", "branches[1].joints[0].a: 1e+308 is not a plausible length (|x| <= "},
-    {"name: \"2\"", 5, "alpha: 1.5707963267948966", "alpha: 100", "branches[1].joints[2].alpha: 100 is not a plausible angle"},
+    {"name: \"2\"", 5, "alpha: 1.5707963267948966", "alpha: 100",
+     "branches[1].joints[2].alpha: 100 is not a plausible angle"},
     {"name: \"2\"", 4, "lower: -.inf", "lower: -1e6", "branches[1].joints[1].lower: -1e+06 is not a plausible angle"},
     {"name: \"2\"", 1, "r_b: 4.5", "r_b: 1e5", "branches[1].base.r_b: 1e+05 is not a plausible length"},
     {"name: \"2\"", 6, "[0, 0, 4]", "[0, 0, 4e4]", "branches[1].centre_3[2]: 40000 is not a plausible length"},
-    {"name: \"2\"", 9, "channel: -1, gain: 0", "channel: 5, gain: 0", "branches[1].sensors[0].gain: zero on a wired channel"},
+    {"name: \"2\"", 9, "channel: -1, gain: 0", "channel: 5, gain: 0",
+     "branches[1].sensors[0].gain: zero on a wired channel"},
     {"name: \"2\"", 9, "gain: 0", "gain: 2", "branches[1].sensors[0].gain: 2 is not a plausible gain"},
     {"name: \"2\"", 9, "offset: 0", "offset: -1e9", "branches[1].sensors[0].offset: -1e+09 is not a plausible offset"},
     {"position: [0, 0, 0]", 0, "[0, 0, 0]", "[0, 0, 1e300]", "T_PE.position[2]: 1e+300 is not a plausible length"},

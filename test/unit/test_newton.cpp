@@ -116,8 +116,8 @@ TEST(Newton, FromFiveHundredthsRadEveryOutcomeIsExactOrRefused) {
         }
       }
     }
-    std::printf("[ info ] %s: from 0.05 rad: truth %d, other mode %d, refused %d\n", t.model.name.c_str(), truth,
-                other, refused);
+    std::printf("[ info ] %s: from 0.05 rad: truth %d, other mode %d, refused %d\n", t.model.name.c_str(), truth, other,
+                refused);
     EXPECT_GT(truth, 4 * (other + refused)) << "the truth should be the usual outcome";
   }
 }

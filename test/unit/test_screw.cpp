@@ -43,7 +43,8 @@ Screw<double> in_sph(const Data<double>& d, int i, const Vec3& p, const Screw<do
 }
 
 void expect_parallel(const Vec3& a, const Vec3& b, double tol, const char* what) {
-  EXPECT_LT(a.normalized().cross(b.normalized()).norm(), tol) << what << ": " << a.transpose() << " vs " << b.transpose();
+  EXPECT_LT(a.normalized().cross(b.normalized()).norm(), tol)
+      << what << ": " << a.transpose() << " vs " << b.transpose();
 }
 
 // Eq. C.1-C.3 (joint screws), C.7-C.9 (reciprocal screws, with the erratum of C.8: S3 for

@@ -36,7 +36,8 @@ Actuated layout(const char* s) {
 }
 
 /// Branch ends of a platform in z = 0 with circumradius 1.
-const std::array<Vec3, 3> kEnds = {Vec3(1, 0, 0), Vec3(-0.5, std::sqrt(3.0) / 2, 0), Vec3(-0.5, -std::sqrt(3.0) / 2, 0)};
+const std::array<Vec3, 3> kEnds = {Vec3(1, 0, 0), Vec3(-0.5, std::sqrt(3.0) / 2, 0),
+                                   Vec3(-0.5, -std::sqrt(3.0) / 2, 0)};
 
 /// A wrench system of lines through the branch ends: dirs[i] are the directions at end i.
 WrenchSystem<double> lines(const std::array<std::vector<Vec3>, 3>& dirs) {
@@ -81,7 +82,8 @@ TEST(LineCases, GenericSixLinesAreIndependent) {
 
 TEST(LineCases, Case1CollinearAlongAnEdge) {
   const Vec3 e = kEnds[1] - kEnds[0];
-  EXPECT_EQ(cases_of(lines({{{e, kGeneric1}, {-e, kGeneric2}, {kGeneric3, Vec3(1, 1, 1)}}})), std::set<std::string>{"1"});
+  EXPECT_EQ(cases_of(lines({{{e, kGeneric1}, {-e, kGeneric2}, {kGeneric3, Vec3(1, 1, 1)}}})),
+            std::set<std::string>{"1"});
 }
 
 TEST(LineCases, Case2bOneLinePerBranchThroughTheCentre) {
@@ -90,7 +92,8 @@ TEST(LineCases, Case2bOneLinePerBranchThroughTheCentre) {
 }
 
 TEST(LineCases, Case3cBundleAtABranchEnd) {
-  EXPECT_EQ(cases_of(lines({{{kEnds[2] - kEnds[0], kGeneric1}, {kEnds[2] - kEnds[1], kGeneric2}, {kGeneric3, Vec3(1, 1, 1)}}})),
+  EXPECT_EQ(cases_of(lines(
+                {{{kEnds[2] - kEnds[0], kGeneric1}, {kEnds[2] - kEnds[1], kGeneric2}, {kGeneric3, Vec3(1, 1, 1)}}})),
             std::set<std::string>{"3c"});
 }
 
@@ -113,7 +116,8 @@ TEST(LineCases, Case4bFiveLinesMeetTwoSkewLines) {
   // line of branch 3 meeting both.
   const Vec3 a(0.2, -0.3, 1.5), u(0.4, 1.0, 0.2);  // d2 = a + t u
   const Vec3 p3 = kEnds[2], n1 = (kEnds[0] - p3).cross(kEnds[1] - p3), n2 = (a - p3).cross(u);
-  EXPECT_EQ(cases_of(lines({{{a - kEnds[0], a + u - kEnds[0]}, {a - 2.0 * u - kEnds[1], a + 0.7 * u - kEnds[1]},
+  EXPECT_EQ(cases_of(lines({{{a - kEnds[0], a + u - kEnds[0]},
+                             {a - 2.0 * u - kEnds[1], a + 0.7 * u - kEnds[1]},
                              {n1.cross(n2), kGeneric1}}})),
             std::set<std::string>{"4b"});
 }
@@ -121,8 +125,10 @@ TEST(LineCases, Case4bFiveLinesMeetTwoSkewLines) {
 TEST(LineCases, Case4dLinesInAPlaneOrThroughAPointOfIt) {
   // Plane z = 0, point p1: branch 1 through p1 out of the plane; branch 2's lines in the plane
   // (one through p1); branch 3 one line in the plane.
-  EXPECT_EQ(cases_of(lines({{{Vec3(0, 0, 1), Vec3(0, 1, 1)}, {Vec3(0, 1, 0), kEnds[0] - kEnds[1]}, {Vec3(1, 0.4, 0), kGeneric1}}})),
-            std::set<std::string>{"4d"});
+  EXPECT_EQ(
+      cases_of(lines(
+          {{{Vec3(0, 0, 1), Vec3(0, 1, 1)}, {Vec3(0, 1, 0), kEnds[0] - kEnds[1]}, {Vec3(1, 0.4, 0), kGeneric1}}})),
+      std::set<std::string>{"4d"});
 }
 
 TEST(LineCases, Case5bBranchKLinesInThePlatformPlane) {
@@ -151,7 +157,8 @@ TEST(LineCases, Case5aPencilPlanesMeetThePlatformPlaneInOnePoint) {
 TEST(LineCases, Case5bPencilPlanesShareALine) {
   // 3.2.1 Case 5b sub-case (3): the three planes contain one line (a, u), which meets all six.
   const Vec3 a(0.1, 0.2, 1.5), u(0.3, -0.2, 1.0);
-  EXPECT_EQ(cases_of(lines({{pencil_toward(0, a, u, 0.4, -1.1), pencil_toward(1, a, u, 0.9, -0.3), pencil_toward(2, a, u, 1.7, -0.6)}})),
+  EXPECT_EQ(cases_of(lines({{pencil_toward(0, a, u, 0.4, -1.1), pencil_toward(1, a, u, 0.9, -0.3),
+                             pencil_toward(2, a, u, 1.7, -0.6)}})),
             std::set<std::string>{"5b"});
 }
 
@@ -186,14 +193,15 @@ TEST(LineCases, ExampleCase2bOf332) {
 /// joint m_i passive, both lines of branch i lie in the plane through p_i and axis m_i: branch
 /// i is the flat pencil (p_i, n_i).
 struct Pencils {
-  std::array<Vec3, 3> p, n;                 ///< branch ends, unit normals of the pencil planes
-  std::array<std::array<Vec3, 2>, 3> d;     ///< unit directions, actuated joints in order
-  Vec3 c = Vec3::Zero();                    ///< centroid of the branch ends
-  double L = 1;                             ///< RMS distance of the ends from c
-  Eigen::Matrix<double, 6, 6> A;            ///< lines {d; (p - c) x d / L}
+  std::array<Vec3, 3> p, n;              ///< branch ends, unit normals of the pencil planes
+  std::array<std::array<Vec3, 2>, 3> d;  ///< unit directions, actuated joints in order
+  Vec3 c = Vec3::Zero();                 ///< centroid of the branch ends
+  double L = 1;                          ///< RMS distance of the ends from c
+  Eigen::Matrix<double, 6, 6> A;         ///< lines {d; (p - c) x d / L}
 };
 
-Pencils pencils(const Model<double>& m, const Data<double>& data, const Joints<double>& q, const std::array<int, 3>& passive) {
+Pencils pencils(const Model<double>& m, const Data<double>& data, const Joints<double>& q,
+                const std::array<int, 3>& passive) {
   Pencils g;
   for (int i = 0; i < 3; ++i) {
     std::array<Transform<double>, 4> F;
@@ -265,7 +273,14 @@ TEST(LineCases, Example222ReachesCases3bAnd5a) {
   const struct {
     const char* name;
     Joints<double> q;
-  } witnesses[] = {{"3b", {Vec3(-0.69094859466303293, -2.9382804515178527, -1.580862946154473), Vec3(0.74093680458966005, 1.2734062625638125, -1.3577536691149059), Vec3(-0.19466332987573856, 2.6821001832396005, -2.1543335345128489)}}, {"5a", {Vec3(-0.10230100240745935, -1.6178695559825078, -0.88690685581639483), Vec3(1.6181810559198067, 2.193493870595943, -2.1091796698715508), Vec3(0.21643627193455953, -2.2906597899636183, -1.5445289725934948)}}};
+  } witnesses[] = {{"3b",
+                    {Vec3(-0.69094859466303293, -2.9382804515178527, -1.580862946154473),
+                     Vec3(0.74093680458966005, 1.2734062625638125, -1.3577536691149059),
+                     Vec3(-0.19466332987573856, 2.6821001832396005, -2.1543335345128489)}},
+                   {"5a",
+                    {Vec3(-0.10230100240745935, -1.6178695559825078, -0.88690685581639483),
+                     Vec3(1.6181810559198067, 2.193493870595943, -2.1091796698715508),
+                     Vec3(0.21643627193455953, -2.2906597899636183, -1.5445289725934948)}}};
   for (const auto& w : witnesses) {
     SCOPED_TRACE(w.name);
     WrenchSystem<double> ws;
@@ -374,7 +389,10 @@ TEST(LineCases, Example222GenericUncertaintyIsAGeneralComplex) {
             const double mid = 0.5 * (lo + hi);
             tracked = track(displaced(T0, mid * dir), qlo, qm);
             const double dm = tracked ? det(qm) : 0;
-            if (tracked && (dm < 0) == (dlo < 0)) lo = mid, dlo = dm, qlo = qm; else hi = mid;
+            if (tracked && (dm < 0) == (dlo < 0))
+              lo = mid, dlo = dm, qlo = qm;
+            else
+              hi = mid;
           }
           const Pencils g = pencils(example(), d, qlo, passive);
           const Dependency dep = dependency(g);
@@ -527,13 +545,15 @@ TEST(LineCases, ExampleCase1Of332) {
   const Data<double> d(example());
   const Residual collinear = [](const Joints<double>& q) {
     const auto a = arm_points(q);
-    return stack({towards(a[0].q, a[0].p).cross(towards(a[0].p, a[1].p)), towards(a[1].q, a[1].p).cross(towards(a[0].p, a[1].p))});
+    return stack({towards(a[0].q, a[0].p).cross(towards(a[0].p, a[1].p)),
+                  towards(a[1].q, a[1].p).cross(towards(a[0].p, a[1].p))});
   };
   Pose<double> T0;
   T0.R = rotation_from_rpy(Vec3(0.5161, 0.2495, 0.9527));
   T0.p = Vec3(-1.1349, 2.1296, -0.6443);
   std::array<StaticVector<Vec3, 8>, 3> modes;
-  for (int i = 0; i < 3; ++i) branch_inverse(example(), d, i, Vec3(T0 * example().branches[i].attachment_P), modes[i], false);
+  for (int i = 0; i < 3; ++i)
+    branch_inverse(example(), d, i, Vec3(T0 * example().branches[i].attachment_P), modes[i], false);
   int found = 0;
   for (const Vec3& a : modes[0])
     for (const Vec3& b : modes[1])
@@ -552,10 +572,14 @@ TEST(LineCases, ExampleCase3cOf332) {
   // W_1i, W_1j through p_k: q_i, p_i, p_k collinear and q_j, p_j, p_k collinear.
   sim::Random rng(43);
   Joints<double> q;
-  ASSERT_TRUE(solve_on_example(rng, "101/101/101", [](const Joints<double>& q) {
-    const auto a = arm_points(q);
-    return stack({towards(a[0].q, a[0].p).cross(towards(a[0].p, a[2].p)), towards(a[1].q, a[1].p).cross(towards(a[1].p, a[2].p))});
-  }, q));
+  ASSERT_TRUE(solve_on_example(
+      rng, "101/101/101",
+      [](const Joints<double>& q) {
+        const auto a = arm_points(q);
+        return stack({towards(a[0].q, a[0].p).cross(towards(a[0].p, a[2].p)),
+                      towards(a[1].q, a[1].p).cross(towards(a[1].p, a[2].p))});
+      },
+      q));
   EXPECT_EQ(example_cases("101/101/101", q), std::set<std::string>{"3c"});
 }
 
@@ -564,10 +588,13 @@ TEST(LineCases, ExampleCase3dOf332) {
   // the base: W_1i, W_3i, W_1j, W_3j in one horizontal plane.
   sim::Random rng(47);
   Joints<double> q;
-  ASSERT_TRUE(solve_on_example(rng, "101/101/101", [](const Joints<double>& q) {
-    const auto a = arm_points(q);
-    return stack({}, {a[1].p.z() - a[0].p.z(), towards(a[0].q, a[0].p).z(), towards(a[1].q, a[1].p).z()});
-  }, q));
+  ASSERT_TRUE(solve_on_example(
+      rng, "101/101/101",
+      [](const Joints<double>& q) {
+        const auto a = arm_points(q);
+        return stack({}, {a[1].p.z() - a[0].p.z(), towards(a[0].q, a[0].p).z(), towards(a[1].q, a[1].p).z()});
+      },
+      q));
   EXPECT_EQ(example_cases("101/101/101", q), std::set<std::string>{"3d"});
 }
 
@@ -589,21 +616,28 @@ TEST(LineCases, ExampleCase4bOf332) {
   const char* lay = "101/101/101";
   sim::Random rng(53);
   Joints<double> q;
-  ASSERT_TRUE(solve_on_example(rng, lay, [&](const Joints<double>& q) {
-    const auto a = arm_points(q);
-    const Vec3 n_P = (a[1].p - a[0].p).cross(a[2].p - a[0].p).normalized();
-    return stack({}, {n_P.dot(towards(a[2].q, a[2].p)), common_line_meets(pencils(example(), d, q, passive_joints(lay)), towards(a[2].q, a[2].p))});
-  }, q));
+  ASSERT_TRUE(solve_on_example(
+      rng, lay,
+      [&](const Joints<double>& q) {
+        const auto a = arm_points(q);
+        const Vec3 n_P = (a[1].p - a[0].p).cross(a[2].p - a[0].p).normalized();
+        return stack({}, {n_P.dot(towards(a[2].q, a[2].p)),
+                          common_line_meets(pencils(example(), d, q, passive_joints(lay)), towards(a[2].q, a[2].p))});
+      },
+      q));
   EXPECT_EQ(example_cases(lay, q), std::set<std::string>{"4b"});
   // Erratum: the thesis's sufficient condition (p_i p_j horizontal, the plane b_k q_k p_k
   // vertical, q_k p_k in the platform plane) does not make the common line meet W_1k: such
   // configurations are generally not uncertain at all.
-  ASSERT_TRUE(solve_on_example(rng, lay, [](const Joints<double>& q) {
-    const auto a = arm_points(q);
-    const Vec3 n_k = (a[2].q - a[2].b).cross(a[2].p - a[2].b).normalized();
-    const Vec3 n_P = (a[1].p - a[0].p).cross(a[2].p - a[0].p).normalized();
-    return stack({}, {a[1].p.z() - a[0].p.z(), n_k.z(), n_P.dot(towards(a[2].q, a[2].p))});
-  }, q, 60, false));
+  ASSERT_TRUE(solve_on_example(
+      rng, lay,
+      [](const Joints<double>& q) {
+        const auto a = arm_points(q);
+        const Vec3 n_k = (a[2].q - a[2].b).cross(a[2].p - a[2].b).normalized();
+        const Vec3 n_P = (a[1].p - a[0].p).cross(a[2].p - a[0].p).normalized();
+        return stack({}, {a[1].p.z() - a[0].p.z(), n_k.z(), n_P.dot(towards(a[2].q, a[2].p))});
+      },
+      q, 60, false));
   const WrenchAnalysis<double> an = analysis(lay, q);
   EXPECT_EQ(an.rank, 6);
   EXPECT_GT(an.index, 1e-3);
@@ -618,10 +652,13 @@ TEST(LineCases, ExampleCase4dOf332) {
   const char* lay = "111/110/010";
   sim::Random rng(59);
   Joints<double> q;
-  ASSERT_TRUE(solve_on_example(rng, lay, [](const Joints<double>& q) {
-    const auto a = arm_points(q);
-    return stack({towards(a[1].q, a[1].p).cross(towards(a[1].p, a[0].p))}, {a[0].p.z(), a[2].p.z()});
-  }, q));
+  ASSERT_TRUE(solve_on_example(
+      rng, lay,
+      [](const Joints<double>& q) {
+        const auto a = arm_points(q);
+        return stack({towards(a[1].q, a[1].p).cross(towards(a[1].p, a[0].p))}, {a[0].p.z(), a[2].p.z()});
+      },
+      q));
   EXPECT_EQ(example_cases(lay, q), std::set<std::string>{"3c"});
   {
     const Data<double> d(example());
@@ -634,10 +671,13 @@ TEST(LineCases, ExampleCase4dOf332) {
   // Case 4d itself, 3.2.1 sub-case (2): the plane of branch j's wrenches passes through p_i
   // (three lines through p_i, two in a plane through it).
   const Data<double> d(example());
-  ASSERT_TRUE(solve_on_example(rng, lay, [&](const Joints<double>& q) {
-    const Pencils g = pencils(example(), d, q, {0, 2, 0});  // branch j: joint 3 passive
-    return stack({}, {g.n[1].dot(g.p[0] - g.p[1]) / g.L});
-  }, q));
+  ASSERT_TRUE(solve_on_example(
+      rng, lay,
+      [&](const Joints<double>& q) {
+        const Pencils g = pencils(example(), d, q, {0, 2, 0});  // branch j: joint 3 passive
+        return stack({}, {g.n[1].dot(g.p[0] - g.p[1]) / g.L});
+      },
+      q));
   EXPECT_EQ(example_cases(lay, q), std::set<std::string>{"4d"});
 }
 
@@ -647,11 +687,14 @@ TEST(LineCases, ExampleCase5bOf332) {
   // meets all six.
   sim::Random rng(61);
   Joints<double> q;
-  ASSERT_TRUE(solve_on_example(rng, "101/101/101", [](const Joints<double>& q) {
-    const auto a = arm_points(q);
-    const Vec3 n_P = (a[1].p - a[0].p).cross(a[2].p - a[0].p).normalized();
-    return stack({}, {n_P.dot(towards(a[2].q, a[2].p)), n_P.dot(a[2].s1)});
-  }, q));
+  ASSERT_TRUE(solve_on_example(
+      rng, "101/101/101",
+      [](const Joints<double>& q) {
+        const auto a = arm_points(q);
+        const Vec3 n_P = (a[1].p - a[0].p).cross(a[2].p - a[0].p).normalized();
+        return stack({}, {n_P.dot(towards(a[2].q, a[2].p)), n_P.dot(a[2].s1)});
+      },
+      q));
   EXPECT_EQ(example_cases("101/101/101", q), std::set<std::string>{"5b"});
 }
 
@@ -702,7 +745,8 @@ TEST(SurveyShort, Example321Case4d) {
 TEST(SurveyShort, Example332OnlySpecialComplexAnd333Never) {
   const std::set<std::string> s = surveyed("111/111/101", 1);
   EXPECT_EQ(s.count("5b"), 1u);
-  for (const char* impossible : {"1", "2b", "3a", "3b", "3c", "3d", "4a", "4b", "4c", "5a"}) EXPECT_EQ(s.count(impossible), 0u) << impossible;
+  for (const char* impossible : {"1", "2b", "3a", "3b", "3c", "3d", "4a", "4b", "4c", "5a"})
+    EXPECT_EQ(s.count(impossible), 0u) << impossible;
   double min_index = 0;
   EXPECT_TRUE(surveyed("111/111/111", 2, &min_index).empty());
   EXPECT_GT(min_index, 1e-2);

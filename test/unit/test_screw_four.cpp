@@ -73,9 +73,10 @@ TEST(FourBranchWrenches, Actuation2222RandomDesigns) {
     full_rank += a.rank == 6;
     lifted += a.index > va.index;
   }
-  std::printf("3-4 form, 2-2-2-2 actuation: %d of 100 configurations full rank; the fourth branch raised the index of "
-              "view 0 in %d\n",
-              full_rank, lifted);
+  std::printf(
+      "3-4 form, 2-2-2-2 actuation: %d of 100 configurations full rank; the fourth branch raised the index of "
+      "view 0 in %d\n",
+      full_rank, lifted);
   EXPECT_GE(full_rank, 95);
 }
 
@@ -177,9 +178,10 @@ TEST(FourBranchCases, Case4bSevenLinesMeetTwoSkewLines) {
   const Vec3 a(0.2, -0.3, 1.5), u(0.4, 1.0, 0.2);  // d2 = a + t u
   const Vec3 p0 = kEnds4[0], p2 = kEnds4[2], p3 = kEnds4[3];
   const Vec3 n1 = (p0 - p3).cross(p2 - p3), n2 = (a - p3).cross(u);
-  const WrenchSystem<double, 4> ws =
-      lines4({{{a - p0, a + u - p0}, {a - 0.6 * u - p0, a + 1.7 * u - p0}, {a - 2.0 * u - p2, a + 0.7 * u - p2},
-               {n1.cross(n2), kG1}}});
+  const WrenchSystem<double, 4> ws = lines4({{{a - p0, a + u - p0},
+                                              {a - 0.6 * u - p0, a + 1.7 * u - p0},
+                                              {a - 2.0 * u - p2, a + 0.7 * u - p2},
+                                              {n1.cross(n2), kG1}}});
   EXPECT_EQ(rank4(ws), 5);
   EXPECT_EQ(cases4(ws), (std::set<std::string>{"4b", "5a"}));
 }
@@ -243,7 +245,7 @@ const FourBranchModel<double>& example34() {
 struct Lines34 {
   std::array<Vec3, 4> p;
   std::array<std::array<Vec3, 2>, 4> d;  ///< unit directions, actuated joints in order
-  Eigen::Matrix<double, 6, 8> A;        ///< {d; (p - c) x d / L}
+  Eigen::Matrix<double, 6, 8> A;         ///< {d; (p - c) x d / L}
   double L = 1;
 };
 
@@ -330,11 +332,11 @@ TEST(FourBranchCases, Example34ReachesCases2bAnd3b) {
     } else {
       EXPECT_LT(std::abs(n1.dot(g.d[0][0])), 1e-7);  // four coplanar wrenches at p_01
       EXPECT_LT(std::abs(n1.dot(g.d[0][1])), 1e-7);
-      const Vec3 n2 = g.d[2][0].cross(g.d[2][1]).normalized();  // the plane of branch 2
+      const Vec3 n2 = g.d[2][0].cross(g.d[2][1]).normalized();   // the plane of branch 2
       EXPECT_LT(std::abs(n1.dot(g.p[2] - g.p[0])) / g.L, 1e-7);  // Pi_1 contains p_2
       EXPECT_LT(std::abs(n2.dot(g.p[0] - g.p[2])) / g.L, 1e-7);  // Pi_2 contains p_01
       std::printf("3b: planes Pi_1, Pi_2 at sine %.3g\n", n1.cross(n2).norm());
-      EXPECT_GT(n1.cross(n2).norm(), 0.1);  // two planes: not coplanar (3d)
+      EXPECT_GT(n1.cross(n2).norm(), 0.1);                         // two planes: not coplanar (3d)
       EXPECT_LT(singular_values(g, {0, 1, 2, 3, 4, 5})[3], 1e-7);  // rank 3
     }
   }

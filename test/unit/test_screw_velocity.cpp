@@ -121,7 +121,9 @@ TEST(ScrewVelocity, ForwardVelocityMatchesFiniteDifferencesOfFdp) {
       }
       if (!found) continue;
       const Screw<double> fd = twist_from_poses(ends[0], ends[1], c.T_0P, 2 * h);
-      EXPECT_LT((fd - V_fwd).norm(), 1e-4 * std::max(1.0, V.norm())) << "config " << n << "\n" << fd.transpose() << "\n" << V_fwd.transpose();
+      EXPECT_LT((fd - V_fwd).norm(), 1e-4 * std::max(1.0, V.norm())) << "config " << n << "\n"
+                                                                     << fd.transpose() << "\n"
+                                                                     << V_fwd.transpose();
       EXPECT_LT((V - V_fwd).norm(), 1e-8 * std::max(1.0, V.norm()));
       ++checked;
     }
@@ -222,7 +224,8 @@ TEST(ScrewStatics, UncertaintyIsReported) {
   Screw<double> V;
   EXPECT_EQ(forward_velocity(example(), d, q, qdot, third, V, ws, 1e-9), ScrewStatus::uncertain);
   Joints<double> tau;
-  EXPECT_EQ(inverse_statics(example(), d, q, third, Screw<double>::UnitX().eval(), tau, ws, 1e-9), ScrewStatus::uncertain);
+  EXPECT_EQ(inverse_statics(example(), d, q, third, Screw<double>::UnitX().eval(), tau, ws, 1e-9),
+            ScrewStatus::uncertain);
 }
 
 TEST(ScrewVelocity, AllocatesNothing) {

@@ -75,8 +75,8 @@ PosePacket vector_pose(std::uint8_t version = protocol_version) {
   if (version >= 2) {
     const double diagonal[6] = {1e-6, 4e-6, 9e-6, 1e-4, 4e-4, 9e-4};
     for (int k = 0; k < 6; ++k) p.covariance[std::size_t(7 * k)] = diagonal[k];
-    p.covariance[1] = p.covariance[6] = 5e-7;      // x y
-    p.covariance[17] = p.covariance[32] = -2e-5;   // z, rotation about z
+    p.covariance[1] = p.covariance[6] = 5e-7;     // x y
+    p.covariance[17] = p.covariance[32] = -2e-5;  // z, rotation about z
   }
   return p;
 }
@@ -240,8 +240,10 @@ TEST(StreamPacket, RandomRoundTrips) {
     EXPECT_EQ(d.seq, p.seq);
     EXPECT_EQ(d.position, p.position);
     EXPECT_EQ(d.flags, p.flags);
-    if (p.version >= 2) EXPECT_EQ(d.covariance, p.covariance);
-    else EXPECT_EQ(d.covariance, (std::array<double, 36>{}));
+    if (p.version >= 2)
+      EXPECT_EQ(d.covariance, p.covariance);
+    else
+      EXPECT_EQ(d.covariance, (std::array<double, 36>{}));
   }
 }
 
@@ -252,19 +254,19 @@ TEST(StreamPacket, RejectsMalformedDatagrams) {
     const std::size_t size = encode(vector_pose(version), b);
     PosePacket d;
     StatsPacket s;
-    EXPECT_FALSE(decode(b, size - 1, d));                // short
-    EXPECT_FALSE(decode(b, size + 1, d));                // long
-    EXPECT_FALSE(decode(b, size, s));                    // a pose is not stats
-    b[4] = std::uint8_t(version == 1 ? 2 : 1);           // a version of another size
+    EXPECT_FALSE(decode(b, size - 1, d));       // short
+    EXPECT_FALSE(decode(b, size + 1, d));       // long
+    EXPECT_FALSE(decode(b, size, s));           // a pose is not stats
+    b[4] = std::uint8_t(version == 1 ? 2 : 1);  // a version of another size
     EXPECT_FALSE(decode(b, size, d));
     EXPECT_EQ(packet_kind(b, size), 0);
-    b[4] = 4;                                            // an unknown version
+    b[4] = 4;  // an unknown version
     EXPECT_FALSE(decode(b, size, d));
     b[4] = 0;
     EXPECT_FALSE(decode(b, size, d));
     b[4] = version;
     ASSERT_TRUE(decode(b, size, d));
-    b[0] = 'X';                                          // magic
+    b[0] = 'X';  // magic
     EXPECT_FALSE(decode(b, size, d));
   }
   PosePacket unknown;
@@ -374,11 +376,14 @@ TEST(StreamClient, CountsLossAndReorderingAndDecodesState) {
   EXPECT_TRUE(c.button(4));
   EXPECT_FALSE(c.button(1));
   EXPECT_DOUBLE_EQ(c.position().z(), -0.0677164);
-  EXPECT_NEAR(c.orientation().angularDistance(Eigen::Quaterniond(Eigen::AngleAxisd(0.25 * M_PI, Eigen::Vector3d::UnitZ()))), 0, 1e-12);
+  EXPECT_NEAR(
+      c.orientation().angularDistance(Eigen::Quaterniond(Eigen::AngleAxisd(0.25 * M_PI, Eigen::Vector3d::UnitZ()))), 0,
+      1e-12);
 }
 
 // One cycle of a 1 kHz run: seq and sample time advance together.
-PosePacket cycle(std::uint64_t seq, std::uint64_t t0_ns, std::uint8_t buttons = 0, std::uint16_t flags = flag::pose_valid) {
+PosePacket cycle(std::uint64_t seq, std::uint64_t t0_ns, std::uint8_t buttons = 0,
+                 std::uint16_t flags = flag::pose_valid) {
   PosePacket p = vector_pose();
   p.seq = seq;
   p.t_mono_ns = t0_ns + 1'000'000 * seq;
@@ -396,7 +401,7 @@ TEST(StreamClient, RestartedDaemonIsANewRunAndALatePacketIsStillDropped) {
   c.accept(cycle(6010, run1));  // duplicate
   EXPECT_EQ(c.status().out_of_order, 2u);
   EXPECT_EQ(c.pose().seq, 6010u);
-  c.accept(cycle(0, run2));     // hcd restarted: seq 0, a newer sample
+  c.accept(cycle(0, run2));  // hcd restarted: seq 0, a newer sample
   EXPECT_EQ(c.status().restarts, 1u);
   EXPECT_EQ(c.pose().seq, 0u);
   c.accept(cycle(1, run2));

@@ -107,15 +107,18 @@ Publisher::Publisher(const Options& options, const Loop& loop) : options_(option
     throw std::runtime_error("ros2: namespace \"" + options.ns + "\" is not a ROS name (letters, digits, _ and /)");
   const auto topic = [&](const std::string& name) { return "/" + ns + "/" + name; };
   topics_ = {
-      {topic("pose"), "", "geometry_msgs/msg/PoseStamped", "geometry_msgs::msg::dds_::PoseStamped_", pose_stamped_hash, false},
+      {topic("pose"), "", "geometry_msgs/msg/PoseStamped", "geometry_msgs::msg::dds_::PoseStamped_", pose_stamped_hash,
+       false},
       {topic("pose_with_covariance"), "", "geometry_msgs/msg/PoseWithCovarianceStamped",
        "geometry_msgs::msg::dds_::PoseWithCovarianceStamped_", pose_cov_hash, false},
-      {topic("twist"), "", "geometry_msgs/msg/TwistStamped", "geometry_msgs::msg::dds_::TwistStamped_", twist_stamped_hash, false},
+      {topic("twist"), "", "geometry_msgs/msg/TwistStamped", "geometry_msgs::msg::dds_::TwistStamped_",
+       twist_stamped_hash, false},
       {topic("joy"), "", "sensor_msgs/msg/Joy", "sensor_msgs::msg::dds_::Joy_", joy_hash, false},
       {"/diagnostics", "", "diagnostic_msgs/msg/DiagnosticArray", "diagnostic_msgs::msg::dds_::DiagnosticArray_",
        diagnostic_array_hash, true},
   };
-  if (options.tf) topics_.push_back({"/tf", "", "tf2_msgs/msg/TFMessage", "tf2_msgs::msg::dds_::TFMessage_", tf_message_hash, true});
+  if (options.tf)
+    topics_.push_back({"/tf", "", "tf2_msgs/msg/TFMessage", "tf2_msgs::msg::dds_::TFMessage_", tf_message_hash, true});
   for (TopicInfo& t : topics_) t.dds_topic = "rt" + t.ros_topic;
 
   Dds& d = *dds_;
@@ -131,18 +134,21 @@ Publisher::Publisher(const Options& options, const Loop& loop) : options_(option
                              " (" + why + "; check CYCLONEDDS_URI)");
   }
   const dds_topic_descriptor_t* descriptors[] = {
-      &geometry_msgs_msg_dds__PoseStamped__desc, &geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc,
-      &geometry_msgs_msg_dds__TwistStamped__desc, &sensor_msgs_msg_dds__Joy__desc,
+      &geometry_msgs_msg_dds__PoseStamped__desc,       &geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc,
+      &geometry_msgs_msg_dds__TwistStamped__desc,      &sensor_msgs_msg_dds__Joy__desc,
       &diagnostic_msgs_msg_dds__DiagnosticArray__desc, &tf2_msgs_msg_dds__TFMessage__desc};
   dds_entity_t* writers[] = {&d.pose, &d.pose_cov, &d.twist, &d.joy, &d.diagnostics, &d.tf};
   for (std::size_t i = 0; i < topics_.size(); ++i) {
     const TopicInfo& t = topics_[i];
-    const dds_entity_t topic_entity = dds_create_topic(d.participant, descriptors[i], t.dds_topic.c_str(), nullptr, nullptr);
+    const dds_entity_t topic_entity =
+        dds_create_topic(d.participant, descriptors[i], t.dds_topic.c_str(), nullptr, nullptr);
     dds_qos_t* q = dds_create_qos();
     // ROS 2's sensor-data profile (best effort, volatile, keep last 5) or, for /diagnostics
     // and /tf, its reliable ones (keep last 10 and 100); a keep-last writer never blocks.
-    if (t.reliable) dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(1));
-    else dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+    if (t.reliable)
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(1));
+    else
+      dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
     dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
     dds_qset_history(q, DDS_HISTORY_KEEP_LAST, t.ros_topic == "/tf" ? 100 : t.reliable ? 10 : 5);
     dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
@@ -257,8 +263,8 @@ void Publisher::run() {
       seq = p.seq;
       last_seq_.store(seq, std::memory_order_relaxed);
       // The pose topics carry valid poses only (why not: /diagnostics); the buttons always.
-      fill_pose(p, std::int64_t(p.t_mono_ns) + offset_ns, options_.tf, d.pose_msg, d.pose_cov_msg,
-                d.twist_msg, d.joy_msg, d.transform);
+      fill_pose(p, std::int64_t(p.t_mono_ns) + offset_ns, options_.tf, d.pose_msg, d.pose_cov_msg, d.twist_msg,
+                d.joy_msg, d.transform);
       if (p.flags & stream::flag::pose_valid) {
         dds_write(d.pose, &d.pose_msg);
         dds_write(d.pose_cov, &d.pose_cov_msg);
@@ -282,15 +288,17 @@ void Publisher::run() {
     const std::uint16_t f = have_seq ? p.flags : 0;
     using namespace stream::flag;
     std::uint8_t level = 0;  // DiagnosticStatus OK, WARN, ERROR, STALE
-    if (!have_seq) level = 3;
-    else if (!(f & pose_valid) || ((f & fault_detected) && !(f & degraded))) level = 2;  // no pose, or not isolated
+    if (!have_seq)
+      level = 3;
+    else if (!(f & pose_valid) || ((f & fault_detected) && !(f & degraded)))
+      level = 2;  // no pose, or not isolated
     else if ((f & (degraded | fault_detected | ambiguous_mode | near_uncertainty | stale_input | bus_fault)) ||
              (have_health && h.latched_channels))
       level = 1;
-    d.diag_message = !have_seq ? "no pose yet"
+    d.diag_message = !have_seq           ? "no pose yet"
                      : !(f & pose_valid) ? "pose not valid"
-                     : level == 0 ? (f & pose_frozen ? "pose frozen (deadman released)" : "ok")
-                     : "pose valid, with warnings";
+                     : level == 0        ? (f & pose_frozen ? "pose frozen (deadman released)" : "ok")
+                                         : "pose valid, with warnings";
     if (have_health) d.diag_message += ": " + describe(h);
     char b[64];
     d.values.clear();

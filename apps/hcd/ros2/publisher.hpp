@@ -20,14 +20,14 @@
 namespace parakin::hcd::ros2 {
 
 struct Options {
-  int domain_id = 0;                         ///< DDS domain = ROS_DOMAIN_ID
-  std::string ns = "hand_controller";        ///< topic namespace: /NS/pose, ...
-  std::string world_frame = "world";         ///< frame_id of the pose, twist and /tf
+  int domain_id = 0;                                    ///< DDS domain = ROS_DOMAIN_ID
+  std::string ns = "hand_controller";                   ///< topic namespace: /NS/pose, ...
+  std::string world_frame = "world";                    ///< frame_id of the pose, twist and /tf
   std::string handle_frame = "hand_controller_handle";  ///< child frame of /tf
-  double rate_hz = 0;                        ///< pose, twist, joy (and /tf); 0: every cycle (up to 2 kHz polls)
+  double rate_hz = 0;  ///< pose, twist, joy (and /tf); 0: every cycle (up to 2 kHz polls)
   double diagnostics_rate_hz = 1;
-  bool tf = false;                           ///< also publish world -> handle on /tf
-  std::string hardware_id;                   ///< DiagnosticStatus.hardware_id
+  bool tf = false;          ///< also publish world -> handle on /tf
+  std::string hardware_id;  ///< DiagnosticStatus.hardware_id
   /// Called on the publisher thread before each of its cycles (tests stall it here).
   std::function<void()> before_cycle;
 };
@@ -37,12 +37,12 @@ Options options_from(const Config& c, const std::string& model_name);
 
 /// One topic of the publisher: its ROS name, the DDS names it maps to and its hash.
 struct TopicInfo {
-  std::string ros_topic;   ///< /hand_controller/pose
-  std::string dds_topic;   ///< rt/hand_controller/pose
-  const char* ros_type;    ///< geometry_msgs/msg/PoseStamped
-  const char* dds_type;    ///< geometry_msgs::msg::dds_::PoseStamped_
-  const char* type_hash;   ///< RIHS01_...
-  bool reliable;           ///< reliable (else best effort, the sensor-data QoS)
+  std::string ros_topic;  ///< /hand_controller/pose
+  std::string dds_topic;  ///< rt/hand_controller/pose
+  const char* ros_type;   ///< geometry_msgs/msg/PoseStamped
+  const char* dds_type;   ///< geometry_msgs::msg::dds_::PoseStamped_
+  const char* type_hash;  ///< RIHS01_...
+  bool reliable;          ///< reliable (else best effort, the sensor-data QoS)
 };
 
 class Publisher {

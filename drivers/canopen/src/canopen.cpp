@@ -24,8 +24,8 @@ std::vector<can_filter> setup_filters() { return {{0, CAN_EFF_FLAG | CAN_RTR_FLA
 
 }  // namespace
 
-CanOpenNode cia401_node(std::uint8_t id, const std::vector<int>& analog, const std::vector<int>& switches,
-                        double scale, double offset, double switch_counts) {
+CanOpenNode cia401_node(std::uint8_t id, const std::vector<int>& analog, const std::vector<int>& switches, double scale,
+                        double offset, double switch_counts) {
   CanOpenNode n;
   n.id = id;
   n.channels = cia401_channels(analog, switches, scale, offset, switch_counts);
@@ -137,7 +137,8 @@ CanOpenSource::CanOpenSource(const CanOpenOptions& options)
     for (std::uint8_t id : node_ids_) {
       canfd_frame nmt;
       encode_nmt(NmtCommand::start, id, nmt);
-      if (!socket_.send(nmt)) throw std::runtime_error("canopen: node " + std::to_string(id) + ": cannot send NMT start");
+      if (!socket_.send(nmt))
+        throw std::runtime_error("canopen: node " + std::to_string(id) + ": cannot send NMT start");
     }
   wait_operational(can_monotonic_ns() + std::int64_t(options_.start_timeout_ms) * 1'000'000);
   decoder_->take_booted();
@@ -169,10 +170,9 @@ void CanOpenSource::log_events() {
 }
 
 SdoReply CanOpenSource::sdo(std::uint8_t node, const canfd_frame& request, const std::string& what) {
-  const std::string where = "canopen: node " + std::to_string(node) + ": SDO " +
-                            (request.data[0] == 0x40 ? "upload " : "download ") +
-                            object_name(std::uint16_t(request.data[1] | request.data[2] << 8), request.data[3]) +
-                            " (" + what + "): ";
+  const std::string where =
+      "canopen: node " + std::to_string(node) + ": SDO " + (request.data[0] == 0x40 ? "upload " : "download ") +
+      object_name(std::uint16_t(request.data[1] | request.data[2] << 8), request.data[3]) + " (" + what + "): ";
   if (!socket_.send(request)) throw std::runtime_error(where + "cannot send the request");
   const std::int64_t until = can_monotonic_ns() + std::int64_t(options_.sdo_timeout_ms) * 1'000'000;
   for (;;) {
@@ -201,13 +201,13 @@ std::uint32_t CanOpenSource::upload(std::uint8_t node, std::uint16_t index, std:
 
 std::uint32_t CanOpenSource::checked_upload(std::uint8_t node, std::uint16_t index, std::uint8_t sub,
                                             const std::string& what, const SdoReply& r) {
-  const std::string where = "canopen: node " + std::to_string(node) + ": SDO upload " + object_name(index, sub) + " (" +
-                            what + "): ";
+  const std::string where =
+      "canopen: node " + std::to_string(node) + ": SDO upload " + object_name(index, sub) + " (" + what + "): ";
   if (r.kind == SdoReply::Kind::abort)
     throw std::runtime_error(where + "abort " + hex(r.abort_code, 8) + " (" + sdo_abort_text(r.abort_code) + ")");
   if (r.kind != SdoReply::Kind::upload)
-    throw std::runtime_error(where + (r.kind == SdoReply::Kind::segmented ? "a segmented transfer (not supported)"
-                                                                          : "an unexpected reply"));
+    throw std::runtime_error(
+        where + (r.kind == SdoReply::Kind::segmented ? "a segmented transfer (not supported)" : "an unexpected reply"));
   return r.value;
 }
 

@@ -14,7 +14,9 @@ using device::ChannelStatus;
 
 constexpr std::uint32_t sff_id(const canfd_frame& f) noexcept { return f.can_id & CAN_SFF_MASK; }
 /// A classic data frame with an 11-bit ID.
-constexpr bool plain(const canfd_frame& f) noexcept { return !(f.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)); }
+constexpr bool plain(const canfd_frame& f) noexcept {
+  return !(f.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG));
+}
 
 std::string hex(std::uint32_t v, int digits) {
   char b[16];
@@ -40,11 +42,16 @@ CanOpenEvent event(CanOpenEvent::Kind kind, std::uint8_t node, std::int64_t t_ns
 
 const char* nmt_state_name(NmtState s) noexcept {
   switch (s) {
-    case NmtState::boot_up: return "boot-up";
-    case NmtState::stopped: return "stopped";
-    case NmtState::operational: return "operational";
-    case NmtState::pre_operational: return "pre-operational";
-    case NmtState::unknown: break;
+    case NmtState::boot_up:
+      return "boot-up";
+    case NmtState::stopped:
+      return "stopped";
+    case NmtState::operational:
+      return "operational";
+    case NmtState::pre_operational:
+      return "pre-operational";
+    case NmtState::unknown:
+      break;
   }
   return "unknown";
 }
@@ -83,18 +90,30 @@ bool decode_emcy(const canfd_frame& f, Emcy& out) noexcept {
 
 const char* emcy_class_name(std::uint16_t code) noexcept {
   switch (code >> 12) {
-    case 0x0: return code == 0 ? "error reset" : "generic";
-    case 0x1: return "generic";
-    case 0x2: return "current";
-    case 0x3: return "voltage";
-    case 0x4: return "temperature";
-    case 0x5: return "device hardware";
-    case 0x6: return "device software";
-    case 0x7: return "additional modules";
-    case 0x8: return "monitoring (communication)";
-    case 0x9: return "external error";
-    case 0xF: return "additional functions";
-    case 0xFF: break;
+    case 0x0:
+      return code == 0 ? "error reset" : "generic";
+    case 0x1:
+      return "generic";
+    case 0x2:
+      return "current";
+    case 0x3:
+      return "voltage";
+    case 0x4:
+      return "temperature";
+    case 0x5:
+      return "device hardware";
+    case 0x6:
+      return "device software";
+    case 0x7:
+      return "additional modules";
+    case 0x8:
+      return "monitoring (communication)";
+    case 0x9:
+      return "external error";
+    case 0xF:
+      return "additional functions";
+    case 0xFF:
+      break;
   }
   return "device specific";
 }
@@ -139,64 +158,101 @@ bool decode_sdo_reply(const canfd_frame& f, std::uint8_t node, SdoReply& out) no
         out.value = command & 0x01 ? get_le(f.data + 4, 4) : 0;
       }
       break;
-    case 3: out.kind = SdoReply::Kind::download; break;
+    case 3:
+      out.kind = SdoReply::Kind::download;
+      break;
     case 4:
       out.kind = SdoReply::Kind::abort;
       out.abort_code = get_le(f.data + 4, 4);
       break;
-    default: out.kind = SdoReply::Kind::other; break;
+    default:
+      out.kind = SdoReply::Kind::other;
+      break;
   }
   return true;
 }
 
 const char* sdo_abort_text(std::uint32_t code) noexcept {
   switch (code) {
-    case 0x05030000: return "toggle bit not alternated";
-    case 0x05040000: return "SDO protocol timed out";
-    case 0x05040001: return "command specifier not valid or unknown";
-    case 0x05040005: return "out of memory";
-    case 0x06010000: return "unsupported access to an object";
-    case 0x06010001: return "attempt to read a write-only object";
-    case 0x06010002: return "attempt to write a read-only object";
-    case 0x06020000: return "object does not exist in the object dictionary";
-    case 0x06040041: return "object cannot be mapped to the PDO";
-    case 0x06040042: return "the objects would exceed the PDO length";
-    case 0x06040043: return "general parameter incompatibility";
-    case 0x06040047: return "general internal incompatibility in the device";
-    case 0x06060000: return "access failed due to a hardware error";
-    case 0x06070010: return "data type does not match, length of service parameter does not match";
-    case 0x06070012: return "data type does not match, length of service parameter too high";
-    case 0x06070013: return "data type does not match, length of service parameter too low";
-    case 0x06090011: return "sub-index does not exist";
-    case 0x06090030: return "invalid value for parameter";
-    case 0x06090031: return "value of parameter written too high";
-    case 0x06090032: return "value of parameter written too low";
-    case 0x08000000: return "general error";
-    case 0x08000020: return "data cannot be transferred or stored to the application";
-    case 0x08000021: return "data cannot be transferred because of local control";
-    case 0x08000022: return "data cannot be transferred because of the present device state";
-    case 0x08000023: return "object dictionary not present or dynamic generation failed";
-    case 0x08000024: return "no data available";
+    case 0x05030000:
+      return "toggle bit not alternated";
+    case 0x05040000:
+      return "SDO protocol timed out";
+    case 0x05040001:
+      return "command specifier not valid or unknown";
+    case 0x05040005:
+      return "out of memory";
+    case 0x06010000:
+      return "unsupported access to an object";
+    case 0x06010001:
+      return "attempt to read a write-only object";
+    case 0x06010002:
+      return "attempt to write a read-only object";
+    case 0x06020000:
+      return "object does not exist in the object dictionary";
+    case 0x06040041:
+      return "object cannot be mapped to the PDO";
+    case 0x06040042:
+      return "the objects would exceed the PDO length";
+    case 0x06040043:
+      return "general parameter incompatibility";
+    case 0x06040047:
+      return "general internal incompatibility in the device";
+    case 0x06060000:
+      return "access failed due to a hardware error";
+    case 0x06070010:
+      return "data type does not match, length of service parameter does not match";
+    case 0x06070012:
+      return "data type does not match, length of service parameter too high";
+    case 0x06070013:
+      return "data type does not match, length of service parameter too low";
+    case 0x06090011:
+      return "sub-index does not exist";
+    case 0x06090030:
+      return "invalid value for parameter";
+    case 0x06090031:
+      return "value of parameter written too high";
+    case 0x06090032:
+      return "value of parameter written too low";
+    case 0x08000000:
+      return "general error";
+    case 0x08000020:
+      return "data cannot be transferred or stored to the application";
+    case 0x08000021:
+      return "data cannot be transferred because of local control";
+    case 0x08000022:
+      return "data cannot be transferred because of the present device state";
+    case 0x08000023:
+      return "object dictionary not present or dynamic generation failed";
+    case 0x08000024:
+      return "no data available";
   }
   return "unknown abort code";
 }
 
 const char* value_type_name(ValueType t) noexcept {
   switch (t) {
-    case ValueType::u8: return "u8";
-    case ValueType::i8: return "i8";
-    case ValueType::u16: return "u16";
-    case ValueType::i16: return "i16";
-    case ValueType::u32: return "u32";
-    case ValueType::i32: return "i32";
-    case ValueType::bit: return "bit";
+    case ValueType::u8:
+      return "u8";
+    case ValueType::i8:
+      return "i8";
+    case ValueType::u16:
+      return "u16";
+    case ValueType::i16:
+      return "i16";
+    case ValueType::u32:
+      return "u32";
+    case ValueType::i32:
+      return "i32";
+    case ValueType::bit:
+      return "bit";
   }
   return "?";
 }
 
 bool parse_value_type(const std::string& name, ValueType& out) noexcept {
-  for (ValueType t : {ValueType::u8, ValueType::i8, ValueType::u16, ValueType::i16, ValueType::u32, ValueType::i32,
-                      ValueType::bit})
+  for (ValueType t :
+       {ValueType::u8, ValueType::i8, ValueType::u16, ValueType::i16, ValueType::u32, ValueType::i32, ValueType::bit})
     if (name == value_type_name(t)) {
       out = t;
       return true;
@@ -207,12 +263,16 @@ bool parse_value_type(const std::string& name, ValueType& out) noexcept {
 int value_bits(ValueType t) noexcept {
   switch (t) {
     case ValueType::u8:
-    case ValueType::i8: return 8;
+    case ValueType::i8:
+      return 8;
     case ValueType::u16:
-    case ValueType::i16: return 16;
+    case ValueType::i16:
+      return 16;
     case ValueType::u32:
-    case ValueType::i32: return 32;
-    case ValueType::bit: return 1;
+    case ValueType::i32:
+      return 32;
+    case ValueType::bit:
+      return 1;
   }
   return 0;
 }
@@ -228,8 +288,8 @@ TpdoMaps cia401_default_mapping(int node, int analog_inputs, int digital_groups)
   return t;
 }
 
-std::vector<ChannelSpec> cia401_channels(const std::vector<int>& analog, const std::vector<int>& switches,
-                                         double scale, double offset, double switch_counts) {
+std::vector<ChannelSpec> cia401_channels(const std::vector<int>& analog, const std::vector<int>& switches, double scale,
+                                         double offset, double switch_counts) {
   std::vector<ChannelSpec> specs;
   for (std::size_t k = 0; k < analog.size(); ++k) {
     if (analog[k] < 0) continue;
@@ -255,7 +315,8 @@ std::vector<ChannelSpec> cia401_channels(const std::vector<int>& analog, const s
 }
 
 ChannelMap resolve_channel(int node, const ChannelSpec& spec, const TpdoMaps& tpdos) {
-  const std::string where = "canopen: node " + std::to_string(node) + ": channel " + std::to_string(spec.channel) + ": ";
+  const std::string where =
+      "canopen: node " + std::to_string(node) + ": channel " + std::to_string(spec.channel) + ": ";
   auto fail = [&](const std::string& reason) { throw std::invalid_argument(where + reason); };
   if (!device::channel_valid(spec.channel)) fail("not an A/D channel 0..31");
   if (spec.bit < -1 || spec.bit > 7) fail("bit " + std::to_string(spec.bit) + ": must be 0..7");
@@ -279,16 +340,17 @@ ChannelMap resolve_channel(int node, const ChannelSpec& spec, const TpdoMaps& tp
           m.cob_id = p.cob_id;
           m.byte = at / 8;
           bits = o.bits;
-          if (at % 8 != 0) fail("object " + hex(spec.object, 4) + " sub " + std::to_string(spec.sub) +
-                                " starts inside a byte of TPDO" + std::to_string(n));
+          if (at % 8 != 0)
+            fail("object " + hex(spec.object, 4) + " sub " + std::to_string(spec.sub) +
+                 " starts inside a byte of TPDO" + std::to_string(n));
         }
         at += o.bits;
       }
       mapped += ")";
     }
     if (bits == 0)
-      fail("object " + hex(spec.object, 4) + " sub " + std::to_string(spec.sub) + " is not in a valid TPDO of the node" +
-           (mapped.empty() ? std::string(" (no TPDO valid)") : mapped));
+      fail("object " + hex(spec.object, 4) + " sub " + std::to_string(spec.sub) +
+           " is not in a valid TPDO of the node" + (mapped.empty() ? std::string(" (no TPDO valid)") : mapped));
   } else {
     if (spec.pdo != 0) {
       if (spec.pdo < 1 || spec.pdo > tpdo_count) fail("pdo " + std::to_string(spec.pdo) + ": must be 1..4");
@@ -300,18 +362,19 @@ ChannelMap resolve_channel(int node, const ChannelSpec& spec, const TpdoMaps& tp
     if (spec.byte < 0 || spec.byte > 7) fail("byte " + std::to_string(spec.byte) + ": must be 0..7");
     m.byte = spec.byte;
   }
-  m.type = spec.bit >= 0 ? ValueType::bit
+  m.type = spec.bit >= 0                         ? ValueType::bit
            : spec.type_given || spec.object == 0 ? spec.type
-           : bits == 8   ? ValueType::u8
-           : bits == 32  ? ValueType::i32
-                         : ValueType::i16;
+           : bits == 8                           ? ValueType::u8
+           : bits == 32                          ? ValueType::i32
+                                                 : ValueType::i16;
   if (spec.object != 0 && spec.bit < 0 && bits != value_bits(m.type))
     fail("object " + hex(spec.object, 4) + " sub " + std::to_string(spec.sub) + " is mapped with " +
          std::to_string(bits) + " bits, type " + value_type_name(m.type) + " has " +
          std::to_string(value_bits(m.type)));
   const int end = m.type == ValueType::bit ? m.byte + 1 : m.byte + value_bits(m.type) / 8;
-  if (end > 8) fail("type " + std::string(value_type_name(m.type)) + " at byte " + std::to_string(m.byte) +
-                    " goes beyond the 8 bytes of a PDO");
+  if (end > 8)
+    fail("type " + std::string(value_type_name(m.type)) + " at byte " + std::to_string(m.byte) +
+         " goes beyond the 8 bytes of a PDO");
   return m;
 }
 
@@ -319,9 +382,12 @@ double decode_value(const std::uint8_t* data, int byte, int bit, ValueType type,
   overflow = false;
   const std::uint8_t* p = data + byte;
   switch (type) {
-    case ValueType::bit: return double(p[0] >> (bit & 7) & 1);
-    case ValueType::u8: return p[0];
-    case ValueType::i8: return std::int8_t(p[0]);
+    case ValueType::bit:
+      return double(p[0] >> (bit & 7) & 1);
+    case ValueType::u8:
+      return p[0];
+    case ValueType::i8:
+      return std::int8_t(p[0]);
     case ValueType::u16: {
       const std::uint32_t v = get_le(p, 2);
       overflow = v == 0xFFFF;
@@ -361,7 +427,8 @@ std::string format_event(const CanOpenEvent& e) {
   switch (e.kind) {
     case CanOpenEvent::Kind::heartbeat_lost:
       std::snprintf(b, sizeof b, "no heartbeat for %lld ms (producer time %lld ms): its channels are missing",
-                    static_cast<long long>(e.silent_ns / 1'000'000), static_cast<long long>(e.heartbeat_ns / 1'000'000));
+                    static_cast<long long>(e.silent_ns / 1'000'000),
+                    static_cast<long long>(e.heartbeat_ns / 1'000'000));
       return node + b;
     case CanOpenEvent::Kind::state:
       if (e.state == NmtState::operational) return node + "operational: its channels are back";
@@ -372,8 +439,10 @@ std::string format_event(const CanOpenEvent& e) {
                     e.emcy.vendor[1], e.emcy.vendor[2], e.emcy.vendor[3], e.emcy.vendor[4]);
       return "canopen: node " + std::to_string(e.emcy.node) + ": " + b;
     }
-    case CanOpenEvent::Kind::bus_off: return "canopen: bus-off (error frame): no samples until the controller restarts";
-    case CanOpenEvent::Kind::bus_on: return "canopen: the bus works again after bus-off";
+    case CanOpenEvent::Kind::bus_off:
+      return "canopen: bus-off (error frame): no samples until the controller restarts";
+    case CanOpenEvent::Kind::bus_on:
+      return "canopen: the bus works again after bus-off";
     case CanOpenEvent::Kind::dropped:
       return "canopen: the kernel dropped " + std::to_string(e.count) +
              " frame(s) on a full socket queue (SO_RXQ_OVFL): the loop did not read in time";
@@ -455,7 +524,8 @@ void CanOpenDecoder::push(const canfd_frame& f, bool fd, std::int64_t t_ns) noex
     apply_error_frame(f, counters_.bus);
     ++counters_.source.error_frames;
     counters_.source.bus_off = counters_.bus.bus_offs;
-    if (bus_off() != was_off) events_.push(event(was_off ? CanOpenEvent::Kind::bus_on : CanOpenEvent::Kind::bus_off, 0, t_ns));
+    if (bus_off() != was_off)
+      events_.push(event(was_off ? CanOpenEvent::Kind::bus_on : CanOpenEvent::Kind::bus_off, 0, t_ns));
     return;
   }
   std::uint8_t node = 0;

@@ -61,9 +61,9 @@ RawCounts raw_counts_from_frame(const device::Frame& f) noexcept {
   for (int ch = 0; ch < device::max_channels; ++ch) {
     const double c = f.counts[ch];
     raw[ch] = f.status[ch] != ChannelStatus::ok || !(c == c) ? std::uint16_t(0xFFFF)
-              : c <= 0                                     ? std::uint16_t(0)
-              : c >= 0xFFFE                                ? std::uint16_t(0xFFFE)
-                                                           : std::uint16_t(std::lround(c));
+              : c <= 0                                       ? std::uint16_t(0)
+              : c >= 0xFFFE                                  ? std::uint16_t(0xFFFE)
+                                                             : std::uint16_t(std::lround(c));
   }
   return raw;
 }
@@ -122,9 +122,12 @@ bool apply_error_frame(const canfd_frame& f, device::BusCounters& bus) noexcept 
   if ((f.can_id & CAN_ERR_CRTL) && f.len >= 2) {
     const std::uint8_t d = f.data[1];
     if (d & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) ++bus.controller_overflows;
-    if (d & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) enter(BusState::error_passive);
-    else if (d & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) enter(BusState::error_warning);
-    else if (d & CAN_ERR_CRTL_ACTIVE) enter(BusState::error_active);
+    if (d & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE))
+      enter(BusState::error_passive);
+    else if (d & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING))
+      enter(BusState::error_warning);
+    else if (d & CAN_ERR_CRTL_ACTIVE)
+      enter(BusState::error_active);
   }
   if (f.can_id & CAN_ERR_BUSOFF) enter(BusState::bus_off);
   if (f.can_id & CAN_ERR_RESTARTED) {

@@ -85,8 +85,8 @@ CanSocket::~CanSocket() {
 }
 
 void CanSocket::set_filters(const std::vector<can_filter>& filters) {
-  if (::setsockopt(socket_, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(), socklen_t(filters.size() * sizeof(can_filter))) <
-      0)
+  if (::setsockopt(socket_, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(),
+                   socklen_t(filters.size() * sizeof(can_filter))) < 0)
     throw std::runtime_error(where_ + "setsockopt(CAN_RAW_FILTER): " + std::strerror(errno));
 }
 

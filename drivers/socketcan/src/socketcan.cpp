@@ -9,8 +9,8 @@ std::vector<can_filter> part_filters(const CanLayout& layout) {
   layout.validate();
   std::vector<can_filter> filters(std::size_t(layout.parts()));
   for (int k = 0; k < layout.parts(); ++k)
-    filters[std::size_t(k)] = {layout.can_id(k), (layout.extended_id ? CAN_EFF_MASK : CAN_SFF_MASK) | CAN_EFF_FLAG |
-                                                     CAN_RTR_FLAG};
+    filters[std::size_t(k)] = {layout.can_id(k),
+                               (layout.extended_id ? CAN_EFF_MASK : CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG};
   return filters;
 }
 

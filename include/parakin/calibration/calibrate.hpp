@@ -34,13 +34,13 @@ class CalibrationError : public std::invalid_argument {
 
 /// One recorded pose: averaged counts of the nine pots, and the fixture pose if known.
 struct PoseSample {
-  PoseCounts counts{};              ///< counts[i][j]: the pot of joint j of branch i
-  bool has_fixture = false;         ///< `fixture` holds a pose
+  PoseCounts counts{};       ///< counts[i][j]: the pot of joint j of branch i
+  bool has_fixture = false;  ///< `fixture` holds a pose
   /// x y z thx thy thz (model unit, rad): T_FP, the platform in the fixture's frame
   /// (residuals.hpp's fixture_pose).
   std::array<double, 6> fixture{};
-  int line = 0;                     ///< where it came from (log line), for messages
-  int samples = 1;                  ///< frames averaged into `counts` (still_poses)
+  int line = 0;     ///< where it came from (log line), for messages
+  int samples = 1;  ///< frames averaged into `counts` (still_poses)
   /// Their scatter: the standard deviation of one frame's counts about the mean, pooled
   /// over the nine pots (still_poses; 0 for a single frame).
   double spread_counts = 0;
@@ -53,20 +53,20 @@ enum class Objective : int { distances, fixture, both };
 
 /// What calibrate() and assess() solve for and how.
 struct Options {
-  std::array<bool, parameter_count> free{};  ///< see free_parameters()
+  std::array<bool, parameter_count> free{};    ///< see free_parameters()
   Objective objective = Objective::distances;  ///< which residuals
-  bool fixture_mount = false;       ///< estimate the fixture's mounting pose T_0F (6 nuisance parameters)
-  double orientation_weight = 1.0;  ///< w of eq. 5.6 (model unit per radian)
-  bool has_edges = false;           ///< use `edges` (e.g. measured on a CMM, D.3) instead of the model's
-  Vector3<double> edges{0, 0, 0};   ///< AB, BC, AC (model unit)
-  double pivot_counts = 2048;       ///< mid-span reading (gains move about it)
-  int max_iterations = 200;         ///< Levenberg-Marquardt iterations per solve
+  bool fixture_mount = false;                  ///< estimate the fixture's mounting pose T_0F (6 nuisance parameters)
+  double orientation_weight = 1.0;             ///< w of eq. 5.6 (model unit per radian)
+  bool has_edges = false;                      ///< use `edges` (e.g. measured on a CMM, D.3) instead of the model's
+  Vector3<double> edges{0, 0, 0};              ///< AB, BC, AC (model unit)
+  double pivot_counts = 2048;                  ///< mid-span reading (gains move about it)
+  int max_iterations = 200;                    ///< Levenberg-Marquardt iterations per solve
   /// Starts tried when the first does not reach the noise floor's neighbourhood: the start,
   /// then staged solves (sensor mid-angles, then sensors, then all) from gain scalings.
   int max_starts = 8;
-  double rank_tolerance = 1e-7;     ///< singular values below this times the largest are null
-  bool huber = false;               ///< robust (Huber) loss with scale `loss_scale`
-  double loss_scale = 0.05;         ///< model unit
+  double rank_tolerance = 1e-7;  ///< singular values below this times the largest are null
+  bool huber = false;            ///< robust (Huber) loss with scale `loss_scale`
+  double loss_scale = 0.05;      ///< model unit
 };
 
 /// Statistics of one edge's distance errors over the poses (model unit; all 0 for no poses).
@@ -80,8 +80,8 @@ struct EdgeStats {
 /// How well the poses determine the free parameters (and the mounting pose, if estimated):
 /// the SVD of the residuals' Jacobian with each column scaled to unit norm.
 struct Identifiability {
-  int rank = 0;                          ///< numerical rank of the column-scaled Jacobian
-  std::vector<double> singular_values;   ///< of the column-scaled Jacobian of the free parameters, descending
+  int rank = 0;                         ///< numerical rank of the column-scaled Jacobian
+  std::vector<double> singular_values;  ///< of the column-scaled Jacobian of the free parameters, descending
   double condition_number = std::numeric_limits<double>::infinity();  ///< over the identifiable part
   /// Observability indices over the identifiable part (Nahvi and Hollerbach 1996):
   /// O1 = (s_1 ... s_r)^(1/r) / sqrt(poses), O2 = s_r / s_1, O3 = s_r, O4 = s_r^2 / s_1
@@ -98,11 +98,11 @@ struct Identifiability {
 
 /// What calibrate() found. Error and cost figures are in the model unit (squared for costs).
 struct Result {
-  Model<double> model;          ///< the calibrated model
-  bool converged = false;       ///< solver converged, the result is physical (gains kept their sign and size)
-  std::string message;          ///< how it ended (solver report, or why not converged)
-  int iterations = 0;           ///< LM iterations of the accepted run
-  int starts = 0;               ///< starts tried
+  Model<double> model;     ///< the calibrated model
+  bool converged = false;  ///< solver converged, the result is physical (gains kept their sign and size)
+  std::string message;     ///< how it ended (solver report, or why not converged)
+  int iterations = 0;      ///< LM iterations of the accepted run
+  int starts = 0;          ///< starts tried
   /// 1/2 sum of squared residuals at the start and at the solution.
   ///@{
   double initial_cost = 0, final_cost = 0;

@@ -5,8 +5,8 @@
 /// from a known ("true") device, and poses from A/D frames. Header-only, no Ceres.
 /// Setup-time code (allocates, throws CalibrationInputError).
 
-#include <array>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -42,22 +42,22 @@ inline std::vector<FixturePose> thesis_fixture_poses() {
     bool r;
   };
   const P t[48] = {
-      {0, 0, lo, 0, true},           {0, 0, lo, a, true},           {0, 0, mid, 0, true},
-      {0, 0, mid, a, true},          {0, -1.5, lo, 0, true},        {0, -1.5, lo, b, true},
-      {0, -1.5, mid, 0, true},       {0, -1.5, mid, b, true},       {-1.5, 0, lo, 0, true},
-      {-1.5, 0, lo, b, true},        {-1.5, 0, mid, 0, true},       {-1.5, 0, mid, b, true},
-      {0, 0, hi, 0, true},           {0, 0, hi, a, true},           {0, -1.5, hi, 0, true},
-      {0, -1.5, hi, b, true},        {-1.5, 0, hi, 0, true},        {-1.5, 0, hi, b, true},
-      {0, 0, lo, c, true},           {0, 0, mid, c, true},          {1.299, 0.75, lo, c, true},
-      {1.299, 0.75, lo, d, true},    {1.299, 0.75, mid, c, true},   {1.299, 0.75, mid, d, true},
-      {0.75, -1.299, lo, c, true},   {0.75, -1.299, lo, d, true},   {0.75, -1.299, mid, c, true},
-      {0.75, -1.299, mid, d, true},  {0, 0, hi, c, true},           {1.299, 0.75, hi, c, true},
-      {1.299, 0.75, hi, d, true},    {0.75, -1.299, hi, c, true},   {0.75, -1.299, hi, d, true},
-      {0, 0, lo, e, true},           {0, 0, mid, e, true},          {-1.299, 0.75, lo, e, true},
-      {-1.299, 0.75, lo, f, false},  {-1.299, 0.75, mid, e, true},  {-1.299, 0.75, mid, f, false},
-      {0.75, 1.299, lo, e, true},    {0.75, 1.299, lo, f, false},   {0.75, 1.299, mid, e, true},
-      {0.75, 1.299, mid, f, true},   {0, 0, hi, e, true},           {-1.299, 0.75, hi, e, true},
-      {-1.299, 0.75, hi, f, false},  {0.75, 1.299, hi, e, true},    {0.75, 1.299, hi, f, false},
+      {0, 0, lo, 0, true},          {0, 0, lo, a, true},          {0, 0, mid, 0, true},
+      {0, 0, mid, a, true},         {0, -1.5, lo, 0, true},       {0, -1.5, lo, b, true},
+      {0, -1.5, mid, 0, true},      {0, -1.5, mid, b, true},      {-1.5, 0, lo, 0, true},
+      {-1.5, 0, lo, b, true},       {-1.5, 0, mid, 0, true},      {-1.5, 0, mid, b, true},
+      {0, 0, hi, 0, true},          {0, 0, hi, a, true},          {0, -1.5, hi, 0, true},
+      {0, -1.5, hi, b, true},       {-1.5, 0, hi, 0, true},       {-1.5, 0, hi, b, true},
+      {0, 0, lo, c, true},          {0, 0, mid, c, true},         {1.299, 0.75, lo, c, true},
+      {1.299, 0.75, lo, d, true},   {1.299, 0.75, mid, c, true},  {1.299, 0.75, mid, d, true},
+      {0.75, -1.299, lo, c, true},  {0.75, -1.299, lo, d, true},  {0.75, -1.299, mid, c, true},
+      {0.75, -1.299, mid, d, true}, {0, 0, hi, c, true},          {1.299, 0.75, hi, c, true},
+      {1.299, 0.75, hi, d, true},   {0.75, -1.299, hi, c, true},  {0.75, -1.299, hi, d, true},
+      {0, 0, lo, e, true},          {0, 0, mid, e, true},         {-1.299, 0.75, lo, e, true},
+      {-1.299, 0.75, lo, f, false}, {-1.299, 0.75, mid, e, true}, {-1.299, 0.75, mid, f, false},
+      {0.75, 1.299, lo, e, true},   {0.75, 1.299, lo, f, false},  {0.75, 1.299, mid, e, true},
+      {0.75, 1.299, mid, f, true},  {0, 0, hi, e, true},          {-1.299, 0.75, hi, e, true},
+      {-1.299, 0.75, hi, f, false}, {0.75, 1.299, hi, e, true},   {0.75, 1.299, hi, f, false},
   };
   std::vector<FixturePose> out;
   for (const P& p : t) out.push_back({{p.x, p.y, p.z, 0, 0, p.thz}, p.r});
@@ -76,7 +76,8 @@ inline PoseSample pose_from_frame(const Model<double>& model, const device::Fram
         throw CalibrationInputError("line " + std::to_string(line) + ": ch" + std::to_string(ch) +
                                     ": no reading for pot " + model.branches[i].name + std::to_string(j + 1));
       if (!std::isfinite(f.counts[ch]))
-        throw CalibrationInputError("line " + std::to_string(line) + ": ch" + std::to_string(ch) + ": counts not finite");
+        throw CalibrationInputError("line " + std::to_string(line) + ": ch" + std::to_string(ch) +
+                                    ": counts not finite");
       s.counts[i][j] = f.counts[ch];
     }
   return s;
@@ -239,7 +240,8 @@ inline std::vector<PoseSample> still_poses(const Model<double>& model, const std
 
 /// Well-spread poses: farthest-point selection in the space of the nine readings, at most
 /// `max_poses`, none within `min_separation` counts (Euclidean over the nine) of another.
-inline std::vector<PoseSample> spread_poses(const std::vector<PoseSample>& poses, int max_poses, double min_separation) {
+inline std::vector<PoseSample> spread_poses(const std::vector<PoseSample>& poses, int max_poses,
+                                            double min_separation) {
   std::vector<PoseSample> chosen;
   if (poses.empty()) return chosen;
   const auto distance = [](const PoseSample& a, const PoseSample& b) {
@@ -311,7 +313,8 @@ inline Model<double> joint_level_calibration(const Model<double>& model, const s
     const auto& a = sums[std::size_t(k)];
     const double det = a[0] * a[3] - a[1] * a[1];
     if (a[0] < 2 || !(std::abs(det) > 1e-9 * a[0] * a[3]))
-      throw CalibrationInputError("joint-level calibration needs at least two reachable fixture poses with different readings");
+      throw CalibrationInputError(
+          "joint-level calibration needs at least two reachable fixture poses with different readings");
     Sensor<double>& s = out.branches[k / 3].sensors[k % 3];
     s.gain = (a[0] * a[4] - a[1] * a[2]) / det;
     s.offset = (a[2] - s.gain * a[1]) / a[0];

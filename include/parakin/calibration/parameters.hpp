@@ -28,8 +28,26 @@ namespace parakin::calibration {
 
 /// The parameters of one branch, in the naming order above.
 enum class Kind : int {
-  g, h, rb, phi, zb, alphab, l, k, n, m, alpha1, beta1, alpha2, alpha3,
-  gain1, offset1, gain2, offset2, gain3, offset3,
+  g,
+  h,
+  rb,
+  phi,
+  zb,
+  alphab,
+  l,
+  k,
+  n,
+  m,
+  alpha1,
+  beta1,
+  alpha2,
+  alpha3,
+  gain1,
+  offset1,
+  gain2,
+  offset2,
+  gain3,
+  offset3,
 };
 /// Parameters per branch (the kinds) and in all (three branches).
 ///@{
@@ -40,9 +58,9 @@ inline constexpr int parameter_count = 3 * kinds_per_branch;
 /// The name of kind `k` without the branch: "g", "alphab", ...; "gain" or "offset" for
 /// every sensor kind (a static string).
 inline const char* kind_stem(Kind k) {
-  static const char* stems[kinds_per_branch] = {"g",      "h",     "rb",     "phi",     "zb",     "alphab", "l",
-                                                "k",      "n",     "m",      "alpha1",  "beta1",  "alpha2", "alpha3",
-                                                "gain",   "offset", "gain",  "offset",  "gain",   "offset"};
+  static const char* stems[kinds_per_branch] = {"g",    "h",      "rb",   "phi",    "zb",    "alphab", "l",
+                                                "k",    "n",      "m",    "alpha1", "beta1", "alpha2", "alpha3",
+                                                "gain", "offset", "gain", "offset", "gain",  "offset"};
   return stems[int(k)];
 }
 /// Whether `k` is a potentiometer gain, an offset, or either (a sensor parameter).
@@ -81,26 +99,46 @@ template <class Scalar>
 Scalar& parameter(Model<Scalar>& model, int index) {
   Branch<Scalar>& b = model.branches[branch_of(index)];
   switch (kind_of(index)) {
-    case Kind::g: return b.joints[0].a;
-    case Kind::h: return b.centre_3.z();
-    case Kind::rb: return b.base.r_b;
-    case Kind::phi: return b.base.phi;
-    case Kind::zb: return b.base.z_b;
-    case Kind::alphab: return b.base.alpha_b;
-    case Kind::l: return b.joints[2].d;
-    case Kind::k: return b.joints[1].d;
-    case Kind::n: return b.joints[2].a;
-    case Kind::m: return b.joints[1].a;
-    case Kind::alpha1: return b.joints[0].alpha;
-    case Kind::beta1: return b.joints[0].beta;
-    case Kind::alpha2: return b.joints[1].alpha;
-    case Kind::alpha3: return b.joints[2].alpha;
-    case Kind::gain1: return b.sensors[0].gain;
-    case Kind::offset1: return b.sensors[0].offset;
-    case Kind::gain2: return b.sensors[1].gain;
-    case Kind::offset2: return b.sensors[1].offset;
-    case Kind::gain3: return b.sensors[2].gain;
-    case Kind::offset3: return b.sensors[2].offset;
+    case Kind::g:
+      return b.joints[0].a;
+    case Kind::h:
+      return b.centre_3.z();
+    case Kind::rb:
+      return b.base.r_b;
+    case Kind::phi:
+      return b.base.phi;
+    case Kind::zb:
+      return b.base.z_b;
+    case Kind::alphab:
+      return b.base.alpha_b;
+    case Kind::l:
+      return b.joints[2].d;
+    case Kind::k:
+      return b.joints[1].d;
+    case Kind::n:
+      return b.joints[2].a;
+    case Kind::m:
+      return b.joints[1].a;
+    case Kind::alpha1:
+      return b.joints[0].alpha;
+    case Kind::beta1:
+      return b.joints[0].beta;
+    case Kind::alpha2:
+      return b.joints[1].alpha;
+    case Kind::alpha3:
+      return b.joints[2].alpha;
+    case Kind::gain1:
+      return b.sensors[0].gain;
+    case Kind::offset1:
+      return b.sensors[0].offset;
+    case Kind::gain2:
+      return b.sensors[1].gain;
+    case Kind::offset2:
+      return b.sensors[1].offset;
+    case Kind::gain3:
+      return b.sensors[2].gain;
+    case Kind::offset3:
+      return b.sensors[2].offset;
   }
   return b.joints[0].a;
 }
@@ -133,18 +171,25 @@ enum class Level : int { original, improved, complete };
 /// Reads "original", "improved" or "complete" into `out`; false, `out` unchanged, for any
 /// other text.
 inline bool level_from_string(const std::string& s, Level& out) {
-  if (s == "original") out = Level::original;
-  else if (s == "improved") out = Level::improved;
-  else if (s == "complete") out = Level::complete;
-  else return false;
+  if (s == "original")
+    out = Level::original;
+  else if (s == "improved")
+    out = Level::improved;
+  else if (s == "complete")
+    out = Level::complete;
+  else
+    return false;
   return true;
 }
 /// The level's name as level_from_string() reads it (a static string).
 inline const char* to_string(Level l) {
   switch (l) {
-    case Level::original: return "original";
-    case Level::improved: return "improved";
-    case Level::complete: return "complete";
+    case Level::original:
+      return "original";
+    case Level::improved:
+      return "improved";
+    case Level::complete:
+      return "complete";
   }
   return "?";
 }
@@ -152,11 +197,25 @@ inline const char* to_string(Level l) {
 /// Whether parameter kind `k` belongs to `level`.
 inline bool in_level(Kind k, Level level) {
   switch (k) {
-    case Kind::g: case Kind::h: case Kind::rb: case Kind::phi: return true;
-    case Kind::zb: case Kind::alphab: case Kind::l: case Kind::k: case Kind::n: return level != Level::original;
-    case Kind::m: case Kind::alpha1: case Kind::beta1: case Kind::alpha2: case Kind::alpha3:
+    case Kind::g:
+    case Kind::h:
+    case Kind::rb:
+    case Kind::phi:
+      return true;
+    case Kind::zb:
+    case Kind::alphab:
+    case Kind::l:
+    case Kind::k:
+    case Kind::n:
+      return level != Level::original;
+    case Kind::m:
+    case Kind::alpha1:
+    case Kind::beta1:
+    case Kind::alpha2:
+    case Kind::alpha3:
       return level == Level::complete;
-    default: return true;  // potentiometers
+    default:
+      return true;  // potentiometers
   }
 }
 
@@ -193,11 +252,16 @@ std::vector<int> select_names(const Model<Scalar>& model, const std::string& tok
   for (int i = 0; i < parameter_count; ++i) {
     const Kind k = kind_of(i);
     bool hit = false;
-    if (token == "pots") hit = is_sensor(k);
-    else if (token == "gains") hit = is_gain(k);
-    else if (token == "offsets") hit = is_offset(k);
-    else if (token == "geometry") hit = !is_sensor(k);
-    else hit = detail::glob_match(token.c_str(), parameter_name(model, i).c_str());
+    if (token == "pots")
+      hit = is_sensor(k);
+    else if (token == "gains")
+      hit = is_gain(k);
+    else if (token == "offsets")
+      hit = is_offset(k);
+    else if (token == "geometry")
+      hit = !is_sensor(k);
+    else
+      hit = detail::glob_match(token.c_str(), parameter_name(model, i).c_str());
     if (hit) out.push_back(i);
   }
   if (out.empty()) throw std::invalid_argument("unknown parameter \"" + token + "\"");
@@ -209,8 +273,7 @@ std::vector<int> select_names(const Model<Scalar>& model, const std::string& tok
 /// (comma-separated names, globs or groups, see select_names). Throws std::invalid_argument.
 template <class Scalar>
 std::array<bool, parameter_count> free_parameters(const Model<Scalar>& model, Level level,
-                                                   const std::string& free_list = "",
-                                                   const std::string& fix_list = "") {
+                                                  const std::string& free_list = "", const std::string& fix_list = "") {
   std::array<bool, parameter_count> f{};
   for (int i = 0; i < parameter_count; ++i)
     f[i] = in_level(kind_of(i), level) && !(branch_of(i) == 0 && kind_of(i) == Kind::phi);

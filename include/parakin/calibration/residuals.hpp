@@ -80,10 +80,10 @@ inline Vector3<double> platform_edges(const Model<double>& model) {
 /// errors by the covariance the counts' noise gives them (AB and AC share branch A's
 /// sensors), so that the least-squares estimate and its standard errors are honest.
 struct DistanceResidual {
-  Model<double> base;      ///< fields that are not calibration parameters (joint types, P points)
-  PoseCounts counts;       ///< the pose's nine pot readings
-  Vector3<double> edges;   ///< d_AB, d_BC, d_AC (model unit)
-  double pivot = 2048;     ///< the reading (counts) at which y's offset slots hold the joint value
+  Model<double> base;     ///< fields that are not calibration parameters (joint types, P points)
+  PoseCounts counts;      ///< the pose's nine pot readings
+  Vector3<double> edges;  ///< d_AB, d_BC, d_AC (model unit)
+  double pivot = 2048;    ///< the reading (counts) at which y's offset slots hold the joint value
   /// Whitening of the three errors (identity: the plain errors, in model unit).
   Matrix3<double> weight = Matrix3<double>::Identity();
 
@@ -134,11 +134,11 @@ inline Pose<double> fixture_pose(const std::array<double, 6>& f) {
 /// fixture frame); residuals (position error, model unit; w * rotation error, rad, the
 /// small-angle vector of R_meas^T R of the eq. 5.6 footnote).
 struct PoseResidual {
-  Model<double> base;      ///< fields that are not calibration parameters (joint types, P points)
-  PoseCounts counts;       ///< the pose's nine pot readings
-  Pose<double> T_FP;       ///< the fixture pose (Table 5.2)
-  double weight = 1.0;     ///< w of eq. 5.6, model unit per radian
-  double pivot = 2048;     ///< the reading (counts) at which y's offset slots hold the joint value
+  Model<double> base;   ///< fields that are not calibration parameters (joint types, P points)
+  PoseCounts counts;    ///< the pose's nine pot readings
+  Pose<double> T_FP;    ///< the fixture pose (Table 5.2)
+  double weight = 1.0;  ///< w of eq. 5.6, model unit per radian
+  double pivot = 2048;  ///< the reading (counts) at which y's offset slots hold the joint value
 
   /// The Ceres cost functor: r[0..2] the position error in F0, r[3..5] the weighted
   /// rotation error, from y (`solver_size` entries, the mounting pose included); always

@@ -17,11 +17,8 @@
 #ifdef PARAKIN_NO_ASSERT
 #define PARAKIN_ASSERT(cond, msg) ((void)0)
 #else
-#define PARAKIN_ASSERT(cond, msg)                                                       \
-  ((cond) ? (void)0                                                                     \
-          : (std::fprintf(stderr, "parakin: %s:%d: %s (%s)\n", __FILE__, __LINE__, msg, \
-                          #cond),                                                       \
-             std::abort()))
+#define PARAKIN_ASSERT(cond, msg) \
+  ((cond) ? (void)0 : (std::fprintf(stderr, "parakin: %s:%d: %s (%s)\n", __FILE__, __LINE__, msg, #cond), std::abort()))
 #endif
 
 namespace parakin {

@@ -30,8 +30,8 @@ enum class ChannelStatus : std::uint8_t {
 /// double arithmetic is a software routine. Copyable value, no allocation.
 template <class Count>
 struct BasicFrame {
-  std::uint64_t seq = 0;        ///< the source's sample counter (gaps = lost samples)
-  std::int64_t t_mono_ns = 0;   ///< sample time, CLOCK_MONOTONIC, ns
+  std::uint64_t seq = 0;                             ///< the source's sample counter (gaps = lost samples)
+  std::int64_t t_mono_ns = 0;                        ///< sample time, CLOCK_MONOTONIC, ns
   std::array<Count, max_channels> counts{};          ///< indexed by A/D channel; averaged data may be fractional
   std::array<ChannelStatus, max_channels> status{};  ///< missing unless the backend filled the channel
 };
@@ -60,9 +60,9 @@ using AdSpan = BasicAdSpan<double>;  ///< in double: the host's
 /// trigger in, trigger out, thumb right, thumb left, grip. `ButtonMap` in double, as AdSpan.
 template <class Real>
 struct BasicButtonMap {
-  static constexpr int count = 5;  ///< switches: the bits of the button byte
+  static constexpr int count = 5;                        ///< switches: the bits of the button byte
   std::array<int, count> channel{{27, 28, 29, 30, 31}};  ///< -1: not wired
-  Real threshold = Real(2560);  ///< counts; above it a switch is pressed
+  Real threshold = Real(2560);                           ///< counts; above it a switch is pressed
   /// The same map in another value type.
   template <class To>
   BasicButtonMap<To> cast() const {

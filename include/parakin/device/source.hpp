@@ -27,13 +27,13 @@ enum class ReadStatus : std::uint8_t {
 
 /// What a backend has seen since it was opened. Monotonic counters.
 struct SourceCounters {
-  std::uint64_t frames = 0;          ///< complete frames delivered
-  std::uint64_t lost = 0;            ///< samples known to be missing (sequence gaps)
-  std::uint64_t late = 0;            ///< frames completed after their deadline
-  std::uint64_t out_of_order = 0;    ///< frames or parts with a sequence number from the past
-  std::uint64_t error_frames = 0;    ///< bus error frames, CRC or framing errors
-  std::uint64_t bus_off = 0;         ///< bus-off events
-  std::uint64_t foreign = 0;         ///< frames from an unexpected sender, ignored
+  std::uint64_t frames = 0;        ///< complete frames delivered
+  std::uint64_t lost = 0;          ///< samples known to be missing (sequence gaps)
+  std::uint64_t late = 0;          ///< frames completed after their deadline
+  std::uint64_t out_of_order = 0;  ///< frames or parts with a sequence number from the past
+  std::uint64_t error_frames = 0;  ///< bus error frames, CRC or framing errors
+  std::uint64_t bus_off = 0;       ///< bus-off events
+  std::uint64_t foreign = 0;       ///< frames from an unexpected sender, ignored
 };
 
 /// A CAN controller's fault-confinement state (ISO 11898-1) as its kernel error frames

@@ -64,8 +64,8 @@ struct EstimatorModel {
   std::unique_ptr<const FourBranchKinematics<Scalar>> four;  ///< four branches: the model; else null
   /// The FDP's options: the miss tolerance from the sensor noise after the moving average.
   FdpOptions<Scalar> fdp;
-  bool monitored = false;  ///< every joint of three branches has a sensor: the monitor's redundancy is there
-  Pose<Scalar> rest;       ///< T_0P at rest (model unit): the start-up choice of assembly mode
+  bool monitored = false;      ///< every joint of three branches has a sensor: the monitor's redundancy is there
+  Pose<Scalar> rest;           ///< T_0P at rest (model unit): the start-up choice of assembly mode
   double metres_per_unit = 1;  ///< metres in the model's length unit
 
   /// Three branches, with the monitor built from `settings` (monitor_options()).
@@ -80,7 +80,8 @@ struct EstimatorModel {
     double variance = 0;
     for (int k = 0; k < fault::joint_count; ++k)
       if (device::channel_valid(monitor->channel(k))) variance = std::max(variance, double(monitor->variance()[k]));
-    fdp.miss_tolerance = miss_tolerance_for_noise(data(), Scalar(filtered_joint_sigma(variance, settings.filter_window)));
+    fdp.miss_tolerance =
+        miss_tolerance_for_noise(data(), Scalar(filtered_joint_sigma(variance, settings.filter_window)));
   }
 
   /// The 3-4 form.
@@ -131,33 +132,33 @@ struct BasicHealth {
   fault::Mode mode = fault::Mode::lost;
   fault::Status status = fault::Status::unknown_pose;
   ///@}
-  int isolated_channel = -1;   ///< A/D channel set aside or latched last, -1 none
+  int isolated_channel = -1;                   ///< A/D channel set aside or latched last, -1 none
   fault::Reason reason = fault::Reason::none;  ///< why isolated_channel is set aside
-  std::uint32_t latched_channels = 0;  ///< bit per A/D channel latched as failed
-  int suspect_branch = -1;     ///< the monitor's branch under suspicion (ambiguous cases), -1 none
-  Real position_sigma{0};      ///< sqrt(trace) of the monitor's position covariance, metres (0: unknown)
-  bool detected = false;       ///< the monitor's tests raised an alarm this cycle
-  Real statistic{0};           ///< the monitor's parity statistic (chi-square 3 without a fault)
-  Real conditioning{1};        ///< conditioning index of the layout judged (1 when not computed)
+  std::uint32_t latched_channels = 0;          ///< bit per A/D channel latched as failed
+  int suspect_branch = -1;                     ///< the monitor's branch under suspicion (ambiguous cases), -1 none
+  Real position_sigma{0};  ///< sqrt(trace) of the monitor's position covariance, metres (0: unknown)
+  bool detected = false;   ///< the monitor's tests raised an alarm this cycle
+  Real statistic{0};       ///< the monitor's parity statistic (chi-square 3 without a fault)
+  Real conditioning{1};    ///< conditioning index of the layout judged (1 when not computed)
 };
 using Health = BasicHealth<double>;  ///< in double: the host's
 
 /// One cycle's result. Pose and velocity of the handle frame E in F0, model unit.
 template <class Scalar>
 struct Estimate {
-  std::uint16_t flags = 0;       ///< stream::flag bits: pose_valid, degraded, fault_detected,
-                                 ///< ambiguous_mode, near_uncertainty, stale_input, pose_frozen
-  std::int64_t t_ns = 0;         ///< time of the sample the pose was computed from (CLOCK_MONOTONIC)
-  Pose<Scalar> T_0E;             ///< the handle frame in F0 (model unit)
+  std::uint16_t flags = 0;                        ///< stream::flag bits: pose_valid, degraded, fault_detected,
+                                                  ///< ambiguous_mode, near_uncertainty, stale_input, pose_frozen
+  std::int64_t t_ns = 0;                          ///< time of the sample the pose was computed from (CLOCK_MONOTONIC)
+  Pose<Scalar> T_0E;                              ///< the handle frame in F0 (model unit)
   Vector3<Scalar> v_0 = Vector3<Scalar>::Zero();  ///< velocity of E's origin in F0, model unit / s
   Vector3<Scalar> w_0 = Vector3<Scalar>::Zero();  ///< angular velocity in F0, rad / s
   /// Covariance of T_0E's error: position (model unit) then a small rotation dθ about F0's
   /// axes (rad), T_true = exp([dθ]x) T_est; zero when unknown.
   Eigen::Matrix<Scalar, 6, 6> covariance = Eigen::Matrix<Scalar, 6, 6>::Zero();
-  std::uint8_t buttons = 0;      ///< device::buttons() of the sample
-  std::uint8_t modes = 0;        ///< assembly modes found
-  int isolated_channel = -1;     ///< A/D channel set aside, -1 none
-  bool fresh = false;            ///< computed from this cycle's sample (false: the last pose held)
+  std::uint8_t buttons = 0;            ///< device::buttons() of the sample
+  std::uint8_t modes = 0;              ///< assembly modes found
+  int isolated_channel = -1;           ///< A/D channel set aside, -1 none
+  bool fresh = false;                  ///< computed from this cycle's sample (false: the last pose held)
   BasicHealth<RealOf<Scalar>> health;  ///< the readings and the monitor this cycle
 };
 
@@ -177,7 +178,10 @@ class Estimator {
 
   /// `options` must be valid (options.hpp: invalid_reason() empty).
   explicit Estimator(const Settings& options, Role role = Role::live)
-      : options_(options), role_(role), span_(options.span.cast<Real>()), buttons_(options.buttons.cast<Real>()),
+      : options_(options),
+        role_(role),
+        span_(options.span.cast<Real>()),
+        buttons_(options.buttons.cast<Real>()),
         near_uncertainty_(Real(options.near_uncertainty)),
         near_uncertainty_clear_(Real(options.near_uncertainty_clear)) {}
 
@@ -374,8 +378,8 @@ class Estimator {
         result_.status = FdpStatus::no_solution;
         result_.degenerate = false;
         result_.sensing_case = sensing;
-        held = add_continued_mode(model, model_->data(), sensed, q, previous_joints_, model_->fdp.miss_tolerance,
-                                  result_);
+        held =
+            add_continued_mode(model, model_->data(), sensed, q, previous_joints_, model_->fdp.miss_tolerance, result_);
       }
     }
     bool continued = false;
@@ -410,11 +414,10 @@ class Estimator {
     // bounded cycle's refresh keeps the conditioning of the cycle before (same layout).
     const bool keep = options_.bounded_cycle && !held && continuable && layout == conditioning_layout_;
     conditioning_layout_ = layout;
-    const bool near = layout == all_sensed() ? clear_near()
-                      : keep                 ? near_uncertainty(conditioning_, e)
-                                             : near_uncertainty(Real(conditioning_index(model, model_->data(),
-                                                                                        chosen.joints, layout, wrenches_)),
-                                                                e);
+    const bool near =
+        layout == all_sensed() ? clear_near()
+        : keep                 ? near_uncertainty(conditioning_, e)
+               : near_uncertainty(Real(conditioning_index(model, model_->data(), chosen.joints, layout, wrenches_)), e);
     if (near || result_.degenerate || merged) e.flags |= stream::flag::near_uncertainty;
     previous_joints_ = chosen.joints;
     e.T_0E = closed_form_T_0E_ = chosen.pose * model_->T_PE();
@@ -664,7 +667,7 @@ class Estimator {
   Real metres_per_unit_{1};
   EstimatorModel<Scalar>* model_ = nullptr;
   Estimate<Scalar> estimate_;
-  Estimate<Scalar> held_;         ///< the last pose computed
+  Estimate<Scalar> held_;  ///< the last pose computed
   bool have_held_ = false;
   std::uint64_t invalid_ = 0;     ///< cycles in a row without a pose computed
   Estimate<Scalar> frozen_pose_;  ///< the pose when the deadman switch was released
@@ -680,14 +683,14 @@ class Estimator {
   ModeTracker<Scalar, 3> tracker_;              ///< of the platform points
   PoseFilter<Scalar> filter_;                   ///< the streamed pose (three branches, monitored)
   Pose<Scalar> closed_form_T_0E_;
-  fault::JointMask filtered_excluded_ = 0;      ///< the readings set aside when the filter last ran
+  fault::JointMask filtered_excluded_ = 0;  ///< the readings set aside when the filter last ran
   Joints<Scalar> previous_joints_{};
-  Sensed refreshed_sensed_{};       ///< bounded_cycle: the readings in use at the last refresh
-  int since_refresh_ = 0;           ///< cycles continued since it
-  std::uint8_t refresh_modes_ = 0;  ///< its mode count
-  std::uint16_t refresh_flags_ = 0; ///< its ambiguous_mode and near_uncertainty verdicts
-  Actuated conditioning_layout_{};  ///< the layout of conditioning_
-  Real conditioning_{1};            ///< the last conditioning index computed
+  Sensed refreshed_sensed_{};        ///< bounded_cycle: the readings in use at the last refresh
+  int since_refresh_ = 0;            ///< cycles continued since it
+  std::uint8_t refresh_modes_ = 0;   ///< its mode count
+  std::uint16_t refresh_flags_ = 0;  ///< its ambiguous_mode and near_uncertainty verdicts
+  Actuated conditioning_layout_{};   ///< the layout of conditioning_
+  Real conditioning_{1};             ///< the last conditioning index computed
   std::array<Sample, max_filter_window + 1> history_{};
   std::uint64_t history_count_ = 0;
   int history_size_ = 0;

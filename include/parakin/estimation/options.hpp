@@ -24,13 +24,13 @@ inline constexpr int max_filter_window = 32;
 /// The pipeline's settings, in metres, radians and counts (see the file comment); check
 /// them with invalid_reason().
 struct Settings {
-  int filter_window = 5;           ///< moving average over this many samples (thesis D.3), 1..max_filter_window
-  device::AdSpan span;             ///< the converter's and the potentiometers' span, counts
-  device::ButtonMap buttons;       ///< the switches' channels and threshold
-  bool monitor = true;             ///< run the fault monitor; off: only the span check per channel
-  double noise_counts = 0.7;       ///< the device's sensor noise, counts (one sigma per sample)
-  double false_alarm = 1e-7;       ///< the monitor's per-sample false-alarm probability
-  double edge_sigma_m = 0;         ///< model error of a platform edge closure, m (one sigma)
+  int filter_window = 5;      ///< moving average over this many samples (thesis D.3), 1..max_filter_window
+  device::AdSpan span;        ///< the converter's and the potentiometers' span, counts
+  device::ButtonMap buttons;  ///< the switches' channels and threshold
+  bool monitor = true;        ///< run the fault monitor; off: only the span check per channel
+  double noise_counts = 0.7;  ///< the device's sensor noise, counts (one sigma per sample)
+  double false_alarm = 1e-7;  ///< the monitor's per-sample false-alarm probability
+  double edge_sigma_m = 0;    ///< model error of a platform edge closure, m (one sigma)
   /// The platform in F0 at rest: x y z (m), roll pitch yaw (rad); the start-up choice of
   /// assembly mode. The RSI hand controller's (hand-controller.md).
   std::array<double, 6> rest_pose{{0, 0, -0.0677164, 0, 0, 0}};
@@ -52,8 +52,8 @@ struct Settings {
   ///@}
   /// An innovation statistic (chi-square 6) beyond this restarts the filter at the sample.
   double innovation_gate = 60;
-  int hold_cycles = 20;      ///< cycles without a pose after which the held pose is no longer valid
-  int deadman_button = -1;   ///< button bit whose release freezes the pose; -1: none
+  int hold_cycles = 20;     ///< cycles without a pose after which the held pose is no longer valid
+  int deadman_button = -1;  ///< button bit whose release freezes the pose; -1: none
   /// The heavy work of a faulty episode spread over cycles, for a small target's worst
   /// cycle (firmware): the monitor's (fault::MonitorOptions::bounded_cycle), and the
   /// estimator's own closed form while a reading is set aside: the tracked mode is then
@@ -97,7 +97,8 @@ inline std::string invalid_reason(const Settings& s) {
     return bad("filter_window", s.filter_window, "is not in 1..32");
   if (!(std::isfinite(s.noise_counts) && s.noise_counts >= 0 && s.noise_counts <= 1000))
     return bad("noise_counts", s.noise_counts, "is not in 0..1000 counts");
-  if (!(s.false_alarm >= 1e-15 && s.false_alarm <= 0.1)) return bad("false_alarm", s.false_alarm, "is not in 1e-15..0.1");
+  if (!(s.false_alarm >= 1e-15 && s.false_alarm <= 0.1))
+    return bad("false_alarm", s.false_alarm, "is not in 1e-15..0.1");
   if (!(std::isfinite(s.edge_sigma_m) && s.edge_sigma_m >= 0 && s.edge_sigma_m <= 1))
     return bad("edge_sigma", s.edge_sigma_m, "is not in 0..1 m");
   for (int k = 0; k < 6; ++k)

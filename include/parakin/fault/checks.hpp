@@ -30,13 +30,20 @@ enum class Reason : std::uint8_t {
 /// The enumerator's name, e.g. "out_of_span".
 inline const char* to_string(Reason r) {
   switch (r) {
-    case Reason::none: return "none";
-    case Reason::consistency: return "consistency";
-    case Reason::sequential: return "sequential";
-    case Reason::missing: return "missing";
-    case Reason::out_of_span: return "out_of_span";
-    case Reason::frozen: return "frozen";
-    case Reason::jump: return "jump";
+    case Reason::none:
+      return "none";
+    case Reason::consistency:
+      return "consistency";
+    case Reason::sequential:
+      return "sequential";
+    case Reason::missing:
+      return "missing";
+    case Reason::out_of_span:
+      return "out_of_span";
+    case Reason::frozen:
+      return "frozen";
+    case Reason::jump:
+      return "jump";
   }
   return "?";
 }
@@ -71,8 +78,11 @@ class BasicChannelChecks {
   BasicChannelChecks() : BasicChannelChecks(ChannelCheckOptions{}) {}
   /// Checks with `options`, no frame seen yet.
   explicit BasicChannelChecks(const ChannelCheckOptions& options)
-      : options_(options), span_(options.span.cast<Real>()), span_margin_(Real(options.span_margin_counts)),
-        max_counts_per_s_(Real(options.max_counts_per_s)), jump_noise_(Real(options.jump_noise_counts)) {}
+      : options_(options),
+        span_(options.span.cast<Real>()),
+        span_margin_(Real(options.span_margin_counts)),
+        max_counts_per_s_(Real(options.max_counts_per_s)),
+        jump_noise_(Real(options.jump_noise_counts)) {}
 
   /// Checks the nine channels of `frame` (their A/D channel numbers in `channel`, joint
   /// index order) at the frame's time t_mono_ns. Real-time safe.

@@ -14,10 +14,14 @@ inline double chi_square_tail(double x, int dof) {
   if (!(x > 0)) return 1.0;
   const double pi = 3.14159265358979323846;
   switch (dof) {
-    case 1: return std::erfc(std::sqrt(x / 2));
-    case 2: return std::exp(-x / 2);
-    case 3: return std::erfc(std::sqrt(x / 2)) + std::sqrt(2 * x / pi) * std::exp(-x / 2);
-    default: return std::nan("");
+    case 1:
+      return std::erfc(std::sqrt(x / 2));
+    case 2:
+      return std::exp(-x / 2);
+    case 3:
+      return std::erfc(std::sqrt(x / 2)) + std::sqrt(2 * x / pi) * std::exp(-x / 2);
+    default:
+      return std::nan("");
   }
 }
 
@@ -28,7 +32,10 @@ inline double chi_square_threshold(double p, int dof) {
   double lo = 1e-12, hi = 1e4;
   for (int it = 0; it < 200 && hi - lo > 1e-12 * hi; ++it) {
     const double mid = std::sqrt(lo * hi);
-    if (chi_square_tail(mid, dof) > p) lo = mid; else hi = mid;
+    if (chi_square_tail(mid, dof) > p)
+      lo = mid;
+    else
+      hi = mid;
   }
   return std::sqrt(lo * hi);
 }

@@ -21,10 +21,10 @@ namespace parakin::fault {
 /// What the detection statistics of one nine-reading cycle say.
 template <class Real>
 struct Detection {
-  bool window_alarm = false;  ///< the windowed bias test rejects the readings
-  Real window_statistic = 0;  ///< its largest statistic over the readings (0 with it off)
-  JointMask insensitive = 0;  ///< readings whose fault of insensitive_bias_counts geometry hides or confuses
-  JointMask undetectable = 0; ///< the part of `insensitive` that could be missed within ten cycles
+  bool window_alarm = false;   ///< the windowed bias test rejects the readings
+  Real window_statistic = 0;   ///< its largest statistic over the readings (0 with it off)
+  JointMask insensitive = 0;   ///< readings whose fault of insensitive_bias_counts geometry hides or confuses
+  JointMask undetectable = 0;  ///< the part of `insensitive` that could be missed within ten cycles
 };
 
 /// The Monitor's detection part: the windowed bias test's window and the recent motion the
@@ -36,8 +36,10 @@ class Detector {
 
   /// For the sensor gains of `model` (not kept) with `options` and the monitor's thresholds.
   Detector(const Model<Scalar>& model, const MonitorOptions& options, const MonitorThresholds<Real>& thresholds)
-      : windowed_(options.windowed), insensitive_window_(options.insensitive_window),
-        insensitive_bias_counts_(Real(options.insensitive_bias_counts)), thresholds_(thresholds),
+      : windowed_(options.windowed),
+        insensitive_window_(options.insensitive_window),
+        insensitive_bias_counts_(Real(options.insensitive_bias_counts)),
+        thresholds_(thresholds),
         window_(options.window_cycles,
                 Real(square(options.window_edge_sigma >= 0 ? options.window_edge_sigma : options.edge_sigma))) {
     for (int k = 0; k < joint_count; ++k)

@@ -31,11 +31,11 @@ enum class Explanation : std::uint8_t {
 template <class Real>
 struct IsolationVerdict {
   Explanation explanation = Explanation::two_readings;  ///< which of the fields below apply
-  int reading = -1;        ///< one_reading: the reading
-  bool confirmed = false;  ///< one_reading: isolated confirm_samples cycles in a row (latch it)
-  JointMask explains = 0;  ///< the readings whose eight-reading solution explains the alarm
-  JointMask solved = 0;    ///< the hypotheses with a valid eight-reading solution
-  JointMask pairs = 0;     ///< two_readings: readings of the pairs of one branch that explain it
+  int reading = -1;                                     ///< one_reading: the reading
+  bool confirmed = false;                     ///< one_reading: isolated confirm_samples cycles in a row (latch it)
+  JointMask explains = 0;                     ///< the readings whose eight-reading solution explains the alarm
+  JointMask solved = 0;                       ///< the hypotheses with a valid eight-reading solution
+  JointMask pairs = 0;                        ///< two_readings: readings of the pairs of one branch that explain it
   std::array<Real, joint_count> statistic{};  ///< eight-reading statistic of each hypothesis
 };
 
@@ -48,7 +48,9 @@ class Isolation {
 
   /// With `options` and the monitor's thresholds.
   Isolation(const MonitorOptions& options, const MonitorThresholds<Real>& thresholds)
-      : solves_(options.isolation_solves), confirm_samples_(options.confirm_samples), bounded_(options.bounded_cycle),
+      : solves_(options.isolation_solves),
+        confirm_samples_(options.confirm_samples),
+        bounded_(options.bounded_cycle),
         thresholds_(thresholds) {}
 
   /// The alarm of this cycle (readings z, `base` already set aside, at most one; `current`
@@ -73,7 +75,8 @@ class Isolation {
     const Real cap = 1e3;
     const Real linear_gate = current.parity.dof >= 2 ? 2 * explain[current.parity.dof - 1] : cap;
     for (int k = 0; k < joint_count; ++k)
-      T[k] = has(base, k) ? cap : std::min(cap, std::max(Real(0), value_of(current.parity.statistic - current.parity.w2(k))));
+      T[k] = has(base, k) ? cap
+                          : std::min(cap, std::max(Real(0), value_of(current.parity.statistic - current.parity.w2(k))));
     JointMask screened = 0;
     for (int k = 0; k < joint_count; ++k) {
       if (has(base, k)) continue;

@@ -48,24 +48,27 @@ enum class Mode : std::uint8_t {
 
 /// What the cycle concluded about the readings.
 enum class Status : std::uint8_t {
-  consistent,                 ///< the readings used agree
-  fault_detected,             ///< inconsistent, not yet attributed (windowed evidence building)
-  fault_isolated,             ///< one reading (or a latched set) explains it; pose from the others
+  consistent,      ///< the readings used agree
+  fault_detected,  ///< inconsistent, not yet attributed (windowed evidence building)
+  fault_isolated,  ///< one reading (or a latched set) explains it; pose from the others
   /// Several single readings explain it equally (joints 1, 2 of a branch on a level
   /// platform, 6.3.1): none named; the pose is the mixture of the hypotheses (mode degraded).
   geometrically_insensitive,
-  two_faults_one_branch,      ///< two readings of one branch are bad (suspect branch known)
-  two_branches,               ///< no single reading explains it: faults on two branches at once
-  too_many_faults,            ///< too few good readings remain for a pose
-  unknown_pose,               ///< readings usable but the assembly mode cannot be chosen
+  two_faults_one_branch,  ///< two readings of one branch are bad (suspect branch known)
+  two_branches,           ///< no single reading explains it: faults on two branches at once
+  too_many_faults,        ///< too few good readings remain for a pose
+  unknown_pose,           ///< readings usable but the assembly mode cannot be chosen
 };
 
 /// The enumerator's name, e.g. "degraded".
 inline const char* to_string(Mode m) {
   switch (m) {
-    case Mode::nominal: return "nominal";
-    case Mode::degraded: return "degraded";
-    case Mode::lost: return "lost";
+    case Mode::nominal:
+      return "nominal";
+    case Mode::degraded:
+      return "degraded";
+    case Mode::lost:
+      return "lost";
   }
   return "?";
 }
@@ -73,14 +76,22 @@ inline const char* to_string(Mode m) {
 /// The enumerator's name, e.g. "fault_isolated".
 inline const char* to_string(Status s) {
   switch (s) {
-    case Status::consistent: return "consistent";
-    case Status::fault_detected: return "fault_detected";
-    case Status::fault_isolated: return "fault_isolated";
-    case Status::geometrically_insensitive: return "geometrically_insensitive";
-    case Status::two_faults_one_branch: return "two_faults_one_branch";
-    case Status::two_branches: return "two_branches";
-    case Status::too_many_faults: return "too_many_faults";
-    case Status::unknown_pose: return "unknown_pose";
+    case Status::consistent:
+      return "consistent";
+    case Status::fault_detected:
+      return "fault_detected";
+    case Status::fault_isolated:
+      return "fault_isolated";
+    case Status::geometrically_insensitive:
+      return "geometrically_insensitive";
+    case Status::two_faults_one_branch:
+      return "two_faults_one_branch";
+    case Status::two_branches:
+      return "two_branches";
+    case Status::too_many_faults:
+      return "too_many_faults";
+    case Status::unknown_pose:
+      return "unknown_pose";
   }
   return "?";
 }
@@ -88,25 +99,25 @@ inline const char* to_string(Status s) {
 /// What one cycle concluded. Fixed size.
 template <class Scalar>
 struct MonitorStatus {
-  Mode mode = Mode::lost;    ///< lost: no pose (pose_valid false)
+  Mode mode = Mode::lost;                ///< lost: no pose (pose_valid false)
   Status status = Status::unknown_pose;  ///< what the readings say
-  bool detected = false;     ///< this cycle's tests (parity or windowed) reject the readings in use
-  JointMask excluded = 0;    ///< readings set aside this cycle (latched or failed a hardware check)
-  JointMask latched = 0;     ///< readings latched as failed (until clear())
-  int isolated = -1;         ///< joint index of the reading isolated this cycle or latched last, -1 none
-  Reason reason = Reason::none;  ///< why `isolated` is set aside
-  int suspect_branch = -1;   ///< branch under suspicion (ambiguous cases), -1 none
-  JointMask insensitive = 0; ///< readings whose fault of insensitive_bias_counts geometry hides or confuses
-  bool pose_valid = false;   ///< T_0P holds this cycle's pose
-  Pose<Scalar> T_0P;         ///< platform pose in F0 (model unit)
+  bool detected = false;                 ///< this cycle's tests (parity or windowed) reject the readings in use
+  JointMask excluded = 0;                ///< readings set aside this cycle (latched or failed a hardware check)
+  JointMask latched = 0;                 ///< readings latched as failed (until clear())
+  int isolated = -1;                     ///< joint index of the reading isolated this cycle or latched last, -1 none
+  Reason reason = Reason::none;          ///< why `isolated` is set aside
+  int suspect_branch = -1;               ///< branch under suspicion (ambiguous cases), -1 none
+  JointMask insensitive = 0;             ///< readings whose fault of insensitive_bias_counts geometry hides or confuses
+  bool pose_valid = false;               ///< T_0P holds this cycle's pose
+  Pose<Scalar> T_0P;                     ///< platform pose in F0 (model unit)
   /// Covariance of (dt, dw): displacement of F_P's origin (model unit) and small rotation
   /// (rad), both in F0. Valid with pose_valid and covariance_valid.
   Matrix6<Scalar> covariance = Matrix6<Scalar>::Zero();
   bool covariance_valid = false;  ///< `covariance` holds the pose's
-  int assembly_modes = 0;    ///< assembly modes of the closed form used (1 for nine readings)
-  Scalar statistic{0};       ///< parity statistic of the readings used
-  int dof = 0;               ///< its degrees of freedom
-  Scalar threshold{0};       ///< its alarm threshold
+  int assembly_modes = 0;         ///< assembly modes of the closed form used (1 for nine readings)
+  Scalar statistic{0};            ///< parity statistic of the readings used
+  int dof = 0;                    ///< its degrees of freedom
+  Scalar threshold{0};            ///< its alarm threshold
   /// Largest windowed bias statistic over the readings (chi-square 1 each without a fault;
   /// alarm above Monitor::window_threshold()); 0 with the windowed test off or a reading set aside.
   Scalar window_statistic{0};
@@ -137,9 +148,12 @@ class Monitor {
 
   /// Builds the monitor for `model` (its sensors' gains and channels). Not real-time.
   Monitor(const Model<Scalar>& model, const MonitorOptions& options)
-      : options_(options), checks_(options.checks),
+      : options_(options),
+        checks_(options.checks),
         thresholds_(monitor_thresholds<Real>(options.false_alarm, options.isolation_miss, joint_count)),
-        poses_(model, options), detector_(model, options, thresholds_), isolation_(options, thresholds_) {
+        poses_(model, options),
+        detector_(model, options, thresholds_),
+        isolation_(options, thresholds_) {
     for (int k = 0; k < joint_count; ++k) channel_[k] = model.branches[k / 3].sensors[k % 3].channel;
   }
 
@@ -410,8 +424,8 @@ class Monitor {
   /// Maximum-likelihood pose from candidate c with its covariance; updates the tracked pose.
   void pose_from(const Joints<Scalar>& z, JointMask free, const Candidate<Scalar>& c, MonitorStatus<Scalar>& s) {
     const bool heavy_cycle = options_.bounded_cycle && (s.detected || poses_.closed_form_ran());
-    const int iterations = free != 0 && free == latched_ && !heavy_cycle ? options_.degraded_ml_iterations
-                                                                          : options_.ml_iterations;
+    const int iterations =
+        free != 0 && free == latched_ && !heavy_cycle ? options_.degraded_ml_iterations : options_.ml_iterations;
     poses_.estimate(z, free, c, iterations, estimate_);
     s.T_0P = estimate_.T_0P;
     s.covariance = estimate_.covariance;

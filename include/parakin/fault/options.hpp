@@ -17,8 +17,8 @@ namespace parakin::fault {
 struct MonitorOptions {
   /// Standard deviation of one reading of each potentiometer (joint index order), counts.
   std::array<double, joint_count> noise_counts{{0.7, 0.7, 0.7, 0.7, 0.7, 0.7, 0.7, 0.7, 0.7}};
-  bool quantised = true;       ///< readings are whole counts: adds 1/12 count^2 of variance
-  double false_alarm = 1e-7;   ///< per-sample false-alarm probability of each test
+  bool quantised = true;      ///< readings are whole counts: adds 1/12 count^2 of variance
+  double false_alarm = 1e-7;  ///< per-sample false-alarm probability of each test
   /// Probability that the true single-fault explanation fails its eight-reading test.
   double isolation_miss = 1e-3;
   /// Model error: standard deviation of each platform edge closure, model length unit (e.g.
@@ -39,7 +39,7 @@ struct MonitorOptions {
   /// closure (model unit), counted as the same in every cycle of the window; negative: use
   /// edge_sigma. A coherent sum is hurt by the model error's largest values, not its RMS.
   double window_edge_sigma = -1;
-  int confirm_samples = 3;       ///< agreeing isolations before a consistency finding latches
+  int confirm_samples = 3;  ///< agreeing isolations before a consistency finding latches
   /// A reading latched because its signal was gone (missing, out of span) is taken back
   /// after passing every hardware check this many samples in a row (100 ms at 1 kHz); the
   /// parity test then judges it again. 0: such latches stay until clear(). Latches on a

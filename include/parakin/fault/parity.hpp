@@ -77,10 +77,10 @@ Joints<Scalar> unstack(const Vector9<Scalar>& v) {
 /// (3x3; revolute column z x (p - o), prismatic column z, of the joint's frame).
 template <class Scalar>
 struct Closure {
-  std::array<Vector3<Scalar>, 3> p;             ///< branch ends in F0
-  Vector3<Scalar> e = Vector3<Scalar>::Zero();  ///< edge errors, edge k opposite branch k
+  std::array<Vector3<Scalar>, 3> p;                                         ///< branch ends in F0
+  Vector3<Scalar> e = Vector3<Scalar>::Zero();                              ///< edge errors, edge k opposite branch k
   Eigen::Matrix<Scalar, 3, 9> J_e_q = Eigen::Matrix<Scalar, 3, 9>::Zero();  ///< de/dq
-  std::array<Matrix3<Scalar>, 3> J_p_q;         ///< J_p_q[i] = dp_i/dq_i, in F0
+  std::array<Matrix3<Scalar>, 3> J_p_q;                                     ///< J_p_q[i] = dp_i/dq_i, in F0
 };
 
 /// The closures from the branches' evaluation at q (evaluate(model, data, q, branches)).
@@ -134,7 +134,9 @@ struct Parity {
   Matrix3<Scalar> M = Matrix3<Scalar>::Zero();  ///< S^-1 with the free directions projected out
   bool valid = false;                           ///< S invertible (false: statistic 0)
   /// w_k^2 (dimensionless; 0 for a free joint or zero information).
-  Scalar w2(int k) const { return value_of(w_information[k]) > 0 ? Scalar(square(w_numerator[k]) / w_information[k]) : Scalar(0); }
+  Scalar w2(int k) const {
+    return value_of(w_information[k]) > 0 ? Scalar(square(w_numerator[k]) / w_information[k]) : Scalar(0);
+  }
 };
 
 /// Parity at closure c for readings offset from its joints by `offset` (z - q at the

@@ -32,12 +32,12 @@ enum class How : std::uint8_t {
 /// One candidate solution with a set of readings set aside.
 template <class Scalar>
 struct Candidate {
-  bool valid = false;      ///< an assembly was found and its parity is valid
-  Joints<Scalar> q;        ///< linearisation point (closed-form assembly)
+  bool valid = false;       ///< an assembly was found and its parity is valid
+  Joints<Scalar> q;         ///< linearisation point (closed-form assembly)
   Closure<Scalar> closure;  ///< the loop closures at q
   Parity<Scalar> parity;    ///< the parity test there of the readings kept
-  int modes = 0;           ///< assembly modes of the closed form
-  bool ambiguous = false;  ///< several modes and no way to choose
+  int modes = 0;            ///< assembly modes of the closed form
+  bool ambiguous = false;   ///< several modes and no way to choose
   /// Platform position of the nearest other assembly mode minus the chosen one's: near a
   /// tangency the choice by continuity may be wrong, and the covariance must say so.
   Vector3<Scalar> other_mode = Vector3<Scalar>::Zero();
@@ -65,8 +65,12 @@ class PoseSolver {
 
   /// For `model` (copied; not real-time) with `options`.
   PoseSolver(const Model<Scalar>& model, const MonitorOptions& options)
-      : model_(model), data_(model), options_(options), mode_ambiguity_(Real(options.mode_ambiguity)),
-        max_position_sigma_(Real(options.max_position_sigma)), limit_tolerance_(Scalar(options.limit_tolerance)),
+      : model_(model),
+        data_(model),
+        options_(options),
+        mode_ambiguity_(Real(options.mode_ambiguity)),
+        max_position_sigma_(Real(options.max_position_sigma)),
+        limit_tolerance_(Scalar(options.limit_tolerance)),
         rest_ratio_(Real(options.rest_ratio)) {
     for (int k = 0; k < joint_count; ++k) {
       const double gain = double(Real(std::abs(double(value_of(model.branches[k / 3].sensors[k % 3].gain)))));
@@ -135,8 +139,9 @@ class PoseSolver {
       for (int k = 0; k < joint_count; ++k)
         if (has(free, k)) step_tolerance = std::min(step_tolerance, test_step_tolerance_[k]);
       out.q = z;
-      const Scalar residual = detail::refine<Scalar>(model_, data_, sensed, out.q, 8, step_tolerance, 2 * value_of(miss),
-                                                     nullptr, &nominal_branches_).residual;
+      const Scalar residual = detail::refine<Scalar>(model_, data_, sensed, out.q, 8, step_tolerance,
+                                                     2 * value_of(miss), nullptr, &nominal_branches_)
+                                  .residual;
       if (!(value_of(residual) <= value_of(miss))) return;
       evaluate_closure(model_, data_, out.q, out.closure);
       parity(out.closure, zero_, variance_, edge_variance_, free, out.parity);
@@ -284,7 +289,8 @@ class PoseSolver {
   /// mixture (theirs plus the spread of the means). The tracked pose follows the most
   /// probable hypothesis. False when no hypothesis gives a pose (out unchanged).
   bool mixture(const Joints<Scalar>& z, JointMask base, JointMask solved, const std::array<Real, joint_count>& T,
-               const std::array<Candidate<Scalar>, joint_count>& hypotheses, int iterations, PoseEstimate<Scalar>& out) {
+               const std::array<Candidate<Scalar>, joint_count>& hypotheses, int iterations,
+               PoseEstimate<Scalar>& out) {
     Real best_sum = std::numeric_limits<Real>::infinity();
     for (int k = 0; k < joint_count; ++k)
       if (has(solved, k)) best_sum = std::min(best_sum, T[k]);
@@ -321,9 +327,12 @@ class PoseSolver {
     if (!position_sigma_ok(covariance)) return false;
     out.T_0P.p = ref.T_0P.p + mean.template head<3>();
     const Scalar angle = mean.template tail<3>().norm();
-    out.T_0P.R = value_of(angle) > 0
-                     ? Matrix3<Scalar>(Eigen::AngleAxis<Scalar>(angle, Vector3<Scalar>(mean.template tail<3>() / angle)).toRotationMatrix() * ref.T_0P.R)
-                     : ref.T_0P.R;
+    out.T_0P.R =
+        value_of(angle) > 0
+            ? Matrix3<Scalar>(
+                  Eigen::AngleAxis<Scalar>(angle, Vector3<Scalar>(mean.template tail<3>() / angle)).toRotationMatrix() *
+                  ref.T_0P.R)
+            : ref.T_0P.R;
     out.covariance = covariance;
     out.valid = true;
     track(ref);

@@ -54,7 +54,10 @@ MonitorThresholds<Real> monitor_thresholds(double false_alarm, double isolation_
   double lo = 0, hi = 4 * t.window_threshold + 100;
   for (int it = 0; it < 100; ++it) {
     const double r = std::sqrt(0.5 * (lo + hi));
-    if (normal_cdf(root_h - r) - normal_cdf(-root_h - r) > 1e-3) lo = 0.5 * (lo + hi); else hi = 0.5 * (lo + hi);
+    if (normal_cdf(root_h - r) - normal_cdf(-root_h - r) > 1e-3)
+      lo = 0.5 * (lo + hi);
+    else
+      hi = 0.5 * (lo + hi);
   }
   t.window_margin = Real(hi);
   t.episode_z = Real(std::sqrt(chi_square_threshold(2 * isolation_miss, 1)));  // z^2 ~ chi-square(1)

@@ -62,7 +62,7 @@ class BasicWindowedBiasTest {
     Cycle& x = ring_[std::size_t(next_)];
     const bool model_error = edge_variance_ > 0;
     if (size_ == length_) sums_.add(x, -1, model_error);  // the oldest cycle leaves
-    if (model_error) {  // the M J_k columns only enter the model-error term
+    if (model_error) {                                    // the M J_k columns only enter the model-error term
       Eigen::Matrix<Real, 3, 3> M;
       Eigen::Matrix<Real, 3, 9> J;
       for (int r = 0; r < 3; ++r) {

@@ -24,7 +24,7 @@ struct Circle {
   ///@{
   Vector3<Scalar> u = Vector3<Scalar>::UnitX(), v = Vector3<Scalar>::UnitY();
   ///@}
-  Scalar radius{0};                                  ///< >= 0; 0: a point
+  Scalar radius{0};  ///< >= 0; 0: a point
 
   /// The unit normal u x v: sigma increases anticlockwise about it.
   Vector3<Scalar> normal() const { return u.cross(v); }
@@ -42,8 +42,7 @@ struct Circle {
   }
   /// The circle about the axis through `axis_point` along unit `axis` that passes through x
   /// (angle 0 at x). Radius 0 if x is on the axis.
-  static Circle about_axis(const Vector3<Scalar>& axis_point, const Vector3<Scalar>& axis,
-                           const Vector3<Scalar>& x) {
+  static Circle about_axis(const Vector3<Scalar>& axis_point, const Vector3<Scalar>& axis, const Vector3<Scalar>& x) {
     Circle c;
     c.centre = axis_point + axis * axis.dot(x - axis_point);
     const Vector3<Scalar> r = x - c.centre;
@@ -64,7 +63,7 @@ struct Circle {
 /// A line x(s) = point + s direction, |direction| = 1, s in [lower, upper].
 template <class Scalar>
 struct Line {
-  Vector3<Scalar> point = Vector3<Scalar>::Zero();        ///< x(0)
+  Vector3<Scalar> point = Vector3<Scalar>::Zero();       ///< x(0)
   Vector3<Scalar> direction = Vector3<Scalar>::UnitX();  ///< unit
   /// The parameter range (model unit); infinite by default: the whole line.
   ///@{
@@ -135,7 +134,10 @@ class Curve {
   }
 
   /// w(u): 1 + u^2 for a circle, 1 for a line.
-  Poly2<Scalar> w() const { return circle_ ? Poly2<Scalar>{{Scalar(1), Scalar(0), Scalar(1)}} : Poly2<Scalar>{{Scalar(1), Scalar(0), Scalar(0)}}; }
+  Poly2<Scalar> w() const {
+    return circle_ ? Poly2<Scalar>{{Scalar(1), Scalar(0), Scalar(1)}}
+                   : Poly2<Scalar>{{Scalar(1), Scalar(0), Scalar(0)}};
+  }
   /// Numerator of (a.x(u) + b) w(u).
   Poly2<Scalar> linear(const Vector3<Scalar>& a, const Scalar& b) const {
     const Scalar k = a.dot(c_) + b;

@@ -21,7 +21,7 @@ namespace parakin {
 /// The plane through `point` with unit `normal`.
 template <class Scalar>
 struct Plane {
-  Vector3<Scalar> point = Vector3<Scalar>::Zero();   ///< any point of the plane
+  Vector3<Scalar> point = Vector3<Scalar>::Zero();    ///< any point of the plane
   Vector3<Scalar> normal = Vector3<Scalar>::UnitZ();  ///< unit
 };
 
@@ -71,8 +71,8 @@ enum class TorusKind : std::uint8_t { torus, sphere, ring, circle };
 template <class Scalar>
 struct Torus {
   Vector3<Scalar> axis_point = Vector3<Scalar>::Zero();  ///< a point of the revolution axis
-  Vector3<Scalar> axis = Vector3<Scalar>::UnitZ();        ///< unit direction of the revolution axis
-  Circle<Scalar> generator;                               ///< the circle revolved (at revolve angle 0)
+  Vector3<Scalar> axis = Vector3<Scalar>::UnitZ();       ///< unit direction of the revolution axis
+  Circle<Scalar> generator;                              ///< the circle revolved (at revolve angle 0)
 
   /// Eq. B.4 in the torus frame T (axis = z of T): primary radius r_p (common normal, along
   /// x), secondary radius r_s, offset f of the generator centre along its own axis, and
@@ -96,7 +96,8 @@ struct Torus {
   Vector3<Scalar> axis_foot() const {
     const Vector3<Scalar> n = generator.normal(), w0 = axis_point - generator.centre;
     const Scalar b = axis.dot(n), denom = Scalar(1) - b * b;
-    if (value_of(denom) <= square(parallel_tolerance<Scalar>())) return axis_point + axis * axis.dot(generator.centre - axis_point);
+    if (value_of(denom) <= square(parallel_tolerance<Scalar>()))
+      return axis_point + axis * axis.dot(generator.centre - axis_point);
     const Scalar lambda = (b * n.dot(w0) - axis.dot(w0)) / denom;
     return axis_point + lambda * axis;
   }
@@ -122,7 +123,7 @@ enum class CylinderKind : std::uint8_t { right, oblique, planar, line };
 /// planar region PC (direction in the circle's plane), or a line (radius 0).
 template <class Scalar>
 struct Cylinder {
-  Circle<Scalar> generator;                               ///< the circle translated (at s = 0)
+  Circle<Scalar> generator;                              ///< the circle translated (at s = 0)
   Vector3<Scalar> direction = Vector3<Scalar>::UnitZ();  ///< unit translation direction
   /// The range of s (length unit); infinite by default.
   ///@{
@@ -136,7 +137,8 @@ struct Cylinder {
     if (value_of(generator.radius) <= zero) return CylinderKind::line;
     const Vector3<Scalar> n = generator.normal();
     if (abs(value_of(n.dot(direction))) <= parallel_tolerance<Scalar>()) return CylinderKind::planar;
-    return value_of(n.cross(direction).norm()) <= parallel_tolerance<Scalar>() ? CylinderKind::right : CylinderKind::oblique;
+    return value_of(n.cross(direction).norm()) <= parallel_tolerance<Scalar>() ? CylinderKind::right
+                                                                               : CylinderKind::oblique;
   }
 };
 
@@ -149,8 +151,8 @@ enum class ConeKind : std::uint8_t { frustum, ring, cylinder, line };
 template <class Scalar>
 struct ConeFrustum {
   Vector3<Scalar> axis_point = Vector3<Scalar>::Zero();  ///< a point of the revolution axis
-  Vector3<Scalar> axis = Vector3<Scalar>::UnitZ();        ///< unit direction of the revolution axis
-  Line<Scalar> generator;                                 ///< the segment revolved (at revolve angle 0)
+  Vector3<Scalar> axis = Vector3<Scalar>::UnitZ();       ///< unit direction of the revolution axis
+  Line<Scalar> generator;                                ///< the segment revolved (at revolve angle 0)
 
   /// Which of the four forms this is; `zero` (length unit) is the distance from the axis
   /// below which a parallel generator is the axis line, directions are compared to
@@ -160,7 +162,8 @@ struct ConeFrustum {
     const Vector3<Scalar> qo = generator.point - axis_point;
     const bool parallel = value_of(axis.cross(generator.direction).norm()) <= parallel_tolerance<Scalar>();
     if (parallel) return value_of((qo - axis * axis.dot(qo)).norm()) <= zero ? ConeKind::line : ConeKind::cylinder;
-    return abs(value_of(axis.dot(generator.direction))) <= parallel_tolerance<Scalar>() ? ConeKind::ring : ConeKind::frustum;
+    return abs(value_of(axis.dot(generator.direction))) <= parallel_tolerance<Scalar>() ? ConeKind::ring
+                                                                                        : ConeKind::frustum;
   }
 };
 
@@ -179,7 +182,7 @@ struct Hit {
 template <class Scalar>
 struct Intersection {
   StaticVector<Hit<Scalar>, 8> hits;  ///< the points found, crossings and near misses
-  bool degenerate = false;  ///< the curve lies in the locus: unconstrained, no points listed
+  bool degenerate = false;            ///< the curve lies in the locus: unconstrained, no points listed
   /// Empties `hits` and resets `degenerate`.
   void clear() {
     hits.clear();
@@ -193,8 +196,8 @@ struct Intersection {
 /// `Tolerance` in double.
 template <class Real>
 struct BasicTolerance {
-  Real miss{0};                   ///< length unit; 0: exact meetings only
-  Real zero = Real(1e-12);        ///< length unit
+  Real miss{0};             ///< length unit; 0: exact meetings only
+  Real zero = Real(1e-12);  ///< length unit
   /// Candidates of a circle-circle or circle-line near miss are taken up to this multiple
   /// of `miss`: the point found in the other's plane is not the closest approach, which the
   /// caller's least-squares polish then finds.
@@ -270,8 +273,8 @@ int solve_monic_quadratic(const Scalar& b, const Scalar& c, RealOf<Scalar> slack
 
 /// Curve and plane: up to two points (one for a line). s1 = s2 = 0.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Plane<Scalar>& plane,
-               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
+void intersect(const Curve<Scalar>& curve, const Plane<Scalar>& plane, Intersection<Scalar>& out,
+               const ToleranceOf<Scalar>& tol) {
   out.clear();
   if (curve.lies_in_plane(plane.point, plane.normal, tol.zero)) {
     out.degenerate = true;
@@ -285,8 +288,8 @@ void intersect(const Curve<Scalar>& curve, const Plane<Scalar>& plane,
 
 /// Curve and sphere (B.3): up to two points. A circle lying on the sphere is degenerate.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Sphere<Scalar>& sphere,
-               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
+void intersect(const Curve<Scalar>& curve, const Sphere<Scalar>& sphere, Intersection<Scalar>& out,
+               const ToleranceOf<Scalar>& tol) {
   using std::abs;
   out.clear();
   if (curve.is_circle()) {
@@ -359,8 +362,8 @@ void on_circle(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Interse
 /// Curve and circle (B.2): the curve's points on the circle's plane and sphere, each kept
 /// within the gate (see on_circle); two equal circles are degenerate. s1 = angle on the circle.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Circle<Scalar>& circle,
-               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
+void intersect(const Curve<Scalar>& curve, const Circle<Scalar>& circle, Intersection<Scalar>& out,
+               const ToleranceOf<Scalar>& tol) {
   Intersection<Scalar> cand;
   detail::on_circle(curve, circle, cand, tol);
   out.clear();
@@ -371,8 +374,8 @@ void intersect(const Curve<Scalar>& curve, const Circle<Scalar>& circle,
 /// Circle and line (Table 2.1's C n L): the line's points on the circle's plane and sphere
 /// (see on_circle). s1 = line parameter. A line query meets a line at its closest point.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Line<Scalar>& line,
-               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
+void intersect(const Curve<Scalar>& curve, const Line<Scalar>& line, Intersection<Scalar>& out,
+               const ToleranceOf<Scalar>& tol) {
   out.clear();
   if (!curve.is_circle()) {  // line and line: the closest point, if within the miss distance
     const Line<Scalar>& a = curve.line();
@@ -397,8 +400,8 @@ void intersect(const Curve<Scalar>& curve, const Line<Scalar>& line,
 
 /// Curve and ring (B.4). s1 = angle about the normal from an arbitrary origin, s2 = radius.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Ring<Scalar>& ring,
-               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
+void intersect(const Curve<Scalar>& curve, const Ring<Scalar>& ring, Intersection<Scalar>& out,
+               const ToleranceOf<Scalar>& tol) {
   Intersection<Scalar> cand;
   intersect(curve, Plane<Scalar>{ring.centre, ring.normal}, cand, tol);
   out.clear();
@@ -413,11 +416,12 @@ void intersect(const Curve<Scalar>& curve, const Ring<Scalar>& ring,
 
 /// Curve and parallelogram PG. s1, s2 = the two translations.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Parallelogram<Scalar>& pg,
-               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
+void intersect(const Curve<Scalar>& curve, const Parallelogram<Scalar>& pg, Intersection<Scalar>& out,
+               const ToleranceOf<Scalar>& tol) {
   const Vector3<Scalar> nc = pg.d1.cross(pg.d2);
   out.clear();
-  if (value_of(nc.norm()) <= parallel_tolerance<Scalar>()) {  // parallel sides: not a region (thesis 2.2.3, P-pairs (ii))
+  if (value_of(nc.norm()) <=
+      parallel_tolerance<Scalar>()) {  // parallel sides: not a region (thesis 2.2.3, P-pairs (ii))
     out.degenerate = true;
     return;
   }
@@ -440,8 +444,8 @@ void intersect(const Curve<Scalar>& curve, const Parallelogram<Scalar>& pg,
 /// same distance from the axis foot o: two equations linear in (cos t, sin t); eliminating t
 /// leaves one quartic on the curve. s1 = revolve angle, s2 = generator angle t.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus,
-               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
+void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus, Intersection<Scalar>& out,
+               const ToleranceOf<Scalar>& tol) {
   out.clear();
   const Circle<Scalar>& g = torus.generator;
   const Vector3<Scalar>& e = torus.axis;
@@ -462,8 +466,10 @@ void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus,
     Intersection<Scalar> cand;
     intersect(curve, c, cand, tol);
     for (const auto& h : cand.hits) {
-      if (value_of(g.radius) <= tol.zero) emit(h.point, Scalar(0), h.near_miss);
-      else detail::add_hit(out, h.point, Scalar(0), h.s1, h.near_miss);
+      if (value_of(g.radius) <= tol.zero)
+        emit(h.point, Scalar(0), h.near_miss);
+      else
+        detail::add_hit(out, h.point, Scalar(0), h.s1, h.near_miss);
     }
     out.degenerate = true;
     return;
@@ -520,8 +526,8 @@ void intersect(const Curve<Scalar>& curve, const Torus<Scalar>& torus,
 /// Curve and cylinder (right RC, oblique OC, planar PC, or a line). s1 = translation,
 /// s2 = generator angle.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const Cylinder<Scalar>& cyl,
-               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
+void intersect(const Curve<Scalar>& curve, const Cylinder<Scalar>& cyl, Intersection<Scalar>& out,
+               const ToleranceOf<Scalar>& tol) {
   out.clear();
   const Circle<Scalar>& g = cyl.generator;
   const Vector3<Scalar> n = g.normal(), &e = cyl.direction;
@@ -575,8 +581,8 @@ void intersect(const Curve<Scalar>& curve, const Cylinder<Scalar>& cyl,
 /// Curve and the surface of a revolved segment (cone frustum FC, hyperboloid band, ring,
 /// right cylinder, or the axis line). s1 = revolve angle, s2 = generator parameter.
 template <class Scalar>
-void intersect(const Curve<Scalar>& curve, const ConeFrustum<Scalar>& cone,
-               Intersection<Scalar>& out, const ToleranceOf<Scalar>& tol) {
+void intersect(const Curve<Scalar>& curve, const ConeFrustum<Scalar>& cone, Intersection<Scalar>& out,
+               const ToleranceOf<Scalar>& tol) {
   out.clear();
   const Line<Scalar>& g = cone.generator;
   const Vector3<Scalar>& e = cone.axis;

@@ -157,7 +157,8 @@ Real monic_cubic(Real a, Real b, Real c, RawRoots<Real>* all) {
     const Real m = Real(2) * sqrt(-p / Real(3));
     const Real arg = std::max(Real(-1), std::min(Real(1), Real(3) * q / (p * m)));
     const Real th = acos(arg) / Real(3);
-    const Real t0 = m * cos(th), t1 = m * cos(th - Real(2.0943951023931957)), t2 = m * cos(th - Real(4.1887902047863905));
+    const Real t0 = m * cos(th), t1 = m * cos(th - Real(2.0943951023931957)),
+               t2 = m * cos(th - Real(4.1887902047863905));
     largest = std::max(t0, std::max(t1, t2)) - a3;
     if (all) {
       all->push_back({t0 - a3, Real(0)});
@@ -189,7 +190,8 @@ void monic_quartic(Real a, Real b, Real c, Real d, RawRoots<Real>& out) {
   const Real p = b - Real(6) * a4 * a4, q = c - Real(2) * b * a4 + Real(8) * a4 * a4 * a4,
              r = d - c * a4 + b * a4 * a4 - Real(3) * a4 * a4 * a4 * a4;
   RawRoots<Real> y;
-  if (abs(q) <= by_precision<Real>(1e-14, 5e-6f) * (abs(p) * sqrt(abs(p)) + sqrt(abs(r)) * sqrt(sqrt(abs(r))) + floor)) {
+  if (abs(q) <=
+      by_precision<Real>(1e-14, 5e-6f) * (abs(p) * sqrt(abs(p)) + sqrt(abs(r)) * sqrt(sqrt(abs(r))) + floor)) {
     RawRoots<Real> z;  // biquadratic: y^2 = z
     monic_quadratic(p, r, z);
     for (const RawRoot<Real>& zr : z) {
@@ -279,10 +281,18 @@ void real_roots(const Poly<Scalar, N>& f_in, PolyRoots<Scalar>& roots,
   for (int i = 0; i < n; ++i) k[i] = value_of(f.c[i]) / lead;
   detail::RawRoots<Real> raw;
   switch (n) {
-    case 1: raw.push_back({-k[0], Real(0)}); break;
-    case 2: detail::monic_quadratic(k[1], k[0], raw); break;
-    case 3: detail::monic_cubic(k[2], k[1], k[0], &raw); break;
-    default: detail::monic_quartic(k[3], k[2], k[1], k[0], raw); break;
+    case 1:
+      raw.push_back({-k[0], Real(0)});
+      break;
+    case 2:
+      detail::monic_quadratic(k[1], k[0], raw);
+      break;
+    case 3:
+      detail::monic_cubic(k[2], k[1], k[0], &raw);
+      break;
+    default:
+      detail::monic_quartic(k[3], k[2], k[1], k[0], raw);
+      break;
   }
   const Poly4<Scalar> df = detail::derivative4(f);
   Real reals[4];

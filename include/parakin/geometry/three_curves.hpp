@@ -37,8 +37,8 @@ namespace parakin {
 template <class Scalar>
 struct ThreeCurvesCandidate {
   std::array<Vector3<Scalar>, 3> x;  ///< x[i] on curve i (the curves' frame and length unit)
-  double residual = 0;                ///< dimensionless (squared lengths per scale^2)
-  bool near_double = false;  ///< from a complex pair close to the real axis (a near tangency)
+  double residual = 0;               ///< dimensionless (squared lengths per scale^2)
+  bool near_double = false;          ///< from a complex pair close to the real axis (a near tangency)
 };
 
 /// What three_curves() found.
@@ -46,7 +46,7 @@ template <class Scalar>
 struct ThreeCurvesResult {
   /// Not yet polished; more than fit here set `degenerate`.
   StaticVector<ThreeCurvesCandidate<Scalar>, 128> candidates;
-  int degree = 0;           ///< degree of the eliminant that was solved
+  int degree = 0;  ///< degree of the eliminant that was solved
   /// The eliminant vanished identically (a continuum or a degenerate design), or more
   /// candidates than fit in `candidates` (modes may be missing).
   bool degenerate = false;
@@ -176,8 +176,7 @@ inline double eliminant(const Biquadratic& F01, const Biquadratic& F02, const Bi
   const HomogeneousRoots r2 = homogeneous_roots(restrict_first(F02, s, c));
   std::complex<double> product = std::pow(r1.k, 4) * std::pow(r2.k, 4);
   for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < 2; ++j)
-      product *= evaluate_homogeneous(F12, r1.alpha[i], r1.beta[i], r2.alpha[j], r2.beta[j]);
+    for (int j = 0; j < 2; ++j) product *= evaluate_homogeneous(F12, r1.alpha[i], r1.beta[i], r2.alpha[j], r2.beta[j]);
   return product.real();
 }
 

@@ -33,10 +33,10 @@ class CountsLogError : public std::runtime_error {
 
 /// One row. Channels not in the file have status missing; those in it are ok.
 struct CountsRow {
-  int line = 0;  ///< 1-based line number in the file
+  int line = 0;                                              ///< 1-based line number in the file
   double time_s = std::numeric_limits<double>::quiet_NaN();  ///< NaN without a time_s column
-  device::Frame frame;            ///< counts by channel; t_mono_ns from time_s, seq = row index
-  bool has_fixture = false;         ///< the log has the fixture columns
+  device::Frame frame;       ///< counts by channel; t_mono_ns from time_s, seq = row index
+  bool has_fixture = false;  ///< the log has the fixture columns
   /// x y z thx thy thz (model unit, rad): calibration's PoseSample::fixture.
   std::array<double, 6> fixture{};
 };

@@ -76,9 +76,9 @@ void save_model_file(const Model<double>& model, const std::string& path);
 
 /// A model file of either form: four_branch says which member holds it.
 struct AnyModel {
-  bool four_branch = false;  ///< true: `four` holds the model, else `model`
-  Model<double> model;             ///< three branches (four_branch false)
-  FourBranchModel<double> four;    ///< the 3-4 form (four_branch true)
+  bool four_branch = false;      ///< true: `four` holds the model, else `model`
+  Model<double> model;           ///< three branches (four_branch false)
+  FourBranchModel<double> four;  ///< the 3-4 form (four_branch true)
 };
 
 /// Reads and validates the four-branch (3-4 form) model file at `path`: four branches,

@@ -70,8 +70,8 @@ struct FdpContext {
   const FdpOptions<Scalar>& options;
   FdpResult<Scalar>& result;
   ToleranceOf<Scalar> tol;
-  Real exact;   ///< residual below which an assembly counts as exact (not approximate)
-  Real polish;  ///< residual above which a candidate is refined by least squares
+  Real exact;                                 ///< residual below which an assembly counts as exact (not approximate)
+  Real polish;                                ///< residual above which a candidate is refined by least squares
   std::array<Vector3<Scalar>, 3> sensed_end;  ///< branch ends of the fully sensed branches
 };
 
@@ -111,8 +111,10 @@ void add_candidate(FdpContext<Scalar>& c, Joints<Scalar> q, bool near_miss, std:
     const Unknowns u = unknowns_of(c.sensed);
     EdgeEval<Scalar> at;
     for (int i = 0; i < 3; ++i) {
-      if (u.per_branch[i] > 0) eval_branch(c.model, c.data, i, q[i], at);
-      else at.p[i] = c.sensed_end[i];
+      if (u.per_branch[i] > 0)
+        eval_branch(c.model, c.data, i, q[i], at);
+      else
+        at.p[i] = c.sensed_end[i];
     }
     refine(c.model, c.data, c.sensed, q, 12, Real(1e-13), std::numeric_limits<Real>::infinity(), &p, &at);
     wrap_unsensed();

@@ -31,9 +31,12 @@ enum class FourBranchMethod : std::uint8_t { concurrent, two_views, invalid };
 /// A readable name, e.g. "two views" (a static string).
 inline const char* to_string(FourBranchMethod m) {
   switch (m) {
-    case FourBranchMethod::concurrent: return "concurrent";
-    case FourBranchMethod::two_views: return "two views";
-    case FourBranchMethod::invalid: return "invalid";
+    case FourBranchMethod::concurrent:
+      return "concurrent";
+    case FourBranchMethod::two_views:
+      return "two views";
+    case FourBranchMethod::invalid:
+      return "invalid";
   }
   return "invalid";
 }

@@ -18,8 +18,7 @@ using Pose = Transform<Scalar>;
 
 /// T_{j-1,j} of joint j of branch i at joint value q.
 template <class Scalar>
-Transform<Scalar> joint_transform(const Model<Scalar>& model, const Data<Scalar>& data, int i,
-                                  int j, const Scalar& q) {
+Transform<Scalar> joint_transform(const Model<Scalar>& model, const Data<Scalar>& data, int i, int j, const Scalar& q) {
   const Joint<Scalar>& jt = model.branches[i].joints[j];
   const auto& jd = data.joints[i][j];
   Transform<Scalar> T;
@@ -57,8 +56,8 @@ Transform<Scalar> append_joint(const Model<Scalar>& model, const Data<Scalar>& d
 /// Frames of branch i in F0: frames[0] = T_0B, frames[j] = T_0B T_01 ... T_{j-1,j}.
 /// The axis of joint j (0-based) is the z axis of frames[j].
 template <class Scalar>
-void branch_frames(const Model<Scalar>& model, const Data<Scalar>& data, int i,
-                   const Vector3<Scalar>& q, std::array<Transform<Scalar>, 4>& frames) {
+void branch_frames(const Model<Scalar>& model, const Data<Scalar>& data, int i, const Vector3<Scalar>& q,
+                   std::array<Transform<Scalar>, 4>& frames) {
   frames[0] = data.T_0B[i];
   for (int j = 0; j < 3; ++j) frames[j + 1] = append_joint(model, data, i, j, frames[j], q[j]);
 }
@@ -66,8 +65,7 @@ void branch_frames(const Model<Scalar>& model, const Data<Scalar>& data, int i,
 /// Spherical centre p_i of branch i in F0 for joint values q (the joint transforms applied
 /// to the point from the distal end, which needs no frame products).
 template <class Scalar>
-Vector3<Scalar> branch_end(const Model<Scalar>& model, const Data<Scalar>& data, int i,
-                           const Vector3<Scalar>& q) {
+Vector3<Scalar> branch_end(const Model<Scalar>& model, const Data<Scalar>& data, int i, const Vector3<Scalar>& q) {
   Vector3<Scalar> x = model.branches[i].centre_3;
   for (int j = 2; j >= 0; --j) {
     const Joint<Scalar>& jt = model.branches[i].joints[j];
@@ -87,8 +85,7 @@ Vector3<Scalar> branch_end(const Model<Scalar>& model, const Data<Scalar>& data,
 /// Canonical frame of three points (eqs. 2.1-2.4): origin at the centroid, x along p1->p2,
 /// z = x cross (p0 - p1) normalised, y = z cross x (toward p0).
 template <class Scalar>
-Transform<Scalar> canonical_frame(const Vector3<Scalar>& p0, const Vector3<Scalar>& p1,
-                                  const Vector3<Scalar>& p2) {
+Transform<Scalar> canonical_frame(const Vector3<Scalar>& p0, const Vector3<Scalar>& p1, const Vector3<Scalar>& p2) {
   Transform<Scalar> T;
   const Vector3<Scalar> x = (p2 - p1).normalized();
   const Vector3<Scalar> z = x.cross(p0 - p1).normalized();

@@ -39,7 +39,8 @@ void branch_inverse(const Model<Scalar>& model, const Data<Scalar>& data, int i,
   using Real = RealOf<Scalar>;
   const Real zero = value_of(Constants<Scalar>::tiny()) * Real(1e-1) * data.length_scale;
   Locus<Scalar> L;
-  branch_locus(model, data, i, Vector3<Scalar>(Vector3<Scalar>::Zero()), std::array<bool, 3>{true, false, false}, L, zero);
+  branch_locus(model, data, i, Vector3<Scalar>(Vector3<Scalar>::Zero()), std::array<bool, 3>{true, false, false}, L,
+               zero);
   const Transform<Scalar>& F0 = data.T_0B[i];
   const Vector3<Scalar> o = F0.p, e = F0.R.col(2);
   const auto& joints = model.branches[i].joints;

@@ -15,25 +15,47 @@ namespace parakin {
 
 /// The shape of a branch-end locus, as named in thesis Tables 2.1-2.3.
 enum class LocusKind : std::uint8_t {
-  point, circle, line, sphere, torus, ring, parallelogram, planar_region,
-  right_cylinder, oblique_cylinder, cone_frustum, degenerate_line
+  point,
+  circle,
+  line,
+  sphere,
+  torus,
+  ring,
+  parallelogram,
+  planar_region,
+  right_cylinder,
+  oblique_cylinder,
+  cone_frustum,
+  degenerate_line
 };
 
 /// The shape's name in words, e.g. "cone frustum" (a static string).
 inline const char* to_string(LocusKind k) {
   switch (k) {
-    case LocusKind::point: return "point";
-    case LocusKind::circle: return "circle";
-    case LocusKind::line: return "line";
-    case LocusKind::sphere: return "sphere";
-    case LocusKind::torus: return "torus";
-    case LocusKind::ring: return "ring";
-    case LocusKind::parallelogram: return "parallelogram";
-    case LocusKind::planar_region: return "planar region";
-    case LocusKind::right_cylinder: return "right cylinder";
-    case LocusKind::oblique_cylinder: return "oblique cylinder";
-    case LocusKind::cone_frustum: return "cone frustum";
-    case LocusKind::degenerate_line: return "degenerate line";
+    case LocusKind::point:
+      return "point";
+    case LocusKind::circle:
+      return "circle";
+    case LocusKind::line:
+      return "line";
+    case LocusKind::sphere:
+      return "sphere";
+    case LocusKind::torus:
+      return "torus";
+    case LocusKind::ring:
+      return "ring";
+    case LocusKind::parallelogram:
+      return "parallelogram";
+    case LocusKind::planar_region:
+      return "planar region";
+    case LocusKind::right_cylinder:
+      return "right cylinder";
+    case LocusKind::oblique_cylinder:
+      return "oblique cylinder";
+    case LocusKind::cone_frustum:
+      return "cone frustum";
+    case LocusKind::degenerate_line:
+      return "degenerate line";
   }
   return "?";
 }
@@ -46,21 +68,23 @@ enum class Sweep : std::uint8_t { none, revolved_circle, translated_circle, revo
 /// (`circle` to `parallelogram`) only the one for `free_count` and `sweep` holds a value.
 template <class Scalar>
 struct Locus {
-  LocusKind kind = LocusKind::point;  ///< the shape, degenerate cases resolved
-  Sweep sweep = Sweep::none;          ///< how a two-unsensed-joint locus is generated; `none` otherwise
-  int free_count = 0;                 ///< unsensed joints taken into the locus: 0, 1 or 2
-  int free[2] = {-1, -1};  ///< the unsensed joints, ascending
+  LocusKind kind = LocusKind::point;                ///< the shape, degenerate cases resolved
+  Sweep sweep = Sweep::none;                        ///< how a two-unsensed-joint locus is generated; `none` otherwise
+  int free_count = 0;                               ///< unsensed joints taken into the locus: 0, 1 or 2
+  int free[2] = {-1, -1};                           ///< the unsensed joints, ascending
   Vector3<Scalar> q_ref = Vector3<Scalar>::Zero();  ///< sensed values; unsensed at 0
   Vector3<Scalar> point = Vector3<Scalar>::Zero();  ///< the branch end at q_ref
-  Circle<Scalar> circle;                             ///< one unsensed revolute joint
-  Line<Scalar> line;                                 ///< one unsensed prismatic joint
-  Torus<Scalar> torus;                               ///< R-R
-  Cylinder<Scalar> cylinder;                         ///< P-R
-  ConeFrustum<Scalar> cone;                          ///< R-P
-  Parallelogram<Scalar> parallelogram;               ///< P-P
+  Circle<Scalar> circle;                            ///< one unsensed revolute joint
+  Line<Scalar> line;                                ///< one unsensed prismatic joint
+  Torus<Scalar> torus;                              ///< R-R
+  Cylinder<Scalar> cylinder;                        ///< P-R
+  ConeFrustum<Scalar> cone;                         ///< R-P
+  Parallelogram<Scalar> parallelogram;              ///< P-P
 
   /// The locus as a query curve (one unsensed joint).
-  Curve<Scalar> curve() const { return free_count == 1 && kind == LocusKind::line ? Curve<Scalar>(line) : Curve<Scalar>(circle); }
+  Curve<Scalar> curve() const {
+    return free_count == 1 && kind == LocusKind::line ? Curve<Scalar>(line) : Curve<Scalar>(circle);
+  }
 
   /// Branch joint values of a hit on this locus: for one unsensed joint the hit's parameter
   /// on the locus (`on_curve`: the locus was the query curve, so its parameter at the point;
@@ -112,28 +136,52 @@ void branch_locus(const Model<Scalar>& model, const Data<Scalar>& data, int i, c
     L.sweep = Sweep::revolved_circle;
     L.torus = Torus<Scalar>{origin(a), axis(a), Circle<Scalar>::about_axis(origin(b), axis(b), L.point)};
     switch (L.torus.kind(zero)) {
-      case TorusKind::torus: L.kind = LocusKind::torus; break;
-      case TorusKind::sphere: L.kind = LocusKind::sphere; break;
-      case TorusKind::ring: L.kind = LocusKind::ring; break;
-      case TorusKind::circle: L.kind = LocusKind::circle; break;
+      case TorusKind::torus:
+        L.kind = LocusKind::torus;
+        break;
+      case TorusKind::sphere:
+        L.kind = LocusKind::sphere;
+        break;
+      case TorusKind::ring:
+        L.kind = LocusKind::ring;
+        break;
+      case TorusKind::circle:
+        L.kind = LocusKind::circle;
+        break;
     }
   } else if (!revolute(a) && revolute(b)) {
     L.sweep = Sweep::translated_circle;
     L.cylinder = Cylinder<Scalar>{Circle<Scalar>::about_axis(origin(b), axis(b), L.point), axis(a)};
     switch (L.cylinder.kind(zero)) {
-      case CylinderKind::right: L.kind = LocusKind::right_cylinder; break;
-      case CylinderKind::oblique: L.kind = LocusKind::oblique_cylinder; break;
-      case CylinderKind::planar: L.kind = LocusKind::planar_region; break;
-      case CylinderKind::line: L.kind = LocusKind::degenerate_line; break;
+      case CylinderKind::right:
+        L.kind = LocusKind::right_cylinder;
+        break;
+      case CylinderKind::oblique:
+        L.kind = LocusKind::oblique_cylinder;
+        break;
+      case CylinderKind::planar:
+        L.kind = LocusKind::planar_region;
+        break;
+      case CylinderKind::line:
+        L.kind = LocusKind::degenerate_line;
+        break;
     }
   } else if (revolute(a)) {
     L.sweep = Sweep::revolved_line;
     L.cone = ConeFrustum<Scalar>{origin(a), axis(a), Line<Scalar>{L.point, axis(b)}};
     switch (L.cone.kind(zero)) {
-      case ConeKind::frustum: L.kind = LocusKind::cone_frustum; break;
-      case ConeKind::ring: L.kind = LocusKind::ring; break;
-      case ConeKind::cylinder: L.kind = LocusKind::right_cylinder; break;
-      case ConeKind::line: L.kind = LocusKind::degenerate_line; break;
+      case ConeKind::frustum:
+        L.kind = LocusKind::cone_frustum;
+        break;
+      case ConeKind::ring:
+        L.kind = LocusKind::ring;
+        break;
+      case ConeKind::cylinder:
+        L.kind = LocusKind::right_cylinder;
+        break;
+      case ConeKind::line:
+        L.kind = LocusKind::degenerate_line;
+        break;
     }
   } else {
     L.sweep = Sweep::translated_line;
@@ -151,16 +199,27 @@ void intersect(const Curve<Scalar>& curve, const Locus<Scalar>& L, Intersection<
                const ToleranceOf<Scalar>& tol) {
   out.clear();
   if (L.free_count == 1) {
-    if (L.kind == LocusKind::line) intersect(curve, L.line, out, tol);
-    else intersect(curve, L.circle, out, tol);
+    if (L.kind == LocusKind::line)
+      intersect(curve, L.line, out, tol);
+    else
+      intersect(curve, L.circle, out, tol);
     return;
   }
   switch (L.sweep) {
-    case Sweep::revolved_circle: intersect(curve, L.torus, out, tol); break;
-    case Sweep::translated_circle: intersect(curve, L.cylinder, out, tol); break;
-    case Sweep::revolved_line: intersect(curve, L.cone, out, tol); break;
-    case Sweep::translated_line: intersect(curve, L.parallelogram, out, tol); break;
-    case Sweep::none: break;
+    case Sweep::revolved_circle:
+      intersect(curve, L.torus, out, tol);
+      break;
+    case Sweep::translated_circle:
+      intersect(curve, L.cylinder, out, tol);
+      break;
+    case Sweep::revolved_line:
+      intersect(curve, L.cone, out, tol);
+      break;
+    case Sweep::translated_line:
+      intersect(curve, L.parallelogram, out, tol);
+      break;
+    case Sweep::none:
+      break;
   }
 }
 

@@ -35,10 +35,14 @@ enum class ModeVerdict : std::uint8_t {
 /// The enumerator's name, e.g. "ambiguous" (a static string).
 inline const char* to_string(ModeVerdict v) {
   switch (v) {
-    case ModeVerdict::tracked: return "tracked";
-    case ModeVerdict::ambiguous: return "ambiguous";
-    case ModeVerdict::jumped: return "jumped";
-    case ModeVerdict::none: return "none";
+    case ModeVerdict::tracked:
+      return "tracked";
+    case ModeVerdict::ambiguous:
+      return "ambiguous";
+    case ModeVerdict::jumped:
+      return "jumped";
+    case ModeVerdict::none:
+      return "none";
   }
   return "none";
 }
@@ -72,8 +76,8 @@ using ModeTrackingOptions = BasicModeTrackingOptions<double>;  ///< in double: t
 /// What track_mode chose (distances in Real; `ModeTrack` in double).
 template <class Real>
 struct BasicModeTrack {
-  int index = -1;  ///< the chosen mode (nearest the previous pose), -1 if none
-  ModeVerdict verdict = ModeVerdict::none;  ///< whether continuity decided it
+  int index = -1;                                     ///< the chosen mode (nearest the previous pose), -1 if none
+  ModeVerdict verdict = ModeVerdict::none;            ///< whether continuity decided it
   Real step = std::numeric_limits<Real>::infinity();  ///< its distance from the previous pose
   /// Distance from the chosen mode to the nearest other mode (infinity if it is the only one).
   Real separation = std::numeric_limits<Real>::infinity();
@@ -143,7 +147,7 @@ template <class Scalar, int N>
 class ModeTracker {
  public:
   using Points = std::array<Vector3<Scalar>, N>;  ///< one mode's branch ends in F0 (model unit)
-  using Real = RealOf<Scalar>;  ///< the distances' arithmetic (float for float)
+  using Real = RealOf<Scalar>;                    ///< the distances' arithmetic (float for float)
 
   /// A tracker with no history and no start reference.
   explicit ModeTracker(const ModeTrackingOptions& options = {})

@@ -32,7 +32,7 @@ namespace parakin {
 /// times the largest platform edge for residuals, 4 epsilon (1 + |q|) for steps: ~9e-15 in
 /// and ~1e-14 rad for double, ~5e-6 in and ~2e-6 rad for float) are raised to it.
 struct NewtonOptions {
-  int max_iterations = 20;      ///< 3x3 solves at most (accepted and rejected steps)
+  int max_iterations = 20;        ///< 3x3 solves at most (accepted and rejected steps)
   double step_tolerance = 1e-12;  ///< converged when the full Gauss-Newton step max|dq| is below this
   /// Converged only if the RMS edge error is below this. Raise it to accept noisy redundant
   /// sensing (e.g. 3-3-3), whose least-squares fit keeps a residual.
@@ -50,10 +50,10 @@ struct NewtonOptions {
 /// What an iteration did.
 template <class Scalar>
 struct NewtonSummary {
-  Scalar residual{0};         ///< RMS edge error sqrt(sum e_k^2 / 3) at the returned joints
-  RealOf<Scalar> step = 0;    ///< max |dq| of the last Gauss-Newton step computed (not applied)
-  int iterations = 0;         ///< steps applied to q
-  int unknowns = 0;           ///< unsensed joints solved for (0..3)
+  Scalar residual{0};       ///< RMS edge error sqrt(sum e_k^2 / 3) at the returned joints
+  RealOf<Scalar> step = 0;  ///< max |dq| of the last Gauss-Newton step computed (not applied)
+  int iterations = 0;       ///< steps applied to q
+  int unknowns = 0;         ///< unsensed joints solved for (0..3)
   /// The last full step was below the step tolerance, or no step could improve an
   /// assembly that is exact to round-off (near a tangency the step is round-off / sigma_min).
   bool step_converged = false;
@@ -112,8 +112,8 @@ void eval_branch(const Model<Scalar>& model, const Data<Scalar>& data, int i, co
 
 /// Re-evaluates branch i from joint `first` on: the frames before it hold only sensed joints.
 template <class Scalar>
-void eval_branch_from(const Model<Scalar>& model, const Data<Scalar>& data, int i, int first,
-                      const Vector3<Scalar>& q, EdgeEval<Scalar>& ev) {
+void eval_branch_from(const Model<Scalar>& model, const Data<Scalar>& data, int i, int first, const Vector3<Scalar>& q,
+                      EdgeEval<Scalar>& ev) {
   auto& F = ev.frames[i];
   for (int j = first; j < 3; ++j) F[j + 1] = append_joint(model, data, i, j, F[j], q[j]);
   ev.p[i] = F[3] * model.branches[i].centre_3;
@@ -128,8 +128,7 @@ void eval_edges(const Data<Scalar>& data, EdgeEval<Scalar>& ev) {
 /// J_e_u (3 x u.n, padded with zero columns): analytic, from the joint screws.
 /// Revolute: dp_i/dq = z_j x (p_i - o_j); prismatic: dp_i/dq = z_j (z_j, o_j of frames[j]).
 template <class Scalar>
-void edge_jacobian(const Model<Scalar>& model, const Unknowns& u, const EdgeEval<Scalar>& ev,
-                   Matrix3<Scalar>& J_e_u) {
+void edge_jacobian(const Model<Scalar>& model, const Unknowns& u, const EdgeEval<Scalar>& ev, Matrix3<Scalar>& J_e_u) {
   J_e_u.setZero();
   std::array<Vector3<Scalar>, 3> dir;  // unit vectors p_a - p_b of the edges
   for (int k = 0; k < 3; ++k) {
@@ -142,9 +141,8 @@ void edge_jacobian(const Model<Scalar>& model, const Unknowns& u, const EdgeEval
     const int i = u.branch[m], j = u.joint[m];
     const Transform<Scalar>& F = ev.frames[i][j];
     const Vector3<Scalar> z = F.R.col(2);
-    const Vector3<Scalar> dp = model.branches[i].joints[j].type == JointType::revolute
-                                   ? Vector3<Scalar>(z.cross(ev.p[i] - F.p))
-                                   : z;
+    const Vector3<Scalar> dp =
+        model.branches[i].joints[j].type == JointType::revolute ? Vector3<Scalar>(z.cross(ev.p[i] - F.p)) : z;
     for (int k = 0; k < 3; ++k) {
       if (k == i) continue;  // edge k does not touch branch k
       const Scalar s = edge_a(k) == i ? Scalar(1) : Scalar(-1);
@@ -206,8 +204,7 @@ template <class Scalar>
 NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed,
                              Joints<Scalar>& q, int max_iterations, RealOf<Scalar> step_tolerance,
                              RealOf<Scalar> give_up_residual = std::numeric_limits<RealOf<Scalar>>::infinity(),
-                             std::array<Vector3<Scalar>, 3>* points = nullptr,
-                             const EdgeEval<Scalar>* at_q = nullptr) {
+                             std::array<Vector3<Scalar>, 3>* points = nullptr, const EdgeEval<Scalar>* at_q = nullptr) {
   using std::abs;
   using Real = RealOf<Scalar>;  // the damping's arithmetic (no double on a single-precision FPU)
   const Unknowns u = unknowns_of(sensed);
@@ -257,7 +254,7 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
         const Scalar dmin(1e-6), dmax(1e32);
         const Scalar diag = value_of(JtJ(m, m)) < value_of(dmin)   ? dmin
                             : value_of(JtJ(m, m)) > value_of(dmax) ? dmax
-                                                                  : JtJ(m, m);
+                                                                   : JtJ(m, m);
         A(m, m) += diag / Scalar(radius);
       } else {
         A(m, m) = Scalar(1);  // padding of the unused unknowns
@@ -354,8 +351,8 @@ bool fit_limits(const Model<Scalar>& model, const Sensed& sensed, Joints<Scalar>
 /// order of the unsensed joints, remaining columns zero). Returns the number of unknowns;
 /// at most three (asserted).
 template <class Scalar>
-int edge_errors(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed,
-                const Joints<Scalar>& q, Vector3<Scalar>& e, Matrix3<Scalar>& J_e_u) {
+int edge_errors(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed, const Joints<Scalar>& q,
+                Vector3<Scalar>& e, Matrix3<Scalar>& J_e_u) {
   const detail::Unknowns u = detail::unknowns_of(sensed);
   PARAKIN_ASSERT(u.n <= 3, "edge_errors: at most three unsensed joints");
   detail::EdgeEval<Scalar> ev;
@@ -372,17 +369,15 @@ int edge_errors(const Model<Scalar>& model, const Data<Scalar>& data, const Sens
 /// edge error sqrt(sum e_k^2 / 3) at the returned q (with no unknowns, just that error).
 /// Precondition: at most three unsensed joints. Real-time safe.
 template <class Scalar>
-Scalar refine_unsensed(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed,
-                       Joints<Scalar>& q, int max_iterations,
-                       const typename detail::NonDeduced<Scalar>::type& step_tolerance) {
+Scalar refine_unsensed(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed, Joints<Scalar>& q,
+                       int max_iterations, const typename detail::NonDeduced<Scalar>::type& step_tolerance) {
   return detail::refine(model, data, sensed, q, max_iterations, value_of(step_tolerance)).residual;
 }
 
 /// As above, reporting what the iteration did.
 template <class Scalar>
-NewtonSummary<Scalar> refine_unsensed(const Model<Scalar>& model, const Data<Scalar>& data,
-                                      const Sensed& sensed, Joints<Scalar>& q,
-                                      const NewtonOptions& options) {
+NewtonSummary<Scalar> refine_unsensed(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed,
+                                      Joints<Scalar>& q, const NewtonOptions& options) {
   return detail::refine(model, data, sensed, q, options.max_iterations, options.step_tolerance,
                         options.give_up_residual);
 }
@@ -400,9 +395,8 @@ void evaluate(const Model<Scalar>& model, const Data<Scalar>& data, const Joints
 /// As above from `at_q`, evaluate(model, data, q) done by the caller: several sensings
 /// solved from the same q share it.
 template <class Scalar>
-NewtonSummary<Scalar> refine_unsensed(const Model<Scalar>& model, const Data<Scalar>& data,
-                                      const Sensed& sensed, Joints<Scalar>& q,
-                                      const NewtonOptions& options, const Evaluation<Scalar>& at_q) {
+NewtonSummary<Scalar> refine_unsensed(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed,
+                                      Joints<Scalar>& q, const NewtonOptions& options, const Evaluation<Scalar>& at_q) {
   return detail::refine<Scalar>(model, data, sensed, q, options.max_iterations, options.step_tolerance,
                                 options.give_up_residual, nullptr, &at_q);
 }

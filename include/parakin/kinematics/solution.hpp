@@ -17,13 +17,20 @@ enum class SensingCase : std::uint8_t { s333, s332, s331, s322, s321, s222, inva
 /// The thesis's name, e.g. "3-2-1", or "invalid" (a static string).
 inline const char* to_string(SensingCase c) {
   switch (c) {
-    case SensingCase::s333: return "3-3-3";
-    case SensingCase::s332: return "3-3-2";
-    case SensingCase::s331: return "3-3-1";
-    case SensingCase::s322: return "3-2-2";
-    case SensingCase::s321: return "3-2-1";
-    case SensingCase::s222: return "2-2-2";
-    case SensingCase::invalid: return "invalid";
+    case SensingCase::s333:
+      return "3-3-3";
+    case SensingCase::s332:
+      return "3-3-2";
+    case SensingCase::s331:
+      return "3-3-1";
+    case SensingCase::s322:
+      return "3-2-2";
+    case SensingCase::s321:
+      return "3-2-1";
+    case SensingCase::s222:
+      return "2-2-2";
+    case SensingCase::invalid:
+      return "invalid";
   }
   return "invalid";
 }
@@ -56,19 +63,23 @@ struct FdpSolution {
 
 /// The outcome of fdp().
 enum class FdpStatus : std::uint8_t {
-  ok,                 ///< at least one assembly mode
-  no_solution,        ///< the loci do not meet within the miss tolerance
-  invalid_sensing,    ///< fewer than six sensed joints, or a branch with none
-  invalid_input,      ///< a sensed joint value is not finite
+  ok,               ///< at least one assembly mode
+  no_solution,      ///< the loci do not meet within the miss tolerance
+  invalid_sensing,  ///< fewer than six sensed joints, or a branch with none
+  invalid_input,    ///< a sensed joint value is not finite
 };
 
 /// A readable name, e.g. "no solution" (a static string).
 inline const char* to_string(FdpStatus s) {
   switch (s) {
-    case FdpStatus::ok: return "ok";
-    case FdpStatus::no_solution: return "no solution";
-    case FdpStatus::invalid_sensing: return "invalid sensing";
-    case FdpStatus::invalid_input: return "invalid input";
+    case FdpStatus::ok:
+      return "ok";
+    case FdpStatus::no_solution:
+      return "no solution";
+    case FdpStatus::invalid_sensing:
+      return "invalid sensing";
+    case FdpStatus::invalid_input:
+      return "invalid input";
   }
   return "invalid";
 }

@@ -14,8 +14,8 @@ namespace parakin {
 namespace detail {
 /// The thesis's RRR branch (Table 2.5): joints 1, 2 parallel, joint 3 meets joint 2 at
 /// right angles, g between joints 1 and 2, spherical centre h along joint 4.
-inline Branch<double> thesis_branch(const std::string& name, double phi, double g, double h,
-                                    double r_b, const Eigen::Vector3d& attachment) {
+inline Branch<double> thesis_branch(const std::string& name, double phi, double g, double h, double r_b,
+                                    const Eigen::Vector3d& attachment) {
   const double pi = Constants<double>::pi();
   Branch<double> b;
   b.name = name;
@@ -55,12 +55,10 @@ inline Model<double> rsi_nominal_model() {
   m.branches[0] = detail::thesis_branch("A", -pi / 2, 3.2, 3.971, 4.5, {0, rp, 0});
   m.branches[1] = detail::thesis_branch("B", 5 * pi / 6, 3.2, 3.971, 4.5, {rp * c30, -rp / 2, 0});
   m.branches[2] = detail::thesis_branch("C", pi / 6, 3.2, 3.971, 4.5, {-rp * c30, -rp / 2, 0});
-  const double gains[3][3] = {{-0.002835, -0.002854, 0.002866},
-                              {-0.002862, -0.002897, 0.002916},
-                              {-0.002900, -0.002877, 0.002834}};
-  const double offsets[3][3] = {{6.107738, 3.941238, -4.312349},
-                                {6.137053, 3.938330, -4.426159},
-                                {6.264743, 3.899044, -4.257495}};
+  const double gains[3][3] = {
+      {-0.002835, -0.002854, 0.002866}, {-0.002862, -0.002897, 0.002916}, {-0.002900, -0.002877, 0.002834}};
+  const double offsets[3][3] = {
+      {6.107738, 3.941238, -4.312349}, {6.137053, 3.938330, -4.426159}, {6.264743, 3.899044, -4.257495}};
   const double lower[3] = {-pi / 2, -pi, pi / 6}, upper[3] = {2 * pi / 3, 0.0, pi};
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {

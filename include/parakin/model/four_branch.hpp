@@ -67,7 +67,7 @@ template <class Scalar>
 struct FourBranchData {
   std::array<Model<Scalar>, 2> views;  ///< views[c]: branches (c, 2, 3), FourBranchModel::view(c)
   std::array<Data<Scalar>, 2> data;    ///< data[c]: the Data of views[c]
-  RealOf<Scalar> length_scale{1};  ///< the larger of the views' length scales
+  RealOf<Scalar> length_scale{1};      ///< the larger of the views' length scales
 
   FourBranchData() = default;
   /// Builds both views and their Data from `model` (allocates).

@@ -30,9 +30,12 @@ enum class LengthUnit : std::uint8_t { inch, millimetre, metre };
 /// Metres in one `u`: 0.0254, 0.001 or 1.
 inline double metres_per(LengthUnit u) {
   switch (u) {
-    case LengthUnit::inch: return 0.0254;
-    case LengthUnit::millimetre: return 0.001;
-    case LengthUnit::metre: return 1.0;
+    case LengthUnit::inch:
+      return 0.0254;
+    case LengthUnit::millimetre:
+      return 0.001;
+    case LengthUnit::metre:
+      return 1.0;
   }
   return 1.0;
 }
@@ -40,9 +43,12 @@ inline double metres_per(LengthUnit u) {
 /// The unit's name in model files: "inch", "millimetre", "metre".
 inline const char* to_string(LengthUnit u) {
   switch (u) {
-    case LengthUnit::inch: return "inch";
-    case LengthUnit::millimetre: return "millimetre";
-    case LengthUnit::metre: return "metre";
+    case LengthUnit::inch:
+      return "inch";
+    case LengthUnit::millimetre:
+      return "millimetre";
+    case LengthUnit::metre:
+      return "metre";
   }
   return "inch";
 }
@@ -63,9 +69,7 @@ struct Joint {
   ///@}
 
   /// lower - tol <= q <= upper + tol (tol in q's unit); a NaN q passes.
-  bool within_limits(const Scalar& q, const Scalar& tol) const {
-    return !(q < lower - tol) && !(q > upper + tol);
-  }
+  bool within_limits(const Scalar& q, const Scalar& tol) const { return !(q < lower - tol) && !(q > upper + tol); }
   /// A copy with every parameter converted to scalar type S.
   template <class S>
   Joint<S> cast() const {
@@ -116,12 +120,12 @@ struct Sensor {
 /// and its potentiometers.
 template <class Scalar>
 struct Branch {
-  std::string name;                       ///< e.g. "A"
-  BaseFrame<Scalar> base;                 ///< F_B in F0
-  std::array<Joint<Scalar>, 3> joints;    ///< from the base out; joint j's axis is z of frame j-1
+  std::string name;                                        ///< e.g. "A"
+  BaseFrame<Scalar> base;                                  ///< F_B in F0
+  std::array<Joint<Scalar>, 3> joints;                     ///< from the base out; joint j's axis is z of frame j-1
   Vector3<Scalar> centre_3 = Vector3<Scalar>::Zero();      ///< spherical centre in frame 3
   Vector3<Scalar> attachment_P = Vector3<Scalar>::Zero();  ///< the same point in F_P
-  std::array<Sensor<Scalar>, 3> sensors;  ///< sensors[j] reads joints[j]
+  std::array<Sensor<Scalar>, 3> sensors;                   ///< sensors[j] reads joints[j]
 
   /// A copy with every parameter converted to scalar type S.
   template <class S>
@@ -181,7 +185,7 @@ struct Model {
   std::string name;                        ///< e.g. "example", "rsi-nominal"; the model file's `name`
   LengthUnit unit = LengthUnit::inch;      ///< the unit of every length here and in every result
   std::array<Branch<Scalar>, 3> branches;  ///< in the order of the joint and sensor arrays
-  Transform<Scalar> T_PE;  ///< end-effector frame in the platform frame F_P
+  Transform<Scalar> T_PE;                  ///< end-effector frame in the platform frame F_P
 
   /// A copy with every parameter converted to scalar type S.
   template <class S>

@@ -44,8 +44,7 @@ void branch_screws(const Model<Scalar>& model, const Data<Scalar>& data, int i, 
   out.p = frames[3] * model.branches[i].centre_3;
   for (int j = 0; j < 3; ++j) {
     const Vector3<Scalar> z = frames[j].R.col(2);
-    out.joint[j] = model.branches[i].joints[j].type == JointType::revolute ? line_screw(frames[j].p, z)
-                                                                           : free_screw(z);
+    out.joint[j] = model.branches[i].joints[j].type == JointType::revolute ? line_screw(frames[j].p, z) : free_screw(z);
     out.J_p_q.col(j) = moment_at(out.joint[j], out.p);
   }
   out.joint[3] = line_screw(out.p, Vector3<Scalar>(frames[3].R.col(2)));
@@ -104,8 +103,8 @@ void structural_wrenches(const BranchScrews<Scalar>& b, StaticVector<Screw<Scala
 /// directions away from degeneracies, more where the passive velocities are dependent
 /// (the structural wrenches of 3.4); 3 for a fully actuated branch.
 template <class Scalar>
-void constraint_directions(const BranchScrews<Scalar>& b, const std::array<bool, 3>& actuated,
-                           Matrix3<Scalar>& basis, int& dim, const Scalar& tolerance = Constants<Scalar>::tiny()) {
+void constraint_directions(const BranchScrews<Scalar>& b, const std::array<bool, 3>& actuated, Matrix3<Scalar>& basis,
+                           int& dim, const Scalar& tolerance = Constants<Scalar>::tiny()) {
   Matrix3<Scalar> P = unit_columns(b.J_p_q);
   for (int j = 0; j < 3; ++j)
     if (actuated[j]) P.col(j).setZero();
@@ -138,7 +137,8 @@ Matrix3<Scalar> constraint_projector(const BranchScrews<Scalar>& b, const std::a
     const Vector3<Scalar> w = u[0].cross(u[1]);
     const Scalar c = u[0].dot(u[1]), w2 = w.squaredNorm();
     if (value_of(sqrt(w2) / sqrt(Scalar(1) + abs(c))) > value_of(tolerance)) return w * w.transpose() / w2;
-    const Vector3<Scalar> e = (value_of(c) < 0 ? Vector3<Scalar>(u[0] - u[1]) : Vector3<Scalar>(u[0] + u[1])).normalized();
+    const Vector3<Scalar> e =
+        (value_of(c) < 0 ? Vector3<Scalar>(u[0] - u[1]) : Vector3<Scalar>(u[0] + u[1])).normalized();
     return I - e * e.transpose();
   }
   Matrix3<Scalar> basis;

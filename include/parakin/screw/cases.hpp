@@ -46,8 +46,8 @@ inline const char* to_string(LineCase c) {
 /// One dependent set of lines that causes the uncertainty.
 struct CaseReport {
   LineCase kind = LineCase::c5b;  ///< the case its geometry names
-  std::uint16_t lines = 0;  ///< bit l: column l of WrenchSystem::lines
-  int rank = 0;             ///< rank of the set (its variety)
+  std::uint16_t lines = 0;        ///< bit l: column l of WrenchSystem::lines
+  int rank = 0;                   ///< rank of the set (its variety)
 };
 
 namespace detail {

@@ -26,10 +26,10 @@ namespace parakin {
 
 /// How hard survey_layout() and survey_four_layout() search, and where.
 struct SurveyOptions {
-  int starts = 6;                ///< random starting poses per line set
-  int evaluations = 1500;        ///< Nelder-Mead budget per start
-  double reached = 1e-8;         ///< vanishing singular values below this: dependency reached
-  double tolerance = 1e-6;       ///< rank and classification tolerance at the end
+  int starts = 6;           ///< random starting poses per line set
+  int evaluations = 1500;   ///< Nelder-Mead budget per start
+  double reached = 1e-8;    ///< vanishing singular values below this: dependency reached
+  double tolerance = 1e-6;  ///< rank and classification tolerance at the end
   /// A finding counts only if classifying with `margin` as the tolerance names the same
   /// cases: a set only nearly dependent (the search approaching it without reaching it) or
   /// a pitch only nearly zero would change the name.
@@ -48,7 +48,7 @@ struct SurveyFindingOf {
   LineCase kind = LineCase::c5b;                    ///< the case found
   Pose<double> T_0P;                                ///< the platform pose, F_P in F0 (model unit)
   std::array<Vector3<double>, std::size_t(B)> q{};  ///< the joint values there, branch-major
-  double smallest = 0;  ///< the vanishing singular values reached (RMS)
+  double smallest = 0;                              ///< the vanishing singular values reached (RMS)
 };
 /// A finding of a three-branch survey.
 using SurveyFinding = SurveyFindingOf<3>;
@@ -58,8 +58,8 @@ template <int B>
 struct SurveyResultOf {
   std::vector<SurveyFindingOf<B>> findings;         ///< minimal-set names: one per case found (the first)
   std::vector<SurveyFindingOf<B>> thesis_findings;  ///< the same configurations named as the thesis does
-  double min_index = 1;                 ///< smallest index seen over the whole search
-  int ambiguous = 0;  ///< dependencies reached whose name depends on the tolerance
+  double min_index = 1;                             ///< smallest index seen over the whole search
+  int ambiguous = 0;                                ///< dependencies reached whose name depends on the tolerance
   /// Searches (line set, target) and local minimisations run.
   ///@{
   int sets = 0, minimisations = 0;

@@ -29,10 +29,14 @@ enum class ScrewStatus : std::uint8_t {
 /// The enumerator's name, e.g. "branch_degenerate" (a static string).
 inline const char* to_string(ScrewStatus s) {
   switch (s) {
-    case ScrewStatus::ok: return "ok";
-    case ScrewStatus::uncertain: return "uncertain";
-    case ScrewStatus::branch_degenerate: return "branch_degenerate";
-    case ScrewStatus::invalid_layout: return "invalid_layout";
+    case ScrewStatus::ok:
+      return "ok";
+    case ScrewStatus::uncertain:
+      return "uncertain";
+    case ScrewStatus::branch_degenerate:
+      return "branch_degenerate";
+    case ScrewStatus::invalid_layout:
+      return "invalid_layout";
   }
   return "invalid_layout";
 }

@@ -35,8 +35,8 @@ enum class WrenchKind : std::uint8_t {
 
 /// The origin of one column of WrenchSystem::lines.
 struct WrenchLabel {
-  std::int8_t branch = -1;  ///< 0-based branch the wrench acts on
-  std::int8_t joint = -1;  ///< 0-based actuated joint, -1 unless kind == actuated
+  std::int8_t branch = -1;                 ///< 0-based branch the wrench acts on
+  std::int8_t joint = -1;                  ///< 0-based actuated joint, -1 unless kind == actuated
   WrenchKind kind = WrenchKind::actuated;  ///< actuated, structural or combined
 };
 
@@ -45,8 +45,8 @@ struct WrenchLabel {
 /// Branches: 3, or 4 for the 3-4 form (screw/four_branch_wrenches.hpp).
 template <class Scalar, int Branches = 3>
 struct WrenchSystem {
-  static constexpr int branch_count = Branches;  ///< 3 or 4
-  static constexpr int capacity = 3 * Branches;  ///< the most wrenches: three per branch
+  static constexpr int branch_count = Branches;       ///< 3 or 4
+  static constexpr int capacity = 3 * Branches;       ///< the most wrenches: three per branch
   using Matrix = Eigen::Matrix<Scalar, 6, capacity>;  ///< one wrench per column
   /// Unit zero-pitch wrenches {f; p x f} in F0, columns [0, count), branch by branch.
   Matrix lines = Matrix::Zero();
@@ -54,12 +54,12 @@ struct WrenchSystem {
   int count = 0;                               ///< columns of `lines` in use
   /// The same system, orthonormal per branch, {f; (p - c) x f / L}; columns [0, scaled_count).
   Matrix scaled = Matrix::Zero();
-  int scaled_count = 0;  ///< columns of `scaled` in use: the sum of branch_dim
+  int scaled_count = 0;                                 ///< columns of `scaled` in use: the sum of branch_dim
   std::array<BranchScrews<Scalar>, Branches> branches;  ///< each branch's joint screws (F0)
-  std::array<int, Branches> branch_dim{};   ///< forces each branch resists (3.4: may exceed n_i)
-  std::array<bool, Branches> degenerate{};  ///< J_p_q rank deficient (3.4); set only with lines
-  Vector3<Scalar> centre = Vector3<Scalar>::Zero();  ///< c: centroid of the branch ends (F0)
-  Scalar length{1};                                  ///< L: RMS distance of the ends from c
+  std::array<int, Branches> branch_dim{};               ///< forces each branch resists (3.4: may exceed n_i)
+  std::array<bool, Branches> degenerate{};              ///< J_p_q rank deficient (3.4); set only with lines
+  Vector3<Scalar> centre = Vector3<Scalar>::Zero();     ///< c: centroid of the branch ends (F0)
+  Scalar length{1};                                     ///< L: RMS distance of the ends from c
 };
 
 /// The scaled wrench {f; (p - c) x f / L} of force f (F0) through point p (F0, model unit),
@@ -120,7 +120,8 @@ void assemble(WrenchSystem<Scalar, B>& ws, const std::array<std::array<bool, 3>,
     int dim = 0;
     constraint_directions(b, actuated[i], basis, dim, tolerance);
     ws.branch_dim[i] = dim;
-    for (int k = 0; k < dim; ++k) ws.scaled.col(ws.scaled_count++) = scaled_wrench(ws, b.p, Vector3<Scalar>(basis.col(k)));
+    for (int k = 0; k < dim; ++k)
+      ws.scaled.col(ws.scaled_count++) = scaled_wrench(ws, b.p, Vector3<Scalar>(basis.col(k)));
     if (!with_lines) continue;
     StaticVector<Screw<Scalar>, 2> structural;
     structural_wrenches(b, structural, tolerance);

@@ -34,14 +34,22 @@ enum class FaultKind : std::uint8_t {
 /// "noise", "open", "wiper", "dropout" (a static string).
 inline const char* to_string(FaultKind k) {
   switch (k) {
-    case FaultKind::stuck: return "stuck";
-    case FaultKind::bias: return "bias";
-    case FaultKind::drift: return "drift";
-    case FaultKind::gain: return "gain";
-    case FaultKind::noise_burst: return "noise";
-    case FaultKind::open: return "open";
-    case FaultKind::wiper: return "wiper";
-    case FaultKind::dropout: return "dropout";
+    case FaultKind::stuck:
+      return "stuck";
+    case FaultKind::bias:
+      return "bias";
+    case FaultKind::drift:
+      return "drift";
+    case FaultKind::gain:
+      return "gain";
+    case FaultKind::noise_burst:
+      return "noise";
+    case FaultKind::open:
+      return "open";
+    case FaultKind::wiper:
+      return "wiper";
+    case FaultKind::dropout:
+      return "dropout";
   }
   return "?";
 }
@@ -61,8 +69,8 @@ inline bool fault_kind_from_string(const std::string& name, FaultKind& out) {
 struct Fault {
   int channel = -1;                  ///< A/D channel, 0..31
   FaultKind kind = FaultKind::bias;  ///< what it does
-  double size = 0;  ///< counts (counts per second for a drift, percent for a dropout)
-  double at_s = 0;  ///< start, s of simulated time
+  double size = 0;                   ///< counts (counts per second for a drift, percent for a dropout)
+  double at_s = 0;                   ///< start, s of simulated time
   double for_s = std::numeric_limits<double>::infinity();  ///< duration, s
   /// at_s <= t < at_s + for_s (t in s).
   bool active(double t) const { return t >= at_s && t < at_s + for_s; }
@@ -77,9 +85,9 @@ struct ButtonEvent {
 
 /// The simulated electronics: noise, averaging, quantisation, span and switches.
 struct SensorOptions {
-  double noise_counts = 0.7;   ///< standard deviation of one sample, counts
-  int samples_averaged = 1;    ///< each frame is the mean of this many samples (20 for calibration data)
-  bool quantise = true;        ///< round each sample to whole counts
+  double noise_counts = 0.7;  ///< standard deviation of one sample, counts
+  int samples_averaged = 1;   ///< each frame is the mean of this many samples (20 for calibration data)
+  bool quantise = true;       ///< round each sample to whole counts
   device::AdSpan span;        ///< readings are clamped to 0..span.converter_max
   device::ButtonMap buttons;  ///< the channels the switches are read on
   /// Counts of a switch channel, released and pressed.
@@ -168,13 +176,27 @@ class SensorSimulator {
           }
           forced = a.held;
           break;
-        case FaultKind::bias: value_shift += f.size; break;
-        case FaultKind::drift: value_shift += f.size * (t - f.at_s); break;
-        case FaultKind::gain: value_shift += (exact - mid) / half * f.size; break;
-        case FaultKind::noise_burst: extra_noise = std::hypot(extra_noise, f.size); break;
-        case FaultKind::open: forced = f.size < 0 ? 0.0 : options_.span.converter_max; break;
-        case FaultKind::wiper: exact = mid + f.size; break;
-        case FaultKind::dropout: drop_percent = std::max(drop_percent, f.size); break;
+        case FaultKind::bias:
+          value_shift += f.size;
+          break;
+        case FaultKind::drift:
+          value_shift += f.size * (t - f.at_s);
+          break;
+        case FaultKind::gain:
+          value_shift += (exact - mid) / half * f.size;
+          break;
+        case FaultKind::noise_burst:
+          extra_noise = std::hypot(extra_noise, f.size);
+          break;
+        case FaultKind::open:
+          forced = f.size < 0 ? 0.0 : options_.span.converter_max;
+          break;
+        case FaultKind::wiper:
+          exact = mid + f.size;
+          break;
+        case FaultKind::dropout:
+          drop_percent = std::max(drop_percent, f.size);
+          break;
       }
     }
     if (drop_percent > 0 && rng_.uniform() * 100 < drop_percent) {
@@ -184,9 +206,9 @@ class SensorSimulator {
     double sum = 0;
     const int n = std::max(1, options_.samples_averaged);
     for (int k = 0; k < n; ++k) {
-      double x = std::isnan(forced) ? exact + value_shift + options_.noise_counts * rng_.normal() +
-                                          extra_noise * rng_.normal()
-                                    : forced;
+      double x = std::isnan(forced)
+                     ? exact + value_shift + options_.noise_counts * rng_.normal() + extra_noise * rng_.normal()
+                     : forced;
       if (options_.quantise) x = std::round(x);
       sum += std::clamp(x, 0.0, options_.span.converter_max);
     }
@@ -208,7 +230,7 @@ class SensorSimulator {
 template <class JointValues>
 struct BasicTruth {
   Pose<double> T_0P;  ///< the true platform pose, F_P in F0 (model unit)
-  JointValues q;  ///< exact joint values of every branch
+  JointValues q;      ///< exact joint values of every branch
 };
 
 /// The whole simulated device: a trajectory, the true model (three branches, or the 3-4
@@ -253,7 +275,8 @@ class BasicDeviceSimulator {
 ///@{
 using Truth = BasicTruth<Joints<double>>;
 using DeviceSimulator = BasicDeviceSimulator<parakin::Model<double>, Data<double>, Joints<double>>;
-using FourBranchDeviceSimulator = BasicDeviceSimulator<FourBranchModel<double>, FourBranchData<double>, FourJoints<double>>;
+using FourBranchDeviceSimulator =
+    BasicDeviceSimulator<FourBranchModel<double>, FourBranchData<double>, FourJoints<double>>;
 ///@}
 
 }  // namespace parakin::sim

@@ -66,7 +66,8 @@ inline bool joints_at_pose(const Model<double>& model, const Data<double>& data,
 
 /// The same for the 3-4 form: branches 0, 2, 3 by view 0, branch 1 by view 1.
 inline bool joints_at_pose(const FourBranchModel<double>& model, const FourBranchData<double>& data,
-                           const Pose<double>& T_0P, FourJoints<double>& q, const FourJoints<double>* near = nullptr) noexcept {
+                           const Pose<double>& T_0P, FourJoints<double>& q,
+                           const FourJoints<double>* near = nullptr) noexcept {
   (void)model;
   Joints<double> q0, q1, near0, near1;
   if (near) {
@@ -114,7 +115,8 @@ class Trajectory {
 
   /// Scripted instead: straight lines (in dp and rpy) between the waypoints, in time order,
   /// held before the first and after the last; none: held still at the centre.
-  Trajectory(const Workspace& ws, std::vector<Waypoint> script) : ws_(ws), script_(std::move(script)), scripted_(true) {}
+  Trajectory(const Workspace& ws, std::vector<Waypoint> script)
+      : ws_(ws), script_(std::move(script)), scripted_(true) {}
 
   /// Random: per coordinate, three sinusoids with frequencies uniform in [min_hz, max_hz]
   /// (Hz) drawn from `seed`; the same seed gives the same path.
@@ -152,7 +154,10 @@ class Trajectory {
     for (int n = 0; n < 20; ++n) {
       const double mid = 0.5 * (lo + hi);
       JointValues qm;
-      if (joints_at_pose(model, data, ws_.at(mid * dp, mid * rpy), qm, near)) lo = mid; else hi = mid;
+      if (joints_at_pose(model, data, ws_.at(mid * dp, mid * rpy), qm, near))
+        lo = mid;
+      else
+        hi = mid;
     }
     T_0P = ws_.at(lo * dp, lo * rpy);
     return joints_at_pose(model, data, T_0P, q, near);
@@ -173,7 +178,10 @@ class Trajectory {
     for (int c = 0; c < 6; ++c) {
       double x = 0;
       for (const Term& term : terms_[c]) x += term.amplitude * std::sin(term.omega * t + term.phase);
-      if (c < 3) dp[c] = ws_.half_position[c] * x; else rpy[c - 3] = ws_.half_rpy[c - 3] * x;
+      if (c < 3)
+        dp[c] = ws_.half_position[c] * x;
+      else
+        rpy[c - 3] = ws_.half_rpy[c - 3] * x;
     }
   }
   void scripted_offsets(double t, Vector3<double>& dp, Vector3<double>& rpy) const noexcept {

@@ -150,9 +150,7 @@ class Client {
   }
 
   /// Position of the end-effector in the world frame, metres.
-  Eigen::Vector3d position() const noexcept {
-    return {pose_.position[0], pose_.position[1], pose_.position[2]};
-  }
+  Eigen::Vector3d position() const noexcept { return {pose_.position[0], pose_.position[1], pose_.position[2]}; }
   /// Orientation: world from end-effector.
   Eigen::Quaterniond orientation() const noexcept {
     return {pose_.quaternion[0], pose_.quaternion[1], pose_.quaternion[2], pose_.quaternion[3]};

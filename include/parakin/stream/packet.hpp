@@ -61,11 +61,16 @@ enum class BusState : std::uint8_t {
 /// "none", "error-active", "error-warning", "error-passive", "bus-off" ("unknown" otherwise).
 inline const char* bus_state_name(BusState s) noexcept {
   switch (s) {
-    case BusState::none: return "none";
-    case BusState::error_active: return "error-active";
-    case BusState::error_warning: return "error-warning";
-    case BusState::error_passive: return "error-passive";
-    case BusState::bus_off: return "bus-off";
+    case BusState::none:
+      return "none";
+    case BusState::error_active:
+      return "error-active";
+    case BusState::error_warning:
+      return "error-warning";
+    case BusState::error_passive:
+      return "error-passive";
+    case BusState::bus_off:
+      return "bus-off";
   }
   return "unknown";
 }
@@ -75,20 +80,20 @@ inline constexpr std::uint8_t no_channel = 255;
 
 /// Kind 1: one cycle's pose. Field order and units as on the wire.
 struct PosePacket {
-  std::uint8_t version = protocol_version;  ///< wire version: encode() writes it, decode() sets it
-  std::uint16_t flags = 0;        ///< flag:: bits
-  std::uint64_t seq = 0;          ///< +1 every cycle, valid or not
-  std::uint64_t t_mono_ns = 0;    ///< sample time (CLOCK_MONOTONIC of the sending host)
-  std::uint64_t t_unix_ns = 0;    ///< CLOCK_REALTIME when the packet was built
-  std::array<double, 3> position{};           ///< m, world frame
+  std::uint8_t version = protocol_version;         ///< wire version: encode() writes it, decode() sets it
+  std::uint16_t flags = 0;                         ///< flag:: bits
+  std::uint64_t seq = 0;                           ///< +1 every cycle, valid or not
+  std::uint64_t t_mono_ns = 0;                     ///< sample time (CLOCK_MONOTONIC of the sending host)
+  std::uint64_t t_unix_ns = 0;                     ///< CLOCK_REALTIME when the packet was built
+  std::array<double, 3> position{};                ///< m, world frame
   std::array<double, 4> quaternion{{1, 0, 0, 0}};  ///< w, x, y, z; world from end-effector
-  std::uint8_t buttons = 0;       ///< bit0 trigger in, 1 trigger out, 2 thumb right, 3 thumb left, 4 grip
-  std::uint8_t modes = 0;         ///< assembly modes found
+  std::uint8_t buttons = 0;                    ///< bit0 trigger in, 1 trigger out, 2 thumb right, 3 thumb left, 4 grip
+  std::uint8_t modes = 0;                      ///< assembly modes found
   std::uint8_t isolated_channel = no_channel;  ///< A/D channel excluded from the solution
-  std::uint8_t device_id = 0;     ///< configured in hcd: one hcd per hand controller
-  std::uint32_t compute_ns = 0;   ///< this cycle's computation, frame read to send
-  std::array<double, 3> linear_velocity{};   ///< m/s, world frame, of the end-effector origin
-  std::array<double, 3> angular_velocity{};  ///< rad/s, world frame
+  std::uint8_t device_id = 0;                  ///< configured in hcd: one hcd per hand controller
+  std::uint32_t compute_ns = 0;                ///< this cycle's computation, frame read to send
+  std::array<double, 3> linear_velocity{};     ///< m/s, world frame, of the end-effector origin
+  std::array<double, 3> angular_velocity{};    ///< rad/s, world frame
   /// Version 2: the pose's covariance, row-major 6x6, world frame, SI (m², m·rad, rad²), in
   /// the order x y z, then a small rotation dθ about world x y z (R_true = exp([dθ]x) R_est),
   /// as ROS geometry_msgs/PoseWithCovariance. All zero: unknown (a version 1 packet).
@@ -102,12 +107,12 @@ inline constexpr int jitter_buckets = 16;
 /// histogram cover the last `interval_ms`; the counters are totals since start.
 struct StatsPacket {
   std::uint8_t version = protocol_version;  ///< wire version: encode() writes it, decode() sets it
-  std::uint16_t flags = 0;        ///< of the latest pose packet
-  std::uint64_t seq = 0;          ///< of the latest pose packet
-  std::uint64_t t_mono_ns = 0;    ///< when it was built (CLOCK_MONOTONIC of the sending host)
-  std::uint64_t t_unix_ns = 0;    ///< the same time in CLOCK_REALTIME
-  std::uint32_t rate_hz = 0;      ///< the loop's configured rate, rounded
-  std::uint32_t interval_ms = 0;  ///< the time the interval figures cover
+  std::uint16_t flags = 0;                  ///< of the latest pose packet
+  std::uint64_t seq = 0;                    ///< of the latest pose packet
+  std::uint64_t t_mono_ns = 0;              ///< when it was built (CLOCK_MONOTONIC of the sending host)
+  std::uint64_t t_unix_ns = 0;              ///< the same time in CLOCK_REALTIME
+  std::uint32_t rate_hz = 0;                ///< the loop's configured rate, rounded
+  std::uint32_t interval_ms = 0;            ///< the time the interval figures cover
   /// Since start: cycles run, cycles that missed their deadline, input frames lost (gaps in
   /// the backend's frame sequence), invalid cycles (no fresh frame or no pose).
   ///@{
@@ -122,31 +127,31 @@ struct StatsPacket {
   ///@{
   std::uint32_t jitter_p99_ns = 0, jitter_max_ns = 0;
   ///@}
-  std::uint8_t device_id = 0;     ///< as the pose packets'
-  std::uint8_t backend = 0;       ///< 0 sim, 1 socketcan, 2 replay, 3 canopen (version 3)
-  std::uint64_t model_hash = 0;   ///< FNV-1a 64 of parakin::format_model(model)
+  std::uint8_t device_id = 0;         ///< as the pose packets'
+  std::uint8_t backend = 0;           ///< 0 sim, 1 socketcan, 2 replay, 3 canopen (version 3)
+  std::uint64_t model_hash = 0;       ///< FNV-1a 64 of parakin::format_model(model)
   std::array<char, 64> model_name{};  ///< UTF-8, NUL-padded
   std::array<std::uint32_t, jitter_buckets> jitter_histogram{};  ///< see jitter_bucket()
   /// Version 3: the CAN bus, totals since start (all zero, state none, without a bus or in
   /// versions 1 and 2).
   BusState bus_state = BusState::none;
-  std::uint64_t bus_error_frames = 0;     ///< kernel CAN error frames
-  std::uint64_t bus_warnings = 0;         ///< entries into error-warning
-  std::uint64_t bus_passives = 0;         ///< entries into error-passive
-  std::uint64_t bus_offs = 0;             ///< bus-off events
-  std::uint64_t bus_restarts = 0;         ///< controller restarts after bus-off
-  std::uint64_t rx_queue_dropped = 0;     ///< frames dropped on the full socket receive queue (SO_RXQ_OVFL)
-  std::uint64_t controller_overflows = 0; ///< controller RX/TX buffer overflows
-  std::uint64_t bus_fault_cycles = 0;     ///< pose packets sent with the bus-fault flag
+  std::uint64_t bus_error_frames = 0;      ///< kernel CAN error frames
+  std::uint64_t bus_warnings = 0;          ///< entries into error-warning
+  std::uint64_t bus_passives = 0;          ///< entries into error-passive
+  std::uint64_t bus_offs = 0;              ///< bus-off events
+  std::uint64_t bus_restarts = 0;          ///< controller restarts after bus-off
+  std::uint64_t rx_queue_dropped = 0;      ///< frames dropped on the full socket receive queue (SO_RXQ_OVFL)
+  std::uint64_t controller_overflows = 0;  ///< controller RX/TX buffer overflows
+  std::uint64_t bus_fault_cycles = 0;      ///< pose packets sent with the bus-fault flag
 };
 
-inline constexpr std::size_t pose_packet_size_v1 = 144;  ///< version 1's pose packet
-inline constexpr std::size_t pose_packet_size = 312;  ///< versions 2 and 3: version 1's and 21 x f64
+inline constexpr std::size_t pose_packet_size_v1 = 144;   ///< version 1's pose packet
+inline constexpr std::size_t pose_packet_size = 312;      ///< versions 2 and 3: version 1's and 21 x f64
 inline constexpr std::size_t stats_packet_size_v1 = 232;  ///< versions 1 and 2
-inline constexpr std::size_t stats_packet_size = 304;  ///< version 3: version 1's, the bus state, 8 x u64
+inline constexpr std::size_t stats_packet_size = 304;     ///< version 3: version 1's, the bus state, 8 x u64
 /// The largest datagram of any version: a receive buffer of this size holds every packet.
-inline constexpr std::size_t max_packet_size = pose_packet_size > stats_packet_size ? pose_packet_size
-                                                                                    : stats_packet_size;
+inline constexpr std::size_t max_packet_size =
+    pose_packet_size > stats_packet_size ? pose_packet_size : stats_packet_size;
 /// The covariance's upper triangle on the wire (row by row: 00 01 .. 05 11 .. 55).
 inline constexpr int covariance_entries = 21;
 
@@ -212,8 +217,8 @@ void get_f64s(const std::uint8_t* b, std::size_t at, std::array<double, N>& v) n
   for (std::size_t i = 0; i < N; ++i) v[i] = get_f64(b, at + 8 * i);
 }
 /// Magic, version, kind, flags, seq, t_mono_ns, t_unix_ns: bytes 0..31 of both kinds.
-inline void put_header(std::uint8_t* b, std::uint8_t version, PacketKind kind, std::uint16_t flags,
-                       std::uint64_t seq, std::uint64_t t_mono_ns, std::uint64_t t_unix_ns) noexcept {
+inline void put_header(std::uint8_t* b, std::uint8_t version, PacketKind kind, std::uint16_t flags, std::uint64_t seq,
+                       std::uint64_t t_mono_ns, std::uint64_t t_unix_ns) noexcept {
   std::memcpy(b, magic.data(), 4);
   put_u8(b, 4, version);
   put_u8(b, 5, std::uint8_t(kind));
@@ -293,8 +298,8 @@ inline std::size_t encode(const StatsPacket& s, std::uint8_t* out) noexcept {
   if (s.version >= 3) {
     put_u8(out, 232, std::uint8_t(s.bus_state));
     std::memset(out + 233, 0, 7);
-    const std::uint64_t bus[] = {s.bus_error_frames, s.bus_warnings, s.bus_passives, s.bus_offs, s.bus_restarts,
-                                 s.rx_queue_dropped, s.controller_overflows, s.bus_fault_cycles};
+    const std::uint64_t bus[] = {s.bus_error_frames, s.bus_warnings,     s.bus_passives,         s.bus_offs,
+                                 s.bus_restarts,     s.rx_queue_dropped, s.controller_overflows, s.bus_fault_cycles};
     for (std::size_t k = 0; k < 8; ++k) put_le(out, 240 + 8 * k, bus[k]);
   }
   return size;
@@ -368,9 +373,9 @@ inline bool decode(const std::uint8_t* in, std::size_t size, StatsPacket& s) noe
   for (int k = 0; k < jitter_buckets; ++k) s.jitter_histogram[k] = get_le<std::uint32_t>(in, 168 + 4 * std::size_t(k));
   const bool bus = version >= 3;
   s.bus_state = bus ? BusState(in[232]) : BusState::none;
-  std::uint64_t* const fields[] = {&s.bus_error_frames, &s.bus_warnings,     &s.bus_passives,
-                                   &s.bus_offs,         &s.bus_restarts,     &s.rx_queue_dropped,
-                                   &s.controller_overflows, &s.bus_fault_cycles};
+  std::uint64_t* const fields[] = {
+      &s.bus_error_frames, &s.bus_warnings,     &s.bus_passives,         &s.bus_offs,
+      &s.bus_restarts,     &s.rx_queue_dropped, &s.controller_overflows, &s.bus_fault_cycles};
   for (std::size_t k = 0; k < 8; ++k) *fields[k] = bus ? get_le<std::uint64_t>(in, 240 + 8 * k) : 0;
   return true;
 }

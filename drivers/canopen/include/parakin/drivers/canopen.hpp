@@ -56,16 +56,16 @@ struct CanOpenOptions {
   std::string interface = "can0";
   std::vector<CanOpenNode> nodes;
   NmtMode nmt = NmtMode::start;
-  bool sync = true;                       ///< SYNC producer at the loop rate; false: event-driven TPDOs
+  bool sync = true;                           ///< SYNC producer at the loop rate; false: event-driven TPDOs
   std::int64_t sample_period_ns = 1'000'000;  ///< the loop's period
   /// Event mode: a TPDO's channels stay ok this long after it came (0: 2 sample periods,
   /// or 2 event timers when longer).
   std::int64_t max_age_ns = 0;
-  bool configure = false;                 ///< write the settings below by SDO at start
-  int heartbeat_ms = 100;                 ///< producer time written (configure) or expected; 0: read 0x1017
-  int event_timer_ms = 0;                 ///< event mode with configure: the TPDOs' event timer (0: leave)
+  bool configure = false;  ///< write the settings below by SDO at start
+  int heartbeat_ms = 100;  ///< producer time written (configure) or expected; 0: read 0x1017
+  int event_timer_ms = 0;  ///< event mode with configure: the TPDOs' event timer (0: leave)
   int sdo_timeout_ms = 500;
-  int start_timeout_ms = 5000;            ///< for every node to report operational
+  int start_timeout_ms = 5000;  ///< for every node to report operational
   /// One line per call (identity, events); default: standard error.
   std::function<void(const std::string&)> log;
 };

@@ -86,11 +86,11 @@ void encode_sdo_download(std::uint8_t node, std::uint16_t index, std::uint8_t su
 
 struct SdoReply {
   enum class Kind : std::uint8_t {
-    upload,      ///< expedited upload: `value`, `size` bytes (0: size not indicated, 4 taken)
-    download,    ///< download confirmed
-    abort,       ///< `abort_code`
-    segmented,   ///< a segmented upload starts (`value`: its size): not supported here
-    other,       ///< a command specifier this client never asks for
+    upload,     ///< expedited upload: `value`, `size` bytes (0: size not indicated, 4 taken)
+    download,   ///< download confirmed
+    abort,      ///< `abort_code`
+    segmented,  ///< a segmented upload starts (`value`: its size): not supported here
+    other,      ///< a command specifier this client never asks for
   };
   Kind kind = Kind::other;
   std::uint16_t index = 0;
@@ -140,23 +140,23 @@ TpdoMaps cia401_default_mapping(int node, int analog_inputs, int digital_groups)
 /// (`object`, `sub`, and for a digital input its `bit`), or a place in a PDO (`cob_id` or
 /// TPDO number `pdo`, `byte`, `type`, `bit`).
 struct ChannelSpec {
-  int channel = -1;           ///< A/D channel of the model, 0..31
-  std::uint16_t object = 0;   ///< 0: the place is given by pdo / cob_id and byte
+  int channel = -1;          ///< A/D channel of the model, 0..31
+  std::uint16_t object = 0;  ///< 0: the place is given by pdo / cob_id and byte
   std::uint8_t sub = 0;
-  int pdo = 0;                ///< TPDO 1..4 of the node (its COB-ID as the node reports it)
-  std::uint32_t cob_id = 0;   ///< or the COB-ID itself
-  int byte = -1;              ///< byte offset in the PDO
-  bool type_given = false;    ///< else: from the mapped object's length (16 bits: i16, 8: u8, 32: i32)
+  int pdo = 0;               ///< TPDO 1..4 of the node (its COB-ID as the node reports it)
+  std::uint32_t cob_id = 0;  ///< or the COB-ID itself
+  int byte = -1;             ///< byte offset in the PDO
+  bool type_given = false;   ///< else: from the mapped object's length (16 bits: i16, 8: u8, 32: i32)
   ValueType type = ValueType::i16;
-  int bit = -1;               ///< a single bit (a switch on a digital input): type bit
+  int bit = -1;                  ///< a single bit (a switch on a digital input): type bit
   double scale = 1, offset = 0;  ///< counts = scale * value + offset
 };
 
 /// The CiA 401 preset's channels: analog input k (0x6401 sub k) on `analog[k - 1]`, digital
 /// input k (0x6000 sub 1 + (k - 1) / 8, bit (k - 1) % 8) on `switches[k - 1]` (-1: not
 /// used); analog counts = scale * value + offset, a closed switch `switch_counts`.
-std::vector<ChannelSpec> cia401_channels(const std::vector<int>& analog, const std::vector<int>& switches,
-                                         double scale, double offset, double switch_counts);
+std::vector<ChannelSpec> cia401_channels(const std::vector<int>& analog, const std::vector<int>& switches, double scale,
+                                         double offset, double switch_counts);
 
 /// A channel's place, resolved against the node's mapping.
 struct ChannelMap {
@@ -185,13 +185,13 @@ void encode_value(std::uint8_t* data, int byte, int bit, ValueType type, std::in
 /// Something the log should say, pushed by the loop's thread and taken by a logging thread.
 struct CanOpenEvent {
   enum class Kind : std::uint8_t {
-    heartbeat_lost,   ///< `silent_ns` since the node's last heartbeat
-    state,            ///< the node's heartbeat reports `state` (not operational, or operational again)
-    emcy,             ///< `emcy`
-    late_pdos,        ///< `count` TPDOs came after their sample was delivered (one event per second at most)
-    bus_off,          ///< an error frame reports bus-off
-    bus_on,           ///< ... a restart, error-active again, or a good frame after bus-off
-    dropped,          ///< the kernel dropped `count` frames on a full socket queue (CanOpenSource)
+    heartbeat_lost,  ///< `silent_ns` since the node's last heartbeat
+    state,           ///< the node's heartbeat reports `state` (not operational, or operational again)
+    emcy,            ///< `emcy`
+    late_pdos,       ///< `count` TPDOs came after their sample was delivered (one event per second at most)
+    bus_off,         ///< an error frame reports bus-off
+    bus_on,          ///< ... a restart, error-active again, or a good frame after bus-off
+    dropped,         ///< the kernel dropped `count` frames on a full socket queue (CanOpenSource)
   };
   Kind kind = Kind::state;
   std::uint8_t node = 0;
@@ -239,12 +239,12 @@ struct DecoderConfig {
 
 struct CanOpenCounters {
   device::SourceCounters source;
-  std::uint64_t partial = 0;         ///< samples delivered with a TPDO missing (its channels stale)
-  std::uint64_t malformed = 0;       ///< TPDOs shorter than their mapping (also in source.error_frames)
-  std::uint64_t emcy = 0;            ///< emergency messages (error resets included)
-  std::uint64_t heartbeat_lost = 0;  ///< times a node fell silent
-  std::uint64_t not_operational = 0; ///< heartbeats reporting a node stopped, pre-operational or booting
-  std::uint64_t superseded = 0;      ///< TPDOs replaced by a newer one before their sample was taken
+  std::uint64_t partial = 0;          ///< samples delivered with a TPDO missing (its channels stale)
+  std::uint64_t malformed = 0;        ///< TPDOs shorter than their mapping (also in source.error_frames)
+  std::uint64_t emcy = 0;             ///< emergency messages (error resets included)
+  std::uint64_t heartbeat_lost = 0;   ///< times a node fell silent
+  std::uint64_t not_operational = 0;  ///< heartbeats reporting a node stopped, pre-operational or booting
+  std::uint64_t superseded = 0;       ///< TPDOs replaced by a newer one before their sample was taken
   std::uint64_t sync_sent = 0;
   /// The bus as its error frames report it (apply_error_frame, can_codec.hpp;
   /// rx_queue_dropped is the socket's, added by the source).

@@ -18,12 +18,12 @@ namespace parakin::drivers {
 
 /// The simulated device's configuration (hcd's `sim` keys, docs/hcd.md).
 struct SimOptions {
-  std::uint64_t seed = 1;  ///< fixes the trajectory and the noise: one seed, one run
-  double rate_hz = 1000;                        ///< sample interval 1 / rate_hz of simulated time
+  std::uint64_t seed = 1;                           ///< fixes the trajectory and the noise: one seed, one run
+  double rate_hz = 1000;                            ///< sample interval 1 / rate_hz of simulated time
   sim::Workspace workspace = sim::rsi_workspace();  ///< trajectory box (model unit)
-  sim::SensorOptions sensors;             ///< noise, averaging, quantisation, span, switches
-  std::vector<sim::Fault> faults;         ///< injected sensor faults (times in s of simulated time)
-  std::vector<sim::ButtonEvent> buttons;  ///< scripted switch presses and releases
+  sim::SensorOptions sensors;                       ///< noise, averaging, quantisation, span, switches
+  std::vector<sim::Fault> faults;                   ///< injected sensor faults (times in s of simulated time)
+  std::vector<sim::ButtonEvent> buttons;            ///< scripted switch presses and releases
   /// The motion: the smooth random trajectory (seeded), or scripted waypoints (none: still
   /// at the workspace centre).
   ///@{
@@ -44,8 +44,7 @@ class BasicSimSource final : public device::Source {
         device_(truth,
                 options.scripted ? sim::Trajectory(options.workspace, options.script)
                                  : sim::Trajectory(options.workspace, options.seed),
-                options.sensors,
-                options.seed ^ 0x9e3779b97f4a7c15ull) {
+                options.sensors, options.seed ^ 0x9e3779b97f4a7c15ull) {
     for (const sim::Fault& f : options.faults) device_.sensors().add_fault(f);
     for (const sim::ButtonEvent& e : options.buttons) device_.sensors().add_button_event(e);
   }

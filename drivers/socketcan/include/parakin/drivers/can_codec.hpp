@@ -34,12 +34,12 @@ inline constexpr int can_fd_max_channels = (CANFD_MAX_DLEN - 1) / 2;
 /// Where the module's channels sit on the bus. Defaults: the RSI hand controller's 14
 /// channels (pots ch18..26, switches ch27..31, Table D.1) from ID 0x180 at 1 kHz.
 struct CanLayout {
-  std::uint32_t base_id = 0x180;  ///< CAN ID of part 0; part k is base_id + k
-  bool extended_id = false;       ///< 29-bit IDs instead of 11-bit
-  bool fd = false;                ///< every channel in one CAN FD frame
-  int first_channel = 18;         ///< A/D channel of the first value on the wire
-  int channel_count = 14;         ///< consecutive channels carried
-  std::uint16_t max_count = 4095; ///< readings above are out_of_range (0xFFFF: "no reading")
+  std::uint32_t base_id = 0x180;   ///< CAN ID of part 0; part k is base_id + k
+  bool extended_id = false;        ///< 29-bit IDs instead of 11-bit
+  bool fd = false;                 ///< every channel in one CAN FD frame
+  int first_channel = 18;          ///< A/D channel of the first value on the wire
+  int channel_count = 14;          ///< consecutive channels carried
+  std::uint16_t max_count = 4095;  ///< readings above are out_of_range (0xFFFF: "no reading")
   /// The module's sample period, ns. A sample whose parts do not all arrive within 1.5
   /// periods of its first is closed with the missing channels stale (so a part overtaken by
   /// the next sample's first frame is still in time); it also resolves the 8-bit sequence
@@ -47,9 +47,7 @@ struct CanLayout {
   std::int64_t sample_period_ns = 1'000'000;
 
   /// Frames per sample: ceil(channel_count / 3) classic, 1 for CAN FD.
-  int parts() const noexcept {
-    return fd ? 1 : (channel_count + can_channels_per_part - 1) / can_channels_per_part;
-  }
+  int parts() const noexcept { return fd ? 1 : (channel_count + can_channels_per_part - 1) / can_channels_per_part; }
   /// Channels carried by part `part`.
   int channels_in(int part) const noexcept {
     if (fd) return channel_count;
@@ -102,11 +100,11 @@ inline bool bus_heard(device::BusCounters& bus) noexcept {
 /// rest say why a frame was not used as it came.
 struct CanCounters {
   device::SourceCounters source;  ///< frames, lost, late, out_of_order, error_frames, bus_off, foreign
-  std::uint64_t partial = 0;     ///< samples delivered with parts missing (those channels stale)
-  std::uint64_t duplicates = 0;  ///< parts received a second time, ignored
-  std::uint64_t malformed = 0;   ///< module IDs with a wrong length or frame type (also in source.error_frames)
-  std::uint64_t resyncs = 0;     ///< sequence resolved from time after a long silence
-  std::uint64_t overwritten = 0; ///< decoded samples dropped because pop() was not called
+  std::uint64_t partial = 0;      ///< samples delivered with parts missing (those channels stale)
+  std::uint64_t duplicates = 0;   ///< parts received a second time, ignored
+  std::uint64_t malformed = 0;    ///< module IDs with a wrong length or frame type (also in source.error_frames)
+  std::uint64_t resyncs = 0;      ///< sequence resolved from time after a long silence
+  std::uint64_t overwritten = 0;  ///< decoded samples dropped because pop() was not called
   /// The bus as its error frames report it (apply_error_frame; rx_queue_dropped is the
   /// socket's, added by the source).
   device::BusCounters bus = bus_at_open;
@@ -180,8 +178,8 @@ class CanDecoder {
   std::array<device::Frame, queue_capacity> queue_{};
   int queue_head_ = 0, queue_size_ = 0;
   bool have_head_ = false;
-  std::uint64_t head_ = 0;      ///< newest sequence seen
-  std::int64_t last_t_ = 0;     ///< arrival of the newest accepted module frame
+  std::uint64_t head_ = 0;   ///< newest sequence seen
+  std::int64_t last_t_ = 0;  ///< arrival of the newest accepted module frame
   CanCounters counters_;
 };
 

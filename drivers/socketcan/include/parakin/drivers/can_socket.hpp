@@ -38,8 +38,7 @@ class CanSocket {
   /// carry CAN FD. FD frames are received whenever the interface carries them, so a node
   /// sending the other frame type shows up as malformed rather than as silence. Error
   /// frames of every class, receive timestamps and drop counts (SO_RXQ_OVFL) are on.
-  CanSocket(const std::string& who, const std::string& interface, bool need_fd,
-            const std::vector<can_filter>& filters);
+  CanSocket(const std::string& who, const std::string& interface, bool need_fd, const std::vector<can_filter>& filters);
   ~CanSocket();
   CanSocket(const CanSocket&) = delete;
   CanSocket& operator=(const CanSocket&) = delete;

@@ -33,12 +33,12 @@ struct SocketCanOptions {
 
 /// Counters of the backend beyond the decoder's.
 struct SocketCanCounters {
-  CanCounters codec;                 ///< the decoder's counters
-  std::uint64_t superseded = 0;      ///< samples skipped for a newer one (Pacing::loop)
+  CanCounters codec;             ///< the decoder's counters
+  std::uint64_t superseded = 0;  ///< samples skipped for a newer one (Pacing::loop)
   /// Frames the kernel dropped on a full socket queue (SO_RXQ_OVFL: known with the first
   /// frame queued after the drops).
   std::uint64_t socket_dropped = 0;
-  std::uint64_t socket_errors = 0;   ///< failed receives (interface down or removed)
+  std::uint64_t socket_errors = 0;  ///< failed receives (interface down or removed)
 };
 
 /// The A/D module on a CAN bus as a Source (socketcan.hpp). Owns the socket; not copyable.
