@@ -1,7 +1,9 @@
 # SPDX-License-Identifier: BSD-3-Clause
-# The house style, when clang-format is found: target `format` (not part of `all`) formats
+# The house style. When clang-format is found: target `format` (not part of `all`) formats
 # every C++ source with .clang-format; the ctest `source_format` fails on a file that is
-# not formatted. The style was fixed with clang-format 14 (Debian 12); another major
+# not formatted. When clang-tidy is found: the ctest `clang_tidy_core` runs .clang-tidy's
+# checks on the core headers, instantiated for double and float by
+# test/compile/core_headers_strict.cpp, and fails on any finding. The style was fixed with clang-format 14 (Debian 12); another major
 # version formats some constructs differently, so the test skips there.
 # In script mode (the test and the target):
 #   cmake -DCLANG_FORMAT=<clang-format> -DSOURCE_DIR=<repository> [-DFIX=ON] -P style.cmake
@@ -57,4 +59,14 @@ if(PARAKIN_BUILD_TESTS)
     COMMAND ${CMAKE_COMMAND} -DCLANG_FORMAT=${PARAKIN_CLANG_FORMAT} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
             -P ${CMAKE_CURRENT_LIST_FILE})
   set_tests_properties(source_format PROPERTIES SKIP_REGULAR_EXPRESSION "source_format: skipped")
+endif()
+
+find_program(PARAKIN_CLANG_TIDY NAMES clang-tidy-${parakin_style_version} clang-tidy)
+if(PARAKIN_CLANG_TIDY AND PARAKIN_BUILD_TESTS)
+  get_target_property(_eigen_include Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  add_test(NAME clang_tidy_core
+    COMMAND ${PARAKIN_CLANG_TIDY} --quiet --config-file=${PROJECT_SOURCE_DIR}/.clang-tidy
+            ${PROJECT_SOURCE_DIR}/test/compile/core_headers_strict.cpp
+            -- -std=c++17 -fno-exceptions -fno-rtti -I${PROJECT_SOURCE_DIR}/include -isystem ${_eigen_include})
+  set_tests_properties(clang_tidy_core PROPERTIES TIMEOUT 1200)
 endif()

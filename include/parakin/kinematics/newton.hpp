@@ -198,7 +198,7 @@ RealOf<Scalar> step_floor(RealOf<Scalar> joint_magnitude) {
 
 /// Initial 1 / (relative damping): the first step is nearly Gauss-Newton, which converges
 /// fastest from a warm start and near tangencies; the gain ratio adds damping when needed.
-constexpr double kInitialRadius = 1e8;
+constexpr double initial_radius = 1e8;
 
 template <class Scalar>
 NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed,
@@ -233,7 +233,7 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
   // is nearly rank-deficient, the gain ratio rejects steps the linear model mispredicts
   // and adds damping, so the edge error never grows and the iterate stays local (fdp.hpp
   // relies on that when it polishes a near-miss candidate).
-  Real radius = Real(kInitialRadius);  // 1 / (relative damping)
+  Real radius = Real(initial_radius);  // 1 / (relative damping)
   // An edge error at round-off: the iterate is an assembly to working precision.
   const Real floor_cost = square(residual_floor(data));
   Real nu = 2;

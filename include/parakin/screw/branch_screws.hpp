@@ -129,8 +129,8 @@ Matrix3<Scalar> constraint_projector(const BranchScrews<Scalar>& b, const std::a
   int n = 0;
   for (int j = 0; j < 3; ++j)
     if (!actuated[j] && value_of(U.col(j).squaredNorm()) > 0) u[n++] = U.col(j);
+  if (n == 0) return Matrix3<Scalar>::Identity();
   const Matrix3<Scalar> I = Matrix3<Scalar>::Identity();
-  if (n == 0) return I;
   if (n == 1) return I - u[0] * u[0].transpose();
   if (n == 2) {
     // Singular values of [u_a u_b]: sqrt(1 +- |c|); the small one is |w| / sqrt(1 + |c|).

@@ -145,7 +145,7 @@ ScrewStatus forward_velocity(const Model<Scalar>& model, const Data<Scalar>& dat
   // A = V S U^T, so x = U S^-1 V^T b, rank deficient when sigma_6 <= tolerance sigma_1.
   const Eigen::JacobiSVD<Eigen::Matrix<Scalar, 6, WrenchSystem<Scalar>::capacity>> svd(
       A.transpose(), Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Matrix<Scalar, 6, 1> sigma = svd.singularValues();
+  const Eigen::Matrix<Scalar, 6, 1>& sigma = svd.singularValues();
   if (!(value_of(sigma[5]) > value_of(tolerance * sigma[0]))) return ScrewStatus::uncertain;
   const Eigen::Matrix<Scalar, 6, 1> x =
       svd.matrixU() * (svd.matrixV().template leftCols<6>().transpose() * b).cwiseQuotient(sigma);

@@ -103,14 +103,14 @@ class SensorSimulator {
   /// `branches`: the true device's, three or the 3-4 form's four (their sensors are read).
   template <std::size_t N>
   SensorSimulator(const std::array<Branch<double>, N>& branches, SensorOptions options, std::uint64_t seed)
-      : branch_count_(int(N)), options_(std::move(options)), rng_(seed) {
+      : branch_count_(int(N)), options_(options), rng_(seed) {
     static_assert(N <= max_branches, "three or four branches");
     for (std::size_t i = 0; i < N; ++i)
       for (int j = 0; j < 3; ++j) sensors_[i][j] = branches[i].sensors[j];
   }
   /// The sensors of a three-branch model; `seed` fixes the noise.
   SensorSimulator(const Model<double>& truth, SensorOptions options, std::uint64_t seed)
-      : SensorSimulator(truth.branches, std::move(options), seed) {}
+      : SensorSimulator(truth.branches, options, seed) {}
 
   /// Adds a fault or a switch event (allocates: call before the loop).
   ///@{
@@ -245,7 +245,7 @@ class BasicDeviceSimulator {
   /// Allocates.
   BasicDeviceSimulator(const DeviceModel& truth, const Trajectory& trajectory, SensorOptions options,
                        std::uint64_t seed)
-      : model_(truth), data_(truth), trajectory_(trajectory), sensors_(truth.branches, std::move(options), seed) {}
+      : model_(truth), data_(truth), trajectory_(trajectory), sensors_(truth.branches, options, seed) {}
 
   /// The electronics, to add faults and switch events before sampling.
   SensorSimulator& sensors() { return sensors_; }
