@@ -211,6 +211,54 @@ TEST(Newton, RefineFromASharedEvaluationIsTheSameFit) {
   }
 }
 
+// One unsensed joint (3-3-2) is fitted on its locus: against a reference root of the cost's
+// derivative along that joint, bisected with the frame-product Jacobian (edge_errors), for
+// noisy readings (5e-4 rad) from starts up to 0.05 rad off, every joint in turn. The fit
+// stops where the cost no longer resolves a step: within 1e-8 rad of the root (2e-9 seen).
+TEST(Newton, OneUnknownFitsTheMinimumOnItsLocus) {
+  const Truth t = rsi_truth();
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 5e-4);
+  std::uniform_real_distribution<double> offset(-0.05, 0.05);
+  int compared = 0;
+  for (int unknown = 0; unknown < 9; ++unknown) {
+    const Sensed s = sensed_from_mask(1 << unknown);
+    const int bi = unknown / 3, bj = unknown % 3;
+    for (int trial = 0; trial < 40; ++trial) {
+      Joints<double> z = t.q;
+      for (int k = 0; k < 9; ++k)
+        if (k != unknown) z[k / 3][k % 3] += noise(rng);
+      const auto slope = [&](double x) {
+        Joints<double> q = z;
+        q[bi][bj] = x;
+        Vector3<double> e;
+        Matrix3<double> J;
+        edge_errors(t.model, t.data, s, q, e, J);
+        return J.col(0).dot(e);
+      };
+      double lo = t.q[bi][bj] - 0.1, hi = t.q[bi][bj] + 0.1;
+      if (!(slope(lo) < 0 && slope(hi) > 0)) continue;
+      for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) (slope(0.5 * (lo + hi)) < 0 ? lo : hi) = 0.5 * (lo + hi);
+      Joints<double> q = z;
+      q[bi][bj] = t.q[bi][bj] + offset(rng);
+      NewtonOptions o;
+      o.max_iterations = 30;
+      o.step_tolerance = 1e-13;
+      const NewtonSummary<double> r = refine_unsensed(t.model, t.data, s, q, o);
+      EXPECT_TRUE(r.step_converged) << describe(s);
+      EXPECT_NEAR(q[bi][bj], 0.5 * (lo + hi), 1e-8) << describe(s) << " trial " << trial;
+      Joints<double> at_ref = z;
+      at_ref[bi][bj] = 0.5 * (lo + hi);
+      Vector3<double> e;
+      Matrix3<double> J;
+      edge_errors(t.model, t.data, s, at_ref, e, J);
+      EXPECT_NEAR(double(r.residual), std::sqrt(e.squaredNorm() / 3), 1e-12) << describe(s);
+      ++compared;
+    }
+  }
+  EXPECT_GE(compared, 300);
+}
+
 // give_up_residual: a 3-3-2 fit left with a large residual (a reading 0.2 rad off) stops
 // within a few steps, unconverged and no worse than it started; a consistent one (1.5
 // counts of noise) still converges to the same fit as without it.

@@ -6,7 +6,9 @@
 ///   e_k = |p_i - p_j| - data.edge[k]   (k the branch opposite the edge i-j),
 /// from any sensing with at least six sensed joints and every branch sensed, 2-2-2 included.
 /// It finds one assembly mode, the one the start leads to (a warm start from the previous
-/// sample tracks the current mode); the closed forms of fdp.hpp find all of them.
+/// sample tracks the current mode); the closed forms of fdp.hpp find all of them. With one
+/// unsensed joint (3-3-2) the same iteration runs on that joint alone, its branch end on
+/// the joint's circle or line, without frame products.
 ///
 /// Near a tangency of the loci (an uncertainty configuration for that sensing) two modes
 /// lie close together and a start between them may reach either: the thesis's warning
@@ -200,6 +202,127 @@ RealOf<Scalar> step_floor(RealOf<Scalar> joint_magnitude) {
 /// fastest from a warm start and near tangencies; the gain ratio adds damping when needed.
 constexpr double initial_radius = 1e8;
 
+/// refine()'s damping: the radius (1 / relative damping) and Nielsen's factor nu.
+template <class Real>
+struct Damping {
+  Real radius = Real(initial_radius);
+  Real nu = 2;
+  /// Marquardt's diagonal scaling of a normal-matrix diagonal entry, over the radius.
+  template <class Scalar>
+  Scalar of(const Scalar& h) const {
+    const Scalar dmin(1e-6), dmax(1e32);
+    const Scalar diag = value_of(h) < value_of(dmin) ? dmin : value_of(h) > value_of(dmax) ? dmax : h;
+    return diag / Scalar(radius);
+  }
+  /// A step taken with gain ratio rho.
+  void taken(Real rho) {
+    radius /= std::max(Real(1.0 / 3.0), Real(1) - (2 * rho - 1) * (2 * rho - 1) * (2 * rho - 1));
+    nu = 2;
+  }
+  /// No step taken.
+  void refused() {
+    radius /= nu;
+    nu *= 2;
+  }
+};
+
+/// refine() for one unsensed joint (3-3-2): rotating (or sliding) it moves its branch end
+/// on a circle about (a line along) the joint's axis, so the iteration runs on that one
+/// parameter, without the branch's frames. The same damping, gain ratio and stops as
+/// refine(); `ev` holds the frames, ends and edge errors at q.
+template <class Scalar>
+NewtonSummary<Scalar> refine_one(const Model<Scalar>& model, const Data<Scalar>& data, const Unknowns& u,
+                                 Joints<Scalar>& q, int max_iterations, RealOf<Scalar> step_tolerance,
+                                 RealOf<Scalar> give_up_residual, std::array<Vector3<Scalar>, 3>* points,
+                                 const EdgeEval<Scalar>& ev) {
+  using std::abs;
+  using Real = RealOf<Scalar>;
+  NewtonSummary<Scalar> s;
+  s.unknowns = 1;
+  const int i = u.branch[0], j = u.joint[0];
+  const bool revolute = model.branches[i].joints[j].type == JointType::revolute;
+  const Transform<Scalar>& F = ev.frames[i][j];
+  const Vector3<Scalar> z = F.R.col(2);
+  // The end at offset t from q: centre + cos t w + sin t (z x w), or centre + t z.
+  const Vector3<Scalar> centre = revolute ? Vector3<Scalar>(F.p + z * z.dot(ev.p[i] - F.p)) : ev.p[i];
+  const Vector3<Scalar> w = revolute ? Vector3<Scalar>(ev.p[i] - centre) : z;
+  const Vector3<Scalar> w_t = revolute ? Vector3<Scalar>(z.cross(w)) : Vector3<Scalar>::Zero();
+  // The two edges at branch i (edge k joins the branches other than k) and their far ends.
+  const int k0 = i == 0 ? 1 : 0, k1 = i == 2 ? 1 : 2;
+  struct At {
+    Vector3<Scalar> p, e;
+    Scalar cost, J0, J1;  // J: d e_k0 / dt, d e_k1 / dt
+  };
+  const auto eval = [&](const Scalar& t, At& a) {
+    Vector3<Scalar> dp;
+    if (revolute) {
+      Scalar sn, cs;
+      sin_cos(t, sn, cs);
+      a.p = centre + cs * w + sn * w_t;
+      dp = cs * w_t - sn * w;
+    } else {
+      a.p = centre + t * w;
+      dp = w;
+    }
+    a.e = ev.e;
+    Scalar* J[2] = {&a.J0, &a.J1};
+    const int ks[2] = {k0, k1};
+    for (int m = 0; m < 2; ++m) {
+      const int k = ks[m];
+      const Vector3<Scalar> d = a.p - ev.p[3 - i - k];
+      const Scalar len = d.norm();
+      a.e[k] = len - data.edge[k];
+      *J[m] = value_of(len) > 0 ? Scalar(d.dot(dp) / len) : Scalar(0);
+    }
+    a.cost = a.e.squaredNorm();
+  };
+  At cur, trial;
+  eval(Scalar(0), cur);
+  Scalar t(0);
+  Damping<Real> damping;
+  const Real floor_cost = square(residual_floor(data));
+  for (int it = 0; it < max_iterations; ++it) {
+    const Scalar JtJ = cur.J0 * cur.J0 + cur.J1 * cur.J1;
+    const Scalar g = cur.J0 * cur.e[k0] + cur.J1 * cur.e[k1];
+    const Scalar A = JtJ + damping.of(JtJ);
+    if (!(value_of(A) > 0)) {
+      damping.refused();
+      continue;
+    }
+    const Scalar dq = -g / A;
+    const Real step = Real(abs(value_of(dq)));
+    s.step = step;
+    if (step <= std::max(step_tolerance, step_floor<Scalar>(Real(abs(value_of(Scalar(q[i][j] + t))))))) {
+      s.step_converged = true;
+      break;
+    }
+    eval(t + dq, trial);
+    const Real actual = value_of(cur.cost) - value_of(trial.cost);
+    const Real predicted = -value_of(Scalar(Scalar(2) * g * dq + dq * JtJ * dq));
+    const Real rho = predicted > 0 ? actual / predicted : Real(-1);
+    if (rho > Real(1e-3)) {
+      t += dq;
+      const Real before = value_of(cur.cost);
+      cur = trial;
+      ++s.iterations;
+      damping.taken(rho);
+      if (actual < Real(0.1) * before && value_of(rms_of(cur.cost)) > give_up_residual) break;
+    } else if (value_of(cur.cost) <= floor_cost) {
+      s.step_converged = true;
+      break;
+    } else {
+      damping.refused();
+    }
+  }
+  q[i][j] += t;
+  s.residual = rms_of(cur.cost);
+  if (points != nullptr) {
+    *points = ev.p;
+    (*points)[i] = cur.p;
+  }
+  return s;
+}
+
 template <class Scalar>
 NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& data, const Sensed& sensed,
                              Joints<Scalar>& q, int max_iterations, RealOf<Scalar> step_tolerance,
@@ -219,7 +342,6 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
   } else {
     for (int i = 0; i < 3; ++i) eval_branch(model, data, i, q[i], ev[0]);
   }
-  ev[1] = ev[0];  // fixed branches are never re-evaluated
   eval_edges(data, ev[0]);
   if (u.n == 0) {
     s.residual = rms_of(ev[0].cost);
@@ -227,16 +349,17 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
     if (points != nullptr) *points = ev[0].p;
     return s;
   }
+  if (u.n == 1) return refine_one(model, data, u, q, max_iterations, step_tolerance, give_up_residual, points, ev[0]);
+  ev[1] = ev[0];  // fixed branches are never re-evaluated
 
   // Levenberg-Marquardt with Marquardt's diagonal scaling and Nielsen's damping update
   // (as Ceres' TinySolver): near the solution it is Gauss-Newton; far from it, or where J
   // is nearly rank-deficient, the gain ratio rejects steps the linear model mispredicts
   // and adds damping, so the edge error never grows and the iterate stays local (fdp.hpp
   // relies on that when it polishes a near-miss candidate).
-  Real radius = Real(initial_radius);  // 1 / (relative damping)
+  Damping<Real> damping;
   // An edge error at round-off: the iterate is an assembly to working precision.
   const Real floor_cost = square(residual_floor(data));
-  Real nu = 2;
   Matrix3<Scalar> J = Matrix3<Scalar>::Zero(), JtJ = Matrix3<Scalar>::Zero();
   Vector3<Scalar> g = Vector3<Scalar>::Zero();  // J^T e: half the gradient of the cost e.e
   bool fresh = false;
@@ -251,19 +374,14 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
     Matrix3<Scalar> A = JtJ;
     for (int m = 0; m < 3; ++m) {
       if (m < u.n) {
-        const Scalar dmin(1e-6), dmax(1e32);
-        const Scalar diag = value_of(JtJ(m, m)) < value_of(dmin)   ? dmin
-                            : value_of(JtJ(m, m)) > value_of(dmax) ? dmax
-                                                                   : JtJ(m, m);
-        A(m, m) += diag / Scalar(radius);
+        A(m, m) += damping.of(JtJ(m, m));
       } else {
         A(m, m) = Scalar(1);  // padding of the unused unknowns
       }
     }
     Vector3<Scalar> dq;
     if (!solve_spd3(A, Vector3<Scalar>(-g), dq)) {
-      radius /= nu;
-      nu *= 2;
+      damping.refused();
       continue;
     }
     Real step = 0, magnitude = 0;
@@ -293,8 +411,7 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
       cur = 1 - cur;
       fresh = false;
       ++s.iterations;
-      radius /= std::max(Real(1.0 / 3.0), Real(1) - (2 * rho - 1) * (2 * rho - 1) * (2 * rho - 1));
-      nu = 2;
+      damping.taken(rho);
       if (actual < Real(0.1) * value_of(c.cost) && value_of(rms_of(t.cost)) > give_up_residual) break;
     } else if (value_of(c.cost) <= floor_cost) {
       // No step improves an assembly exact to round-off; near a tangency (a nearly singular
@@ -302,8 +419,7 @@ NewtonSummary<Scalar> refine(const Model<Scalar>& model, const Data<Scalar>& dat
       s.step_converged = true;
       break;
     } else {
-      radius /= nu;
-      nu *= 2;
+      damping.refused();
     }
   }
   s.residual = rms_of(ev[cur].cost);
