@@ -22,7 +22,8 @@ else()
   set(PARAKIN_YAML_CPP_TARGET yaml-cpp)  # yaml-cpp < 0.8
 endif()
 
-add_library(parakin_io io/model_file.cpp io/model_source.cpp io/atomic_file.cpp io/counts_log.cpp)
+add_library(parakin_io io/model_file.cpp io/model_source.cpp io/atomic_file.cpp io/counts_log.cpp
+  io/yaml_document.cpp)
 target_compile_definitions(parakin_io PRIVATE PARAKIN_SHIPPED_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 add_library(parakin::io ALIAS parakin_io)
 target_link_libraries(parakin_io

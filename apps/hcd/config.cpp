@@ -14,7 +14,9 @@
 #include <sstream>
 
 #include "numbers.hpp"
+#include "parakin/estimation/options.hpp"
 #include "parakin/io/atomic_file.hpp"
+#include "parakin/io/yaml_document.hpp"
 #include "parakin/model/model.hpp"
 #include "parakin/stream/packet.hpp"
 #include "udp.hpp"
@@ -83,6 +85,14 @@ Key integer(const char* name, const char* help, int Config::*field, int lo, int 
   return scalar<int>(
       name, help, field, [=](const std::string& v) { return int(parse_integer(v, lo, hi)); },
       [](const int& v) { return std::to_string(v); });
+}
+
+/// A key of estimation::Settings, in the range the library checks.
+Key real(const char* name, const char* help, double Config::*field, const estimation::Range& r) {
+  return real(name, help, field, r.lo, r.hi);
+}
+Key integer(const char* name, const char* help, int Config::*field, const estimation::Range& r) {
+  return integer(name, help, field, int(r.lo), int(r.hi));
 }
 
 Key boolean(const char* name, const char* help, bool Config::*field) {
@@ -188,9 +198,10 @@ const std::vector<Key>& keys() {
           "device_id", "device id in every packet, 0..255", &Config::device_id,
           [](const std::string& v) { return std::uint8_t(parse_integer(v, 0, 255)); },
           [](const std::uint8_t& v) { return std::to_string(v); }),
-      integer("filter_window", "moving-average window, samples (thesis D.3)", &Config::filter_window, 1, 32),
-      integer("invalid_limit", "consecutive invalid cycles before the valid bit clears", &Config::invalid_limit, 1,
-              1000000),
+      integer("filter_window", "moving-average window, samples (thesis D.3)", &Config::filter_window,
+              estimation::range::filter_window),
+      integer("invalid_limit", "consecutive invalid cycles before the valid bit clears", &Config::invalid_limit,
+              estimation::range::hold_cycles),
       pose("mount", "world from F0: x,y,z (m),roll,pitch,yaw (rad), R = Rz(yaw) Ry(pitch) Rx(roll)", &Config::mount),
       pose("rest_pose", "platform in F0 at rest (tare, start-up mode choice): x,y,z (m),roll,pitch,yaw (rad)",
            &Config::rest_pose),
@@ -199,12 +210,14 @@ const std::vector<Key>& keys() {
                       &Config::button_channels),
       real("button_threshold", "a switch reads pressed above this many counts", &Config::button_threshold, 0, 65535),
       integer("deadman_button", "button bit (0..4) whose release freezes the pose; -1 none", &Config::deadman_button,
-              -1, 4),
+              estimation::range::deadman_button),
       boolean("monitor", "run the fault monitor (false: plain per-channel checks only)", &Config::monitor),
-      real("noise_counts", "the device's sensor noise, counts (one sigma per sample)", &Config::noise_counts, 0.01,
-           1000),
-      real("false_alarm", "the monitor's per-sample false-alarm probability", &Config::false_alarm, 1e-15, 0.1),
-      real("edge_sigma", "model error of a platform edge closure, m (one sigma)", &Config::edge_sigma, 0, 1),
+      real("noise_counts", "the device's sensor noise, counts (one sigma per sample)", &Config::noise_counts,
+           estimation::range::noise_counts),
+      real("false_alarm", "the monitor's per-sample false-alarm probability", &Config::false_alarm,
+           estimation::range::false_alarm),
+      real("edge_sigma", "model error of a platform edge closure, m (one sigma)", &Config::edge_sigma,
+           estimation::range::edge_sigma_m),
       scalar<std::string>(
           "uncertainty_layout", "layout judged for near-uncertainty: in-use | 111/110/011", &Config::uncertainty_layout,
           [](const std::string& v) {
@@ -214,11 +227,12 @@ const std::vector<Key>& keys() {
             return v;
           },
           [](const std::string& v) { return v; }),
-      real("near_uncertainty", "near-uncertainty flag below this conditioning index", &Config::near_uncertainty, 0, 1),
-      real("near_uncertainty_clear", "and cleared above this index (hysteresis)", &Config::near_uncertainty_clear, 0,
-           1),
-      real("mode_ambiguity", "another assembly mode this near (m) sets the ambiguous flag", &Config::mode_ambiguity, 0,
-           10),
+      real("near_uncertainty", "near-uncertainty flag below this conditioning index", &Config::near_uncertainty,
+           estimation::range::near_uncertainty),
+      real("near_uncertainty_clear", "and cleared above this index (hysteresis)", &Config::near_uncertainty_clear,
+           estimation::range::near_uncertainty),
+      real("mode_ambiguity", "another assembly mode this near (m) sets the ambiguous flag", &Config::mode_ambiguity,
+           estimation::range::mode_ambiguity_m),
       boolean("realtime", "try SCHED_FIFO, mlockall and the CPU affinity", &Config::realtime),
       integer("priority", "SCHED_FIFO priority 1..99", &Config::priority, 1, 99),
       integer("cpu", "CPU to pin the loop thread to (-1: none)", &Config::cpu, -1, 1023),
@@ -524,14 +538,46 @@ std::vector<sim::ButtonEvent> parse_button(const std::string& spec) {
   return e;
 }
 
+namespace {
+
+std::string on_one_line(std::string s) {
+  std::replace(s.begin(), s.end(), '\n', ' ');
+  std::replace(s.begin(), s.end(), '\r', ' ');
+  return s;
+}
+
+}  // namespace
+
+ConfigError::ConfigError(std::string message) : std::runtime_error(on_one_line(std::move(message))) {}
+
+namespace {
+
+/// yaml-cpp's error as a ConfigError naming the file and line.
+ConfigError yaml_error(const std::string& path, const YAML::Exception& e) {
+  return ConfigError(path + (e.mark.is_null() ? "" : ":" + std::to_string(e.mark.line + 1)) + ": " + e.msg);
+}
+
+}  // namespace
+
 void load_config_file(const std::string& path, Config& c) {
+  std::string text;
+  try {
+    text = read_regular_file(path, max_config_file_bytes);
+  } catch (const std::runtime_error& e) {
+    throw ConfigError(path + ": cannot read the config file: " + e.what());
+  }
+  load_config_text(text, path, c);
+}
+
+void load_config_text(const std::string& text, const std::string& path, Config& c) {
   YAML::Node root;
   try {
-    root = YAML::Load(read_regular_file(path, max_config_file_bytes));
-  } catch (const std::runtime_error& e) {
-    if (const auto* yaml = dynamic_cast<const YAML::Exception*>(&e))
-      throw ConfigError(path + ":" + std::to_string(yaml->mark.line + 1) + ": " + yaml->msg);
-    throw ConfigError(path + ": cannot read the config file: " + e.what());
+    io::check_single_yaml_document(text, "one configuration per file");
+    root = YAML::Load(text);
+  } catch (const io::YamlDocumentError& e) {
+    throw ConfigError(path + ":" + std::to_string(e.line()) + ": " + e.what());
+  } catch (const YAML::Exception& e) {
+    throw yaml_error(path, e);
   }
   if (root.IsNull()) return;
   if (!root.IsMap()) throw ConfigError(path + ":" + yaml_line(root) + ": the config must be a map of key: value");
@@ -599,7 +645,14 @@ void load_config_file(const std::string& path, Config& c) {
       }
     }
   };
-  read_map(root, "");
+  try {
+    read_map(root, "");
+  } catch (const YAML::BadConversion& e) {
+    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) +
+                      ": a map or list where a key or value belongs (yaml-cpp: bad conversion)");
+  } catch (const YAML::Exception& e) {
+    throw yaml_error(path, e);
+  }
 }
 
 std::string format_config(const Config& c) {

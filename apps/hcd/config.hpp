@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "parakin/estimation/options.hpp"
 #include "parakin/sim/device.hpp"
 #include "parakin/stream/packet.hpp"
 
@@ -19,7 +20,8 @@ namespace parakin::hcd {
 
 class ConfigError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  /// One line whatever the message quotes: its line breaks become spaces.
+  explicit ConfigError(std::string message);
 };
 
 // --- canopen backend: the `canopen:` section of the YAML file (no flags; docs/canopen.md) ---
@@ -61,6 +63,12 @@ struct CanOpenConfig {
 std::vector<CanOpenNodeConfig> canopen_nodes(const CanOpenConfig& c);
 // --- end canopen ---
 
+/// The estimation pipeline's default settings: the defaults of the keys that configure it.
+inline const estimation::Settings& pipeline_defaults() {
+  static const estimation::Settings s;
+  return s;
+}
+
 struct Config {
   std::string backend = "sim";                       ///< sim | socketcan | canopen | replay
   std::string model = "rsi-nominal";                 ///< built-in model name
@@ -70,21 +78,24 @@ struct Config {
   int stream_version = stream::protocol_version;     ///< of the packets sent (2: no bus state, 1: no covariance)
   double duration = 0;                               ///< s; 0: until SIGTERM / SIGINT
   std::uint8_t device_id = 0;
-  int filter_window = 5;
-  int invalid_limit = 20;
-  std::vector<double> mount{0, 0, 0, 0, 0, 0};               ///< world from F0: x y z (m) roll pitch yaw (rad)
-  std::vector<double> rest_pose{0, 0, -0.0677164, 0, 0, 0};  ///< platform in F0 at rest: x y z (m) roll pitch yaw (rad)
-  std::vector<int> button_channels{27, 28, 29, 30, 31};      ///< switches (Table D.1), bit order of the wire format
-  double button_threshold = 2560;                            ///< counts: pressed above
-  int deadman_button = -1;
-  bool monitor = true;                        ///< run the fault monitor (false: plain per-channel checks only)
-  double noise_counts = 0.7;                  ///< the device's sensor noise, counts (one sigma per sample)
-  double false_alarm = 1e-7;                  ///< the monitor's per-sample false-alarm probability
-  double edge_sigma = 0;                      ///< model error of a platform edge closure, m (one sigma)
-  std::string uncertainty_layout = "in-use";  ///< layout judged for near-uncertainty: in-use | 111/110/011
-  double near_uncertainty = 0.05;             ///< flag below this conditioning index
-  double near_uncertainty_clear = 0.08;       ///< clear above this index
-  double mode_ambiguity = 0.002;              ///< m: another assembly mode this near sets the ambiguous flag
+  int filter_window = pipeline_defaults().filter_window;
+  int invalid_limit = pipeline_defaults().hold_cycles;
+  std::vector<double> mount{0, 0, 0, 0, 0, 0};  ///< world from F0: x y z (m) roll pitch yaw (rad)
+  std::vector<double> rest_pose{
+      pipeline_defaults().rest_pose.begin(),
+      pipeline_defaults().rest_pose.end()};              ///< platform in F0 at rest: x y z (m) roll pitch yaw (rad)
+  std::vector<int> button_channels{27, 28, 29, 30, 31};  ///< switches (Table D.1), bit order of the wire format
+  double button_threshold = 2560;                        ///< counts: pressed above
+  int deadman_button = pipeline_defaults().deadman_button;
+  bool monitor = true;  ///< run the fault monitor (false: plain per-channel checks only)
+  double noise_counts = pipeline_defaults().noise_counts;  ///< the device's sensor noise, counts (one sigma per sample)
+  double false_alarm = pipeline_defaults().false_alarm;    ///< the monitor's per-sample false-alarm probability
+  double edge_sigma = pipeline_defaults().edge_sigma_m;    ///< model error of a platform edge closure, m (one sigma)
+  std::string uncertainty_layout = "in-use";               ///< layout judged for near-uncertainty: in-use | 111/110/011
+  double near_uncertainty = pipeline_defaults().near_uncertainty;              ///< flag below this conditioning index
+  double near_uncertainty_clear = pipeline_defaults().near_uncertainty_clear;  ///< clear above this index
+  double mode_ambiguity =
+      pipeline_defaults().mode_ambiguity_m;  ///< m: another assembly mode this near sets the ambiguous flag
   bool realtime = true;
   int priority = 80;
   bool spin = false;
@@ -131,6 +142,8 @@ Invocation parse_command_line(const std::vector<std::string>& args);
 
 /// Reads a YAML config file into `c` (only the keys it has). Throws ConfigError.
 void load_config_file(const std::string& path, Config& c);
+/// The same for the file's text; `path` names it in the errors.
+void load_config_text(const std::string& text, const std::string& path, Config& c);
 
 /// The configuration as YAML that load_config_file reads back to the same values.
 std::string format_config(const Config& c);

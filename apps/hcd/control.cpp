@@ -212,8 +212,10 @@ std::string Control::handle(const std::string& line, Loop& loop, const Config& c
     const std::uint64_t n = loop.cycles();
     for (int k = 0; k < 2000 && loop.cycles() < n + 2; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     recorder->stop();
-    const std::string reply = "ok record-stop: " + recorder->path() + ": " + std::to_string(recorder->written()) +
-                              " frames, " + std::to_string(recorder->dropped()) + " dropped";
+    const std::string reply =
+        (recorder->error() ? "error record-stop: " : "ok record-stop: ") + recorder->path() + ": " +
+        std::to_string(recorder->written()) + " frames, " + std::to_string(recorder->dropped()) + " dropped" +
+        (recorder->error() ? ", write error: " + std::string(std::strerror(recorder->error())) : "");
     recorder.reset();
     return reply;
   }

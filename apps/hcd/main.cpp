@@ -157,6 +157,7 @@ int run(const Invocation& inv) {
     thread = std::thread(body);
   }
   EventLog events;
+  bool record_failure_logged = false;
   const timespec tick{0, 50 * 1000 * 1000};
   while (!finished.load()) {
     siginfo_t info;
@@ -175,6 +176,11 @@ int run(const Invocation& inv) {
     }
     events.poll(loop, sender, c.invalid_limit);
     control.serve(loop, c, models, recorder);
+    if (recorder && recorder->error() && !record_failure_logged) {
+      std::fprintf(stderr, "hcd: recording %s: %s after %" PRIu64 " frames: recording stopped, the loop goes on\n",
+                   recorder->path().c_str(), std::strerror(recorder->error()), recorder->written());
+      record_failure_logged = true;
+    }
   }
   thread.join();
 #ifdef PARAKIN_HAVE_ROS2
@@ -187,8 +193,9 @@ int run(const Invocation& inv) {
   events.poll(loop, sender, c.invalid_limit);
   if (recorder) {
     recorder->stop();
-    std::fprintf(stderr, "hcd: recording %s: %" PRIu64 " frames written, %" PRIu64 " dropped%s\n", c.record.c_str(),
-                 recorder->written(), recorder->dropped(), recorder->error() ? " (write error)" : "");
+    std::fprintf(stderr, "hcd: recording %s: %" PRIu64 " frames written, %" PRIu64 " dropped%s%s\n",
+                 recorder->path().c_str(), recorder->written(), recorder->dropped(),
+                 recorder->error() ? ", write error: " : "", recorder->error() ? std::strerror(recorder->error()) : "");
   }
   stream::StatsPacket s;
   std::fprintf(stderr, "hcd: stopped after %" PRIu64 " cycles, %" PRIu64 " overruns, %" PRIu64 " send errors\n",

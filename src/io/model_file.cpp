@@ -4,6 +4,7 @@
 #include "parakin/io/model_file.hpp"
 #include "parakin/device/frame.hpp"
 #include "parakin/io/atomic_file.hpp"
+#include "parakin/io/yaml_document.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -23,7 +24,6 @@
 #include <sstream>
 #include <vector>
 
-#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 namespace parakin {
@@ -528,44 +528,14 @@ ModelFileError::ModelFileError(std::string source, int line, std::string key, st
 
 namespace {
 
-/// Where each document of a YAML stream starts; builds nothing.
-class DocumentStarts : public YAML::EventHandler {
- public:
-  std::vector<YAML::Mark> marks;
-  void OnDocumentStart(const YAML::Mark& mark) override { marks.push_back(mark); }
-  void OnDocumentEnd() override {}
-  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
-  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
-  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
-  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
-  void OnSequenceEnd() override {}
-  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
-  void OnMapEnd() override {}
-};
-
-/// The one document of `yaml_text` (a null node for none). The documents are counted
-/// first, up to three: yaml-cpp (0.7 at least) does not consume a ',' outside a flow
-/// collection ("[a],", jbeder/yaml-cpp#1040) and reports an empty document at that place
-/// again and again, so that YAML::LoadAll never returns and fills the memory. A document
-/// starting where the previous one did is that case.
+/// The one document of `yaml_text` (a null node for none).
 YAML::Node single_document(const std::string& yaml_text, const std::string& source_name) {
-  std::istringstream in(yaml_text);
-  YAML::Parser parser(in);
-  DocumentStarts starts;
-  while (starts.marks.size() < 3 && parser.HandleNextDocument(starts)) {}
-  const std::vector<YAML::Mark>& m = starts.marks;
-  for (std::size_t k = 1; k < m.size(); ++k)
-    if (m[k].pos == m[k - 1].pos) {
-      const bool comma =
-          m[k].pos >= 0 && std::size_t(m[k].pos) < yaml_text.size() && yaml_text[std::size_t(m[k].pos)] == ',';
-      throw ModelFileError(source_name, m[k].line + 1, "",
-                           std::string("YAML syntax error: ") +
-                               (comma ? "',' outside a flow sequence or mapping" : "a token that begins no value") +
-                               " (column " + std::to_string(m[k].column + 1) + ")");
-    }
-  if (m.size() > 1)
-    throw ModelFileError(source_name, m[1].line + 1, "", "more than one YAML document (one model per file)");
-  return m.empty() ? YAML::Node() : YAML::Load(yaml_text);
+  try {
+    io::check_single_yaml_document(yaml_text, "one model per file");
+  } catch (const io::YamlDocumentError& e) {
+    throw ModelFileError(source_name, e.line(), "", e.what());
+  }
+  return YAML::Load(yaml_text);
 }
 
 AnyModel parse_document(const std::string& yaml_text, const std::string& source_name, std::size_t count) {

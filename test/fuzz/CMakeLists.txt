@@ -126,7 +126,7 @@ if(TARGET parakin_io)
   # yaml-cpp itself is not instrumented: the libFuzzer build links the installed library.
   # fuzz_model_file: model files (parse_any_model, format_model; docs/model-file.md).
   parakin_add_fuzzer(fuzz_model_file
-    CLANG_SOURCES ${_src}/io/model_file.cpp ${_src}/io/atomic_file.cpp
+    CLANG_SOURCES ${_src}/io/model_file.cpp ${_src}/io/atomic_file.cpp ${_src}/io/yaml_document.cpp
     LIBS parakin::io
     CLANG_FLAGS -lyaml-cpp
     MAX_LEN 8192)
@@ -144,6 +144,7 @@ if(TARGET parakin AND TARGET parakin_io)
   parakin_add_fuzzer(fuzz_json_lines
     SOURCES ${PROJECT_SOURCE_DIR}/apps/parakin/command.cpp
     CLANG_SOURCES ${_src}/io/model_file.cpp ${_src}/io/model_source.cpp ${_src}/io/atomic_file.cpp
+                  ${_src}/io/yaml_document.cpp
     INCLUDES ${PROJECT_SOURCE_DIR}/apps/parakin ${PROJECT_SOURCE_DIR}/apps/common
     LIBS parakin::io nlohmann_json::nlohmann_json CLI11::CLI11
     CLANG_FLAGS -DPARAKIN_SHIPPED_MODELS_DIR="${PROJECT_SOURCE_DIR}/models" -lyaml-cpp
@@ -151,9 +152,21 @@ if(TARGET parakin AND TARGET parakin_io)
 endif()
 
 # fuzz_control_request: hcd's control request lines (apps/hcd/request.cpp).
+# fuzz_hcd_config: hcd's YAML configuration (apps/hcd/config.cpp, docs/hcd.md).
 if(TARGET hcd)
   parakin_add_fuzzer(fuzz_control_request
     SOURCES ${PROJECT_SOURCE_DIR}/apps/hcd/request.cpp
     INCLUDES ${PROJECT_SOURCE_DIR}/apps/hcd
     MAX_LEN 512)
+  parakin_add_fuzzer(fuzz_hcd_config
+    CLANG_SOURCES ${PROJECT_SOURCE_DIR}/apps/hcd/config.cpp ${PROJECT_SOURCE_DIR}/apps/common/numbers.cpp
+                  ${_src}/io/atomic_file.cpp ${_src}/io/yaml_document.cpp
+                  ${PROJECT_SOURCE_DIR}/drivers/canopen/src/canopen_codec.cpp
+                  ${PROJECT_SOURCE_DIR}/drivers/socketcan/src/can_codec.cpp
+    INCLUDES ${PROJECT_SOURCE_DIR}/apps/hcd ${PROJECT_SOURCE_DIR}/apps/common
+             ${PROJECT_SOURCE_DIR}/drivers/canopen/include ${PROJECT_SOURCE_DIR}/drivers/socketcan/include
+             ${PROJECT_SOURCE_DIR}/drivers/sim/include ${PROJECT_SOURCE_DIR}/drivers/replay/include
+    LIBS parakin_hcd
+    CLANG_FLAGS -DPARAKIN_HAVE_CANOPEN -lyaml-cpp
+    MAX_LEN 4096)
 endif()

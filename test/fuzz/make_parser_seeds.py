@@ -3,7 +3,7 @@
 """Writes the seed corpora of the parser fuzz targets (test/fuzz/corpus/<name>/, a few files
 each): json_lines (request streams), model_file (shipped models and small variants),
 counts_log (CSV logs), recording (a repair byte, then a recording: fuzz_recording.cpp),
-control_request (request lines) and packet (a mode byte, then a datagram or fields:
+control_request (request lines), hcd_config (hcd's configuration files) and packet (a mode byte, then a datagram or fields:
 fuzz_packet.cpp). Stream packets are encoded by the Python stream module.
 
 usage: make_parser_seeds.py   (rewrites every corpus directory it makes)"""
@@ -130,6 +130,20 @@ def control_requests():
     return seeds
 
 
+def hcd_configs():
+    return {
+        "sim": "backend: sim\nrate: 1000\nmodel: rsi-nominal\nfilter_window: 5\ndest: [127.0.0.1:45454]\n"
+               "mount: [0, 0, 0.1, 0, 0, 0]\nsim_fault: [\"20:bias:40:1.5\"]\nsim_button: [\"0:1:0.5\"]\n",
+        "ros2": "ros2:\n  enable: false\n  domain_id: 7\n  namespace: hc\n  tf: true\nnoise_counts: 0.7\n",
+        "canopen": "backend: canopen\ncan_if: can0\nrate: 1000\ncanopen:\n  nmt: start          # start: hcd sends NMT start; wait: another master starts the nodes\n  sync: true          # hcd sends SYNC at the start of each cycle; false: event-driven TPDOs\n  configure: true     # at start, write by SDO: heartbeat time, transmission types, preset mappings\n  heartbeat_ms: 100   # the nodes' heartbeat producer time (0: read each node's 0x1017)\n  event_timer_ms: 0   # event mode with configure: the TPDOs' event timer\n  sdo_timeout_ms: 500\n  start_timeout_ms: 5000\n  nodes:\n    - id: 1\n      preset: cia401                       # analog input k on analog[k-1], digital input k on switches[k-1]\n      analog: [18, 19, 20, 21, 22, 23, 24, 25]\n      scale: 0.0625                        # counts = scale * value + offset\n      offset: 2048\n    - id: 2\n      preset: cia401\n      analog: [26]\n      switches: [27, 28, 29, 30, 31]\n    - id: 3                                # a module without the preset: channels one by one\n      channels:\n        - {channel: 18, object: 0x6401, sub: 1, scale: 0.0625, offset: 2048}\n        - {channel: 19, pdo: 2, byte: 2, type: i16}          # TPDO2 of node 3, bytes 2-3\n        - {channel: 27, cob_id: 0x183, byte: 0, bit: 0, scale: 4095}\n",
+        "replay": "backend: replay\nreplay: run.pkrc\nreplay_rate: 500\nrecord: \"\"\nbutton_channels: [27, 28, 29, 30, 31]\n",
+        "two_documents": "rate: 1000\n---\nrate: 2000\n",
+        "stray_comma": "rate: 1000\n,\n",
+        "line_break_in_yaml_message": b"rate: 1000\n---\nrate: 20\x1a\x00\n",  # yaml-cpp quotes the '\n'
+        "map_as_key": "canopen:\n  nodes:\n    - id: 3\n      channels:\n        - {channel: 19, type16 }:  i\n",
+    }
+
+
 def packets():
     ps = stream_module()
     pose2 = ps.PosePacket(flags=0x1F, seq=12345, t_mono_ns=10**9, t_unix_ns=1_700_000_000 * 10**9,
@@ -163,4 +177,5 @@ if __name__ == "__main__":
     write("counts_log", counts_logs())
     write("recording", recordings())
     write("control_request", control_requests())
+    write("hcd_config", hcd_configs())
     write("packet", packets())

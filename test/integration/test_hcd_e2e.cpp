@@ -21,6 +21,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <random>
@@ -370,6 +371,33 @@ TEST(HcdEndToEnd, UnreachableDestinationDoesNotStopTheLoop) {
   expect_contiguous(rx.poses, 1000);
 }
 
+// A full disk (a 64 KiB tmpfs, where this process may mount one) mid-recording: one log
+// line naming the error, every pose still sent, the partial recording replayable, exit 1.
+TEST(HcdEndToEnd, ADiskFillingUpStopsTheRecordingNotTheLoop) {
+  const std::string dir = temp("full_disk");
+  ASSERT_EQ(::mkdir(dir.c_str(), 0755), 0);
+  if (std::system(("mount -t tmpfs -o size=64k tmpfs '" + dir + "' 2>/dev/null").c_str()) != 0) {
+    ::rmdir(dir.c_str());
+    GTEST_SKIP() << "cannot mount a small tmpfs here (needs root)";
+  }
+  const std::string record = dir + "/run.pkrc";
+  Listener rx;
+  const auto [rc, err] =
+      run_hcd({"--duration", "1", "--dest", rx.dest(), "--record", record, "--control-socket", "none"});
+  rx.finish();
+  const drivers::Recording r = drivers::read_recording(record);
+  std::system(("umount '" + dir + "'").c_str());
+  ::rmdir(dir.c_str());
+
+  EXPECT_EQ(rc, 1) << err;
+  EXPECT_NE(err.find("hcd: recording " + record + ": No space left on device after "), std::string::npos) << err;
+  EXPECT_NE(err.find("recording stopped, the loop goes on"), std::string::npos) << err;
+  EXPECT_NE(err.find("write error: No space left on device"), std::string::npos) << err;
+  expect_contiguous(rx.poses, 1000);
+  EXPECT_GT(r.frames.size(), 0u);
+  EXPECT_LT(r.frames.size(), 1000u);
+}
+
 TEST(HcdEndToEnd, ReplayOfATornRecordingUsesTheGoodPrefix) {
   Listener rx;
   const std::string record = temp("torn.pkrc");
@@ -408,6 +436,11 @@ TEST(HcdEndToEnd, BadInputIsOneLineExit2AndNothingStarted) {
       {{"--config", cfg}, "rate: 1000\nfilter_window: 99\n", "bad.yaml:2: filter_window: 99 not in [1, 32]"},
       {{"--config", cfg}, "rate: 1000\nspeed: 3\n", "bad.yaml:2: speed: unknown key"},
       {{"--config", cfg}, "rate: [1, 2\n", "bad.yaml:"},
+      {{"--config", cfg},
+       "rate: 1000\n---\nrate: 2000\n",
+       "bad.yaml:2: more than one YAML document (one configuration per file)"},
+      {{"--config", cfg}, "rate: 1000\n,\n", "bad.yaml:2: end of map not found"},
+      {{"--config", cfg}, "rate: 1000\n{a: 1}: 2\n", "bad.yaml:2: a map or list where a key or value belongs"},
       // Without drivers/socketcan: "not available"; with it: no CAN interface on this machine.
       {{"--config", cfg}, "backend: socketcan\ncan_if: nocan7\n", "socketcan"},
       {{"--backend", "socketcan", "--rate", "4000"}, "", "can_fd: a sample is 5 classic CAN frames"},

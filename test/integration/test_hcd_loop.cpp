@@ -519,7 +519,7 @@ TEST(HcdLoop, FourBranchModelRefusesAFixedUncertaintyLayout) {
 TEST(HcdLoop, FourBranchAmbiguityFlagAndVelocity) {
   Config c = four_branch_config();
   c.mode_ambiguity = 10;  // m
-  c.noise_counts = 0;     // exact counts: the miss tolerance at its floor
+  c.noise_counts = 0.01;  // nearly exact counts: the miss tolerance near its floor
   const std::unique_ptr<ModelState> model = load_model_state(c);
   drivers::SimOptions o;
   o.seed = 3;

@@ -100,6 +100,12 @@ def cases(parakin, hcd, hcdctl, models, tmp):
             f.write(model_text.replace(old, new, 1))
         return path
 
+    def config_file(text):
+        path = os.path.join(tmp, "hcd%d.yaml" % len(os.listdir(tmp)))
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+
     def log_with(cell):
         path = os.path.join(tmp, "log%d.csv" % len(os.listdir(tmp)))
         subprocess.run(p("simulate", "--model", "rsi-nominal", "--poses", "40", "--out", path), check=True)
@@ -162,6 +168,11 @@ def cases(parakin, hcd, hcdctl, models, tmp):
              "--out", os.path.join(tmp, "c.csv")), "not a regular file"),
         Case("file", "hcd --model-file /dev/zero", h("--model-file", "/dev/zero", "--print-config"), "not a regular file"),
         Case("file", "hcd --config a directory", h("--config", tmp), tmp),
+        Case("config file", "hcd --config with a second YAML document",
+             h("--config", config_file("rate: 1000\n---\nrate: 2000\n"), "--print-config"),
+             ":2: more than one YAML document"),
+        Case("config file", "hcd --config with a stray ','", h("--config", config_file("rate: 1000\n,\n"), "--print-config"),
+             ":2: end of map not found"),
         Case("output file", "model --out /dev/full", p("model", "--model", "example", "--out", "/dev/full"),
              "not a regular file (a character device)"),
         Case("output file", "calibrate --summary in a missing directory keeps --out",

@@ -21,6 +21,30 @@ namespace parakin::estimation {
 /// Longest moving average of the readings (samples).
 inline constexpr int max_filter_window = 32;
 
+/// The closed range [lo, hi] of a numeric setting.
+struct Range {
+  double lo;  ///< smallest valid value
+  double hi;  ///< largest valid value
+  /// `v` lies in the range (false for NaN).
+  constexpr bool contains(double v) const noexcept { return v >= lo && v <= hi; }
+};
+
+/// The ranges of Settings' numeric members, which invalid_reason() checks; hcd's
+/// configuration keys of the same names check the same ranges.
+namespace range {
+inline constexpr Range filter_window{1, max_filter_window};               ///< samples
+inline constexpr Range noise_counts{0.01, 1000};                          ///< counts
+inline constexpr Range false_alarm{1e-15, 0.1};                           ///< probability per sample
+inline constexpr Range edge_sigma_m{0, 1};                                ///< m
+inline constexpr Range near_uncertainty{0, 1};                            ///< conditioning index
+inline constexpr Range mode_ambiguity_m{0, 10};                           ///< m
+inline constexpr Range hold_cycles{1, 1000000};                           ///< cycles
+inline constexpr Range deadman_button{-1, device::ButtonMap::count - 1};  ///< button bit, -1 none
+inline constexpr Range acceleration_noise_m{1e-12, 1e3};                  ///< m / s^1.5
+inline constexpr Range angular_acceleration_noise{1e-12, 1e4};            ///< rad / s^1.5
+inline constexpr Range innovation_gate{12.6, 1e6};                        ///< chi-square 6
+}  // namespace range
+
 /// The pipeline's settings, in metres, radians and counts (see the file comment); check
 /// them with invalid_reason().
 struct Settings {
@@ -93,31 +117,35 @@ inline std::string invalid_reason(const Settings& s) {
     std::snprintf(b, sizeof b, "%s: %.9g %s", name, v, want);
     return std::string(b);
   };
-  if (s.filter_window < 1 || s.filter_window > max_filter_window)
-    return bad("filter_window", s.filter_window, "is not in 1..32");
-  if (!(std::isfinite(s.noise_counts) && s.noise_counts >= 0 && s.noise_counts <= 1000))
-    return bad("noise_counts", s.noise_counts, "is not in 0..1000 counts");
-  if (!(s.false_alarm >= 1e-15 && s.false_alarm <= 0.1))
-    return bad("false_alarm", s.false_alarm, "is not in 1e-15..0.1");
-  if (!(std::isfinite(s.edge_sigma_m) && s.edge_sigma_m >= 0 && s.edge_sigma_m <= 1))
-    return bad("edge_sigma", s.edge_sigma_m, "is not in 0..1 m");
+  const auto outside = [&](const char* name, double v, const Range& r, const char* unit) {
+    std::snprintf(b, sizeof b, "%s: %.9g is not in %.9g..%.9g%s%s", name, v, r.lo, r.hi, *unit ? " " : "", unit);
+    return std::string(b);
+  };
+  if (!range::filter_window.contains(s.filter_window))
+    return outside("filter_window", s.filter_window, range::filter_window, "");
+  if (!range::noise_counts.contains(s.noise_counts))
+    return outside("noise_counts", s.noise_counts, range::noise_counts, "counts");
+  if (!range::false_alarm.contains(s.false_alarm)) return outside("false_alarm", s.false_alarm, range::false_alarm, "");
+  if (!range::edge_sigma_m.contains(s.edge_sigma_m))
+    return outside("edge_sigma", s.edge_sigma_m, range::edge_sigma_m, "m");
   for (int k = 0; k < 6; ++k)
     if (!std::isfinite(s.rest_pose[k]) || std::abs(s.rest_pose[k]) > (k < 3 ? 10.0 : 2 * Constants<double>::pi()))
       return bad("rest_pose", s.rest_pose[k], k < 3 ? "is not a position within 10 m" : "is not an angle within 2 pi");
-  if (!(s.near_uncertainty >= 0 && s.near_uncertainty <= 1))
-    return bad("near_uncertainty", s.near_uncertainty, "is not in 0..1");
-  if (!(s.near_uncertainty_clear >= s.near_uncertainty && s.near_uncertainty_clear <= 1))
+  if (!range::near_uncertainty.contains(s.near_uncertainty))
+    return outside("near_uncertainty", s.near_uncertainty, range::near_uncertainty, "");
+  if (!(s.near_uncertainty_clear >= s.near_uncertainty && range::near_uncertainty.contains(s.near_uncertainty_clear)))
     return bad("near_uncertainty_clear", s.near_uncertainty_clear, "is not in near_uncertainty..1");
-  if (!(std::isfinite(s.mode_ambiguity_m) && s.mode_ambiguity_m >= 0 && s.mode_ambiguity_m <= 10))
-    return bad("mode_ambiguity", s.mode_ambiguity_m, "is not in 0..10 m");
-  if (!(s.acceleration_noise_m > 0 && s.acceleration_noise_m <= 1e3))
-    return bad("acceleration_noise", s.acceleration_noise_m, "is not in (0, 1000] m/s^1.5");
-  if (!(s.angular_acceleration_noise > 0 && s.angular_acceleration_noise <= 1e4))
-    return bad("angular_acceleration_noise", s.angular_acceleration_noise, "is not in (0, 10000] rad/s^1.5");
-  if (!(s.innovation_gate >= 12.6 && s.innovation_gate <= 1e6))
+  if (!range::mode_ambiguity_m.contains(s.mode_ambiguity_m))
+    return outside("mode_ambiguity", s.mode_ambiguity_m, range::mode_ambiguity_m, "m");
+  if (!range::acceleration_noise_m.contains(s.acceleration_noise_m))
+    return outside("acceleration_noise", s.acceleration_noise_m, range::acceleration_noise_m, "m/s^1.5");
+  if (!range::angular_acceleration_noise.contains(s.angular_acceleration_noise))
+    return outside("angular_acceleration_noise", s.angular_acceleration_noise, range::angular_acceleration_noise,
+                   "rad/s^1.5");
+  if (!range::innovation_gate.contains(s.innovation_gate))
     return bad("innovation_gate", s.innovation_gate, "is not in 12.6..1e6 (chi-square 6: 12.6 is its 95% point)");
-  if (s.hold_cycles < 1 || s.hold_cycles > 1000000) return bad("hold_cycles", s.hold_cycles, "is not in 1..1000000");
-  if (s.deadman_button < -1 || s.deadman_button >= device::ButtonMap::count)
+  if (!range::hold_cycles.contains(s.hold_cycles)) return outside("hold_cycles", s.hold_cycles, range::hold_cycles, "");
+  if (!range::deadman_button.contains(s.deadman_button))
     return bad("deadman_button", s.deadman_button, "is not -1 (none) or a button bit 0..4");
   const device::AdSpan& a = s.span;
   if (!(a.converter_max > 0 && a.pot_low >= 0 && a.pot_low < a.pot_high && a.pot_high <= a.converter_max &&

@@ -203,7 +203,8 @@ struct BasicTolerance {
   /// caller's least-squares polish then finds.
   Real gate = Real(10);
 };
-using Tolerance = BasicTolerance<double>;
+using Tolerance = BasicTolerance<double>;  ///< the tolerances of a double solve
+/// The tolerances of a solve in `Scalar` (in its plain type: float for float, double for Jets).
 template <class Scalar>
 using ToleranceOf = BasicTolerance<RealOf<Scalar>>;
 

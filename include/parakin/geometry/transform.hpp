@@ -31,6 +31,7 @@ struct Transform {
     R.setIdentity();
     p.setZero();
   }
+  /// T_AB from its rotation and translation.
   Transform(const Matrix3<Scalar>& R_AB, const Vector3<Scalar>& p_AB) : R(R_AB), p(p_AB) {}
 
   /// T_AA (also what a default-constructed Transform is).
