@@ -68,5 +68,5 @@ if(PARAKIN_CLANG_TIDY AND PARAKIN_BUILD_TESTS)
     COMMAND ${PARAKIN_CLANG_TIDY} --quiet --config-file=${PROJECT_SOURCE_DIR}/.clang-tidy
             ${PROJECT_SOURCE_DIR}/test/compile/core_headers_strict.cpp
             -- -std=c++17 -fno-exceptions -fno-rtti -I${PROJECT_SOURCE_DIR}/include -isystem ${_eigen_include})
-  set_tests_properties(clang_tidy_core PROPERTIES TIMEOUT 1200)
+  set_tests_properties(clang_tidy_core PROPERTIES TIMEOUT 1200 COST 150)
 endif()

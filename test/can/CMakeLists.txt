@@ -22,7 +22,7 @@ target_include_directories(vcan_test PRIVATE ${PROJECT_SOURCE_DIR}/test)
 target_link_options(vcan_test PRIVATE -static)
 add_test(NAME socketcan_vcan_vm
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_vm.sh $<TARGET_FILE:vcan_test> ${CMAKE_CURRENT_BINARY_DIR}/vm)
-set_tests_properties(socketcan_vcan_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 150)
+set_tests_properties(socketcan_vcan_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 150 COST 60)
 
 # canopen_vm: hcd's canopen backend against simulated CiA 401 nodes (the Python canopen
 # package from .venv) and the socketcan backend against cansend, in a QEMU VM running the
@@ -32,5 +32,5 @@ if(TARGET hcd AND TARGET parakin_driver_canopen)
   add_test(NAME canopen_vm
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_canopen_vm.sh $<TARGET_FILE:hcd> ${PARAKIN_VENV_PYTHON}
                    ${CMAKE_CURRENT_BINARY_DIR}/canopen_vm)
-  set_tests_properties(canopen_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+  set_tests_properties(canopen_vm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 COST 180)
 endif()

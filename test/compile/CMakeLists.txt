@@ -33,7 +33,7 @@ target_compile_options(parakin_core_headers_strict PRIVATE
 add_test(NAME core_headers_strict
   COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --config $<CONFIG> --parallel 2
           --target parakin_core_headers_strict)
-set_tests_properties(core_headers_strict PROPERTIES TIMEOUT 1200)
+set_tests_properties(core_headers_strict PROPERTIES TIMEOUT 1200 COST 200)
 
 # The umbrella header lists every header of those directories.
 add_test(NAME umbrella_header_complete

@@ -23,4 +23,4 @@ add_test(NAME firmware_qemu
   COMMAND ${PARAKIN_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/run_on_qemu.sh
           $<TARGET_FILE:firmware_host> ${PROJECT_SOURCE_DIR}/include ${_eigen_inc}
           ${PROJECT_SOURCE_DIR}/examples/firmware ${CMAKE_CURRENT_BINARY_DIR}/qemu ${PARAKIN_FIRMWARE_MAX_TEXT})
-set_tests_properties(firmware_qemu PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200)
+set_tests_properties(firmware_qemu PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200 COST 200)

@@ -21,4 +21,4 @@ add_test(NAME packaging
           "-DSANITIZE=${PARAKIN_SANITIZE}"
           "-DPYTHON=${_packaging_python}"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/run_packaging_test.cmake)
-set_tests_properties(packaging PROPERTIES TIMEOUT 1200)
+set_tests_properties(packaging PROPERTIES TIMEOUT 1200 COST 240)

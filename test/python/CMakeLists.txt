@@ -22,4 +22,4 @@ set_tests_properties(python_example PROPERTIES LABELS python TIMEOUT 300 ENVIRON
 add_test(NAME python_pip_install
          COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/pip_install.py ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(python_pip_install PROPERTIES LABELS "python;pip" TIMEOUT 3600 SKIP_RETURN_CODE 77)
+set_tests_properties(python_pip_install PROPERTIES LABELS "python;pip" TIMEOUT 3600 SKIP_RETURN_CODE 77 COST 300)
