@@ -10,9 +10,13 @@
 // prismatic joints among the unsensed ones, and the 3-4 form's 2-2-2-2 and 3-3-1-1.
 // Writes a Markdown table to stdout.
 //
-//   eval_fdp_round_trip [--poses N] [--seed K] [--tol T] [--check [--max-misses M]]
+//   eval_fdp_round_trip [--poses N] [--seed K] [--tol T] [--case NAME] [--print-misses]
+//                       [--check [--max-misses M]]
 //
 // --poses: poses per case (default 10^4; the evaluation in docs/limits.md used 10^6).
+// --case: only the rows of that case (e.g. 2-2-2), with the same seeds as in the full run.
+// --print-misses: each three-branch miss's design, readings and pattern to stderr, as C++
+// for a regression test.
 // --check: exit 1 if a case missed more than M true modes (default 0; ctest allows the
 // 2-2-2 misses of docs/limits.md, where the eliminant is ill-conditioned).
 
@@ -80,6 +84,43 @@ AllJoints hide_unsensed(AllJoints q, const AllSensed& s) {
   return q;
 }
 
+/// A number as C++ source that reads back exactly.
+std::string literal(double x) {
+  if (std::isinf(x)) return x > 0 ? "kInf" : "-kInf";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+/// A miss as the initializer of a regression case (test/unit/test_fdp_222.cpp's Recorded):
+/// per branch its joints {type, theta, d, a, alpha, beta, lower, upper}, base {phi, r_b, z_b,
+/// alpha_b}, centre_3, attachment_P and joint values; then the unsensed pattern.
+void print_miss(const DesignSample& ds, const Sensed& s, const std::string& what) {
+  std::string out = "// " + what + "\n{{";
+  for (int i = 0; i < 3; ++i) {
+    const Branch<double>& b = ds.model.branches[i];
+    out += "{{";
+    for (int j = 0; j < 3; ++j) {
+      const Joint<double>& jt = b.joints[j];
+      out += "{" + std::to_string(int(jt.type));
+      for (const double x : {jt.theta, jt.d, jt.a, jt.alpha, jt.beta, jt.lower, jt.upper}) out += ", " + literal(x);
+      out += j < 2 ? "}, " : "}}, ";
+    }
+    const auto vec = [&](std::initializer_list<double> v) {
+      std::string r = "{";
+      for (const double x : v) r += (r.size() > 1 ? ", " : "") + literal(x);
+      return r + "}";
+    };
+    out += vec({b.base.phi, b.base.r_b, b.base.z_b, b.base.alpha_b}) + ", ";
+    out += vec({b.centre_3.x(), b.centre_3.y(), b.centre_3.z()}) + ", ";
+    out += vec({b.attachment_P.x(), b.attachment_P.y(), b.attachment_P.z()}) + ", ";
+    out += vec({ds.config.q[i][0], ds.config.q[i][1], ds.config.q[i][2]});
+    out += i < 2 ? "},\n " : "}}, ";
+  }
+  out += "\"" + unsensed_name(s) + "\"},\n";
+  std::fputs(out.c_str(), stderr);
+}
+
 void count(Tally& t, double best, bool degenerate, double tol, const std::string& what) {
   ++t.poses;
   t.degenerate += degenerate;
@@ -93,7 +134,8 @@ void count(Tally& t, double best, bool degenerate, double tol, const std::string
   }
 }
 
-Tally three_branch_case(std::array<int, 3> counts, bool prismatic, long poses, unsigned seed, double tol) {
+Tally three_branch_case(std::array<int, 3> counts, bool prismatic, long poses, unsigned seed, double tol,
+                        bool print_misses) {
   Tally t;
   std::mt19937 rng(seed);
   FdpOptions<double> opt;
@@ -109,7 +151,10 @@ Tally three_branch_case(std::array<int, 3> counts, bool prismatic, long poses, u
     fdp(ds.model, d, hide_unsensed(ds.config.q, s), s, r, opt);
     double best = std::numeric_limits<double>::infinity();
     for (const FdpSolution<double>& sol : r.solutions) best = std::min(best, pose_error(sol.pose, ds.config.T_0P));
-    count(t, best, r.degenerate, tol, "pose " + std::to_string(n) + " " + unsensed_name(s));
+    const std::string what = "seed " + std::to_string(seed) + " pose " + std::to_string(n) + " " + unsensed_name(s);
+    const long missed = t.missed;
+    count(t, best, r.degenerate, tol, what);
+    if (print_misses && t.missed > missed) print_miss(ds, s, what + " (nearest answer " + std::to_string(best) + ")");
   }
   t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return t;
@@ -148,6 +193,8 @@ int main(int argc, char** argv) {
   double tol = 1e-6;
   bool check = false;
   long max_misses = 0;
+  std::string only;
+  bool print_misses = false;
   for (int a = 1; a < argc; ++a) {
     const bool has_value = a + 1 < argc;
     if (!std::strcmp(argv[a], "--poses") && has_value) {
@@ -158,6 +205,10 @@ int main(int argc, char** argv) {
       tol = std::atof(argv[++a]);
     } else if (!std::strcmp(argv[a], "--max-misses") && has_value) {
       max_misses = std::atol(argv[++a]);
+    } else if (!std::strcmp(argv[a], "--case") && has_value) {
+      only = argv[++a];
+    } else if (!std::strcmp(argv[a], "--print-misses")) {
+      print_misses = true;
     } else if (!std::strcmp(argv[a], "--check")) {
       check = true;
     } else {
@@ -183,12 +234,17 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s %s: first miss: %s\n", name.c_str(), design, t.first_miss.c_str());
     worst = std::max(worst, t.missed);
   };
+  const auto selected = [&](const char* name) { return only.empty() || only == name; };
   unsigned k = 0;
   for (const Case& c : cases)
-    for (const bool prismatic : {false, true})
-      row(c.name, prismatic ? "with prismatic" : "revolute",
-          three_branch_case(c.counts, prismatic, poses, seed * 100 + k++, tol));
-  row("2-2-2-2", "3-4 form", four_branch_case(true, poses, seed * 100 + k++, tol));
-  row("3-3-1-1", "3-4 form", four_branch_case(false, poses, seed * 100 + k++, tol));
+    for (const bool prismatic : {false, true}) {
+      const unsigned case_seed = seed * 100 + k++;
+      if (selected(c.name))
+        row(c.name, prismatic ? "with prismatic" : "revolute",
+            three_branch_case(c.counts, prismatic, poses, case_seed, tol, print_misses));
+    }
+  if (selected("2-2-2-2")) row("2-2-2-2", "3-4 form", four_branch_case(true, poses, seed * 100 + k, tol));
+  ++k;
+  if (selected("3-3-1-1")) row("3-3-1-1", "3-4 form", four_branch_case(false, poses, seed * 100 + k, tol));
   return check && worst > max_misses ? 1 : 0;
 }

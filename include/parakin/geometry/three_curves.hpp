@@ -47,6 +47,11 @@ struct ThreeCurvesResult {
   /// Not yet polished; more than fit here set `degenerate`.
   StaticVector<ThreeCurvesCandidate<Scalar>, 128> candidates;
   int degree = 0;  ///< degree of the eliminant that was solved
+  /// Largest estimated error (rad) of a real root: the round-off of the eliminant's samples
+  /// over its slope there. Where roots crowd, or a curve's points barely depend on the
+  /// first point (it is near that circle's axis), the roots are rough to this much and the
+  /// pairs found from them may lie outside the refinement's reach of their modes.
+  double root_error = 0;
   /// The eliminant vanished identically (a continuum or a degenerate design), or more
   /// candidates than fit in `candidates` (modes may be missing).
   bool degenerate = false;
@@ -302,6 +307,9 @@ void three_curves(const std::array<Curve<Scalar>, 3>& c, const Vector3<Scalar>& 
     return;
   }
 
+  double noise = 0;  // the round-off of T, relative to its largest sample
+  for (int m = 0; m < N; ++m) noise = std::max(noise, std::abs(T[m]));
+  noise *= 1e-15;
   // T and dT/dsigma from the series.
   const auto series = [&](double sigma, double& f, double& df) {
     Cplx value = 0, slope = 0;
@@ -350,6 +358,12 @@ void three_curves(const std::array<Curve<Scalar>, 3>& c, const Vector3<Scalar>& 
     const double off = std::abs(std::abs(z) - 1), sigma = std::arg(z) + delta;
     if (off > band) continue;
     if (off < 1e-7) {
+      // A line's point at infinity (sigma = pi) is a multiple root of no consequence.
+      if (c[0].is_circle() || std::abs(std::cos(0.5 * sigma)) > 0.1) {
+        double f, df;
+        series(sigma, f, df);
+        out.root_error = std::max(out.root_error, df != 0 ? noise / std::abs(df) : pi);
+      }
       // Polishing may carry one of two close roots onto the other: then the estimate
       // stays too, for the caller's refinement.
       const double polished = polish(sigma);

@@ -206,9 +206,36 @@ void solve_unknown(FdpContext<Scalar>& c, int i, int j, int k, const Joints<Scal
   }
 }
 
+/// The candidates of three_curves.hpp with branch `first`'s curve as the eliminant's
+/// variable (the others in cyclic order), each refined on the loop equations by
+/// add_candidate. Returns the eliminant's root error (ThreeCurvesResult::root_error).
+template <class Scalar>
+double solve_three_curves(FdpContext<Scalar>& c, const std::array<Locus<Scalar>, 3>& L, const Joints<Scalar>& q0,
+                          int first, ThreeCurvesResult<Scalar>& found) {
+  const int b[3] = {first, (first + 1) % 3, (first + 2) % 3};
+  three_curves<Scalar>({L[b[0]].curve(), L[b[1]].curve(), L[b[2]].curve()},
+                       Vector3<Scalar>(c.data.edge[b[0]], c.data.edge[b[1]], c.data.edge[b[2]]),
+                       double(c.data.length_scale), found);
+  c.result.degenerate = c.result.degenerate || found.degenerate;
+  for (const ThreeCurvesCandidate<Scalar>& cand : found.candidates) {
+    Joints<Scalar> q = q0;
+    std::array<Vector3<Scalar>, 3> x;
+    for (int k = 0; k < 3; ++k) {
+      Hit<Scalar> h;
+      h.point = x[b[k]] = cand.x[k];
+      q[b[k]] = L[b[k]].joints(h, true);
+    }
+    add_candidate(c, q, cand.near_double, x, std::array<bool, 3>{});
+  }
+  return found.root_error;
+}
+
 /// 2-2-2: each branch end on the circle or line of its one unsensed joint, at the
 /// platform's edge lengths from the others (thesis 2.2.6): every mode from the eliminant
-/// of three_curves.hpp, each refined on the loop equations by add_candidate.
+/// of three_curves.hpp in branch A's curve. Where its roots are rough (root_error above
+/// 1e-6 rad: a few percent of random designs), modes it gives only roughly may be missed,
+/// so the eliminants in B's and C's curves, conditioned otherwise, add theirs; duplicates
+/// merge.
 template <class Scalar>
 void solve_222(FdpContext<Scalar>& c, const Joints<Scalar>& q0) {
   std::array<Locus<Scalar>, 3> L;
@@ -226,17 +253,8 @@ void solve_222(FdpContext<Scalar>& c, const Joints<Scalar>& q0) {
     }
   }
   ThreeCurvesResult<Scalar> found;
-  three_curves<Scalar>({L[0].curve(), L[1].curve(), L[2].curve()}, c.data.edge, double(c.data.length_scale), found);
-  c.result.degenerate = c.result.degenerate || found.degenerate;
-  for (const ThreeCurvesCandidate<Scalar>& cand : found.candidates) {
-    Joints<Scalar> q = q0;
-    for (int b = 0; b < 3; ++b) {
-      Hit<Scalar> h;
-      h.point = cand.x[b];
-      q[b] = L[b].joints(h, true);
-    }
-    add_candidate(c, q, cand.near_double, cand.x, std::array<bool, 3>{});
-  }
+  if (solve_three_curves(c, L, q0, 0, found) > 1e-6)
+    for (int first = 1; first < 3; ++first) solve_three_curves(c, L, q0, first, found);
 }
 
 /// Singular values of the 3 x n matrix with columns `a` (n <= 3): one-sided Jacobi
