@@ -17,8 +17,7 @@
 // --case: only the rows of that case (e.g. 2-2-2), with the same seeds as in the full run.
 // --print-misses: each three-branch miss's design, readings and pattern to stderr, as C++
 // for a regression test.
-// --check: exit 1 if a case missed more than M true modes (default 0; ctest allows the
-// 2-2-2 misses of docs/limits.md, where the eliminant is ill-conditioned).
+// --check: exit 1 if a case missed more than M true modes (default 0, as in ctest).
 
 #include <algorithm>
 #include <chrono>

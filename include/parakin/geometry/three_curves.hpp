@@ -48,9 +48,10 @@ struct ThreeCurvesResult {
   StaticVector<ThreeCurvesCandidate<Scalar>, 128> candidates;
   int degree = 0;  ///< degree of the eliminant that was solved
   /// Largest estimated error (rad) of a real root: the round-off of the eliminant's samples
-  /// over its slope there. Where roots crowd, or a curve's points barely depend on the
-  /// first point (it is near that circle's axis), the roots are rough to this much and the
-  /// pairs found from them may lie outside the refinement's reach of their modes.
+  /// over its slope there. Where roots crowd, or the first point passes near another
+  /// circle's axis (that circle's points at the right distance then barely depend on it),
+  /// the roots are rough to this much and the pairs found from them may lie outside the
+  /// refinement's reach of their modes.
   double root_error = 0;
   /// The eliminant vanished identically (a continuum or a degenerate design), or more
   /// candidates than fit in `candidates` (modes may be missing).

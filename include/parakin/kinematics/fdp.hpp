@@ -233,7 +233,7 @@ double solve_three_curves(FdpContext<Scalar>& c, const std::array<Locus<Scalar>,
 /// 2-2-2: each branch end on the circle or line of its one unsensed joint, at the
 /// platform's edge lengths from the others (thesis 2.2.6): every mode from the eliminant
 /// of three_curves.hpp in branch A's curve. Where its roots are rough (root_error above
-/// 1e-6 rad: a few percent of random designs), modes it gives only roughly may be missed,
+/// 1e-6 rad: some 7% of random designs), modes it gives only roughly may be missed,
 /// so the eliminants in B's and C's curves, conditioned otherwise, add theirs; duplicates
 /// merge.
 template <class Scalar>
