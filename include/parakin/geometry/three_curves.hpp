@@ -53,6 +53,7 @@ struct ThreeCurvesResult {
   /// the roots are rough to this much and the pairs found from them may lie outside the
   /// refinement's reach of their modes.
   double root_error = 0;
+  int real_roots = 0;  ///< real eigenvalues (a line's point at infinity left out)
   /// The eliminant vanished identically (a continuum or a degenerate design), or more
   /// candidates than fit in `candidates` (modes may be missing).
   bool degenerate = false;
@@ -364,6 +365,7 @@ void three_curves(const std::array<Curve<Scalar>, 3>& c, const Vector3<Scalar>& 
         double f, df;
         series(sigma, f, df);
         out.root_error = std::max(out.root_error, df != 0 ? noise / std::abs(df) : pi);
+        ++out.real_roots;
       }
       // Polishing may carry one of two close roots onto the other: then the estimate
       // stays too, for the caller's refinement.

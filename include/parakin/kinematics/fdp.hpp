@@ -208,10 +208,11 @@ void solve_unknown(FdpContext<Scalar>& c, int i, int j, int k, const Joints<Scal
 
 /// The candidates of three_curves.hpp with branch `first`'s curve as the eliminant's
 /// variable (the others in cyclic order), each refined on the loop equations by
-/// add_candidate. Returns the eliminant's root error (ThreeCurvesResult::root_error).
+/// add_candidate. Returns the eliminant's results (its root error, its real roots).
 template <class Scalar>
-double solve_three_curves(FdpContext<Scalar>& c, const std::array<Locus<Scalar>, 3>& L, const Joints<Scalar>& q0,
-                          int first, ThreeCurvesResult<Scalar>& found) {
+const ThreeCurvesResult<Scalar>& solve_three_curves(FdpContext<Scalar>& c, const std::array<Locus<Scalar>, 3>& L,
+                                                    const Joints<Scalar>& q0, int first,
+                                                    ThreeCurvesResult<Scalar>& found) {
   const int b[3] = {first, (first + 1) % 3, (first + 2) % 3};
   three_curves<Scalar>({L[b[0]].curve(), L[b[1]].curve(), L[b[2]].curve()},
                        Vector3<Scalar>(c.data.edge[b[0]], c.data.edge[b[1]], c.data.edge[b[2]]),
@@ -227,15 +228,16 @@ double solve_three_curves(FdpContext<Scalar>& c, const std::array<Locus<Scalar>,
     }
     add_candidate(c, q, cand.near_double, x, std::array<bool, 3>{});
   }
-  return found.root_error;
+  return found;
 }
 
 /// 2-2-2: each branch end on the circle or line of its one unsensed joint, at the
 /// platform's edge lengths from the others (thesis 2.2.6): every mode from the eliminant
 /// of three_curves.hpp in branch A's curve. Where its roots are rough (root_error above
-/// 1e-6 rad: some 7% of random designs), modes it gives only roughly may be missed,
-/// so the eliminants in B's and C's curves, conditioned otherwise, add theirs; duplicates
-/// merge.
+/// 1e-6 rad), or real roots came out as complex pairs (the modes found are not as many as
+/// its real roots, or odd in number: real roots of the eliminant come in pairs), modes
+/// may be missing, so the eliminants in B's and C's curves, conditioned otherwise, add
+/// theirs (some 8% of random designs); duplicates merge.
 template <class Scalar>
 void solve_222(FdpContext<Scalar>& c, const Joints<Scalar>& q0) {
   std::array<Locus<Scalar>, 3> L;
@@ -253,7 +255,9 @@ void solve_222(FdpContext<Scalar>& c, const Joints<Scalar>& q0) {
     }
   }
   ThreeCurvesResult<Scalar> found;
-  if (solve_three_curves(c, L, q0, 0, found) > 1e-6)
+  const ThreeCurvesResult<Scalar>& in_a = solve_three_curves(c, L, q0, 0, found);
+  const int modes = int(c.result.solutions.size());
+  if (in_a.root_error > 1e-6 || modes != in_a.real_roots || modes % 2 != 0)
     for (int first = 1; first < 3; ++first) solve_three_curves(c, L, q0, first, found);
 }
 
