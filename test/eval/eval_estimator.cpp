@@ -32,12 +32,13 @@ namespace {
 
 constexpr double metres_per_inch = 0.0254;
 constexpr double chi2_3_999 = 16.266;  // chi-square(3) 99.9% point
-constexpr int max_shift = 20;          // lag search, samples each way
+constexpr int max_shift = 20;
+const char* kind_names_[] = {"bias", "stuck", "drift", "open", "noise"};          // lag search, samples each way
 
 /// One estimator's positions (m), with the truth, over a run.
 struct Track {
   std::vector<Vector3<double>> p;
-  std::vector<double> error2_at, nees_at;  ///< per scored sample: squared error (m²), max(NEES p, NEES R)
+  std::vector<double> error2_at, nees_p_at, nees_R_at;  ///< per scored sample: squared error (m²), NEES p, NEES R
   double nees_p = 0, nees_R = 0, error2 = 0, angle2 = 0;
   long scored = 0, with_covariance = 0, tail_p = 0, tail_R = 0;
 
@@ -48,7 +49,8 @@ struct Track {
     const Vector3<double> dtheta = aa.angle() * aa.axis();
     error2 += dp.squaredNorm();
     error2_at.push_back(dp.squaredNorm());
-    nees_at.push_back(0);
+    nees_p_at.push_back(0);
+    nees_R_at.push_back(0);
     angle2 += dtheta.squaredNorm();
     ++scored;
     if (!C) return;
@@ -59,7 +61,8 @@ struct Track {
     nees_R += nR;
     tail_p += np > chi2_3_999;
     tail_R += nR > chi2_3_999;
-    nees_at.back() = std::max(np, nR);
+    nees_p_at.back() = np;
+    nees_R_at.back() = nR;
     ++with_covariance;
   }
 };
@@ -151,6 +154,20 @@ Run run(double minutes, std::uint64_t seed, bool faults, const estimation::Setti
   std::vector<char> scored(cycles, 0);
   Run r;
   std::size_t next_clear = 0;
+  std::vector<char> phase_at;  // per scored sample: episode phase (phase_names)
+  std::vector<char> kind_at;
+  int episode = -1;
+  bool episode_alarmed = false;
+  struct EpisodeLog {
+    double first_alarm = -1, first_latch = -1;
+    std::uint32_t latched = 0;
+    long n = 0, lost = 0, raw_n = 0;
+    double raw_e2 = 0, stat = 0, sig = 0;
+  };
+  std::vector<EpisodeLog> logs(o.faults.size());
+  double aside_since = -1;
+  std::vector<char> sub_at;
+  std::vector<double> raw_p, raw_R;
   device::Frame f;
   for (std::size_t k = 0; k < cycles; ++k) {
     const double t = double(k) / o.rate_hz;
@@ -166,6 +183,78 @@ Run run(double minutes, std::uint64_t seed, bool faults, const estimation::Setti
     // Scored: a fresh valid pose, after the first second (the filters filling).
     const bool score = e.fresh && (e.flags & stream::flag::pose_valid) && t >= 1;
     scored[k] = score;
+    if (score && faults) {
+      int in = -1;
+      for (std::size_t i = 0; i < o.faults.size(); ++i)
+        if (t >= o.faults[i].at_s && t < o.faults[i].at_s + 7.5) in = int(i);
+      if (in != episode) {
+        episode = in;
+        episode_alarmed = false;
+      }
+      char ph = 0;
+      const bool active = in >= 0 && t < o.faults[std::size_t(in)].at_s + o.faults[std::size_t(in)].for_s;
+      const bool aside = e.isolated_channel >= 0 || e.health.latched_channels != 0;
+      const bool alarm = e.health.detected || e.health.status != fault::Status::consistent;
+      if (in >= 0) {
+        if (active) {
+          if (aside)
+            ph = 4;
+          else if (alarm)
+            ph = 2;
+          else
+            ph = episode_alarmed ? 3 : 1;
+        } else {
+          ph = aside ? 5 : 6;
+        }
+        episode_alarmed = episode_alarmed || alarm || aside;
+      }
+      if (ph == 4) {
+        if (aside_since < 0) aside_since = t;
+        const double since = t - aside_since;
+        const bool latched = e.health.latched_channels != 0;
+        const int bin = since < 0.01 ? 0 : since < 0.1 ? 1 : since < 1 ? 2 : 3;
+        sub_at.push_back(char(bin + (latched ? 4 : 0)));
+        // The monitor's own pose of E and its covariance, before the filter.
+        const fault::MonitorStatus<double>& m = model.monitor->status();
+        double rn_p = -1, rn_R = -1;
+        if (m.pose_valid && m.covariance_valid) {
+          const Pose<double> Tm = m.T_0P * truth_model.T_PE;
+          const Vector3<double> r = m.T_0P.R * truth_model.T_PE.p;
+          Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Identity();
+          A.topRightCorner<3, 3>() << 0, r.z(), -r.y(), -r.z(), 0, r.x(), r.y(), -r.x(), 0;
+          const Eigen::Matrix<double, 6, 6> C = A * m.covariance * A.transpose();
+          const Vector3<double> dp = T_true.p - Tm.p;
+          const Eigen::AngleAxisd aa(Matrix3<double>(T_true.R * Tm.R.transpose()));
+          const Vector3<double> dth = aa.angle() * aa.axis();
+          rn_p = dp.dot(C.topLeftCorner<3, 3>().ldlt().solve(dp));
+          rn_R = dth.dot(C.bottomRightCorner<3, 3>().ldlt().solve(dth));
+        }
+        if (m.pose_valid) {
+          EpisodeLog& l = logs[std::size_t(in)];
+          l.raw_e2 += square(metres_per_inch * (T_true.p - (m.T_0P * truth_model.T_PE).p).norm());
+          l.raw_n++;
+          l.stat += double(m.statistic) / std::max(1, m.dof);
+          l.sig += metres_per_inch * std::sqrt((m.covariance.topLeftCorner<3, 3>()).trace());
+        }
+        raw_p.push_back(rn_p);
+        raw_R.push_back(rn_R);
+      } else {
+        if (ph < 4) aside_since = -1;
+        sub_at.push_back(-1);
+        raw_p.push_back(-1);
+        raw_R.push_back(-1);
+      }
+      phase_at.push_back(ph);
+      if (in >= 0) {
+        EpisodeLog& l = logs[std::size_t(in)];
+        if (l.first_alarm < 0 && (alarm || aside)) l.first_alarm = t - o.faults[std::size_t(in)].at_s;
+        l.latched |= e.health.latched_channels;
+        if (l.first_latch < 0 && e.health.latched_channels) l.first_latch = t - o.faults[std::size_t(in)].at_s;
+        l.n++;
+        l.lost += 0;
+      }
+      kind_at.push_back(char(in >= 0 ? in % 5 : -1));
+    }
     if (score) {
       filtered.add(e.T_0E, T_true, has_covariance ? &e.covariance : nullptr);
       peer.add(estimator.closed_form_pose(), T_true, nullptr);
@@ -190,7 +279,7 @@ Run run(double minutes, std::uint64_t seed, bool faults, const estimation::Setti
           const std::size_t kind = i % 5;
           e_f[kind] += filtered.error2_at[j];
           e_p[kind] += peer.error2_at[j];
-          tail[kind] += filtered.nees_at[j] > chi2_3_999;
+          tail[kind] += std::max(filtered.nees_p_at[j], filtered.nees_R_at[j]) > chi2_3_999;
           ++n[kind];
         }
       ++j;
@@ -199,6 +288,91 @@ Run run(double minutes, std::uint64_t seed, bool faults, const estimation::Setti
       if (n[i])
         std::fprintf(stderr, "  %s: %ld samples, RMS filtered %.4f mm, peer %.4f mm, tail %ld\n", names[i], n[i],
                      1e3 * std::sqrt(e_f[i] / double(n[i])), 1e3 * std::sqrt(e_p[i] / double(n[i])), tail[i]);
+  }
+  if (faults) {
+    // Per episode phase and fault kind: samples, tails (position, orientation), mean NEES and
+    // the sum of squared position error, filtered minus peer (mm², over the run's samples).
+    const char* phase_names[] = {"clean",     "undetected",       "alarm",        "quiet after alarm",
+                                 "set aside", "ended, set aside", "ended, in use"};
+    const char* kind_names[] = {"bias", "stuck", "drift", "open", "noise"};
+    for (int ph = 0; ph < 7; ++ph)
+      for (int kind = -1; kind < 5; ++kind) {
+        long n = 0, tp = 0, tR = 0;
+        double np = 0, nR = 0, ef = 0, ep = 0;
+        for (std::size_t j = 0; j < phase_at.size(); ++j) {
+          if (phase_at[j] != ph || (kind >= 0 && kind_at[j] != kind)) continue;
+          ++n;
+          tp += filtered.nees_p_at[j] > chi2_3_999;
+          tR += filtered.nees_R_at[j] > chi2_3_999;
+          np += filtered.nees_p_at[j];
+          nR += filtered.nees_R_at[j];
+          ef += filtered.error2_at[j];
+          ep += peer.error2_at[j];
+        }
+        if (n == 0 || (ph == 0 && kind >= 0)) continue;
+        std::fprintf(stderr,
+                     "  phase %-17s %-5s %7ld samples, tail %5ld / %5ld, NEES %7.2f / %7.2f, RMS %.4f / %.4f mm, "
+                     "excess %+.5f mm²\n",
+                     phase_names[ph], kind >= 0 ? kind_names[kind] : "all", n, tp, tR, np / double(n),
+                     nR / double(n), 1e3 * std::sqrt(ef / double(n)), 1e3 * std::sqrt(ep / double(n)),
+                     1e6 * (ef - ep) / double(phase_at.size()));
+      }
+  }
+  if (faults) {
+    std::size_t j0 = 0;
+    for (std::size_t i = 0; i < o.faults.size(); ++i) {
+      long tp = 0, tR = 0, n = 0;
+      double ef = 0, ep = 0;
+      for (std::size_t j = 0; j < phase_at.size(); ++j) {
+        (void)j0;
+      }
+      std::size_t jj = 0;
+      for (std::size_t k = 0; k < cycles; ++k) {
+        if (!scored[k]) continue;
+        const double t = double(k) / o.rate_hz;
+        if (t >= o.faults[i].at_s && t < o.faults[i].at_s + 7.5) {
+          ++n;
+          tp += filtered.nees_p_at[jj] > chi2_3_999;
+          tR += filtered.nees_R_at[jj] > chi2_3_999;
+          ef += filtered.error2_at[jj];
+          ep += peer.error2_at[jj];
+        }
+        ++jj;
+      }
+      std::fprintf(stderr, "  episode %2zu %-5s ch %d: alarm %.3f latch %.3f latched 0x%x, tail %ld / %ld, RMS %.4f / %.4f raw %.4f stat/dof %.2f sig %.4f\n", i,
+                   kind_names_[i % 5], o.faults[i].channel, logs[i].first_alarm, logs[i].first_latch, logs[i].latched, tp, tR,
+                   1e3 * std::sqrt(ef / double(n)), 1e3 * std::sqrt(ep / double(n)),
+                   1e3 * std::sqrt(logs[i].raw_e2 / double(std::max(1L, logs[i].raw_n))), logs[i].stat / double(std::max(1L, logs[i].raw_n)), 1e3 * logs[i].sig / double(std::max(1L, logs[i].raw_n)));
+    }
+    const char* sub_names[] = {"<10ms", "10-100ms", "0.1-1s", ">1s"};
+    for (int sub = 0; sub < 8; ++sub)
+      for (int kind = -1; kind < 5; ++kind) {
+        long n = 0, tp = 0, tR = 0, rn = 0, rtp = 0, rtR = 0;
+        double np = 0, nR = 0, ef = 0, ep = 0, rp = 0, rR = 0;
+        for (std::size_t j = 0; j < phase_at.size(); ++j) {
+          if (sub_at[j] != sub || (kind >= 0 && kind_at[j] != kind)) continue;
+          ++n;
+          tp += filtered.nees_p_at[j] > chi2_3_999;
+          tR += filtered.nees_R_at[j] > chi2_3_999;
+          np += filtered.nees_p_at[j];
+          nR += filtered.nees_R_at[j];
+          ef += filtered.error2_at[j];
+          ep += peer.error2_at[j];
+          if (raw_p[j] >= 0) {
+            ++rn;
+            rp += raw_p[j];
+            rR += raw_R[j];
+            rtp += raw_p[j] > chi2_3_999;
+            rtR += raw_R[j] > chi2_3_999;
+          }
+        }
+        if (n == 0) continue;
+        std::fprintf(stderr,
+                     "  aside %s %-8s %-5s %6ld: tail %4ld / %4ld NEES %6.2f / %6.2f RMS %.4f / %.4f; raw %6ld tail %4ld / %4ld NEES %6.2f / %6.2f\n",
+                     sub >= 4 ? "latched" : "pending", sub_names[sub % 4], kind >= 0 ? kind_names_[kind] : "all", n,
+                     tp, tR, np / double(n), nR / double(n), 1e3 * std::sqrt(ef / double(n)), 1e3 * std::sqrt(ep / double(n)),
+                     rn, rtp, rtR, rn ? rp / double(rn) : 0.0, rn ? rR / double(rn) : 0.0);
+      }
   }
   r.cycles = long(cycles);
   r.filter_restarts = estimator.pose_filter().restarts();

@@ -536,7 +536,9 @@ class Estimator {
   /// of E through the constant-velocity filter. Without a covariance from the monitor the
   /// closed form's pose stays, with none (zero), and the filter restarts at the next. An
   /// alarm, or a change in the readings set aside, restarts it too: what it averaged before
-  /// may hold the fault.
+  /// may hold the fault. The monitor's term for a nearby assembly mode is an error common to
+  /// every cycle, not noise: the filter neither averages it down nor lets it outweigh the
+  /// samples; it is added to the streamed covariance instead (docs/estimation.md).
   void filter_pose(const fault::MonitorStatus<Scalar>& m, std::int64_t t_ns, Estimate<Scalar>& e) noexcept {
     if (m.detected || m.excluded != filtered_excluded_) filter_.restart_pose();
     filtered_excluded_ = m.excluded;
@@ -549,9 +551,12 @@ class Estimator {
     const Vector3<Scalar> r = m.T_0P.R * T_PE.p;
     Eigen::Matrix<Scalar, 6, 6> A = Eigen::Matrix<Scalar, 6, 6>::Identity();
     A.template topRightCorner<3, 3>() << Scalar(0), r.z(), -r.y(), -r.z(), Scalar(0), r.x(), r.y(), -r.x(), Scalar(0);
-    filter_.update(m.T_0P * T_PE, A * m.covariance * A.transpose(), t_ns);
+    Eigen::Matrix<Scalar, 6, 6> noise = m.covariance;
+    noise.template topLeftCorner<3, 3>() -= m.mode_covariance;
+    filter_.update(m.T_0P * T_PE, A * noise * A.transpose(), t_ns);
     e.T_0E = filter_.pose();
     e.covariance = filter_.pose_covariance();
+    e.covariance.template topLeftCorner<3, 3>() += m.mode_covariance;
   }
 
   void note_monitor(const fault::MonitorStatus<Scalar>& m, Estimate<Scalar>& e) noexcept {

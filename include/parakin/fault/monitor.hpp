@@ -114,6 +114,10 @@ struct MonitorStatus {
   /// (rad), both in F0. Valid with pose_valid and covariance_valid.
   Matrix6<Scalar> covariance = Matrix6<Scalar>::Zero();
   bool covariance_valid = false;  ///< `covariance` holds the pose's
+  /// The part of `covariance`'s position block for another assembly mode near the one
+  /// chosen (PoseEstimate::mode_covariance): a possible error common to every cycle of the
+  /// mode choice, not sensor noise; zero when none.
+  Matrix3<Scalar> mode_covariance = Matrix3<Scalar>::Zero();
   int assembly_modes = 0;         ///< assembly modes of the closed form used (1 for nine readings)
   Scalar statistic{0};            ///< parity statistic of the readings used
   int dof = 0;                    ///< its degrees of freedom
@@ -429,6 +433,7 @@ class Monitor {
     poses_.estimate(z, free, c, iterations, estimate_);
     s.T_0P = estimate_.T_0P;
     s.covariance = estimate_.covariance;
+    s.mode_covariance = estimate_.mode_covariance;
     s.pose_valid = true;
     s.covariance_valid = estimate_.valid;
     if (!estimate_.valid) {

@@ -54,6 +54,10 @@ struct PoseEstimate {
   std::array<Vector3<Scalar>, 3> p;  ///< branch ends in F0
   Joints<Scalar> q;                  ///< joints: the readings corrected, those set aside solved
   bool valid = false;  ///< covariance valid and sqrt(trace) of its position part within max_position_sigma
+  /// The part of the position block of `covariance` for another assembly mode within
+  /// mode_ambiguity (its offset's outer product; zero when none): the error if the mode
+  /// chosen by continuity is the wrong one, the same in every cycle it holds.
+  Matrix3<Scalar> mode_covariance = Matrix3<Scalar>::Zero();
 };
 
 /// The Monitor's pose part: solves for assemblies with readings set aside, tracks the
@@ -270,8 +274,11 @@ class PoseSolver {
     out.valid = pose_covariance(*lin, out.T_0P.p, variance_, free, out.covariance);
     if (out.valid && value_of(edge_variance_) > 0)
       out.valid = add_branch_end_covariance(out.p, out.T_0P.p, Scalar(edge_variance_ / Scalar(2)), out.covariance);
-    if (out.valid && c.has_other_mode && value_of(c.other_mode.norm()) < mode_ambiguity_)
-      out.covariance.template topLeftCorner<3, 3>() += c.other_mode * c.other_mode.transpose();
+    out.mode_covariance.setZero();
+    if (out.valid && c.has_other_mode && value_of(c.other_mode.norm()) < mode_ambiguity_) {
+      out.mode_covariance = c.other_mode * c.other_mode.transpose();
+      out.covariance.template topLeftCorner<3, 3>() += out.mode_covariance;
+    }
     out.valid = out.valid && position_sigma_ok(out.covariance);
   }
 
