@@ -9,10 +9,11 @@
 //   eval_estimator [--minutes M] [--seed K] [--acceleration-noise X] [--angular-noise X] [--check]
 //
 // --minutes: length of each run (default 10). --check: exit 1 unless the targets hold:
-// mean NEES of the position and of the orientation block each in 2.5..3.5 and a lag no
-// worse than the peer's; in the fault-free run also an RMS position error no worse than the
-// peer's and at most 0.2% of samples beyond chi-square(3)'s 99.9% point (16.27). The error
-// and tail of each fault kind go to stderr.
+// mean NEES of the position and of the orientation block each in 2.5..3.5, a lag and an RMS
+// position error no worse than the peer's, at most 0.2% of samples beyond chi-square(3)'s
+// 99.9% point (16.27) in the position block, and in the fault-free run in the orientation
+// block too. The error and tail of each fault kind, and of each phase of the fault
+// episodes, go to stderr.
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -32,8 +33,7 @@ namespace {
 
 constexpr double metres_per_inch = 0.0254;
 constexpr double chi2_3_999 = 16.266;  // chi-square(3) 99.9% point
-constexpr int max_shift = 20;
-const char* kind_names_[] = {"bias", "stuck", "drift", "open", "noise"};          // lag search, samples each way
+constexpr int max_shift = 20;          // lag search, samples each way
 
 /// One estimator's positions (m), with the truth, over a run.
 struct Track {
@@ -158,16 +158,6 @@ Run run(double minutes, std::uint64_t seed, bool faults, const estimation::Setti
   std::vector<char> kind_at;
   int episode = -1;
   bool episode_alarmed = false;
-  struct EpisodeLog {
-    double first_alarm = -1, first_latch = -1;
-    std::uint32_t latched = 0;
-    long n = 0, lost = 0, raw_n = 0;
-    double raw_e2 = 0, stat = 0, sig = 0;
-  };
-  std::vector<EpisodeLog> logs(o.faults.size());
-  double aside_since = -1;
-  std::vector<char> sub_at;
-  std::vector<double> raw_p, raw_R;
   device::Frame f;
   for (std::size_t k = 0; k < cycles; ++k) {
     const double t = double(k) / o.rate_hz;
@@ -208,51 +198,7 @@ Run run(double minutes, std::uint64_t seed, bool faults, const estimation::Setti
         }
         episode_alarmed = episode_alarmed || alarm || aside;
       }
-      if (ph == 4) {
-        if (aside_since < 0) aside_since = t;
-        const double since = t - aside_since;
-        const bool latched = e.health.latched_channels != 0;
-        const int bin = since < 0.01 ? 0 : since < 0.1 ? 1 : since < 1 ? 2 : 3;
-        sub_at.push_back(char(bin + (latched ? 4 : 0)));
-        // The monitor's own pose of E and its covariance, before the filter.
-        const fault::MonitorStatus<double>& m = model.monitor->status();
-        double rn_p = -1, rn_R = -1;
-        if (m.pose_valid && m.covariance_valid) {
-          const Pose<double> Tm = m.T_0P * truth_model.T_PE;
-          const Vector3<double> r = m.T_0P.R * truth_model.T_PE.p;
-          Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Identity();
-          A.topRightCorner<3, 3>() << 0, r.z(), -r.y(), -r.z(), 0, r.x(), r.y(), -r.x(), 0;
-          const Eigen::Matrix<double, 6, 6> C = A * m.covariance * A.transpose();
-          const Vector3<double> dp = T_true.p - Tm.p;
-          const Eigen::AngleAxisd aa(Matrix3<double>(T_true.R * Tm.R.transpose()));
-          const Vector3<double> dth = aa.angle() * aa.axis();
-          rn_p = dp.dot(C.topLeftCorner<3, 3>().ldlt().solve(dp));
-          rn_R = dth.dot(C.bottomRightCorner<3, 3>().ldlt().solve(dth));
-        }
-        if (m.pose_valid) {
-          EpisodeLog& l = logs[std::size_t(in)];
-          l.raw_e2 += square(metres_per_inch * (T_true.p - (m.T_0P * truth_model.T_PE).p).norm());
-          l.raw_n++;
-          l.stat += double(m.statistic) / std::max(1, m.dof);
-          l.sig += metres_per_inch * std::sqrt((m.covariance.topLeftCorner<3, 3>()).trace());
-        }
-        raw_p.push_back(rn_p);
-        raw_R.push_back(rn_R);
-      } else {
-        if (ph < 4) aside_since = -1;
-        sub_at.push_back(-1);
-        raw_p.push_back(-1);
-        raw_R.push_back(-1);
-      }
       phase_at.push_back(ph);
-      if (in >= 0) {
-        EpisodeLog& l = logs[std::size_t(in)];
-        if (l.first_alarm < 0 && (alarm || aside)) l.first_alarm = t - o.faults[std::size_t(in)].at_s;
-        l.latched |= e.health.latched_channels;
-        if (l.first_latch < 0 && e.health.latched_channels) l.first_latch = t - o.faults[std::size_t(in)].at_s;
-        l.n++;
-        l.lost += 0;
-      }
       kind_at.push_back(char(in >= 0 ? in % 5 : -1));
     }
     if (score) {
@@ -313,65 +259,9 @@ Run run(double minutes, std::uint64_t seed, bool faults, const estimation::Setti
         std::fprintf(stderr,
                      "  phase %-17s %-5s %7ld samples, tail %5ld / %5ld, NEES %7.2f / %7.2f, RMS %.4f / %.4f mm, "
                      "excess %+.5f mm²\n",
-                     phase_names[ph], kind >= 0 ? kind_names[kind] : "all", n, tp, tR, np / double(n),
-                     nR / double(n), 1e3 * std::sqrt(ef / double(n)), 1e3 * std::sqrt(ep / double(n)),
+                     phase_names[ph], kind >= 0 ? kind_names[kind] : "all", n, tp, tR, np / double(n), nR / double(n),
+                     1e3 * std::sqrt(ef / double(n)), 1e3 * std::sqrt(ep / double(n)),
                      1e6 * (ef - ep) / double(phase_at.size()));
-      }
-  }
-  if (faults) {
-    std::size_t j0 = 0;
-    for (std::size_t i = 0; i < o.faults.size(); ++i) {
-      long tp = 0, tR = 0, n = 0;
-      double ef = 0, ep = 0;
-      for (std::size_t j = 0; j < phase_at.size(); ++j) {
-        (void)j0;
-      }
-      std::size_t jj = 0;
-      for (std::size_t k = 0; k < cycles; ++k) {
-        if (!scored[k]) continue;
-        const double t = double(k) / o.rate_hz;
-        if (t >= o.faults[i].at_s && t < o.faults[i].at_s + 7.5) {
-          ++n;
-          tp += filtered.nees_p_at[jj] > chi2_3_999;
-          tR += filtered.nees_R_at[jj] > chi2_3_999;
-          ef += filtered.error2_at[jj];
-          ep += peer.error2_at[jj];
-        }
-        ++jj;
-      }
-      std::fprintf(stderr, "  episode %2zu %-5s ch %d: alarm %.3f latch %.3f latched 0x%x, tail %ld / %ld, RMS %.4f / %.4f raw %.4f stat/dof %.2f sig %.4f\n", i,
-                   kind_names_[i % 5], o.faults[i].channel, logs[i].first_alarm, logs[i].first_latch, logs[i].latched, tp, tR,
-                   1e3 * std::sqrt(ef / double(n)), 1e3 * std::sqrt(ep / double(n)),
-                   1e3 * std::sqrt(logs[i].raw_e2 / double(std::max(1L, logs[i].raw_n))), logs[i].stat / double(std::max(1L, logs[i].raw_n)), 1e3 * logs[i].sig / double(std::max(1L, logs[i].raw_n)));
-    }
-    const char* sub_names[] = {"<10ms", "10-100ms", "0.1-1s", ">1s"};
-    for (int sub = 0; sub < 8; ++sub)
-      for (int kind = -1; kind < 5; ++kind) {
-        long n = 0, tp = 0, tR = 0, rn = 0, rtp = 0, rtR = 0;
-        double np = 0, nR = 0, ef = 0, ep = 0, rp = 0, rR = 0;
-        for (std::size_t j = 0; j < phase_at.size(); ++j) {
-          if (sub_at[j] != sub || (kind >= 0 && kind_at[j] != kind)) continue;
-          ++n;
-          tp += filtered.nees_p_at[j] > chi2_3_999;
-          tR += filtered.nees_R_at[j] > chi2_3_999;
-          np += filtered.nees_p_at[j];
-          nR += filtered.nees_R_at[j];
-          ef += filtered.error2_at[j];
-          ep += peer.error2_at[j];
-          if (raw_p[j] >= 0) {
-            ++rn;
-            rp += raw_p[j];
-            rR += raw_R[j];
-            rtp += raw_p[j] > chi2_3_999;
-            rtR += raw_R[j] > chi2_3_999;
-          }
-        }
-        if (n == 0) continue;
-        std::fprintf(stderr,
-                     "  aside %s %-8s %-5s %6ld: tail %4ld / %4ld NEES %6.2f / %6.2f RMS %.4f / %.4f; raw %6ld tail %4ld / %4ld NEES %6.2f / %6.2f\n",
-                     sub >= 4 ? "latched" : "pending", sub_names[sub % 4], kind >= 0 ? kind_names_[kind] : "all", n,
-                     tp, tR, np / double(n), nR / double(n), 1e3 * std::sqrt(ef / double(n)), 1e3 * std::sqrt(ep / double(n)),
-                     rn, rtp, rtR, rn ? rp / double(rn) : 0.0, rn ? rR / double(rn) : 0.0);
       }
   }
   r.cycles = long(cycles);
@@ -390,15 +280,15 @@ void print_row(const char* label, const char* estimate, const Result& r) {
     std::printf(" - | - | - | - |\n");
 }
 
-/// Fault-free: every target. With faults: the mean NEES in range and the lag no worse than
-/// the peer's; the tails and the error are reported, not checked (not met: a drift before
-/// the monitor detects it lies beyond any covariance, and after an isolation the monitor's
-/// covariance can be far larger than its error: docs/estimation.md).
+/// Fault-free: every target. With faults: the mean NEES in range, the lag and the RMS
+/// position error no worse than the peer's, and the position tail; the orientation tail is
+/// reported, not checked (not met: a drift before the monitor detects it lies beyond any
+/// covariance, docs/estimation.md).
 bool targets_hold(const Run& r, bool faults) {
   const Result& f = r.filtered;
   const bool nees = f.has_covariance && f.nees_p >= 2.5 && f.nees_p <= 3.5 && f.nees_R >= 2.5 && f.nees_R <= 3.5;
-  const bool tails_and_error = f.tail_p <= 0.002 && f.tail_R <= 0.002 && f.rms_mm <= r.peer.rms_mm;
-  return nees && (faults || tails_and_error) && std::abs(f.lag_ms) <= std::abs(r.peer.lag_ms);
+  const bool error = f.rms_mm <= r.peer.rms_mm && f.tail_p <= 0.002;
+  return nees && error && (faults || f.tail_R <= 0.002) && std::abs(f.lag_ms) <= std::abs(r.peer.lag_ms);
 }
 
 double number(const char* flag, const char* text) {

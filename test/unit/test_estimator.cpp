@@ -306,6 +306,55 @@ TEST(Estimator, StaleChannelsNeverEnterThePose) {
   EXPECT_GT(degraded, 200);  // one pot lost: the pose from the eight others
 }
 
+// A reading set aside near another assembly mode of the eight left: the monitor's term for
+// that mode is a possible error common to every cycle, not noise. Kept out of the filter's
+// measurement and added to the streamed covariance (position and rotation), the streamed
+// error lies beyond the 99.9% point of the position block's NEES for at most 2% of the
+// samples and of the orientation block's for at most 3%. The simulated device of
+// eval_estimator's fault run (seed 1), its bias of 30 counts on ch21 at 210 s, which lies
+// near such a mode.
+TEST(Estimator, ANearbyModeIsNotAveragedAsNoise) {
+  const Model<double> truth = rsi_nominal_model();
+  drivers::SimOptions o;
+  o.seed = 1;
+  const sim::FaultKind kinds[] = {sim::FaultKind::bias, sim::FaultKind::stuck, sim::FaultKind::drift,
+                                  sim::FaultKind::open, sim::FaultKind::noise_burst};
+  const double sizes[] = {30, 0, 20, 1, 10};
+  for (int n = 0; n <= 10; ++n) {  // the fault run's schedule up to the one judged
+    sim::Fault f;
+    f.kind = kinds[n % 5];
+    f.size = sizes[n % 5];
+    f.channel = truth.branches[n % 3].sensors[(n / 3) % 3].channel;
+    f.at_s = 10 + 20 * n;
+    f.for_s = 5;
+    o.faults.push_back(f);
+  }
+  ASSERT_EQ(o.faults.back().channel, 21);
+  drivers::SimSource sim(truth, o);
+  const Settings settings;
+  EstimatorModel<double> model(truth, settings);
+  Estimator<double> estimator(settings);
+  estimator.set_model(&model);
+  device::Frame f;
+  for (int k = 0; k < 209000; ++k) sim.read(0, f);  // the estimator starts a second before the fault
+  int n = 0, tail_p = 0, tail_R = 0;
+  for (int k = 209000; k < 215000; ++k) {
+    sim.read(0, f);
+    const Estimate<double>& e = estimator.step(f);
+    if (k < 210000) continue;
+    ASSERT_TRUE(e.flags & stream::flag::pose_valid) << k;
+    const Pose<double> T = sim.truth().T_0P * truth.T_PE;
+    const Vector3<double> dp = T.p - e.T_0E.p;
+    const Eigen::AngleAxisd aa(Matrix3<double>(T.R * e.T_0E.R.transpose()));
+    const Vector3<double> dtheta = aa.angle() * aa.axis();
+    tail_p += dp.dot(e.covariance.topLeftCorner<3, 3>().ldlt().solve(dp)) > 16.266;
+    tail_R += dtheta.dot(e.covariance.bottomRightCorner<3, 3>().ldlt().solve(dtheta)) > 16.266;
+    ++n;
+  }
+  EXPECT_LE(tail_p, n / 50);
+  EXPECT_LE(tail_R, 3 * n / 100);
+}
+
 struct Modes {
   std::array<Vector3<double>, 3> points;
 };

@@ -551,12 +551,9 @@ class Estimator {
     const Vector3<Scalar> r = m.T_0P.R * T_PE.p;
     Eigen::Matrix<Scalar, 6, 6> A = Eigen::Matrix<Scalar, 6, 6>::Identity();
     A.template topRightCorner<3, 3>() << Scalar(0), r.z(), -r.y(), -r.z(), Scalar(0), r.x(), r.y(), -r.x(), Scalar(0);
-    Eigen::Matrix<Scalar, 6, 6> noise = m.covariance;
-    noise.template topLeftCorner<3, 3>() -= m.mode_covariance;
-    filter_.update(m.T_0P * T_PE, A * noise * A.transpose(), t_ns);
+    filter_.update(m.T_0P * T_PE, A * (m.covariance - m.mode_covariance) * A.transpose(), t_ns);
     e.T_0E = filter_.pose();
-    e.covariance = filter_.pose_covariance();
-    e.covariance.template topLeftCorner<3, 3>() += m.mode_covariance;
+    e.covariance = filter_.pose_covariance() + A * m.mode_covariance * A.transpose();
   }
 
   void note_monitor(const fault::MonitorStatus<Scalar>& m, Estimate<Scalar>& e) noexcept {

@@ -114,14 +114,14 @@ struct MonitorStatus {
   /// (rad), both in F0. Valid with pose_valid and covariance_valid.
   Matrix6<Scalar> covariance = Matrix6<Scalar>::Zero();
   bool covariance_valid = false;  ///< `covariance` holds the pose's
-  /// The part of `covariance`'s position block for another assembly mode near the one
-  /// chosen (PoseEstimate::mode_covariance): a possible error common to every cycle of the
-  /// mode choice, not sensor noise; zero when none.
-  Matrix3<Scalar> mode_covariance = Matrix3<Scalar>::Zero();
-  int assembly_modes = 0;         ///< assembly modes of the closed form used (1 for nine readings)
-  Scalar statistic{0};            ///< parity statistic of the readings used
-  int dof = 0;                    ///< its degrees of freedom
-  Scalar threshold{0};            ///< its alarm threshold
+  /// The part of `covariance` for another assembly mode near the one chosen
+  /// (PoseEstimate::mode_covariance): a possible error common to every cycle of the mode
+  /// choice, not sensor noise; zero when none.
+  Matrix6<Scalar> mode_covariance = Matrix6<Scalar>::Zero();
+  int assembly_modes = 0;  ///< assembly modes of the closed form used (1 for nine readings)
+  Scalar statistic{0};     ///< parity statistic of the readings used
+  int dof = 0;             ///< its degrees of freedom
+  Scalar threshold{0};     ///< its alarm threshold
   /// Largest windowed bias statistic over the readings (chi-square 1 each without a fault;
   /// alarm above Monitor::window_threshold()); 0 with the windowed test off or a reading set aside.
   Scalar window_statistic{0};

@@ -41,6 +41,8 @@ struct Candidate {
   /// Platform position of the nearest other assembly mode minus the chosen one's: near a
   /// tangency the choice by continuity may be wrong, and the covariance must say so.
   Vector3<Scalar> other_mode = Vector3<Scalar>::Zero();
+  /// Its rotation from the chosen one's (small rotation about F0's axes).
+  Vector3<Scalar> other_mode_rotation = Vector3<Scalar>::Zero();
   bool has_other_mode = false;  ///< `other_mode` holds one
 };
 
@@ -54,10 +56,10 @@ struct PoseEstimate {
   std::array<Vector3<Scalar>, 3> p;  ///< branch ends in F0
   Joints<Scalar> q;                  ///< joints: the readings corrected, those set aside solved
   bool valid = false;  ///< covariance valid and sqrt(trace) of its position part within max_position_sigma
-  /// The part of the position block of `covariance` for another assembly mode within
-  /// mode_ambiguity (its offset's outer product; zero when none): the error if the mode
-  /// chosen by continuity is the wrong one, the same in every cycle it holds.
-  Matrix3<Scalar> mode_covariance = Matrix3<Scalar>::Zero();
+  /// The part of `covariance` for another assembly mode within mode_ambiguity (the outer
+  /// product of its offset in position and rotation; zero when none): the error if the
+  /// mode chosen by continuity is the wrong one, the same in every cycle it holds.
+  Matrix6<Scalar> mode_covariance = Matrix6<Scalar>::Zero();
 };
 
 /// The Monitor's pose part: solves for assemblies with readings set aside, tracks the
@@ -166,6 +168,7 @@ class PoseSolver {
         parity(out.closure, zero_, variance_, edge_variance_, free, out.parity);
         out.modes = fdp_modes_;
         out.other_mode = fdp_other_mode_;
+        out.other_mode_rotation = fdp_other_mode_rotation_;
         out.has_other_mode = fdp_has_other_mode_;
         out.valid = out.parity.valid;
         return;
@@ -235,7 +238,12 @@ class PoseSolver {
       for (int m = 0; m < out.modes; ++m) {
         if (m == best) continue;
         const Vector3<Scalar> d = fdp_.solutions[m].pose.p - fdp_.solutions[best].pose.p;
-        if (!out.has_other_mode || value_of(d.norm()) < value_of(out.other_mode.norm())) out.other_mode = d;
+        if (!out.has_other_mode || value_of(d.norm()) < value_of(out.other_mode.norm())) {
+          out.other_mode = d;
+          const Eigen::AngleAxis<Scalar> aa(
+              Matrix3<Scalar>(fdp_.solutions[m].pose.R * fdp_.solutions[best].pose.R.transpose()));
+          out.other_mode_rotation = aa.angle() * aa.axis();
+        }
         out.has_other_mode = true;
       }
       remember_close_mode(free, fdp_.solutions[best].pose.p, out);
@@ -245,6 +253,7 @@ class PoseSolver {
       fdp_age_ = 0;
       fdp_modes_ = out.modes;
       fdp_other_mode_ = out.other_mode;
+      fdp_other_mode_rotation_ = out.other_mode_rotation;
       fdp_has_other_mode_ = out.has_other_mode;
     }
     out.valid = out.parity.valid;
@@ -276,8 +285,10 @@ class PoseSolver {
       out.valid = add_branch_end_covariance(out.p, out.T_0P.p, Scalar(edge_variance_ / Scalar(2)), out.covariance);
     out.mode_covariance.setZero();
     if (out.valid && c.has_other_mode && value_of(c.other_mode.norm()) < mode_ambiguity_) {
-      out.mode_covariance = c.other_mode * c.other_mode.transpose();
-      out.covariance.template topLeftCorner<3, 3>() += out.mode_covariance;
+      Eigen::Matrix<Scalar, 6, 1> d;
+      d << c.other_mode, c.other_mode_rotation;
+      out.mode_covariance = d * d.transpose();
+      out.covariance += out.mode_covariance;
     }
     out.valid = out.valid && position_sigma_ok(out.covariance);
   }
@@ -371,11 +382,13 @@ class PoseSolver {
     const bool close = out.has_other_mode && value_of(out.other_mode.norm()) < mode_ambiguity_;
     if (close && !(near && value_of(out.other_mode.norm()) <= value_of(close_mode_.norm()))) {
       close_mode_ = out.other_mode;
+      close_mode_rotation_ = out.other_mode_rotation;
       close_mode_at_ = p;
       close_mode_free_ = free;
       has_close_mode_ = true;
     } else if (near) {
       out.other_mode = close_mode_;
+      out.other_mode_rotation = close_mode_rotation_;
       out.has_other_mode = true;
     } else {
       has_close_mode_ = false;
@@ -409,9 +422,10 @@ class PoseSolver {
   Joints<Scalar> tracked_q_{};
   JointMask fdp_free_ = 0;  ///< readings set aside at the last closed-form refresh
   int fdp_age_ = 0, fdp_modes_ = 0;
-  Vector3<Scalar> fdp_other_mode_ = Vector3<Scalar>::Zero();
+  Vector3<Scalar> fdp_other_mode_ = Vector3<Scalar>::Zero(), fdp_other_mode_rotation_ = Vector3<Scalar>::Zero();
   bool fdp_has_other_mode_ = false;
   Vector3<Scalar> close_mode_ = Vector3<Scalar>::Zero(), close_mode_at_ = Vector3<Scalar>::Zero();
+  Vector3<Scalar> close_mode_rotation_ = Vector3<Scalar>::Zero();
   JointMask close_mode_free_ = 0;
   bool has_close_mode_ = false;  ///< a close mode remembered (remember_close_mode)
 
