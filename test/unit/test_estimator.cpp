@@ -306,11 +306,58 @@ TEST(Estimator, StaleChannelsNeverEnterThePose) {
   EXPECT_GT(degraded, 200);  // one pot lost: the pose from the eight others
 }
 
+// A drift (20 counts/s) grows below the monitor's thresholds before its alarm and isolation:
+// the readings are then more inconsistent than their noise, and where the parity or windowed
+// statistic is beyond its 99.9% point the filter's measurement is scaled by it (the
+// variance factor). From the drift's onset until the reading is set aside, over six seeds
+// and channels, the streamed error lies beyond the 99.9% point of either block's NEES for at
+// most 10% of the samples (5% and 4%; with the noise unscaled 17% and 16%).
+TEST(Estimator, ADriftBelowTheThresholdWidensTheCovariance) {
+  const Model<double> truth = rsi_nominal_model();
+  const Settings settings;
+  int n = 0, tail_p = 0, tail_R = 0;
+  const int channels[] = {19, 22, 23, 25, 20, 26};
+  for (int seed = 1; seed <= 6; ++seed) {
+    drivers::SimOptions o;
+    o.seed = std::uint64_t(seed);
+    sim::Fault drift;
+    drift.kind = sim::FaultKind::drift;
+    drift.size = 20;
+    drift.channel = channels[seed - 1];
+    drift.at_s = 2;
+    drift.for_s = 2;
+    o.faults.push_back(drift);
+    drivers::SimSource sim(truth, o);
+    EstimatorModel<double> model(truth, settings);
+    Estimator<double> estimator(settings);
+    estimator.set_model(&model);
+    device::Frame f;
+    for (int k = 0; k < 4000; ++k) {
+      sim.read(0, f);
+      const Estimate<double>& e = estimator.step(f);
+      if (k < 2000) continue;
+      if (e.isolated_channel >= 0 || e.health.latched_channels != 0) break;
+      ASSERT_TRUE(e.flags & stream::flag::pose_valid) << seed << " " << k;
+      const Pose<double> T = sim.truth().T_0P * truth.T_PE;
+      const Vector3<double> dp = T.p - e.T_0E.p;
+      const Eigen::AngleAxisd aa(Matrix3<double>(T.R * e.T_0E.R.transpose()));
+      const Vector3<double> dtheta = aa.angle() * aa.axis();
+      tail_p += dp.dot(e.covariance.topLeftCorner<3, 3>().ldlt().solve(dp)) > 16.266;
+      tail_R += dtheta.dot(e.covariance.bottomRightCorner<3, 3>().ldlt().solve(dtheta)) > 16.266;
+      ++n;
+    }
+  }
+  EXPECT_GT(n, 1000);
+  EXPECT_LE(tail_p, n / 10);
+  EXPECT_LE(tail_R, n / 10);
+}
+
 // A reading set aside near another assembly mode of the eight left: the monitor's term for
 // that mode is a possible error common to every cycle, not noise. Kept out of the filter's
 // measurement and added to the streamed covariance (position and rotation), the streamed
 // error lies beyond the 99.9% point of the position block's NEES for at most 2% of the
-// samples and of the orientation block's for at most 3%. The simulated device of
+// samples and of the orientation block's for at most 3% (0.8% and 2.1%; with the term in
+// position only and averaged as noise 1.0% and 5.2%). The simulated device of
 // eval_estimator's fault run (seed 1), its bias of 30 counts on ch21 at 210 s, which lies
 // near such a mode.
 TEST(Estimator, ANearbyModeIsNotAveragedAsNoise) {

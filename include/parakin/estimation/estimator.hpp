@@ -532,13 +532,28 @@ class Estimator {
     refreshed_sensed_ = Sensed{};
   }
 
+  /// The readings' variance factor this cycle: the monitor's parity statistic over its
+  /// degrees of freedom, or its windowed bias statistic (one degree), the larger, where
+  /// either lies beyond its chi-square 99.9% point; else 1. A fault building up below the
+  /// alarm threshold makes the readings more inconsistent than their stated noise, and the
+  /// pose that rests on them less certain (docs/estimation.md).
+  static Real variance_factor(const fault::MonitorStatus<Scalar>& m) noexcept {
+    constexpr Real significant[] = {Real(0), Real(10.828), Real(13.816), Real(16.266)};  // chi-square 99.9%, 1-3 dof
+    Real factor(1);
+    const Real parity(m.statistic), window(m.window_statistic);
+    if (m.dof >= 1 && m.dof <= 3 && parity > significant[m.dof]) factor = parity / Real(m.dof);
+    if (window > significant[1]) factor = std::max(factor, window);
+    return factor;
+  }
+
   /// The streamed pose and its covariance: the monitor's per-sample maximum-likelihood pose
   /// of E through the constant-velocity filter. Without a covariance from the monitor the
   /// closed form's pose stays, with none (zero), and the filter restarts at the next. An
   /// alarm, or a change in the readings set aside, restarts it too: what it averaged before
-  /// may hold the fault. The monitor's term for a nearby assembly mode is an error common to
-  /// every cycle, not noise: the filter neither averages it down nor lets it outweigh the
-  /// samples; it is added to the streamed covariance instead (docs/estimation.md).
+  /// may hold the fault. The measurement's noise is scaled by the readings' variance factor.
+  /// The monitor's term for a nearby assembly mode is an error common to every cycle, not
+  /// noise: the filter neither averages it down nor lets it outweigh the samples; it is added
+  /// to the streamed covariance instead (docs/estimation.md).
   void filter_pose(const fault::MonitorStatus<Scalar>& m, std::int64_t t_ns, Estimate<Scalar>& e) noexcept {
     if (m.detected || m.excluded != filtered_excluded_) filter_.restart_pose();
     filtered_excluded_ = m.excluded;
@@ -551,7 +566,8 @@ class Estimator {
     const Vector3<Scalar> r = m.T_0P.R * T_PE.p;
     Eigen::Matrix<Scalar, 6, 6> A = Eigen::Matrix<Scalar, 6, 6>::Identity();
     A.template topRightCorner<3, 3>() << Scalar(0), r.z(), -r.y(), -r.z(), Scalar(0), r.x(), r.y(), -r.x(), Scalar(0);
-    filter_.update(m.T_0P * T_PE, A * (m.covariance - m.mode_covariance) * A.transpose(), t_ns);
+    filter_.update(m.T_0P * T_PE, Scalar(variance_factor(m)) * A * (m.covariance - m.mode_covariance) * A.transpose(),
+                   t_ns);
     e.T_0E = filter_.pose();
     e.covariance = filter_.pose_covariance() + A * m.mode_covariance * A.transpose();
   }
