@@ -306,6 +306,16 @@ TEST(Estimator, StaleChannelsNeverEnterThePose) {
   EXPECT_GT(degraded, 200);  // one pot lost: the pose from the eight others
 }
 
+// Counts the streamed estimate's error against the truth T beyond chi-square(3)'s 99.9% point
+// (16.27) of the position and of the orientation block's NEES.
+void count_tails(const Pose<double>& T, const Estimate<double>& e, int& tail_p, int& tail_R) {
+  const Vector3<double> dp = T.p - e.T_0E.p;
+  const Eigen::AngleAxisd aa(Matrix3<double>(T.R * e.T_0E.R.transpose()));
+  const Vector3<double> dtheta = aa.angle() * aa.axis();
+  tail_p += dp.dot(e.covariance.topLeftCorner<3, 3>().ldlt().solve(dp)) > 16.266;
+  tail_R += dtheta.dot(e.covariance.bottomRightCorner<3, 3>().ldlt().solve(dtheta)) > 16.266;
+}
+
 // A drift (20 counts/s) grows below the monitor's thresholds before its alarm and isolation:
 // the readings are then more inconsistent than their noise, and where the parity or windowed
 // statistic is beyond its 99.9% point the filter's measurement is scaled by it (the
@@ -338,12 +348,7 @@ TEST(Estimator, ADriftBelowTheThresholdWidensTheCovariance) {
       if (k < 2000) continue;
       if (e.isolated_channel >= 0 || e.health.latched_channels != 0) break;
       ASSERT_TRUE(e.flags & stream::flag::pose_valid) << seed << " " << k;
-      const Pose<double> T = sim.truth().T_0P * truth.T_PE;
-      const Vector3<double> dp = T.p - e.T_0E.p;
-      const Eigen::AngleAxisd aa(Matrix3<double>(T.R * e.T_0E.R.transpose()));
-      const Vector3<double> dtheta = aa.angle() * aa.axis();
-      tail_p += dp.dot(e.covariance.topLeftCorner<3, 3>().ldlt().solve(dp)) > 16.266;
-      tail_R += dtheta.dot(e.covariance.bottomRightCorner<3, 3>().ldlt().solve(dtheta)) > 16.266;
+      count_tails(sim.truth().T_0P * truth.T_PE, e, tail_p, tail_R);
       ++n;
     }
   }
@@ -390,12 +395,7 @@ TEST(Estimator, ANearbyModeIsNotAveragedAsNoise) {
     const Estimate<double>& e = estimator.step(f);
     if (k < 210000) continue;
     ASSERT_TRUE(e.flags & stream::flag::pose_valid) << k;
-    const Pose<double> T = sim.truth().T_0P * truth.T_PE;
-    const Vector3<double> dp = T.p - e.T_0E.p;
-    const Eigen::AngleAxisd aa(Matrix3<double>(T.R * e.T_0E.R.transpose()));
-    const Vector3<double> dtheta = aa.angle() * aa.axis();
-    tail_p += dp.dot(e.covariance.topLeftCorner<3, 3>().ldlt().solve(dp)) > 16.266;
-    tail_R += dtheta.dot(e.covariance.bottomRightCorner<3, 3>().ldlt().solve(dtheta)) > 16.266;
+    count_tails(sim.truth().T_0P * truth.T_PE, e, tail_p, tail_R);
     ++n;
   }
   EXPECT_LE(tail_p, n / 50);
