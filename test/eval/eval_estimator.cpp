@@ -9,10 +9,11 @@
 //   eval_estimator [--minutes M] [--seed K] [--acceleration-noise X] [--angular-noise X] [--check]
 //
 // --minutes: length of each run (default 10). --check: exit 1 unless the targets hold:
-// mean NEES of the position and of the orientation block each in 2.5..3.5 and a lag no
-// worse than the peer's; in the fault-free run also an RMS position error no worse than the
-// peer's and at most 0.2% of samples beyond chi-square(3)'s 99.9% point (16.27). The error
-// and tail of each fault kind go to stderr.
+// mean NEES of the position and of the orientation block each in 2.5..3.5, a lag and an RMS
+// position error no worse than the peer's, at most 0.2% of samples beyond chi-square(3)'s
+// 99.9% point (16.27) in the position block, and in the fault-free run in the orientation
+// block too. The error and tail of each fault kind, and of each phase of the fault
+// episodes, go to stderr.
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -37,7 +38,7 @@ constexpr int max_shift = 20;          // lag search, samples each way
 /// One estimator's positions (m), with the truth, over a run.
 struct Track {
   std::vector<Vector3<double>> p;
-  std::vector<double> error2_at, nees_at;  ///< per scored sample: squared error (m²), max(NEES p, NEES R)
+  std::vector<double> error2_at, nees_p_at, nees_R_at;  ///< per scored sample: squared error (m²), NEES p, NEES R
   double nees_p = 0, nees_R = 0, error2 = 0, angle2 = 0;
   long scored = 0, with_covariance = 0, tail_p = 0, tail_R = 0;
 
@@ -48,7 +49,8 @@ struct Track {
     const Vector3<double> dtheta = aa.angle() * aa.axis();
     error2 += dp.squaredNorm();
     error2_at.push_back(dp.squaredNorm());
-    nees_at.push_back(0);
+    nees_p_at.push_back(0);
+    nees_R_at.push_back(0);
     angle2 += dtheta.squaredNorm();
     ++scored;
     if (!C) return;
@@ -59,7 +61,8 @@ struct Track {
     nees_R += nR;
     tail_p += np > chi2_3_999;
     tail_R += nR > chi2_3_999;
-    nees_at.back() = std::max(np, nR);
+    nees_p_at.back() = np;
+    nees_R_at.back() = nR;
     ++with_covariance;
   }
 };
@@ -151,6 +154,10 @@ Run run(double minutes, std::uint64_t seed, bool faults, const estimation::Setti
   std::vector<char> scored(cycles, 0);
   Run r;
   std::size_t next_clear = 0;
+  std::vector<char> phase_at;  // per scored sample: episode phase (phase_names)
+  std::vector<char> kind_at;
+  int episode = -1;
+  bool episode_alarmed = false;
   device::Frame f;
   for (std::size_t k = 0; k < cycles; ++k) {
     const double t = double(k) / o.rate_hz;
@@ -166,6 +173,34 @@ Run run(double minutes, std::uint64_t seed, bool faults, const estimation::Setti
     // Scored: a fresh valid pose, after the first second (the filters filling).
     const bool score = e.fresh && (e.flags & stream::flag::pose_valid) && t >= 1;
     scored[k] = score;
+    if (score && faults) {
+      int in = -1;
+      for (std::size_t i = 0; i < o.faults.size(); ++i)
+        if (t >= o.faults[i].at_s && t < o.faults[i].at_s + 7.5) in = int(i);
+      if (in != episode) {
+        episode = in;
+        episode_alarmed = false;
+      }
+      char ph = 0;
+      const bool active = in >= 0 && t < o.faults[std::size_t(in)].at_s + o.faults[std::size_t(in)].for_s;
+      const bool aside = e.isolated_channel >= 0 || e.health.latched_channels != 0;
+      const bool alarm = e.health.detected || e.health.status != fault::Status::consistent;
+      if (in >= 0) {
+        if (active) {
+          if (aside)
+            ph = 4;
+          else if (alarm)
+            ph = 2;
+          else
+            ph = episode_alarmed ? 3 : 1;
+        } else {
+          ph = aside ? 5 : 6;
+        }
+        episode_alarmed = episode_alarmed || alarm || aside;
+      }
+      phase_at.push_back(ph);
+      kind_at.push_back(char(in >= 0 ? in % 5 : -1));
+    }
     if (score) {
       filtered.add(e.T_0E, T_true, has_covariance ? &e.covariance : nullptr);
       peer.add(estimator.closed_form_pose(), T_true, nullptr);
@@ -190,7 +225,7 @@ Run run(double minutes, std::uint64_t seed, bool faults, const estimation::Setti
           const std::size_t kind = i % 5;
           e_f[kind] += filtered.error2_at[j];
           e_p[kind] += peer.error2_at[j];
-          tail[kind] += filtered.nees_at[j] > chi2_3_999;
+          tail[kind] += std::max(filtered.nees_p_at[j], filtered.nees_R_at[j]) > chi2_3_999;
           ++n[kind];
         }
       ++j;
@@ -199,6 +234,35 @@ Run run(double minutes, std::uint64_t seed, bool faults, const estimation::Setti
       if (n[i])
         std::fprintf(stderr, "  %s: %ld samples, RMS filtered %.4f mm, peer %.4f mm, tail %ld\n", names[i], n[i],
                      1e3 * std::sqrt(e_f[i] / double(n[i])), 1e3 * std::sqrt(e_p[i] / double(n[i])), tail[i]);
+  }
+  if (faults) {
+    // Per episode phase and fault kind: samples, tails (position, orientation), mean NEES and
+    // the sum of squared position error, filtered minus peer (mm², over the run's samples).
+    const char* phase_names[] = {"clean",     "undetected",       "alarm",        "quiet after alarm",
+                                 "set aside", "ended, set aside", "ended, in use"};
+    const char* kind_names[] = {"bias", "stuck", "drift", "open", "noise"};
+    for (int ph = 0; ph < 7; ++ph)
+      for (int kind = -1; kind < 5; ++kind) {
+        long n = 0, tp = 0, tR = 0;
+        double np = 0, nR = 0, ef = 0, ep = 0;
+        for (std::size_t j = 0; j < phase_at.size(); ++j) {
+          if (phase_at[j] != ph || (kind >= 0 && kind_at[j] != kind)) continue;
+          ++n;
+          tp += filtered.nees_p_at[j] > chi2_3_999;
+          tR += filtered.nees_R_at[j] > chi2_3_999;
+          np += filtered.nees_p_at[j];
+          nR += filtered.nees_R_at[j];
+          ef += filtered.error2_at[j];
+          ep += peer.error2_at[j];
+        }
+        if (n == 0 || (ph == 0 && kind >= 0)) continue;
+        std::fprintf(stderr,
+                     "  phase %-17s %-5s %7ld samples, tail %5ld / %5ld, NEES %7.2f / %7.2f, RMS %.4f / %.4f mm, "
+                     "excess %+.5f mm²\n",
+                     phase_names[ph], kind >= 0 ? kind_names[kind] : "all", n, tp, tR, np / double(n), nR / double(n),
+                     1e3 * std::sqrt(ef / double(n)), 1e3 * std::sqrt(ep / double(n)),
+                     1e6 * (ef - ep) / double(phase_at.size()));
+      }
   }
   r.cycles = long(cycles);
   r.filter_restarts = estimator.pose_filter().restarts();
@@ -216,15 +280,15 @@ void print_row(const char* label, const char* estimate, const Result& r) {
     std::printf(" - | - | - | - |\n");
 }
 
-/// Fault-free: every target. With faults: the mean NEES in range and the lag no worse than
-/// the peer's; the tails and the error are reported, not checked (not met: a drift before
-/// the monitor detects it lies beyond any covariance, and after an isolation the monitor's
-/// covariance can be far larger than its error: docs/estimation.md).
+/// Fault-free: every target. With faults: the mean NEES in range, the lag and the RMS
+/// position error no worse than the peer's, and the position tail; the orientation tail is
+/// reported, not checked (not met: a drift before the monitor detects it lies beyond any
+/// covariance, docs/estimation.md).
 bool targets_hold(const Run& r, bool faults) {
   const Result& f = r.filtered;
   const bool nees = f.has_covariance && f.nees_p >= 2.5 && f.nees_p <= 3.5 && f.nees_R >= 2.5 && f.nees_R <= 3.5;
-  const bool tails_and_error = f.tail_p <= 0.002 && f.tail_R <= 0.002 && f.rms_mm <= r.peer.rms_mm;
-  return nees && (faults || tails_and_error) && std::abs(f.lag_ms) <= std::abs(r.peer.lag_ms);
+  const bool error = f.rms_mm <= r.peer.rms_mm && f.tail_p <= 0.002;
+  return nees && error && (faults || f.tail_R <= 0.002) && std::abs(f.lag_ms) <= std::abs(r.peer.lag_ms);
 }
 
 double number(const char* flag, const char* text) {
