@@ -8,12 +8,11 @@
 //
 //   eval_estimator [--minutes M] [--seed K] [--acceleration-noise X] [--angular-noise X] [--check]
 //
-// --minutes: length of each run (default 10). --check: exit 1 unless the targets hold:
-// mean NEES of the position and of the orientation block each in 2.5..3.5, a lag and an RMS
-// position error no worse than the peer's, at most 0.2% of samples beyond chi-square(3)'s
-// 99.9% point (16.27) in the position block, and in the fault-free run in the orientation
-// block too. The error and tail of each fault kind, and of each phase of the fault
-// episodes, go to stderr.
+// --minutes: length of each run (default 10). --check: exit 1 unless the targets hold in
+// both runs: mean NEES of the position and of the orientation block each in 2.5..3.5, a lag
+// and an RMS position error no worse than the peer's, and at most 0.2% of samples beyond
+// chi-square(3)'s 99.9% point (16.27) in each block. The error and tail of each fault kind,
+// and of each phase of the fault episodes, go to stderr.
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -280,15 +279,12 @@ void print_row(const char* label, const char* estimate, const Result& r) {
     std::printf(" - | - | - | - |\n");
 }
 
-/// Fault-free: every target. With faults: the mean NEES in range, the lag and the RMS
-/// position error no worse than the peer's, and the position tail; the orientation tail is
-/// reported, not checked (not met: a drift before the monitor detects it lies beyond any
-/// covariance, docs/estimation.md).
-bool targets_hold(const Run& r, bool faults) {
+/// Every target, in both runs.
+bool targets_hold(const Run& r) {
   const Result& f = r.filtered;
   const bool nees = f.has_covariance && f.nees_p >= 2.5 && f.nees_p <= 3.5 && f.nees_R >= 2.5 && f.nees_R <= 3.5;
-  const bool error = f.rms_mm <= r.peer.rms_mm && f.tail_p <= 0.002;
-  return nees && error && (faults || f.tail_R <= 0.002) && std::abs(f.lag_ms) <= std::abs(r.peer.lag_ms);
+  const bool tails = f.tail_p <= 0.002 && f.tail_R <= 0.002;
+  return nees && tails && f.rms_mm <= r.peer.rms_mm && std::abs(f.lag_ms) <= std::abs(r.peer.lag_ms);
 }
 
 double number(const char* flag, const char* text) {
@@ -350,7 +346,7 @@ int main(int argc, char** argv) {
     print_row(label, "peer: 5-sample average + closed form", r.peer);
     std::fprintf(stderr, "%s: %ld cycles, %ld scored, %ld without a covariance, %llu filter restarts\n", label,
                  r.cycles, r.scored, r.restarts, (unsigned long long)r.filter_restarts);
-    ok = ok && targets_hold(r, faults);
+    ok = ok && targets_hold(r);
   }
   if (check && !ok) {
     std::fprintf(stderr, "eval_estimator: a target does not hold (table above)\n");
