@@ -237,7 +237,7 @@ const ThreeCurvesResult<Scalar>& solve_three_curves(FdpContext<Scalar>& c, const
 /// 1e-6 rad), or real roots came out as complex pairs (the modes found are not as many as
 /// its real roots, or odd in number: real roots of the eliminant come in pairs), modes
 /// may be missing, so the eliminants in B's and C's curves, conditioned otherwise, add
-/// theirs (some 8% of random designs); duplicates merge.
+/// theirs; duplicates merge.
 template <class Scalar>
 void solve_222(FdpContext<Scalar>& c, const Joints<Scalar>& q0) {
   std::array<Locus<Scalar>, 3> L;
