@@ -546,18 +546,14 @@ std::string on_one_line(std::string s) {
   return s;
 }
 
-}  // namespace
-
-ConfigError::ConfigError(std::string message) : std::runtime_error(on_one_line(std::move(message))) {}
-
-namespace {
-
 /// yaml-cpp's error as a ConfigError naming the file and line.
 ConfigError yaml_error(const std::string& path, const YAML::Exception& e) {
   return ConfigError(path + (e.mark.is_null() ? "" : ":" + std::to_string(e.mark.line + 1)) + ": " + e.msg);
 }
 
 }  // namespace
+
+ConfigError::ConfigError(std::string message) : std::runtime_error(on_one_line(std::move(message))) {}
 
 void load_config_file(const std::string& path, Config& c) {
   std::string text;
