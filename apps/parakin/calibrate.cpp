@@ -233,7 +233,7 @@ Verdict make_verdict(const Model<double>& start, const Result& r, const Calibrat
   Verdict v;
   v.model = start.name;
   v.level = a.level;
-  v.unit = unit_name(start.unit);
+  v.unit = to_string(start.unit);
   v.poses = poses.size();
   v.free = r.free_count;
   v.rank = r.identifiability.rank;

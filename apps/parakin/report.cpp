@@ -131,18 +131,6 @@ std::string spectrum_plot(const Identifiability& id) {
 
 }  // namespace
 
-const char* unit_name(LengthUnit u) {
-  switch (u) {
-    case LengthUnit::inch:
-      return "inch";
-    case LengthUnit::millimetre:
-      return "millimetre";
-    case LengthUnit::metre:
-      return "metre";
-  }
-  return "inch";
-}
-
 std::string three_digits(double x) { return fmt(x, 3); }
 
 std::string Verdict::text() const {

@@ -24,9 +24,6 @@ constexpr double min_coverage = 0.1;
 /// x with three significant digits, for what a person reads.
 std::string three_digits(double x);
 
-/// The model's length unit as the model file names it.
-const char* unit_name(LengthUnit u);
-
 /// A calibrated model scored on poses: RMS branch-end distance error against the noise
 /// floor, the RMS the sensor noise alone gives a perfect model on the same poses.
 struct Score {
